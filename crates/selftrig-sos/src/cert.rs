@@ -2,7 +2,7 @@
 //! and JSON.
 
 use selftrig::model::{Model, System};
-use selftrig::scenario::{ball_points, SplitMix64};
+use selftrig::sampling::{ball_points, SplitMix64};
 use serde_json::{json, Value};
 
 use crate::poly::Poly;

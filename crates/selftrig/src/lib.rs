@@ -2,26 +2,27 @@
 //! self-triggered sampling (U. Tiberi and K. H. Johansson, "On the robustness of self-triggered
 //! sampling of nonlinear control systems").
 //!
-//! The crate is organised as one concept per module:
-//! - [`ode`]: the Dormand–Prince 5(4) integrator with dense output;
-//! - [`poly`]: Bernstein enclosures and the event and maximum searches on the dense output;
+//! One concept per module, in layers (a module uses only those above it in this list;
+//! `tests/layering.rs` checks it):
+//! - [`sampling`]: seeded generator, Gaussian numbers, sphere and ball point sets (a leaf);
 //! - [`model`]: the [`System`](model::System) trait, expression models, disturbances;
-//! - [`strategy`]: sampling strategies as data;
-//! - [`sim`]: the simulator, its settings, statuses and observers;
-//! - [`batch`]: many runs in parallel, deterministic whatever the thread count;
+//! - [`strategy`]: sampling strategies as data, with the isochronous bound
+//!   ([`strategy::isochronous`]);
+//! - [`sim`]: the simulator, its integrator ([`sim::ode`]), the Bernstein event and maximum
+//!   searches ([`sim::bernstein`]), settings, statuses and observers;
 //! - [`scenario`]: TOML scenario files, validated into a [`Problem`](scenario::Problem);
-//! - [`report`]: tables, JSON and CSV.
+//! - [`batch`]: many runs in parallel, deterministic whatever the thread count;
+//! - [`report`]: tables, JSON and CSV;
+//! - [`design`]: constants of the theorems ([`design::lipschitz`]: `L` of Lemma 1), `verify`,
+//!   and [`reproduce`] (the paper's Section 6).
 
 pub mod batch;
 pub mod design;
 pub mod examples;
-pub mod isochronous;
-pub mod lipschitz;
 pub mod model;
-pub mod ode;
-pub mod poly;
 pub mod report;
 pub mod reproduce;
+pub mod sampling;
 pub mod scenario;
 pub mod sim;
 pub mod strategy;

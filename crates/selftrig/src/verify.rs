@@ -16,7 +16,8 @@
 //! sits exactly on its rule at each event, to the precision of the event location).
 
 use crate::model::Model;
-use crate::scenario::{NamedStrategy, Problem, SplitMix64};
+use crate::sampling::SplitMix64;
+use crate::scenario::{NamedStrategy, Problem};
 use crate::sim::{Monitor, Quiet, RunResult, Simulator};
 use crate::strategy::{EventRule, SelfTrigger, Strategy};
 use rayon::prelude::*;

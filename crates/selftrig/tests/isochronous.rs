@@ -11,9 +11,9 @@
 //! own error). The ratios `bound / min(exact, max_interval)` are printed (run with
 //! `--nocapture`): they say how conservative the bound is.
 
-use selftrig::isochronous::{IsoError, Isochronous, IsochronousSettings, Rule};
+use selftrig::strategy::isochronous::{IsoError, Isochronous, IsochronousSettings, Rule};
 use selftrig::model::Model;
-use selftrig::scenario::SplitMix64;
+use selftrig::sampling::SplitMix64;
 
 const TOL: f64 = 1e-9;
 

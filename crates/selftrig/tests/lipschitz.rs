@@ -2,9 +2,10 @@
 //! against dense sampling with hand-written Jacobians, on the rigid body, and its errors.
 
 use selftrig::expr::compile;
-use selftrig::lipschitz::{disturbance_bounds, lipschitz, LipschitzError, LipschitzReport, LipschitzSettings};
+use selftrig::design::lipschitz::{disturbance_bounds, lipschitz, LipschitzError, LipschitzReport, LipschitzSettings};
 use selftrig::model::Model;
-use selftrig::scenario::{from_str, SplitMix64};
+use selftrig::sampling::SplitMix64;
+use selftrig::scenario::from_str;
 
 /// A scenario around a model: `model` is the `[model]` table body (without the header),
 /// `extra` any further tables (parameters, disturbances).
@@ -36,7 +37,7 @@ fn uniform_in_ball(rng: &mut SplitMix64, n: usize, r: f64) -> Vec<f64> {
     }
 }
 
-fn check_bracket(name: &str, b: &selftrig::lipschitz::Bound, exact: f64, tol: f64) {
+fn check_bracket(name: &str, b: &selftrig::design::lipschitz::Bound, exact: f64, tol: f64) {
     // `exact` is itself computed in floating point: allow it a few ulps.
     assert!(b.lower <= exact * (1.0 + 1e-13), "{name}: lower {} > exact {exact}", b.lower);
     assert!(b.upper >= exact * (1.0 - 1e-13), "{name}: upper {} < exact {exact}", b.upper);

@@ -4,7 +4,7 @@
 //! sampling instants and disturbance switches, with the stage `k1` recomputed after every jump
 //! of the held input, (b) direct access to the dense-output polynomial of each accepted step, so
 //! that events and the largest deviation `|x_k - x(t)|` are found on the interpolant with a
-//! guarantee (see [`crate::poly`]), and (c) no allocation per step. The crates measured for this
+//! guarantee (see [`crate::sim::bernstein`]), and (c) no allocation per step. The crates measured for this
 //! (`differential-equations` 0.7, `diffsol` 0.19) either locate events early or allocate and
 //! build slowly; the method itself is fifty lines.
 //!

@@ -2,8 +2,10 @@
 //! the homogeneity degree `alpha` and `tau_star` of the homogeneous sampler (Anta & Tabuada
 //! 2010), and the constants `L`, `W` of the ISS-Gronwall sampler.
 
+pub mod lipschitz;
+
 use crate::model::{Disturbances, Model};
-use crate::scenario::{ball_points, sphere_points, SplitMix64};
+use crate::sampling::{ball_points, sphere_points, SplitMix64};
 use crate::sim::Simulator;
 use crate::strategy::EventRule;
 use selftrig_expr::{Ast, BinOp};
@@ -240,7 +242,7 @@ pub fn iss_constants(model: &Model, dist: &Disturbances, radius: f64, samples: u
                 jac[i * n + j] = (fp[i] - fm[i]) / (2.0 * hstep);
             }
         }
-        l = l.max(crate::lipschitz::sigma_max(&jac, n, n));
+        l = l.max(crate::design::lipschitz::sigma_max(&jac, n, n));
         for eta in &etas {
             for w in &ws {
                 z[n + m..n + m + nw].copy_from_slice(w);
@@ -337,7 +339,7 @@ pub struct DesignReport {
     /// Region radius.
     pub radius: f64,
     /// `L` of Lemma 1, lower estimate and rigorous upper bound.
-    pub lipschitz: crate::lipschitz::LipschitzReport,
+    pub lipschitz: crate::design::lipschitz::LipschitzReport,
     /// `M1` estimate.
     pub m1: Overshoot,
     /// `M1` proven by a Lyapunov certificate (`sqrt(c2/c1)`), when one was given.
@@ -363,8 +365,8 @@ pub fn report(problem: &crate::scenario::Problem, radius: f64, seed: u64, m1_pro
     }
     let model = &problem.model;
     let n = model.states.len();
-    let bounds = crate::lipschitz::disturbance_bounds(&problem.disturbances);
-    let lip = crate::lipschitz::lipschitz(model, &bounds, &crate::lipschitz::LipschitzSettings::new(radius)).map_err(|e| e.to_string())?;
+    let bounds = crate::design::lipschitz::disturbance_bounds(&problem.disturbances);
+    let lip = crate::design::lipschitz::lipschitz(model, &bounds, &crate::design::lipschitz::LipschitzSettings::new(radius)).map_err(|e| e.to_string())?;
     // M1: seeded states of the region (uniform in the ball and on its sphere), parameters at
     // the corners of the range and seeded interior points.
     let mut x0s = ball_points(n, 48, radius, seed);

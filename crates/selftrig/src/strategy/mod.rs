@@ -2,6 +2,8 @@
 //! when the next sample is due (self-triggered and periodic) or which event function to watch
 //! (event-triggered).
 
+pub mod isochronous;
+
 use selftrig_expr::Program;
 use selftrig_sampler::{functional_interval, Homogeneous, IssGronwall, Lebesgue, Universal};
 
@@ -76,7 +78,7 @@ pub enum SelfTrigger {
     IssGronwall(IssGronwall),
     /// Anta & Tabuada 2012's isochronous lower bound of the nominal event time (as refined by
     /// Delimpaltadakis & Mazo): see [`crate::isochronous`].
-    Isochronous(Box<crate::isochronous::Isochronous>),
+    Isochronous(Box<crate::strategy::isochronous::Isochronous>),
 }
 
 impl SelfTrigger {

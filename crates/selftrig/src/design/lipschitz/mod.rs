@@ -119,7 +119,7 @@ use std::fmt;
 use selftrig_expr::{parse, Ast, ExprError, Interval, Program};
 
 use crate::model::{Disturbances, Model};
-use crate::scenario::SplitMix64;
+use crate::sampling::{gaussian, SplitMix64};
 
 /// Settings of [`lipschitz`].
 #[derive(Debug, Clone, PartialEq)]
@@ -322,7 +322,7 @@ pub fn disturbance_bounds(d: &Disturbances) -> Vec<f64> {
 /// [`range`](crate::model::Parameter::range).
 ///
 /// ```
-/// use selftrig::lipschitz::{disturbance_bounds, lipschitz, LipschitzSettings};
+/// use selftrig::design::lipschitz::{disturbance_bounds, lipschitz, LipschitzSettings};
 ///
 /// let text = selftrig::examples::example("rigid-body").unwrap();
 /// let p = selftrig::scenario::from_str(text, "rigid-body.toml").unwrap();
@@ -760,11 +760,6 @@ impl Domain {
         }
         out
     }
-}
-
-fn gaussian(rng: &mut SplitMix64) -> f64 {
-    let (u1, u2) = (rng.uniform(), rng.uniform());
-    (-2.0 * (1.0 - u1).ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
 }
 
 // ---------------------------------------------------------------- objectives

@@ -5,9 +5,12 @@
 // `!(a < b)` is used on purpose: it is true for NaN, which must count as failure.
 #![allow(clippy::neg_cmp_op_on_partial_ord, clippy::needless_range_loop)]
 
+pub mod bernstein;
+pub mod ode;
+
 use crate::model::{Disturbances, System};
-use crate::ode::{Dopri5, StepOutcome, Tolerances};
-use crate::poly::{first_nonneg, max_on, quartic_range, Enclosure, Poly8};
+use crate::sim::ode::{Dopri5, StepOutcome, Tolerances};
+use crate::sim::bernstein::{first_nonneg, max_on, quartic_range, Enclosure, Poly8};
 use crate::strategy::{EventRule, SelfTrigger, Strategy};
 use selftrig_expr::Interval;
 

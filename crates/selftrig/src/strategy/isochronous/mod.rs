@@ -152,7 +152,7 @@ use std::f64::consts::PI;
 use selftrig_expr::{parse, Ast, BinOp, Program};
 
 use crate::model::Model;
-use crate::scenario::SplitMix64;
+use crate::sampling::{gaussian, SplitMix64};
 
 // ============================================================================ public API
 
@@ -241,7 +241,7 @@ pub enum IsoError {
 /// # Example
 ///
 /// ```
-/// use selftrig::isochronous::{Isochronous, IsochronousSettings, Rule};
+/// use selftrig::strategy::isochronous::{Isochronous, IsochronousSettings, Rule};
 ///
 /// let text = selftrig::examples::example("rigid-body").unwrap();
 /// let model = selftrig::scenario::from_str(text, "rigid-body.toml").unwrap().model;
@@ -896,12 +896,6 @@ struct Sample {
     start: bool,
 }
 
-fn gauss(rng: &mut SplitMix64) -> f64 {
-    let u = rng.uniform();
-    let v = rng.uniform();
-    (-2.0 * (1.0 - u).ln()).sqrt() * (2.0 * PI * v).cos()
-}
-
 fn norm(v: &[f64]) -> f64 {
     v.iter().map(|a| a * a).sum::<f64>().sqrt()
 }
@@ -921,9 +915,9 @@ impl Design {
         let mut z = vec![0.0; 2 * n + 1];
         loop {
             for v in z[..n].iter_mut() {
-                *v = gauss(rng);
+                *v = gaussian(rng);
             }
-            z[2 * n] = if self.has_w { gauss(rng).abs() } else { 0.0 };
+            z[2 * n] = if self.has_w { gaussian(rng).abs() } else { 0.0 };
             let r = (norm(&z[..n]).powi(2) + z[2 * n] * z[2 * n]).sqrt();
             if r > 1e-9 {
                 for v in z[..n].iter_mut() {
@@ -935,7 +929,7 @@ impl Design {
         }
         let rho = self.rho(&z);
         if mode > 0 && rho > 0.0 {
-            let u: Vec<f64> = (0..n).map(|_| gauss(rng)).collect();
+            let u: Vec<f64> = (0..n).map(|_| gaussian(rng)).collect();
             let un = norm(&u).max(1e-300);
             let scale = if mode == 1 { rho } else { rho * rng.uniform().powf(1.0 / n as f64) };
             for (k, v) in u.iter().enumerate() {
@@ -1056,7 +1050,7 @@ impl Design {
         let mut cand = vec![0.0; z.len()];
         for _ in 0..iters {
             for (c, b) in cand.iter_mut().zip(&best) {
-                *c = b + sigma * gauss(rng);
+                *c = b + sigma * gaussian(rng);
             }
             self.project(&mut cand);
             let fc = obj(&cand);
