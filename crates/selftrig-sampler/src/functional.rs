@@ -3,7 +3,7 @@
 use crate::error::{non_negative, positive, SamplerError};
 use crate::Universal;
 
-/// The interval of Theorems 2 and 3 (eqn:sts nonlinear, eqn:sts global) for coefficients
+/// The interval of Theorems 2 and 3 ((14), (16)) for coefficients
 /// already evaluated at `r = |x_k|`:
 ///
 /// ```text
@@ -71,7 +71,7 @@ impl<F: Fn(f64) -> [f64; 4]> NuFunctions for F {
 }
 
 /// The interval `(1/nu1(r)) ln(1 + nu0(r)/(nu2(r) + nu3(r)))` at `r = |x_k|`
-/// (eqn:sts global), validated as in [`functional_interval`]. A negative `r` is treated
+/// ((16)), validated as in [`functional_interval`]. A negative `r` is treated
 /// as `|r|`.
 ///
 /// # Errors

@@ -3,7 +3,7 @@
 use crate::error::{non_negative, positive, SamplerError};
 use crate::Universal;
 
-/// The self-triggered Lebesgue sampler of Proposition 1 (eqn:Lebesgue sts):
+/// The self-triggered Lebesgue sampler of Proposition 1 ((7)):
 ///
 /// ```text
 /// h(r) = (1/L) ln(1 + delta / (M1 r + M2 wbar)),     r = |x_k|,
@@ -73,7 +73,7 @@ impl Lebesgue {
         self.wbar
     }
 
-    /// The interval `h(r) = (1/L) ln(1 + delta/(M1 r + M2 wbar))` (eqn:Lebesgue sts).
+    /// The interval `h(r) = (1/L) ln(1 + delta/(M1 r + M2 wbar))` ((7)).
     ///
     /// A negative `r` is treated as `|r|`. When `M1 r + M2 wbar == 0` (at `r = 0` without
     /// disturbance) the bound never reaches `delta` and the result is `f64::INFINITY`:

@@ -20,25 +20,53 @@
 //!
 //! # The samplers
 //!
-//! * Proposition 1, eqn:Lebesgue sts ([`Lebesgue`]): the first time the bound can reach
+//! * Proposition 1, (7) ([`Lebesgue`]): the first time the bound can reach
 //!   `delta`,
 //!   `t_{k+1} = t_k + (1/L) ln(1 + delta/(M1 |x_k| + M2 wbar))`.
-//! * Theorem 1, eqn:universal sts ([`Universal`]):
+//! * Theorem 1, (9) ([`Universal`]):
 //!   `t_{k+1} = t_k + (1/nu1) ln(1 + nu0/(nu2 |x_k| + nu3))`, with `nu_i > 0`, covered by
-//!   the theorem when the tuning rule eqn:tuning rule sim holds ([`TuningRule`]):
+//!   the theorem when the tuning rule (8) holds ([`TuningRule`]):
 //!   `max_{r >= 0} (M1 r + M2 wbar) L [(1 + nu0/(nu2 r + nu3))^(L/nu1) - 1] <= delta`.
 //!   The intervals lie in `[h_min, h_max]`, eventually in `[h_mid, h_max]`:
-//!   - eqn:h_min `h_min = (1/nu1) ln(1 + nu0/(nu2 (M1 |x_0| + M2 wbar) + nu3))` (with the
+//!   - (10) `h_min = (1/nu1) ln(1 + nu0/(nu2 (M1 |x_0| + M2 wbar) + nu3))` (with the
 //!     erratum `M2 wbar` for the printed `M2`),
-//!   - eqn:h_mid `h_mid = (1/nu1) ln(1 + nu0/(nu2 b + nu3))`, `b` the ultimate bound,
-//!   - eqn:h_max `h_max = (1/nu1) ln(1 + nu0/nu3)`.
-//! * Theorems 2 and 3, eqn:sts nonlinear and eqn:sts global ([`functional_interval`],
+//!   - (11) `h_mid = (1/nu1) ln(1 + nu0/(nu2 b + nu3))`, `b` the ultimate bound,
+//!   - (12) `h_max = (1/nu1) ln(1 + nu0/nu3)`.
+//! * Theorems 2 and 3, (14) and (16) ([`functional_interval`],
 //!   [`NuFunctions`], [`interval_of`]): the same formula with `nu_i` functions of
 //!   `|x_k|`, `t_{k+1} = t_k + (1/nu1(r)) ln(1 + nu0(r)/(nu2(r) + nu3(r)))`,
 //!   `r = |x_k|` (Theorem 1 is `nu2(r) = nu2 r`).
 //!
 //! With `nu = (delta, L, M1, M2 wbar)` Theorem 1's sampler is Proposition 1's
 //! ([`Lebesgue::as_universal`]).
+//!
+//! # Equation numbers
+//!
+//! Comments across `selftrig` cite the paper's equations by number, `(N)`. The paper's LaTeX
+//! source labels them; its equations are numbered in order (the article class, one number per
+//! numbered line, the appendix continuing the count):
+//!
+//! | number | LaTeX label | what it is |
+//! | --- | --- | --- |
+//! | (1) | `eqn:nominal plant` | the plant `xi' = f(eta, xi, u, w)` |
+//! | (2) | `eqn:closed-loop CT` | the continuous-time closed loop `xi' = f(eta, xi, kappa(xi), w)` |
+//! | (3) | `eqn:STC def` | event-triggered sampling `t_{k+1} = min{t > t_k : Gamma(x, x_k) = 0}` |
+//! | (4) | `eqn:sampled-data` | the sampled-data loop `x' = f(eta, x, kappa(x_k), w)` on `[t_k, t_{k+1})` |
+//! | (5) | `eqn:rigid-body` | the rigid body of Section 3 |
+//! | (6) | `eqn:upper-bound` | Lemma 1: `|g(t)| <= (M1 |x_k| + M2 wbar)(e^{L (t - t_k)} - 1)` |
+//! | (7) | `eqn:Lebesgue sts` | Proposition 1's sampler |
+//! | (8) | `eqn:tuning rule sim` | Theorem 1's tuning rule |
+//! | (9) | `eqn:universal sts` | Theorem 1's sampler |
+//! | (10) | `eqn:h_min` | the smallest interval `h_min` |
+//! | (11) | `eqn:h_mid` | the interval at the ultimate bound, `h_mid` |
+//! | (12) | `eqn:h_max` | the largest interval `h_max` |
+//! | (13) | `eqn:tuning rule sim asympt` | Theorem 2's tuning rule (`beta(r, 0) + gamma_1(wbar)`, `nu2(r)`) |
+//! | (14) | `eqn:sts nonlinear` | Theorem 2's sampler |
+//! | (15) | `eqn:tuning rule sim global` | Theorem 3's tuning rule (`Lhat(r)`, every `nu_i(r)`) |
+//! | (16) | `eqn:sts global` | Theorem 3's sampler |
+//! | (17)-(20) | (unlabelled, appendix) | the proof of Lemma 1: `g(t)` and its Gronwall bound |
+//! | (21) | `eqn:LyapunovCandidateNonlinear` | the ISS-Lyapunov function's constants `c1`..`c5` |
+//! | (22)-(25) | (unlabelled, appendix) | the proofs of Proposition 1 and Theorem 1 (`Vdot` bounds, `h_min` of Proposition 1, `delta bar`) |
 //!
 //! # Numerics
 //!

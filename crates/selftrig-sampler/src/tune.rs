@@ -1,8 +1,8 @@
 //! Choosing `nu` for Theorem 1 from the design constants (`selftrig tune`).
 //!
 //! With `nu1 = L` and `nu0` given, `nu3` is fixed by the requested longest interval
-//! (eqn:h_max): `h_max = (1/L) ln(1 + nu0/nu3)`, so `nu3 = nu0 / (e^{L h_max} - 1)`. The
-//! left-hand side of the tuning rule (eqn:tuning rule sim) decreases in `nu2` for every `r`
+//! ((12)): `h_max = (1/L) ln(1 + nu0/nu3)`, so `nu3 = nu0 / (e^{L h_max} - 1)`. The
+//! left-hand side of the tuning rule ((8)) decreases in `nu2` for every `r`
 //! (the bracket does), so its supremum does too; `nu2` is the smallest value whose certified
 //! supremum is at most `delta`, found by bisection in `log nu2`. As `nu2 -> inf` the supremum
 //! tends to its value at `r = 0`, `M2 wbar L [(1 + nu0/nu3)^(L/nu1) - 1] =

@@ -1,4 +1,4 @@
-//! Theorem 1's tuning rule (eqn:tuning rule sim), checked by branch and bound.
+//! Theorem 1's tuning rule ((8)), checked by branch and bound.
 //!
 //! # The maximisation
 //!
@@ -57,7 +57,7 @@ const REL_TOL: f64 = 1e-12;
 /// rounding noise does not move the argmax (e.g. away from the limit `r -> inf`).
 const TIE: f64 = 16.0 * f64::EPSILON;
 
-/// The data of Theorem 1's tuning rule (eqn:tuning rule sim, with `M2 dbar` read as
+/// The data of Theorem 1's tuning rule ((8), with `M2 dbar` read as
 /// `M2 wbar`):
 ///
 /// ```text

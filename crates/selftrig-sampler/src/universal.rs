@@ -2,7 +2,7 @@
 
 use crate::error::{positive, SamplerError};
 
-/// The universal self-triggered sampler of Theorem 1 (eqn:universal sts):
+/// The universal self-triggered sampler of Theorem 1 ((9)):
 ///
 /// ```text
 /// h(r) = (1/nu1) ln(1 + nu0 / (nu2 r + nu3)),     r = |x_k| >= 0,
@@ -21,7 +21,7 @@ use crate::error::{positive, SamplerError};
 /// use selftrig_sampler::Universal;
 ///
 /// let s = Universal::new([0.15 * 2.8, 61.1945, 10.0, 1e-6])?;
-/// // eqn:h_max: h_max = ln(1 + nu0/nu3)/nu1 = 211.6 ms.
+/// // (12): h_max = ln(1 + nu0/nu3)/nu1 = 211.6 ms.
 /// assert!((s.h_max() - 0.2116).abs() < 5e-5);
 /// // The interval shrinks as the state norm grows.
 /// let h = s.interval(1.0);
@@ -64,7 +64,7 @@ impl Universal {
     }
 
     /// The inter-sampling interval `h(r) = (1/nu1) ln(1 + nu0/(nu2 r + nu3))`
-    /// (eqn:universal sts), with `r = |x_k|`.
+    /// ((9)), with `r = |x_k|`.
     ///
     /// `r` is a norm; a negative value is treated as `|r|`. No validation is done here
     /// (NaN gives NaN, `r = inf` gives 0). `ln(1 + s)` is evaluated as `log1p(s)`, so the
@@ -75,20 +75,20 @@ impl Universal {
         libm::log1p(nu0 / (nu2 * r.abs() + nu3)) * self.inv_nu1
     }
 
-    /// The largest interval, reached at `x_k = 0` (eqn:h_max):
+    /// The largest interval, reached at `x_k = 0` ((12)):
     /// `h_max = (1/nu1) ln(1 + nu0/nu3)`.
     pub fn h_max(&self) -> f64 {
         self.interval(0.0)
     }
 
-    /// The interval at the ultimate bound `b` (eqn:h_mid):
+    /// The interval at the ultimate bound `b` ((11)):
     /// `h_mid = (1/nu1) ln(1 + nu0/(nu2 b + nu3))`. Eventually every interval lies in
     /// `[h_mid, h_max]`.
     pub fn h_mid(&self, b: f64) -> f64 {
         self.interval(b)
     }
 
-    /// The guaranteed smallest interval (eqn:h_min, with the erratum `M2 wbar` for `M2`):
+    /// The guaranteed smallest interval ((10), with the erratum `M2 wbar` for `M2`):
     /// `h_min = (1/nu1) ln(1 + nu0/(nu2 (M1 |x0| + M2 wbar) + nu3))`, where
     /// `|xi(t)| <= M1 |xi_k| + M2 wbar` bounds the continuous-time closed loop.
     ///

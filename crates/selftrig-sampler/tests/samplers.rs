@@ -75,7 +75,7 @@ fn h_mid_and_h_min() {
                                            // h_mid = 0.180 ms for this b; the formula as printed gives 0.172 ms.)
     assert!((s.h_mid(b) - 1.72262e-4).abs() < 1e-9);
 
-    // eqn:h_min with the erratum: nu2 (M1 |x0| + M2 wbar) + nu3.
+    // (10) with the erratum: nu2 (M1 |x0| + M2 wbar) + nu3.
     // M1 = 2, |x0| = 1.5, M2 = 4, wbar = 0.25: M1 |x0| + M2 wbar = 4,
     // nu = (3, 2, 1, 1): ln(1 + 3/(4 + 1))/2 = ln(1.6)/2.
     let s = Universal::new([3.0, 2.0, 1.0, 1.0]).unwrap();

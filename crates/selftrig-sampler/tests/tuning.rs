@@ -1,4 +1,4 @@
-//! Theorem 1's tuning rule (eqn:tuning rule sim): closed forms, hand values, the paper's
+//! Theorem 1's tuning rule ((8)): closed forms, hand values, the paper's
 //! Table 1, and a brute-force cross-check of the branch and bound.
 
 use selftrig_sampler::{Argmax, SamplerError, TuningCheck, TuningRule, Universal};
