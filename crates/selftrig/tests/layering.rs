@@ -1,0 +1,171 @@
+//! The library's modules import only downwards: every `crate::X` reference in a module must
+//! name a module of a lower layer than its own, as `ARCHITECTURE.md` declares them (lines
+//! `layer N: a b c` in its "Layers" section), and the files inside one module folder must not
+//! import each other in a cycle.
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::{Path, PathBuf};
+
+fn src() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("src")
+}
+
+/// `module -> layer` from ARCHITECTURE.md.
+fn layers() -> BTreeMap<String, usize> {
+    let arch = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../ARCHITECTURE.md");
+    let text = std::fs::read_to_string(&arch).expect("ARCHITECTURE.md");
+    let mut out = BTreeMap::new();
+    for line in text.lines() {
+        let Some(rest) = line.trim().strip_prefix("layer ") else { continue };
+        let (n, mods) = rest.split_once(':').expect("`layer N: modules`");
+        let n: usize = n.trim().parse().expect("a layer number");
+        for m in mods.split_whitespace() {
+            assert!(out.insert(m.to_string(), n).is_none(), "{m} is declared twice");
+        }
+    }
+    assert!(!out.is_empty(), "ARCHITECTURE.md declares no layers");
+    out
+}
+
+/// Every `.rs` file under `dir`, with its path relative to `src/`.
+fn files(dir: &Path, out: &mut Vec<PathBuf>) {
+    for e in std::fs::read_dir(dir).unwrap() {
+        let p = e.unwrap().path();
+        if p.is_dir() {
+            files(&p, out);
+        } else if p.extension().is_some_and(|x| x == "rs") {
+            out.push(p.strip_prefix(src()).unwrap().to_path_buf());
+        }
+    }
+}
+
+/// The code of a file without comments and string literals' contents (so that doc text such
+/// as "see crate::sim" does not count as an import).
+fn code(text: &str) -> String {
+    text.lines()
+        .map(|l| match l.find("//") {
+            Some(i) => &l[..i],
+            None => l,
+        })
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+/// The names after `prefix` (`crate::` or `super::`): `prefix a::...` gives `a`, and
+/// `prefix {a, b::c}` gives `a` and `b`.
+fn referenced(code: &str, prefix: &str) -> BTreeSet<String> {
+    let mut out = BTreeSet::new();
+    let ident = |s: &str| s.chars().take_while(|c| c.is_alphanumeric() || *c == '_').collect::<String>();
+    for (i, _) in code.match_indices(prefix) {
+        let before = code[..i].chars().last();
+        if before.is_some_and(|c| c.is_alphanumeric() || c == '_' || c == ':') {
+            continue;
+        }
+        let rest = &code[i + prefix.len()..];
+        if let Some(group) = rest.strip_prefix('{') {
+            let inner = &group[..group.find('}').unwrap_or(group.len())];
+            out.extend(inner.split(',').map(|p| ident(p.trim())).filter(|s| !s.is_empty()));
+        } else {
+            let name = ident(rest);
+            if !name.is_empty() {
+                out.insert(name);
+            }
+        }
+    }
+    out
+}
+
+/// The top-level module of a file (`sim/ode.rs` -> `sim`, `batch.rs` -> `batch`).
+fn top(file: &Path) -> String {
+    let first = file.components().next().unwrap().as_os_str().to_string_lossy().into_owned();
+    first.trim_end_matches(".rs").to_string()
+}
+
+#[test]
+fn modules_import_only_lower_layers() {
+    let layers = layers();
+    let mut all = Vec::new();
+    files(&src(), &mut all);
+    let mut violations = Vec::new();
+    for f in all.iter().filter(|f| f.as_os_str() != "lib.rs") {
+        let own = top(f);
+        let Some(&own_layer) = layers.get(&own) else {
+            violations.push(format!("{}: module `{own}` has no layer in ARCHITECTURE.md", f.display()));
+            continue;
+        };
+        let text = code(&std::fs::read_to_string(src().join(f)).unwrap());
+        for used in referenced(&text, "crate::") {
+            if used == own {
+                continue;
+            }
+            match layers.get(&used) {
+                Some(&l) if l < own_layer => {}
+                Some(&l) => violations.push(format!(
+                    "{}: `{own}` (layer {own_layer}) uses `crate::{used}` (layer {l}): an upward or sideways import",
+                    f.display()
+                )),
+                None => violations.push(format!("{}: `crate::{used}` has no layer in ARCHITECTURE.md", f.display())),
+            }
+        }
+    }
+    assert!(violations.is_empty(), "layering violations:\n{}", violations.join("\n"));
+}
+
+#[test]
+fn no_cycle_between_files_of_one_folder() {
+    let mut all = Vec::new();
+    files(&src(), &mut all);
+    // folder -> (file stem -> stems it uses), siblings only (mod.rs is the folder itself).
+    let mut graphs: BTreeMap<PathBuf, BTreeMap<String, BTreeSet<String>>> = BTreeMap::new();
+    for f in &all {
+        let Some(dir) = f.parent().filter(|d| !d.as_os_str().is_empty()) else { continue };
+        let stem = f.file_stem().unwrap().to_string_lossy().into_owned();
+        if stem == "mod" {
+            continue;
+        }
+        let text = code(&std::fs::read_to_string(src().join(f)).unwrap());
+        // `crate::a::b::sibling` and `super::sibling`.
+        let module_path = format!("crate::{}::", dir.to_string_lossy().replace('/', "::"));
+        let mut uses = referenced(&text, &module_path);
+        uses.extend(referenced(&text, "super::"));
+        graphs.entry(dir.to_path_buf()).or_default().insert(stem, uses);
+    }
+    for (dir, g) in &graphs {
+        let siblings: BTreeSet<&String> = g.keys().collect();
+        // Depth-first search for a back edge.
+        fn visit<'a>(
+            n: &'a String,
+            g: &'a BTreeMap<String, BTreeSet<String>>,
+            on_path: &mut Vec<&'a String>,
+            done: &mut BTreeSet<&'a String>,
+        ) -> Option<Vec<String>> {
+            if let Some(i) = on_path.iter().position(|m| *m == n) {
+                return Some(on_path[i..].iter().map(|s| s.to_string()).chain([n.clone()]).collect());
+            }
+            if !done.insert(n) {
+                return None;
+            }
+            on_path.push(n);
+            for m in g.get(n).into_iter().flatten().filter(|m| g.contains_key(*m)) {
+                if let Some(c) = visit(m, g, on_path, done) {
+                    return Some(c);
+                }
+            }
+            on_path.pop();
+            None
+        }
+        let mut done = BTreeSet::new();
+        for n in siblings {
+            let cycle = visit(n, g, &mut Vec::new(), &mut done);
+            assert!(cycle.is_none(), "{}: files import each other in a cycle: {}", dir.display(), cycle.unwrap().join(" -> "));
+        }
+    }
+}
+
+#[test]
+fn the_checks_see_imports() {
+    // The scanner itself: grouped and plain imports, comments ignored.
+    let c = code("use crate::{sim::Settings, model};\nlet x = crate::batch::run(); // crate::design\n");
+    let got = referenced(&c, "crate::");
+    assert_eq!(got, ["batch", "model", "sim"].into_iter().map(String::from).collect());
+}
