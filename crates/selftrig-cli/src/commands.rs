@@ -91,7 +91,7 @@ fn run(path: &Path, format: Format, out: Option<&Path>, trajectories: bool, thre
     let problem = scenario::load(path).map_err(|e| e.to_string())?;
     let total = (problem.strategies.len() * problem.initial_conditions.len()) as u64;
     let pb = progress_bar(total, quiet);
-    let opts = BatchOptions { threads, record_samples: trajectories };
+    let opts = BatchOptions { threads, record_samples: trajectories, cancel: None };
     let results = run_all(&problem, &opts, &|| pb.inc(1))?;
     pb.finish_and_clear();
 

@@ -4,6 +4,8 @@
 use crate::scenario::Problem;
 use crate::sim::{Quiet, RunResult, SampleRecorder};
 use rayon::prelude::*;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 
 /// Sampling instants and sampled states of one run.
 pub type Samples = Vec<(f64, Vec<f64>)>;
@@ -30,7 +32,13 @@ pub struct BatchOptions {
     pub threads: Option<usize>,
     /// Record the sampling instants and states of every run.
     pub record_samples: bool,
+    /// Set from another thread to stop the batch: runs not yet started are skipped and
+    /// [`run_all`] returns `Err` (an interrupt from the user, checked between runs).
+    pub cancel: Option<Arc<AtomicBool>>,
 }
+
+/// The message of a batch stopped through [`BatchOptions::cancel`].
+pub const CANCELLED: &str = "interrupted";
 
 /// A worker pool of `threads` threads (`None`: all cores).
 pub fn thread_pool(threads: Option<usize>) -> Result<rayon::ThreadPool, String> {
@@ -42,7 +50,8 @@ pub fn thread_pool(threads: Option<usize>) -> Result<rayon::ThreadPool, String> 
 }
 
 /// Run every strategy from every initial condition. `progress` is called once per finished
-/// run (from worker threads). Errors only when the thread pool cannot be built.
+/// run (from worker threads). Errors when the thread pool cannot be built, and with
+/// [`CANCELLED`] when [`BatchOptions::cancel`] was set.
 pub fn run_all(
     problem: &Problem,
     opts: &BatchOptions,
@@ -53,9 +62,13 @@ pub fn run_all(
     let jobs: Vec<(usize, usize)> = (0..problem.strategies.len())
         .flat_map(|s| (0..problem.initial_conditions.len()).map(move |i| (s, i)))
         .collect();
-    let results: Vec<(RunResult, Samples)> = pool.install(|| {
+    let cancelled = || opts.cancel.as_ref().is_some_and(|c| c.load(Ordering::Relaxed));
+    let results: Option<Vec<(RunResult, Samples)>> = pool.install(|| {
         jobs.par_iter()
             .map(|&(s, i)| {
+                if cancelled() {
+                    return None;
+                }
                 let strat = &problem.strategies[s].strategy;
                 let x0 = &problem.initial_conditions[i];
                 let out = if opts.record_samples {
@@ -66,10 +79,11 @@ pub fn run_all(
                     (sim.run(strat, x0, &mut Quiet), Vec::new())
                 };
                 progress();
-                out
+                Some(out)
             })
             .collect()
     });
+    let results = results.ok_or_else(|| CANCELLED.to_string())?;
     let per = problem.initial_conditions.len();
     let mut it = results.into_iter();
     Ok(problem

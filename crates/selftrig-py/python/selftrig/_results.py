@@ -1,0 +1,139 @@
+"""The results of a batch of runs, as dicts, pandas DataFrames and numpy arrays."""
+
+from __future__ import annotations
+
+import io
+import json
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any, Dict, List, Optional, Union
+
+import numpy as np
+
+if TYPE_CHECKING:  # pragma: no cover
+    from ._scenario import Scenario
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """One run's trajectory.
+
+    ``t_k`` (shape ``(K,)``) and ``x_k`` (``(K, n)``) are the sampling instants and the
+    sampled states. ``t``, ``x`` (``(N, n)``) and ``u`` (``(N, m)``) are the state and the
+    input on the uniform grid of step ``dt`` when ``run(dt=...)`` was asked for (from the
+    integrator's dense output), else ``None``.
+    """
+
+    t_k: np.ndarray
+    x_k: np.ndarray
+    t: Optional[np.ndarray] = None
+    x: Optional[np.ndarray] = None
+    u: Optional[np.ndarray] = None
+
+    @property
+    def intervals(self) -> np.ndarray:
+        """The inter-sampling times ``t_{k+1} - t_k``."""
+        return np.diff(self.t_k)
+
+
+class Results:
+    """What :meth:`Scenario.run` returns: the same numbers as ``selftrig run``."""
+
+    def __init__(self, raw: Dict[str, Any], scenario: "Scenario"):
+        self._raw = raw
+        self._doc = json.loads(raw["document"])
+        self.scenario = scenario
+        """The scenario that was run."""
+
+    def to_dict(self) -> Dict[str, Any]:
+        """The document of ``selftrig run --format json``, as Python data."""
+        return json.loads(self._raw["document"])
+
+    def to_json(self) -> str:
+        """The document of ``selftrig run --format json``, as JSON text."""
+        return self._raw["document"]
+
+    @property
+    def strategies(self) -> List[str]:
+        """Strategy names, in order."""
+        return [s["name"] for s in self._doc["strategies"]]
+
+    def summary_csv(self) -> str:
+        """The text of ``summary.csv`` (``selftrig run --out DIR``)."""
+        return self._raw["summary_csv"]
+
+    def runs_csv(self) -> str:
+        """The text of ``runs.csv``."""
+        return self._raw["runs_csv"]
+
+    def summary_frame(self):
+        """``summary.csv`` as a pandas DataFrame: one row per strategy."""
+        import pandas as pd
+
+        return pd.read_csv(io.StringIO(self._raw["summary_csv"]), keep_default_na=False, na_values=[""])
+
+    def runs_frame(self):
+        """``runs.csv`` as a pandas DataFrame: one row per run."""
+        import pandas as pd
+
+        return pd.read_csv(io.StringIO(self._raw["runs_csv"]), keep_default_na=False, na_values=[""])
+
+    def _strategy_index(self, strategy: Union[str, int]) -> int:
+        names = self.strategies
+        if isinstance(strategy, int):
+            if not 0 <= strategy < len(names):
+                raise IndexError(f"strategy index {strategy} out of range (there are {len(names)})")
+            return strategy
+        if strategy not in names:
+            raise KeyError(f"no strategy named {strategy!r}; there are: {', '.join(names)}")
+        return names.index(strategy)
+
+    def run(self, strategy: Union[str, int], run: int) -> Dict[str, Any]:
+        """One run's entry of :meth:`to_dict` (cost, updates, intervals, status, ...)."""
+        s = self._doc["strategies"][self._strategy_index(strategy)]
+        runs = s["runs"]
+        if not 0 <= run < len(runs):
+            raise IndexError(f"run {run} out of range (there are {len(runs)})")
+        return runs[run]
+
+    def trajectory(self, strategy: Union[str, int], run: int) -> Trajectory:
+        """The sampling instants and sampled states of one run (and the dense grid when
+        ``run(dt=...)`` was given). Needs ``run(trajectories=True)``."""
+        if "samples" not in self._raw:
+            raise ValueError("no trajectories were kept: run with trajectories=True (or dt=...)")
+        si = self._strategy_index(strategy)
+        runs = self._raw["samples"][si]
+        if not 0 <= run < len(runs):
+            raise IndexError(f"run {run} out of range (there are {len(runs)})")
+        t, x = runs[run]
+        n = len(self._raw["states"])
+        t_k = np.frombuffer(t, dtype=np.float64).copy()
+        x_k = np.frombuffer(x, dtype=np.float64).reshape(-1, n).copy()
+        return Trajectory(t_k, x_k)
+
+    def to_control(self, strategy: Union[str, int], run: int):
+        """One run as a ``control.TimeResponseData`` (python-control): the state on the dense
+        grid when ``dt`` was given, else the sampled states; states labelled with the
+        scenario's names; ``success`` false, with the status in ``message``, for a run that
+        did not end ``ok``."""
+        import control
+
+        tr = self.trajectory(strategy, run)
+        entry = self.run(strategy, run)
+        t, x = (tr.t, tr.x) if tr.t is not None else (tr.t_k, tr.x_k)
+        ok = entry["status"] == "ok"
+        data = control.TimeResponseData(
+            t,
+            x.T,
+            x.T,
+            None,
+            output_labels=self.scenario.states,
+            state_labels=self.scenario.states,
+            issiso=False,
+            title=f"{self.scenario.name}: {self.strategies[self._strategy_index(strategy)]}, run {run}",
+        )
+        data.success = ok
+        data.message = "ok" if ok else f"{entry['status']}: {entry.get('status_detail') or ''}".strip()
+        return data
+
+    def __repr__(self) -> str:
+        return f"Results({self.scenario.name!r}, strategies={self.strategies})"

@@ -1,0 +1,307 @@
+"""Scenarios: loading, building from Python data (sympy expressions welcome), running."""
+
+from __future__ import annotations
+
+import copy
+import os
+import re
+from typing import Any, Dict, List, Optional, Sequence
+
+from . import _selftrig, _toml
+from ._results import Results
+
+# sympy's printer names that differ from the scenario syntax.
+_RENAMES = [
+    (re.compile(r"\bAbs\("), "abs("),
+    (re.compile(r"\bMax\("), "max("),
+    (re.compile(r"\bMin\("), "min("),
+    (re.compile(r"\bE\b"), "exp(1)"),
+]
+
+
+def expression(e: Any) -> str:
+    """The scenario-syntax text of an expression: a string as it is; any other object (a
+    sympy expression, a number) through ``str()``, with ``**`` read as a power (``^``) and
+    sympy's ``Abs``, ``Max``, ``Min``, ``E`` renamed."""
+    if isinstance(e, str):
+        return e
+    if isinstance(e, bool):
+        raise TypeError("a boolean is not an expression")
+    text = str(e).replace("**", "^")
+    for pattern, new in _RENAMES:
+        text = pattern.sub(new, text)
+    return text
+
+
+def _expressions(d: Dict[str, Any]) -> Dict[str, Any]:
+    """A copy of a scenario document with every expression field made a string."""
+    d = copy.deepcopy(d)
+    model = d.get("model") or {}
+    if "dynamics" in model:
+        model["dynamics"] = [expression(e) for e in model["dynamics"]]
+    controller = d.get("controller") or {}
+    if "law" in controller:
+        controller["law"] = [expression(e) for e in controller["law"]]
+    for s in d.get("strategy") or []:
+        if "gamma" in s:
+            s["gamma"] = expression(s["gamma"])
+        if "nu" in s and s["nu"] is not None:
+            s["nu"] = [v if isinstance(v, (int, float)) and not isinstance(v, bool) else expression(v) for v in s["nu"]]
+    return d
+
+
+class Scenario:
+    """A scenario: a plant, its controller and disturbances, simulation settings, initial
+    conditions and the sampling strategies to compare (the schema of the TOML files of the
+    command line; see the README).
+
+    Build one with :meth:`load`, :meth:`from_toml`, :meth:`example`, :meth:`from_dict` or
+    :func:`selftrig.linear`. It is validated when built: a :class:`selftrig.ScenarioError`
+    names the file, the key and the line and column of what is wrong.
+    """
+
+    def __init__(self, text: str, file: str):
+        self._text = text
+        self._file = file
+        self._info = _selftrig.describe(text, file)
+
+    # ---------------------------------------------------------------- construction
+    @classmethod
+    def load(cls, path: "os.PathLike[str] | str") -> "Scenario":
+        """Read a scenario file (TOML)."""
+        path = os.fspath(path)
+        try:
+            with open(path, encoding="utf-8") as f:
+                text = f.read()
+        except OSError as e:
+            raise _selftrig.SelftrigError(f"cannot read {path}: {e.strerror or e}") from None
+        return cls(text, path)
+
+    @classmethod
+    def from_toml(cls, text: str, name: str = "<string>") -> "Scenario":
+        """A scenario from TOML text; ``name`` is the file name used in error messages."""
+        return cls(text, name)
+
+    @classmethod
+    def example(cls, name: str = "rigid-body") -> "Scenario":
+        """A built-in scenario: ``rigid-body`` (the paper's Table 1), ``rigid-body-disturbed``
+        (Table 2) or ``rigid-body-robustness`` (for :meth:`verify`)."""
+        text = _selftrig.example(name)
+        if text is None:
+            names = ", ".join(n for n, _ in _selftrig.examples())
+            raise ValueError(f"no built-in scenario `{name}`; there are: {names}")
+        return cls(text, f"{name}.toml")
+
+    @classmethod
+    def from_dict(cls, d: Dict[str, Any], name: str = "<dict>") -> "Scenario":
+        """A scenario from a dict that mirrors the TOML schema key for key. Expressions
+        (``model.dynamics``, ``controller.law``, ``strategy[i].gamma``, ``strategy[i].nu``
+        entries) may be strings or any object whose ``str()`` is an expression once ``**`` is
+        read as a power: sympy expressions work as they are."""
+        text = _toml.dumps(_expressions(d))
+        return cls(text, name)
+
+    # ---------------------------------------------------------------- views
+    def to_toml(self) -> str:
+        """The scenario's TOML text (exactly what :meth:`from_toml` reads back)."""
+        return self._text
+
+    @property
+    def name(self) -> str:
+        """The scenario's ``name``."""
+        return self._info["name"]
+
+    @property
+    def file(self) -> str:
+        """The file name used in messages."""
+        return self._file
+
+    @property
+    def states(self) -> List[str]:
+        """State names, in order."""
+        return list(self._info["states"])
+
+    @property
+    def inputs(self) -> List[str]:
+        """Input names, in order."""
+        return list(self._info["inputs"])
+
+    @property
+    def strategies(self) -> List[str]:
+        """Strategy names, in order."""
+        return [n for n, _ in self._info["strategies"]]
+
+    @property
+    def initial_conditions(self) -> List[List[float]]:
+        """The initial conditions, in run order."""
+        return [list(x) for x in self._info["initial_conditions"]]
+
+    def check(self) -> Dict[str, Any]:
+        """What the scenario holds (it is valid, or it would not have been built): name,
+        states, inputs, disturbances, parameters, strategies (name and kind), initial
+        conditions and horizon."""
+        i = self._info
+        return {
+            "name": i["name"],
+            "states": list(i["states"]),
+            "inputs": list(i["inputs"]),
+            "disturbances": list(i["disturbances"]),
+            "parameters": [
+                {"name": n, "nominal": nom, "actual": act, "range": [lo, hi]} for n, nom, act, lo, hi in i["parameters"]
+            ],
+            "strategies": [{"name": n, "kind": k} for n, k in i["strategies"]],
+            "initial_conditions": len(i["initial_conditions"]),
+            "horizon": i["horizon"],
+        }
+
+    def __repr__(self) -> str:
+        return f"Scenario({self.name!r}, {len(self.strategies)} strategies, {len(self.initial_conditions)} initial conditions)"
+
+    # ---------------------------------------------------------------- running
+    def run(
+        self,
+        threads: Optional[int] = None,
+        trajectories: bool = False,
+        dt: Optional[float] = None,
+        progress: bool = False,
+    ) -> Results:
+        """Simulate every strategy from every initial condition, as ``selftrig run`` does.
+
+        The GIL is released while the Rust engine runs; Ctrl-C stops it between runs and
+        raises ``KeyboardInterrupt``. ``threads``: worker threads (default: all cores);
+        ``trajectories``: keep the sampling instants and sampled states of every run;
+        ``dt``: also keep ``x(t)`` and ``u(t)`` on a grid of step ``dt`` from the
+        integrator's dense output (implies ``trajectories``); ``progress``: a tqdm bar
+        when tqdm is installed.
+        """
+        if dt is not None:
+            raise NotImplementedError("dt is not available yet")
+        total = len(self.strategies) * len(self.initial_conditions)
+        bar, callback = _progress(progress, total)
+        try:
+            raw = _selftrig.run(self._text, self._file, threads, bool(trajectories), callback)
+        finally:
+            if bar is not None:
+                bar.close()
+        return Results(raw, self)
+
+
+def _progress(enabled: bool, total: int):
+    """A tqdm bar and the callback that moves it, or ``(None, None)``."""
+    if not enabled:
+        return None, None
+    try:
+        from tqdm.auto import tqdm
+    except ImportError:
+        return None, None
+    bar = tqdm(total=total, unit="run")
+
+    def update(done: int) -> None:
+        bar.update(done - bar.n)
+
+    return bar, update
+
+
+def linear(
+    A: Any,
+    B: Any = None,
+    K: Any = None,
+    *,
+    name: str = "linear",
+    states: Optional[Sequence[str]] = None,
+    inputs: Optional[Sequence[str]] = None,
+    parameters: Optional[Dict[str, Dict[str, Any]]] = None,
+    initial_conditions: Optional[Dict[str, Any]] = None,
+    strategies: Optional[List[Dict[str, Any]]] = None,
+    simulation: Optional[Dict[str, Any]] = None,
+    disturbances: Optional[Dict[str, Any]] = None,
+    disturbance_inputs: Optional[Dict[str, Sequence[Any]]] = None,
+) -> Scenario:
+    """A scenario for ``xdot = A x + B u`` with ``u = -K x``.
+
+    ``A``, ``B``, ``K`` are array-likes (numpy arrays, nested lists); ``A`` may instead be a
+    ``control.StateSpace`` (python-control), whose ``A`` and ``B`` are used, with the gain
+    as the second argument: ``linear(sys, K)``. An entry may be a string or a sympy
+    expression naming a parameter (``"a"``, ``2*a``): declare it in ``parameters``
+    (``{"a": {"nominal": 1, "actual": 1.5, "range": [0.5, 2]}}``) to make it uncertain; the
+    controller then uses the nominal value. ``disturbance_inputs`` maps each disturbance name
+    to its column (added to ``xdot``). The rest of the schema comes as keyword arguments
+    (defaults: the unit sphere with 10 points, continuous control and a periodic sampler of
+    10 ms, horizon 10 s).
+    """
+    if hasattr(A, "A") and hasattr(A, "B") and K is None:
+        A, B, K = A.A, A.B, B
+    elif hasattr(A, "A") and hasattr(A, "B"):
+        raise TypeError("linear(sys, K): give the gain as the second argument")
+    A, B, K = _matrix(A, "A"), _matrix(B, "B"), _matrix(K, "K")
+    n, m = len(A), len(B[0]) if B else 0
+    if any(len(r) != n for r in A) or len(B) != n or len(K) != m or any(len(r) != n for r in K):
+        raise ValueError(f"shapes: A must be {n}x{n}, B {n}xm and K mxn (got B {len(B)}x{m}, K {len(K)}x{len(K[0]) if K else 0})")
+    xs = list(states) if states is not None else [f"x{i + 1}" for i in range(n)]
+    us = list(inputs) if inputs is not None else [f"u{j + 1}" for j in range(m)]
+    dist = dict(disturbance_inputs or {})
+    dynamics = []
+    for i in range(n):
+        terms = [_term(A[i][j], xs[j]) for j in range(n)] + [_term(B[i][j], us[j]) for j in range(m)]
+        terms += [_term(col[i], w) for w, col in dist.items()]
+        dynamics.append(_sum(terms))
+    law = [_sum([_term(_neg(K[j][i]), xs[i]) for i in range(n)]) for j in range(m)]
+    model: Dict[str, Any] = {"states": xs, "inputs": us, "dynamics": dynamics}
+    if dist:
+        model["disturbances"] = list(dist)
+    if parameters:
+        model["parameters"] = parameters
+    doc: Dict[str, Any] = {
+        "name": name,
+        "model": model,
+        "controller": {"law": law},
+        "simulation": simulation or {"horizon": 10.0},
+        "initial_conditions": initial_conditions or {"sphere": {"radius": 1.0, "count": 10}},
+        "strategy": strategies
+        or [{"name": "continuous", "kind": "continuous"}, {"name": "periodic 10 ms", "kind": "periodic", "period": 0.01}],
+    }
+    if disturbances:
+        doc["disturbances"] = disturbances
+    return Scenario.from_dict(doc, name=f"{name}.toml")
+
+
+def _matrix(M: Any, what: str) -> List[List[Any]]:
+    if M is None:
+        raise ValueError(f"{what} is needed")
+    if hasattr(M, "tolist"):
+        M = M.tolist()
+    rows = [list(r) if isinstance(r, (list, tuple)) or hasattr(r, "__iter__") and not isinstance(r, str) else [r] for r in M]
+    return rows
+
+
+def _neg(v: Any) -> Any:
+    if isinstance(v, str):
+        return f"-({v})"
+    return -v
+
+
+def _term(coef: Any, var: str) -> Optional[str]:
+    """``coef*var`` as text (``None`` for a zero coefficient)."""
+    if isinstance(coef, str) or not isinstance(coef, (int, float)) and not hasattr(coef, "__float__"):
+        return f"({expression(coef)})*{var}"
+    try:
+        c = float(coef)
+    except TypeError:
+        return f"({expression(coef)})*{var}"
+    if c == 0.0:
+        return None
+    if c == 1.0:
+        return var
+    if c == -1.0:
+        return f"-{var}"
+    return f"{c!r}*{var}"
+
+
+def _sum(terms: Sequence[Optional[str]]) -> str:
+    kept = [t for t in terms if t is not None]
+    if not kept:
+        return "0"
+    out = kept[0]
+    for t in kept[1:]:
+        out += f" - {t[1:]}" if t.startswith("-") else f" + {t}"
+    return out

@@ -1,0 +1,202 @@
+"""Scenarios built in Python: from dicts (with sympy), from python-control, and round trips."""
+
+import numpy as np
+import pytest
+
+import selftrig
+
+PENDULUM_TOML = """
+name = "pendulum"
+
+[model]
+states = ["theta", "omega"]
+inputs = ["tau"]
+dynamics = ["omega", "-(g/l)*sin(theta) - 3/2*omega + tau"]
+
+[model.parameters.g]
+nominal = 9.81
+actual = 9.5
+range = [9.0, 10.0]
+
+[model.parameters.l]
+nominal = 1.0
+actual = 1.1
+range = [0.9, 1.2]
+
+[controller]
+law = ["-4*theta - 2*omega + (g/l)*sin(theta)"]
+
+[simulation]
+horizon = 3.0
+
+[initial_conditions]
+points = [[0.5, 0.0], [-0.2, 0.3]]
+
+[[strategy]]
+name = "continuous"
+kind = "continuous"
+
+[[strategy]]
+name = "event"
+kind = "event"
+rule = "relative"
+c = 0.1
+
+[[strategy]]
+name = "robust"
+kind = "robust"
+nu = [0.3, 5.0, 4.0, 0.1]
+"""
+
+
+def pendulum_dict(sp):
+    # Symbols created in an order that does not sort like the states (omega < theta).
+    theta, omega, tau, g, l = sp.symbols("theta omega tau g l")
+    return {
+        "name": "pendulum",
+        "model": {
+            "states": ["theta", "omega"],
+            "inputs": ["tau"],
+            "dynamics": [omega, -(g / l) * sp.sin(theta) - sp.Rational(3, 2) * omega + tau],
+            "parameters": {
+                "g": {"nominal": 9.81, "actual": 9.5, "range": [9.0, 10.0]},
+                "l": {"nominal": 1.0, "actual": 1.1, "range": [0.9, 1.2]},
+            },
+        },
+        "controller": {"law": [-4 * theta - 2 * omega + (g / l) * sp.sin(theta)]},
+        "simulation": {"horizon": 3.0},
+        "initial_conditions": {"points": [[0.5, 0.0], [-0.2, 0.3]]},
+        "strategy": [
+            {"name": "continuous", "kind": "continuous"},
+            {"name": "event", "kind": "event", "rule": "relative", "c": 0.1},
+            {"name": "robust", "kind": "robust", "nu": [0.3, 5.0, 4.0, 0.1]},
+        ],
+    }
+
+
+def close_documents(a, b, rtol):
+    """The same document up to `rtol` in every number (sympy may reorder sums)."""
+    if isinstance(a, dict):
+        assert a.keys() == b.keys()
+        for k in a:
+            close_documents(a[k], b[k], rtol)
+    elif isinstance(a, list):
+        assert len(a) == len(b)
+        for x, y in zip(a, b):
+            close_documents(x, y, rtol)
+    elif isinstance(a, float) and isinstance(b, float):
+        assert abs(a - b) <= rtol * max(abs(a), abs(b), 1e-300), (a, b)
+    else:
+        assert a == b
+
+
+def test_sympy_pendulum_equals_the_toml_plant():
+    sp = pytest.importorskip("sympy")
+    built = selftrig.Scenario.from_dict(pendulum_dict(sp))
+    written = selftrig.Scenario.from_toml(PENDULUM_TOML, name="pendulum.toml")
+    assert built.states == ["theta", "omega"]
+    assert "sin(theta)" in built.to_toml() and "3*omega/2" in built.to_toml() and "**" not in built.to_toml()
+    # sympy writes the same expressions with its own term order: equal to rounding (1e-12).
+    close_documents(built.run().to_dict(), written.run().to_dict(), 1e-9)
+
+
+def test_to_toml_round_trips_exactly():
+    sp = pytest.importorskip("sympy")
+    a = selftrig.Scenario.from_dict(pendulum_dict(sp))
+    b = selftrig.Scenario.from_toml(a.to_toml())
+    assert a.run().to_json() == b.run().to_json()
+
+
+def test_expression_of_sympy_objects():
+    sp = pytest.importorskip("sympy")
+    x, y = sp.symbols("x y")
+    assert selftrig.expression(x**3 + sp.Abs(y)) in ("x^3 + abs(y)", "abs(y) + x^3")
+    assert selftrig.expression(sp.Rational(3, 2) * x) == "3*x/2"
+    assert selftrig.expression("x^2") == "x^2"
+
+
+LINEAR_TOML = """
+name = "linear"
+
+[model]
+states = ["x1", "x2"]
+inputs = ["u1"]
+dynamics = ["x2", "-2.0*x1 + 0.5*x2 + u1"]
+
+[controller]
+law = ["-3.0*x1 - 2.5*x2"]
+
+[simulation]
+horizon = 5.0
+
+[initial_conditions]
+sphere = { radius = 1.0, count = 4 }
+
+[[strategy]]
+name = "continuous"
+kind = "continuous"
+
+[[strategy]]
+name = "periodic 50 ms"
+kind = "periodic"
+period = 0.05
+"""
+
+A = np.array([[0.0, 1.0], [-2.0, 0.5]])
+B = np.array([[0.0], [1.0]])
+K = np.array([[3.0, 2.5]])
+
+
+def linear_kwargs():
+    return dict(
+        simulation={"horizon": 5.0},
+        initial_conditions={"sphere": {"radius": 1.0, "count": 4}},
+        strategies=[
+            {"name": "continuous", "kind": "continuous"},
+            {"name": "periodic 50 ms", "kind": "periodic", "period": 0.05},
+        ],
+    )
+
+
+def test_linear_from_numpy_equals_the_hand_written_scenario():
+    sc = selftrig.linear(A, B, K, **linear_kwargs())
+    hand = selftrig.Scenario.from_toml(LINEAR_TOML)
+    assert sc.run().to_json() == hand.run().to_json()
+
+
+def test_linear_from_python_control():
+    control = pytest.importorskip("control")
+    sys = control.ss(A, B, np.eye(2), np.zeros((2, 1)))
+    sc = selftrig.linear(sys, K, **linear_kwargs())
+    assert sc.run().to_json() == selftrig.Scenario.from_toml(LINEAR_TOML).run().to_json()
+
+
+def test_linear_with_an_uncertain_entry():
+    a = selftrig.linear(
+        [[0.0, 1.0], ["-a", 0.5]],
+        B,
+        K,
+        parameters={"a": {"nominal": 2.0, "actual": 2.0, "range": [1.0, 3.0]}},
+        **linear_kwargs(),
+    )
+    # With the actual value equal to the nominal one, the same loop as the numeric plant.
+    res, ref = a.run().to_dict(), selftrig.Scenario.from_toml(LINEAR_TOML).run().to_dict()
+    for s, r in zip(res["strategies"], ref["strategies"]):
+        for x, y in zip(s["runs"], r["runs"]):
+            assert abs(x["cost"] - y["cost"]) <= 1e-12 * y["cost"]
+
+
+def test_linear_shape_errors():
+    with pytest.raises(ValueError, match="shapes"):
+        selftrig.linear(A, B, np.array([[1.0, 2.0, 3.0]]))
+
+
+def test_to_control_labels_and_status():
+    pytest.importorskip("control")
+    res = selftrig.Scenario.from_toml(LINEAR_TOML).run(trajectories=True)
+    d = res.to_control("periodic 50 ms", 0)
+    assert list(d.state_labels) == ["x1", "x2"]
+    assert d.success
+    tr = res.trajectory("periodic 50 ms", 0)
+    np.testing.assert_array_equal(d.time, tr.t_k)
+    np.testing.assert_array_equal(np.asarray(d.states).T, tr.x_k)
