@@ -1,10 +1,14 @@
 //! Compilation of an [`Ast`] to a flat tape, and its evaluation.
 
+mod point;
+
 use std::f64::consts::PI;
+use std::mem::MaybeUninit;
 
 use crate::ast::{sign, Ast, BinOp, Func};
 use crate::error::{ErrorKind, ExprError};
 use crate::interval::{next_up, powi_f64, Interval};
+use point::PointOp;
 
 /// Unary functions on the top of the stack.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -180,10 +184,15 @@ const LARGE_STACK: usize = 64;
 /// [`Ast::compile`]. Cheap to clone; `Send + Sync`.
 #[derive(Clone, Debug)]
 pub struct Program {
+    /// The canonical tape, for interval evaluation.
     ops: Vec<Op>,
     /// Enclosures of the constants of `ops`, in tape order.
     iconsts: Vec<Interval>,
-    /// Maximum number of values below `top` during evaluation.
+    /// `ops` with frequent pairs fused, for point evaluation; checked by
+    /// [`point::checked_depth`] (its invariants make [`point::run`] safe).
+    tape: Vec<PointOp>,
+    /// Maximum number of values below `top` during evaluation (of either
+    /// tape: fusing pairs never changes the stack's high-water mark).
     depth: usize,
     n_inputs: usize,
     used: Vec<usize>,
@@ -194,7 +203,8 @@ impl Program {
     /// `vars[i]`).
     ///
     /// This is the hot path: no allocation (unless the expression needs an
-    /// operand stack deeper than 64), a single pass over the tape.
+    /// operand stack deeper than 64), no initialisation of the stack, a
+    /// single pass over the fused tape without bounds checks.
     ///
     /// # Panics
     ///
@@ -207,80 +217,19 @@ impl Program {
             x.len(),
             self.n_inputs
         );
-        if self.depth <= SMALL_STACK {
-            self.run(x, &mut [0.0; SMALL_STACK])
-        } else if self.depth <= LARGE_STACK {
-            self.run(x, &mut [0.0; LARGE_STACK])
-        } else {
-            self.run(x, &mut vec![0.0; self.depth])
-        }
-    }
-
-    #[inline]
-    fn run(&self, x: &[f64], stack: &mut [f64]) -> f64 {
-        let mut top = 0.0;
-        let mut sp = 0;
-        for &op in &self.ops {
-            match op {
-                Op::LoadVar(i) => top = x[i as usize],
-                Op::PushVar(i) => {
-                    stack[sp] = top;
-                    sp += 1;
-                    top = x[i as usize];
-                }
-                Op::LoadConst(c) => top = c,
-                Op::PushConst(c) => {
-                    stack[sp] = top;
-                    sp += 1;
-                    top = c;
-                }
-                Op::Add => {
-                    sp -= 1;
-                    top += stack[sp];
-                }
-                Op::Sub => {
-                    sp -= 1;
-                    top = stack[sp] - top;
-                }
-                Op::Mul => {
-                    sp -= 1;
-                    top *= stack[sp];
-                }
-                Op::Div => {
-                    sp -= 1;
-                    top = stack[sp] / top;
-                }
-                Op::AddVar(i) => top += x[i as usize],
-                Op::SubVar(i) => top -= x[i as usize],
-                Op::RSubVar(i) => top = x[i as usize] - top,
-                Op::MulVar(i) => top *= x[i as usize],
-                Op::DivVar(i) => top /= x[i as usize],
-                Op::RDivVar(i) => top = x[i as usize] / top,
-                Op::AddConst(c) => top += c,
-                Op::SubConst(c) => top -= c,
-                Op::RSubConst(c) => top = c - top,
-                Op::MulConst(c) => top *= c,
-                Op::DivConst(c) => top /= c,
-                Op::RDivConst(c) => top = c / top,
-                Op::Neg => top = -top,
-                Op::Sqr => top *= top,
-                Op::Cube => top = top * top * top,
-                Op::Recip => top = 1.0 / top,
-                Op::Powi(n) => top = powi_f64(top, n),
-                Op::PowConst(c) => top = top.powf(c),
-                Op::Sqrt => top = top.sqrt(),
-                Op::Fun1(f) => top = fn1(f, top),
-                Op::Fun2(f) => {
-                    sp -= 1;
-                    top = fn2(f, stack[sp], top);
-                }
-                Op::Fun2Rev(f) => {
-                    sp -= 1;
-                    top = fn2(f, top, stack[sp]);
-                }
+        let uninit = MaybeUninit::uninit();
+        // SAFETY: `compile` checked `tape` with `point::checked_depth` for
+        // `n_inputs <= x.len()` (asserted above) and stored its depth, and
+        // each branch passes a stack of at least `depth` slots.
+        unsafe {
+            if self.depth <= SMALL_STACK {
+                point::run(&self.tape, x, &mut [uninit; SMALL_STACK])
+            } else if self.depth <= LARGE_STACK {
+                point::run(&self.tape, x, &mut [uninit; LARGE_STACK])
+            } else {
+                point::run(&self.tape, x, &mut vec![uninit; self.depth])
             }
         }
-        top
     }
 
     /// Evaluates the expression on the box `x` (`x[i]` is the range of
@@ -720,10 +669,14 @@ impl Ast {
             .collect();
         used.sort_unstable();
         used.dedup();
+        let tape = point::fuse(&c.ops);
+        let depth = point::checked_depth(&tape, vars.len());
+        debug_assert_eq!(depth, c.depth);
         Ok(Program {
             ops: c.ops,
             iconsts: c.iconsts,
-            depth: c.depth,
+            tape,
+            depth,
             n_inputs: vars.len(),
             used,
         })

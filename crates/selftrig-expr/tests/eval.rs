@@ -3,7 +3,7 @@
 mod common;
 
 use common::{close, Rng};
-use selftrig_expr::{compile, parse, Program};
+use selftrig_expr::{compile, parse, Ast, BinOp, Func, Program};
 
 /// Relative tolerance: |got - want| <= REL * max(1, |want|).
 const REL: f64 = 1e-14;
@@ -215,5 +215,212 @@ fn simplify_folds_exact_constants_only() {
     ];
     for (src, want) in cases {
         assert_eq!(parse(src).unwrap().simplify().to_string(), want, "{src}");
+    }
+}
+
+// ---------------------------------------------------------------------------
+// Bit-for-bit agreement with a tree-walking reference.
+//
+// The tape fuses, reorders registers and skips bounds checks for speed; its
+// value must stay the value of the tree with the compiler's documented
+// rules: constant subtrees folded with the same `f64` operations, exact
+// constant exponents 1, 2, 3, -1, 0.5 as `x`, `x*x`, `x*x*x`, `1/x`,
+// `sqrt(x)`, other exact integer exponents by binary powering, everything
+// else with `powf`.
+
+/// Binary powering as the compiler documents it: multiply the result by the
+/// running square for each set bit of `|n|`, from the lowest bit, then take
+/// the reciprocal for negative `n`.
+fn powi_reference(x: f64, n: i32) -> f64 {
+    let (mut a, mut b, mut r) = (x, n.unsigned_abs(), 1.0);
+    loop {
+        if b & 1 == 1 {
+            r *= a;
+        }
+        b >>= 1;
+        if b == 0 {
+            break;
+        }
+        a *= a;
+    }
+    if n < 0 {
+        1.0 / r
+    } else {
+        r
+    }
+}
+
+/// The folded value and exactness of a constant subtree, `None` if it reads
+/// a variable.
+fn constant(ast: &Ast) -> Option<(f64, bool)> {
+    let p = ast.compile(&[]).ok()?;
+    let c = p.is_constant()?;
+    Some((c, p.eval_interval(&[]).is_point()))
+}
+
+fn power_reference(base: f64, exp: &Ast, vars: &[&str], x: &[f64]) -> f64 {
+    match constant(exp) {
+        Some((1.0, true)) => base,
+        Some((2.0, true)) => base * base,
+        Some((3.0, true)) => base * base * base,
+        Some((-1.0, true)) => 1.0 / base,
+        Some((0.5, true)) => base.sqrt(),
+        Some((c, true)) if c.fract() == 0.0 && c.abs() <= f64::from(i32::MAX) => {
+            powi_reference(base, c as i32)
+        }
+        Some((c, _)) => base.powf(c),
+        None => base.powf(reference(exp, vars, x)),
+    }
+}
+
+fn sign_reference(v: f64) -> f64 {
+    if v > 0.0 {
+        1.0
+    } else if v < 0.0 {
+        -1.0
+    } else {
+        v
+    }
+}
+
+fn call_reference(func: Func, args: &[Ast], vars: &[&str], x: &[f64]) -> f64 {
+    let a = reference(&args[0], vars, x);
+    let b = || reference(&args[1], vars, x);
+    match func {
+        Func::Sin => a.sin(),
+        Func::Cos => a.cos(),
+        Func::Tan => a.tan(),
+        Func::Asin => a.asin(),
+        Func::Acos => a.acos(),
+        Func::Atan => a.atan(),
+        Func::Sinh => a.sinh(),
+        Func::Cosh => a.cosh(),
+        Func::Tanh => a.tanh(),
+        Func::Exp => a.exp(),
+        Func::Ln => a.ln(),
+        Func::Log10 => a.log10(),
+        Func::Sqrt => a.sqrt(),
+        Func::Abs => a.abs(),
+        Func::Sign => sign_reference(a),
+        Func::Min => a.min(b()),
+        Func::Max => a.max(b()),
+        Func::Atan2 => a.atan2(b()),
+    }
+}
+
+/// The value of `ast` at `x`, walking the tree.
+fn reference(ast: &Ast, vars: &[&str], x: &[f64]) -> f64 {
+    match ast {
+        Ast::Num(v) => *v,
+        Ast::Var { name, .. } => match vars.iter().position(|v| v == name) {
+            Some(i) => x[i],
+            None => std::f64::consts::PI,
+        },
+        Ast::Neg(a) => -reference(a, vars, x),
+        Ast::Binary { op, lhs, rhs } => {
+            let l = reference(lhs, vars, x);
+            match op {
+                BinOp::Add => l + reference(rhs, vars, x),
+                BinOp::Sub => l - reference(rhs, vars, x),
+                BinOp::Mul => l * reference(rhs, vars, x),
+                BinOp::Div => l / reference(rhs, vars, x),
+                BinOp::Pow => power_reference(l, rhs, vars, x),
+            }
+        }
+        Ast::Call { func, args, .. } => call_reference(*func, args, vars, x),
+    }
+}
+
+/// A random, fully parenthesised expression of `x`, `y`, `z` (and `pi`)
+/// with every node kind; `depth` bounds the nesting.
+fn random_source(rng: &mut Rng, depth: u32) -> String {
+    const LEAVES: [&str; 12] = ["x", "y", "z", "x", "y", "z", "2", "3", "0.5", "0.1", "pi", "1"];
+    const EXPONENTS: [&str; 12] = ["2", "3", "4", "5", "7", "-1", "-2", "-3", "0.5", "1.5", "0", "(1/3)"];
+    const FUNCS: [&str; 15] = [
+        "sin", "cos", "tan", "asin", "acos", "atan", "sinh", "cosh", "tanh", "exp", "ln", "log10",
+        "sqrt", "abs", "sign",
+    ];
+    const FUNCS2: [&str; 4] = ["min", "max", "atan2", "pow"];
+    let pick = |rng: &mut Rng, n: usize| (rng.next_u64() % n as u64) as usize;
+    if depth == 0 || pick(rng, 5) == 0 {
+        return LEAVES[pick(rng, LEAVES.len())].to_string();
+    }
+    let sub = |rng: &mut Rng| random_source(rng, depth - 1);
+    match pick(rng, 12) {
+        0 => format!("-({})", sub(rng)),
+        1 => format!("({})^{}", sub(rng), EXPONENTS[pick(rng, EXPONENTS.len())]),
+        2 => format!("({})^({})", sub(rng), sub(rng)),
+        3 => format!("{}({})", FUNCS[pick(rng, FUNCS.len())], sub(rng)),
+        4 => format!("{}({}, {})", FUNCS2[pick(rng, FUNCS2.len())], sub(rng), sub(rng)),
+        k => {
+            let op = ["+", "-", "*", "/"][k % 4];
+            format!("({}) {op} ({})", sub(rng), sub(rng))
+        }
+    }
+}
+
+/// An input value: mostly ordinary, sometimes zero, a signed zero, one, a
+/// huge or tiny magnitude, an infinity or NaN.
+fn random_input(rng: &mut Rng) -> f64 {
+    const SPECIAL: [f64; 9] = [0.0, -0.0, 1.0, -1.0, 1e300, -1e-300, f64::INFINITY, f64::NEG_INFINITY, f64::NAN];
+    match rng.next_u64() % 16 {
+        0 => SPECIAL[(rng.next_u64() % SPECIAL.len() as u64) as usize],
+        _ => rng.uniform(-3.0, 3.0),
+    }
+}
+
+/// Equal bits, or both NaN (the payload of a NaN depends on which operand
+/// of a commuted addition or product carried it).
+fn same_bits(a: f64, b: f64) -> bool {
+    a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan())
+}
+
+fn assert_matches_reference(src: &str, vars: &[&str], points: &[Vec<f64>]) {
+    let ast = parse(src).unwrap_or_else(|e| panic!("{src}: {e}"));
+    let p = ast.compile(vars).unwrap_or_else(|e| panic!("{src}: {e}"));
+    for x in points {
+        let (got, want) = (p.eval(x), reference(&ast, vars, x));
+        assert!(same_bits(got, want), "{src} at {x:?}: tape {got:e}, tree {want:e}");
+    }
+}
+
+#[test]
+fn random_expressions_match_the_tree_bit_for_bit() {
+    let vars = ["x", "y", "z"];
+    let mut rng = Rng::new(11);
+    for _ in 0..3000 {
+        let depth = 1 + (rng.next_u64() % 6) as u32;
+        let src = random_source(&mut rng, depth);
+        let points: Vec<Vec<f64>> = (0..40)
+            .map(|_| vars.iter().map(|_| random_input(&mut rng)).collect())
+            .collect();
+        assert_matches_reference(&src, &vars, &points);
+    }
+}
+
+#[test]
+fn scenario_expressions_match_the_tree_bit_for_bit() {
+    let field = ["x1", "x2", "x3", "u1", "u2", "w", "eta"];
+    let control = ["x1", "x2", "x3", "eta"];
+    let cases: [(&str, &[&str]); 12] = [
+        ("u1", &field),
+        ("u2", &field),
+        ("u2 + w", &field),
+        ("eta*x1*x2", &field),
+        ("x1*x2", &field),
+        ("-x1*x2 - 2*x2*x3 - x1 - x3", &control),
+        ("2*x1*x2*x3 + 3*x3^2 - x2", &control),
+        ("-x1*x2 - 2*x2*x3 - x1 - x3 + w", &field),
+        ("x2 + 0.1*x1*u1", &field),
+        ("eta*(1 + 0.5*sin(x2))*u1 + 0.2*u1^2 + 0.3*w*u1 - x1", &field),
+        ("-eta*x1 + 2*u2 - x3^4 + x1^5/6", &field),
+        ("sqrt(x1 - 0.5)*u1 - (x2 - x3)/(x1 + 2)", &field),
+    ];
+    let mut rng = Rng::new(12);
+    for (src, vars) in cases {
+        let points: Vec<Vec<f64>> = (0..5000)
+            .map(|_| vars.iter().map(|_| random_input(&mut rng)).collect())
+            .collect();
+        assert_matches_reference(src, vars, &points);
     }
 }
