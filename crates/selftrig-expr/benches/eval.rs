@@ -1,7 +1,9 @@
 //! Micro benchmark of `Program::eval` (and, for reference, `eval_interval`).
 //!
 //! Run with `cargo bench -p selftrig-expr --bench eval`; prints nanoseconds
-//! per evaluation (best of several rounds, each over many input points).
+//! per evaluation (best of many short rounds, each over many input points:
+//! short rounds let the best one miss the other processes of a shared
+//! machine).
 //! Arguments select cases by substring (`cargo bench -p selftrig-expr
 //! --bench eval -- field`).
 //! The cases are the rigid body of the paper's Section 4 as the simulator
@@ -12,11 +14,11 @@
 use std::hint::black_box;
 use std::time::Instant;
 
-use selftrig_expr::{compile, Interval, Program};
+use selftrig_expr::{compile, Interval, Program, ProgramSet};
 
 const POINTS: usize = 1024;
-const ROUNDS: usize = 15;
-const EVALS_PER_ROUND: usize = 4_000_000;
+const ROUNDS: usize = 200;
+const EVALS_PER_ROUND: usize = 200_000;
 
 /// Variables of the rigid body's dynamics (Table 2 scenario, with `w`).
 const FIELD_VARS: &[&str] = &["x1", "x2", "x3", "u1", "u2", "w", "eta"];
@@ -113,11 +115,24 @@ fn bench_all(name: &str, srcs: &[&str], vars: &[&str]) {
         .iter()
         .map(|s| compile(s, vars).expect("benchmark expression compiles"))
         .collect();
-    let t = time_all(&ps, &inputs(vars.len()));
+    let xs = inputs(vars.len());
+    let t = time_all(&ps, &xs);
     println!("{name:<36} eval: {t:6.2} ns/call ({} outputs)", ps.len());
+    let set = ProgramSet::new(&ps);
+    let mut out = vec![0.0; ps.len()];
+    let t = best_ns(EVALS_PER_ROUND / 2, |k| {
+        black_box(&set).eval_into(black_box(&xs[k % POINTS]), &mut out);
+        black_box(&mut out)[0]
+    });
+    println!("{name:<36} eval_into: {t:6.2} ns/call (ProgramSet)");
 }
 
 fn main() {
+    if selected("harness") {
+        let xs = inputs(3);
+        let t = best_ns(EVALS_PER_ROUND, |k| black_box(&xs[k % POINTS])[0]);
+        println!("{:<36} read:  {t:6.2} ns/call (the loop around every case)", "harness: x[0]");
+    }
     for src in DYNAMICS {
         bench_one(src, FIELD_VARS);
     }

@@ -69,4 +69,4 @@ pub use ast::{Ast, BinOp, Func};
 pub use error::{ErrorKind, ExprError};
 pub use interval::{Interval, TRANSCENDENTAL_ULPS};
 pub use parser::{parse, MAX_NESTING};
-pub use program::{compile, Program};
+pub use program::{compile, Program, ProgramSet};

@@ -217,19 +217,14 @@ impl Program {
             x.len(),
             self.n_inputs
         );
-        let uninit = MaybeUninit::uninit();
-        // SAFETY: `compile` checked `tape` with `point::checked_depth` for
-        // `n_inputs <= x.len()` (asserted above) and stored its depth, and
-        // each branch passes a stack of at least `depth` slots.
-        unsafe {
-            if self.depth <= SMALL_STACK {
-                point::run(&self.tape, x, &mut [uninit; SMALL_STACK])
-            } else if self.depth <= LARGE_STACK {
-                point::run(&self.tape, x, &mut [uninit; LARGE_STACK])
-            } else {
-                point::run(&self.tape, x, &mut vec![uninit; self.depth])
-            }
+        // A lone input (`u1` in `x1' = u1`) needs no machine.
+        if let [PointOp::LoadVar(i)] = *self.tape {
+            return x[i as usize];
         }
+        // SAFETY: `compile` checked `tape` with `point::checked_depth` for
+        // `n_inputs <= x.len()` (asserted above) and no outputs, and stored
+        // its depth.
+        unsafe { run_point(&self.tape, self.depth, x, &mut []) }
     }
 
     /// Evaluates the expression on the box `x` (`x[i]` is the range of
@@ -344,6 +339,106 @@ impl Program {
     /// register) reached during evaluation.
     pub fn stack_depth(&self) -> usize {
         self.depth
+    }
+}
+
+/// Runs a point tape with a stack of at least `depth` uninitialised slots.
+///
+/// # Safety
+///
+/// As [`point::run`] without the stack condition: `tape` passed
+/// `point::checked_depth` with a result of `depth`, at most `x.len()`
+/// inputs and at most `out.len()` outputs.
+#[inline(always)]
+unsafe fn run_point(tape: &[PointOp], depth: usize, x: &[f64], out: &mut [f64]) -> f64 {
+    let uninit = MaybeUninit::uninit();
+    if depth <= SMALL_STACK {
+        point::run(tape, x, &mut [uninit; SMALL_STACK], out)
+    } else if depth <= LARGE_STACK {
+        point::run(tape, x, &mut [uninit; LARGE_STACK], out)
+    } else {
+        point::run(tape, x, &mut vec![uninit; depth], out)
+    }
+}
+
+/// Several programs over the same inputs evaluated in one pass, such as the
+/// components of a vector field: one input check and one tape for all
+/// outputs.
+///
+/// ```
+/// use selftrig_expr::{compile, ProgramSet};
+///
+/// let vars = ["x1", "x2", "u"];
+/// let f = ["x2", "-x1 + u"].map(|s| compile(s, &vars).unwrap());
+/// let set = ProgramSet::new(&f);
+/// let mut dx = [0.0; 2];
+/// set.eval_into(&[1.0, 2.0, 0.5], &mut dx);
+/// assert_eq!(dx, [2.0, -0.5]);
+/// ```
+#[derive(Clone, Debug)]
+pub struct ProgramSet {
+    /// The programs' point tapes, each followed by a store of its output.
+    tape: Vec<PointOp>,
+    depth: usize,
+    n_inputs: usize,
+    n_outputs: usize,
+}
+
+impl ProgramSet {
+    /// The set evaluating `programs[k]` into output `k`.
+    pub fn new(programs: &[Program]) -> ProgramSet {
+        let mut tape = Vec::new();
+        for (k, p) in programs.iter().enumerate() {
+            let k = u32::try_from(k).expect("fewer than 2^32 programs");
+            point::append_stored(&mut tape, &p.tape, k);
+        }
+        let n_inputs = programs.iter().map(Program::n_inputs).max().unwrap_or(0);
+        let depth = point::checked_depth(&tape, n_inputs, programs.len());
+        ProgramSet {
+            tape,
+            depth,
+            n_inputs,
+            n_outputs: programs.len(),
+        }
+    }
+
+    /// Evaluates every program at `x`: `out[k]` is `programs[k].eval(x)`,
+    /// bit for bit.
+    ///
+    /// # Panics
+    ///
+    /// If `x` is shorter than [`n_inputs`](ProgramSet::n_inputs) or `out`
+    /// shorter than [`len`](ProgramSet::len).
+    #[inline]
+    pub fn eval_into(&self, x: &[f64], out: &mut [f64]) {
+        assert!(
+            x.len() >= self.n_inputs && out.len() >= self.n_outputs,
+            "ProgramSet::eval_into: {} inputs and {} outputs given, {} and {} expected",
+            x.len(),
+            out.len(),
+            self.n_inputs,
+            self.n_outputs
+        );
+        // SAFETY: `new` checked `tape` with `point::checked_depth` for
+        // `n_inputs` inputs and `n_outputs` outputs (both asserted above)
+        // and stored its depth.
+        unsafe { run_point(&self.tape, self.depth, x, out) };
+    }
+
+    /// Number of programs (outputs).
+    pub fn len(&self) -> usize {
+        self.n_outputs
+    }
+
+    /// Whether the set has no programs.
+    pub fn is_empty(&self) -> bool {
+        self.n_outputs == 0
+    }
+
+    /// Minimum length of the input slices: the largest
+    /// [`Program::n_inputs`] of the set.
+    pub fn n_inputs(&self) -> usize {
+        self.n_inputs
     }
 }
 
@@ -670,7 +765,7 @@ impl Ast {
         used.sort_unstable();
         used.dedup();
         let tape = point::fuse(&c.ops);
-        let depth = point::checked_depth(&tape, vars.len());
+        let depth = point::checked_depth(&tape, vars.len(), 0);
         debug_assert_eq!(depth, c.depth);
         Ok(Program {
             ops: c.ops,
@@ -733,6 +828,97 @@ mod tests {
         assert_eq!(ops("x^5", &["x"]), [Op::LoadVar(0), Op::Powi(5)]);
         assert_eq!(ops("x^-1", &["x"]), [Op::LoadVar(0), Op::Recip]);
         assert_eq!(ops("2*3 + 1", &[]), [Op::LoadConst(7.0)]);
+    }
+
+    /// The canonical tape run as before fusion (the evaluator of the point
+    /// tape's first version), the reference for bit-for-bit agreement.
+    fn eval_canonical(p: &Program, x: &[f64]) -> f64 {
+        let (mut top, mut stack) = (0.0, Vec::new());
+        for &op in &p.ops {
+            match op {
+                Op::LoadVar(i) => top = x[i as usize],
+                Op::LoadConst(c) => top = c,
+                Op::PushVar(i) => stack.push(std::mem::replace(&mut top, x[i as usize])),
+                Op::PushConst(c) => stack.push(std::mem::replace(&mut top, c)),
+                Op::Add | Op::Sub | Op::Mul | Op::Div => {
+                    top = arith_point(op, stack.pop().unwrap(), top);
+                }
+                Op::AddVar(i) => top += x[i as usize],
+                Op::SubVar(i) => top -= x[i as usize],
+                Op::RSubVar(i) => top = x[i as usize] - top,
+                Op::MulVar(i) => top *= x[i as usize],
+                Op::DivVar(i) => top /= x[i as usize],
+                Op::RDivVar(i) => top = x[i as usize] / top,
+                Op::AddConst(c) => top += c,
+                Op::SubConst(c) => top -= c,
+                Op::RSubConst(c) => top = c - top,
+                Op::MulConst(c) => top *= c,
+                Op::DivConst(c) => top /= c,
+                Op::RDivConst(c) => top = c / top,
+                Op::Fun2(f) => top = fn2(f, stack.pop().unwrap(), top),
+                Op::Fun2Rev(f) => top = fn2(f, top, stack.pop().unwrap()),
+                _ => top = unary_point(op, top),
+            }
+        }
+        assert!(stack.is_empty());
+        top
+    }
+
+    #[test]
+    fn point_tape_matches_the_canonical_tape_bit_for_bit() {
+        // Rust leaves the payload and sign of a NaN result unspecified when
+        // operands are NaN (LLVM commutes sums and products), so NaNs agree
+        // as NaNs; every other result agrees bit for bit, signed zeros too.
+        let same = |a: f64, b: f64| a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan());
+        let nan = |payload: u64| f64::from_bits(0x7ff8_0000_0000_0000 | payload);
+        let specials = [0.0, -0.0, 1.0, -2.5, 1e300, 5e-324, f64::INFINITY, nan(1), nan(2), -nan(3)];
+        let vars = ["x1", "x2", "x3", "u1", "u2", "w", "eta"];
+        let sources = [
+            "u1",
+            "u2 + w",
+            "eta*x1*x2",
+            "-x1*x2 - 2*x2*x3 - x1 - x3",
+            "2*x1*x2*x3 + 3*x3^2 - x2",
+            "x1 - x2 + (x3 - x1) + x2/x3 + (x1/x2)*(u1 - u2)",
+            "w - (u1 - x1) - x2/(x3/u2) - (1 - x1)*(2/x2)",
+            "(x1*x2)*(x3*u1) + -x1*(-x2 + x1^2) - 3*(x2^2*x3^2)",
+            "x1 + x2 + x3 + (u1 + u2 + w) - x1 - x2 - x3*x1*x2*eta",
+            "x1^4 - x2^5 + x3^6 + u1^-2 - u2^-3 + w^9 + eta^0 + x1^-7",
+            "atan2(x1, x2*x3) + min(x1 - x2, x3) - max(2*x1, u1/u2) + pow(x1, x2)",
+            "sin(x1)*x2 + x3*cos(u1) - sqrt(x1*x1 + x2^2) + exp(-x3^2)",
+        ];
+        for src in sources {
+            let p = compile(src, &vars).unwrap();
+            for k in 0..4000usize {
+                let x: Vec<f64> = (0..vars.len())
+                    .map(|v| specials[(k * 7 + v * 3 + k / 10 * v) % specials.len()])
+                    .collect();
+                let (got, want) = (p.eval(&x), eval_canonical(&p, &x));
+                assert!(same(got, want), "{src} at {x:?}: {got:e} vs {want:e}");
+            }
+        }
+    }
+
+    #[test]
+    fn frequent_pairs_are_fused() {
+        let tape = |src: &str, vars: &[&str]| compile(src, vars).unwrap().tape;
+        use PointOp as P;
+        let field = ["x1", "x2", "x3", "u1", "u2", "w", "eta"];
+        assert_eq!(tape("u2 + w", &field), [P::LoadAddVV(4, 5)]);
+        assert_eq!(tape("eta*x1*x2", &field), [P::LoadMulVVV(6, 0, 1)]);
+        assert_eq!(
+            tape("-x1*x2 - 2*x2*x3 - x1 - x3", &field),
+            [P::LoadNegV(0), P::MulVar(1), P::PushMulCV(2.0, 1), P::MulVar(2), P::Sub, P::SubVV(0, 2)]
+        );
+        assert_eq!(
+            tape("2*x1*x2*x3 + 3*x3^2 - x2", &field),
+            [P::LoadMulCV(2.0, 0), P::MulVV(1, 2), P::PushSqrV(2), P::MulConst(3.0), P::Add, P::SubVar(1)]
+        );
+        assert_eq!(tape("1 - x1/x2", &field), [P::LoadDivVV(0, 1), P::RSubConst(1.0)]);
+        assert_eq!(
+            tape("x1*x2 - x3/u1", &field),
+            [P::LoadMulVV(0, 1), P::PushDivVV(2, 3), P::Sub]
+        );
     }
 
     #[test]

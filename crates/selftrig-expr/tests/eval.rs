@@ -3,7 +3,7 @@
 mod common;
 
 use common::{close, Rng};
-use selftrig_expr::{compile, parse, Ast, BinOp, Func, Program};
+use selftrig_expr::{compile, parse, Ast, BinOp, Func, Program, ProgramSet};
 
 /// Relative tolerance: |got - want| <= REL * max(1, |want|).
 const REL: f64 = 1e-14;
@@ -369,8 +369,9 @@ fn random_input(rng: &mut Rng) -> f64 {
     }
 }
 
-/// Equal bits, or both NaN (the payload of a NaN depends on which operand
-/// of a commuted addition or product carried it).
+/// Equal bits, or both NaN (Rust leaves the payload and sign of a NaN
+/// result unspecified when operands are NaN: LLVM commutes sums and
+/// products).
 fn same_bits(a: f64, b: f64) -> bool {
     a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan())
 }
@@ -423,4 +424,38 @@ fn scenario_expressions_match_the_tree_bit_for_bit() {
             .collect();
         assert_matches_reference(src, vars, &points);
     }
+}
+
+#[test]
+fn program_sets_match_their_programs_bit_for_bit() {
+    let vars = ["x", "y", "z"];
+    let mut rng = Rng::new(13);
+    for _ in 0..300 {
+        let n = 1 + (rng.next_u64() % 4) as usize;
+        // Some components of a single input, as `x1' = u1`.
+        let programs: Vec<Program> = (0..n)
+            .map(|_| match rng.next_u64() % 3 {
+                0 => compile(vars[(rng.next_u64() % 3) as usize], &vars).unwrap(),
+                _ => compile(&random_source(&mut rng, 4), &vars).unwrap(),
+            })
+            .collect();
+        let set = ProgramSet::new(&programs);
+        assert_eq!((set.len(), set.n_inputs()), (n, 3));
+        let mut out = vec![0.0; n];
+        for _ in 0..40 {
+            let x: Vec<f64> = vars.iter().map(|_| random_input(&mut rng)).collect();
+            set.eval_into(&x, &mut out);
+            for (&o, p) in out.iter().zip(&programs) {
+                assert!(same_bits(o, p.eval(&x)), "at {x:?}: {o:e}");
+            }
+        }
+    }
+    assert!(ProgramSet::new(&[]).is_empty());
+}
+
+#[test]
+#[should_panic(expected = "outputs given")]
+fn program_set_with_a_short_output_panics() {
+    let p = compile("x", &["x"]).unwrap();
+    ProgramSet::new(&[p.clone(), p]).eval_into(&[1.0], &mut [0.0]);
 }

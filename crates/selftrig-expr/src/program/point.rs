@@ -70,12 +70,18 @@ pub(super) enum PointOp {
     LoadSqrV(u32),
     /// `PushVar(i), Sqr`.
     PushSqrV(u32),
+    /// `LoadMulVV(i, j), MulVar(k)`: `x[i] * x[j] * x[k]`.
+    LoadMulVVV(u32, u32, u32),
     /// `MulVar(i), MulVar(j)`: `top * x[i] * x[j]`.
     MulVV(u32, u32),
     /// `AddVar(i), AddVar(j)`: `top + x[i] + x[j]`.
     AddVV(u32, u32),
     /// `SubVar(i), SubVar(j)`: `top - x[i] - x[j]`.
     SubVV(u32, u32),
+    /// Writes `top` to output `k` (tapes of a [`ProgramSet`](super::ProgramSet)).
+    Store(u32),
+    /// `LoadVar(i), Store(k)`: output `k` is input `i`.
+    CopyVar(u32, u32),
 }
 
 /// The point tape of the canonical tape `ops`: each instruction alone, or
@@ -85,10 +91,13 @@ pub(super) fn fuse(ops: &[Op]) -> Vec<PointOp> {
     let mut out = Vec::with_capacity(ops.len());
     let mut rest = ops;
     while !rest.is_empty() {
-        let (op, used) = match fused_pair(rest) {
+        let (mut op, mut used) = match fused_pair(rest) {
             Some(op) => (op, 2),
             None => (single(rest[0]), 1),
         };
+        if let (PointOp::LoadMulVV(i, j), Some(Op::MulVar(k))) = (op, rest.get(2)) {
+            (op, used) = (PointOp::LoadMulVVV(i, j, *k), 3);
+        }
         out.push(op);
         rest = &rest[used..];
     }
@@ -122,6 +131,18 @@ fn fused_pair(ops: &[Op]) -> Option<PointOp> {
         (Op::SubVar(i), Op::SubVar(j)) => P::SubVV(i, j),
         _ => return None,
     })
+}
+
+/// Appends the point tape of `tape` (fused) storing its result to output
+/// `k`: a copy instruction if the program reads a single input.
+pub(super) fn append_stored(out: &mut Vec<PointOp>, tape: &[PointOp], k: u32) {
+    match *tape {
+        [PointOp::LoadVar(i)] => out.push(PointOp::CopyVar(k, i)),
+        _ => {
+            out.extend_from_slice(tape);
+            out.push(PointOp::Store(k));
+        }
+    }
 }
 
 /// The point instruction of a single canonical instruction.
@@ -164,6 +185,7 @@ fn single(op: Op) -> PointOp {
 impl PointOp {
     /// The input indices the instruction reads.
     fn inputs(self) -> impl Iterator<Item = u32> {
+        // At most three indices; `flatten` drops the absent ones.
         use PointOp as P;
         let (a, b) = match self {
             P::LoadVar(i)
@@ -178,7 +200,8 @@ impl PointOp {
             | P::PushMulCV(_, i)
             | P::LoadNegV(i)
             | P::LoadSqrV(i)
-            | P::PushSqrV(i) => (Some(i), None),
+            | P::PushSqrV(i)
+            | P::CopyVar(_, i) => (Some(i), None),
             P::LoadAddVV(i, j)
             | P::LoadSubVV(i, j)
             | P::LoadMulVV(i, j)
@@ -190,9 +213,10 @@ impl PointOp {
             | P::MulVV(i, j)
             | P::AddVV(i, j)
             | P::SubVV(i, j) => (Some(i), Some(j)),
+            P::LoadMulVVV(i, j, k) => return [Some(i), Some(j), Some(k)].into_iter().flatten(),
             _ => (None, None),
         };
-        a.into_iter().chain(b)
+        [a, b, None].into_iter().flatten()
     }
 
     /// Values pushed below `top` (1), popped (-1) or neither (0).
@@ -214,20 +238,23 @@ impl PointOp {
 }
 
 /// Checks the invariants [`run`] relies on and returns the stack depth the
-/// tape needs: every input index is below `n_inputs`, no instruction pops
-/// from an empty stack, and the tape ends with the stack empty (the result in
-/// `top`).
+/// tape needs: every input index is below `n_inputs`, every output index
+/// below `n_outputs`, no instruction pops from an empty stack, and the tape
+/// ends with the stack empty (the result in `top`).
 ///
 /// # Panics
 ///
 /// If the tape breaks an invariant (a compiler bug).
-pub(super) fn checked_depth(tape: &[PointOp], n_inputs: usize) -> usize {
+pub(super) fn checked_depth(tape: &[PointOp], n_inputs: usize, n_outputs: usize) -> usize {
     let (mut live, mut depth) = (0isize, 0isize);
     for &op in tape {
         assert!(
             op.inputs().all(|i| (i as usize) < n_inputs),
             "point tape reads beyond {n_inputs} inputs: {op:?}"
         );
+        if let PointOp::Store(k) | PointOp::CopyVar(k, _) = op {
+            assert!((k as usize) < n_outputs, "point tape writes beyond {n_outputs} outputs: {op:?}");
+        }
         live += op.stack_effect();
         assert!(live >= 0, "point tape pops an empty stack: {op:?}");
         depth = depth.max(live);
@@ -251,21 +278,28 @@ fn powi(x: f64, n: i32) -> f64 {
     }
 }
 
-/// Runs the point tape at `x` with the stack `stack`.
+/// Runs the point tape at `x` with the stack `stack`, writing the outputs
+/// of `Store` instructions to `out`; returns the final `top`.
 ///
 /// # Safety
 ///
-/// `tape` passed [`checked_depth`] with `n_inputs <= x.len()`, and
-/// `stack.len()` is at least the depth it returned. Then every `x` index is
-/// in bounds, the stack pointer stays within `0..=depth` (it starts at 0 and
-/// follows the stack effects `checked_depth` summed), and every popped slot
-/// was written by the push that raised the pointer to it.
+/// `tape` passed [`checked_depth`] with `n_inputs <= x.len()` and
+/// `n_outputs <= out.len()`, and `stack.len()` is at least the depth it
+/// returned. Then every `x` and `out` index is in bounds, the stack pointer
+/// stays within `0..=depth` (it starts at 0 and follows the stack effects
+/// `checked_depth` summed), and every popped slot was written by the push
+/// that raised the pointer to it.
 #[inline]
-pub(super) unsafe fn run(tape: &[PointOp], x: &[f64], stack: &mut [MaybeUninit<f64>]) -> f64 {
+pub(super) unsafe fn run(
+    tape: &[PointOp],
+    x: &[f64],
+    stack: &mut [MaybeUninit<f64>],
+    out: &mut [f64],
+) -> f64 {
     use PointOp as P;
     let mut top = 0.0;
     let mut sp = 0;
-    // SAFETY (all three macros): see the function's contract.
+    // SAFETY (the macros and `Store`): see the function's contract.
     macro_rules! var {
         ($i:expr) => {
             *x.get_unchecked($i as usize)
@@ -330,9 +364,12 @@ pub(super) unsafe fn run(tape: &[PointOp], x: &[f64], stack: &mut [MaybeUninit<f
             P::LoadNegV(i) => top = -var!(i),
             P::LoadSqrV(i) => top = var!(i) * var!(i),
             P::PushSqrV(i) => push!(var!(i) * var!(i)),
+            P::LoadMulVVV(i, j, k) => top = var!(i) * var!(j) * var!(k),
             P::MulVV(i, j) => top = top * var!(i) * var!(j),
             P::AddVV(i, j) => top = top + var!(i) + var!(j),
             P::SubVV(i, j) => top = top - var!(i) - var!(j),
+            P::Store(k) => *out.get_unchecked_mut(k as usize) = top,
+            P::CopyVar(k, i) => *out.get_unchecked_mut(k as usize) = var!(i),
         }
     }
     top
