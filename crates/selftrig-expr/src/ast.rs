@@ -136,6 +136,44 @@ impl Func {
             _ => 1,
         }
     }
+
+    /// The function at numbers, with the same `f64` operations as a compiled
+    /// [`Program`](crate::Program) (`std`'s `sin`, `sqrt`, ...): how constant
+    /// sub-expressions such as `cos(0.1)` fold to numbers.
+    ///
+    /// # Panics
+    ///
+    /// If `args.len()` is not [`arity`](Func::arity).
+    ///
+    /// ```
+    /// use selftrig_expr::Func;
+    /// assert_eq!(Func::Cos.eval(&[0.1]), 0.1f64.cos());
+    /// assert_eq!(Func::Atan2.eval(&[1.0, 0.0]), std::f64::consts::FRAC_PI_2);
+    /// ```
+    pub fn eval(self, args: &[f64]) -> f64 {
+        assert_eq!(args.len(), self.arity(), "`{}` takes {} argument(s)", self.name(), self.arity());
+        let x = args[0];
+        match self {
+            Func::Sin => x.sin(),
+            Func::Cos => x.cos(),
+            Func::Tan => x.tan(),
+            Func::Asin => x.asin(),
+            Func::Acos => x.acos(),
+            Func::Atan => x.atan(),
+            Func::Sinh => x.sinh(),
+            Func::Cosh => x.cosh(),
+            Func::Tanh => x.tanh(),
+            Func::Exp => x.exp(),
+            Func::Ln => x.ln(),
+            Func::Log10 => x.log10(),
+            Func::Sqrt => x.sqrt(),
+            Func::Abs => x.abs(),
+            Func::Sign => sign(x),
+            Func::Min => x.min(args[1]),
+            Func::Max => x.max(args[1]),
+            Func::Atan2 => x.atan2(args[1]),
+        }
+    }
 }
 
 /// An expression tree, as produced by [`parse`](crate::parse).

@@ -7,7 +7,10 @@
 //! (with exact error positions), differentiates and simplifies them
 //! symbolically, and compiles them to a [`Program`] that evaluates either at
 //! a point ([`Program::eval`]) or rigorously on a box of [`Interval`]s
-//! ([`Program::eval_interval`]).
+//! ([`Program::eval_interval`]). [`Poly`] is the workspace's sparse
+//! polynomial type, with the one rule for which expressions are polynomials
+//! ([`Poly::from_ast`]: constant sub-expressions such as `cos(0.1)` fold to
+//! numbers).
 //!
 //! # Why our own code instead of an expression crate
 //!
@@ -63,10 +66,12 @@ mod ast;
 mod error;
 mod interval;
 mod parser;
+mod poly;
 mod program;
 
 pub use ast::{Ast, BinOp, Func};
 pub use error::{ErrorKind, ExprError};
 pub use interval::{Interval, TRANSCENDENTAL_ULPS};
 pub use parser::{parse, MAX_NESTING};
+pub use poly::{Exponents, Poly, PolyError, CANCEL, MAX_EXPONENT};
 pub use program::{compile, Program};
