@@ -11,7 +11,7 @@
 //! own error). The ratios `bound / min(exact, max_interval)` are printed (run with
 //! `--nocapture`): they say how conservative the bound is.
 
-use selftrig::strategy::isochronous::{IsoError, Isochronous, IsochronousSettings, Rule};
+use selftrig::strategy::isochronous::{ClosedLoopError, IsoError, Isochronous, IsochronousSettings, Rule};
 use selftrig::model::Model;
 use selftrig::sampling::SplitMix64;
 
@@ -390,7 +390,7 @@ fn non_polynomial_models_and_bad_settings_are_rejected() {
     let rule = Rule::Relative { c: C };
     let s = IsochronousSettings::default();
     let err = Isochronous::new(&rigid_variant("eta*sin(x1)*x2", "-x1*x2 - 2*x2*x3 - x1 - x3"), rule, &s).unwrap_err();
-    assert!(matches!(err, IsoError::NotPolynomial { .. }), "{err:?}");
+    assert!(matches!(err, IsoError::ClosedLoop(ClosedLoopError::NotPolynomial { .. })), "{err:?}");
     let msg = err.to_string();
     assert!(
         msg.contains("dynamics[2]")
