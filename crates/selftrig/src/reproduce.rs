@@ -368,7 +368,7 @@ pub fn reproduce(threads: Option<usize>, progress: &(dyn Fn() + Sync)) -> Result
     // Design quantities from the Table 1 model (nominal eta, no disturbance).
     let design = parse(&format!("{base1}[[strategy]]\nkind = \"continuous\"\n"), "rigid-body")?;
     let dist2 = parse(&format!("{base2}[[strategy]]\nkind = \"continuous\"\n"), "rigid-body-disturbed")?;
-    let alpha = homogeneity_alpha(&design.model)?;
+    let alpha = homogeneity_alpha(&design.model).map_err(|e| e.to_string())?;
     let nominal = design.model.nominal();
     let sim = Simulator {
         system: &design.model,

@@ -8,69 +8,31 @@ use crate::model::{Disturbances, Model};
 use crate::sampling::{ball_points, sphere_points, SplitMix64};
 use crate::sim::Simulator;
 use crate::strategy::EventRule;
-use selftrig_expr::{Ast, BinOp};
+use crate::strategy::isochronous::{nominal_closed_loop, ClosedLoopError};
+use selftrig_expr::{Ast, Poly, PolyError};
 
-/// Total degree of a polynomial expression, given the degree of each variable (`None` for a
-/// variable not in `deg`, i.e. a constant). `None` when the expression is not a polynomial.
-pub fn polynomial_degree(ast: &Ast, deg: &dyn Fn(&str) -> Option<u32>) -> Option<u32> {
-    match ast {
-        Ast::Num(_) => Some(0),
-        Ast::Var { name, .. } => Some(deg(name).unwrap_or(0)),
-        Ast::Neg(a) => polynomial_degree(a, deg),
-        Ast::Binary { op, lhs, rhs } => {
-            let (a, b) = (polynomial_degree(lhs, deg), polynomial_degree(rhs, deg));
-            match op {
-                BinOp::Add | BinOp::Sub => Some(a?.max(b?)),
-                BinOp::Mul => Some(a? + b?),
-                BinOp::Div => match b? {
-                    0 => a,
-                    _ => None,
-                },
-                BinOp::Pow => {
-                    let e = rhs.as_num()?;
-                    if e >= 0.0 && e.fract() == 0.0 && e <= 64.0 {
-                        Some(a? * e as u32)
-                    } else if a? == 0 {
-                        Some(0)
-                    } else {
-                        None
-                    }
-                }
-            }
-        }
-        Ast::Call { args, .. } => {
-            // A function of constants is a constant; of the variables, not a polynomial.
-            if args.iter().all(|a| polynomial_degree(a, deg) == Some(0)) {
-                Some(0)
-            } else {
-                None
-            }
-        }
-    }
+/// Total degree of a polynomial expression, each identifier weighted by `deg` (`None`: degree
+/// 0, e.g. a parameter, which stays an unknown coefficient). What is polynomial is the one rule
+/// of [`Poly::from_ast`]: constant sub-expressions such as `sqrt(2)` fold, so
+/// `sqrt(2)*x1` has degree 1, but a function of an identifier (`sqrt(eta)`) is not a constant
+/// here. Cancelling terms are gone before the degree is read (`x^2 - x^2 + x` has degree 1).
+pub fn polynomial_degree(ast: &Ast, deg: &dyn Fn(&str) -> Option<u32>) -> Result<u32, PolyError> {
+    let vars = ast.variables();
+    let nv = vars.len();
+    let lookup = |s: &str| vars.iter().position(|v| v == s).map(|i| Poly::var(nv, i));
+    let p = Poly::from_ast(ast, nv, &lookup)?;
+    let weights: Vec<u32> = vars.iter().map(|v| deg(v).unwrap_or(0)).collect();
+    Ok(p.terms().map(|(e, _)| e.iter().zip(&weights).map(|(k, w)| k * w).sum()).max().unwrap_or(0))
 }
 
-/// The homogeneity degree `alpha` of the closed loop with held input, made homogeneous with
-/// one extra variable fixed at 1: `alpha + 1` is the largest total degree, in the states, of
-/// `f(x, kappa(x_k))` (inputs replaced by the control law). Errors when the model is not
-/// polynomial in the states.
-pub fn homogeneity_alpha(model: &Model) -> Result<f64, String> {
-    let states = &model.states;
-    let state_deg = |n: &str| if states.iter().any(|s| s == n) { Some(1) } else { None };
-    let mut input_deg = Vec::new();
-    for (u, src) in model.inputs.iter().zip(&model.controller_src) {
-        let ast = selftrig_expr::parse(src).map_err(|e| format!("controller `{src}`: {e}"))?;
-        let d = polynomial_degree(&ast, &state_deg)
-            .ok_or_else(|| format!("the control law for {u}, `{src}`, is not polynomial in the states"))?;
-        input_deg.push((u.clone(), d));
-    }
-    let deg = |n: &str| state_deg(n).or_else(|| input_deg.iter().find(|(u, _)| u == n).map(|(_, d)| *d));
-    let mut top = 0;
-    for (x, src) in states.iter().zip(&model.dynamics_src) {
-        let ast = selftrig_expr::parse(src).map_err(|e| format!("dynamics `{src}`: {e}"))?;
-        let d = polynomial_degree(&ast, &deg)
-            .ok_or_else(|| format!("the dynamics of {x}, `{src}`, are not polynomial in the states and inputs"))?;
-        top = top.max(d);
-    }
+/// The homogeneity degree `alpha` of the nominal closed loop with held input, made homogeneous
+/// with one extra variable fixed at 1: `alpha + 1` is the largest total degree, in `(x, x_k)`,
+/// of `f(x, kappa(x_k), 0)` with the parameters at their nominal values (the closed loop of
+/// [`nominal_closed_loop`], the one the isochronous bound homogenises, so both agree on
+/// `alpha`); 0 for a linear or constant loop. Errors when the loop is not polynomial.
+pub fn homogeneity_alpha(model: &Model) -> Result<f64, ClosedLoopError> {
+    let f = nominal_closed_loop(model)?;
+    let top = f.iter().map(Poly::degree).max().unwrap_or(0);
     Ok(top.saturating_sub(1) as f64)
 }
 
@@ -263,7 +225,7 @@ mod tests {
     #[test]
     fn degrees() {
         let deg = |n: &str| if n.starts_with('x') { Some(1) } else { None };
-        let d = |s: &str| polynomial_degree(&selftrig_expr::parse(s).unwrap(), &deg);
+        let d = |s: &str| polynomial_degree(&selftrig_expr::parse(s).unwrap(), &deg).ok();
         assert_eq!(d("2*x1*x2*x3 + 3*x3^2 - x2"), Some(3));
         assert_eq!(d("eta*x1*x2"), Some(2));
         assert_eq!(d("(x1 + 1)^3 / 2"), Some(3));
@@ -386,7 +348,7 @@ pub fn report(problem: &crate::scenario::Problem, radius: f64, seed: u64, m1_pro
             .find(|s| matches!(s.implements, Some(EventRule::Relative { .. } | EventRule::Lebesgue { .. })))
             .ok_or("no event rule (relative or lebesgue) in the file to compare with")?;
         let rule = s.implements.clone().expect("checked");
-        let alpha = homogeneity_alpha(model)?;
+        let alpha = homogeneity_alpha(model).map_err(|e| e.to_string())?;
         let nominal = model.nominal();
         let none = Disturbances::none();
         let dist = if problem.disturbances.channels.is_empty() { &none } else { &problem.disturbances };
