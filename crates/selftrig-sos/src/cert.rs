@@ -251,7 +251,7 @@ pub fn to_text(cert: &Certificate, digits: usize) -> String {
         .map(|(r, n)| format!(", {n} in [{}, {}]", r[0], r[1]))
         .collect::<String>()));
     let shown = cert.v.prune(cert.v.max_abs_coeff() * 1e-9);
-    line(&mut s, format!("V = {}", shown.to_string_with(&cert.variables, digits)));
+    line(&mut s, format!("V = {}", crate::poly::text(&shown, &cert.variables, digits)));
     line(&mut s, format!(
         "c1 = {:.6}  c2 = {:.6}  c3 = {:.6e}  c4 = {:.6}  m = {}  M1 = sqrt(c2/c1) = {:.4}",
         cert.c1, cert.c2, cert.c3, cert.c4, cert.decay_power, cert.m1()

@@ -2,8 +2,8 @@
 //! Sum-of-squares Lyapunov certificates for polynomial `selftrig` scenarios, without MATLAB
 //! or any external program.
 //!
-//! - [`poly`]: sparse multivariate polynomials and their conversion from scenario
-//!   expressions (no solver needed);
+//! - [`poly`]: the workspace's polynomial type [`selftrig_expr::Poly`] (and its one rule for
+//!   what is polynomial) with monomial bases and certificate text (no solver needed);
 //! - [`system`]: the polynomial closed loop of a [`selftrig::model::Model`];
 //! - [`cert`]: certificates, their independent sample check, text and JSON;
 //! - [`linalg`]: Jacobi eigenvalues, Gaussian elimination, Hurwitz test;
@@ -21,7 +21,7 @@ pub mod search;
 pub mod system;
 
 pub use cert::{check, to_json, to_text, CertStatus, Certificate, CheckReport, SolveInfo};
-pub use poly::{monomials, Poly, PolyError};
+pub use poly::{monomials, sum_squares, Poly, PolyError};
 #[cfg(feature = "sos")]
 pub use search::{is_sos, lyapunov, Options};
 pub use system::{PolySystem, SosError};

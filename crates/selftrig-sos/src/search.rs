@@ -31,7 +31,7 @@
 
 use crate::cert::{check, CertStatus, Certificate, SolveInfo};
 use crate::linalg::{common_null_space, is_hurwitz, min_eigenvalue};
-use crate::poly::{monomials_in, Poly};
+use crate::poly::{monomials_in, sum_squares, Poly};
 use crate::sdp::{status_name, LinExpr, LinPoly, SdpSolution, SosProgram};
 use crate::system::{PolySystem, SosError};
 use clarabel::solver::SolverStatus;
@@ -136,7 +136,7 @@ impl Region<'_> {
         let (_, s0) = prog.new_sos(&format!("{name}.s0"), self.basis(k, hi, linear));
         let mut rest = p.add_scaled(&s0, -1.0);
         let xi = self.sys.state_idx();
-        let ball = Poly::constant(nv, self.radius * self.radius).sub(&Poly::sum_squares(nv, &xi));
+        let ball = Poly::constant(nv, self.radius * self.radius).sub(&sum_squares(nv, &xi));
         let bb = self.basis(k, hi - 1, linear);
         if !bb.is_empty() {
             let (_, sr) = prog.new_sos(&format!("{name}.ball"), bb);
@@ -254,7 +254,7 @@ pub fn lyapunov(model: &Model, radius: f64, degree: u32, opts: &Options) -> Resu
     }
     let c2 = prog.new_var();
     prog.minimise(c2, 1.0);
-    let xx = Poly::sum_squares(nv, &xidx);
+    let xx = sum_squares(nv, &xidx);
     // lower: V - |x|^2
     let lower = v.add_scaled(&LinPoly::from_poly(&xx), -1.0);
     region.constrain(&mut prog, "lower", &lower, degree, opts.param_degree, None);

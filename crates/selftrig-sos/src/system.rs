@@ -5,27 +5,38 @@ use selftrig::model::Model;
 
 use crate::linalg::Matrix;
 use crate::poly::{Poly, PolyError};
+use selftrig_expr::ExprError;
 
 /// Errors of the SOS tools.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SosError {
     /// An expression of the scenario could not be parsed.
-    #[error("{what}: cannot parse `{src}`: {message}")]
+    #[error("{what}: cannot parse `{src}`: {source}")]
     Parse {
         /// Which expression (`dynamics[2]`, `controller[0]`).
         what: String,
         /// Its source text.
         src: String,
-        /// The parser's message.
-        message: String,
+        /// The parser's error.
+        source: ExprError,
     },
-    /// An expression of the scenario is not polynomial.
-    #[error("{what}: {source}")]
+    /// An expression of the scenario is not polynomial (the rule of [`Poly::from_ast`]).
+    #[error("{what} `{src}` is not polynomial ({source})")]
     NotPolynomial {
         /// Which expression (`dynamics[2]`, `controller[0]`).
         what: String,
-        /// Why.
+        /// Its source text.
+        src: String,
+        /// The offending part and why.
         source: PolyError,
+    },
+    /// The numbers of control laws and inputs differ.
+    #[error("{laws} control laws for {inputs} inputs")]
+    Sizes {
+        /// Control laws.
+        laws: usize,
+        /// Inputs.
+        inputs: usize,
     },
     /// Invalid arguments (radius, degree, options).
     #[error("invalid input: {0}")]
@@ -56,13 +67,10 @@ pub struct PolySystem {
     pub nominal: Vec<f64>,
 }
 
-fn parse_poly(src: &str, vars: &[String], what: String) -> Result<Poly, SosError> {
-    let ast = selftrig_expr::parse(src).map_err(|e| SosError::Parse {
-        what: what.clone(),
-        src: src.to_string(),
-        message: e.to_string(),
-    })?;
-    Poly::from_ast(&ast, vars).map_err(|source| SosError::NotPolynomial { what, source })
+/// One expression of the model as a polynomial in `nv` variables.
+fn parse_poly(src: &str, nv: usize, lookup: &dyn Fn(&str) -> Option<Poly>, what: String) -> Result<Poly, SosError> {
+    let ast = selftrig_expr::parse(src).map_err(|source| SosError::Parse { what: what.clone(), src: src.into(), source })?;
+    Poly::from_ast(&ast, nv, lookup).map_err(|source| SosError::NotPolynomial { what, src: src.into(), source })
 }
 
 impl PolySystem {
@@ -73,35 +81,29 @@ impl PolySystem {
         let n = model.states.len();
         let np = model.parameters.len();
         let nv = np + n;
+        if model.controller_src.len() != model.inputs.len() {
+            return Err(SosError::Sizes { laws: model.controller_src.len(), inputs: model.inputs.len() });
+        }
         let mut variables: Vec<String> = model.parameters.iter().map(|p| p.name.clone()).collect();
         variables.extend(model.states.iter().cloned());
-        let xs: Vec<Poly> = (0..n).map(|i| Poly::var(nv, np + i)).collect();
-        let etas: Vec<Poly> = (0..np).map(|j| Poly::var(nv, j)).collect();
-        // controller over [states | parameters], parameters nominal
-        let cvars = model.control_variables();
-        let mut csubs = xs.clone();
-        csubs.extend(model.parameters.iter().map(|p| Poly::constant(nv, p.nominal)));
+        let state = |name: &str| model.states.iter().position(|s| s == name).map(|i| Poly::var(nv, np + i));
+        let param = |name: &str| model.parameters.iter().position(|p| p.name == name);
+        // The controller with the parameters at their nominal values.
+        let nominal = |name: &str| state(name).or_else(|| param(name).map(|j| Poly::constant(nv, model.parameters[j].nominal)));
         let mut kappa = Vec::new();
         for (j, src) in model.controller_src.iter().enumerate() {
-            let p = parse_poly(src, &cvars, format!("controller[{j}]"))?;
-            kappa.push(p.compose(&csubs));
+            kappa.push(parse_poly(src, nv, &nominal, format!("controller[{j}]"))?);
         }
-        if kappa.len() != model.inputs.len() {
-            return Err(SosError::Input(format!(
-                "{} control laws for {} inputs",
-                kappa.len(),
-                model.inputs.len()
-            )));
-        }
-        let fvars = model.field_variables();
-        let mut fsubs = xs;
-        fsubs.extend(kappa);
-        fsubs.extend(model.disturbances.iter().map(|_| Poly::zero(nv)));
-        fsubs.extend(etas);
+        // The plant with the parameters as variables, inputs kappa(x), disturbances 0.
+        let plant = |name: &str| {
+            state(name)
+                .or_else(|| model.inputs.iter().position(|u| u == name).map(|j| kappa[j].clone()))
+                .or_else(|| model.disturbances.iter().any(|w| w == name).then(|| Poly::zero(nv)))
+                .or_else(|| param(name).map(|j| Poly::var(nv, j)))
+        };
         let mut field = Vec::new();
         for (i, src) in model.dynamics_src.iter().enumerate() {
-            let p = parse_poly(src, &fvars, format!("dynamics[{i}]"))?;
-            field.push(p.compose(&fsubs));
+            field.push(parse_poly(src, nv, &plant, format!("dynamics[{i}]"))?);
         }
         Ok(PolySystem {
             variables,

@@ -8,7 +8,8 @@ fn vars(n: &[&str]) -> Vec<String> {
 }
 
 fn conv(src: &str, v: &[&str]) -> Result<Poly, PolyError> {
-    Poly::from_ast(&selftrig_expr::parse(src).unwrap(), &vars(v))
+    let lookup = |s: &str| v.iter().position(|n| *n == s).map(|i| Poly::var(v.len(), i));
+    Poly::from_ast(&selftrig_expr::parse(src).unwrap(), v.len(), &lookup)
 }
 
 #[test]
@@ -59,13 +60,13 @@ fn conversion() {
     assert_eq!(p.len(), 3);
     let q = conv("-(x1 - 1)^2 / 4 + x2 ** 2", &["x1", "x2"]).unwrap();
     assert!((q.eval(&[3.0, 0.5]) - (-1.0 + 0.25)).abs() < 1e-15);
-    assert!(matches!(conv("sin(x1)", &["x1"]), Err(PolyError::Function(_, f)) if f == "sin"));
-    assert!(matches!(conv("x1/x2", &["x1", "x2"]), Err(PolyError::Division(_))));
-    assert!(matches!(conv("x1^0.5", &["x1"]), Err(PolyError::Power(_))));
-    assert!(matches!(conv("x1^x1", &["x1"]), Err(PolyError::Power(_))));
-    assert!(matches!(conv("y", &["x1"]), Err(PolyError::UnknownVariable(_))));
-    let e = conv("sin(x1)", &["x1"]).unwrap_err().to_string();
-    assert!(e.contains("not polynomial"), "{e}");
+    assert!(matches!(conv("sin(x1)", &["x1"]), Err(PolyError::Function { func: "sin", .. })));
+    assert!(matches!(conv("x1/x2", &["x1", "x2"]), Err(PolyError::VariableDivisor { .. })));
+    assert!(matches!(conv("x1^0.5", &["x1"]), Err(PolyError::Exponent { .. })));
+    assert!(matches!(conv("x1^x1", &["x1"]), Err(PolyError::VariableExponent { .. })));
+    assert!(matches!(conv("y", &["x1"]), Err(PolyError::UnknownVariable { .. })));
+    // Constant sub-expressions fold, as everywhere in the workspace.
+    assert_eq!(conv("cos(0.1)*x1", &["x1"]).unwrap().coeff(&[1]), 0.1f64.cos());
 }
 
 #[test]
@@ -92,7 +93,21 @@ fn non_polynomial_model_is_rejected() {
     let text = selftrig::examples::example("rigid-body").unwrap().replace("eta*x1*x2\"", "eta*sin(x1)\"");
     let model = selftrig::scenario::from_str(&text, "t").unwrap().model;
     let e = PolySystem::from_model(&model).unwrap_err().to_string();
-    assert!(e.contains("dynamics[2]") && e.contains("sin"), "{e}");
+    assert!(e.contains("dynamics[2]") && e.contains("sin") && e.contains("not polynomial"), "{e}");
+}
+
+#[test]
+fn constant_sub_expressions_in_the_model_fold() {
+    // cos(0.1)*x1 in the dynamics and 2^2/4 in the law: polynomial for the SOS tools too.
+    let text = selftrig::examples::example("rigid-body")
+        .unwrap()
+        .replace("eta*x1*x2\"", "eta*x1*x2 - (1 - cos(0.1))*x3\"")
+        .replace("- x1 - x3\"", "- 2^2/4*x1 - x3\"");
+    assert!(text.contains("cos(0.1)") && text.contains("2^2/4"), "{text}");
+    let model = selftrig::scenario::from_str(&text, "t").unwrap().model;
+    let sys = PolySystem::from_model(&model).unwrap();
+    assert_eq!(sys.field[2].coeff(&[0, 0, 0, 1]), -(1.0 - 0.1f64.cos()));
+    assert_eq!(sys.field[0].coeff(&[0, 1, 0, 0]), -1.0);
 }
 
 #[test]
