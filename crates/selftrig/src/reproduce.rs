@@ -214,46 +214,44 @@ impl Table {
         out
     }
 
-    /// Markdown.
+    /// Markdown (a pipe table, see [`crate::report::markdown::table`]).
     pub fn markdown(&self) -> String {
-        let mut out = format!("**{}**\n\n|  |", self.title);
-        for c in &self.columns {
-            out += &format!(" {} |", c.name);
-        }
-        out += "\n|---|";
-        out += &"---:|".repeat(self.columns.len());
-        out.push('\n');
-        for (label, cells) in self.rows() {
-            out += &format!("| {label} |");
-            for c in cells {
-                out += &format!(" {c} |");
-            }
-            out.push('\n');
-        }
-        out
+        let head: Vec<String> = self.columns.iter().map(|c| c.name.clone()).collect();
+        crate::report::markdown::table(&self.title, &head, &self.rows())
     }
 
-    /// CSV, one row per strategy (intervals in seconds).
+    /// CSV, one row per strategy (intervals in seconds), quoted by RFC 4180 ([`crate::report::csv::write_records`]).
     pub fn csv(&self) -> String {
-        let o = |v: Option<f64>| v.map_or(String::new(), |x| format!("{x:e}"));
-        let mut out = String::from("strategy,kind,J_avg,J_ratio,mean_interval_s,min_interval_s,max_interval_s,runs_ok,runs,paper_J_avg,paper_avg_time_ms\n");
-        for c in &self.columns {
-            out += &format!(
-                "{},{},{:e},{:e},{},{},{},{},{},{},{}\n",
-                c.name,
-                c.kind,
-                c.j_avg,
-                c.j_ratio,
-                o(c.mean_interval),
-                o(c.min_interval),
-                o(c.max_interval),
-                c.ok,
-                c.runs,
+        use crate::report::csv::{sci, sci_opt, write_records};
+        let header = [
+            "strategy",
+            "kind",
+            "J_avg",
+            "J_ratio",
+            "mean_interval_s",
+            "min_interval_s",
+            "max_interval_s",
+            "runs_ok",
+            "runs",
+            "paper_J_avg",
+            "paper_avg_time_ms",
+        ];
+        let rows = self.columns.iter().map(|c| {
+            vec![
+                c.name.clone(),
+                c.kind.to_string(),
+                sci(c.j_avg),
+                sci(c.j_ratio),
+                sci_opt(c.mean_interval),
+                sci_opt(c.min_interval),
+                sci_opt(c.max_interval),
+                c.ok.to_string(),
+                c.runs.to_string(),
                 c.paper.map_or(String::new(), |p| format!("{}", p.0)),
                 c.paper.and_then(|p| p.1).map_or(String::new(), |t| format!("{t}")),
-            );
-        }
-        out
+            ]
+        });
+        write_records(std::iter::once(header.map(String::from).to_vec()).chain(rows))
     }
 }
 

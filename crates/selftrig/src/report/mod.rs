@@ -1,8 +1,18 @@
-//! Summaries and exporters: the comparison table, the JSON document and the CSV files.
+//! Summaries and exporters, one per format: the comparison table as aligned text
+//! ([`table`]), the JSON document of `selftrig run --format json` ([`json`], derived from
+//! `serde` structs) and the CSV files ([`csv`], written by the `csv` crate).
+
+pub mod csv;
+pub mod json;
+pub mod markdown;
+pub mod table;
+
+pub use self::csv::{runs_csv, samples_csv, summary_csv};
+pub use self::json::{json_document, RunDocument};
+pub use self::table::table;
 
 use crate::batch::StrategyRuns;
-use crate::sim::Status;
-use serde_json::{json, Value};
+use crate::sim::{RunResult, Status};
 
 /// Summary of one strategy over its runs.
 #[derive(Debug, Clone, PartialEq)]
@@ -40,12 +50,10 @@ fn mean(v: impl Iterator<Item = f64>) -> f64 {
 
 /// Summarise the runs of one strategy.
 pub fn summarize(s: &StrategyRuns) -> Summary {
-    let opt = |f: fn(f64, f64) -> f64, get: fn(&crate::sim::RunResult) -> Option<f64>| {
-        s.runs.iter().filter_map(get).reduce(f)
-    };
+    let opt = |f: fn(f64, f64) -> f64, get: fn(&RunResult) -> Option<f64>| s.runs.iter().filter_map(get).reduce(f);
     Summary {
         name: s.name.clone(),
-        kind: s.kind.clone(),
+        kind: s.kind.to_string(),
         cost_mean: mean(s.runs.iter().map(|r| r.cost)),
         updates_mean: mean(s.runs.iter().map(|r| r.updates as f64)),
         mean_interval: if s.sampled { Some(mean(s.runs.iter().filter_map(|r| r.mean_interval))) } else { None },
@@ -57,186 +65,47 @@ pub fn summarize(s: &StrategyRuns) -> Summary {
     }
 }
 
-fn fmt_opt_ms(v: Option<f64>) -> String {
-    v.map_or_else(|| "-".to_string(), |x| format!("{:.4}", x * 1e3))
-}
+#[cfg(test)]
+mod tests {
+    use crate::batch::{run_all, BatchOptions};
 
-/// The comparison table as aligned text.
-pub fn table(scenario: &str, summaries: &[Summary]) -> String {
-    let header = ["strategy", "kind", "J mean", "mean h [ms]", "min h [ms]", "max h [ms]", "updates", "max |x_k-x|", "ok"];
-    let rows: Vec<Vec<String>> = summaries
-        .iter()
-        .map(|s| {
-            vec![
-                s.name.clone(),
-                s.kind.clone(),
-                format!("{:.6}", s.cost_mean),
-                fmt_opt_ms(s.mean_interval),
-                fmt_opt_ms(s.min_interval),
-                fmt_opt_ms(s.max_interval),
-                if s.mean_interval.is_some() { format!("{:.1}", s.updates_mean) } else { "-".into() },
-                if s.mean_interval.is_some() { format!("{:.3e}", s.max_deviation) } else { "-".into() },
-                format!("{}/{}", s.ok, s.runs),
-            ]
-        })
-        .collect();
-    let mut w: Vec<usize> = header.iter().map(|h| h.chars().count()).collect();
-    for r in &rows {
-        for (i, c) in r.iter().enumerate() {
-            w[i] = w[i].max(c.chars().count());
-        }
+    /// A short rigid-body batch whose event-triggered strategy is named `event, "tight"`.
+    fn batch() -> (crate::scenario::Problem, Vec<crate::batch::StrategyRuns>) {
+        let text = crate::examples::example("rigid-body")
+            .expect("built-in example")
+            .replace("horizon = 15.0", "horizon = 0.3")
+            .replace("count = 25", "count = 2")
+            .replace("name = \"event-triggered\"", "name = \"event, \\\"tight\\\"\"");
+        let p = crate::scenario::from_str(&text, "quoting.toml").expect("valid scenario");
+        let opts = BatchOptions { threads: Some(1), record_samples: false };
+        let r = run_all(&p, &opts, &|| {}).expect("runs");
+        (p, r)
     }
-    let line = |cells: Vec<String>| -> String {
-        cells
-            .iter()
-            .enumerate()
-            .map(|(i, c)| if i < 2 { format!("{c:<w$}", w = w[i]) } else { format!("{c:>w$}", w = w[i]) })
-            .collect::<Vec<_>>()
-            .join("  ")
-            .trim_end()
-            .to_string()
-    };
-    let mut out = format!("scenario: {scenario}\n");
-    out += &line(header.iter().map(|s| s.to_string()).collect());
-    out.push('\n');
-    out += &"-".repeat(w.iter().sum::<usize>() + 2 * (w.len() - 1));
-    out.push('\n');
-    for r in rows {
-        out += &line(r);
-        out.push('\n');
-    }
-    out
-}
 
-fn num(v: f64) -> Value {
-    if v.is_finite() {
-        json!(v)
-    } else {
-        Value::Null
+    #[test]
+    fn names_with_commas_and_quotes_are_quoted_in_csv_and_escaped_in_json() {
+        let (p, r) = batch();
+        assert_eq!(r[1].name, "event, \"tight\"");
+        let summary = super::summary_csv(&r);
+        let lines: Vec<&str> = summary.lines().collect();
+        assert_eq!(lines.len(), 4);
+        assert!(lines[1].starts_with("continuous,continuous,"), "{summary}");
+        assert!(lines[2].starts_with("\"event, \"\"tight\"\"\",event,"), "{summary}");
+        let runs = super::runs_csv(&r, &p.model.states);
+        assert_eq!(runs.lines().filter(|l| l.starts_with("\"event, \"\"tight\"\"\",")).count(), 2, "{runs}");
+        let json = serde_json::to_string(&super::json_document(&p.name, &r)).unwrap();
+        assert!(json.contains(r#""name":"event, \"tight\"""#), "{json}");
     }
-}
 
-fn status_json(s: &Status) -> (Value, Value) {
-    match s {
-        Status::Ok => (json!("ok"), Value::Null),
-        Status::Diverged { t } => (json!("diverged"), json!({ "t": t })),
-        Status::Zeno { t, reason } | Status::Failed { t, reason } => (json!(s.word()), json!({ "t": t, "reason": reason })),
+    #[test]
+    fn the_document_is_the_derived_structs() {
+        let (p, r) = batch();
+        let doc = super::RunDocument::new(&p.name, &r);
+        // Serialised directly or through a `Value` (as the CLI prints it): the same text.
+        let direct = serde_json::to_string_pretty(&doc).unwrap();
+        let value = serde_json::to_string_pretty(&super::json_document(&p.name, &r)).unwrap();
+        assert_eq!(direct, value);
+        assert_eq!(doc.strategies.len(), 3);
+        assert_eq!(doc.strategies[0].mean_interval, None);
     }
-}
-
-/// The JSON document of `selftrig run --format json`.
-pub fn json_document(scenario: &str, results: &[StrategyRuns]) -> Value {
-    let strategies: Vec<Value> = results
-        .iter()
-        .map(|s| {
-            let sum = summarize(s);
-            let runs: Vec<Value> = s
-                .runs
-                .iter()
-                .map(|r| {
-                    let (status, detail) = status_json(&r.status);
-                    json!({
-                        "x0": r.x0, "cost": num(r.cost), "updates": r.updates,
-                        "mean_interval": r.mean_interval.map(num), "min_interval": r.min_interval.map(num),
-                        "max_interval": r.max_interval.map(num), "max_deviation": num(r.max_deviation),
-                        "final_state": r.final_state.iter().map(|v| num(*v)).collect::<Vec<_>>(),
-                        "status": status, "status_detail": detail, "t_end": r.t_end,
-                    })
-                })
-                .collect();
-            json!({
-                "name": s.name, "kind": s.kind, "cost_mean": num(sum.cost_mean), "updates_mean": num(sum.updates_mean),
-                "mean_interval": sum.mean_interval.map(num), "min_interval": sum.min_interval.map(num),
-                "max_interval": sum.max_interval.map(num), "max_deviation": num(sum.max_deviation),
-                "ok": sum.ok, "runs": runs,
-            })
-        })
-        .collect();
-    json!({ "scenario": scenario, "strategies": strategies })
-}
-
-fn csv_opt(v: Option<f64>) -> String {
-    v.map_or_else(String::new, |x| format!("{x:e}"))
-}
-
-fn csv_field(s: &str) -> String {
-    if s.contains([',', '"', '\n']) {
-        format!("\"{}\"", s.replace('"', "\"\""))
-    } else {
-        s.to_string()
-    }
-}
-
-/// `summary.csv`: one row per strategy.
-pub fn summary_csv(results: &[StrategyRuns]) -> String {
-    let mut out = String::from("strategy,kind,cost_mean,updates_mean,mean_interval,min_interval,max_interval,max_deviation,ok,runs\n");
-    for s in results {
-        let m = summarize(s);
-        out += &format!(
-            "{},{},{:e},{:e},{},{},{},{:e},{},{}\n",
-            csv_field(&m.name),
-            csv_field(&m.kind),
-            m.cost_mean,
-            m.updates_mean,
-            csv_opt(m.mean_interval),
-            csv_opt(m.min_interval),
-            csv_opt(m.max_interval),
-            m.max_deviation,
-            m.ok,
-            m.runs
-        );
-    }
-    out
-}
-
-/// `runs.csv`: one row per run; state columns named after the states.
-pub fn runs_csv(results: &[StrategyRuns], states: &[String]) -> String {
-    let mut out = String::from("strategy,run");
-    for s in states {
-        out += &format!(",{}_0", s);
-    }
-    out += ",cost,updates,mean_interval,min_interval,max_interval,max_deviation";
-    for s in states {
-        out += &format!(",{}_final", s);
-    }
-    out += ",status,t_end\n";
-    for s in results {
-        for (i, r) in s.runs.iter().enumerate() {
-            out += &format!("{},{}", csv_field(&s.name), i);
-            for v in &r.x0 {
-                out += &format!(",{v:e}");
-            }
-            out += &format!(
-                ",{:e},{},{},{},{},{:e}",
-                r.cost,
-                r.updates,
-                csv_opt(r.mean_interval),
-                csv_opt(r.min_interval),
-                csv_opt(r.max_interval),
-                r.max_deviation
-            );
-            for v in &r.final_state {
-                out += &format!(",{v:e}");
-            }
-            out += &format!(",{},{:e}\n", r.status.word(), r.t_end);
-        }
-    }
-    out
-}
-
-/// One trajectory CSV: `t` and the sampled states at every sampling instant.
-pub fn samples_csv(samples: &[(f64, Vec<f64>)], states: &[String]) -> String {
-    let mut out = String::from("t");
-    for s in states {
-        out += &format!(",{s}");
-    }
-    out.push('\n');
-    for (t, x) in samples {
-        out += &format!("{t:e}");
-        for v in x {
-            out += &format!(",{v:e}");
-        }
-        out.push('\n');
-    }
-    out
 }

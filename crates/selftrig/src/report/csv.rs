@@ -1,0 +1,132 @@
+//! The CSV files of `selftrig run --out DIR` (`summary.csv`, `runs.csv`, one trajectory file per
+//! run) and the writer every CSV of the crate goes through.
+//!
+//! Quoting is the `csv` crate's, by RFC 4180: a field is quoted when it contains a comma, a
+//! double quote (doubled inside), a line feed or a carriage return; records end with `\n`.
+//! Numbers are written in Rust's `{:e}` notation (`1.5e-3`), which reads back to the same
+//! `f64`; an absent value (no interval without sampling) is an empty field.
+
+use super::summarize;
+use crate::batch::StrategyRuns;
+
+/// Writes the records (the header first) as CSV text.
+///
+/// # Panics
+///
+/// If the records do not all have the same number of fields (a bug of the caller: every
+/// exporter builds its records from one header).
+pub fn write_records<R>(records: impl IntoIterator<Item = R>) -> String
+where
+    R: IntoIterator,
+    R::Item: AsRef<[u8]>,
+{
+    let mut w = ::csv::WriterBuilder::new().terminator(::csv::Terminator::Any(b'\n')).from_writer(Vec::new());
+    for r in records {
+        w.write_record(r).expect("CSV records of one file have the same number of fields");
+    }
+    let bytes = w.into_inner().expect("writing to memory cannot fail");
+    String::from_utf8(bytes).expect("CSV of UTF-8 fields is UTF-8")
+}
+
+/// A number in `{:e}` notation.
+pub fn sci(v: f64) -> String {
+    format!("{v:e}")
+}
+
+/// [`sci`], or an empty field for `None`.
+pub fn sci_opt(v: Option<f64>) -> String {
+    v.map_or_else(String::new, sci)
+}
+
+/// `summary.csv`: one row per strategy.
+pub fn summary_csv(results: &[StrategyRuns]) -> String {
+    let header = [
+        "strategy",
+        "kind",
+        "cost_mean",
+        "updates_mean",
+        "mean_interval",
+        "min_interval",
+        "max_interval",
+        "max_deviation",
+        "ok",
+        "runs",
+    ];
+    let rows = results.iter().map(summarize).map(|m| {
+        vec![
+            m.name,
+            m.kind,
+            sci(m.cost_mean),
+            sci(m.updates_mean),
+            sci_opt(m.mean_interval),
+            sci_opt(m.min_interval),
+            sci_opt(m.max_interval),
+            sci(m.max_deviation),
+            m.ok.to_string(),
+            m.runs.to_string(),
+        ]
+    });
+    write_records(std::iter::once(header.map(String::from).to_vec()).chain(rows))
+}
+
+/// `runs.csv`: one row per run; state columns named after the states.
+pub fn runs_csv(results: &[StrategyRuns], states: &[String]) -> String {
+    let mut header = vec!["strategy".to_string(), "run".to_string()];
+    header.extend(states.iter().map(|s| format!("{s}_0")));
+    header.extend(
+        ["cost", "updates", "mean_interval", "min_interval", "max_interval", "max_deviation"].map(String::from),
+    );
+    header.extend(states.iter().map(|s| format!("{s}_final")));
+    header.extend(["status", "t_end"].map(String::from));
+    let rows = results.iter().flat_map(|s| {
+        s.runs.iter().enumerate().map(|(i, r)| {
+            let mut row = vec![s.name.clone(), i.to_string()];
+            row.extend(r.x0.iter().copied().map(sci));
+            row.extend([
+                sci(r.cost),
+                r.updates.to_string(),
+                sci_opt(r.mean_interval),
+                sci_opt(r.min_interval),
+                sci_opt(r.max_interval),
+                sci(r.max_deviation),
+            ]);
+            row.extend(r.final_state.iter().copied().map(sci));
+            row.extend([r.status.word().to_string(), sci(r.t_end)]);
+            row
+        })
+    });
+    write_records(std::iter::once(header).chain(rows))
+}
+
+/// One trajectory CSV: `t` and the sampled states at every sampling instant.
+pub fn samples_csv(samples: &[(f64, Vec<f64>)], states: &[String]) -> String {
+    let header = std::iter::once("t".to_string()).chain(states.iter().cloned()).collect::<Vec<_>>();
+    let rows = samples.iter().map(|(t, x)| std::iter::once(sci(*t)).chain(x.iter().copied().map(sci)).collect());
+    write_records(std::iter::once(header).chain(rows))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fields_are_quoted_by_rfc_4180() {
+        let text = write_records([
+            vec!["name", "value"],
+            vec!["robust, tight", "1"],
+            vec!["say \"hi\"", "2"],
+            vec!["two\nlines", "3"],
+            vec!["carriage\rreturn", "4"],
+            vec![" plain ", "5"],
+        ]);
+        assert_eq!(
+            text,
+            "name,value\n\"robust, tight\",1\n\"say \"\"hi\"\"\",2\n\"two\nlines\",3\n\"carriage\rreturn\",4\n plain ,5\n"
+        );
+    }
+
+    #[test]
+    fn absent_values_are_empty_fields() {
+        assert_eq!(write_records([vec![sci(1.5e-3), sci_opt(None), sci_opt(Some(2.0))]]), "1.5e-3,,2e0\n");
+    }
+}

@@ -1,0 +1,150 @@
+//! The JSON document of `selftrig run --format json`, derived from the `serde` structs below:
+//! they are its schema.
+//!
+//! Fields are declared in alphabetical order, the order of the keys in the document (it is
+//! printed through a [`serde_json::Value`], whose maps sort their keys), so that serialising
+//! the structs directly gives the same text. Numbers that are not finite are written `null`
+//! (what `serde_json` does with them); an absent interval (a run without sampling) is `null`
+//! as well.
+
+use serde::Serialize;
+use serde_json::Value;
+
+use super::summarize;
+use crate::batch::StrategyRuns;
+use crate::sim::{RunResult, Status};
+
+/// The whole document: the scenario's name and one entry per strategy, in input order.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RunDocument {
+    /// The scenario's name.
+    pub scenario: String,
+    /// One entry per strategy.
+    pub strategies: Vec<StrategyEntry>,
+}
+
+/// One strategy: its summary over the runs and the runs themselves.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct StrategyEntry {
+    /// Mean cost over runs.
+    pub cost_mean: f64,
+    /// The strategy's kind.
+    pub kind: String,
+    /// Largest deviation `|x_k - x(t)|` over runs.
+    pub max_deviation: f64,
+    /// Largest interval over runs [s].
+    pub max_interval: Option<f64>,
+    /// Mean of the runs' mean intervals [s] (`null` for continuous control).
+    pub mean_interval: Option<f64>,
+    /// Smallest interval over runs [s].
+    pub min_interval: Option<f64>,
+    /// The strategy's name.
+    pub name: String,
+    /// Runs that ended `ok`.
+    pub ok: usize,
+    /// One entry per initial condition, in order.
+    pub runs: Vec<RunEntry>,
+    /// Mean number of updates.
+    pub updates_mean: f64,
+}
+
+/// One run.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RunEntry {
+    /// The cost `J`.
+    pub cost: f64,
+    /// The state at the end of the run.
+    pub final_state: Vec<f64>,
+    /// Largest deviation `|x_k - x(t)|`.
+    pub max_deviation: f64,
+    /// Largest interval [s].
+    pub max_interval: Option<f64>,
+    /// Mean interval [s].
+    pub mean_interval: Option<f64>,
+    /// Smallest interval [s].
+    pub min_interval: Option<f64>,
+    /// `ok`, `diverged`, `zeno` or `failed`.
+    pub status: String,
+    /// When and why a run did not end `ok` (`null` if it did).
+    pub status_detail: Option<StatusDetail>,
+    /// Time the run ended [s].
+    pub t_end: f64,
+    /// Number of control updates.
+    pub updates: u64,
+    /// The initial condition.
+    pub x0: Vec<f64>,
+}
+
+/// When (and, for `zeno` and `failed`, why) a run stopped early.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct StatusDetail {
+    /// What limit was hit or what failed (absent for `diverged`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub reason: Option<String>,
+    /// Time [s].
+    pub t: f64,
+}
+
+impl StatusDetail {
+    /// The detail of a status (`None` for `ok`).
+    pub fn of(s: &Status) -> Option<StatusDetail> {
+        match s {
+            Status::Ok => None,
+            Status::Diverged { t } => Some(StatusDetail { reason: None, t: *t }),
+            Status::Zeno { t, reason } | Status::Failed { t, reason } => {
+                Some(StatusDetail { reason: Some(reason.to_string()), t: *t })
+            }
+        }
+    }
+}
+
+impl RunEntry {
+    /// The entry of one run.
+    pub fn of(r: &RunResult) -> RunEntry {
+        RunEntry {
+            cost: r.cost,
+            final_state: r.final_state.clone(),
+            max_deviation: r.max_deviation,
+            max_interval: r.max_interval,
+            mean_interval: r.mean_interval,
+            min_interval: r.min_interval,
+            status: r.status.word().to_string(),
+            status_detail: StatusDetail::of(&r.status),
+            t_end: r.t_end,
+            updates: r.updates,
+            x0: r.x0.clone(),
+        }
+    }
+}
+
+impl StrategyEntry {
+    /// The entry of one strategy: its [`summarize`] and its runs.
+    pub fn of(s: &StrategyRuns) -> StrategyEntry {
+        let sum = summarize(s);
+        StrategyEntry {
+            cost_mean: sum.cost_mean,
+            kind: sum.kind,
+            max_deviation: sum.max_deviation,
+            max_interval: sum.max_interval,
+            mean_interval: sum.mean_interval,
+            min_interval: sum.min_interval,
+            name: sum.name,
+            ok: sum.ok,
+            runs: s.runs.iter().map(RunEntry::of).collect(),
+            updates_mean: sum.updates_mean,
+        }
+    }
+}
+
+impl RunDocument {
+    /// The document of a batch of runs of scenario `scenario`.
+    pub fn new(scenario: &str, results: &[StrategyRuns]) -> RunDocument {
+        RunDocument { scenario: scenario.to_string(), strategies: results.iter().map(StrategyEntry::of).collect() }
+    }
+}
+
+/// The JSON document of `selftrig run --format json` ([`RunDocument`] as a value).
+pub fn json_document(scenario: &str, results: &[StrategyRuns]) -> Value {
+    // Serialising these structs into a `Value` cannot fail: every map key is a field name.
+    serde_json::to_value(RunDocument::new(scenario, results)).expect("a RunDocument serialises")
+}

@@ -1,0 +1,56 @@
+//! The comparison table of `selftrig run` as aligned text.
+
+use super::Summary;
+
+fn fmt_opt_ms(v: Option<f64>) -> String {
+    v.map_or_else(|| "-".to_string(), |x| format!("{:.4}", x * 1e3))
+}
+
+/// The cells of one strategy's row.
+fn row(s: &Summary) -> Vec<String> {
+    let sampled = s.mean_interval.is_some();
+    vec![
+        s.name.clone(),
+        s.kind.clone(),
+        format!("{:.6}", s.cost_mean),
+        fmt_opt_ms(s.mean_interval),
+        fmt_opt_ms(s.min_interval),
+        fmt_opt_ms(s.max_interval),
+        if sampled { format!("{:.1}", s.updates_mean) } else { "-".into() },
+        if sampled { format!("{:.3e}", s.max_deviation) } else { "-".into() },
+        format!("{}/{}", s.ok, s.runs),
+    ]
+}
+
+/// The comparison table as aligned text: name and kind left-aligned, numbers right-aligned,
+/// columns two spaces apart.
+pub fn table(scenario: &str, summaries: &[Summary]) -> String {
+    let header = ["strategy", "kind", "J mean", "mean h [ms]", "min h [ms]", "max h [ms]", "updates", "max |x_k-x|", "ok"];
+    let rows: Vec<Vec<String>> = summaries.iter().map(row).collect();
+    let mut w: Vec<usize> = header.iter().map(|h| h.chars().count()).collect();
+    for r in &rows {
+        for (i, c) in r.iter().enumerate() {
+            w[i] = w[i].max(c.chars().count());
+        }
+    }
+    let line = |cells: Vec<String>| -> String {
+        cells
+            .iter()
+            .enumerate()
+            .map(|(i, c)| if i < 2 { format!("{c:<w$}", w = w[i]) } else { format!("{c:>w$}", w = w[i]) })
+            .collect::<Vec<_>>()
+            .join("  ")
+            .trim_end()
+            .to_string()
+    };
+    let mut out = format!("scenario: {scenario}\n");
+    out += &line(header.iter().map(|s| s.to_string()).collect());
+    out.push('\n');
+    out += &"-".repeat(w.iter().sum::<usize>() + 2 * (w.len() - 1));
+    out.push('\n');
+    for r in rows {
+        out += &line(r);
+        out.push('\n');
+    }
+    out
+}
