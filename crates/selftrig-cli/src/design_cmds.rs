@@ -183,12 +183,18 @@ pub fn tune(a: TuneArgs<'_>) -> Result<(), String> {
     if !(a.h_max.is_finite() && a.h_max > 0.0) {
         return Err(format!("--h-max must be a positive finite number of seconds, got {}", a.h_max));
     }
-    let robust: Vec<_> = p.strategies.iter().filter(|s| s.kind == "robust").collect();
+    let robust: Vec<_> = p.strategies.iter().filter(|s| s.kind == selftrig::scenario::StrategyKind::Robust).collect();
     let chosen = match &a.strategy {
         Some(n) => Some(*robust.iter().find(|s| &s.name == n).ok_or_else(|| format!("no robust strategy named `{n}` in {}", a.path.display()))?),
         None => robust.first().copied(),
     };
-    let key = |k: &str| chosen.and_then(|s| s.constants.get(k).copied());
+    let key = |k: &str| {
+        chosen.and_then(|s| match k {
+            "L" => s.constants.l,
+            "M1" => s.constants.m1,
+            _ => s.constants.m2,
+        })
+    };
     let wbar = p.disturbances.wbar();
     let proven = match a.certificate {
         Some(c) => Some(certificate_m1(c, a.radius.unwrap_or(0.0))?),

@@ -14,7 +14,7 @@ use std::time::Duration;
 
 fn rigid_body_table2(c: &mut Criterion) {
     let p = from_str(example("rigid-body-disturbed").expect("built-in"), "rigid-body-disturbed").expect("valid");
-    let robust = p.strategies.iter().find(|s| s.kind == "robust").expect("a robust strategy");
+    let robust = p.strategies.iter().find(|s| s.kind == selftrig::scenario::StrategyKind::Robust).expect("a robust strategy");
     let sim = p.simulator();
     let x0 = p.initial_conditions[0].clone();
     assert!(matches!(robust.strategy, Strategy::SelfTriggered(SelfTrigger::Universal(_))));

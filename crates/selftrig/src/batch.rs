@@ -1,7 +1,7 @@
 //! Many runs (initial conditions times strategies) in parallel. Each run is independent and
 //! results are collected in input order, so the output is the same whatever the thread count.
 
-use crate::scenario::Problem;
+use crate::scenario::{Problem, StrategyKind};
 use crate::sim::{Quiet, RunResult, SampleRecorder};
 use rayon::prelude::*;
 
@@ -14,7 +14,7 @@ pub struct StrategyRuns {
     /// Strategy name.
     pub name: String,
     /// Its kind.
-    pub kind: String,
+    pub kind: StrategyKind,
     /// Whether intervals are meaningful (not `continuous`).
     pub sampled: bool,
     /// One result per initial condition, in order.
@@ -77,7 +77,7 @@ pub fn run_all(
         .iter()
         .map(|s| {
             let (runs, samples): (Vec<_>, Vec<_>) = it.by_ref().take(per).unzip();
-            StrategyRuns { name: s.name.clone(), kind: s.kind.clone(), sampled: s.strategy.is_sampled(), runs, samples }
+            StrategyRuns { name: s.name.clone(), kind: s.kind, sampled: s.strategy.is_sampled(), runs, samples }
         })
         .collect())
 }

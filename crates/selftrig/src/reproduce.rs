@@ -10,7 +10,7 @@ use crate::batch::{run_all, BatchOptions, StrategyRuns};
 use crate::design::{homogeneity_alpha, iss_constants, overshoot, range_corners, tau_star, IssConstants, Overshoot, TauStar};
 use crate::examples::example;
 use crate::report::summarize;
-use crate::scenario::{from_str, Problem};
+use crate::scenario::{from_str, Problem, StrategyKind};
 use crate::sim::{Simulator, TrajectoryRecorder};
 use crate::strategy::EventRule;
 
@@ -107,7 +107,7 @@ pub struct Column {
     /// Strategy name.
     pub name: String,
     /// Its kind.
-    pub kind: String,
+    pub kind: StrategyKind,
     /// Mean cost over the 25 runs.
     pub j_avg: f64,
     /// `J_avg / J_continuous`.
@@ -139,14 +139,14 @@ pub struct Table {
 
 impl Table {
     fn from_runs(title: &str, scenario: String, results: &[StrategyRuns], paper: &[(&str, f64, Option<f64>)]) -> Table {
-        let j_cont = results.iter().find(|r| r.kind == "continuous").map(|r| summarize(r).cost_mean).unwrap_or(f64::NAN);
+        let j_cont = results.iter().find(|r| r.kind == StrategyKind::Continuous).map(|r| summarize(r).cost_mean).unwrap_or(f64::NAN);
         let columns = results
             .iter()
             .map(|r| {
                 let s = summarize(r);
                 Column {
                     name: s.name.clone(),
-                    kind: s.kind.clone(),
+                    kind: r.kind,
                     j_avg: s.cost_mean,
                     j_ratio: s.cost_mean / j_cont,
                     mean_interval: s.mean_interval,
@@ -171,7 +171,7 @@ impl Table {
         let paper_j = |c: &Column| c.paper.map_or("-".to_string(), |p| format!("{:.4}", p.0));
         let paper_t = |c: &Column| c.paper.and_then(|p| p.1).map_or("-".to_string(), |t| format!("{t}"));
         let paper_ratio = |c: &Column| {
-            let cont = self.columns.iter().find(|k| k.kind == "continuous").and_then(|k| k.paper);
+            let cont = self.columns.iter().find(|k| k.kind == StrategyKind::Continuous).and_then(|k| k.paper);
             match (c.paper, cont) {
                 (Some(p), Some(q)) => format!("{:.4}", p.0 / q.0),
                 _ => "-".to_string(),

@@ -17,7 +17,7 @@
 
 use crate::model::Model;
 use crate::sampling::SplitMix64;
-use crate::scenario::{NamedStrategy, Problem};
+use crate::scenario::{NamedStrategy, Problem, StrategyKind};
 use crate::sim::{Monitor, Quiet, RunResult, Simulator};
 use crate::strategy::{EventRule, SelfTrigger, Strategy};
 use rayon::prelude::*;
@@ -109,7 +109,7 @@ pub struct Verdict {
     /// Strategy name.
     pub name: String,
     /// Kind.
-    pub kind: String,
+    pub kind: StrategyKind,
     /// What was checked, in words.
     pub check: String,
     /// Runs.
@@ -178,7 +178,7 @@ pub fn check_of(s: &NamedStrategy) -> (Check, Option<String>) {
             None,
         ),
         Strategy::SelfTriggered(SelfTrigger::Universal(_)) | Strategy::SelfTriggered(SelfTrigger::Functional { .. }) => {
-            match (s.constants.get("L"), s.constants.get("delta")) {
+            match (s.constants.l, s.constants.delta) {
                 (Some(l), Some(d)) => (
                     Check::Deviation { limit: d / l, text: format!("L |x_k - x| <= delta (L = {l}, delta = {d})") },
                     None,
@@ -263,7 +263,7 @@ pub fn verify(problem: &Problem, o: &VerifyOptions, progress: &(dyn Fn() + Sync)
         if let Some(b) = s.ultimate_bound {
             text += &format!("; |x(T)| <= b = {b}");
         }
-        out.push(Verdict { name: s.name.clone(), kind: s.kind.clone(), check: text, runs: results.len(), held, worst, note });
+        out.push(Verdict { name: s.name.clone(), kind: s.kind, check: text, runs: results.len(), held, worst, note });
     }
     Ok(out)
 }

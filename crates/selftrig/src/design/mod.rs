@@ -400,18 +400,18 @@ pub fn report(problem: &crate::scenario::Problem, radius: f64, seed: u64, m1_pro
     for s in &problem.strategies {
         match &s.strategy {
             crate::strategy::Strategy::SelfTriggered(crate::strategy::SelfTrigger::Universal(u)) => {
-                let pick = |k: &str, computed: f64| match s.constants.get(k) {
-                    Some(v) => (k.to_string(), *v, "file"),
+                let pick = |k: &str, given: Option<f64>, computed: f64| match given {
+                    Some(v) => (k.to_string(), v, "file"),
                     None => (k.to_string(), computed, "computed"),
                 };
-                let l = pick("L", lip.l.upper);
-                let m1v = match (s.constants.get("M1"), m1_proven) {
-                    (Some(v), _) => ("M1".to_string(), *v, "file"),
+                let l = pick("L", s.constants.l, lip.l.upper);
+                let m1v = match (s.constants.m1, m1_proven) {
+                    (Some(v), _) => ("M1".to_string(), v, "file"),
                     (None, Some(v)) => ("M1".to_string(), v, "proven by the Lyapunov certificate"),
                     (None, None) => ("M1".to_string(), m1.m1, "simulation estimate"),
                 };
-                let m2v = pick("M2", m2.map_or(0.0, |m| m.0));
-                let delta = s.constants.get("delta").copied();
+                let m2v = pick("M2", s.constants.m2, m2.map_or(0.0, |m| m.0));
+                let delta = s.constants.delta;
                 let nu = u.nu();
                 let h_min = u.h_min(m1v.1, m2v.1, wbar, x0max);
                 let (value, satisfied, argmax, nu2_required) = match delta {

@@ -45,7 +45,7 @@ pub fn summarize(s: &StrategyRuns) -> Summary {
     };
     Summary {
         name: s.name.clone(),
-        kind: s.kind.clone(),
+        kind: s.kind.to_string(),
         cost_mean: mean(s.runs.iter().map(|r| r.cost)),
         updates_mean: mean(s.runs.iter().map(|r| r.updates as f64)),
         mean_interval: if s.sampled { Some(mean(s.runs.iter().filter_map(|r| r.mean_interval))) } else { None },

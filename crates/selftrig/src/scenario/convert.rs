@@ -1,0 +1,589 @@
+//! Raw scenario -> validated [`Problem`]: one function per section of the file and one per
+//! strategy kind. Checks run in file order, so the first error reported is the first in the
+//! file's structure.
+
+use super::error::Ctx;
+use super::raw::{
+    NumOrExpr, RawController, RawDisturbance, RawInitial, RawModel, RawParameter, RawScenario, RawSimulation,
+    RawStrategy,
+};
+use super::{NamedStrategy, Problem, ScenarioError, StrategyConstants, StrategyKind};
+use crate::model::{Channel, Disturbances, Model, Parameter, Segment};
+use crate::sampling::{ball_points, sphere_points};
+use crate::sim::ode::Tolerances;
+use crate::sim::Settings;
+use crate::strategy::isochronous::{Isochronous, IsochronousSettings, Rule as IsoRule};
+use crate::strategy::{EventRule, SelfTrigger, Strategy};
+use selftrig_expr::Program;
+use selftrig_sampler::{Homogeneous, IssGronwall, Lebesgue, Universal};
+use std::collections::BTreeMap;
+use std::ops::Range;
+use toml::Spanned;
+
+// ---------------------------------------------------------------- values and names
+
+fn positive(ctx: &Ctx, key: &str, v: &Spanned<f64>) -> Result<f64, ScenarioError> {
+    let x = *v.get_ref();
+    if x.is_finite() && x > 0.0 {
+        Ok(x)
+    } else {
+        Err(ctx.err(key, Some(v.span()), format!("must be a positive finite number, got {x}")))
+    }
+}
+
+fn nonneg(ctx: &Ctx, key: &str, v: &Spanned<f64>) -> Result<f64, ScenarioError> {
+    let x = *v.get_ref();
+    if x.is_finite() && x >= 0.0 {
+        Ok(x)
+    } else {
+        Err(ctx.err(key, Some(v.span()), format!("must be a non-negative finite number, got {x}")))
+    }
+}
+
+/// Names that expressions reserve: the functions of `selftrig-expr` (with their aliases
+/// `log` and `pow`) and the constant `pi`.
+fn reserved(name: &str) -> bool {
+    selftrig_expr::Func::from_name(name).is_some() || matches!(name, "log" | "pow" | "pi")
+}
+
+/// Letters, digits and `_`, not starting with a digit.
+fn valid_name(s: &str) -> bool {
+    s.chars().next().is_some_and(|c| c.is_ascii_alphabetic() || c == '_') && s.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
+}
+
+fn check_names(ctx: &Ctx, key: &str, names: &Spanned<Vec<Spanned<String>>>, seen: &mut Vec<String>) -> Result<Vec<String>, ScenarioError> {
+    let mut out = Vec::new();
+    for (i, n) in names.get_ref().iter().enumerate() {
+        let s = n.get_ref();
+        let k = format!("{key}[{i}]");
+        if !valid_name(s) {
+            return Err(ctx.err(k, Some(n.span()), format!("`{s}` is not a valid name (letters, digits, `_`; not starting with a digit)")));
+        }
+        if reserved(s) {
+            return Err(ctx.err(k, Some(n.span()), format!("`{s}` is a function or constant name and cannot be a variable")));
+        }
+        if seen.contains(s) {
+            return Err(ctx.err(k, Some(n.span()), format!("the name `{s}` is declared twice")));
+        }
+        seen.push(s.clone());
+        out.push(s.clone());
+    }
+    Ok(out)
+}
+
+fn compile(ctx: &Ctx, key: &str, e: &Spanned<String>, vars: &[String], what: &str) -> Result<Program, ScenarioError> {
+    let refs: Vec<&str> = vars.iter().map(String::as_str).collect();
+    let src = e.get_ref();
+    let ast = selftrig_expr::parse(src).map_err(|err| ctx.expr_err(key, e.span(), src, &err))?;
+    ast.compile(&refs).map_err(|err| {
+        let mut se = ctx.expr_err(key, e.span(), src, &err);
+        se.message = format!("{}\n    {what} may use: {}", se.message, vars.join(", "));
+        se
+    })
+}
+
+/// One expression per name of `names`, compiled over `vars`; `key` is the list's key.
+fn expressions(ctx: &Ctx, key: &str, list: &Spanned<Vec<Spanned<String>>>, per: (&str, usize), vars: &[String], what: &str) -> Result<Vec<Program>, ScenarioError> {
+    let exprs = list.get_ref();
+    if exprs.len() != per.1 {
+        return Err(ctx.err(key, Some(list.span()), format!("expected {} expressions (one per {}), got {}", per.1, per.0, exprs.len())));
+    }
+    exprs.iter().enumerate().map(|(i, e)| compile(ctx, &format!("{key}[{i}]"), e, vars, what)).collect()
+}
+
+// ---------------------------------------------------------------- sections
+
+/// Parse-free conversion of a whole file.
+pub(super) fn convert(ctx: &Ctx, raw: RawScenario) -> Result<Problem, ScenarioError> {
+    let name = raw.name.as_ref().map_or_else(|| "scenario".to_string(), |n| n.get_ref().clone());
+    let model = model(ctx, raw.model.get_ref(), raw.controller.get_ref())?;
+    let disturbances = disturbances(ctx, &raw.disturbances, &model.disturbances)?;
+    let settings = simulation(ctx, raw.simulation.get_ref())?;
+    let initial_conditions = initial_conditions(ctx, &raw.initial_conditions, &model.states)?;
+    let env = StrategyEnv::new(&model, disturbances.wbar(), settings.horizon);
+    let strategies = strategies(ctx, &raw.strategy, &env)?;
+    let (nominal, actual) = (model.nominal(), model.actual());
+    Ok(Problem { name, model, disturbances, settings, initial_conditions, strategies, nominal, actual })
+}
+
+/// `[model]` and `[controller]`: names, parameters, dynamics and the control law.
+fn model(ctx: &Ctx, rm: &RawModel, rc: &RawController) -> Result<Model, ScenarioError> {
+    let mut seen = Vec::new();
+    let states = check_names(ctx, "model.states", &rm.states, &mut seen)?;
+    if states.is_empty() {
+        return Err(ctx.err("model.states", Some(rm.states.span()), "at least one state is needed"));
+    }
+    let inputs = check_names(ctx, "model.inputs", &rm.inputs, &mut seen)?;
+    let disturbances = match &rm.disturbances {
+        Some(d) => check_names(ctx, "model.disturbances", d, &mut seen)?,
+        None => Vec::new(),
+    };
+    let parameters = parameters(ctx, &rm.parameters, &mut seen)?;
+    let pnames: Vec<String> = parameters.iter().map(|p| p.name.clone()).collect();
+    let field_vars: Vec<String> = states.iter().chain(&inputs).chain(&disturbances).chain(&pnames).cloned().collect();
+    let dynamics = expressions(ctx, "model.dynamics", &rm.dynamics, ("state", states.len()), &field_vars, "the dynamics")?;
+    let control_vars: Vec<String> = states.iter().chain(&pnames).cloned().collect();
+    let controller = expressions(ctx, "controller.law", &rc.law, ("input", inputs.len()), &control_vars, "the control law")?;
+    Ok(Model {
+        states,
+        inputs,
+        disturbances,
+        parameters,
+        dynamics,
+        controller,
+        dynamics_src: rm.dynamics.get_ref().iter().map(|s| s.get_ref().clone()).collect(),
+        controller_src: rc.law.get_ref().iter().map(|s| s.get_ref().clone()).collect(),
+    })
+}
+
+/// `[model.parameters]`, in name order; `seen` holds the names declared so far.
+fn parameters(ctx: &Ctx, raw: &BTreeMap<String, Spanned<RawParameter>>, seen: &mut Vec<String>) -> Result<Vec<Parameter>, ScenarioError> {
+    let mut out = Vec::new();
+    for (pname, p) in raw {
+        let key = format!("model.parameters.{pname}");
+        if !valid_name(pname) || reserved(pname) {
+            return Err(ctx.err(key, Some(p.span()), format!("`{pname}` is not a valid parameter name")));
+        }
+        if seen.contains(pname) {
+            return Err(ctx.err(key, Some(p.span()), format!("the name `{pname}` is declared twice")));
+        }
+        seen.push(pname.clone());
+        out.push(parameter(ctx, &key, pname, p.get_ref())?);
+    }
+    Ok(out)
+}
+
+fn parameter(ctx: &Ctx, key: &str, name: &str, rp: &RawParameter) -> Result<Parameter, ScenarioError> {
+    let nominal = *rp.nominal.get_ref();
+    if !nominal.is_finite() {
+        return Err(ctx.err(format!("{key}.nominal"), Some(rp.nominal.span()), "must be finite"));
+    }
+    let actual = match &rp.actual {
+        Some(a) if !a.get_ref().is_finite() => return Err(ctx.err(format!("{key}.actual"), Some(a.span()), "must be finite")),
+        Some(a) => *a.get_ref(),
+        None => nominal,
+    };
+    let range = match &rp.range {
+        None => [nominal.min(actual), nominal.max(actual)],
+        Some(r) => {
+            let v = r.get_ref();
+            if v.len() != 2 || !(v[0].is_finite() && v[1].is_finite()) || v[0] > v[1] {
+                return Err(ctx.err(
+                    format!("{key}.range"),
+                    Some(r.span()),
+                    format!("must be two finite numbers [lo, hi] with lo <= hi, got {v:?}"),
+                ));
+            }
+            if !(v[0] <= nominal && nominal <= v[1]) {
+                return Err(ctx.err(
+                    format!("{key}.range"),
+                    Some(r.span()),
+                    format!("the range [{}, {}] does not contain the nominal value {nominal}", v[0], v[1]),
+                ));
+            }
+            [v[0], v[1]]
+        }
+    };
+    Ok(Parameter { name: name.to_string(), nominal, actual, range, time_varying: rp.time_varying })
+}
+
+/// `[disturbances.NAME]`: one channel per declared disturbance (zero when not given).
+fn disturbances(ctx: &Ctx, raw: &BTreeMap<String, Spanned<RawDisturbance>>, declared: &[String]) -> Result<Disturbances, ScenarioError> {
+    for (dname, d) in raw {
+        if !declared.contains(dname) {
+            return Err(ctx.err(
+                format!("disturbances.{dname}"),
+                Some(d.span()),
+                format!("`{dname}` is not declared in model.disturbances ({})", declared.join(", ")),
+            ));
+        }
+    }
+    let channels = declared
+        .iter()
+        .map(|dname| match raw.get(dname) {
+            None => Ok(Channel { bound: 0.0, segments: Vec::new() }),
+            Some(d) => channel(ctx, &format!("disturbances.{dname}"), d.get_ref()),
+        })
+        .collect::<Result<_, _>>()?;
+    Ok(Disturbances { channels })
+}
+
+fn channel(ctx: &Ctx, key: &str, rd: &RawDisturbance) -> Result<Channel, ScenarioError> {
+    let bound = nonneg(ctx, &format!("{key}.bound"), &rd.bound)?;
+    let mut segments: Vec<Segment> = Vec::new();
+    for (i, s) in rd.profile.iter().enumerate() {
+        let k = format!("{key}.profile[{i}]");
+        let r = s.get_ref();
+        if !(r.from.is_finite() && r.to.is_finite() && r.value.is_finite()) || r.from >= r.to {
+            return Err(ctx.err(k, Some(s.span()), format!("needs finite from < to and a finite value (from = {}, to = {})", r.from, r.to)));
+        }
+        if r.value.abs() > bound {
+            return Err(ctx.err(k, Some(s.span()), format!("|value| = {} exceeds the declared bound {bound}", r.value.abs())));
+        }
+        if let Some(o) = segments.iter().find(|o| r.from < o.to && o.from < r.to) {
+            return Err(ctx.err(k, Some(s.span()), format!("[{}, {}) overlaps [{}, {})", r.from, r.to, o.from, o.to)));
+        }
+        segments.push(Segment { from: r.from, to: r.to, value: r.value });
+    }
+    segments.sort_by(|a, b| a.from.total_cmp(&b.from));
+    Ok(Channel { bound, segments })
+}
+
+/// `[simulation]`, with the defaults of [`Settings`].
+fn simulation(ctx: &Ctx, rs: &RawSimulation) -> Result<Settings, ScenarioError> {
+    let horizon = positive(ctx, "simulation.horizon", &rs.horizon)?;
+    let opt_pos = |k: &str, v: &Option<Spanned<f64>>, d: f64| v.as_ref().map_or(Ok(d), |v| positive(ctx, k, v));
+    let opt_nonneg = |k: &str, v: &Option<Spanned<f64>>, d: f64| v.as_ref().map_or(Ok(d), |v| nonneg(ctx, k, v));
+    let defaults = Settings::default();
+    let max_updates = match &rs.max_updates {
+        None => defaults.max_updates,
+        Some(v) if *v.get_ref() >= 1 => *v.get_ref() as u64,
+        Some(v) => return Err(ctx.err("simulation.max_updates", Some(v.span()), "must be at least 1")),
+    };
+    Ok(Settings {
+        horizon,
+        state_weight: opt_nonneg("simulation.state_weight", &rs.state_weight, 1.0)?,
+        input_weight: opt_nonneg("simulation.input_weight", &rs.input_weight, 1.0)?,
+        tolerances: Tolerances {
+            rtol: opt_pos("simulation.rtol", &rs.rtol, defaults.tolerances.rtol)?,
+            atol: opt_pos("simulation.atol", &rs.atol, defaults.tolerances.atol)?,
+        },
+        divergence_bound: opt_pos("simulation.divergence_bound", &rs.divergence_bound, defaults.divergence_bound)?,
+        zeno_floor: opt_pos("simulation.zeno_floor", &rs.zeno_floor, defaults.zeno_floor)?,
+        max_updates,
+    })
+}
+
+/// `[initial_conditions]`: the points, then the sphere, then the ball.
+fn initial_conditions(ctx: &Ctx, raw: &Spanned<RawInitial>, states: &[String]) -> Result<Vec<Vec<f64>>, ScenarioError> {
+    let n = states.len();
+    let ri = raw.get_ref();
+    let mut out = Vec::new();
+    if let Some(pts) = &ri.points {
+        for (i, p) in pts.get_ref().iter().enumerate() {
+            let key = format!("initial_conditions.points[{i}]");
+            if p.get_ref().len() != n {
+                return Err(ctx.err(key, Some(p.span()), format!("has {} components, the model has {n} states ({})", p.get_ref().len(), states.join(", "))));
+            }
+            if p.get_ref().iter().any(|v| !v.is_finite()) {
+                return Err(ctx.err(key, Some(p.span()), "components must be finite"));
+            }
+            out.push(p.get_ref().clone());
+        }
+    }
+    if let Some(s) = &ri.sphere {
+        let r = s.get_ref();
+        if !(r.radius.is_finite() && r.radius > 0.0) || r.count < 1 {
+            return Err(ctx.err("initial_conditions.sphere", Some(s.span()), "needs radius > 0 and count >= 1"));
+        }
+        out.extend(sphere_points(n, r.count as usize, r.radius));
+    }
+    if let Some(b) = &ri.ball {
+        let r = b.get_ref();
+        if !(r.radius.is_finite() && r.radius > 0.0) || r.count < 1 {
+            return Err(ctx.err("initial_conditions.ball", Some(b.span()), "needs radius > 0 and count >= 1"));
+        }
+        out.extend(ball_points(n, r.count as usize, r.radius, r.seed));
+    }
+    if out.is_empty() {
+        return Err(ctx.err("initial_conditions", Some(raw.span()), "give `points`, `sphere` or `ball`"));
+    }
+    Ok(out)
+}
+
+// ---------------------------------------------------------------- strategies
+
+/// What converting a strategy needs from the rest of the file.
+struct StrategyEnv<'a> {
+    /// Variables of `gamma`: `[states | states_k | parameters]`.
+    gamma_vars: Vec<String>,
+    /// Variables of `nu` expressions: `[r | parameters]`.
+    nu_vars: Vec<String>,
+    wbar: f64,
+    model: &'a Model,
+    horizon: f64,
+}
+
+impl<'a> StrategyEnv<'a> {
+    fn new(model: &'a Model, wbar: f64, horizon: f64) -> Self {
+        let pnames: Vec<String> = model.parameters.iter().map(|p| p.name.clone()).collect();
+        let states = &model.states;
+        let gamma_vars = states.iter().cloned().chain(states.iter().map(|s| format!("{s}_k"))).chain(pnames.iter().cloned()).collect();
+        let nu_vars = std::iter::once("r".to_string()).chain(pnames).collect();
+        StrategyEnv { gamma_vars, nu_vars, wbar, model, horizon }
+    }
+}
+
+/// `[[strategy]]` tables, in file order, with distinct names.
+fn strategies(ctx: &Ctx, raw: &[Spanned<RawStrategy>], env: &StrategyEnv) -> Result<Vec<NamedStrategy>, ScenarioError> {
+    if raw.is_empty() {
+        return Err(ctx.err("strategy", None, "at least one [[strategy]] is needed"));
+    }
+    let mut out: Vec<NamedStrategy> = Vec::new();
+    for (i, s) in raw.iter().enumerate() {
+        let ns = strategy(ctx, i, s, env)?;
+        if let Some(prev) = out.iter().find(|p| p.name == ns.name) {
+            let span = s.get_ref().name.as_ref().map(|n| n.span()).unwrap_or(s.span());
+            return Err(ctx.err(format!("strategy[{i}].name"), Some(span), format!("the name `{}` is used twice", prev.name)));
+        }
+        out.push(ns);
+    }
+    Ok(out)
+}
+
+/// One strategy table being converted: where it is and what it says.
+struct Entry<'a> {
+    ctx: &'a Ctx<'a>,
+    /// `strategy[i]`.
+    base: String,
+    s: &'a Spanned<RawStrategy>,
+    kind: StrategyKind,
+    env: &'a StrategyEnv<'a>,
+}
+
+impl<'a> Entry<'a> {
+    fn r(&self) -> &'a RawStrategy {
+        self.s.get_ref()
+    }
+    fn key(&self, k: &str) -> String {
+        format!("{}.{k}", self.base)
+    }
+    /// An error on the whole table.
+    fn err(&self, message: impl Into<String>) -> ScenarioError {
+        self.ctx.err(self.base.clone(), Some(self.s.span()), message)
+    }
+    fn need(&self, k: &str) -> ScenarioError {
+        self.ctx.err(self.key(k), Some(self.s.span()), format!("kind `{}` needs the key `{k}`", self.kind))
+    }
+    fn required<T>(&self, k: &str, v: &'a Option<Spanned<T>>) -> Result<&'a Spanned<T>, ScenarioError> {
+        v.as_ref().ok_or_else(|| self.need(k))
+    }
+    fn positive(&self, k: &str, v: &'a Option<Spanned<f64>>) -> Result<f64, ScenarioError> {
+        positive(self.ctx, &self.key(k), self.required(k, v)?)
+    }
+    fn nonneg(&self, k: &str, v: &'a Option<Spanned<f64>>) -> Result<f64, ScenarioError> {
+        nonneg(self.ctx, &self.key(k), self.required(k, v)?)
+    }
+    fn optional_positive(&self, k: &str, v: &'a Option<Spanned<f64>>) -> Result<Option<f64>, ScenarioError> {
+        v.as_ref().map(|v| positive(self.ctx, &self.key(k), v)).transpose()
+    }
+}
+
+/// What a kind's conversion gives besides the name.
+struct Converted {
+    strategy: Strategy,
+    implements: Option<EventRule>,
+    constants: StrategyConstants,
+}
+
+impl Converted {
+    fn plain(strategy: Strategy) -> Self {
+        Converted { strategy, implements: None, constants: StrategyConstants::default() }
+    }
+}
+
+fn strategy(ctx: &Ctx, i: usize, s: &Spanned<RawStrategy>, env: &StrategyEnv) -> Result<NamedStrategy, ScenarioError> {
+    let r = s.get_ref();
+    let base = format!("strategy[{i}]");
+    let kind: StrategyKind =
+        r.kind.get_ref().parse().map_err(|e: super::kinds::UnknownKind| ctx.err(format!("{base}.kind"), Some(r.kind.span()), e.to_string()))?;
+    let allowed = kind.keys();
+    for (k, span) in r.present_keys() {
+        if let Some(span) = span {
+            if !allowed.contains(&k) && k != "b" {
+                let takes = if allowed.is_empty() { "no other keys".to_string() } else { allowed.join(", ") };
+                return Err(ctx.err(format!("{base}.{k}"), Some(span), format!("the key `{k}` does not apply to kind `{kind}` (it takes: {takes})")));
+            }
+        }
+    }
+    let e = Entry { ctx, base, s, kind, env };
+    let ultimate_bound = e.optional_positive("b", &r.b)?;
+    let c = match kind {
+        StrategyKind::Continuous => Converted::plain(Strategy::Continuous),
+        StrategyKind::Periodic => Converted::plain(Strategy::Periodic { period: e.positive("period", &r.period)? }),
+        StrategyKind::Event => event(&e)?,
+        StrategyKind::ModelPrediction => model_prediction(&e)?,
+        StrategyKind::Isochronous => isochronous(&e)?,
+        StrategyKind::Homogeneous => homogeneous(&e)?,
+        StrategyKind::IssGronwall => iss_gronwall(&e)?,
+        StrategyKind::Robust => robust(&e)?,
+        StrategyKind::LebesgueStc => lebesgue_stc(&e)?,
+    };
+    let name = r.name.as_ref().map_or_else(|| kind.to_string(), |n| n.get_ref().clone());
+    if name.trim().is_empty() {
+        return Err(ctx.err(e.key("name"), r.name.as_ref().map(|n| n.span()), "must not be empty"));
+    }
+    Ok(NamedStrategy { name, kind, strategy: c.strategy, constants: c.constants, implements: c.implements, ultimate_bound })
+}
+
+/// The event rule of a strategy (`rule` with its `c`, `delta` or `gamma`).
+fn event_rule(e: &Entry) -> Result<EventRule, ScenarioError> {
+    let r = e.r();
+    let rule = e.required("rule", &r.rule)?;
+    let not_for = |k: &str, span: Option<Range<usize>>| -> Result<(), ScenarioError> {
+        match span {
+            Some(sp) => Err(e.ctx.err(e.key(k), Some(sp), format!("the key `{k}` does not apply to rule `{}`", rule.get_ref()))),
+            None => Ok(()),
+        }
+    };
+    let (cs, ds, gs) = (r.c.as_ref().map(|v| v.span()), r.delta.as_ref().map(|v| v.span()), r.gamma.as_ref().map(|v| v.span()));
+    Ok(match rule.get_ref().as_str() {
+        "relative" => {
+            not_for("delta", ds)?;
+            not_for("gamma", gs)?;
+            EventRule::Relative { c: e.positive("c", &r.c)? }
+        }
+        "lebesgue" => {
+            not_for("c", cs)?;
+            not_for("gamma", gs)?;
+            EventRule::Lebesgue { delta: e.positive("delta", &r.delta)? }
+        }
+        "custom" => {
+            not_for("c", cs)?;
+            not_for("delta", ds)?;
+            let g = e.required("gamma", &r.gamma)?;
+            let gamma = compile(e.ctx, &e.key("gamma"), g, &e.env.gamma_vars, "gamma")?;
+            EventRule::Custom { gamma, source: g.get_ref().clone() }
+        }
+        other => {
+            return Err(e.ctx.err(e.key("rule"), Some(rule.span()), format!("unknown rule `{other}`; expected relative, lebesgue or custom")))
+        }
+    })
+}
+
+/// `event`: the rule, watched on the plant.
+fn event(e: &Entry) -> Result<Converted, ScenarioError> {
+    let rule = event_rule(e)?;
+    Ok(Converted { strategy: Strategy::Event(rule.clone()), implements: Some(rule), constants: StrategyConstants::default() })
+}
+
+/// `model-prediction`: the rule predicted on the nominal model, capped by `max_interval`.
+fn model_prediction(e: &Entry) -> Result<Converted, ScenarioError> {
+    let max_interval = e.optional_positive("max_interval", &e.r().max_interval)?.unwrap_or(f64::INFINITY);
+    let rule = event_rule(e)?;
+    let strategy = Strategy::ModelPrediction { rule: rule.clone(), max_interval };
+    Ok(Converted { strategy, implements: Some(rule), constants: StrategyConstants::default() })
+}
+
+/// `isochronous`: the bound of order `p` (default of [`IsochronousSettings`]) for a relative
+/// or Lebesgue rule, capped by `max_interval` (default: the horizon).
+fn isochronous(e: &Entry) -> Result<Converted, ScenarioError> {
+    let r = e.r();
+    let rule = event_rule(e)?;
+    let iso_rule = match &rule {
+        EventRule::Relative { c } => IsoRule::Relative { c: *c },
+        EventRule::Lebesgue { delta } => IsoRule::Lebesgue { delta: *delta },
+        EventRule::Custom { .. } => {
+            return Err(e.ctx.err(e.key("rule"), r.rule.as_ref().map(|v| v.span()), "the isochronous bound needs rule = \"relative\" or \"lebesgue\""))
+        }
+    };
+    let mut settings = IsochronousSettings::default();
+    if let Some(p) = &r.p {
+        let v = *p.get_ref();
+        if !(2..=4).contains(&v) {
+            return Err(e.ctx.err(e.key("p"), Some(p.span()), format!("the order p must be 2, 3 or 4, got {v}")));
+        }
+        settings.p = v as usize;
+    }
+    settings.max_interval = e.optional_positive("max_interval", &r.max_interval)?.unwrap_or(e.env.horizon);
+    let iso = Isochronous::new(e.env.model, iso_rule, &settings).map_err(|err| e.err(format!("the isochronous bound cannot be built: {err}")))?;
+    let strategy = Strategy::SelfTriggered(SelfTrigger::Isochronous(Box::new(iso)));
+    Ok(Converted { strategy, implements: Some(rule), constants: StrategyConstants::default() })
+}
+
+/// `homogeneous`: `tau_star`, `alpha`, and optionally the rule it implements.
+fn homogeneous(e: &Entry) -> Result<Converted, ScenarioError> {
+    let r = e.r();
+    let tau = e.positive("tau_star", &r.tau_star)?;
+    let alpha = e.nonneg("alpha", &r.alpha)?;
+    let h = Homogeneous::new(tau, alpha).map_err(|err| e.err(err.to_string()))?;
+    let implements = if r.rule.is_some() {
+        Some(event_rule(e)?)
+    } else if let Some(k) = [("c", &r.c), ("delta", &r.delta)].iter().find(|(_, v)| v.is_some()) {
+        return Err(e.ctx.err(e.key(k.0), k.1.as_ref().map(|v| v.span()), "give `rule` with it (the event rule the sampler implements)"));
+    } else {
+        None
+    };
+    let strategy = Strategy::SelfTriggered(SelfTrigger::Homogeneous(h));
+    Ok(Converted { strategy, implements, constants: StrategyConstants::default() })
+}
+
+/// `iss-gronwall`: `L`, `c`, `W`; it implements the relative rule with its `c`.
+fn iss_gronwall(e: &Entry) -> Result<Converted, ScenarioError> {
+    let r = e.r();
+    let l = e.positive("L", &r.l)?;
+    let c = e.positive("c", &r.c)?;
+    let w = e.nonneg("W", &r.w)?;
+    let g = IssGronwall::new(l, c, w).map_err(|err| e.err(err.to_string()))?;
+    let strategy = Strategy::SelfTriggered(SelfTrigger::IssGronwall(g));
+    Ok(Converted { strategy, implements: Some(EventRule::Relative { c }), constants: StrategyConstants::default() })
+}
+
+/// `robust`: `nu` as four numbers (Theorem 1) or expressions of `r` (Theorems 2–3), with the
+/// optional design constants `L`, `M1`, `M2`, `delta`.
+fn robust(e: &Entry) -> Result<Converted, ScenarioError> {
+    let r = e.r();
+    let constants = StrategyConstants {
+        l: e.optional_positive("L", &r.l)?,
+        m1: e.optional_positive("M1", &r.m1)?,
+        delta: e.optional_positive("delta", &r.delta)?,
+        m2: r.m2.as_ref().map(|v| nonneg(e.ctx, &e.key("M2"), v)).transpose()?,
+    };
+    let nu = e.required("nu", &r.nu)?;
+    let list = nu.get_ref();
+    if list.len() != 4 {
+        return Err(e.ctx.err(e.key("nu"), Some(nu.span()), format!("expected 4 values [nu0, nu1, nu2, nu3], got {}", list.len())));
+    }
+    let numbers: Vec<f64> = list.iter().filter_map(|v| if let NumOrExpr::Num(x) = v.get_ref() { Some(*x) } else { None }).collect();
+    let trigger = match <[f64; 4]>::try_from(numbers) {
+        Ok(v) => {
+            let u = Universal::new(v).map_err(|err| {
+                let j = ["nu0", "nu1", "nu2", "nu3"].iter().position(|n| *n == err.name()).unwrap_or(0);
+                e.ctx.err(format!("{}.nu[{j}]", e.base), Some(list[j].span()), err.to_string())
+            })?;
+            SelfTrigger::Universal(u)
+        }
+        Err(_) => functional_nu(e, nu)?,
+    };
+    Ok(Converted { strategy: Strategy::SelfTriggered(trigger), implements: None, constants })
+}
+
+/// `nu` with at least one expression of `r = |x_k|` and the parameters (Theorems 2–3).
+fn functional_nu(e: &Entry, nu: &Spanned<Vec<Spanned<NumOrExpr>>>) -> Result<SelfTrigger, ScenarioError> {
+    if e.env.model.parameters.iter().any(|p| p.name == "r") {
+        return Err(e.ctx.err(e.key("nu"), Some(nu.span()), "a parameter is named `r`, which in `nu` expressions means r = |x_k|: rename the parameter"));
+    }
+    let mut progs = Vec::new();
+    let mut srcs = Vec::new();
+    for (j, x) in nu.get_ref().iter().enumerate() {
+        let text = match x.get_ref() {
+            NumOrExpr::Num(v) => format!("{v:?}"),
+            NumOrExpr::Expr(s) => s.clone(),
+        };
+        let sp = Spanned::new(x.span(), text.clone());
+        progs.push(compile(e.ctx, &format!("{}.nu[{j}]", e.base), &sp, &e.env.nu_vars, "nu expressions")?);
+        srcs.push(text);
+    }
+    let nu: [Program; 4] = progs.try_into().expect("four programs");
+    let source: [String; 4] = srcs.try_into().expect("four sources");
+    Ok(SelfTrigger::Functional { nu: Box::new(nu), source })
+}
+
+/// `lebesgue-stc`: Proposition 1 with `L`, `M1`, `delta` and `M2` (needed when `wbar > 0`).
+fn lebesgue_stc(e: &Entry) -> Result<Converted, ScenarioError> {
+    let r = e.r();
+    let wbar = e.env.wbar;
+    let l = e.positive("L", &r.l)?;
+    let m1 = e.positive("M1", &r.m1)?;
+    let delta = e.positive("delta", &r.delta)?;
+    let m2 = match &r.m2 {
+        Some(v) => nonneg(e.ctx, &e.key("M2"), v)?,
+        None if wbar > 0.0 => {
+            return Err(e.ctx.err(e.key("M2"), Some(e.s.span()), format!("the disturbances have wbar = {wbar}: give `M2`")))
+        }
+        None => 0.0,
+    };
+    let lb = Lebesgue::new(l, m1, m2, delta, wbar).map_err(|err| e.err(err.to_string()))?;
+    let constants = StrategyConstants { l: Some(l), m1: Some(m1), m2: Some(m2), delta: Some(delta) };
+    Ok(Converted { strategy: Strategy::SelfTriggered(SelfTrigger::Lebesgue(lb)), implements: None, constants })
+}
