@@ -2,76 +2,69 @@
 //! everything has succeeded.
 
 use crate::args::{Command, Format};
+use crate::error::CliError;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use selftrig::batch::{run_all, BatchOptions};
+use selftrig::design::constants::Given;
+use selftrig::design::TuneRequest;
 use selftrig::examples::{example, EXAMPLES};
 use selftrig::report;
 use selftrig::scenario::{self, Problem};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 
-/// Run one subcommand; the error is the message printed after `error: `.
-pub fn dispatch(cmd: Command) -> Result<(), String> {
+/// Run one subcommand.
+pub fn dispatch(cmd: Command) -> Result<(), CliError> {
     match cmd {
         Command::Run { scenario, format, out, trajectories, threads, quiet } => {
             run(&scenario, format, out.as_deref(), trajectories, threads.map(usize::from), quiet)
         }
-        Command::Example { name } => {
-            match name {
-                None => {
-                    println!("built-in scenarios (print one with `selftrig example NAME`):");
-                    for (n, d, _) in EXAMPLES {
-                        println!("  {n:<22} {d}");
-                    }
-                }
-                Some(n) => match example(&n) {
-                    Some(text) => print!("{text}"),
-                    None => {
-                        let names: Vec<&str> = EXAMPLES.iter().map(|e| e.0).collect();
-                        return Err(format!("no built-in scenario `{n}`; there are: {}", names.join(", ")));
-                    }
-                },
-            }
-            Ok(())
-        }
+        Command::Example { name } => example_cmd(name),
         Command::Design { scenario, radius, format, seed, certificate } => {
             crate::design_cmds::design(&scenario, radius, format, seed, certificate.as_deref())
         }
         Command::Tune { scenario, delta, h_max, nu0, l, m1, m2, radius, strategy, certificate, format } => {
-            crate::design_cmds::tune(crate::design_cmds::TuneArgs {
-                path: &scenario,
+            let req = TuneRequest {
                 delta,
                 h_max,
                 nu0,
-                l,
-                m1,
-                m2,
+                given: Given { l, m1, m2 },
                 radius,
-                strategy,
+                strategy: strategy.as_deref(),
                 certificate: certificate.as_deref(),
-                format,
-            })
+            };
+            crate::design_cmds::tune(&scenario, &req, format)
         }
         Command::Lyapunov { scenario, radius, degree, format } => crate::lyapunov::lyapunov(&scenario, radius, degree, format),
         Command::Verify { scenario, samples, paths, seed, format, threads, quiet } => {
             let o = selftrig::verify::VerifyOptions { samples, paths, seed, threads: threads.map(usize::from) };
-            if crate::design_cmds::verify(&scenario, &o, format, quiet)? {
-                Ok(())
-            } else {
-                Err(VERIFY_FAILED.to_string())
-            }
+            crate::design_cmds::verify(&scenario, &o, format, quiet)
         }
         Command::Reproduce { out, threads, quiet } => reproduce(&out, threads.map(usize::from), quiet),
         Command::Check { scenario } => {
-            let p = scenario::load(&scenario).map_err(|e| e.to_string())?;
+            let p = scenario::load(&scenario)?;
             print!("{}", describe(&p, &scenario));
             Ok(())
         }
     }
 }
 
-/// The error text of a `verify` whose checks failed (its report is already printed).
-pub const VERIFY_FAILED: &str = "verification failed: some checks did not hold (see above)";
+/// `selftrig example [NAME]`.
+fn example_cmd(name: Option<String>) -> Result<(), CliError> {
+    match name {
+        None => {
+            println!("built-in scenarios (print one with `selftrig example NAME`):");
+            for (n, d, _) in EXAMPLES {
+                println!("  {n:<22} {d}");
+            }
+        }
+        Some(n) => match example(&n) {
+            Some(text) => print!("{text}"),
+            None => return Err(CliError::NoExample { name: n }),
+        },
+    }
+    Ok(())
+}
 
 /// A progress bar on stderr, hidden when stderr is not a terminal or when asked to be quiet.
 pub fn progress_bar(len: u64, quiet: bool) -> ProgressBar {
@@ -87,8 +80,8 @@ pub fn progress_bar(len: u64, quiet: bool) -> ProgressBar {
     pb
 }
 
-fn run(path: &Path, format: Format, out: Option<&Path>, trajectories: bool, threads: Option<usize>, quiet: bool) -> Result<(), String> {
-    let problem = scenario::load(path).map_err(|e| e.to_string())?;
+fn run(path: &Path, format: Format, out: Option<&Path>, trajectories: bool, threads: Option<usize>, quiet: bool) -> Result<(), CliError> {
+    let problem = scenario::load(path)?;
     let total = (problem.strategies.len() * problem.initial_conditions.len()) as u64;
     let pb = progress_bar(total, quiet);
     let opts = BatchOptions { threads, record_samples: trajectories };
@@ -116,7 +109,7 @@ fn run(path: &Path, format: Format, out: Option<&Path>, trajectories: bool, thre
         }
         Format::Json => {
             let doc = report::json_document(&problem.name, &results);
-            serde_json::to_string_pretty(&doc).map_err(|e| format!("cannot write JSON: {e}"))? + "\n"
+            serde_json::to_string_pretty(&doc)? + "\n"
         }
     };
     if let Some(dir) = out {
@@ -128,8 +121,8 @@ fn run(path: &Path, format: Format, out: Option<&Path>, trajectories: bool, thre
 
 /// Write files into `dir` atomically per file (temporary name, then rename); on failure,
 /// remove what was written.
-fn write_all(dir: &Path, files: &[(PathBuf, Vec<u8>)]) -> Result<(), String> {
-    std::fs::create_dir_all(dir).map_err(|e| format!("cannot create the directory {}: {e}", dir.display()))?;
+fn write_all(dir: &Path, files: &[(PathBuf, Vec<u8>)]) -> Result<(), CliError> {
+    std::fs::create_dir_all(dir).map_err(|source| CliError::CreateDir { dir: dir.to_path_buf(), source })?;
     let mut tmps = Vec::new();
     for (path, text) in files {
         let mut tmp = path.clone().into_os_string();
@@ -140,17 +133,17 @@ fn write_all(dir: &Path, files: &[(PathBuf, Vec<u8>)]) -> Result<(), String> {
                 let _ = std::fs::remove_file(t);
             }
             let _ = std::fs::remove_file(&tmp);
-            return Err(format!("cannot write {}: {e}", path.display()));
+            return Err(CliError::Write { path: path.clone(), source: e });
         }
         tmps.push(tmp);
     }
     for ((path, _), tmp) in files.iter().zip(&tmps) {
-        std::fs::rename(tmp, path).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+        std::fs::rename(tmp, path).map_err(|source| CliError::Write { path: path.clone(), source })?;
     }
     Ok(())
 }
 
-fn reproduce(out: &Path, threads: Option<usize>, quiet: bool) -> Result<(), String> {
+fn reproduce(out: &Path, threads: Option<usize>, quiet: bool) -> Result<(), CliError> {
     let pb = progress_bar(selftrig::reproduce::RUNS, quiet);
     let r = selftrig::reproduce::reproduce(threads, &|| pb.inc(1))?;
     pb.finish_and_clear();
@@ -164,7 +157,7 @@ fn reproduce(out: &Path, threads: Option<usize>, quiet: bool) -> Result<(), Stri
         (out.join("baselines.md"), format!("# Constants of the comparison samplers\n\n{}", r.baselines.describe()).into_bytes()),
     ];
     for (stem, fig) in crate::figures::figures(&r) {
-        let png = selftrig_plot::png(&fig, 2.0).map_err(|e| format!("figure {stem}: {e}"))?;
+        let png = selftrig_plot::png(&fig, 2.0).map_err(|source| CliError::Figure { stem: stem.clone(), source })?;
         files.push((out.join(format!("{stem}.svg")), selftrig_plot::svg(&fig).into_bytes()));
         files.push((out.join(format!("{stem}.png")), png));
     }

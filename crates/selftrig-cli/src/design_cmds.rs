@@ -2,11 +2,10 @@
 //! `selftrig-sampler` and `selftrig::verify`.
 
 use crate::args::Format;
-use selftrig::design::{report, DesignReport};
+use crate::error::CliError;
+use selftrig::design::{certificate_m1, report, DesignReport, TuneReport, TuneRequest};
 use selftrig::scenario;
-use selftrig::verify::{verify as run_verify, VerifyOptions};
-use selftrig::sampler::{tune as tune_nu, TuningRule};
-use serde_json::{json, Value};
+use selftrig::verify::{verify as run_verify, Verdict, VerifyOptions};
 use std::path::Path;
 
 fn vecf(v: &[f64]) -> String {
@@ -52,7 +51,7 @@ fn design_text(r: &DesignReport, p: &scenario::Problem) -> String {
         None => o += "M2: no disturbance (wbar = 0)\n",
     }
     match &r.tau_star {
-        Ok((t, alpha, rule)) => {
+        Ok(selftrig::design::TauStarDesign { tau_star: t, alpha, rule }) => {
             o += &format!(
                 "tau_star = {:.6} s (homogeneous sampler, alpha = {alpha}, never later than the nominal event {rule}; {} states of the homogenised unit sphere with |x_k| <= {}; minimum at x_k = {})\n",
                 t.value,
@@ -67,11 +66,11 @@ fn design_text(r: &DesignReport, p: &scenario::Problem) -> String {
         o += &format!("robust `{}`: nu = {:?}\n", d.name, d.nu);
         o += &format!(
             "  constants: {}\n",
-            d.constants.iter().map(|(k, v, src)| format!("{k} = {v} ({src})")).collect::<Vec<_>>().join(", ")
+            d.constants.list().iter().map(|c| format!("{} = {} ({})", c.name, c.value, c.source_word())).collect::<Vec<_>>().join(", ")
         );
         match (d.tuning_value, d.satisfied) {
             (Some(v), Some(ok)) => {
-                let delta = d.constants.iter().find(|c| c.0 == "delta").map_or(f64::NAN, |c| c.1);
+                let delta = d.constants.delta.map_or(f64::NAN, |c| c.value);
                 o += &format!(
                     "  tuning rule: max_r (M1 r + M2 wbar) L [(1 + nu0/(nu2 r + nu3))^(L/nu1) - 1] = {v:.6} {} delta = {delta}: {} (attained {})\n",
                     if ok { "<=" } else { ">" },
@@ -97,235 +96,96 @@ fn design_text(r: &DesignReport, p: &scenario::Problem) -> String {
     o
 }
 
-fn design_json(r: &DesignReport) -> Value {
-    let l = &r.lipschitz;
-    let strategies: serde_json::Map<String, Value> = r
-        .robust
-        .iter()
-        .map(|d| {
-            let mut m = json!({
-                "nu": d.nu, "tuning_value": d.tuning_value, "satisfied": d.satisfied,
-                "tuning_argmax_r": d.tuning_argmax, "h_min": d.h_min, "h_mid": d.h_mid, "h_max": d.h_max,
-                "nu2_required": d.nu2_required,
-            });
-            for (k, v, src) in &d.constants {
-                m[k] = json!(v);
-                m[format!("{k}_source")] = json!(src);
-            }
-            (d.name.clone(), m)
-        })
-        .collect();
-    let (tau, tau_at, alpha) = match &r.tau_star {
-        Ok((t, a, _)) => (json!(t.value), json!(t.at), json!(a)),
-        Err(e) => (Value::Null, json!(e), Value::Null),
-    };
-    json!({
-        "radius": r.radius,
-        "L_lower": l.l.lower, "L_lower_at": l.l.lower_at, "L_lower_eta": l.l.lower_eta,
-        "L_upper": l.l.upper, "L_gap": l.l.gap, "L_boxes": l.l.boxes, "L_converged": l.l.converged,
-        "L_fu": [l.l_fu.lower, l.l_fu.upper], "L_kappa_x": [l.l_kx.lower, l.l_kx.upper],
-        "M1": r.m1.m1, "M1_proven": r.m1_proven, "M1_runs": r.m1.runs, "M1_x0": r.m1.x0, "M1_eta": r.m1.eta, "M1_kind": "estimate",
-        "M2": r.m2.map(|m| m.0), "M2_runs": r.m2.map(|m| m.1), "wbar": r.wbar,
-        "tau_star": tau, "tau_star_at": tau_at, "alpha": alpha,
-        "strategies": strategies,
-    })
-}
-
-/// `M1` of a certificate file written by `selftrig lyapunov --format json`, checked to be a
-/// certificate that passed its check and that covers the ball of radius `radius`.
-pub fn certificate_m1(path: &Path, radius: f64) -> Result<f64, String> {
-    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: cannot read the certificate: {e}", path.display()))?;
-    let v: Value = serde_json::from_str(&text).map_err(|e| format!("{}: not a certificate (JSON of `selftrig lyapunov --format json`): {e}", path.display()))?;
-    let status = v["status"].as_str().unwrap_or("");
-    if status != "certified" {
-        return Err(format!("{}: the certificate's status is `{status}`, not `certified`", path.display()));
-    }
-    let r = v["radius"].as_f64().ok_or_else(|| format!("{}: no `radius`", path.display()))?;
-    if r < radius {
-        return Err(format!("{}: the certificate holds on |x| <= {r}, smaller than the design region |x| <= {radius}", path.display()));
-    }
-    v["M1"].as_f64().filter(|m| m.is_finite() && *m >= 1.0).ok_or_else(|| format!("{}: no valid `M1`", path.display()))
+/// The error of `design` or `tune` on the scenario `path`.
+fn design_err(path: &Path) -> impl Fn(selftrig::design::DesignError) -> CliError + '_ {
+    move |source| CliError::Design { path: path.to_path_buf(), source: Box::new(source) }
 }
 
 /// `selftrig design`.
-pub fn design(path: &Path, radius: f64, format: Format, seed: u64, certificate: Option<&Path>) -> Result<(), String> {
-    let p = scenario::load(path).map_err(|e| e.to_string())?;
-    let proven = certificate.map(|c| certificate_m1(c, radius)).transpose()?;
-    let r = report(&p, radius, seed, proven)?;
+pub fn design(path: &Path, radius: f64, format: Format, seed: u64, certificate: Option<&Path>) -> Result<(), CliError> {
+    let p = scenario::load(path)?;
+    let proven = certificate.map(|c| certificate_m1(c, radius)).transpose().map_err(design_err(path))?;
+    let r = report(&p, radius, seed, proven).map_err(design_err(path))?;
     match format {
         Format::Table => print!("{}", design_text(&r, &p)),
-        Format::Json => println!("{}", serde_json::to_string_pretty(&design_json(&r)).map_err(|e| e.to_string())?),
+        Format::Json => println!("{}", serde_json::to_string_pretty(&r.json())?),
     }
     Ok(())
-}
-
-/// The arguments of `selftrig tune`.
-pub struct TuneArgs<'a> {
-    pub path: &'a Path,
-    pub delta: f64,
-    pub h_max: f64,
-    pub nu0: Option<f64>,
-    pub l: Option<f64>,
-    pub m1: Option<f64>,
-    pub m2: Option<f64>,
-    pub radius: Option<f64>,
-    pub strategy: Option<String>,
-    pub certificate: Option<&'a Path>,
-    pub format: Format,
 }
 
 /// `selftrig tune`.
-pub fn tune(a: TuneArgs<'_>) -> Result<(), String> {
-    let p = scenario::load(a.path).map_err(|e| e.to_string())?;
-    if !(a.delta.is_finite() && a.delta > 0.0) {
-        return Err(format!("--delta must be a positive finite number, got {}", a.delta));
-    }
-    if !(a.h_max.is_finite() && a.h_max > 0.0) {
-        return Err(format!("--h-max must be a positive finite number of seconds, got {}", a.h_max));
-    }
-    let robust: Vec<_> = p.strategies.iter().filter(|s| s.kind == selftrig::scenario::StrategyKind::Robust).collect();
-    let chosen = match &a.strategy {
-        Some(n) => Some(*robust.iter().find(|s| &s.name == n).ok_or_else(|| format!("no robust strategy named `{n}` in {}", a.path.display()))?),
-        None => robust.first().copied(),
-    };
-    let key = |k: &str| {
-        chosen.and_then(|s| match k {
-            "L" => s.constants.l,
-            "M1" => s.constants.m1,
-            _ => s.constants.m2,
-        })
-    };
-    let wbar = p.disturbances.wbar();
-    let proven = match a.certificate {
-        Some(c) => Some(certificate_m1(c, a.radius.unwrap_or(0.0))?),
-        None => None,
-    };
-    let mut sources = Vec::new();
-    let mut computed: Option<DesignReport> = None;
-    let mut get = |name: &str, flag: Option<f64>, file: Option<f64>| -> Result<f64, String> {
-        if let Some(v) = flag {
-            sources.push(if name.contains("proven") { format!("{name}: {v}") } else { format!("{name} = {v} (command line)") });
-            return Ok(v);
-        }
-        if let Some(v) = file {
-            sources.push(format!("{name} = {v} (file)"));
-            return Ok(v);
-        }
-        if name == "M2" && wbar == 0.0 {
-            sources.push("M2 = 0 (no disturbance)".into());
-            return Ok(0.0);
-        }
-        let radius = a.radius.ok_or_else(|| format!("{name} is neither given (--{name}) nor in the robust strategy: give --radius to compute it"))?;
-        if computed.is_none() {
-            computed = Some(report(&p, radius, 1, None)?);
-        }
-        let r = computed.as_ref().expect("computed");
-        let v = match name {
-            "L" => r.lipschitz.l.upper,
-            "M1" => r.m1.m1,
-            _ => r.m2.map_or(0.0, |m| m.0),
-        };
-        sources.push(format!("{name} = {v} (computed over |x| <= {radius}{})", if name == "L" { ", rigorous upper bound" } else { ", simulation estimate" }));
-        Ok(v)
-    };
-    let l = get("L", a.l, key("L"))?;
-    let m1 = match proven {
-        Some(v) if a.m1.is_none() && key("M1").is_none() => {
-            get("M1 (proven by the Lyapunov certificate)", Some(v), None)?
-        }
-        _ => get("M1", a.m1, key("M1"))?,
-    };
-    let m2 = get("M2", a.m2, key("M2"))?;
-    let nu0 = a.nu0.unwrap_or(0.15 * a.delta);
-    let rule = TuningRule::new(l, m1, m2, a.delta, wbar).map_err(|e| e.to_string())?;
-    let t = tune_nu(&rule, nu0, a.h_max).map_err(|e| e.to_string())?;
-    let nu = t.sampler.nu();
-    let x0max = p.initial_conditions.iter().map(|x| x.iter().map(|v| v * v).sum::<f64>().sqrt()).fold(0.0, f64::max);
-    let h_min = t.sampler.h_min(m1, m2, wbar, x0max);
-    let b = chosen.and_then(|s| s.ultimate_bound);
-    let h_mid = b.map(|b| t.sampler.h_mid(b));
-    let name = chosen.map_or("robust self-triggered (tuned)".to_string(), |s| s.name.clone());
-    let block = format!(
-        "[[strategy]]\nname = \"{name}\"\nkind = \"robust\"\nnu = [{:?}, {:?}, {:?}, {:?}]\nL = {l:?}\nM1 = {m1:?}\nM2 = {m2:?}\ndelta = {:?}\n",
-        nu[0], nu[1], nu[2], nu[3], a.delta
-    );
-    match a.format {
-        Format::Table => {
-            println!("constants: {}, wbar = {wbar}", sources.join(", "));
-            println!("nu = [{:?}, {:?}, {:?}, {:?}] (nu1 = L, nu3 from h_max, nu2 the smallest the tuning rule allows)", nu[0], nu[1], nu[2], nu[3]);
-            println!("tuning rule: {:.6} <= delta = {} (certified upper bound {:.6})", t.check.value, a.delta, t.check.upper);
-            println!(
-                "h_min = {}, h_mid = {}, h_max = {}",
-                ms(h_min),
-                h_mid.map_or("- (no ultimate bound `b` in the strategy)".to_string(), ms),
-                ms(t.sampler.h_max())
-            );
-            println!("\n{block}");
-        }
-        Format::Json => {
-            let doc = json!({
-                "nu": nu, "L": l, "M1": m1, "M2": m2, "wbar": wbar, "delta": a.delta, "nu0": nu0,
-                "tuning_value": t.check.value, "tuning_upper": t.check.upper, "satisfied": t.check.satisfied,
-                "h_min": h_min, "h_mid": h_mid, "h_max": t.sampler.h_max(), "strategy_block": block, "sources": sources,
-            });
-            println!("{}", serde_json::to_string_pretty(&doc).map_err(|e| e.to_string())?);
-        }
+pub fn tune(path: &Path, req: &TuneRequest<'_>, format: Format) -> Result<(), CliError> {
+    let p = scenario::load(path)?;
+    let t = selftrig::design::tune(&p, req).map_err(design_err(path))?;
+    match format {
+        Format::Table => print!("{}", tune_text(&t)),
+        Format::Json => println!("{}", serde_json::to_string_pretty(&t.json())?),
     }
     Ok(())
 }
 
-/// `selftrig verify`: returns whether every check held.
-pub fn verify(path: &Path, o: &VerifyOptions, format: Format, quiet: bool) -> Result<bool, String> {
-    let p = scenario::load(path).map_err(|e| e.to_string())?;
+fn tune_text(t: &TuneReport) -> String {
+    let nu = t.tuned.sampler.nu();
+    let check = &t.tuned.check;
+    let mut o = format!("constants: {}, wbar = {}\n", t.sources().join(", "), t.constants.wbar);
+    o += &format!(
+        "nu = [{:?}, {:?}, {:?}, {:?}] (nu1 = L, nu3 from h_max, nu2 the smallest the tuning rule allows)\n",
+        nu[0], nu[1], nu[2], nu[3]
+    );
+    o += &format!("tuning rule: {:.6} <= delta = {} (certified upper bound {:.6})\n", check.value, t.delta, check.upper);
+    o += &format!(
+        "h_min = {}, h_mid = {}, h_max = {}\n",
+        ms(t.h_min),
+        t.h_mid.map_or("- (no ultimate bound `b` in the strategy)".to_string(), ms),
+        ms(t.tuned.sampler.h_max())
+    );
+    o + &format!("\n{}\n", t.strategy_block)
+}
+
+/// `selftrig verify`: an error when a check did not hold (after printing the report).
+pub fn verify(path: &Path, o: &VerifyOptions, format: Format, quiet: bool) -> Result<(), CliError> {
+    let p = scenario::load(path)?;
     let cases = selftrig::verify::parameter_cases(&p.model, p.settings.horizon, o).len();
     let total = (cases * p.initial_conditions.len() * p.strategies.len()) as u64;
     let pb = crate::commands::progress_bar(total, quiet);
     let verdicts = run_verify(&p, o, &|| pb.inc(1))?;
     pb.finish_and_clear();
-    let all_ok = verdicts.iter().all(|v| v.ok());
     match format {
-        Format::Table => {
-            println!(
-                "verify `{}`: {} initial conditions x {cases} parameter cases (corners of the range, {} seeded interior points{}), checked at every instant on the dense output",
-                p.name,
-                p.initial_conditions.len(),
-                o.samples,
-                if p.model.parameters.iter().any(|q| q.time_varying) { format!(", {} seeded time-varying paths", o.paths) } else { String::new() }
-            );
-            for v in &verdicts {
-                println!("{} [{}]: {}: {} {}/{} runs", v.name, v.kind, v.check, if v.ok() { "held in" } else { "FAILED:" }, v.held, v.runs);
-                if let Some(n) = &v.note {
-                    println!("    note: {n}");
-                }
-                if let Some(w) = &v.worst {
-                    println!(
-                        "    worst: x0 = {}, {}, t = {:.6} s, measured/allowed = {:.6}, excess = {:.3e}{}",
-                        vecf(&w.x0),
-                        w.parameters,
-                        w.t,
-                        w.ratio,
-                        w.excess,
-                        w.failure.as_ref().map_or(String::new(), |f| format!(" ({f})"))
-                    );
-                }
-            }
-            println!("{}", if all_ok { "all checks held" } else { "some checks failed" });
-        }
-        Format::Json => {
-            let doc: Vec<Value> = verdicts
-                .iter()
-                .map(|v| {
-                    json!({
-                        "name": v.name, "kind": v.kind, "check": v.check, "runs": v.runs, "held": v.held, "ok": v.ok(), "note": v.note,
-                        "worst": v.worst.as_ref().map(|w| json!({
-                            "x0": w.x0, "parameters": w.parameters, "t": w.t, "ratio": w.ratio, "excess": w.excess, "failure": w.failure,
-                        })),
-                    })
-                })
-                .collect();
-            println!("{}", serde_json::to_string_pretty(&json!({ "scenario": p.name, "ok": all_ok, "strategies": doc })).map_err(|e| e.to_string())?);
-        }
+        Format::Table => print!("{}", verify_text(&p, o, cases, &verdicts)),
+        Format::Json => println!("{}", serde_json::to_string_pretty(&selftrig::verify::json(&p, &verdicts))?),
     }
-    Ok(all_ok)
+    if verdicts.iter().all(Verdict::ok) {
+        Ok(())
+    } else {
+        Err(CliError::VerifyFailed)
+    }
 }
 
+fn verify_text(p: &scenario::Problem, o: &VerifyOptions, cases: usize, verdicts: &[Verdict]) -> String {
+    let paths = if p.model.parameters.iter().any(|q| q.time_varying) { format!(", {} seeded time-varying paths", o.paths) } else { String::new() };
+    let mut out = format!(
+        "verify `{}`: {} initial conditions x {cases} parameter cases (corners of the range, {} seeded interior points{paths}), checked at every instant on the dense output\n",
+        p.name,
+        p.initial_conditions.len(),
+        o.samples,
+    );
+    for v in verdicts {
+        out += &format!("{} [{}]: {}: {} {}/{} runs\n", v.name, v.kind, v.check, if v.ok() { "held in" } else { "FAILED:" }, v.held, v.runs);
+        if let Some(n) = &v.note {
+            out += &format!("    note: {n}\n");
+        }
+        if let Some(w) = &v.worst {
+            out += &format!(
+                "    worst: x0 = {}, {}, t = {:.6} s, measured/allowed = {:.6}, excess = {:.3e}{}\n",
+                vecf(&w.x0),
+                w.parameters,
+                w.t,
+                w.ratio,
+                w.excess,
+                w.failure.as_ref().map_or(String::new(), |f| format!(" ({f})"))
+            );
+        }
+    }
+    out += if verdicts.iter().all(Verdict::ok) { "all checks held\n" } else { "some checks failed\n" };
+    out
+}

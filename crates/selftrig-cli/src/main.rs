@@ -3,6 +3,7 @@
 mod args;
 mod commands;
 mod design_cmds;
+mod error;
 mod figures;
 mod lyapunov;
 
@@ -10,11 +11,8 @@ use clap::Parser;
 
 fn main() {
     let cli = args::Cli::parse();
-    match commands::dispatch(cli.command) {
-        Ok(()) => {}
-        Err(e) => {
-            eprintln!("error: {e}");
-            std::process::exit(1);
-        }
+    if let Err(e) = commands::dispatch(cli.command) {
+        eprintln!("error: {}", e.message());
+        std::process::exit(e.exit_code());
     }
 }

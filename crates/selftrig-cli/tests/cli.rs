@@ -200,3 +200,81 @@ fn deterministic_across_thread_counts() {
     assert!(a.status.success() && b.status.success());
     assert_eq!(a.stdout, b.stdout);
 }
+
+/// The golden `kinds` scenario whose `robust` strategy gives only `M2` and `delta`.
+fn kinds_without_l_m1(dir: &Path) -> PathBuf {
+    let text = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden/kinds.toml")).unwrap();
+    let text = text.replace("nu = [0.3, 5.0, 4.0, 0.1]\nL = 5.0\nM1 = 1.5\n", "nu = [0.3, 5.0, 4.0, 0.1]\n");
+    assert!(text.contains("nu = [0.3, 5.0, 4.0, 0.1]\nM2 = 1.0\n"));
+    let f = dir.join("kinds.toml");
+    std::fs::write(&f, text).unwrap();
+    f
+}
+
+fn certificate(dir: &Path, radius: f64, m1: f64) -> PathBuf {
+    let f = dir.join("cert.json");
+    std::fs::write(&f, format!("{{\"status\": \"certified\", \"radius\": {radius}, \"M1\": {m1}}}")).unwrap();
+    f
+}
+
+fn json_of(cmd: &mut Command) -> serde_json::Value {
+    let o = cmd.output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    serde_json::from_slice(&o.stdout).unwrap()
+}
+
+/// Where each constant of `design` comes from: the file, the certificate, the computation.
+#[test]
+fn design_constants_provenance() {
+    let dir = tmpdir("design-provenance");
+    let f = kinds_without_l_m1(&dir);
+    let cert = certificate(&dir, 2.0, 1.7);
+    let design = || {
+        let mut c = bin();
+        c.arg("design").arg(&f).args(["--radius", "1", "--format", "json"]);
+        c
+    };
+    let doc = json_of(&mut design());
+    let s = &doc["strategies"]["robust"];
+    assert_eq!((s["L_source"].as_str(), s["L"].as_f64()), (Some("computed"), doc["L_upper"].as_f64()));
+    assert_eq!((s["M1_source"].as_str(), s["M1"].as_f64()), (Some("simulation estimate"), doc["M1"].as_f64()));
+    assert_eq!((s["M2_source"].as_str(), s["M2"].as_f64()), (Some("file"), Some(1.0)));
+    assert_eq!((s["delta_source"].as_str(), s["wbar_source"].as_str()), (Some("file"), Some("file")));
+    let doc = json_of(design().arg("--certificate").arg(&cert));
+    let s = &doc["strategies"]["robust"];
+    assert_eq!((s["M1_source"].as_str(), s["M1"].as_f64()), (Some("proven by the Lyapunov certificate"), Some(1.7)));
+    assert_eq!(doc["M1_proven"].as_f64(), Some(1.7));
+}
+
+/// Where each constant of `tune` comes from: command line, file, certificate, computation.
+#[test]
+fn tune_constants_provenance() {
+    let dir = tmpdir("tune-provenance");
+    let f = kinds_without_l_m1(&dir);
+    let cert = certificate(&dir, 1.0, 1.7);
+    let cert = cert.to_str().unwrap();
+    let tune = |extra: &[&str]| {
+        let mut c = bin();
+        c.arg("tune").arg(&f).args(["--delta", "1.0", "--h-max", "0.1", "--strategy", "robust", "--format", "json"]).args(extra);
+        let doc = json_of(&mut c);
+        doc["sources"].as_array().unwrap().iter().map(|s| s.as_str().unwrap().to_string()).collect::<Vec<_>>()
+    };
+    let sources = tune(&["--radius", "1"]);
+    assert!(sources[0].starts_with("L = ") && sources[0].ends_with(" (computed over |x| <= 1, rigorous upper bound)"), "{sources:?}");
+    assert!(sources[1].starts_with("M1 = ") && sources[1].ends_with(" (computed over |x| <= 1, simulation estimate)"), "{sources:?}");
+    assert_eq!(sources[2], "M2 = 1 (file)");
+    let sources = tune(&["--L", "3", "--M2", "0.5", "--certificate", cert, "--radius", "1"]);
+    assert_eq!(sources, ["L = 3 (command line)", "M1 (proven by the Lyapunov certificate): 1.7", "M2 = 0.5 (command line)"]);
+    let sources = tune(&["--L", "3", "--M1", "2", "--certificate", cert, "--radius", "1"]);
+    assert_eq!(sources, ["L = 3 (command line)", "M1 = 2 (command line)", "M2 = 1 (file)"]);
+    // Without a region, a constant that would have to be computed is an error naming its flag.
+    let o = bin().arg("tune").arg(&f).args(["--delta", "1.0", "--h-max", "0.1"]).output().unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("L is neither given (--L) nor in the robust strategy: give --radius to compute it"), "{err}");
+    // A certificate on a smaller ball than the region is refused.
+    let o = bin().arg("tune").arg(&f).args(["--delta", "1.0", "--h-max", "0.1", "--radius", "2", "--certificate", cert]).output().unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("smaller than the design region |x| <= 2"), "{err}");
+}

@@ -32,13 +32,26 @@ pub struct BatchOptions {
     pub record_samples: bool,
 }
 
+/// Why a batch could not run.
+#[derive(Debug, thiserror::Error)]
+pub enum BatchError {
+    /// The worker pool could not be started.
+    #[error("cannot start {threads} threads: {source}")]
+    ThreadPool {
+        /// Threads asked for (0: all cores).
+        threads: usize,
+        /// Why.
+        source: rayon::ThreadPoolBuildError,
+    },
+}
+
 /// A worker pool of `threads` threads (`None`: all cores).
-pub fn thread_pool(threads: Option<usize>) -> Result<rayon::ThreadPool, String> {
+pub fn thread_pool(threads: Option<usize>) -> Result<rayon::ThreadPool, BatchError> {
     let mut builder = rayon::ThreadPoolBuilder::new();
     if let Some(t) = threads {
         builder = builder.num_threads(t);
     }
-    builder.build().map_err(|e| format!("cannot start {} threads: {e}", threads.unwrap_or(0)))
+    builder.build().map_err(|source| BatchError::ThreadPool { threads: threads.unwrap_or(0), source })
 }
 
 /// Run every strategy from every initial condition. `progress` is called once per finished
@@ -47,7 +60,7 @@ pub fn run_all(
     problem: &Problem,
     opts: &BatchOptions,
     progress: &(dyn Fn() + Sync),
-) -> Result<Vec<StrategyRuns>, String> {
+) -> Result<Vec<StrategyRuns>, BatchError> {
     let pool = thread_pool(opts.threads)?;
     let sim = problem.simulator();
     let jobs: Vec<(usize, usize)> = (0..problem.strategies.len())

@@ -6,11 +6,14 @@
 //! The comparison samplers' constants are computed by written rules, not fitted to the
 //! paper's numbers (see [`Baselines`]).
 
-use crate::batch::{run_all, BatchOptions, StrategyRuns};
-use crate::design::{homogeneity_alpha, iss_constants, overshoot, range_corners, tau_star, IssConstants, Overshoot, TauStar};
+use crate::batch::{run_all, BatchError, BatchOptions, StrategyRuns};
+use crate::design::{
+    cause, homogeneity_alpha, iss_constants, overshoot, range_corners, tau_star, Cause, IssConstants, Overshoot, TauStar,
+    TauStarError,
+};
 use crate::examples::example;
 use crate::report::summarize;
-use crate::scenario::{from_str, Problem, StrategyKind};
+use crate::scenario::{from_str, Problem, ScenarioError, StrategyKind};
 use crate::sim::{Simulator, TrajectoryRecorder};
 use crate::strategy::EventRule;
 
@@ -344,8 +347,25 @@ nu = {nu:?}
     )
 }
 
-fn parse(text: &str, name: &str) -> Result<Problem, String> {
-    from_str(text, name).map_err(|e| e.to_string())
+/// Why the reproduction could not run.
+#[derive(Debug, thiserror::Error)]
+pub enum ReproduceError {
+    /// A generated scenario is not valid (a bug of this module).
+    #[error(transparent)]
+    Scenario(#[from] ScenarioError),
+    /// The homogeneity degree of the built-in model could not be found.
+    #[error("{0}")]
+    Alpha(Cause),
+    /// `tau_star` could not be computed.
+    #[error(transparent)]
+    TauStar(#[from] TauStarError),
+    /// The runs could not start.
+    #[error(transparent)]
+    Batch(#[from] BatchError),
+}
+
+fn parse(text: &str, name: &str) -> Result<Problem, ReproduceError> {
+    Ok(from_str(text, name)?)
 }
 
 fn traces(p: &Problem, names: &[&str], run: usize) -> Vec<Trace> {
@@ -362,13 +382,13 @@ fn traces(p: &Problem, names: &[&str], run: usize) -> Vec<Trace> {
 }
 
 /// Run both experiments. `progress(done, total)` is called as runs finish.
-pub fn reproduce(threads: Option<usize>, progress: &(dyn Fn() + Sync)) -> Result<Reproduction, String> {
+pub fn reproduce(threads: Option<usize>, progress: &(dyn Fn() + Sync)) -> Result<Reproduction, ReproduceError> {
     let base1 = base_scenario("rigid-body");
     let base2 = base_scenario("rigid-body-disturbed");
     // Design quantities from the Table 1 model (nominal eta, no disturbance).
     let design = parse(&format!("{base1}[[strategy]]\nkind = \"continuous\"\n"), "rigid-body")?;
     let dist2 = parse(&format!("{base2}[[strategy]]\nkind = \"continuous\"\n"), "rigid-body-disturbed")?;
-    let alpha = homogeneity_alpha(&design.model)?;
+    let alpha = homogeneity_alpha(&design.model).map_err(|e| ReproduceError::Alpha(cause(e)))?;
     let nominal = design.model.nominal();
     let sim = Simulator {
         system: &design.model,

@@ -15,12 +15,22 @@
 //! A check holds when the measured ratio is at most `1 + RATIO_TOL` (the event-triggered loop
 //! sits exactly on its rule at each event, to the precision of the event location).
 
+use crate::batch::BatchError;
 use crate::model::Model;
 use crate::sampling::SplitMix64;
 use crate::scenario::{NamedStrategy, Problem, StrategyKind};
 use crate::sim::{Monitor, Quiet, RunResult, Simulator};
 use crate::strategy::{EventRule, SelfTrigger, Strategy};
 use rayon::prelude::*;
+use serde::Serialize;
+
+/// Why a verification could not run.
+#[derive(Debug, thiserror::Error)]
+pub enum VerifyError {
+    /// The worker pool could not be started.
+    #[error(transparent)]
+    Batch(#[from] BatchError),
+}
 
 /// Slack on the ratio `measured / allowed` for a check to hold.
 pub const RATIO_TOL: f64 = 1e-9;
@@ -86,21 +96,21 @@ pub enum Check {
     None,
 }
 
-/// The worst case of a strategy.
-#[derive(Debug, Clone, PartialEq)]
+/// The worst case of a strategy (fields in alphabetical order: the order of its JSON).
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Worst {
-    /// Initial condition.
-    pub x0: Vec<f64>,
-    /// Parameter case (description).
-    pub parameters: String,
-    /// Time of the worst instant [s].
-    pub t: f64,
-    /// Measured value over allowed value.
-    pub ratio: f64,
     /// Measured minus allowed (state units).
     pub excess: f64,
     /// What failed, when something did.
     pub failure: Option<String>,
+    /// Parameter case (description).
+    pub parameters: String,
+    /// Measured value over allowed value.
+    pub ratio: f64,
+    /// Time of the worst instant [s].
+    pub t: f64,
+    /// Initial condition.
+    pub x0: Vec<f64>,
 }
 
 /// The verdict on one strategy.
@@ -127,6 +137,47 @@ impl Verdict {
     pub fn ok(&self) -> bool {
         self.held == self.runs
     }
+
+    /// Its entry in the JSON of `selftrig verify`.
+    pub fn json(&self) -> VerdictJson<'_> {
+        VerdictJson {
+            check: &self.check,
+            held: self.held,
+            kind: self.kind,
+            name: &self.name,
+            note: self.note.as_deref(),
+            ok: self.ok(),
+            runs: self.runs,
+            worst: self.worst.as_ref(),
+        }
+    }
+}
+
+/// One strategy in the JSON of `selftrig verify` (alphabetical).
+#[derive(Debug, Serialize)]
+pub struct VerdictJson<'a> {
+    check: &'a str,
+    held: usize,
+    kind: StrategyKind,
+    name: &'a str,
+    note: Option<&'a str>,
+    ok: bool,
+    runs: usize,
+    worst: Option<&'a Worst>,
+}
+
+/// The JSON of `selftrig verify`.
+#[derive(Debug, Serialize)]
+pub struct VerifyJson<'a> {
+    /// Whether every check of every strategy held.
+    ok: bool,
+    scenario: &'a str,
+    strategies: Vec<VerdictJson<'a>>,
+}
+
+/// The JSON of `selftrig verify` for the verdicts on `problem`.
+pub fn json<'a>(problem: &'a Problem, verdicts: &'a [Verdict]) -> VerifyJson<'a> {
+    VerifyJson { ok: verdicts.iter().all(Verdict::ok), scenario: &problem.name, strategies: verdicts.iter().map(Verdict::json).collect() }
 }
 
 /// The parameter cases: corners of the range, `samples` seeded interior points, and
@@ -195,7 +246,7 @@ pub fn check_of(s: &NamedStrategy) -> (Check, Option<String>) {
 }
 
 /// Verify every strategy of `problem`. `progress` is called once per finished run.
-pub fn verify(problem: &Problem, o: &VerifyOptions, progress: &(dyn Fn() + Sync)) -> Result<Vec<Verdict>, String> {
+pub fn verify(problem: &Problem, o: &VerifyOptions, progress: &(dyn Fn() + Sync)) -> Result<Vec<Verdict>, VerifyError> {
     let cases = parameter_cases(&problem.model, problem.settings.horizon, o);
     let nominal = problem.model.nominal();
     let pool = crate::batch::thread_pool(o.threads)?;

@@ -1,14 +1,26 @@
-//! Design quantities of the comparison samplers, computed from a scenario by written rules:
-//! the homogeneity degree `alpha` and `tau_star` of the homogeneous sampler (Anta & Tabuada
-//! 2010), and the constants `L`, `W` of the ISS-Gronwall sampler.
+//! Design quantities computed from a scenario by written rules: the constants of Lemma 1
+//! and the tuning rule of each robust strategy (`selftrig design`, [`report`]), the tuning
+//! of `nu` (`selftrig tune`, [`tune`]), the homogeneity degree `alpha` and `tau_star` of the
+//! homogeneous sampler (Anta & Tabuada 2010, [`tau_star`]), and the constants `L`, `W` of the
+//! ISS-Gronwall sampler. Where each constant comes from is decided in [`constants`].
 
+pub mod constants;
 pub mod lipschitz;
+pub mod tau_star;
+
+pub use constants::{Constant, ConstantName, Constants, Source};
+pub use tau_star::{tau_star, TauStar, TauStarDesign, TauStarError};
 
 use crate::model::{Disturbances, Model};
 use crate::sampling::{ball_points, sphere_points, SplitMix64};
+use crate::scenario::{NamedStrategy, Problem, StrategyKind};
 use crate::sim::Simulator;
-use crate::strategy::EventRule;
+use crate::strategy::{SelfTrigger, Strategy};
 use selftrig_expr::{Ast, BinOp};
+use selftrig_sampler::{Argmax, SamplerError, TuneError, TuningRule, Universal};
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 /// Total degree of a polynomial expression, given the degree of each variable (`None` for a
 /// variable not in `deg`, i.e. a constant). `None` when the expression is not a polynomial.
@@ -72,57 +84,6 @@ pub fn homogeneity_alpha(model: &Model) -> Result<f64, String> {
         top = top.max(d);
     }
     Ok(top.saturating_sub(1) as f64)
-}
-
-/// `tau_star` of the homogeneous sampler and where it is attained.
-#[derive(Debug, Clone, PartialEq)]
-pub struct TauStar {
-    /// The value [s].
-    pub value: f64,
-    /// The state `x_k` where the minimum is attained.
-    pub at: Vec<f64>,
-    /// How many states were checked.
-    pub points: usize,
-}
-
-/// The largest `tau_star` for which `tau_star (1 + |x_k|^2)^(-alpha/2)` never exceeds the
-/// nominal event time of `rule`, over a dense set of states: about `count` equally spaced
-/// points `(y, w)` (see [`sphere_points`]) of the unit sphere of the homogenised space with `w > 0` and `|x_k| = |y|/w <=
-/// radius` (`x_k = y / w`; rays with smaller `w` lie outside the design region). By
-/// homogeneity the nominal event time scales as `(1 + |x_k|^2)^(-alpha/2)` along these rays,
-/// so the bound is `min T(x_k) (1 + |x_k|^2)^(alpha/2)`.
-pub fn tau_star<S: crate::model::System>(
-    sim: &Simulator<'_, S>,
-    rule: &EventRule,
-    alpha: f64,
-    radius: f64,
-    count: usize,
-    cap: f64,
-) -> Result<TauStar, String> {
-    let n = sim.system.dims().n;
-    let w_min = 1.0 / (1.0 + radius * radius).sqrt();
-    let mut best = TauStar { value: f64::INFINITY, at: Vec::new(), points: 0 };
-    // `2 count` points of the sphere in n + 1 dimensions: about `count` on the half w > 0
-    // (the other half gives the same states); keep those with w >= w_min.
-    for z in sphere_points(n + 1, 2 * count, 1.0) {
-        let w = z[n];
-        if w < w_min {
-            continue;
-        }
-        let xk: Vec<f64> = z[..n].iter().map(|v| v / w).collect();
-        let t = sim.predict_event(rule, &xk, cap)?;
-        let r2: f64 = xk.iter().map(|v| v * v).sum();
-        let scaled = t * (1.0 + r2).powf(alpha / 2.0);
-        best.points += 1;
-        if scaled < best.value {
-            best.value = scaled;
-            best.at = xk;
-        }
-    }
-    if best.points == 0 {
-        return Err("no state to check".into());
-    }
-    Ok(best)
 }
 
 /// Watches the largest `|x|` at the ends of accepted steps.
@@ -307,6 +268,123 @@ pub fn disturbance_gain(model: &Model, dist: &Disturbances, settings: &crate::si
     Some((best, runs))
 }
 
+/// An error of another module kept as the cause of a design error.
+pub type Cause = Arc<dyn std::error::Error + Send + Sync>;
+
+/// A [`Cause`] from an error or a message.
+pub(crate) fn cause(e: impl Into<Box<dyn std::error::Error + Send + Sync>>) -> Cause {
+    Arc::from(e.into())
+}
+
+/// Why a design or a tuning could not be made.
+#[derive(Debug, Clone, thiserror::Error)]
+pub enum DesignError {
+    /// The region's radius is not positive and finite.
+    #[error("the radius must be a positive finite number, got {radius}")]
+    Radius {
+        /// The radius given.
+        radius: f64,
+    },
+    /// `delta` of a tuning is not positive and finite.
+    #[error("delta must be a positive finite number, got {delta}")]
+    Delta {
+        /// The value given.
+        delta: f64,
+    },
+    /// `h_max` of a tuning is not positive and finite.
+    #[error("h_max must be a positive finite number of seconds, got {h_max}")]
+    HMax {
+        /// The value given.
+        h_max: f64,
+    },
+    /// No robust strategy has the requested name.
+    #[error("no robust strategy named `{name}`")]
+    NoRobustStrategy {
+        /// The name asked for.
+        name: String,
+    },
+    /// A constant is given neither directly nor in the strategy, and no region is given to
+    /// compute it over.
+    #[error("{name} is neither given nor in the robust strategy, and no radius is given to compute it")]
+    ConstantNeeded {
+        /// The constant.
+        name: ConstantName,
+    },
+    /// `L` of Lemma 1 could not be bounded.
+    #[error(transparent)]
+    Lipschitz(#[from] lipschitz::LipschitzError),
+    /// The constants of a robust strategy do not make a tuning rule.
+    #[error("strategy `{strategy}`: {source}")]
+    StrategyRule {
+        /// The strategy.
+        strategy: String,
+        /// Why.
+        source: SamplerError,
+    },
+    /// The constants of a tuning do not make a tuning rule.
+    #[error(transparent)]
+    Rule(#[from] SamplerError),
+    /// No `nu` meets the tuning request.
+    #[error(transparent)]
+    Tune(#[from] TuneError),
+    /// A Lyapunov certificate that cannot be used.
+    #[error("{}: {reason}", path.display())]
+    Certificate {
+        /// The certificate file.
+        path: PathBuf,
+        /// What is wrong with it.
+        reason: CertificateProblem,
+    },
+}
+
+/// What is wrong with a certificate file.
+#[derive(Debug, Clone, thiserror::Error)]
+pub enum CertificateProblem {
+    /// It cannot be read.
+    #[error("cannot read the certificate: {0}")]
+    Unreadable(Arc<std::io::Error>),
+    /// It is not the JSON of `selftrig lyapunov --format json`.
+    #[error("not a certificate (JSON of `selftrig lyapunov --format json`): {0}")]
+    NotJson(Arc<serde_json::Error>),
+    /// Its search did not end `certified`.
+    #[error("the certificate's status is `{status}`, not `certified`")]
+    NotCertified {
+        /// The status written.
+        status: String,
+    },
+    /// It has no `radius`.
+    #[error("no `radius`")]
+    NoRadius,
+    /// It holds on a smaller ball than the design region.
+    #[error("the certificate holds on |x| <= {certified}, smaller than the design region |x| <= {radius}")]
+    TooSmall {
+        /// The certificate's radius.
+        certified: f64,
+        /// The design region's radius.
+        radius: f64,
+    },
+    /// It has no finite `M1 >= 1`.
+    #[error("no valid `M1`")]
+    NoM1,
+}
+
+/// `M1` of a certificate file written by `selftrig lyapunov --format json`, checked to be a
+/// certificate that passed its check and that covers the ball of radius `radius`.
+pub fn certificate_m1(path: &Path, radius: f64) -> Result<f64, DesignError> {
+    let fail = |reason| DesignError::Certificate { path: path.to_path_buf(), reason };
+    let text = std::fs::read_to_string(path).map_err(|e| fail(CertificateProblem::Unreadable(Arc::new(e))))?;
+    let v: serde_json::Value = serde_json::from_str(&text).map_err(|e| fail(CertificateProblem::NotJson(Arc::new(e))))?;
+    let status = v["status"].as_str().unwrap_or("");
+    if status != "certified" {
+        return Err(fail(CertificateProblem::NotCertified { status: status.to_string() }));
+    }
+    let certified = v["radius"].as_f64().ok_or_else(|| fail(CertificateProblem::NoRadius))?;
+    if certified < radius {
+        return Err(fail(CertificateProblem::TooSmall { certified, radius }));
+    }
+    v["M1"].as_f64().filter(|m| m.is_finite() && *m >= 1.0).ok_or_else(|| fail(CertificateProblem::NoM1))
+}
+
 /// Design values for one robust strategy of Theorem 1.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RobustDesign {
@@ -314,8 +392,8 @@ pub struct RobustDesign {
     pub name: String,
     /// `nu`.
     pub nu: [f64; 4],
-    /// `(L, M1, M2, wbar, delta)` used, and where each came from ("file" or "computed").
-    pub constants: Vec<(String, f64, &'static str)>,
+    /// `L, M1, M2, wbar, delta` used, each with where it came from.
+    pub constants: Constants,
     /// Left-hand side of the tuning rule (`None` without `delta`).
     pub tuning_value: Option<f64>,
     /// Whether it is at most `delta`.
@@ -339,7 +417,7 @@ pub struct DesignReport {
     /// Region radius.
     pub radius: f64,
     /// `L` of Lemma 1, lower estimate and rigorous upper bound.
-    pub lipschitz: crate::design::lipschitz::LipschitzReport,
+    pub lipschitz: lipschitz::LipschitzReport,
     /// `M1` estimate.
     pub m1: Overshoot,
     /// `M1` proven by a Lyapunov certificate (`sqrt(c2/c1)`), when one was given.
@@ -349,26 +427,23 @@ pub struct DesignReport {
     /// `wbar`.
     pub wbar: f64,
     /// `tau_star` of the homogeneous sampler for the file's event rule, or why not.
-    pub tau_star: Result<(TauStar, f64, String), String>,
+    pub tau_star: Result<TauStarDesign, TauStarError>,
     /// Robust strategies of Theorem 1.
     pub robust: Vec<RobustDesign>,
     /// Robust strategies skipped, with the reason.
     pub skipped: Vec<(String, String)>,
 }
 
-/// Compute the design report over the ball `|x| <= radius`. `m1_proven` is `M1` from a
-/// Lyapunov certificate valid on that ball, used (labelled "proven") in the tuning rule of a
-/// robust strategy whose file gives no `M1`.
-pub fn report(problem: &crate::scenario::Problem, radius: f64, seed: u64, m1_proven: Option<f64>) -> Result<DesignReport, String> {
-    if !(radius.is_finite() && radius > 0.0) {
-        return Err(format!("the radius must be a positive finite number, got {radius}"));
-    }
+/// The largest `|x0|` of the scenario's initial conditions.
+fn largest_x0(problem: &Problem) -> f64 {
+    problem.initial_conditions.iter().map(|x| x.iter().map(|v| v * v).sum::<f64>().sqrt()).fold(0.0, f64::max)
+}
+
+/// `M1` and `M2` estimates of the region: seeded states (uniform in the ball and on its
+/// sphere), parameters at the corners of the range and seeded interior points.
+fn estimates(problem: &Problem, radius: f64, seed: u64) -> (Overshoot, Option<(f64, usize)>) {
     let model = &problem.model;
     let n = model.states.len();
-    let bounds = crate::design::lipschitz::disturbance_bounds(&problem.disturbances);
-    let lip = crate::design::lipschitz::lipschitz(model, &bounds, &crate::design::lipschitz::LipschitzSettings::new(radius)).map_err(|e| e.to_string())?;
-    // M1: seeded states of the region (uniform in the ball and on its sphere), parameters at
-    // the corners of the range and seeded interior points.
     let mut x0s = ball_points(n, 48, radius, seed);
     x0s.extend(sphere_points(n, 16, radius));
     let mut etas = range_corners(model);
@@ -378,79 +453,352 @@ pub fn report(problem: &crate::scenario::Problem, radius: f64, seed: u64, m1_pro
     }
     let m1 = overshoot(model, &problem.settings, &x0s, &etas);
     let m2 = disturbance_gain(model, &problem.disturbances, &problem.settings, &etas);
+    (m1, m2)
+}
+
+/// The tuning rule of Theorem 1 checked for one robust strategy `u` with its constants.
+fn robust_design(s: &NamedStrategy, u: &Universal, constants: Constants, x0max: f64) -> Result<RobustDesign, DesignError> {
+    let (l, m1, m2, wbar) = (constants.l.value, constants.m1.value, constants.m2.value, constants.wbar.value);
+    let nu = u.nu();
+    let h_min = u.h_min(m1, m2, wbar, x0max);
+    let (value, satisfied, argmax, nu2_required) = match constants.delta {
+        Some(d) => {
+            let rule = TuningRule::new(l, m1, m2, d.value, wbar)
+                .map_err(|source| DesignError::StrategyRule { strategy: s.name.clone(), source })?;
+            let c = rule.check(u);
+            let at = match c.argmax {
+                Argmax::At(r) => Some(r),
+                Argmax::AtInfinity => None,
+            };
+            let need = selftrig_sampler::min_nu2(&rule, nu[0], nu[1], nu[3]).map(|(s, _)| s.nu()[2]);
+            (Some(c.value), Some(c.satisfied), at, need)
+        }
+        None => (None, None, None, None),
+    };
+    Ok(RobustDesign {
+        name: s.name.clone(),
+        nu,
+        constants,
+        tuning_value: value,
+        satisfied,
+        tuning_argmax: argmax,
+        h_min,
+        h_mid: s.ultimate_bound.map(|b| u.h_mid(b)),
+        h_max: u.h_max(),
+        nu2_required,
+    })
+}
+
+/// Compute the design report over the ball `|x| <= radius`. `m1_proven` is `M1` from a
+/// Lyapunov certificate valid on that ball, used (labelled "proven") in the tuning rule of a
+/// robust strategy whose file gives no `M1`.
+pub fn report(problem: &Problem, radius: f64, seed: u64, m1_proven: Option<f64>) -> Result<DesignReport, DesignError> {
+    if !(radius.is_finite() && radius > 0.0) {
+        return Err(DesignError::Radius { radius });
+    }
+    let bounds = lipschitz::disturbance_bounds(&problem.disturbances);
+    let lip = lipschitz::lipschitz(&problem.model, &bounds, &lipschitz::LipschitzSettings::new(radius))?;
+    let (m1, m2) = estimates(problem, radius, seed);
     let wbar = problem.disturbances.wbar();
-    let tau = (|| {
-        let s = problem
-            .strategies
-            .iter()
-            .find(|s| matches!(s.implements, Some(EventRule::Relative { .. } | EventRule::Lebesgue { .. })))
-            .ok_or("no event rule (relative or lebesgue) in the file to compare with")?;
-        let rule = s.implements.clone().expect("checked");
-        let alpha = homogeneity_alpha(model)?;
-        let nominal = model.nominal();
-        let none = Disturbances::none();
-        let dist = if problem.disturbances.channels.is_empty() { &none } else { &problem.disturbances };
-        let sim = Simulator { system: model, disturbances: dist, actual: &nominal, nominal: &nominal, settings: &problem.settings };
-        let t = tau_star(&sim, &rule, alpha, radius, 2000, problem.settings.horizon)?;
-        Ok::<_, String>((t, alpha, format!("{} ({})", rule.describe(), s.name)))
-    })();
-    let x0max = problem.initial_conditions.iter().map(|x| x.iter().map(|v| v * v).sum::<f64>().sqrt()).fold(0.0, f64::max);
+    let tau = tau_star::design_tau_star(problem, radius);
+    let x0max = largest_x0(problem);
+    let computed = constants::Computed { radius, l: lip.l.upper, m1: m1.m1, m2: m2.map(|m| m.0) };
     let mut robust = Vec::new();
     let mut skipped = Vec::new();
     for s in &problem.strategies {
         match &s.strategy {
-            crate::strategy::Strategy::SelfTriggered(crate::strategy::SelfTrigger::Universal(u)) => {
-                let pick = |k: &str, given: Option<f64>, computed: f64| match given {
-                    Some(v) => (k.to_string(), v, "file"),
-                    None => (k.to_string(), computed, "computed"),
-                };
-                let l = pick("L", s.constants.l, lip.l.upper);
-                let m1v = match (s.constants.m1, m1_proven) {
-                    (Some(v), _) => ("M1".to_string(), v, "file"),
-                    (None, Some(v)) => ("M1".to_string(), v, "proven by the Lyapunov certificate"),
-                    (None, None) => ("M1".to_string(), m1.m1, "simulation estimate"),
-                };
-                let m2v = pick("M2", s.constants.m2, m2.map_or(0.0, |m| m.0));
-                let delta = s.constants.delta;
-                let nu = u.nu();
-                let h_min = u.h_min(m1v.1, m2v.1, wbar, x0max);
-                let (value, satisfied, argmax, nu2_required) = match delta {
-                    Some(d) => match selftrig_sampler::TuningRule::new(l.1, m1v.1, m2v.1, d, wbar) {
-                        Ok(rule) => {
-                            let c = rule.check(u);
-                            let at = match c.argmax {
-                                selftrig_sampler::Argmax::At(r) => Some(r),
-                                selftrig_sampler::Argmax::AtInfinity => None,
-                            };
-                            let need = selftrig_sampler::min_nu2(&rule, nu[0], nu[1], nu[3]).map(|(s, _)| s.nu()[2]);
-                            (Some(c.value), Some(c.satisfied), at, need)
-                        }
-                        Err(e) => return Err(format!("strategy `{}`: {e}", s.name)),
-                    },
-                    None => (None, None, None, None),
-                };
-                let mut constants = vec![l, m1v, m2v, ("wbar".to_string(), wbar, "file")];
-                if let Some(d) = delta {
-                    constants.push(("delta".to_string(), d, "file"));
-                }
-                robust.push(RobustDesign {
-                    name: s.name.clone(),
-                    nu,
-                    constants,
-                    tuning_value: value,
-                    satisfied,
-                    tuning_argmax: argmax,
-                    h_min,
-                    h_mid: s.ultimate_bound.map(|b| u.h_mid(b)),
-                    h_max: u.h_max(),
-                    nu2_required,
-                });
+            Strategy::SelfTriggered(SelfTrigger::Universal(u)) => {
+                let c = constants::robust_constants(&s.constants, &computed, m1_proven, wbar);
+                robust.push(robust_design(s, u, c, x0max)?);
             }
-            crate::strategy::Strategy::SelfTriggered(crate::strategy::SelfTrigger::Functional { .. }) => {
+            Strategy::SelfTriggered(SelfTrigger::Functional { .. }) => {
                 skipped.push((s.name.clone(), "nu given as functions of r (Theorems 2-3): the constant tuning rule does not apply".into()))
             }
             _ => {}
         }
     }
     Ok(DesignReport { radius, lipschitz: lip, m1, m1_proven, m2, wbar, tau_star: tau, robust, skipped })
+}
+
+/// The JSON of `selftrig design` (fields in the order written: alphabetical).
+#[derive(Debug, Serialize)]
+pub struct DesignJson<'a> {
+    #[serde(rename = "L_boxes")]
+    l_boxes: usize,
+    #[serde(rename = "L_converged")]
+    l_converged: bool,
+    #[serde(rename = "L_fu")]
+    l_fu: [f64; 2],
+    #[serde(rename = "L_gap")]
+    l_gap: f64,
+    #[serde(rename = "L_kappa_x")]
+    l_kappa_x: [f64; 2],
+    #[serde(rename = "L_lower")]
+    l_lower: f64,
+    #[serde(rename = "L_lower_at")]
+    l_lower_at: &'a [f64],
+    #[serde(rename = "L_lower_eta")]
+    l_lower_eta: &'a [f64],
+    #[serde(rename = "L_upper")]
+    l_upper: f64,
+    #[serde(rename = "M1")]
+    m1: f64,
+    #[serde(rename = "M1_eta")]
+    m1_eta: &'a [f64],
+    /// Always `estimate`: `M1` here is the simulation estimate (see `M1_proven`).
+    #[serde(rename = "M1_kind")]
+    m1_kind: &'static str,
+    #[serde(rename = "M1_proven")]
+    m1_proven: Option<f64>,
+    #[serde(rename = "M1_runs")]
+    m1_runs: usize,
+    #[serde(rename = "M1_x0")]
+    m1_x0: &'a [f64],
+    #[serde(rename = "M2")]
+    m2: Option<f64>,
+    #[serde(rename = "M2_runs")]
+    m2_runs: Option<usize>,
+    alpha: Option<f64>,
+    radius: f64,
+    strategies: std::collections::BTreeMap<&'a str, RobustJson>,
+    tau_star: Option<f64>,
+    /// Where `tau_star` is attained, or why it was not computed.
+    tau_star_at: TauStarAt<'a>,
+    wbar: f64,
+}
+
+/// `tau_star_at` of [`DesignJson`].
+#[derive(Debug, Serialize)]
+#[serde(untagged)]
+enum TauStarAt<'a> {
+    At(&'a [f64]),
+    #[serde(serialize_with = "serialize_display")]
+    Why(&'a TauStarError),
+}
+
+fn serialize_display<S: serde::Serializer>(e: &&TauStarError, s: S) -> Result<S::Ok, S::Error> {
+    s.collect_str(e)
+}
+
+/// One robust strategy of [`DesignJson`] (alphabetical; `delta` only when given).
+#[derive(Debug, Serialize)]
+pub struct RobustJson {
+    #[serde(rename = "L")]
+    l: f64,
+    #[serde(rename = "L_source")]
+    l_source: &'static str,
+    #[serde(rename = "M1")]
+    m1: f64,
+    #[serde(rename = "M1_source")]
+    m1_source: &'static str,
+    #[serde(rename = "M2")]
+    m2: f64,
+    #[serde(rename = "M2_source")]
+    m2_source: &'static str,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    delta: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    delta_source: Option<&'static str>,
+    h_max: f64,
+    h_mid: Option<f64>,
+    h_min: f64,
+    nu: [f64; 4],
+    nu2_required: Option<f64>,
+    satisfied: Option<bool>,
+    tuning_argmax_r: Option<f64>,
+    tuning_value: Option<f64>,
+    wbar: f64,
+    wbar_source: &'static str,
+}
+
+impl RobustDesign {
+    /// Its entry in the JSON of `selftrig design`.
+    pub fn json(&self) -> RobustJson {
+        let c = &self.constants;
+        RobustJson {
+            l: c.l.value,
+            l_source: c.l.source_word(),
+            m1: c.m1.value,
+            m1_source: c.m1.source_word(),
+            m2: c.m2.value,
+            m2_source: c.m2.source_word(),
+            delta: c.delta.map(|d| d.value),
+            delta_source: c.delta.map(|d| d.source_word()),
+            h_max: self.h_max,
+            h_mid: self.h_mid,
+            h_min: self.h_min,
+            nu: self.nu,
+            nu2_required: self.nu2_required,
+            satisfied: self.satisfied,
+            tuning_argmax_r: self.tuning_argmax,
+            tuning_value: self.tuning_value,
+            wbar: c.wbar.value,
+            wbar_source: c.wbar.source_word(),
+        }
+    }
+}
+
+impl DesignReport {
+    /// The JSON of `selftrig design`.
+    pub fn json(&self) -> DesignJson<'_> {
+        let l = &self.lipschitz;
+        let (tau_star, tau_star_at, alpha) = match &self.tau_star {
+            Ok(t) => (Some(t.tau_star.value), TauStarAt::At(&t.tau_star.at), Some(t.alpha)),
+            Err(e) => (None, TauStarAt::Why(e), None),
+        };
+        DesignJson {
+            l_boxes: l.l.boxes,
+            l_converged: l.l.converged,
+            l_fu: [l.l_fu.lower, l.l_fu.upper],
+            l_gap: l.l.gap,
+            l_kappa_x: [l.l_kx.lower, l.l_kx.upper],
+            l_lower: l.l.lower,
+            l_lower_at: &l.l.lower_at,
+            l_lower_eta: &l.l.lower_eta,
+            l_upper: l.l.upper,
+            m1: self.m1.m1,
+            m1_eta: &self.m1.eta,
+            m1_kind: "estimate",
+            m1_proven: self.m1_proven,
+            m1_runs: self.m1.runs,
+            m1_x0: &self.m1.x0,
+            m2: self.m2.map(|m| m.0),
+            m2_runs: self.m2.map(|m| m.1),
+            alpha,
+            radius: self.radius,
+            strategies: self.robust.iter().map(|d| (d.name.as_str(), d.json())).collect(),
+            tau_star,
+            tau_star_at,
+            wbar: self.wbar,
+        }
+    }
+}
+
+/// A request of `selftrig tune`: choose `nu` of Theorem 1 for `delta` and `h_max`.
+#[derive(Debug, Clone, Default)]
+pub struct TuneRequest<'a> {
+    /// `delta` of the tuning rule.
+    pub delta: f64,
+    /// The largest interval `h_max` [s].
+    pub h_max: f64,
+    /// `nu0` (default `0.15 delta`).
+    pub nu0: Option<f64>,
+    /// Constants given directly (the command line).
+    pub given: constants::Given,
+    /// The region `|x| <= radius` over which missing constants are computed.
+    pub radius: Option<f64>,
+    /// The robust strategy whose constants, name and `b` are used (default: the first).
+    pub strategy: Option<&'a str>,
+    /// A Lyapunov certificate whose `M1` is used when neither given nor in the strategy.
+    pub certificate: Option<&'a Path>,
+}
+
+/// The result of `selftrig tune`.
+#[derive(Debug, Clone)]
+pub struct TuneReport {
+    /// `L`, `M1`, `M2` with their sources, and `wbar`.
+    pub constants: constants::TuneConstants,
+    /// `delta`.
+    pub delta: f64,
+    /// `nu0` used.
+    pub nu0: f64,
+    /// The tuned sampler and its tuning-rule check.
+    pub tuned: selftrig_sampler::Tuned,
+    /// `h_min` for the largest `|x0|` of the file (eqn:h_min).
+    pub h_min: f64,
+    /// `h_mid` for the strategy's ultimate bound `b`, when given (eqn:h_mid).
+    pub h_mid: Option<f64>,
+    /// The `[[strategy]]` table of the tuned sampler.
+    pub strategy_block: String,
+}
+
+/// The JSON of `selftrig tune` (fields in the order written: alphabetical).
+#[derive(Debug, Serialize)]
+pub struct TuneJson {
+    #[serde(rename = "L")]
+    l: f64,
+    #[serde(rename = "M1")]
+    m1: f64,
+    #[serde(rename = "M2")]
+    m2: f64,
+    delta: f64,
+    h_max: f64,
+    h_mid: Option<f64>,
+    h_min: f64,
+    nu: [f64; 4],
+    nu0: f64,
+    satisfied: bool,
+    /// Where `L`, `M1`, `M2` came from, in words.
+    sources: Vec<String>,
+    strategy_block: String,
+    tuning_upper: f64,
+    tuning_value: f64,
+    wbar: f64,
+}
+
+impl TuneReport {
+    /// `L`, `M1`, `M2` with their sources, in words.
+    pub fn sources(&self) -> Vec<String> {
+        let c = &self.constants;
+        [c.l, c.m1, c.m2].iter().map(Constant::describe).collect()
+    }
+
+    /// The JSON of `selftrig tune`.
+    pub fn json(&self) -> TuneJson {
+        let c = &self.constants;
+        let check = &self.tuned.check;
+        TuneJson {
+            l: c.l.value,
+            m1: c.m1.value,
+            m2: c.m2.value,
+            delta: self.delta,
+            h_max: self.tuned.sampler.h_max(),
+            h_mid: self.h_mid,
+            h_min: self.h_min,
+            nu: self.tuned.sampler.nu(),
+            nu0: self.nu0,
+            satisfied: check.satisfied,
+            sources: self.sources(),
+            strategy_block: self.strategy_block.clone(),
+            tuning_upper: check.upper,
+            tuning_value: check.value,
+            wbar: c.wbar,
+        }
+    }
+}
+
+/// The robust strategy a tuning is for: the one named, or the first.
+fn tuned_strategy<'a>(problem: &'a Problem, name: Option<&str>) -> Result<Option<&'a NamedStrategy>, DesignError> {
+    let mut robust = problem.strategies.iter().filter(|s| s.kind == StrategyKind::Robust);
+    match name {
+        Some(n) => robust.find(|s| s.name == n).map(Some).ok_or_else(|| DesignError::NoRobustStrategy { name: n.to_string() }),
+        None => Ok(robust.next()),
+    }
+}
+
+/// Choose `nu` of Theorem 1 for `delta` and `h_max` (`selftrig_sampler::tune`), with the
+/// constants decided by [`constants::tune_constants`].
+pub fn tune(problem: &Problem, req: &TuneRequest<'_>) -> Result<TuneReport, DesignError> {
+    if !(req.delta.is_finite() && req.delta > 0.0) {
+        return Err(DesignError::Delta { delta: req.delta });
+    }
+    if !(req.h_max.is_finite() && req.h_max > 0.0) {
+        return Err(DesignError::HMax { h_max: req.h_max });
+    }
+    let chosen = tuned_strategy(problem, req.strategy)?;
+    let proven = req.certificate.map(|c| certificate_m1(c, req.radius.unwrap_or(0.0))).transpose()?;
+    let constants = constants::tune_constants(problem, chosen, &req.given, req.radius, proven)?;
+    let (l, m1, m2, wbar) = (constants.l.value, constants.m1.value, constants.m2.value, constants.wbar);
+    let nu0 = req.nu0.unwrap_or(0.15 * req.delta);
+    let rule = TuningRule::new(l, m1, m2, req.delta, wbar)?;
+    let tuned = selftrig_sampler::tune(&rule, nu0, req.h_max)?;
+    let nu = tuned.sampler.nu();
+    let h_min = tuned.sampler.h_min(m1, m2, wbar, largest_x0(problem));
+    let h_mid = chosen.and_then(|s| s.ultimate_bound).map(|b| tuned.sampler.h_mid(b));
+    let name = chosen.map_or("robust self-triggered (tuned)".to_string(), |s| s.name.clone());
+    let strategy_block = format!(
+        "[[strategy]]\nname = \"{name}\"\nkind = \"robust\"\nnu = [{:?}, {:?}, {:?}, {:?}]\nL = {l:?}\nM1 = {m1:?}\nM2 = {m2:?}\ndelta = {:?}\n",
+        nu[0], nu[1], nu[2], nu[3], req.delta
+    );
+    Ok(TuneReport { constants, delta: req.delta, nu0, tuned, h_min, h_mid, strategy_block })
 }

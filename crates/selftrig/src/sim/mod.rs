@@ -751,7 +751,7 @@ impl<S: System> Simulator<'_, S> {
     }
 
     fn next_interval(&self, s: &SelfTrigger, xk: &[f64], scratch: &mut [f64], fn_norm: f64) -> Result<f64, String> {
-        let hk = s.interval(xk, scratch, fn_norm)?;
+        let hk = s.interval(xk, scratch, fn_norm).map_err(|e| e.to_string())?;
         if hk.is_nan() || hk <= 0.0 {
             return Err(format!("the sampler returned the interval {hk}"));
         }

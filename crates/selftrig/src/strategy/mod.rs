@@ -5,7 +5,18 @@
 pub mod isochronous;
 
 use selftrig_expr::Program;
-use selftrig_sampler::{functional_interval, Homogeneous, IssGronwall, Lebesgue, Universal};
+use selftrig_sampler::{functional_interval, Homogeneous, IssGronwall, Lebesgue, SamplerError, Universal};
+
+/// A sampler that cannot give an interval for a sample (for example a `nu_i(r)` that is not
+/// positive).
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+#[error("at r = |x_k| = {r}: {source}")]
+pub struct IntervalError {
+    /// `r = |x_k|` of the sample.
+    pub r: f64,
+    /// The sampler's reason.
+    pub source: SamplerError,
+}
 
 /// When the control input is recomputed.
 #[derive(Debug, Clone)]
@@ -91,7 +102,7 @@ impl SelfTrigger {
     /// first entry is overwritten); `fn_norm` is `|f_n(x_k, kappa(x_k))|` when
     /// [`SelfTrigger::needs_nominal_field`], else unused. Errors are the sampler's own (for
     /// example a `nu_i(r)` that is not positive).
-    pub fn interval(&self, xk: &[f64], scratch: &mut [f64], fn_norm: f64) -> Result<f64, String> {
+    pub fn interval(&self, xk: &[f64], scratch: &mut [f64], fn_norm: f64) -> Result<f64, IntervalError> {
         let r = xk.iter().map(|v| v * v).sum::<f64>().sqrt();
         match self {
             SelfTrigger::Universal(s) => Ok(s.interval(r)),
@@ -102,7 +113,7 @@ impl SelfTrigger {
             SelfTrigger::Functional { nu, .. } => {
                 scratch[0] = r;
                 let v = [nu[0].eval(scratch), nu[1].eval(scratch), nu[2].eval(scratch), nu[3].eval(scratch)];
-                functional_interval(v).map_err(|e| format!("at r = |x_k| = {r}: {e}"))
+                functional_interval(v).map_err(|source| IntervalError { r, source })
             }
         }
     }
