@@ -3,7 +3,7 @@
 
 use crate::args::Format;
 use crate::error::CliError;
-use selftrig::design::{certificate_m1, report, DesignReport, TuneReport, TuneRequest};
+use selftrig::design::{certificate_m1, report, DesignReport, RobustDesign, TuneReport, TuneRequest};
 use selftrig::scenario;
 use selftrig::verify::{verify as run_verify, Verdict, VerifyOptions};
 use std::path::Path;
@@ -63,36 +63,43 @@ fn design_text(r: &DesignReport, p: &scenario::Problem) -> String {
         Err(e) => o += &format!("tau_star: not computed ({e})\n"),
     }
     for d in &r.robust {
-        o += &format!("robust `{}`: nu = {:?}\n", d.name, d.nu);
-        o += &format!(
-            "  constants: {}\n",
-            d.constants.list().iter().map(|c| format!("{} = {} ({})", c.name, c.value, c.source_word())).collect::<Vec<_>>().join(", ")
-        );
-        match (d.tuning_value, d.satisfied) {
-            (Some(v), Some(ok)) => {
-                let delta = d.constants.delta.map_or(f64::NAN, |c| c.value);
-                o += &format!(
-                    "  tuning rule: max_r (M1 r + M2 wbar) L [(1 + nu0/(nu2 r + nu3))^(L/nu1) - 1] = {v:.6} {} delta = {delta}: {} (attained {})\n",
-                    if ok { "<=" } else { ">" },
-                    if ok { "satisfied, Theorem 1 applies" } else { "NOT satisfied, Theorem 1 does not cover this tuning" },
-                    d.tuning_argmax.map_or("as r -> inf".to_string(), |r| format!("at r = {r:.6}"))
-                );
-            }
-            _ => o += "  tuning rule: not checked (give `delta` in the strategy)\n",
-        }
-        if let Some(n2) = d.nu2_required {
-            o += &format!("  smallest nu2 that satisfies the tuning rule with these nu0, nu1, nu3 and constants: {n2:.6}\n");
-        }
-        o += &format!(
-            "  h_min = {} (|x0| <= largest initial condition), h_mid = {}, h_max = {}\n",
-            ms(d.h_min),
-            d.h_mid.map_or("- (give the ultimate bound `b`)".to_string(), ms),
-            ms(d.h_max)
-        );
+        o += &robust_text(d);
     }
     for (n, why) in &r.skipped {
         o += &format!("robust `{n}`: {why}\n");
     }
+    o
+}
+
+/// The lines of one robust strategy in `design`'s text.
+fn robust_text(d: &RobustDesign) -> String {
+    let mut o = String::new();
+    o += &format!("robust `{}`: nu = {:?}\n", d.name, d.nu);
+    o += &format!(
+        "  constants: {}\n",
+        d.constants.list().iter().map(|c| format!("{} = {} ({})", c.name, c.value, c.source_word())).collect::<Vec<_>>().join(", ")
+    );
+    match (d.tuning_value, d.satisfied) {
+        (Some(v), Some(ok)) => {
+            let delta = d.constants.delta.map_or(f64::NAN, |c| c.value);
+            o += &format!(
+                "  tuning rule: max_r (M1 r + M2 wbar) L [(1 + nu0/(nu2 r + nu3))^(L/nu1) - 1] = {v:.6} {} delta = {delta}: {} (attained {})\n",
+                if ok { "<=" } else { ">" },
+                if ok { "satisfied, Theorem 1 applies" } else { "NOT satisfied, Theorem 1 does not cover this tuning" },
+                d.tuning_argmax.map_or("as r -> inf".to_string(), |r| format!("at r = {r:.6}"))
+            );
+        }
+        _ => o += "  tuning rule: not checked (give `delta` in the strategy)\n",
+    }
+    if let Some(n2) = d.nu2_required {
+        o += &format!("  smallest nu2 that satisfies the tuning rule with these nu0, nu1, nu3 and constants: {n2:.6}\n");
+    }
+    o += &format!(
+        "  h_min = {} (|x0| <= largest initial condition), h_mid = {}, h_max = {}\n",
+        ms(d.h_min),
+        d.h_mid.map_or("- (give the ultimate bound `b`)".to_string(), ms),
+        ms(d.h_max)
+    );
     o
 }
 

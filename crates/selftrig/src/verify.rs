@@ -54,13 +54,24 @@ impl Default for VerifyOptions {
     }
 }
 
+/// Where a parameter case comes from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum CaseKind {
+    /// A corner of the parameter range.
+    Corner,
+    /// A seeded interior point.
+    Interior,
+    /// A seeded piecewise-constant path.
+    Path,
+}
+
 /// One parameter case: constant values or a piecewise-constant path.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ParameterCase {
     /// `(from, eta)` pieces; one piece at `t = 0` for constant parameters.
     pub path: Vec<(f64, Vec<f64>)>,
-    /// "corner", "interior", "path".
-    pub label: &'static str,
+    /// Where the case comes from.
+    pub label: CaseKind,
 }
 
 impl ParameterCase {
@@ -188,7 +199,7 @@ pub fn parameter_cases(model: &Model, horizon: f64, o: &VerifyOptions) -> Vec<Pa
     let np = model.parameters.len();
     let mut cases: Vec<ParameterCase> = crate::design::range_corners(model)
         .into_iter()
-        .map(|eta| ParameterCase { path: vec![(0.0, eta)], label: "corner" })
+        .map(|eta| ParameterCase { path: vec![(0.0, eta)], label: CaseKind::Corner })
         .collect();
     cases.dedup();
     if np == 0 {
@@ -201,7 +212,7 @@ pub fn parameter_cases(model: &Model, horizon: f64, o: &VerifyOptions) -> Vec<Pa
     };
     for _ in 0..o.samples {
         let eta: Vec<f64> = (0..np).map(|j| draw(&mut rng, j)).collect();
-        cases.push(ParameterCase { path: vec![(0.0, eta)], label: "interior" });
+        cases.push(ParameterCase { path: vec![(0.0, eta)], label: CaseKind::Interior });
     }
     if model.parameters.iter().any(|p| p.time_varying) {
         for _ in 0..o.paths {
@@ -215,7 +226,7 @@ pub fn parameter_cases(model: &Model, horizon: f64, o: &VerifyOptions) -> Vec<Pa
                 path.push((t, eta));
                 t += horizon * (0.05 + 0.15 * rng.uniform());
             }
-            cases.push(ParameterCase { path, label: "path" });
+            cases.push(ParameterCase { path, label: CaseKind::Path });
         }
     }
     cases
@@ -248,73 +259,102 @@ pub fn check_of(s: &NamedStrategy) -> (Check, Option<String>) {
 /// Verify every strategy of `problem`. `progress` is called once per finished run.
 pub fn verify(problem: &Problem, o: &VerifyOptions, progress: &(dyn Fn() + Sync)) -> Result<Vec<Verdict>, VerifyError> {
     let cases = parameter_cases(&problem.model, problem.settings.horizon, o);
-    let nominal = problem.model.nominal();
     let pool = crate::batch::thread_pool(o.threads)?;
+    // One job per (parameter case, initial condition), initial conditions fastest.
+    let jobs: Vec<(usize, usize)> =
+        (0..cases.len()).flat_map(|c| (0..problem.initial_conditions.len()).map(move |i| (c, i))).collect();
     let mut out = Vec::new();
     for s in &problem.strategies {
         let (check, note) = check_of(s);
-        let rule = match &check {
-            Check::Rule(r) => Some(r),
-            _ => None,
-        };
-        let jobs: Vec<(usize, usize)> =
-            (0..cases.len()).flat_map(|c| (0..problem.initial_conditions.len()).map(move |i| (c, i))).collect();
-        let results: Vec<RunResult> = pool.install(|| {
-            jobs.par_iter()
-                .map(|&(c, i)| {
-                    let case = &cases[c];
-                    let sim = Simulator {
-                        system: &problem.model,
-                        disturbances: &problem.disturbances,
-                        actual: &case.path[0].1,
-                        nominal: &nominal,
-                        settings: &problem.settings,
-                    };
-                    let monitor = Monitor { rule, parameter_path: if case.path.len() > 1 { &case.path } else { &[] } };
-                    let r = sim.run_monitored(&s.strategy, &problem.initial_conditions[i], &mut Quiet, &monitor);
-                    progress();
-                    r
-                })
-                .collect()
-        });
-        let mut held = 0;
-        let mut worst: Option<Worst> = None;
-        for (&(c, _), r) in jobs.iter().zip(&results) {
-            let (ratio, excess, t) = match &check {
-                Check::Deviation { limit, .. } => (r.max_deviation / limit, r.max_deviation - limit, r.max_deviation_t),
-                Check::Rule(_) => r.rule_check.map_or((0.0, 0.0, 0.0), |k| (k.ratio, k.excess, k.t)),
-                Check::None => (0.0, 0.0, 0.0),
-            };
-            let fnorm = r.final_state.iter().map(|v| v * v).sum::<f64>().sqrt();
-            let failure = if !r.status.is_ok() {
-                Some(format!("the run ended `{}` at t = {:.6} s", r.status.word(), r.t_end))
-            } else if let Some(b) = s.ultimate_bound.filter(|b| fnorm > *b) {
-                Some(format!("|x(T)| = {fnorm:.6} is outside the ultimate bound b = {b}"))
-            } else if ratio > 1.0 + RATIO_TOL {
-                Some("the check is violated".to_string())
-            } else {
-                None
-            };
-            if failure.is_none() {
-                held += 1;
-            }
-            let worse = match &worst {
-                None => true,
-                Some(w) => (failure.is_some() && w.failure.is_none()) || (failure.is_some() == w.failure.is_some() && ratio > w.ratio),
-            };
-            if worse {
-                worst = Some(Worst { x0: r.x0.clone(), parameters: cases[c].describe(&problem.model), t, ratio, excess, failure });
-            }
-        }
-        let mut text = match &check {
-            Check::Deviation { text, .. } => text.clone(),
-            Check::Rule(rule) => format!("the rule {} at every instant", rule.describe().replace(" = ", " <= ")),
-            Check::None => "the run ends ok".to_string(),
-        };
-        if let Some(b) = s.ultimate_bound {
-            text += &format!("; |x(T)| <= b = {b}");
-        }
-        out.push(Verdict { name: s.name.clone(), kind: s.kind, check: text, runs: results.len(), held, worst, note });
+        let results = pool.install(|| run_jobs(problem, s, &check, &cases, &jobs, progress));
+        out.push(judge(problem, s, &check, note, &cases, &jobs, &results));
     }
     Ok(out)
+}
+
+/// The monitored runs of one strategy, one per job, in job order.
+fn run_jobs(
+    problem: &Problem,
+    s: &NamedStrategy,
+    check: &Check,
+    cases: &[ParameterCase],
+    jobs: &[(usize, usize)],
+    progress: &(dyn Fn() + Sync),
+) -> Vec<RunResult> {
+    let nominal = problem.model.nominal();
+    let rule = match check {
+        Check::Rule(r) => Some(r),
+        _ => None,
+    };
+    jobs.par_iter()
+        .map(|&(c, i)| {
+            let case = &cases[c];
+            let sim = Simulator {
+                system: &problem.model,
+                disturbances: &problem.disturbances,
+                actual: &case.path[0].1,
+                nominal: &nominal,
+                settings: &problem.settings,
+            };
+            let monitor = Monitor { rule, parameter_path: if case.path.len() > 1 { &case.path } else { &[] } };
+            let r = sim.run_monitored(&s.strategy, &problem.initial_conditions[i], &mut Quiet, &monitor);
+            progress();
+            r
+        })
+        .collect()
+}
+
+/// What failed in a run, if anything: its status, the ultimate bound, then the check.
+fn failure(s: &NamedStrategy, r: &RunResult, ratio: f64) -> Option<String> {
+    let fnorm = r.final_state.iter().map(|v| v * v).sum::<f64>().sqrt();
+    if !r.status.is_ok() {
+        Some(format!("the run ended `{}` at t = {:.6} s", r.status.word(), r.t_end))
+    } else if let Some(b) = s.ultimate_bound.filter(|b| fnorm > *b) {
+        Some(format!("|x(T)| = {fnorm:.6} is outside the ultimate bound b = {b}"))
+    } else if ratio > 1.0 + RATIO_TOL {
+        Some("the check is violated".to_string())
+    } else {
+        None
+    }
+}
+
+/// The verdict on one strategy from its runs (in job order).
+fn judge(
+    problem: &Problem,
+    s: &NamedStrategy,
+    check: &Check,
+    note: Option<String>,
+    cases: &[ParameterCase],
+    jobs: &[(usize, usize)],
+    results: &[RunResult],
+) -> Verdict {
+    let mut held = 0;
+    let mut worst: Option<Worst> = None;
+    for (&(c, _), r) in jobs.iter().zip(results) {
+        let (ratio, excess, t) = match check {
+            Check::Deviation { limit, .. } => (r.max_deviation / limit, r.max_deviation - limit, r.max_deviation_t),
+            Check::Rule(_) => r.rule_check.map_or((0.0, 0.0, 0.0), |k| (k.ratio, k.excess, k.t)),
+            Check::None => (0.0, 0.0, 0.0),
+        };
+        let failure = failure(s, r, ratio);
+        if failure.is_none() {
+            held += 1;
+        }
+        let worse = match &worst {
+            None => true,
+            Some(w) => (failure.is_some() && w.failure.is_none()) || (failure.is_some() == w.failure.is_some() && ratio > w.ratio),
+        };
+        if worse {
+            worst = Some(Worst { x0: r.x0.clone(), parameters: cases[c].describe(&problem.model), t, ratio, excess, failure });
+        }
+    }
+    let mut text = match check {
+        Check::Deviation { text, .. } => text.clone(),
+        Check::Rule(rule) => format!("the rule {} at every instant", rule.describe().replace(" = ", " <= ")),
+        Check::None => "the run ends ok".to_string(),
+    };
+    if let Some(b) = s.ultimate_bound {
+        text += &format!("; |x(T)| <= b = {b}");
+    }
+    Verdict { name: s.name.clone(), kind: s.kind, check: text, runs: results.len(), held, worst, note }
 }
