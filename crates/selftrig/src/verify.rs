@@ -15,12 +15,22 @@
 //! A check holds when the measured ratio is at most `1 + RATIO_TOL` (the event-triggered loop
 //! sits exactly on its rule at each event, to the precision of the event location).
 
+use crate::batch::BatchError;
 use crate::model::Model;
 use crate::sampling::SplitMix64;
-use crate::scenario::{NamedStrategy, Problem};
+use crate::scenario::{NamedStrategy, Problem, StrategyKind};
 use crate::sim::{Monitor, Quiet, RunResult, Simulator};
 use crate::strategy::{EventRule, SelfTrigger, Strategy};
 use rayon::prelude::*;
+use serde::Serialize;
+
+/// Why a verification could not run.
+#[derive(Debug, thiserror::Error)]
+pub enum VerifyError {
+    /// The worker pool could not be started.
+    #[error(transparent)]
+    Batch(#[from] BatchError),
+}
 
 /// Slack on the ratio `measured / allowed` for a check to hold.
 pub const RATIO_TOL: f64 = 1e-9;
@@ -44,13 +54,24 @@ impl Default for VerifyOptions {
     }
 }
 
+/// Where a parameter case comes from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum CaseKind {
+    /// A corner of the parameter range.
+    Corner,
+    /// A seeded interior point.
+    Interior,
+    /// A seeded piecewise-constant path.
+    Path,
+}
+
 /// One parameter case: constant values or a piecewise-constant path.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ParameterCase {
     /// `(from, eta)` pieces; one piece at `t = 0` for constant parameters.
     pub path: Vec<(f64, Vec<f64>)>,
-    /// "corner", "interior", "path".
-    pub label: &'static str,
+    /// Where the case comes from.
+    pub label: CaseKind,
 }
 
 impl ParameterCase {
@@ -86,21 +107,21 @@ pub enum Check {
     None,
 }
 
-/// The worst case of a strategy.
-#[derive(Debug, Clone, PartialEq)]
+/// The worst case of a strategy (fields in alphabetical order: the order of its JSON).
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Worst {
-    /// Initial condition.
-    pub x0: Vec<f64>,
-    /// Parameter case (description).
-    pub parameters: String,
-    /// Time of the worst instant [s].
-    pub t: f64,
-    /// Measured value over allowed value.
-    pub ratio: f64,
     /// Measured minus allowed (state units).
     pub excess: f64,
     /// What failed, when something did.
     pub failure: Option<String>,
+    /// Parameter case (description).
+    pub parameters: String,
+    /// Measured value over allowed value.
+    pub ratio: f64,
+    /// Time of the worst instant [s].
+    pub t: f64,
+    /// Initial condition.
+    pub x0: Vec<f64>,
 }
 
 /// The verdict on one strategy.
@@ -109,7 +130,7 @@ pub struct Verdict {
     /// Strategy name.
     pub name: String,
     /// Kind.
-    pub kind: String,
+    pub kind: StrategyKind,
     /// What was checked, in words.
     pub check: String,
     /// Runs.
@@ -127,6 +148,47 @@ impl Verdict {
     pub fn ok(&self) -> bool {
         self.held == self.runs
     }
+
+    /// Its entry in the JSON of `selftrig verify`.
+    pub fn json(&self) -> VerdictJson<'_> {
+        VerdictJson {
+            check: &self.check,
+            held: self.held,
+            kind: self.kind,
+            name: &self.name,
+            note: self.note.as_deref(),
+            ok: self.ok(),
+            runs: self.runs,
+            worst: self.worst.as_ref(),
+        }
+    }
+}
+
+/// One strategy in the JSON of `selftrig verify` (alphabetical).
+#[derive(Debug, Serialize)]
+pub struct VerdictJson<'a> {
+    check: &'a str,
+    held: usize,
+    kind: StrategyKind,
+    name: &'a str,
+    note: Option<&'a str>,
+    ok: bool,
+    runs: usize,
+    worst: Option<&'a Worst>,
+}
+
+/// The JSON of `selftrig verify`.
+#[derive(Debug, Serialize)]
+pub struct VerifyJson<'a> {
+    /// Whether every check of every strategy held.
+    ok: bool,
+    scenario: &'a str,
+    strategies: Vec<VerdictJson<'a>>,
+}
+
+/// The JSON of `selftrig verify` for the verdicts on `problem`.
+pub fn json<'a>(problem: &'a Problem, verdicts: &'a [Verdict]) -> VerifyJson<'a> {
+    VerifyJson { ok: verdicts.iter().all(Verdict::ok), scenario: &problem.name, strategies: verdicts.iter().map(Verdict::json).collect() }
 }
 
 /// The parameter cases: corners of the range, `samples` seeded interior points, and
@@ -137,7 +199,7 @@ pub fn parameter_cases(model: &Model, horizon: f64, o: &VerifyOptions) -> Vec<Pa
     let np = model.parameters.len();
     let mut cases: Vec<ParameterCase> = crate::design::range_corners(model)
         .into_iter()
-        .map(|eta| ParameterCase { path: vec![(0.0, eta)], label: "corner" })
+        .map(|eta| ParameterCase { path: vec![(0.0, eta)], label: CaseKind::Corner })
         .collect();
     cases.dedup();
     if np == 0 {
@@ -150,7 +212,7 @@ pub fn parameter_cases(model: &Model, horizon: f64, o: &VerifyOptions) -> Vec<Pa
     };
     for _ in 0..o.samples {
         let eta: Vec<f64> = (0..np).map(|j| draw(&mut rng, j)).collect();
-        cases.push(ParameterCase { path: vec![(0.0, eta)], label: "interior" });
+        cases.push(ParameterCase { path: vec![(0.0, eta)], label: CaseKind::Interior });
     }
     if model.parameters.iter().any(|p| p.time_varying) {
         for _ in 0..o.paths {
@@ -164,7 +226,7 @@ pub fn parameter_cases(model: &Model, horizon: f64, o: &VerifyOptions) -> Vec<Pa
                 path.push((t, eta));
                 t += horizon * (0.05 + 0.15 * rng.uniform());
             }
-            cases.push(ParameterCase { path, label: "path" });
+            cases.push(ParameterCase { path, label: CaseKind::Path });
         }
     }
     cases
@@ -178,7 +240,7 @@ pub fn check_of(s: &NamedStrategy) -> (Check, Option<String>) {
             None,
         ),
         Strategy::SelfTriggered(SelfTrigger::Universal(_)) | Strategy::SelfTriggered(SelfTrigger::Functional { .. }) => {
-            match (s.constants.get("L"), s.constants.get("delta")) {
+            match (s.constants.l, s.constants.delta) {
                 (Some(l), Some(d)) => (
                     Check::Deviation { limit: d / l, text: format!("L |x_k - x| <= delta (L = {l}, delta = {d})") },
                     None,
@@ -195,75 +257,104 @@ pub fn check_of(s: &NamedStrategy) -> (Check, Option<String>) {
 }
 
 /// Verify every strategy of `problem`. `progress` is called once per finished run.
-pub fn verify(problem: &Problem, o: &VerifyOptions, progress: &(dyn Fn() + Sync)) -> Result<Vec<Verdict>, String> {
+pub fn verify(problem: &Problem, o: &VerifyOptions, progress: &(dyn Fn() + Sync)) -> Result<Vec<Verdict>, VerifyError> {
     let cases = parameter_cases(&problem.model, problem.settings.horizon, o);
-    let nominal = problem.model.nominal();
     let pool = crate::batch::thread_pool(o.threads)?;
+    // One job per (parameter case, initial condition), initial conditions fastest.
+    let jobs: Vec<(usize, usize)> =
+        (0..cases.len()).flat_map(|c| (0..problem.initial_conditions.len()).map(move |i| (c, i))).collect();
     let mut out = Vec::new();
     for s in &problem.strategies {
         let (check, note) = check_of(s);
-        let rule = match &check {
-            Check::Rule(r) => Some(r),
-            _ => None,
-        };
-        let jobs: Vec<(usize, usize)> =
-            (0..cases.len()).flat_map(|c| (0..problem.initial_conditions.len()).map(move |i| (c, i))).collect();
-        let results: Vec<RunResult> = pool.install(|| {
-            jobs.par_iter()
-                .map(|&(c, i)| {
-                    let case = &cases[c];
-                    let sim = Simulator {
-                        system: &problem.model,
-                        disturbances: &problem.disturbances,
-                        actual: &case.path[0].1,
-                        nominal: &nominal,
-                        settings: &problem.settings,
-                    };
-                    let monitor = Monitor { rule, parameter_path: if case.path.len() > 1 { &case.path } else { &[] } };
-                    let r = sim.run_monitored(&s.strategy, &problem.initial_conditions[i], &mut Quiet, &monitor);
-                    progress();
-                    r
-                })
-                .collect()
-        });
-        let mut held = 0;
-        let mut worst: Option<Worst> = None;
-        for (&(c, _), r) in jobs.iter().zip(&results) {
-            let (ratio, excess, t) = match &check {
-                Check::Deviation { limit, .. } => (r.max_deviation / limit, r.max_deviation - limit, r.max_deviation_t),
-                Check::Rule(_) => r.rule_check.map_or((0.0, 0.0, 0.0), |k| (k.ratio, k.excess, k.t)),
-                Check::None => (0.0, 0.0, 0.0),
-            };
-            let fnorm = r.final_state.iter().map(|v| v * v).sum::<f64>().sqrt();
-            let failure = if !r.status.is_ok() {
-                Some(format!("the run ended `{}` at t = {:.6} s", r.status.word(), r.t_end))
-            } else if let Some(b) = s.ultimate_bound.filter(|b| fnorm > *b) {
-                Some(format!("|x(T)| = {fnorm:.6} is outside the ultimate bound b = {b}"))
-            } else if ratio > 1.0 + RATIO_TOL {
-                Some("the check is violated".to_string())
-            } else {
-                None
-            };
-            if failure.is_none() {
-                held += 1;
-            }
-            let worse = match &worst {
-                None => true,
-                Some(w) => (failure.is_some() && w.failure.is_none()) || (failure.is_some() == w.failure.is_some() && ratio > w.ratio),
-            };
-            if worse {
-                worst = Some(Worst { x0: r.x0.clone(), parameters: cases[c].describe(&problem.model), t, ratio, excess, failure });
-            }
-        }
-        let mut text = match &check {
-            Check::Deviation { text, .. } => text.clone(),
-            Check::Rule(rule) => format!("the rule {} at every instant", rule.describe().replace(" = ", " <= ")),
-            Check::None => "the run ends ok".to_string(),
-        };
-        if let Some(b) = s.ultimate_bound {
-            text += &format!("; |x(T)| <= b = {b}");
-        }
-        out.push(Verdict { name: s.name.clone(), kind: s.kind.clone(), check: text, runs: results.len(), held, worst, note });
+        let results = pool.install(|| run_jobs(problem, s, &check, &cases, &jobs, progress));
+        out.push(judge(problem, s, &check, note, &cases, &jobs, &results));
     }
     Ok(out)
+}
+
+/// The monitored runs of one strategy, one per job, in job order.
+fn run_jobs(
+    problem: &Problem,
+    s: &NamedStrategy,
+    check: &Check,
+    cases: &[ParameterCase],
+    jobs: &[(usize, usize)],
+    progress: &(dyn Fn() + Sync),
+) -> Vec<RunResult> {
+    let nominal = problem.model.nominal();
+    let rule = match check {
+        Check::Rule(r) => Some(r),
+        _ => None,
+    };
+    jobs.par_iter()
+        .map(|&(c, i)| {
+            let case = &cases[c];
+            let sim = Simulator {
+                system: &problem.model,
+                disturbances: &problem.disturbances,
+                actual: &case.path[0].1,
+                nominal: &nominal,
+                settings: &problem.settings,
+            };
+            let monitor = Monitor { rule, parameter_path: if case.path.len() > 1 { &case.path } else { &[] } };
+            let r = sim.run_monitored(&s.strategy, &problem.initial_conditions[i], &mut Quiet, &monitor);
+            progress();
+            r
+        })
+        .collect()
+}
+
+/// What failed in a run, if anything: its status, the ultimate bound, then the check.
+fn failure(s: &NamedStrategy, r: &RunResult, ratio: f64) -> Option<String> {
+    let fnorm = r.final_state.iter().map(|v| v * v).sum::<f64>().sqrt();
+    if !r.status.is_ok() {
+        Some(format!("the run ended `{}` at t = {:.6} s", r.status.word(), r.t_end))
+    } else if let Some(b) = s.ultimate_bound.filter(|b| fnorm > *b) {
+        Some(format!("|x(T)| = {fnorm:.6} is outside the ultimate bound b = {b}"))
+    } else if ratio > 1.0 + RATIO_TOL {
+        Some("the check is violated".to_string())
+    } else {
+        None
+    }
+}
+
+/// The verdict on one strategy from its runs (in job order).
+fn judge(
+    problem: &Problem,
+    s: &NamedStrategy,
+    check: &Check,
+    note: Option<String>,
+    cases: &[ParameterCase],
+    jobs: &[(usize, usize)],
+    results: &[RunResult],
+) -> Verdict {
+    let mut held = 0;
+    let mut worst: Option<Worst> = None;
+    for (&(c, _), r) in jobs.iter().zip(results) {
+        let (ratio, excess, t) = match check {
+            Check::Deviation { limit, .. } => (r.max_deviation / limit, r.max_deviation - limit, r.max_deviation_t),
+            Check::Rule(_) => r.rule_check.map_or((0.0, 0.0, 0.0), |k| (k.ratio, k.excess, k.t)),
+            Check::None => (0.0, 0.0, 0.0),
+        };
+        let failure = failure(s, r, ratio);
+        if failure.is_none() {
+            held += 1;
+        }
+        let worse = match &worst {
+            None => true,
+            Some(w) => (failure.is_some() && w.failure.is_none()) || (failure.is_some() == w.failure.is_some() && ratio > w.ratio),
+        };
+        if worse {
+            worst = Some(Worst { x0: r.x0.clone(), parameters: cases[c].describe(&problem.model), t, ratio, excess, failure });
+        }
+    }
+    let mut text = match check {
+        Check::Deviation { text, .. } => text.clone(),
+        Check::Rule(rule) => format!("the rule {} at every instant", rule.describe().replace(" = ", " <= ")),
+        Check::None => "the run ends ok".to_string(),
+    };
+    if let Some(b) = s.ultimate_bound {
+        text += &format!("; |x(T)| <= b = {b}");
+    }
+    Verdict { name: s.name.clone(), kind: s.kind, check: text, runs: results.len(), held, worst, note }
 }
