@@ -40,6 +40,24 @@ pub struct Poly8 {
 
 const BINOM: [[f64; 9]; 9] = binomials();
 
+/// `C(k, j) / C(8, j)`: monomial to Bernstein coefficients of degree 8 (the quotients computed
+/// once, rounded as at run time).
+const TO_BERNSTEIN8: [[f64; 9]; 9] = to_bernstein8();
+
+const fn to_bernstein8() -> [[f64; 9]; 9] {
+    let mut t = [[0.0; 9]; 9];
+    let mut k = 0;
+    while k < 9 {
+        let mut j = 0;
+        while j <= k {
+            t[k][j] = BINOM[k][j] / BINOM[8][j];
+            j += 1;
+        }
+        k += 1;
+    }
+    t
+}
+
 const fn binomials() -> [[f64; 9]; 9] {
     let mut b = [[0.0; 9]; 9];
     let mut n = 0;
@@ -100,24 +118,35 @@ impl Poly8 {
         for (k, o) in out.iter_mut().enumerate() {
             let mut s = 0.0;
             for j in 0..=k {
-                s += BINOM[k][j] / BINOM[8][j] * q[j];
+                s += TO_BERNSTEIN8[k][j] * q[j];
             }
             *o = s;
         }
         out
     }
 
+    /// The rounding pad of [`Poly8::range`]: `64 eps sum |c_j|`.
+    #[inline]
+    pub fn pad(&self) -> f64 {
+        64.0 * f64::EPSILON * self.c.iter().map(|c| c.abs()).sum::<f64>()
+    }
+
     /// An enclosure `[lo, hi]` of the polynomial on `[a, b]` (within `[0, 1]`), padded for
     /// rounding by `64 eps sum |c_j|`: the size of the rounding errors of evaluating the
     /// polynomial, so values within that of zero count as zero.
     pub fn range(&self, a: f64, b: f64) -> (f64, f64) {
+        self.range_with_pad(a, b, self.pad())
+    }
+
+    /// [`Poly8::range`] with its pad ([`Poly8::pad`]) computed once by the caller.
+    #[inline]
+    pub fn range_with_pad(&self, a: f64, b: f64, pad: f64) -> (f64, f64) {
         let bc = self.bernstein(a, b);
         let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
         for v in bc {
             lo = lo.min(v);
             hi = hi.max(v);
         }
-        let pad = 64.0 * f64::EPSILON * self.c.iter().map(|c| c.abs()).sum::<f64>();
         (lo - pad, hi + pad)
     }
 }
@@ -159,53 +188,69 @@ pub fn quartic_range(c: &[f64; 5], a: f64, b: f64) -> (f64, f64) {
     (lo - pad, hi + pad)
 }
 
-/// Capacity of the explicit search stacks (depth-first; depth is at most ~50).
-const STACK: usize = 192;
+/// Capacity of the explicit search stacks (depth-first; the depth is at most ~50, so the
+/// stack never fills).
+const STACK: usize = 64;
 
 /// The first `theta` in `(0, theta_end]` with `g(theta) >= 0`, given that `g(0) < 0`, or `None`
 /// when `g < 0` is proved on the whole interval. See the module doc for the guarantee.
 pub fn first_nonneg<E: Enclosure>(g: &mut E, theta_end: f64) -> Option<f64> {
-    let mut stack = [(0.0f64, 0.0f64); STACK];
-    let mut len = 1;
-    stack[0] = (0.0, theta_end);
+    // The common case, first: g < 0 proved on the whole step.
+    if g.upper(0.0, theta_end) < 0.0 {
+        return None;
+    }
     let tol = THETA_TOL.max(f64::EPSILON * theta_end);
-    while len > 0 {
-        len -= 1;
-        let (a, b) = stack[len];
-        if g.upper(a, b) < 0.0 {
-            continue;
-        }
+    let mut stack = [(0.0f64, 0.0f64); STACK];
+    let mut len = 0;
+    let (mut a, mut b) = (0.0, theta_end);
+    loop {
+        // Here g < 0 is not proved on [a, b].
         if b - a <= tol || len + 2 > STACK {
-            if g.value(b) >= 0.0 {
-                return Some(b);
-            }
-            // g < 0 is proved left of `a`, but not on [a, b]: g comes within the enclosure's
-            // rounding pad of zero here. A true crossing just after is located by bisection;
-            // otherwise this is a graze, which fires at the middle.
-            let c = (b + 1e-6 * theta_end).min(theta_end);
-            if c > b && g.value(c) >= 0.0 {
-                let (mut lo, mut hi) = (b, c);
-                for _ in 0..80 {
-                    let m = 0.5 * (lo + hi);
-                    if m <= lo || m >= hi {
-                        break;
-                    }
-                    if g.value(m) >= 0.0 {
-                        hi = m;
-                    } else {
-                        lo = m;
-                    }
-                }
-                return Some(hi);
-            }
-            return Some(0.5 * (a + b));
+            return Some(settle(g, a, b, theta_end));
         }
         let m = 0.5 * (a + b);
         stack[len] = (m, b);
         stack[len + 1] = (a, m);
         len += 2;
+        // Depth-first, left half first: the next subinterval not proved negative.
+        loop {
+            if len == 0 {
+                return None;
+            }
+            len -= 1;
+            (a, b) = stack[len];
+            if !(g.upper(a, b) < 0.0) {
+                break;
+            }
+        }
     }
-    None
+}
+
+/// The event time in a subinterval `[a, b]` of width `THETA_TOL` on which `g < 0` is not
+/// proved, while it is proved left of `a`.
+fn settle<E: Enclosure>(g: &mut E, a: f64, b: f64, theta_end: f64) -> f64 {
+    if g.value(b) >= 0.0 {
+        return b;
+    }
+    // g comes within the enclosure's rounding pad of zero here. A true crossing just after
+    // is located by bisection; otherwise this is a graze, which fires at the middle.
+    let c = (b + 1e-6 * theta_end).min(theta_end);
+    if c > b && g.value(c) >= 0.0 {
+        let (mut lo, mut hi) = (b, c);
+        for _ in 0..80 {
+            let m = 0.5 * (lo + hi);
+            if m <= lo || m >= hi {
+                break;
+            }
+            if g.value(m) >= 0.0 {
+                hi = m;
+            } else {
+                lo = m;
+            }
+        }
+        return hi;
+    }
+    0.5 * (a + b)
 }
 
 /// The maximum of `p` on `[0, theta_end]`, to relative accuracy about `1e-12` (or the
@@ -215,30 +260,39 @@ pub fn max_on(p: &Poly8, theta_end: f64) -> (f64, f64) {
     let (v0, v1) = (p.eval(0.0), p.eval(theta_end));
     let (mut best, mut at) = if v1 >= v0 { (v1, theta_end) } else { (v0, 0.0) };
     let scale = 128.0 * f64::EPSILON * p.c.iter().map(|c| c.abs()).sum::<f64>();
+    let pad = p.pad();
+    let beats = |hi: f64, best: f64| !(hi <= best + 1e-12 * best.abs() + scale);
+    // The common case, first: the maximum is at an end of the step.
+    if !beats(p.range_with_pad(0.0, theta_end, pad).1, best) {
+        return (best, at);
+    }
     let mut stack = [(0.0f64, 0.0f64); STACK];
-    let mut len = 1;
-    stack[0] = (0.0, theta_end);
-    while len > 0 {
-        len -= 1;
-        let (a, b) = stack[len];
-        let (_, hi) = p.range(a, b);
-        if hi <= best + 1e-12 * best.abs() + scale {
-            continue;
-        }
+    let mut len = 0;
+    let (mut a, mut b) = (0.0, theta_end);
+    loop {
+        // Here the bound on [a, b] beats `best`.
         let m = 0.5 * (a + b);
         let vm = p.eval(m);
         if vm > best {
             best = vm;
             at = m;
         }
-        if b - a <= 1e-9 * theta_end || len + 2 > STACK {
-            continue;
+        if !(b - a <= 1e-9 * theta_end || len + 2 > STACK) {
+            stack[len] = (m, b);
+            stack[len + 1] = (a, m);
+            len += 2;
         }
-        stack[len] = (m, b);
-        stack[len + 1] = (a, m);
-        len += 2;
+        loop {
+            if len == 0 {
+                return (best, at);
+            }
+            len -= 1;
+            (a, b) = stack[len];
+            if beats(p.range_with_pad(a, b, pad).1, best) {
+                break;
+            }
+        }
     }
-    (best, at)
 }
 
 #[cfg(test)]

@@ -1,0 +1,230 @@
+//! Event functions on the dense output of one step: the polynomial rules (`relative`,
+//! `lebesgue`) as degree-8 polynomials in `theta`, the custom rule's enclosure over the
+//! Bernstein box of the states, the check of a monitored rule, and the largest deviation
+//! `|x_k - x(t)|` of a step.
+
+use crate::sim::bernstein::{first_nonneg, max_on, quartic_range, Enclosure, Poly8};
+use crate::sim::error::EventStartError;
+use crate::sim::ode::Dopri5;
+use crate::sim::observe::RuleCheck;
+use crate::strategy::EventRule;
+use selftrig_expr::{Interval, Program};
+
+/// The event rule watched along an integration, with the working state of a custom rule.
+pub(crate) struct EventWatch<'a> {
+    rule: &'a EventRule,
+    custom: Option<CustomEvent<'a>>,
+}
+
+impl<'a> EventWatch<'a> {
+    /// Watch `rule` for a system whose states have the size of `x0`; `nominal` are the
+    /// parameters a custom `gamma` reads.
+    pub(crate) fn new(rule: &'a EventRule, x0: &[f64], nominal: &[f64]) -> Self {
+        let custom = match rule {
+            EventRule::Custom { gamma, .. } => Some(CustomEvent::new(gamma, x0, nominal)),
+            _ => None,
+        };
+        EventWatch { rule, custom }
+    }
+
+    /// At a sample: the rule must not hold already (`g(t_k) < 0`).
+    pub(crate) fn start(&mut self, xk: &[f64]) -> Result<(), EventStartError> {
+        match (self.rule, self.custom.as_mut()) {
+            (EventRule::Relative { .. }, _) if norm(xk) == 0.0 => Err(EventStartError::RelativeAtOrigin),
+            (EventRule::Custom { .. }, Some(ce)) => ce.start(xk),
+            _ => Ok(()),
+        }
+    }
+
+    /// The first `theta` in `(0, 1]` of the last accepted step of `integ` at which the rule
+    /// fires, for the sample `xk`; `None` when `g < 0` is proved on the whole step.
+    pub(crate) fn first_event(&mut self, integ: &Dopri5, xk: &[f64]) -> Option<f64> {
+        let n = xk.len();
+        match (self.rule, self.custom.as_mut()) {
+            (EventRule::Relative { c }, _) => {
+                // |x_k - x|^2 - c^2 |x|^2, degree 8 on the interpolant.
+                let mut g = Padded::new(relative_poly(integ, xk, *c, deviation_poly(integ, xk)));
+                first_nonneg(&mut g, 1.0)
+            }
+            (EventRule::Lebesgue { delta }, _) => {
+                let mut p = deviation_poly(integ, xk);
+                p.c[0] -= delta * delta;
+                first_nonneg(&mut Padded::new(p), 1.0)
+            }
+            (EventRule::Custom { .. }, ce) => {
+                let ce = ce.expect("custom event state");
+                for i in 0..n {
+                    ce.coeffs[i] = integ.dense_coefficients(i);
+                }
+                first_nonneg(ce, 1.0)
+            }
+        }
+    }
+}
+
+/// A polynomial with its rounding pad computed once: the enclosure [`Poly8::range`] gives,
+/// without summing `|c_j|` on every subinterval.
+struct Padded {
+    p: Poly8,
+    pad: f64,
+}
+
+impl Padded {
+    fn new(p: Poly8) -> Self {
+        Padded { pad: p.pad(), p }
+    }
+}
+
+impl Enclosure for Padded {
+    #[inline]
+    fn upper(&mut self, a: f64, b: f64) -> f64 {
+        self.p.range_with_pad(a, b, self.pad).1
+    }
+    #[inline]
+    fn value(&mut self, theta: f64) -> f64 {
+        self.p.eval(theta)
+    }
+}
+
+/// A custom `gamma` on the dense output: states from their Bernstein boxes.
+struct CustomEvent<'a> {
+    gamma: &'a Program,
+    coeffs: Vec<[f64; 5]>,
+    /// `[x | x_k | eta_nominal]` as points and as intervals.
+    z: Vec<f64>,
+    zi: Vec<Interval>,
+    n: usize,
+}
+
+impl<'a> CustomEvent<'a> {
+    fn new(gamma: &'a Program, x0: &[f64], nominal: &[f64]) -> Self {
+        CustomEvent {
+            gamma,
+            coeffs: vec![[0.0; 5]; x0.len()],
+            z: [x0, x0, nominal].concat(),
+            zi: [x0, x0, nominal].concat().into_iter().map(Interval::point).collect(),
+            n: x0.len(),
+        }
+    }
+
+    /// `gamma(x_k, x_k, eta) < 0` is required at the sample.
+    fn start(&mut self, xk: &[f64]) -> Result<(), EventStartError> {
+        let n = self.n;
+        self.z[..n].copy_from_slice(xk);
+        self.z[n..2 * n].copy_from_slice(xk);
+        for i in 0..n {
+            self.zi[n + i] = Interval::point(xk[i]);
+        }
+        let gamma = self.gamma.eval(&self.z);
+        if gamma < 0.0 {
+            Ok(())
+        } else {
+            Err(EventStartError::GammaNonNegative { gamma })
+        }
+    }
+}
+
+impl Enclosure for CustomEvent<'_> {
+    fn upper(&mut self, a: f64, b: f64) -> f64 {
+        for i in 0..self.n {
+            let (lo, hi) = quartic_range(&self.coeffs[i], a, b);
+            self.zi[i] = Interval::new(lo, hi);
+        }
+        let v = self.gamma.eval_interval(&self.zi);
+        // An empty or undefined enclosure proves nothing: keep searching.
+        if v.hi.is_nan() {
+            f64::INFINITY
+        } else {
+            v.hi
+        }
+    }
+    fn value(&mut self, theta: f64) -> f64 {
+        for i in 0..self.n {
+            let c = &self.coeffs[i];
+            self.z[i] = c[0] + theta * (c[1] + theta * (c[2] + theta * (c[3] + theta * c[4])));
+        }
+        self.gamma.eval(&self.z)
+    }
+}
+
+/// `|x_k - x(theta)|^2` on the last accepted step, degree 8.
+pub(crate) fn deviation_poly(integ: &Dopri5, xk: &[f64]) -> Poly8 {
+    let mut p = Poly8::ZERO;
+    for (i, &xki) in xk.iter().enumerate() {
+        let mut e = integ.dense_coefficients(i);
+        for (j, v) in e.iter_mut().enumerate() {
+            *v = if j == 0 { xki - *v } else { -*v };
+        }
+        p.add_scaled_square(&e, 1.0);
+    }
+    p
+}
+
+/// `s |x(theta)|^2` on the last accepted step, first `n` components.
+fn norm_poly(integ: &Dopri5, n: usize, s: f64) -> Poly8 {
+    let mut p = Poly8::ZERO;
+    for i in 0..n {
+        p.add_scaled_square(&integ.dense_coefficients(i), s);
+    }
+    p
+}
+
+/// `g = |x_k - x|^2 - c^2 |x|^2` of the relative rule, from `dev = |x_k - x|^2`.
+fn relative_poly(integ: &Dopri5, xk: &[f64], c: f64, dev: Poly8) -> Poly8 {
+    let mut g = dev;
+    let q = norm_poly(integ, xk.len(), -c * c);
+    for (gj, qj) in g.c.iter_mut().zip(q.c) {
+        *gj += qj;
+    }
+    g
+}
+
+/// An upper bound, with a margin for rounding, of every value [`max_on`] can return for
+/// [`deviation_poly`] on `[0, theta_end]`: `sum_i (sum_j |e_ij| theta_end^j)^2` for the
+/// coefficients `e_ij` of `x_k - x(theta)`. When it is below the running maximum, the step
+/// cannot raise it and the exact search is skipped (same result, a fraction of the cost).
+#[inline]
+pub(crate) fn deviation_bound(integ: &Dopri5, xk: &[f64], theta_end: f64) -> f64 {
+    let w = theta_end;
+    let mut s = 0.0;
+    for (i, &xki) in xk.iter().enumerate() {
+        let c = integ.dense_coefficients(i);
+        let b = (xki - c[0]).abs() + w * (c[1].abs() + w * (c[2].abs() + w * (c[3].abs() + w * c[4].abs())));
+        s += b * b;
+    }
+    // The point values behind max_on carry rounding errors of a few tens of eps relative to
+    // this sum; 1e-12 is far above them.
+    s * (1.0 + 1e-12)
+}
+
+/// The worst instant of `rule` on the current step, restricted to `[0, theta_end]`; `dev` is
+/// `|x_k - x|^2` on the step.
+pub(crate) fn rule_check(rule: &EventRule, integ: &Dopri5, xk: &[f64], dev: Poly8, theta_end: f64) -> Option<RuleCheck> {
+    let n = xk.len();
+    let t_of = |theta: f64| integ.step_t0 + theta * integ.step_h;
+    match rule {
+        EventRule::Relative { c } => {
+            // max of g = |e|^2 - c^2 |x|^2, then the ratio |e| / (c |x|) at that instant.
+            let g = relative_poly(integ, xk, *c, dev);
+            let (_, at) = max_on(&g, theta_end);
+            let mut x = vec![0.0; n];
+            integ.dense_eval(at, &mut x);
+            let e: f64 = xk.iter().zip(&x).map(|(a, b)| (a - b) * (a - b)).sum::<f64>().sqrt();
+            let allowed = c * norm(&x);
+            let ratio = if allowed > 0.0 { e / allowed } else if e > 0.0 { f64::INFINITY } else { 0.0 };
+            Some(RuleCheck { ratio, excess: e - allowed, t: t_of(at) })
+        }
+        EventRule::Lebesgue { delta } => {
+            let (v, at) = max_on(&dev, theta_end);
+            let e = v.max(0.0).sqrt();
+            Some(RuleCheck { ratio: e / delta, excess: e - delta, t: t_of(at) })
+        }
+        EventRule::Custom { .. } => None,
+    }
+}
+
+/// The Euclidean norm.
+#[inline]
+pub(crate) fn norm(x: &[f64]) -> f64 {
+    x.iter().map(|v| v * v).sum::<f64>().sqrt()
+}

@@ -1,0 +1,262 @@
+//! One integration of `[x | J]` under a held input: the right-hand side, the integrator and
+//! its step size, the stops at disturbance switches and parameter changes, and the event and
+//! deviation watches after every accepted step. Shared by the simulator loop ([`crate::sim`])
+//! and the nominal prediction ([`crate::sim::prediction`]).
+
+use crate::model::{Disturbances, System};
+use crate::sim::error::StepError;
+use crate::sim::events::{norm, EventWatch};
+use crate::sim::ode::{Dopri5, StepOutcome, Tolerances};
+use crate::sim::observe::Observer;
+
+/// The right-hand side of `[x | J]` under a held input (or continuous control).
+pub(crate) struct Rhs<'a, S: System> {
+    system: &'a S,
+    n: usize,
+    m: usize,
+    /// `[x | u | w | eta]`, `eta` the parameters the plant runs with.
+    pub(crate) zp: Vec<f64>,
+    /// `[x | eta_nominal]`.
+    zc: Vec<f64>,
+    continuous: bool,
+    q: f64,
+    r: f64,
+    /// `r |u|^2` of the held input (constant between samples).
+    ru2: f64,
+}
+
+impl<'a, S: System> Rhs<'a, S> {
+    /// The plant with parameters `eta` (actual for a run, nominal for a prediction), `w = 0`,
+    /// `u = 0`, the controller with `nominal`; cost weights `q`, `r`.
+    pub(crate) fn new(system: &'a S, x0: &[f64], eta: &[f64], nominal: &[f64], continuous: bool, q: f64, r: f64) -> Self {
+        let d = system.dims();
+        Rhs {
+            system,
+            n: d.n,
+            m: d.m,
+            zp: [x0, &vec![0.0; d.m + d.nw][..], eta].concat(),
+            zc: [x0, nominal].concat(),
+            continuous,
+            q,
+            r,
+            ru2: 0.0,
+        }
+    }
+
+    /// `[f(eta, x, u, w) | q |x|^2 + r |u|^2]` at `y = [x | J]`.
+    #[inline]
+    pub(crate) fn eval(&mut self, y: &[f64], dy: &mut [f64]) {
+        let n = self.n;
+        self.zp[..n].copy_from_slice(&y[..n]);
+        let ru2 = if self.continuous {
+            self.zc[..n].copy_from_slice(&y[..n]);
+            self.system.control(&self.zc, &mut self.zp[n..n + self.m]);
+            self.input_cost()
+        } else {
+            self.ru2
+        };
+        self.system.field(&self.zp, &mut dy[..n]);
+        let x2: f64 = y[..n].iter().map(|v| v * v).sum();
+        dy[n] = self.q * x2 + ru2;
+    }
+
+    fn input_cost(&self) -> f64 {
+        let n = self.n;
+        let u2: f64 = self.zp[n..n + self.m].iter().map(|v| v * v).sum();
+        self.r * u2
+    }
+
+    /// Sample: `u = kappa(x_k)`.
+    pub(crate) fn hold(&mut self, xk: &[f64]) {
+        let n = self.n;
+        self.zc[..n].copy_from_slice(xk);
+        self.system.control(&self.zc, &mut self.zp[n..n + self.m]);
+        self.ru2 = self.input_cost();
+    }
+
+    /// Hold the input `u` computed elsewhere.
+    pub(crate) fn set_input(&mut self, u: &[f64]) {
+        let n = self.n;
+        self.zp[n..n + self.m].copy_from_slice(u);
+        self.ru2 = self.input_cost();
+    }
+
+    /// The held input.
+    pub(crate) fn input(&self) -> &[f64] {
+        &self.zp[self.n..self.n + self.m]
+    }
+}
+
+/// What is watched on every accepted step, besides events: the largest deviation and a
+/// monitored rule ([`crate::sim::observe::Deviation`]), or nothing.
+pub(crate) trait StepWatch {
+    /// The step just accepted, restricted to `[0, theta_end]` of it.
+    fn step(&mut self, integ: &Dopri5, xk: &[f64], theta_end: f64);
+}
+
+/// Nothing is watched.
+pub(crate) struct Unwatched;
+impl StepWatch for Unwatched {
+    #[inline]
+    fn step(&mut self, _: &Dopri5, _: &[f64], _: f64) {}
+}
+
+/// Why [`Integration::integrate_to`] returned.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum Stop {
+    /// The stop time was reached.
+    Reached,
+    /// The event fired at `theta` of the last accepted step, at time `t` (before the limit
+    /// given); the integrator is still at the end of that step.
+    Event { theta: f64, t: f64 },
+    /// `|x|` passed the divergence bound (or became non-finite) at `t`.
+    Diverged { t: f64 },
+}
+
+/// Where the plant's inputs jump: disturbance switches and parameter-path pieces, in order.
+pub(crate) struct Switches<'a> {
+    times: Vec<f64>,
+    next: usize,
+    disturbances: &'a Disturbances,
+    path: &'a [(f64, Vec<f64>)],
+}
+
+impl<'a> Switches<'a> {
+    /// The jumps of `disturbances` and `path` inside `(0, horizon)`.
+    pub(crate) fn new(disturbances: &'a Disturbances, path: &'a [(f64, Vec<f64>)], horizon: f64) -> Self {
+        let mut times: Vec<f64> = disturbances.switch_times();
+        times.extend(path.iter().map(|p| p.0));
+        times.retain(|&s| s > 0.0 && s < horizon);
+        times.sort_by(f64::total_cmp);
+        times.dedup();
+        Switches { times, next: 0, disturbances, path }
+    }
+
+    /// None (the nominal prediction: `w = 0`, constant parameters).
+    pub(crate) fn none(disturbances: &'a Disturbances) -> Self {
+        Switches { times: Vec::new(), next: 0, disturbances, path: &[] }
+    }
+
+    /// Write `w(t)` and the path's parameters at `t` into `zp = [x | u | w | eta]`.
+    pub(crate) fn apply<S: System>(&self, t: f64, rhs: &mut Rhs<'_, S>) {
+        let d = rhs.system.dims();
+        let (n, m, nw) = (d.n, d.m, d.nw);
+        self.disturbances.value_at(t, &mut rhs.zp[n + m..n + m + nw]);
+        if let Some(eta) = self.path.iter().rev().find(|p| p.0 <= t).map(|p| &p.1[..]) {
+            rhs.zp[n + m + nw..].copy_from_slice(eta);
+        }
+    }
+
+    #[inline]
+    fn segment_end(&self, t_stop: f64) -> f64 {
+        if self.next < self.times.len() {
+            self.times[self.next].min(t_stop)
+        } else {
+            t_stop
+        }
+    }
+}
+
+/// The integrator of one plant, its step size, and the sample `x_k` it holds.
+pub(crate) struct Integration<'a, S: System> {
+    pub(crate) rhs: Rhs<'a, S>,
+    pub(crate) integ: Dopri5,
+    /// The natural step size, carried from interval to interval.
+    pub(crate) h: f64,
+    pub(crate) switches: Switches<'a>,
+    /// The last sample `x_k`.
+    pub(crate) xk: Vec<f64>,
+    divergence_bound: f64,
+}
+
+impl<'a, S: System> Integration<'a, S> {
+    /// An integration of `[x | J]` for `rhs`, started at `(0, [x0 | 0])`; the step size is
+    /// to be set (`h = 0`).
+    pub(crate) fn new(rhs: Rhs<'a, S>, switches: Switches<'a>, x0: &[f64], tol: Tolerances, divergence_bound: f64) -> Self {
+        let n = x0.len();
+        let mut integ = Dopri5::new(n + 1, tol);
+        let y0: Vec<f64> = x0.iter().copied().chain([0.0]).collect();
+        integ.reset(0.0, &y0);
+        Integration { rhs, integ, h: 0.0, switches, xk: x0.to_vec(), divergence_bound }
+    }
+
+    /// Hairer's initial step size from the current state, at most `h_max`.
+    pub(crate) fn initial_step(&mut self, h_max: f64) -> f64 {
+        let rhs = &mut self.rhs;
+        self.integ.initial_step(&mut |_, y, dy| rhs.eval(y, dy), h_max)
+    }
+
+    /// Integrate to `t_stop`, landing exactly on it and on every switch before it. After
+    /// every accepted step `events` is searched on the dense output (an event at or after
+    /// `event_limit` does not count), `watch` sees the step up to the event, and `obs` sees
+    /// the step's end unless it is an event's.
+    pub(crate) fn integrate_to<W: StepWatch, O: Observer + ?Sized>(
+        &mut self,
+        t_stop: f64,
+        mut events: Option<&mut EventWatch<'_>>,
+        event_limit: f64,
+        watch: &mut W,
+        obs: &mut O,
+    ) -> Result<Stop, StepError> {
+        let n = self.xk.len();
+        while self.integ.t < t_stop {
+            let seg_end = self.switches.segment_end(t_stop);
+            self.step_to(seg_end)?;
+            // Event search on the dense output of this step.
+            let fired = events.as_deref_mut().and_then(|ev| ev.first_event(&self.integ, &self.xk));
+            watch.step(&self.integ, &self.xk, fired.unwrap_or(1.0));
+            if let Some(theta) = fired {
+                let t = self.integ.step_t0 + theta * self.integ.step_h;
+                if t < event_limit {
+                    return Ok(Stop::Event { theta, t });
+                }
+            }
+            if !(norm(&self.integ.y[..n]) <= self.divergence_bound) {
+                return Ok(Stop::Diverged { t: self.integ.t });
+            }
+            obs.on_step(self.integ.t, &self.integ.y[..n]);
+            self.pass_switches();
+        }
+        Ok(Stop::Reached)
+    }
+
+    /// One accepted step towards `seg_end` (landing on it when reached), after as many
+    /// rejected ones as needed.
+    #[inline]
+    fn step_to(&mut self, seg_end: f64) -> Result<(), StepError> {
+        let rhs = &mut self.rhs;
+        loop {
+            let h_try = self.h.min(seg_end - self.integ.t);
+            match self.integ.step(&mut |_, y, dy| rhs.eval(y, dy), h_try, Some(seg_end)) {
+                StepOutcome::Rejected { h_next } => {
+                    self.h = h_next;
+                    if !(self.h > 1e-14 * self.integ.t.abs().max(1.0)) {
+                        return Err(StepError::StepSizeTooSmall { t: self.integ.t, h: self.h });
+                    }
+                }
+                StepOutcome::Accepted { h_next } => {
+                    // A step cut short by a stop keeps the natural step size unless it
+                    // asks for a smaller one.
+                    self.h = if h_try < self.h && h_next >= h_try { self.h } else { h_next };
+                    return Ok(());
+                }
+            }
+        }
+    }
+
+    /// Apply every switch at or before the current time; the right-hand side changed there.
+    fn pass_switches(&mut self) {
+        while self.switches.next < self.switches.times.len() && self.switches.times[self.switches.next] <= self.integ.t {
+            self.switches.next += 1;
+            self.switches.apply(self.integ.t, &mut self.rhs);
+            self.integ.invalidate();
+        }
+    }
+
+    /// Go back to the start of the last accepted step and integrate, without error control,
+    /// to the event at `theta`, landing at exactly `t`.
+    pub(crate) fn redo_to(&mut self, theta: f64, t: f64) {
+        let rhs = &mut self.rhs;
+        self.integ.redo_to(&mut |_, y, dy| rhs.eval(y, dy), theta, t);
+    }
+}
