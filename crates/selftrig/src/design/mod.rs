@@ -15,10 +15,9 @@ use crate::model::{Disturbances, Model};
 use crate::sampling::{ball_points, sphere_points, SplitMix64};
 use crate::scenario::{NamedStrategy, Problem, StrategyKind};
 use crate::sim::Simulator;
-use crate::strategy::EventRule;
 use crate::strategy::isochronous::{nominal_closed_loop, ClosedLoopError};
 use crate::strategy::{SelfTrigger, Strategy};
-use selftrig_expr::{Ast, BinOp, Poly, PolyError};
+use selftrig_expr::{Ast, Poly, PolyError};
 use selftrig_sampler::{Argmax, SamplerError, TuneError, TuningRule, Universal};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
@@ -463,22 +462,6 @@ pub fn report(problem: &Problem, radius: f64, seed: u64, m1_proven: Option<f64>)
     let lip = lipschitz::lipschitz(&problem.model, &bounds, &lipschitz::LipschitzSettings::new(radius))?;
     let (m1, m2) = estimates(problem, radius, seed);
     let wbar = problem.disturbances.wbar();
-    let tau = (|| {
-        let s = problem
-            .strategies
-            .iter()
-            .find(|s| matches!(s.implements, Some(EventRule::Relative { .. } | EventRule::Lebesgue { .. })))
-            .ok_or("no event rule (relative or lebesgue) in the file to compare with")?;
-        let rule = s.implements.clone().expect("checked");
-        let alpha = homogeneity_alpha(model).map_err(|e| e.to_string())?;
-        let nominal = model.nominal();
-        let none = Disturbances::none();
-        let dist = if problem.disturbances.channels.is_empty() { &none } else { &problem.disturbances };
-        let sim = Simulator { system: model, disturbances: dist, actual: &nominal, nominal: &nominal, settings: &problem.settings };
-        let t = tau_star(&sim, &rule, alpha, radius, 2000, problem.settings.horizon)?;
-        Ok::<_, String>((t, alpha, format!("{} ({})", rule.describe(), s.name)))
-    })();
-    let x0max = problem.initial_conditions.iter().map(|x| x.iter().map(|v| v * v).sum::<f64>().sqrt()).fold(0.0, f64::max);
     let tau = tau_star::design_tau_star(problem, radius);
     let x0max = largest_x0(problem);
     let computed = constants::Computed { radius, l: lip.l.upper, m1: m1.m1, m2: m2.map(|m| m.0) };

@@ -50,7 +50,7 @@ impl From<PredictionError> for String {
 pub enum IntervalError {
     /// The sampler's own error (for example a `nu_i(r)` that is not positive).
     #[error("{0}")]
-    Sampler(String),
+    Sampler(#[from] crate::strategy::IntervalError),
     /// The sampler returned NaN or a value that is not positive.
     #[error("the sampler returned the interval {h}")]
     NotPositive {
