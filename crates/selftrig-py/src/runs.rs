@@ -4,7 +4,7 @@
 use crate::errors::{guard, scenario_error, selftrig_error};
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict, PyList};
-use selftrig::batch::{run_all, BatchOptions, StrategyRuns, CANCELLED};
+use selftrig::batch::{run_all, BatchError, BatchOptions, StrategyRuns};
 use selftrig::report;
 use selftrig::scenario::{from_str, Problem};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
@@ -84,7 +84,7 @@ fn run_batch(py: Python<'_>, problem: &Problem, opts: BatchOptions, progress: Op
             }
             Ok(runs)
         }
-        Ok(Err(e)) if e == CANCELLED => Err(pyo3::exceptions::PyKeyboardInterrupt::new_err("interrupted")),
+        Ok(Err(BatchError::Cancelled)) => Err(pyo3::exceptions::PyKeyboardInterrupt::new_err("interrupted")),
         Ok(Err(e)) => Err(selftrig_error(e)),
         Err(panic) => std::panic::resume_unwind(panic),
     }

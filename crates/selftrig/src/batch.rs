@@ -1,7 +1,7 @@
 //! Many runs (initial conditions times strategies) in parallel. Each run is independent and
 //! results are collected in input order, so the output is the same whatever the thread count.
 
-use crate::scenario::Problem;
+use crate::scenario::{Problem, StrategyKind};
 use crate::sim::{Quiet, RunResult, SampleRecorder};
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -16,7 +16,7 @@ pub struct StrategyRuns {
     /// Strategy name.
     pub name: String,
     /// Its kind.
-    pub kind: String,
+    pub kind: StrategyKind,
     /// Whether intervals are meaningful (not `continuous`).
     pub sampled: bool,
     /// One result per initial condition, in order.
@@ -37,26 +37,39 @@ pub struct BatchOptions {
     pub cancel: Option<Arc<AtomicBool>>,
 }
 
-/// The message of a batch stopped through [`BatchOptions::cancel`].
-pub const CANCELLED: &str = "interrupted";
+/// Why a batch could not run.
+#[derive(Debug, thiserror::Error)]
+pub enum BatchError {
+    /// The worker pool could not be started.
+    #[error("cannot start {threads} threads: {source}")]
+    ThreadPool {
+        /// Threads asked for (0: all cores).
+        threads: usize,
+        /// Why.
+        source: rayon::ThreadPoolBuildError,
+    },
+    /// [`BatchOptions::cancel`] was set: the batch stopped between runs.
+    #[error("interrupted")]
+    Cancelled,
+}
 
 /// A worker pool of `threads` threads (`None`: all cores).
-pub fn thread_pool(threads: Option<usize>) -> Result<rayon::ThreadPool, String> {
+pub fn thread_pool(threads: Option<usize>) -> Result<rayon::ThreadPool, BatchError> {
     let mut builder = rayon::ThreadPoolBuilder::new();
     if let Some(t) = threads {
         builder = builder.num_threads(t);
     }
-    builder.build().map_err(|e| format!("cannot start {} threads: {e}", threads.unwrap_or(0)))
+    builder.build().map_err(|source| BatchError::ThreadPool { threads: threads.unwrap_or(0), source })
 }
 
 /// Run every strategy from every initial condition. `progress` is called once per finished
 /// run (from worker threads). Errors when the thread pool cannot be built, and with
-/// [`CANCELLED`] when [`BatchOptions::cancel`] was set.
+/// [`BatchError::Cancelled`] when [`BatchOptions::cancel`] was set.
 pub fn run_all(
     problem: &Problem,
     opts: &BatchOptions,
     progress: &(dyn Fn() + Sync),
-) -> Result<Vec<StrategyRuns>, String> {
+) -> Result<Vec<StrategyRuns>, BatchError> {
     let pool = thread_pool(opts.threads)?;
     let sim = problem.simulator();
     let jobs: Vec<(usize, usize)> = (0..problem.strategies.len())
@@ -83,7 +96,7 @@ pub fn run_all(
             })
             .collect()
     });
-    let results = results.ok_or_else(|| CANCELLED.to_string())?;
+    let results = results.ok_or(BatchError::Cancelled)?;
     let per = problem.initial_conditions.len();
     let mut it = results.into_iter();
     Ok(problem
@@ -91,7 +104,7 @@ pub fn run_all(
         .iter()
         .map(|s| {
             let (runs, samples): (Vec<_>, Vec<_>) = it.by_ref().take(per).unzip();
-            StrategyRuns { name: s.name.clone(), kind: s.kind.clone(), sampled: s.strategy.is_sampled(), runs, samples }
+            StrategyRuns { name: s.name.clone(), kind: s.kind, sampled: s.strategy.is_sampled(), runs, samples }
         })
         .collect())
 }
