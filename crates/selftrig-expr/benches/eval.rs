@@ -60,7 +60,9 @@ fn best_ns(evals: usize, mut f: impl FnMut(usize) -> f64) -> f64 {
 }
 
 fn time_point(p: &Program, xs: &[Vec<f64>]) -> f64 {
-    best_ns(EVALS_PER_ROUND, |k| black_box(p).eval(black_box(&xs[k % POINTS])))
+    best_ns(EVALS_PER_ROUND, |k| {
+        black_box(p).eval(black_box(&xs[k % POINTS]))
+    })
 }
 
 fn time_interval(p: &Program, xs: &[Vec<Interval>]) -> f64 {
@@ -85,7 +87,10 @@ fn time_all(ps: &[Program], xs: &[Vec<f64>]) -> f64 {
 /// Whether the case `name` is selected by the command line (substrings;
 /// none selects everything; cargo's `--bench` flag is ignored).
 fn selected(name: &str) -> bool {
-    let filters: Vec<String> = std::env::args().skip(1).filter(|a| !a.starts_with("--")).collect();
+    let filters: Vec<String> = std::env::args()
+        .skip(1)
+        .filter(|a| !a.starts_with("--"))
+        .collect();
     filters.is_empty() || filters.iter().any(|f| name.contains(f.as_str()))
 }
 
@@ -131,7 +136,10 @@ fn main() {
     if selected("harness") {
         let xs = inputs(3);
         let t = best_ns(EVALS_PER_ROUND, |k| black_box(&xs[k % POINTS])[0]);
-        println!("{:<36} read:  {t:6.2} ns/call (the loop around every case)", "harness: x[0]");
+        println!(
+            "{:<36} read:  {t:6.2} ns/call (the loop around every case)",
+            "harness: x[0]"
+        );
     }
     for src in DYNAMICS {
         bench_one(src, FIELD_VARS);

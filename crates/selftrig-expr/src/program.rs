@@ -217,9 +217,10 @@ impl Program {
             x.len(),
             self.n_inputs
         );
-        // A lone input (`u1` in `x1' = u1`) needs no machine.
-        if let [PointOp::LoadVar(i)] = *self.tape {
-            return x[i as usize];
+        if let [op] = *self.tape {
+            if let Some(v) = point::eval_lone(op, x) {
+                return v;
+            }
         }
         // SAFETY: `compile` checked `tape` with `point::checked_depth` for
         // `n_inputs <= x.len()` (asserted above) and no outputs, and stored
@@ -377,7 +378,11 @@ unsafe fn run_point(tape: &[PointOp], depth: usize, x: &[f64], out: &mut [f64]) 
 /// ```
 #[derive(Clone, Debug)]
 pub struct ProgramSet {
-    /// The programs' point tapes, each followed by a store of its output.
+    /// Outputs of one-instruction programs on inputs only, evaluated inline
+    /// by [`point::eval_lone`]: `(output, instruction)`.
+    lone: Vec<(usize, PointOp)>,
+    /// The other programs' point tapes, each followed by a store of its
+    /// output.
     tape: Vec<PointOp>,
     depth: usize,
     n_inputs: usize,
@@ -387,14 +392,23 @@ pub struct ProgramSet {
 impl ProgramSet {
     /// The set evaluating `programs[k]` into output `k`.
     pub fn new(programs: &[Program]) -> ProgramSet {
-        let mut tape = Vec::new();
+        let (mut lone, mut tape) = (Vec::new(), Vec::new());
         for (k, p) in programs.iter().enumerate() {
-            let k = u32::try_from(k).expect("fewer than 2^32 programs");
-            point::append_stored(&mut tape, &p.tape, k);
+            match *p.tape {
+                [op] if point::is_lone(op) => {
+                    lone.push((k, op));
+                }
+                _ => {
+                    tape.extend_from_slice(&p.tape);
+                    let k = u32::try_from(k).expect("fewer than 2^32 programs");
+                    tape.push(PointOp::Store(k));
+                }
+            }
         }
         let n_inputs = programs.iter().map(Program::n_inputs).max().unwrap_or(0);
         let depth = point::checked_depth(&tape, n_inputs, programs.len());
         ProgramSet {
+            lone,
             tape,
             depth,
             n_inputs,
@@ -419,10 +433,17 @@ impl ProgramSet {
             self.n_inputs,
             self.n_outputs
         );
-        // SAFETY: `new` checked `tape` with `point::checked_depth` for
-        // `n_inputs` inputs and `n_outputs` outputs (both asserted above)
-        // and stored its depth.
-        unsafe { run_point(&self.tape, self.depth, x, out) };
+        for &(k, op) in &self.lone {
+            if let Some(v) = point::eval_lone(op, x) {
+                out[k] = v;
+            }
+        }
+        if !self.tape.is_empty() {
+            // SAFETY: `new` checked `tape` with `point::checked_depth` for
+            // `n_inputs` inputs and `n_outputs` outputs (both asserted
+            // above) and stored its depth.
+            unsafe { run_point(&self.tape, self.depth, x, out) };
+        }
     }
 
     /// Number of programs (outputs).
@@ -871,7 +892,18 @@ mod tests {
         // as NaNs; every other result agrees bit for bit, signed zeros too.
         let same = |a: f64, b: f64| a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan());
         let nan = |payload: u64| f64::from_bits(0x7ff8_0000_0000_0000 | payload);
-        let specials = [0.0, -0.0, 1.0, -2.5, 1e300, 5e-324, f64::INFINITY, nan(1), nan(2), -nan(3)];
+        let specials = [
+            0.0,
+            -0.0,
+            1.0,
+            -2.5,
+            1e300,
+            5e-324,
+            f64::INFINITY,
+            nan(1),
+            nan(2),
+            -nan(3),
+        ];
         let vars = ["x1", "x2", "x3", "u1", "u2", "w", "eta"];
         let sources = [
             "u1",
@@ -883,6 +915,7 @@ mod tests {
             "w - (u1 - x1) - x2/(x3/u2) - (1 - x1)*(2/x2)",
             "(x1*x2)*(x3*u1) + -x1*(-x2 + x1^2) - 3*(x2^2*x3^2)",
             "x1 + x2 + x3 + (u1 + u2 + w) - x1 - x2 - x3*x1*x2*eta",
+            "x1*x2 + x3*u1 - u2*w - 2*x1 + 3*x2 - 0.5*x3*(x1 + x2)",
             "x1^4 - x2^5 + x3^6 + u1^-2 - u2^-3 + w^9 + eta^0 + x1^-7",
             "atan2(x1, x2*x3) + min(x1 - x2, x3) - max(2*x1, u1/u2) + pow(x1, x2)",
             "sin(x1)*x2 + x3*cos(u1) - sqrt(x1*x1 + x2^2) + exp(-x3^2)",
@@ -908,13 +941,27 @@ mod tests {
         assert_eq!(tape("eta*x1*x2", &field), [P::LoadMulVVV(6, 0, 1)]);
         assert_eq!(
             tape("-x1*x2 - 2*x2*x3 - x1 - x3", &field),
-            [P::LoadNegV(0), P::MulVar(1), P::PushMulCV(2.0, 1), P::MulVar(2), P::Sub, P::SubVV(0, 2)]
+            [
+                P::LoadNegMulVV(0, 1),
+                P::PushMulCV(2.0, 1),
+                P::MulVarSub(2),
+                P::SubVV(0, 2)
+            ]
         );
         assert_eq!(
             tape("2*x1*x2*x3 + 3*x3^2 - x2", &field),
-            [P::LoadMulCV(2.0, 0), P::MulVV(1, 2), P::PushSqrV(2), P::MulConst(3.0), P::Add, P::SubVar(1)]
+            [
+                P::LoadMulCV(2.0, 0),
+                P::MulVV(1, 2),
+                P::PushSqrV(2),
+                P::MulConstAdd(3.0),
+                P::SubVar(1)
+            ]
         );
-        assert_eq!(tape("1 - x1/x2", &field), [P::LoadDivVV(0, 1), P::RSubConst(1.0)]);
+        assert_eq!(
+            tape("1 - x1/x2", &field),
+            [P::LoadDivVV(0, 1), P::RSubConst(1.0)]
+        );
         assert_eq!(
             tape("x1*x2 - x3/u1", &field),
             [P::LoadMulVV(0, 1), P::PushDivVV(2, 3), P::Sub]

@@ -334,8 +334,12 @@ fn reference(ast: &Ast, vars: &[&str], x: &[f64]) -> f64 {
 /// A random, fully parenthesised expression of `x`, `y`, `z` (and `pi`)
 /// with every node kind; `depth` bounds the nesting.
 fn random_source(rng: &mut Rng, depth: u32) -> String {
-    const LEAVES: [&str; 12] = ["x", "y", "z", "x", "y", "z", "2", "3", "0.5", "0.1", "pi", "1"];
-    const EXPONENTS: [&str; 12] = ["2", "3", "4", "5", "7", "-1", "-2", "-3", "0.5", "1.5", "0", "(1/3)"];
+    const LEAVES: [&str; 12] = [
+        "x", "y", "z", "x", "y", "z", "2", "3", "0.5", "0.1", "pi", "1",
+    ];
+    const EXPONENTS: [&str; 12] = [
+        "2", "3", "4", "5", "7", "-1", "-2", "-3", "0.5", "1.5", "0", "(1/3)",
+    ];
     const FUNCS: [&str; 15] = [
         "sin", "cos", "tan", "asin", "acos", "atan", "sinh", "cosh", "tanh", "exp", "ln", "log10",
         "sqrt", "abs", "sign",
@@ -351,7 +355,12 @@ fn random_source(rng: &mut Rng, depth: u32) -> String {
         1 => format!("({})^{}", sub(rng), EXPONENTS[pick(rng, EXPONENTS.len())]),
         2 => format!("({})^({})", sub(rng), sub(rng)),
         3 => format!("{}({})", FUNCS[pick(rng, FUNCS.len())], sub(rng)),
-        4 => format!("{}({}, {})", FUNCS2[pick(rng, FUNCS2.len())], sub(rng), sub(rng)),
+        4 => format!(
+            "{}({}, {})",
+            FUNCS2[pick(rng, FUNCS2.len())],
+            sub(rng),
+            sub(rng)
+        ),
         k => {
             let op = ["+", "-", "*", "/"][k % 4];
             format!("({}) {op} ({})", sub(rng), sub(rng))
@@ -362,7 +371,17 @@ fn random_source(rng: &mut Rng, depth: u32) -> String {
 /// An input value: mostly ordinary, sometimes zero, a signed zero, one, a
 /// huge or tiny magnitude, an infinity or NaN.
 fn random_input(rng: &mut Rng) -> f64 {
-    const SPECIAL: [f64; 9] = [0.0, -0.0, 1.0, -1.0, 1e300, -1e-300, f64::INFINITY, f64::NEG_INFINITY, f64::NAN];
+    const SPECIAL: [f64; 9] = [
+        0.0,
+        -0.0,
+        1.0,
+        -1.0,
+        1e300,
+        -1e-300,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::NAN,
+    ];
     match rng.next_u64() % 16 {
         0 => SPECIAL[(rng.next_u64() % SPECIAL.len() as u64) as usize],
         _ => rng.uniform(-3.0, 3.0),
@@ -381,7 +400,10 @@ fn assert_matches_reference(src: &str, vars: &[&str], points: &[Vec<f64>]) {
     let p = ast.compile(vars).unwrap_or_else(|e| panic!("{src}: {e}"));
     for x in points {
         let (got, want) = (p.eval(x), reference(&ast, vars, x));
-        assert!(same_bits(got, want), "{src} at {x:?}: tape {got:e}, tree {want:e}");
+        assert!(
+            same_bits(got, want),
+            "{src} at {x:?}: tape {got:e}, tree {want:e}"
+        );
     }
 }
 
@@ -413,7 +435,10 @@ fn scenario_expressions_match_the_tree_bit_for_bit() {
         ("2*x1*x2*x3 + 3*x3^2 - x2", &control),
         ("-x1*x2 - 2*x2*x3 - x1 - x3 + w", &field),
         ("x2 + 0.1*x1*u1", &field),
-        ("eta*(1 + 0.5*sin(x2))*u1 + 0.2*u1^2 + 0.3*w*u1 - x1", &field),
+        (
+            "eta*(1 + 0.5*sin(x2))*u1 + 0.2*u1^2 + 0.3*w*u1 - x1",
+            &field,
+        ),
         ("-eta*x1 + 2*u2 - x3^4 + x1^5/6", &field),
         ("sqrt(x1 - 0.5)*u1 - (x2 - x3)/(x1 + 2)", &field),
     ];

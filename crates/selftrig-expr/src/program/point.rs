@@ -72,6 +72,16 @@ pub(super) enum PointOp {
     PushSqrV(u32),
     /// `LoadMulVV(i, j), MulVar(k)`: `x[i] * x[j] * x[k]`.
     LoadMulVVV(u32, u32, u32),
+    /// `LoadNegV(i), MulVar(j)`: `-x[i] * x[j]`.
+    LoadNegMulVV(u32, u32),
+    /// `MulVar(i), Add`: `top * x[i] + popped`.
+    MulVarAdd(u32),
+    /// `MulVar(i), Sub`: `popped - top * x[i]`.
+    MulVarSub(u32),
+    /// `MulConst(c), Add`: `top * c + popped`.
+    MulConstAdd(f64),
+    /// `MulConst(c), Sub`: `popped - top * c`.
+    MulConstSub(f64),
     /// `MulVar(i), MulVar(j)`: `top * x[i] * x[j]`.
     MulVV(u32, u32),
     /// `AddVar(i), AddVar(j)`: `top + x[i] + x[j]`.
@@ -80,13 +90,12 @@ pub(super) enum PointOp {
     SubVV(u32, u32),
     /// Writes `top` to output `k` (tapes of a [`ProgramSet`](super::ProgramSet)).
     Store(u32),
-    /// `LoadVar(i), Store(k)`: output `k` is input `i`.
-    CopyVar(u32, u32),
 }
 
 /// The point tape of the canonical tape `ops`: each instruction alone, or
 /// fused with its successor where a fused form exists (left to right,
-/// greedily).
+/// greedily), and the result extended by further successors while
+/// [`extended`] allows.
 pub(super) fn fuse(ops: &[Op]) -> Vec<PointOp> {
     let mut out = Vec::with_capacity(ops.len());
     let mut rest = ops;
@@ -95,13 +104,24 @@ pub(super) fn fuse(ops: &[Op]) -> Vec<PointOp> {
             Some(op) => (op, 2),
             None => (single(rest[0]), 1),
         };
-        if let (PointOp::LoadMulVV(i, j), Some(Op::MulVar(k))) = (op, rest.get(2)) {
-            (op, used) = (PointOp::LoadMulVVV(i, j, *k), 3);
+        while let Some(longer) = rest.get(used).and_then(|&next| extended(op, next)) {
+            (op, used) = (longer, used + 1);
         }
         out.push(op);
         rest = &rest[used..];
     }
     out
+}
+
+/// The fused form of the point instruction `op` followed by `next`, for
+/// the forms built on an already fused pair.
+fn extended(op: PointOp, next: Op) -> Option<PointOp> {
+    use PointOp as P;
+    Some(match (op, next) {
+        (P::LoadMulVV(i, j), Op::MulVar(k)) => P::LoadMulVVV(i, j, k),
+        (P::LoadNegV(i), Op::MulVar(j)) => P::LoadNegMulVV(i, j),
+        _ => return None,
+    })
 }
 
 /// The fused form of the first two instructions of `ops`, if there is one.
@@ -129,20 +149,45 @@ fn fused_pair(ops: &[Op]) -> Option<PointOp> {
         (Op::MulVar(i), Op::MulVar(j)) => P::MulVV(i, j),
         (Op::AddVar(i), Op::AddVar(j)) => P::AddVV(i, j),
         (Op::SubVar(i), Op::SubVar(j)) => P::SubVV(i, j),
+        (Op::MulVar(i), Op::Add) => P::MulVarAdd(i),
+        (Op::MulVar(i), Op::Sub) => P::MulVarSub(i),
+        (Op::MulConst(c), Op::Add) => P::MulConstAdd(c),
+        (Op::MulConst(c), Op::Sub) => P::MulConstSub(c),
         _ => return None,
     })
 }
 
-/// Appends the point tape of `tape` (fused) storing its result to output
-/// `k`: a copy instruction if the program reads a single input.
-pub(super) fn append_stored(out: &mut Vec<PointOp>, tape: &[PointOp], k: u32) {
-    match *tape {
-        [PointOp::LoadVar(i)] => out.push(PointOp::CopyVar(k, i)),
-        _ => {
-            out.extend_from_slice(tape);
-            out.push(PointOp::Store(k));
-        }
-    }
+/// Whether `op` alone is a tape [`eval_lone`] evaluates.
+pub(super) fn is_lone(op: PointOp) -> bool {
+    use PointOp as P;
+    matches!(
+        op,
+        P::LoadVar(_)
+            | P::LoadAddVV(..)
+            | P::LoadSubVV(..)
+            | P::LoadMulVV(..)
+            | P::LoadMulVVV(..)
+            | P::LoadMulCV(..)
+    )
+}
+
+/// The value of a one-instruction tape that reads inputs only (`u1`,
+/// `u2 + w`, `eta*x1*x2`, `2*x1`), or `None` if `op` needs the machine
+/// ([`is_lone`] is false). Inlined where it is called: the tapes of most
+/// vector-field components.
+#[inline(always)]
+pub(super) fn eval_lone(op: PointOp, x: &[f64]) -> Option<f64> {
+    use PointOp as P;
+    let v = |i: u32| x[i as usize];
+    Some(match op {
+        P::LoadVar(i) => v(i),
+        P::LoadAddVV(i, j) => v(i) + v(j),
+        P::LoadSubVV(i, j) => v(i) - v(j),
+        P::LoadMulVV(i, j) => v(i) * v(j),
+        P::LoadMulVVV(i, j, k) => v(i) * v(j) * v(k),
+        P::LoadMulCV(c, j) => c * v(j),
+        _ => return None,
+    })
 }
 
 /// The point instruction of a single canonical instruction.
@@ -201,7 +246,8 @@ impl PointOp {
             | P::LoadNegV(i)
             | P::LoadSqrV(i)
             | P::PushSqrV(i)
-            | P::CopyVar(_, i) => (Some(i), None),
+            | P::MulVarAdd(i)
+            | P::MulVarSub(i) => (Some(i), None),
             P::LoadAddVV(i, j)
             | P::LoadSubVV(i, j)
             | P::LoadMulVV(i, j)
@@ -212,7 +258,8 @@ impl PointOp {
             | P::PushDivVV(i, j)
             | P::MulVV(i, j)
             | P::AddVV(i, j)
-            | P::SubVV(i, j) => (Some(i), Some(j)),
+            | P::SubVV(i, j)
+            | P::LoadNegMulVV(i, j) => (Some(i), Some(j)),
             P::LoadMulVVV(i, j, k) => return [Some(i), Some(j), Some(k)].into_iter().flatten(),
             _ => (None, None),
         };
@@ -231,7 +278,16 @@ impl PointOp {
             | P::PushDivVV(..)
             | P::PushMulCV(..)
             | P::PushSqrV(_) => 1,
-            P::Add | P::Sub | P::Mul | P::Div | P::Fun2(_) | P::Fun2Rev(_) => -1,
+            P::Add
+            | P::Sub
+            | P::Mul
+            | P::Div
+            | P::Fun2(_)
+            | P::Fun2Rev(_)
+            | P::MulVarAdd(_)
+            | P::MulVarSub(_)
+            | P::MulConstAdd(_)
+            | P::MulConstSub(_) => -1,
             _ => 0,
         }
     }
@@ -252,8 +308,11 @@ pub(super) fn checked_depth(tape: &[PointOp], n_inputs: usize, n_outputs: usize)
             op.inputs().all(|i| (i as usize) < n_inputs),
             "point tape reads beyond {n_inputs} inputs: {op:?}"
         );
-        if let PointOp::Store(k) | PointOp::CopyVar(k, _) = op {
-            assert!((k as usize) < n_outputs, "point tape writes beyond {n_outputs} outputs: {op:?}");
+        if let PointOp::Store(k) = op {
+            assert!(
+                (k as usize) < n_outputs,
+                "point tape writes beyond {n_outputs} outputs: {op:?}"
+            );
         }
         live += op.stack_effect();
         assert!(live >= 0, "point tape pops an empty stack: {op:?}");
@@ -365,11 +424,15 @@ pub(super) unsafe fn run(
             P::LoadSqrV(i) => top = var!(i) * var!(i),
             P::PushSqrV(i) => push!(var!(i) * var!(i)),
             P::LoadMulVVV(i, j, k) => top = var!(i) * var!(j) * var!(k),
+            P::LoadNegMulVV(i, j) => top = -var!(i) * var!(j),
+            P::MulVarAdd(i) => top = top * var!(i) + pop!(),
+            P::MulVarSub(i) => top = pop!() - top * var!(i),
+            P::MulConstAdd(c) => top = top * c + pop!(),
+            P::MulConstSub(c) => top = pop!() - top * c,
             P::MulVV(i, j) => top = top * var!(i) * var!(j),
             P::AddVV(i, j) => top = top + var!(i) + var!(j),
             P::SubVV(i, j) => top = top - var!(i) - var!(j),
             P::Store(k) => *out.get_unchecked_mut(k as usize) = top,
-            P::CopyVar(k, i) => *out.get_unchecked_mut(k as usize) = var!(i),
         }
     }
     top
