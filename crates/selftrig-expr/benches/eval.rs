@@ -1,4 +1,5 @@
-//! Micro benchmark of `Program::eval` (and, for reference, `eval_interval`).
+//! Micro benchmark of `Program::eval` and `ProgramSet::eval_into` (and, for
+//! reference, `eval_interval`).
 //!
 //! Run with `cargo bench -p selftrig-expr --bench eval`; prints nanoseconds
 //! per evaluation (best of many short rounds, each over many input points:

@@ -337,6 +337,37 @@ fn powi(x: f64, n: i32) -> f64 {
     }
 }
 
+/// The operand stack below `top`: uninitialised slots filled as used.
+struct Stack<'a> {
+    slots: &'a mut [MaybeUninit<f64>],
+    sp: usize,
+}
+
+impl Stack<'_> {
+    /// Pushes `top` and returns `next`, the new top.
+    ///
+    /// # Safety
+    ///
+    /// `sp < slots.len()`.
+    #[inline(always)]
+    unsafe fn push(&mut self, top: f64, next: f64) -> f64 {
+        self.slots.get_unchecked_mut(self.sp).write(top);
+        self.sp += 1;
+        next
+    }
+
+    /// Pops the value pushed last.
+    ///
+    /// # Safety
+    ///
+    /// `sp > 0` and the slot below `sp` was written by `push`.
+    #[inline(always)]
+    unsafe fn pop(&mut self) -> f64 {
+        self.sp -= 1;
+        self.slots.get_unchecked(self.sp).assume_init()
+    }
+}
+
 /// Runs the point tape at `x` with the stack `stack`, writing the outputs
 /// of `Store` instructions to `out`; returns the final `top`.
 ///
@@ -347,7 +378,7 @@ fn powi(x: f64, n: i32) -> f64 {
 /// returned. Then every `x` and `out` index is in bounds, the stack pointer
 /// stays within `0..=depth` (it starts at 0 and follows the stack effects
 /// `checked_depth` summed), and every popped slot was written by the push
-/// that raised the pointer to it.
+/// that raised the pointer to it: the conditions of [`Stack`]'s methods.
 #[inline]
 pub(super) unsafe fn run(
     tape: &[PointOp],
@@ -357,43 +388,28 @@ pub(super) unsafe fn run(
 ) -> f64 {
     use PointOp as P;
     let mut top = 0.0;
-    let mut sp = 0;
-    // SAFETY (the macros and `Store`): see the function's contract.
-    macro_rules! var {
-        ($i:expr) => {
-            *x.get_unchecked($i as usize)
-        };
-    }
-    macro_rules! push {
-        ($v:expr) => {{
-            let v = $v;
-            stack.get_unchecked_mut(sp).write(top);
-            sp += 1;
-            top = v;
-        }};
-    }
-    macro_rules! pop {
-        () => {{
-            sp -= 1;
-            stack.get_unchecked(sp).assume_init()
-        }};
-    }
+    let mut s = Stack {
+        slots: stack,
+        sp: 0,
+    };
+    // SAFETY: see the function's contract.
+    let v = |i: u32| unsafe { *x.get_unchecked(i as usize) };
     for &op in tape {
         match op {
-            P::LoadVar(i) => top = var!(i),
-            P::PushVar(i) => push!(var!(i)),
+            P::LoadVar(i) => top = v(i),
+            P::PushVar(i) => top = s.push(top, v(i)),
             P::LoadConst(c) => top = c,
-            P::PushConst(c) => push!(c),
-            P::Add => top += pop!(),
-            P::Sub => top = pop!() - top,
-            P::Mul => top *= pop!(),
-            P::Div => top = pop!() / top,
-            P::AddVar(i) => top += var!(i),
-            P::SubVar(i) => top -= var!(i),
-            P::RSubVar(i) => top = var!(i) - top,
-            P::MulVar(i) => top *= var!(i),
-            P::DivVar(i) => top /= var!(i),
-            P::RDivVar(i) => top = var!(i) / top,
+            P::PushConst(c) => top = s.push(top, c),
+            P::Add => top += s.pop(),
+            P::Sub => top = s.pop() - top,
+            P::Mul => top *= s.pop(),
+            P::Div => top = s.pop() / top,
+            P::AddVar(i) => top += v(i),
+            P::SubVar(i) => top -= v(i),
+            P::RSubVar(i) => top = v(i) - top,
+            P::MulVar(i) => top *= v(i),
+            P::DivVar(i) => top /= v(i),
+            P::RDivVar(i) => top = v(i) / top,
             P::AddConst(c) => top += c,
             P::SubConst(c) => top -= c,
             P::RSubConst(c) => top = c - top,
@@ -408,30 +424,30 @@ pub(super) unsafe fn run(
             P::PowConst(c) => top = top.powf(c),
             P::Sqrt => top = top.sqrt(),
             P::Fun1(f) => top = fn1(f, top),
-            P::Fun2(f) => top = fn2(f, pop!(), top),
-            P::Fun2Rev(f) => top = fn2(f, top, pop!()),
-            P::LoadAddVV(i, j) => top = var!(i) + var!(j),
-            P::LoadSubVV(i, j) => top = var!(i) - var!(j),
-            P::LoadMulVV(i, j) => top = var!(i) * var!(j),
-            P::LoadDivVV(i, j) => top = var!(i) / var!(j),
-            P::PushAddVV(i, j) => push!(var!(i) + var!(j)),
-            P::PushSubVV(i, j) => push!(var!(i) - var!(j)),
-            P::PushMulVV(i, j) => push!(var!(i) * var!(j)),
-            P::PushDivVV(i, j) => push!(var!(i) / var!(j)),
-            P::LoadMulCV(c, j) => top = c * var!(j),
-            P::PushMulCV(c, j) => push!(c * var!(j)),
-            P::LoadNegV(i) => top = -var!(i),
-            P::LoadSqrV(i) => top = var!(i) * var!(i),
-            P::PushSqrV(i) => push!(var!(i) * var!(i)),
-            P::LoadMulVVV(i, j, k) => top = var!(i) * var!(j) * var!(k),
-            P::LoadNegMulVV(i, j) => top = -var!(i) * var!(j),
-            P::MulVarAdd(i) => top = top * var!(i) + pop!(),
-            P::MulVarSub(i) => top = pop!() - top * var!(i),
-            P::MulConstAdd(c) => top = top * c + pop!(),
-            P::MulConstSub(c) => top = pop!() - top * c,
-            P::MulVV(i, j) => top = top * var!(i) * var!(j),
-            P::AddVV(i, j) => top = top + var!(i) + var!(j),
-            P::SubVV(i, j) => top = top - var!(i) - var!(j),
+            P::Fun2(f) => top = fn2(f, s.pop(), top),
+            P::Fun2Rev(f) => top = fn2(f, top, s.pop()),
+            P::LoadAddVV(i, j) => top = v(i) + v(j),
+            P::LoadSubVV(i, j) => top = v(i) - v(j),
+            P::LoadMulVV(i, j) => top = v(i) * v(j),
+            P::LoadDivVV(i, j) => top = v(i) / v(j),
+            P::PushAddVV(i, j) => top = s.push(top, v(i) + v(j)),
+            P::PushSubVV(i, j) => top = s.push(top, v(i) - v(j)),
+            P::PushMulVV(i, j) => top = s.push(top, v(i) * v(j)),
+            P::PushDivVV(i, j) => top = s.push(top, v(i) / v(j)),
+            P::LoadMulCV(c, j) => top = c * v(j),
+            P::PushMulCV(c, j) => top = s.push(top, c * v(j)),
+            P::LoadNegV(i) => top = -v(i),
+            P::LoadSqrV(i) => top = v(i) * v(i),
+            P::PushSqrV(i) => top = s.push(top, v(i) * v(i)),
+            P::LoadMulVVV(i, j, k) => top = v(i) * v(j) * v(k),
+            P::LoadNegMulVV(i, j) => top = -v(i) * v(j),
+            P::MulVarAdd(i) => top = top * v(i) + s.pop(),
+            P::MulVarSub(i) => top = s.pop() - top * v(i),
+            P::MulConstAdd(c) => top = top * c + s.pop(),
+            P::MulConstSub(c) => top = s.pop() - top * c,
+            P::MulVV(i, j) => top = top * v(i) * v(j),
+            P::AddVV(i, j) => top = top + v(i) + v(j),
+            P::SubVV(i, j) => top = top - v(i) - v(j),
             P::Store(k) => *out.get_unchecked_mut(k as usize) = top,
         }
     }
