@@ -5,6 +5,8 @@
 //! One concept per module, in layers (a module uses only those above it in this list;
 //! `tests/layering.rs` checks it):
 //! - [`sampling`]: seeded generator, Gaussian numbers, sphere and ball point sets (a leaf);
+//! - [`linalg`]: small dense linear algebra: Jacobi eigenvalues, Gram matrices, `sigma_max` (a
+//!   leaf);
 //! - [`model`]: the [`System`](model::System) trait, expression models, disturbances;
 //! - [`strategy`]: sampling strategies as data, with the isochronous bound
 //!   ([`strategy::isochronous`]);
@@ -19,6 +21,7 @@
 pub mod batch;
 pub mod design;
 pub mod examples;
+pub mod linalg;
 pub mod model;
 pub mod report;
 pub mod reproduce;

@@ -242,7 +242,7 @@ pub fn iss_constants(model: &Model, dist: &Disturbances, radius: f64, samples: u
                 jac[i * n + j] = (fp[i] - fm[i]) / (2.0 * hstep);
             }
         }
-        l = l.max(crate::design::lipschitz::sigma_max(&jac, n, n));
+        l = l.max(crate::linalg::sigma_max(&jac, n, n));
         for eta in &etas {
             for w in &ws {
                 z[n + m..n + m + nw].copy_from_slice(w);

@@ -57,7 +57,7 @@
 //!   meet the ball (a rounded-down lower bound of the squared distance of its closest point to
 //!   the origin exceeds `R^2`). On each box, every Jacobian entry is enclosed by
 //!   [`Program::eval_interval`] (outward rounded), which gives an interval matrix `[A]`, and
-//!   `max over A in [A] of ||A||_2` is bounded from above as described below. The box with the
+//!   `max over A in [A] of ||A||_2` is bounded from above as described in [`norm_bound`]. The box with the
 //!   largest bound is split in half along its widest side (widths measured relative to the
 //!   initial box, only along variables the objective reads), until
 //!   `upper - lower <= tol' * lower` or the budget of `max_boxes` boxes is spent. Boxes whose
@@ -84,42 +84,25 @@
 //! `L = 61.1945` is a valid but 43% looser bound. With `tol = 0.001` the upper bound is
 //! 42.940.
 //!
-//! # The norm of an interval matrix
+//! # Layout
 //!
-//! For `[A]` with midpoint `Ac` (an `f64` matrix) and entrywise radius `Rad` (rounded up, so
-//! `|A - Ac| <= Rad` entrywise for every `A` in `[A]`), two rigorous bounds are computed and
-//! the smaller is used:
-//!
-//! 1. `||A||_2 <= ||Ac||_2 + ||Rad||_2` (the 2-norm of a nonnegative matrix dominates that of
-//!    every matrix it bounds entrywise), with `||Rad||_2 <= min(||Rad||_F,
-//!    sqrt(||Rad||_1 ||Rad||_inf))`;
-//! 2. `||A||_2^2 = lambda_max(A^T A)` bounded over the interval Gram matrix `[A]^T [A]`.
-//!
-//! `lambda_max` of a symmetric `k x k` matrix `G` (exact, or any matrix of an interval Gram
-//! matrix `[G]`) is bounded by an approximate diagonalisation and Ostrowski's theorem: with `V`
-//! the eigenvectors of `mid([G])` computed by Jacobi (any `f64` matrix would do, the bound is
-//! only *tight* when `V` is nearly orthogonal and diagonalising), `C = V^T [G] V` and
-//! `P = V^T V` are enclosed in interval arithmetic; Gershgorin's theorem gives
-//! `lambda_max(V^T G V) <= max_i (C_ii + sum_{j != i} |C_ij|)` and
-//! `lambda_min(P) >= min_i (P_ii - sum_{j != i} |P_ij|) =: theta > 0`, and Ostrowski's theorem
-//! (`lambda_i(S G S^T) = theta_i lambda_i(G)` with `theta_i in [lambda_min(S S^T),
-//! lambda_max(S S^T)]`, here `S = V^T`, `G` positive semidefinite) gives
-//! `lambda_max(G) <= lambda_max(V^T G V) / theta`. Every operation is
-//! [`Interval`] arithmetic with outward rounding, so the result is a true upper bound. For a
-//! point matrix the off-diagonal entries of `C` are of the order of the rounding errors, so the
-//! bound exceeds `sigma_max(Ac)` by a few ulps; for a box of width `h` it exceeds the true
-//! maximum by `O(h)`: the bound converges as boxes shrink. Vectors (`k = 1`) use the interval
-//! Euclidean norm directly, which is exact up to rounding.
-#![allow(clippy::needless_range_loop)] // index loops mirror the matrix formulas
+//! This module holds the settings, the report and [`lipschitz`], which sets up the searches;
+//! [`domain`] the search region (ball and boxes) and its sample points, [`bnb`] the branch and
+//! bound (`maximise`), [`norm_bound`] the rigorous bound of the 2-norm over an interval matrix.
+//! The `f64` Jacobi and largest singular value are [`crate::linalg`]'s.
 
-use std::cmp::Ordering;
-use std::collections::BinaryHeap;
+mod bnb;
+mod domain;
+mod norm_bound;
+
 use std::fmt;
 
 use selftrig_expr::{parse, Ast, ExprError, Interval, Program};
 
+use self::bnb::{done, maximise, Optimum, Scalar};
+use self::domain::Domain;
+use self::norm_bound::MatrixNorm;
 use crate::model::{Disturbances, Model};
-use crate::sampling::{gaussian, SplitMix64};
 
 /// Settings of [`lipschitz`].
 #[derive(Debug, Clone, PartialEq)]
@@ -210,15 +193,19 @@ pub struct LipschitzReport {
 }
 
 /// Why [`lipschitz`] could not run.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum LipschitzError {
     /// The radius is not positive and finite.
+    #[error("the radius must be positive and finite, got {0}")]
     Radius(f64),
     /// The tolerance is not positive and finite.
+    #[error("the tolerance must be positive and finite, got {0}")]
     Tolerance(f64),
     /// The model has no inputs: `L_{f,u}` and `L_{kappa,x}` are not defined.
+    #[error("the model has no inputs: L = L_fu L_kappa,x of Lemma 1 is not defined")]
     NoInputs,
     /// A hand-built model whose source lists do not match its names.
+    #[error("the model's `{what}` has {got} expression(s), expected {expected}")]
     ModelShape {
         /// `"dynamics_src"` or `"controller_src"`.
         what: &'static str,
@@ -228,6 +215,7 @@ pub enum LipschitzError {
         got: usize,
     },
     /// The number of disturbance bounds differs from the number of disturbance channels.
+    #[error("{got} disturbance bound(s) given, but the model has {expected} disturbance channel(s)")]
     DisturbanceCount {
         /// Channels of the model.
         expected: usize,
@@ -235,6 +223,7 @@ pub enum LipschitzError {
         got: usize,
     },
     /// A disturbance bound is negative or not finite.
+    #[error("the bound of disturbance `{name}` must be finite and >= 0, got {value}")]
     DisturbanceBound {
         /// Channel name.
         name: String,
@@ -242,6 +231,7 @@ pub enum LipschitzError {
         value: f64,
     },
     /// A parameter range is not finite or has `lo > hi`.
+    #[error("the range [{lo}, {hi}] of parameter `{name}` must be finite with lo <= hi")]
     ParameterRange {
         /// Parameter name.
         name: String,
@@ -251,60 +241,25 @@ pub enum LipschitzError {
         hi: f64,
     },
     /// An expression (or its derivative) failed to parse or compile.
+    #[error("{what} `{src}`: {error}\n{}", .error.caret(.src))]
     Expression {
         /// Which expression.
         what: String,
         /// Its text.
         src: String,
         /// The parser's or compiler's error.
+        #[source]
         error: ExprError,
     },
     /// An expression is not finite at a point, or its interval enclosure over a box is empty
     /// (the box lies outside its domain).
+    #[error("{what} cannot be evaluated {at}")]
     NotEvaluable {
         /// Which expression, with its text.
         what: String,
         /// Where: the point or the box.
         at: String,
     },
-}
-
-impl fmt::Display for LipschitzError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            LipschitzError::Radius(r) => write!(f, "the radius must be positive and finite, got {r}"),
-            LipschitzError::Tolerance(t) => write!(f, "the tolerance must be positive and finite, got {t}"),
-            LipschitzError::NoInputs => {
-                write!(f, "the model has no inputs: L = L_fu L_kappa,x of Lemma 1 is not defined")
-            }
-            LipschitzError::ModelShape { what, expected, got } => {
-                write!(f, "the model's `{what}` has {got} expression(s), expected {expected}")
-            }
-            LipschitzError::DisturbanceCount { expected, got } => write!(
-                f,
-                "{got} disturbance bound(s) given, but the model has {expected} disturbance channel(s)"
-            ),
-            LipschitzError::DisturbanceBound { name, value } => {
-                write!(f, "the bound of disturbance `{name}` must be finite and >= 0, got {value}")
-            }
-            LipschitzError::ParameterRange { name, lo, hi } => {
-                write!(f, "the range [{lo}, {hi}] of parameter `{name}` must be finite with lo <= hi")
-            }
-            LipschitzError::Expression { what, src, error } => {
-                write!(f, "{what} `{src}`: {error}\n{}", error.caret(src))
-            }
-            LipschitzError::NotEvaluable { what, at } => write!(f, "{what} cannot be evaluated {at}"),
-        }
-    }
-}
-
-impl std::error::Error for LipschitzError {
-    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
-        match self {
-            LipschitzError::Expression { error, .. } => Some(error),
-            _ => None,
-        }
-    }
 }
 
 /// The declared bounds `|w_i| <= bound_i` of a disturbance set, in channel order (the second
@@ -342,13 +297,40 @@ pub fn lipschitz(
     disturbance_bounds: &[f64],
     s: &LipschitzSettings,
 ) -> Result<LipschitzReport, LipschitzError> {
+    validate(model, disturbance_bounds, s)?;
+    let (n, m) = (model.states.len(), model.inputs.len());
+    let r = s.radius;
+    let factor_tol = factor_tolerance(s.tol);
+    let budget = s.max_boxes.max(1);
+    let (kappa, dk) = controller(model)?;
+    let df = plant_jacobian(model)?;
+
+    // The ball alone: kappa's ranges and L_{kappa,x}.
+    let ball = Domain { n, radius: r, outer: vec![(-r, r); n], inner: vec![(-r, r); n], names: model.states.clone() };
+    let ball_seeds = ball.seeds(s.samples, s.seed);
+    let u = input_set(&ball, &ball_seeds, &kappa, factor_tol, budget)?;
+    let kx_obj = MatrixNorm { rows: m, cols: n, entries: &dk.programs, labels: &dk.labels };
+    let okx = maximise(&ball, &kx_obj, &ball_seeds, factor_tol, 0.0, budget)?;
+
+    // The plant: x in the ball, u in U, w in its box, eta in D_eta.
+    let plant = plant_domain(model, r, &u, disturbance_bounds);
+    let plant_seeds = plant.seeds(s.samples, s.seed ^ 0x5EED_F00D);
+    let fu_obj = MatrixNorm { rows: n, cols: m, entries: &df.programs, labels: &df.labels };
+    let ofu = maximise(&plant, &fu_obj, &plant_seeds, factor_tol, 0.0, budget)?;
+
+    let (l, l_fu, l_kx) = assemble(model, &okx, &ofu, factor_tol, s.tol);
+    Ok(LipschitzReport { l, l_fu, l_kx, u_hull: u.hull, u_attained: u.attained, u_boxes: u.boxes, factor_tol })
+}
+
+/// The checks of [`lipschitz`]'s arguments, in the order of [`LipschitzError`]'s variants.
+fn validate(model: &Model, disturbance_bounds: &[f64], s: &LipschitzSettings) -> Result<(), LipschitzError> {
     if !(s.radius > 0.0 && s.radius.is_finite()) {
         return Err(LipschitzError::Radius(s.radius));
     }
     if !(s.tol > 0.0 && s.tol.is_finite()) {
         return Err(LipschitzError::Tolerance(s.tol));
     }
-    let (n, m, nw, np) = (model.states.len(), model.inputs.len(), model.disturbances.len(), model.parameters.len());
+    let (n, m, nw) = (model.states.len(), model.inputs.len(), model.disturbances.len());
     if m == 0 {
         return Err(LipschitzError::NoInputs);
     }
@@ -372,17 +354,22 @@ pub fn lipschitz(
             return Err(LipschitzError::ParameterRange { name: p.name.clone(), lo, hi });
         }
     }
-    let r = s.radius;
-    let factor_tol = factor_tolerance(s.tol);
-    let budget = s.max_boxes.max(1);
-    let nominal = model.nominal();
+    Ok(())
+}
 
-    // The controller with nominal parameters, and its Jacobian.
+/// Compiled expressions with their descriptions (for messages), in one order.
+struct Compiled {
+    programs: Vec<Program>,
+    labels: Vec<String>,
+}
+
+/// The control law with the nominal parameters substituted (`kappa_j` over the states) and its
+/// Jacobian `dkappa/dx` (`m x n`, row-major).
+fn controller(model: &Model) -> Result<(Compiled, Compiled), LipschitzError> {
+    let (n, m) = (model.states.len(), model.inputs.len());
     let states: Vec<&str> = model.states.iter().map(String::as_str).collect();
-    let mut kappa = Vec::with_capacity(m);
-    let mut kappa_labels = Vec::with_capacity(m);
-    let mut dk = Vec::with_capacity(m * n);
-    let mut dk_labels = Vec::with_capacity(m * n);
+    let mut kappa = Compiled { programs: Vec::with_capacity(m), labels: Vec::with_capacity(m) };
+    let mut dk = Compiled { programs: Vec::with_capacity(m * n), labels: Vec::with_capacity(m * n) };
     for (j, src) in model.controller_src.iter().enumerate() {
         let what = format!("control law `{}`", model.inputs[j]);
         let mut ast = parse(src).map_err(|error| expr_err(&what, src, error))?;
@@ -391,87 +378,98 @@ pub fn lipschitz(
         }
         let ast = ast.simplify();
         let text = ast.to_string();
-        kappa.push(ast.compile(&states).map_err(|error| expr_err(&what, &text, error))?);
-        kappa_labels.push(format!("{what} = `{text}` (nominal parameters)"));
+        kappa.programs.push(ast.compile(&states).map_err(|error| expr_err(&what, &text, error))?);
+        kappa.labels.push(format!("{what} = `{text}` (nominal parameters)"));
         for (i, x) in model.states.iter().enumerate() {
             let d = ast.derivative(x);
             let what = format!("dkappa/dx entry d({})/d({x})", model.inputs[j]);
-            dk.push(compile_derivative(&d, &what, &states)?);
-            dk_labels.push(format!("{what} = `{d}`"));
-            debug_assert_eq!(dk.len(), j * n + i + 1);
+            dk.programs.push(compile_derivative(&d, &what, &states)?);
+            dk.labels.push(format!("{what} = `{d}`"));
+            debug_assert_eq!(dk.programs.len(), j * n + i + 1);
         }
     }
+    Ok((kappa, dk))
+}
 
-    // The plant's Jacobian with respect to the inputs.
+/// The plant's Jacobian `df/du` (`n x m`, row-major) over `[states | inputs | disturbances |
+/// parameters]`.
+fn plant_jacobian(model: &Model) -> Result<Compiled, LipschitzError> {
+    let (n, m) = (model.states.len(), model.inputs.len());
     let field_vars = model.field_variables();
     let field_vars: Vec<&str> = field_vars.iter().map(String::as_str).collect();
-    let mut df = Vec::with_capacity(n * m);
-    let mut df_labels = Vec::with_capacity(n * m);
+    let mut df = Compiled { programs: Vec::with_capacity(n * m), labels: Vec::with_capacity(n * m) };
     for (i, src) in model.dynamics_src.iter().enumerate() {
         let what = format!("dynamics of `{}`", model.states[i]);
         let ast = parse(src).map_err(|error| expr_err(&what, src, error))?;
         for u in &model.inputs {
             let d = ast.derivative(u);
             let what = format!("df/du entry d({}')/d({u})", model.states[i]);
-            df.push(compile_derivative(&d, &what, &field_vars)?);
-            df_labels.push(format!("{what} = `{d}`"));
+            df.programs.push(compile_derivative(&d, &what, &field_vars)?);
+            df.labels.push(format!("{what} = `{d}`"));
         }
     }
+    Ok(df)
+}
 
-    // The ball alone: kappa's ranges and L_{kappa,x}.
-    let mut names: Vec<String> = model.states.clone();
-    let ball = Domain {
-        n,
-        radius: r,
-        outer: vec![(-r, r); n],
-        inner: vec![(-r, r); n],
-        names: names.clone(),
-    };
-    let ball_seeds = ball.seeds(s.samples, s.seed);
-    let mut u_hull = Vec::with_capacity(m);
-    let mut u_attained = Vec::with_capacity(m);
-    let mut u_boxes = 0;
-    for (j, p) in kappa.iter().enumerate() {
+/// The input set `U`: for each input, the rigorous enclosure and the attained range of
+/// `kappa_j` over the ball, and the boxes used.
+struct InputSet {
+    hull: Vec<(f64, f64)>,
+    attained: Vec<(f64, f64)>,
+    boxes: usize,
+}
+
+/// Both ends of the range of each `kappa_j` over the ball by [`maximise`] (objectives
+/// `±kappa_j`), each to within half the factor tolerance of the width attained at the samples,
+/// so that the enclosure is at most `(1 + tol')` times as wide as the attained range.
+fn input_set(
+    ball: &Domain,
+    seeds: &[Vec<f64>],
+    kappa: &Compiled,
+    factor_tol: f64,
+    budget: usize,
+) -> Result<InputSet, LipschitzError> {
+    let m = kappa.programs.len();
+    let mut u = InputSet { hull: Vec::with_capacity(m), attained: Vec::with_capacity(m), boxes: 0 };
+    for (p, label) in kappa.programs.iter().zip(&kappa.labels) {
         // The scale of the absolute tolerance: the attained range at the samples.
         let mut lo = f64::INFINITY;
         let mut hi = f64::NEG_INFINITY;
-        for z in &ball_seeds {
+        for z in seeds {
             let v = p.eval(z);
             if !v.is_finite() {
-                return Err(LipschitzError::NotEvaluable {
-                    what: kappa_labels[j].clone(),
-                    at: ball.describe_point(z, "at"),
-                });
+                return Err(LipschitzError::NotEvaluable { what: label.clone(), at: ball.describe_point(z, "at") });
             }
             lo = lo.min(v);
             hi = hi.max(v);
         }
-        // Each end to within half the factor tolerance of the attained width, so that the
-        // enclosure is at most `(1 + tol')` times as wide as the attained range.
         let abs_tol = 0.5 * factor_tol * (hi - lo).max(1e-12 * (1.0 + lo.abs().max(hi.abs())));
         let mut ends = [(0.0, 0.0); 2];
         for (e, sign) in [1.0, -1.0].into_iter().enumerate() {
-            let obj = Scalar { p, sign, label: &kappa_labels[j] };
-            let o = maximise(&ball, &obj, &ball_seeds, 0.0, abs_tol, budget)?;
-            u_boxes += o.boxes;
+            let obj = Scalar { p, sign, label };
+            let o = maximise(ball, &obj, seeds, 0.0, abs_tol, budget)?;
+            u.boxes += o.boxes;
             ends[e] = (o.lower, o.upper);
         }
         // ends[0]: max kappa_j (attained, bound); ends[1]: max -kappa_j.
-        u_hull.push((-ends[1].1, ends[0].1));
-        u_attained.push((-ends[1].0, ends[0].0));
+        u.hull.push((-ends[1].1, ends[0].1));
+        u.attained.push((-ends[1].0, ends[0].0));
     }
+    Ok(u)
+}
 
-    let kx_obj = MatrixNorm { rows: m, cols: n, entries: &dk, labels: &dk_labels };
-    let okx = maximise(&ball, &kx_obj, &ball_seeds, factor_tol, 0.0, budget)?;
-
-    // The plant: x in the ball, u in U, w in its box, eta in D_eta.
+/// The region of `L_{f,u}`: `x` in the ball of radius `r`, `u` in `U` (bounds over the hull,
+/// samples in the attained range), `w` in its box, `eta` in `D_eta`.
+fn plant_domain(model: &Model, r: f64, u: &InputSet, disturbance_bounds: &[f64]) -> Domain {
+    let n = model.states.len();
+    let mut names: Vec<String> = model.states.clone();
     names.extend(model.inputs.iter().cloned());
     names.extend(model.disturbances.iter().cloned());
     names.extend(model.parameters.iter().map(|p| p.name.clone()));
     let mut outer = vec![(-r, r); n];
     let mut inner = outer.clone();
-    outer.extend(u_hull.iter().copied());
-    inner.extend(u_attained.iter().copied());
+    outer.extend(u.hull.iter().copied());
+    inner.extend(u.attained.iter().copied());
     for &b in disturbance_bounds {
         outer.push((-b, b));
         inner.push((-b, b));
@@ -480,14 +478,15 @@ pub fn lipschitz(
         outer.push((p.range[0], p.range[1]));
         inner.push((p.range[0], p.range[1]));
     }
-    let plant = Domain { n, radius: r, outer, inner, names };
-    let plant_seeds = plant.seeds(s.samples, s.seed ^ 0x5EED_F00D);
-    let fu_obj = MatrixNorm { rows: n, cols: m, entries: &df, labels: &df_labels };
-    let ofu = maximise(&plant, &fu_obj, &plant_seeds, factor_tol, 0.0, budget)?;
+    Domain { n, radius: r, outer, inner, names }
+}
 
-    // Assemble.
+/// The bounds of the two factors and of their product `L` (tolerance `tol` for `L`).
+fn assemble(model: &Model, okx: &Optimum, ofu: &Optimum, factor_tol: f64, tol: f64) -> (Bound, Bound, Bound) {
+    let (n, m, nw, np) = (model.states.len(), model.inputs.len(), model.disturbances.len(), model.parameters.len());
+    let nominal = model.nominal();
     let nominal_box: Vec<(f64, f64)> = nominal.iter().map(|&v| (v, v)).collect();
-    let l_kx = make_bound(&okx, factor_tol, |z| {
+    let l_kx = make_bound(okx, factor_tol, |z| {
         (z.to_vec(), Vec::new(), Vec::new(), nominal.clone())
     }, |b| (b.to_vec(), Vec::new(), Vec::new(), nominal_box.clone()));
     let split = |z: &[f64]| {
@@ -496,7 +495,7 @@ pub fn lipschitz(
     let split_box = |b: &[(f64, f64)]| {
         (b[..n].to_vec(), b[n..n + m].to_vec(), b[n + m..n + m + nw].to_vec(), b[n + m + nw..n + m + nw + np].to_vec())
     };
-    let l_fu = make_bound(&ofu, factor_tol, split, split_box);
+    let l_fu = make_bound(ofu, factor_tol, split, split_box);
     let lower = l_fu.lower * l_kx.lower;
     let upper = (Interval::point(l_fu.upper) * Interval::point(l_kx.upper)).hi;
     let l = Bound {
@@ -512,9 +511,9 @@ pub fn lipschitz(
         upper_eta: l_fu.upper_eta.clone(),
         gap: gap(lower, upper),
         boxes: l_fu.boxes + l_kx.boxes,
-        converged: done(upper, lower, s.tol, 0.0),
+        converged: done(upper, lower, tol, 0.0),
     };
-    Ok(LipschitzReport { l, l_fu, l_kx, u_hull, u_attained, u_boxes, factor_tol })
+    (l, l_fu, l_kx)
 }
 
 /// `sqrt(1 + tol) - 1`, nudged down so that `(1 + t)^2 <= 1 + tol` in floating point.
@@ -569,11 +568,6 @@ fn gap(lower: f64, upper: f64) -> f64 {
     } else {
         f64::INFINITY
     }
-}
-
-/// The stopping test `upper - lower <= max(rel * lower, abs)`.
-fn done(upper: f64, lower: f64, rel: f64, abs: f64) -> bool {
-    upper - lower <= (rel * lower).max(abs)
 }
 
 fn fmt_vec(v: &[f64]) -> String {
@@ -638,697 +632,9 @@ impl fmt::Display for LipschitzReport {
     }
 }
 
-// ---------------------------------------------------------------- the region
-
-/// The search region: the first `n` coordinates in the ball of radius `radius`, each
-/// coordinate in `outer[i]` (boxes) or `inner[i]` (points; inside `outer[i]`).
-struct Domain {
-    n: usize,
-    radius: f64,
-    outer: Vec<(f64, f64)>,
-    inner: Vec<(f64, f64)>,
-    names: Vec<String>,
-}
-
-impl Domain {
-    fn dim(&self) -> usize {
-        self.outer.len()
-    }
-
-    /// Clamps `z` into the inner box and its first `n` coordinates into the ball.
-    fn project(&self, z: &mut [f64]) {
-        for (v, &(lo, hi)) in z.iter_mut().zip(&self.inner) {
-            *v = v.clamp(lo, hi);
-        }
-        let r2 = self.radius * self.radius;
-        let mut norm2: f64 = z[..self.n].iter().map(|v| v * v).sum();
-        let mut shrink = 1.0;
-        while norm2 > r2 {
-            let k = self.radius / norm2.sqrt() * shrink;
-            for v in &mut z[..self.n] {
-                *v *= k;
-            }
-            norm2 = z[..self.n].iter().map(|v| v * v).sum();
-            shrink *= 1.0 - 4.0 * f64::EPSILON;
-        }
-    }
-
-    /// Whether the box (its first `n` coordinates) may meet the ball: a rounded-down lower
-    /// bound of the squared distance of its closest point to the origin is at most the
-    /// rounded-up `R^2`. A box for which this is false certainly misses the ball.
-    fn meets_ball(&self, b: &[Interval]) -> bool {
-        let mut d2 = Interval::point(0.0);
-        for iv in &b[..self.n] {
-            d2 = d2 + Interval::point(iv.mig()).sqr();
-        }
-        d2.lo <= Interval::point(self.radius).sqr().hi
-    }
-
-    fn describe_point(&self, z: &[f64], prep: &str) -> String {
-        let parts: Vec<String> = self.names.iter().zip(z).map(|(n, v)| format!("{n} = {v}")).collect();
-        format!("{prep} {}", parts.join(", "))
-    }
-
-    fn describe_box(&self, b: &[Interval]) -> String {
-        let parts: Vec<String> =
-            self.names.iter().zip(b).map(|(n, v)| format!("{n} in [{}, {}]", v.lo, v.hi)).collect();
-        format!("on the box {}", parts.join(", "))
-    }
-
-    /// Seeded sample points of the region (all inside it).
-    fn seeds(&self, count: usize, seed: u64) -> Vec<Vec<f64>> {
-        let (n, d, r) = (self.n, self.dim(), self.radius);
-        let mut rng = SplitMix64(seed);
-        let mid: Vec<f64> = self.inner.iter().map(|&(a, b)| 0.5 * a + 0.5 * b).collect();
-        let mut out = Vec::new();
-        // Special states: the centre and points on the axes.
-        let mut xs: Vec<Vec<f64>> = vec![vec![0.0; n]];
-        for i in 0..n {
-            for v in [r, -r, 0.5 * r, -0.5 * r] {
-                let mut x = vec![0.0; n];
-                x[i] = v;
-                xs.push(x);
-            }
-        }
-        // Corners of the other coordinates (at most 64 of them).
-        let free: Vec<usize> = (n..d).filter(|&i| self.inner[i].0 < self.inner[i].1).take(6).collect();
-        let mut others: Vec<Vec<f64>> = vec![mid[n..].to_vec()];
-        for c in 0..(1usize << free.len()) {
-            let mut o = mid[n..].to_vec();
-            for (k, &i) in free.iter().enumerate() {
-                o[i - n] = if (c >> k) & 1 == 1 { self.inner[i].1 } else { self.inner[i].0 };
-            }
-            others.push(o);
-        }
-        for x in &xs {
-            for o in &others {
-                let mut z = x.clone();
-                z.extend_from_slice(o);
-                out.push(z);
-            }
-        }
-        // Random points: half on the sphere, half inside the ball.
-        for k in 0..count {
-            let mut z = vec![0.0; d];
-            if n > 0 {
-                let mut g: Vec<f64> = (0..n).map(|_| gaussian(&mut rng)).collect();
-                let norm = g.iter().map(|v| v * v).sum::<f64>().sqrt();
-                if norm == 0.0 {
-                    g[0] = 1.0;
-                }
-                let norm = norm.max(f64::MIN_POSITIVE);
-                let rad = if k % 2 == 0 { r } else { r * rng.uniform().powf(1.0 / n as f64) };
-                for i in 0..n {
-                    z[i] = rad * g[i] / norm;
-                }
-            }
-            for i in n..d {
-                let (a, b) = self.inner[i];
-                let t = rng.uniform();
-                z[i] = if t < 0.25 {
-                    a
-                } else if t < 0.5 {
-                    b
-                } else {
-                    a + (b - a) * rng.uniform()
-                };
-            }
-            out.push(z);
-        }
-        for z in &mut out {
-            self.project(z);
-        }
-        out
-    }
-}
-
-// ---------------------------------------------------------------- objectives
-
-/// A function maximised by [`maximise`]. Errors carry the index of the failing expression.
-trait Objective {
-    /// The value at a point (`Err(entry)` if an entry is not finite).
-    fn value(&self, z: &[f64]) -> Result<f64, usize>;
-    /// A rigorous upper bound on a box (`Err(entry)` if an enclosure is empty).
-    fn upper(&self, b: &[Interval]) -> Result<f64, usize>;
-    /// Whether the objective reads coordinate `i`.
-    fn uses(&self, i: usize) -> bool;
-    /// Description of entry `e`.
-    fn label(&self, e: usize) -> String;
-}
-
-/// `sign * p(z)`.
-struct Scalar<'a> {
-    p: &'a Program,
-    sign: f64,
-    label: &'a str,
-}
-
-impl Objective for Scalar<'_> {
-    fn value(&self, z: &[f64]) -> Result<f64, usize> {
-        let v = self.sign * self.p.eval(z);
-        if v.is_finite() {
-            Ok(v)
-        } else {
-            Err(0)
-        }
-    }
-    fn upper(&self, b: &[Interval]) -> Result<f64, usize> {
-        let iv = self.p.eval_interval(b);
-        if iv.is_empty() {
-            return Err(0);
-        }
-        Ok(if self.sign > 0.0 { iv.hi } else { -iv.lo })
-    }
-    fn uses(&self, i: usize) -> bool {
-        self.p.uses(i)
-    }
-    fn label(&self, _: usize) -> String {
-        self.label.to_string()
-    }
-}
-
-/// `||A(z)||_2` for a `rows x cols` matrix of expressions (row-major).
-struct MatrixNorm<'a> {
-    rows: usize,
-    cols: usize,
-    entries: &'a [Program],
-    labels: &'a [String],
-}
-
-impl Objective for MatrixNorm<'_> {
-    fn value(&self, z: &[f64]) -> Result<f64, usize> {
-        let mut a = Vec::with_capacity(self.entries.len());
-        for (e, p) in self.entries.iter().enumerate() {
-            let v = p.eval(z);
-            if !v.is_finite() {
-                return Err(e);
-            }
-            a.push(v);
-        }
-        Ok(sigma_max(&a, self.rows, self.cols))
-    }
-    fn upper(&self, b: &[Interval]) -> Result<f64, usize> {
-        let mut a = Vec::with_capacity(self.entries.len());
-        for (e, p) in self.entries.iter().enumerate() {
-            let v = p.eval_interval(b);
-            if v.is_empty() {
-                return Err(e);
-            }
-            a.push(v);
-        }
-        Ok(norm_upper(&a, self.rows, self.cols))
-    }
-    fn uses(&self, i: usize) -> bool {
-        self.entries.iter().any(|p| p.uses(i))
-    }
-    fn label(&self, e: usize) -> String {
-        self.labels[e].clone()
-    }
-}
-
-// ---------------------------------------------------------------- branch and bound
-
-struct Optimum {
-    lower: f64,
-    arg: Vec<f64>,
-    upper: f64,
-    worst: Vec<(f64, f64)>,
-    boxes: usize,
-}
-
-struct Node {
-    ub: f64,
-    b: Vec<Interval>,
-}
-
-impl PartialEq for Node {
-    fn eq(&self, o: &Self) -> bool {
-        self.ub.total_cmp(&o.ub) == Ordering::Equal
-    }
-}
-impl Eq for Node {}
-impl PartialOrd for Node {
-    fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
-        Some(self.cmp(o))
-    }
-}
-impl Ord for Node {
-    fn cmp(&self, o: &Self) -> Ordering {
-        self.ub.total_cmp(&o.ub)
-    }
-}
-
-/// The search state shared by the sampling, the ascent and the boxes.
-struct Search<'a> {
-    dom: &'a Domain,
-    obj: &'a dyn Objective,
-    best: f64,
-    arg: Vec<f64>,
-}
-
-impl Search<'_> {
-    fn eval(&mut self, z: &[f64]) -> Result<f64, LipschitzError> {
-        let v = self.obj.value(z).map_err(|e| LipschitzError::NotEvaluable {
-            what: self.obj.label(e),
-            at: self.dom.describe_point(z, "at"),
-        })?;
-        if v > self.best {
-            self.best = v;
-            self.arg = z.to_vec();
-        }
-        Ok(v)
-    }
-
-    fn upper(&self, b: &[Interval]) -> Result<f64, LipschitzError> {
-        let u = self.obj.upper(b).map_err(|e| LipschitzError::NotEvaluable {
-            what: format!("{} (empty enclosure)", self.obj.label(e)),
-            at: self.dom.describe_box(b),
-        })?;
-        // A NaN bound (never produced by non-empty enclosures) counts as unbounded.
-        Ok(if u.is_nan() { f64::INFINITY } else { u })
-    }
-
-    /// Projected coordinate search from `z` (pattern search with halving steps).
-    fn ascent(&mut self, mut z: Vec<f64>) -> Result<(), LipschitzError> {
-        let dom = self.dom;
-        dom.project(&mut z);
-        let mut f = self.eval(&z)?;
-        let coords: Vec<usize> =
-            (0..dom.dim()).filter(|&i| self.obj.uses(i) && dom.inner[i].0 < dom.inner[i].1).collect();
-        if coords.is_empty() {
-            return Ok(());
-        }
-        let mut step: Vec<f64> = coords.iter().map(|&i| 0.25 * (dom.inner[i].1 - dom.inner[i].0)).collect();
-        let floor: Vec<f64> = step.iter().map(|s| s * 1e-9).collect();
-        let mut evals = 0;
-        while evals < 4000 && step.iter().zip(&floor).any(|(s, fl)| s > fl) {
-            let mut improved = false;
-            for (k, &i) in coords.iter().enumerate() {
-                for dir in [1.0, -1.0] {
-                    let mut y = z.clone();
-                    y[i] += dir * step[k];
-                    dom.project(&mut y);
-                    evals += 1;
-                    let g = self.eval(&y)?;
-                    if g > f {
-                        f = g;
-                        z = y;
-                        improved = true;
-                        break;
-                    }
-                }
-            }
-            if !improved {
-                for s in &mut step {
-                    *s *= 0.5;
-                }
-            }
-        }
-        Ok(())
-    }
-
-    fn centre(&self, b: &[Interval]) -> Vec<f64> {
-        let mut z: Vec<f64> = b.iter().map(|iv| iv.mid()).collect();
-        self.dom.project(&mut z);
-        z
-    }
-}
-
-/// Maximises `obj` over `dom`: lower estimate and rigorous upper bound, stopping when
-/// `upper - lower <= max(rel * lower, abs)` or after `budget` boxes.
-fn maximise(
-    dom: &Domain,
-    obj: &dyn Objective,
-    seeds: &[Vec<f64>],
-    rel: f64,
-    abs: f64,
-    budget: usize,
-) -> Result<Optimum, LipschitzError> {
-    let d = dom.dim();
-    let mut s = Search { dom, obj, best: f64::NEG_INFINITY, arg: Vec::new() };
-    // Samples, then the ascent from the best few.
-    let mut vals = Vec::with_capacity(seeds.len());
-    for (k, z) in seeds.iter().enumerate() {
-        vals.push((s.eval(z)?, k));
-    }
-    vals.sort_by(|a, b| b.0.total_cmp(&a.0));
-    let mut starts: Vec<usize> = Vec::new();
-    for &(_, k) in &vals {
-        if starts.len() >= 6 {
-            break;
-        }
-        if !starts.iter().any(|&j| seeds[j] == seeds[k]) {
-            starts.push(k);
-        }
-    }
-    for k in starts {
-        s.ascent(seeds[k].clone())?;
-    }
-
-    // Branch and bound.
-    let scale: Vec<f64> = dom.outer.iter().map(|&(a, b)| b - a).collect();
-    let splittable: Vec<usize> = (0..d).filter(|&i| obj.uses(i) && scale[i] > 0.0).collect();
-    let root: Vec<Interval> = dom.outer.iter().map(|&(a, b)| Interval::new(a, b)).collect();
-    let mut boxes = 1;
-    let root_ub = s.upper(&root)?;
-    let c = s.centre(&root);
-    s.eval(&c)?;
-    let mut heap = BinaryHeap::new();
-    heap.push(Node { ub: root_ub, b: root });
-    // Boxes set aside (bound below the lower estimate, or not splittable): the largest bound.
-    let mut aside: Option<Node> = None;
-    let mut next_ascent = 256;
-    loop {
-        let top_ub = heap.peek().map_or(f64::NEG_INFINITY, |n| n.ub);
-        let aside_ub = aside.as_ref().map_or(f64::NEG_INFINITY, |n| n.ub);
-        let ub = top_ub.max(aside_ub);
-        if done(ub, s.best, rel, abs) || boxes >= budget || heap.is_empty() {
-            break;
-        }
-        let node = heap.pop().expect("non-empty heap");
-        if node.ub <= s.best {
-            set_aside(&mut aside, node);
-            continue;
-        }
-        // Widest side (relative to the initial box) among the coordinates the objective reads.
-        let mut pick = None;
-        let mut widest = 0.0;
-        for &i in &splittable {
-            let iv = node.b[i];
-            let mid = 0.5 * iv.lo + 0.5 * iv.hi;
-            if !(iv.lo < mid && mid < iv.hi) {
-                continue;
-            }
-            let w = (iv.hi - iv.lo) / scale[i];
-            if w > widest {
-                widest = w;
-                pick = Some((i, mid));
-            }
-        }
-        let Some((i, mid)) = pick else {
-            set_aside(&mut aside, node);
-            continue;
-        };
-        for half in 0..2 {
-            let mut b = node.b.clone();
-            b[i] = if half == 0 { Interval::new(b[i].lo, mid) } else { Interval::new(mid, b[i].hi) };
-            if !dom.meets_ball(&b) {
-                continue;
-            }
-            boxes += 1;
-            let ub = s.upper(&b)?;
-            let c = s.centre(&b);
-            s.eval(&c)?;
-            let child = Node { ub, b };
-            if child.ub <= s.best {
-                set_aside(&mut aside, child);
-            } else {
-                heap.push(child);
-            }
-        }
-        if boxes >= next_ascent {
-            next_ascent *= 2;
-            if let Some(top) = heap.peek() {
-                let c = s.centre(&top.b);
-                s.ascent(c)?;
-            }
-        }
-    }
-    let worst = match (heap.peek(), &aside) {
-        (Some(t), Some(a)) => {
-            if t.ub >= a.ub {
-                t
-            } else {
-                a
-            }
-        }
-        (Some(t), None) => t,
-        (None, Some(a)) => a,
-        (None, None) => unreachable!("the root box is either in the heap or set aside"),
-    };
-    Ok(Optimum {
-        lower: s.best,
-        arg: s.arg,
-        upper: worst.ub,
-        worst: worst.b.iter().map(|iv| (iv.lo, iv.hi)).collect(),
-        boxes,
-    })
-}
-
-fn set_aside(aside: &mut Option<Node>, node: Node) {
-    let replace = match aside {
-        Some(a) => node.ub > a.ub,
-        None => true,
-    };
-    if replace {
-        *aside = Some(node);
-    }
-}
-
-// ---------------------------------------------------------------- small dense linear algebra
-
-/// Cyclic Jacobi on the symmetric `k x k` matrix `a` (row-major, overwritten by a nearly
-/// diagonal matrix); returns the eigenvector matrix `v` (columns), `a_in = v a_out v^T`.
-fn jacobi(a: &mut [f64], k: usize) -> Vec<f64> {
-    let mut v = vec![0.0; k * k];
-    for i in 0..k {
-        v[i * k + i] = 1.0;
-    }
-    for _sweep in 0..64 {
-        let mut off = 0.0;
-        let mut diag = 0.0;
-        for p in 0..k {
-            for q in 0..k {
-                if p == q {
-                    diag += a[p * k + q] * a[p * k + q];
-                } else {
-                    off += a[p * k + q] * a[p * k + q];
-                }
-            }
-        }
-        if off <= 1e-34 * diag || off == 0.0 || !off.is_finite() {
-            break;
-        }
-        for p in 0..k {
-            for q in p + 1..k {
-                let apq = a[p * k + q];
-                if apq == 0.0 {
-                    continue;
-                }
-                let theta = (a[q * k + q] - a[p * k + p]) / (2.0 * apq);
-                let t = theta.signum() / (theta.abs() + theta.hypot(1.0));
-                let c = 1.0 / t.hypot(1.0);
-                let s = t * c;
-                for r in 0..k {
-                    let (arp, arq) = (a[r * k + p], a[r * k + q]);
-                    a[r * k + p] = c * arp - s * arq;
-                    a[r * k + q] = s * arp + c * arq;
-                }
-                for r in 0..k {
-                    let (apr, aqr) = (a[p * k + r], a[q * k + r]);
-                    a[p * k + r] = c * apr - s * aqr;
-                    a[q * k + r] = s * apr + c * aqr;
-                }
-                a[p * k + q] = 0.0;
-                a[q * k + p] = 0.0;
-                for r in 0..k {
-                    let (vrp, vrq) = (v[r * k + p], v[r * k + q]);
-                    v[r * k + p] = c * vrp - s * vrq;
-                    v[r * k + q] = s * vrp + c * vrq;
-                }
-            }
-        }
-    }
-    v
-}
-
-/// The largest singular value of the `rows x cols` matrix `a` (row-major), as
-/// `sqrt(lambda_max)` of the Gram matrix of its smaller side (scaled by a power of two against
-/// overflow), by Jacobi.
-pub(crate) fn sigma_max(a: &[f64], rows: usize, cols: usize) -> f64 {
-    let amax = a.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-    if amax == 0.0 || rows == 0 || cols == 0 {
-        return 0.0;
-    }
-    if !amax.is_finite() {
-        return f64::INFINITY;
-    }
-    let sc = pow2_scale(amax);
-    let b: Vec<f64> = a.iter().map(|v| v * sc).collect();
-    let (k, by_rows) = if rows <= cols { (rows, true) } else { (cols, false) };
-    if k == 1 {
-        return b.iter().map(|v| v * v).sum::<f64>().sqrt() / sc;
-    }
-    let mut g = gram(&b, rows, cols, by_rows);
-    jacobi(&mut g, k);
-    let lmax = (0..k).map(|i| g[i * k + i]).fold(0.0f64, f64::max);
-    lmax.sqrt() / sc
-}
-
-/// A power of two `s` with `s * amax` in `[0.5, 1)` (exact scaling).
-fn pow2_scale(amax: f64) -> f64 {
-    let e = amax.log2().floor() as i32 + 1;
-    2f64.powi(-e.clamp(-1000, 1000))
-}
-
-/// `A A^T` (`by_rows`) or `A^T A`, in `f64`.
-fn gram(a: &[f64], rows: usize, cols: usize, by_rows: bool) -> Vec<f64> {
-    let (k, l) = if by_rows { (rows, cols) } else { (cols, rows) };
-    let at = |i: usize, t: usize| if by_rows { a[i * cols + t] } else { a[t * cols + i] };
-    let mut g = vec![0.0; k * k];
-    for i in 0..k {
-        for j in 0..k {
-            g[i * k + j] = (0..l).map(|t| at(i, t) * at(j, t)).sum();
-        }
-    }
-    g
-}
-
-/// `[A] [A]^T` (`by_rows`) or `[A]^T [A]`, in interval arithmetic (squares on the diagonal).
-fn gram_interval(a: &[Interval], rows: usize, cols: usize, by_rows: bool) -> Vec<Interval> {
-    let (k, l) = if by_rows { (rows, cols) } else { (cols, rows) };
-    let at = |i: usize, t: usize| if by_rows { a[i * cols + t] } else { a[t * cols + i] };
-    let mut g = vec![Interval::point(0.0); k * k];
-    for i in 0..k {
-        for j in i..k {
-            let mut s = Interval::point(0.0);
-            for t in 0..l {
-                s = s + if i == j { at(i, t).sqr() } else { at(i, t) * at(j, t) };
-            }
-            g[i * k + j] = s;
-            g[j * k + i] = s;
-        }
-    }
-    g
-}
-
-/// A rigorous upper bound of `lambda_max(G)` for every symmetric positive semidefinite `G` in
-/// the interval matrix `[g]` (`k x k`), from the approximate eigenvectors `v` (Gershgorin on
-/// `V^T [g] V` and Ostrowski's theorem with `lambda_min(V^T V) >= theta`); `None` if `theta`
-/// cannot be certified positive.
-fn lambda_max_upper(g: &[Interval], v: &[f64], theta: f64, k: usize) -> Option<f64> {
-    if theta.is_nan() || theta <= 0.0 {
-        return None;
-    }
-    // T = [g] V, C = V^T T.
-    let mut t = vec![Interval::point(0.0); k * k];
-    for i in 0..k {
-        for j in 0..k {
-            let mut s = Interval::point(0.0);
-            for l in 0..k {
-                s = s + g[i * k + l] * v[l * k + j];
-            }
-            t[i * k + j] = s;
-        }
-    }
-    let mut lam = f64::NEG_INFINITY;
-    for i in 0..k {
-        let mut row = Interval::point(0.0);
-        for j in 0..k {
-            let mut c = Interval::point(0.0);
-            for l in 0..k {
-                c = c + t[l * k + j] * v[l * k + i];
-            }
-            row = row + if i == j { c } else { Interval::point(c.mag()) };
-        }
-        lam = lam.max(row.hi);
-    }
-    if !lam.is_finite() {
-        return None;
-    }
-    Some((Interval::point(lam.max(0.0)) / Interval::point(theta)).hi)
-}
-
-/// A rigorous lower bound of `lambda_min(V^T V)` by Gershgorin (may be `<= 0`).
-fn theta_lower(v: &[f64], k: usize) -> f64 {
-    let mut theta = f64::INFINITY;
-    for i in 0..k {
-        let mut diag = Interval::point(0.0);
-        let mut off = Interval::point(0.0);
-        for j in 0..k {
-            let mut p = Interval::point(0.0);
-            for l in 0..k {
-                p = p + Interval::point(v[l * k + i]) * v[l * k + j];
-            }
-            if i == j {
-                diag = p;
-            } else {
-                off = off + Interval::point(p.mag());
-            }
-        }
-        theta = theta.min((diag - Interval::point(off.hi)).lo);
-    }
-    theta
-}
-
-/// A rigorous upper bound of `max over A in [a] of ||A||_2` for the `rows x cols` interval
-/// matrix `[a]` (row-major); see the module documentation. `inf` if an entry is unbounded.
-fn norm_upper(a: &[Interval], rows: usize, cols: usize) -> f64 {
-    if rows == 0 || cols == 0 {
-        return 0.0;
-    }
-    if a.iter().any(|iv| !(iv.lo.is_finite() && iv.hi.is_finite())) {
-        return f64::INFINITY;
-    }
-    // Frobenius norm: exact up to rounding for vectors, a fallback otherwise.
-    let frob = a.iter().fold(Interval::point(0.0), |s, iv| s + iv.sqr()).sqrt().hi;
-    let (k, by_rows) = if rows <= cols { (rows, true) } else { (cols, false) };
-    if k == 1 {
-        return frob;
-    }
-    let mut best = frob;
-    // Midpoint and radius.
-    let ac: Vec<f64> = a.iter().map(|iv| iv.mid()).collect();
-    let rad: Vec<f64> = a
-        .iter()
-        .zip(&ac)
-        .map(|(iv, &c)| {
-            let up = (Interval::point(iv.hi) - Interval::point(c)).hi;
-            let down = (Interval::point(c) - Interval::point(iv.lo)).hi;
-            up.max(down).max(0.0)
-        })
-        .collect();
-    // Approximate eigenvectors of the Gram matrix of the midpoint.
-    let mut gm = gram(&ac, rows, cols, by_rows);
-    if gm.iter().any(|v| !v.is_finite()) {
-        return best;
-    }
-    let v = jacobi(&mut gm, k);
-    let theta = theta_lower(&v, k);
-    // Bound 1: ||Ac|| + ||Rad||.
-    let ac_iv: Vec<Interval> = ac.iter().map(|&c| Interval::point(c)).collect();
-    let gc = gram_interval(&ac_iv, rows, cols, by_rows);
-    if let Some(l) = lambda_max_upper(&gc, &v, theta, k) {
-        let s_ac = Interval::point(l).sqrt().hi;
-        let r_iv: Vec<Interval> = rad.iter().map(|&r| Interval::point(r)).collect();
-        let r_frob = r_iv.iter().fold(Interval::point(0.0), |s, r| s + r.sqr()).sqrt().hi;
-        let mut r1 = 0.0f64; // max column sum
-        for j in 0..cols {
-            r1 = r1.max((0..rows).fold(Interval::point(0.0), |s, i| s + r_iv[i * cols + j]).hi);
-        }
-        let mut rinf = 0.0f64; // max row sum
-        for i in 0..rows {
-            rinf = rinf.max((0..cols).fold(Interval::point(0.0), |s, j| s + r_iv[i * cols + j]).hi);
-        }
-        let r_mix = (Interval::point(r1) * Interval::point(rinf)).sqrt().hi;
-        let bound = (Interval::point(s_ac) + Interval::point(r_frob.min(r_mix))).hi;
-        best = best.min(bound);
-    }
-    // Bound 2: lambda_max over the interval Gram matrix.
-    let g = gram_interval(a, rows, cols, by_rows);
-    if let Some(l) = lambda_max_upper(&g, &v, theta, k) {
-        best = best.min(Interval::point(l).sqrt().hi);
-    }
-    best
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    fn closed_form_2x2_sym_max(a: f64, b: f64, d: f64) -> f64 {
-        0.5 * (a + d) + (0.25 * (a - d) * (a - d) + b * b).sqrt()
-    }
 
     #[test]
     fn factor_tolerance_squares_below_tol() {
@@ -1337,89 +643,5 @@ mod tests {
             assert!(t > 0.0 && (1.0 + t) * (1.0 + t) - 1.0 <= tol);
             assert!(t > 0.49 * tol / (1.0 + tol));
         }
-    }
-
-    #[test]
-    fn sigma_max_matches_closed_form() {
-        let mut rng = SplitMix64(7);
-        for _ in 0..500 {
-            let a: Vec<f64> = (0..6).map(|_| 4.0 * rng.uniform() - 2.0).collect();
-            // 2 x 3: A A^T is 2 x 2.
-            let g = gram(&a, 2, 3, true);
-            let exact = closed_form_2x2_sym_max(g[0], g[1], g[3]).sqrt();
-            let s = sigma_max(&a, 2, 3);
-            assert!((s - exact).abs() <= 1e-13 * exact, "{s} vs {exact}");
-            // The transpose has the same norm.
-            let at = vec![a[0], a[3], a[1], a[4], a[2], a[5]];
-            assert!((sigma_max(&at, 3, 2) - exact).abs() <= 1e-13 * exact);
-        }
-    }
-
-    #[test]
-    fn sigma_max_by_power_iteration_4x4() {
-        let mut rng = SplitMix64(3);
-        for _ in 0..100 {
-            let a: Vec<f64> = (0..16).map(|_| 2.0 * rng.uniform() - 1.0).collect();
-            let g = gram(&a, 4, 4, false);
-            let mut x = vec![1.0, 0.3, -0.2, 0.7];
-            let mut lam = 0.0;
-            for _ in 0..5000 {
-                let y: Vec<f64> = (0..4).map(|i| (0..4).map(|j| g[i * 4 + j] * x[j]).sum()).collect();
-                let nrm = y.iter().map(|v: &f64| v * v).sum::<f64>().sqrt();
-                lam = nrm / x.iter().map(|v| v * v).sum::<f64>().sqrt();
-                x = y.iter().map(|v| v / nrm).collect();
-            }
-            let s = sigma_max(&a, 4, 4);
-            assert!((s - lam.sqrt()).abs() <= 1e-8 * s, "{s} vs {}", lam.sqrt());
-        }
-    }
-
-    #[test]
-    fn norm_upper_is_tight_on_points() {
-        let mut rng = SplitMix64(11);
-        for _ in 0..500 {
-            let (rows, cols) = (2 + (rng.next_u64() % 3) as usize, 2 + (rng.next_u64() % 3) as usize);
-            let a: Vec<f64> = (0..rows * cols).map(|_| 10.0 * rng.uniform() - 5.0).collect();
-            let iv: Vec<Interval> = a.iter().map(|&v| Interval::point(v)).collect();
-            let s = sigma_max(&a, rows, cols);
-            let u = norm_upper(&iv, rows, cols);
-            assert!(u >= s && u <= s * (1.0 + 1e-13), "{u} vs {s}");
-        }
-    }
-
-    #[test]
-    fn norm_upper_bounds_and_converges_on_boxes() {
-        let mut rng = SplitMix64(5);
-        for _ in 0..200 {
-            let (rows, cols) = (3, 2);
-            let c: Vec<f64> = (0..6).map(|_| 4.0 * rng.uniform() - 2.0).collect();
-            let s0 = sigma_max(&c, rows, cols);
-            for h in [1.0, 0.1, 1e-3, 1e-6] {
-                let iv: Vec<Interval> = c.iter().map(|&v| Interval::new(v - h, v + h)).collect();
-                let u = norm_upper(&iv, rows, cols);
-                for _ in 0..50 {
-                    let a: Vec<f64> = c.iter().map(|&v| v + h * (2.0 * rng.uniform() - 1.0)).collect();
-                    assert!(sigma_max(&a, rows, cols) <= u);
-                }
-                // ||A|| <= ||Ac|| + ||Rad||_F = s0 + h sqrt(6).
-                assert!(u <= s0 + h * 6f64.sqrt() * (1.0 + 1e-12) + 1e-14, "h = {h}: {u} vs {s0}");
-            }
-        }
-    }
-
-    #[test]
-    fn norm_upper_of_unbounded_is_infinite() {
-        let iv = vec![Interval::ENTIRE, Interval::point(1.0), Interval::point(0.0), Interval::point(2.0)];
-        assert_eq!(norm_upper(&iv, 2, 2), f64::INFINITY);
-    }
-
-    #[test]
-    fn meets_ball_is_conservative() {
-        let dom = Domain { n: 2, radius: 1.0, outer: vec![(-1.0, 1.0); 2], inner: vec![(-1.0, 1.0); 2], names: vec![] };
-        let b = |a: f64, c: f64, d: f64, e: f64| vec![Interval::new(a, c), Interval::new(d, e)];
-        assert!(dom.meets_ball(&b(0.5, 1.0, 0.5, 1.0)));
-        assert!(!dom.meets_ball(&b(0.75, 1.0, 0.75, 1.0)));
-        // Touching exactly: (0.6, 0.8) is on the circle.
-        assert!(dom.meets_ball(&b(0.6, 1.0, 0.8, 1.0)));
     }
 }
