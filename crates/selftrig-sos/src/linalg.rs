@@ -1,5 +1,12 @@
 //! Small dense linear algebra: symmetric eigenvalues by cyclic Jacobi rotations, linear
 //! solves by Gaussian elimination, and the Hurwitz test by a Lyapunov equation.
+//!
+//! [`sym_eigen`] is not `selftrig::linalg::jacobi` (the Jacobi of the Lipschitz bounds): it
+//! symmetrises its input, sorts the eigenpairs, stops at an off-diagonal mass of `1e-30`
+//! (not `1e-34`) times the diagonal, forms the rotation with `sqrt(t^2 + 1)` (not `hypot`)
+//! and does not zero the annihilated entry. Its eigenvectors choose the bases of the facial
+//! reduction ([`common_null_space`]), so the certificates depend on them bit for bit; it
+//! stays here until the two are merged with the certificates compared before and after.
 
 /// A dense matrix, row-major, `rows x cols`.
 pub type Matrix = Vec<Vec<f64>>;

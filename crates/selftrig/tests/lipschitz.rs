@@ -327,3 +327,45 @@ fn rigid_body_timings() {
         );
     }
 }
+
+/// The messages (derived with thiserror) name the data of each variant; an expression error
+/// carries the parser's error as its source, with a caret under the position.
+#[test]
+fn error_messages() {
+    use std::error::Error;
+    let cases = [
+        (LipschitzError::Radius(-1.0), "the radius must be positive and finite, got -1"),
+        (LipschitzError::Tolerance(0.0), "the tolerance must be positive and finite, got 0"),
+        (LipschitzError::NoInputs, "the model has no inputs: L = L_fu L_kappa,x of Lemma 1 is not defined"),
+        (
+            LipschitzError::ModelShape { what: "dynamics_src", expected: 3, got: 2 },
+            "the model's `dynamics_src` has 2 expression(s), expected 3",
+        ),
+        (
+            LipschitzError::DisturbanceCount { expected: 1, got: 2 },
+            "2 disturbance bound(s) given, but the model has 1 disturbance channel(s)",
+        ),
+        (
+            LipschitzError::DisturbanceBound { name: "w".into(), value: f64::NAN },
+            "the bound of disturbance `w` must be finite and >= 0, got NaN",
+        ),
+        (
+            LipschitzError::ParameterRange { name: "eta".into(), lo: 2.0, hi: 1.0 },
+            "the range [2, 1] of parameter `eta` must be finite with lo <= hi",
+        ),
+        (
+            LipschitzError::NotEvaluable { what: "entry".into(), at: "at x = 1".into() },
+            "entry cannot be evaluated at x = 1",
+        ),
+    ];
+    for (e, msg) in cases {
+        assert_eq!(e.to_string(), msg);
+        assert!(e.source().is_none());
+    }
+    let mut bad = cubic().model;
+    bad.controller_src[0] = "-x1^3 - ".into();
+    let e = lipschitz(&bad, &[], &LipschitzSettings::new(1.0)).unwrap_err();
+    let LipschitzError::Expression { error, .. } = &e else { panic!("{e}") };
+    assert_eq!(e.to_string(), format!("control law `u` `-x1^3 - `: {error}\n{}", error.caret("-x1^3 - ")));
+    assert_eq!(e.source().map(|s| s.to_string()), Some(error.to_string()));
+}
