@@ -32,11 +32,11 @@ pub struct StrategyEntry {
     pub kind: String,
     /// Largest deviation `|x_k - x(t)|` over runs.
     pub max_deviation: f64,
-    /// Largest interval over runs [s].
+    /// Largest interval over runs, in seconds.
     pub max_interval: Option<f64>,
-    /// Mean of the runs' mean intervals [s] (`null` for continuous control).
+    /// Mean of the runs' mean intervals, in seconds (`null` for continuous control).
     pub mean_interval: Option<f64>,
-    /// Smallest interval over runs [s].
+    /// Smallest interval over runs, in seconds.
     pub min_interval: Option<f64>,
     /// The strategy's name.
     pub name: String,
@@ -57,17 +57,17 @@ pub struct RunEntry {
     pub final_state: Vec<f64>,
     /// Largest deviation `|x_k - x(t)|`.
     pub max_deviation: f64,
-    /// Largest interval [s].
+    /// Largest interval, in seconds.
     pub max_interval: Option<f64>,
-    /// Mean interval [s].
+    /// Mean interval, in seconds.
     pub mean_interval: Option<f64>,
-    /// Smallest interval [s].
+    /// Smallest interval, in seconds.
     pub min_interval: Option<f64>,
     /// `ok`, `diverged`, `zeno` or `failed`.
     pub status: String,
     /// When and why a run did not end `ok` (`null` if it did).
     pub status_detail: Option<StatusDetail>,
-    /// Time the run ended [s].
+    /// Time the run ended, in seconds.
     pub t_end: f64,
     /// Number of control updates.
     pub updates: u64,
@@ -81,7 +81,7 @@ pub struct StatusDetail {
     /// What limit was hit or what failed (absent for `diverged`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub reason: Option<String>,
-    /// Time [s].
+    /// Time, in seconds.
     pub t: f64,
 }
 

@@ -1,6 +1,7 @@
-//! Summaries and exporters, one per format: the comparison table as aligned text
-//! ([`table`]), the JSON document of `selftrig run --format json` ([`json`], derived from
-//! `serde` structs) and the CSV files ([`csv`], written by the `csv` crate).
+//! Summaries ([`summarize`]) and exporters, one module per format: the comparison table as
+//! aligned text ([`mod@table`]), the JSON document of `selftrig run --format json`
+//! ([`mod@json`], derived from `serde` structs), the CSV files ([`mod@csv`], written by the
+//! `csv` crate) and Markdown tables ([`mod@markdown`], for `selftrig reproduce`).
 
 pub mod csv;
 pub mod json;

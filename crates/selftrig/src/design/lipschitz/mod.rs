@@ -57,9 +57,10 @@
 //!   meet the ball (a rounded-down lower bound of the squared distance of its closest point to
 //!   the origin exceeds `R^2`). On each box, every Jacobian entry is enclosed by
 //!   [`Program::eval_interval`] (outward rounded), which gives an interval matrix `[A]`, and
-//!   `max over A in [A] of ||A||_2` is bounded from above as described in [`norm_bound`]. The box with the
-//!   largest bound is split in half along its widest side (widths measured relative to the
-//!   initial box, only along variables the objective reads), until
+//!   `max over A in [A] of ||A||_2` is bounded from above (see `norm_bound.rs`: Gershgorin and
+//!   Ostrowski on the interval Gram matrix). The box with the largest bound is split in half
+//!   along its widest side (widths measured relative to the initial box, only along variables
+//!   the objective reads), until
 //!   `upper - lower <= tol' * lower` or the budget of `max_boxes` boxes is spent. Boxes whose
 //!   bound is below the lower estimate are set aside (their bound still counts in `upper`).
 //!   The upper bound is the largest bound of all the boxes left, so it is a true bound of the
@@ -87,9 +88,9 @@
 //! # Layout
 //!
 //! This module holds the settings, the report and [`lipschitz`], which sets up the searches;
-//! [`domain`] the search region (ball and boxes) and its sample points, [`bnb`] the branch and
-//! bound (`maximise`), [`norm_bound`] the rigorous bound of the 2-norm over an interval matrix.
-//! The `f64` Jacobi and largest singular value are [`crate::linalg`]'s.
+//! its private submodules `domain` the search region (ball and boxes) and its sample points,
+//! `bnb` the branch and bound (`maximise`), `norm_bound` the rigorous bound of the 2-norm over
+//! an interval matrix. The `f64` Jacobi and largest singular value are [`crate::linalg`]'s.
 
 mod bnb;
 mod domain;
