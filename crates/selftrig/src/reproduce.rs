@@ -31,7 +31,7 @@ pub const ISO_ORDER: usize = 3;
 /// Index of the initial condition shown in the figures.
 pub const FIGURE_RUN: usize = 0;
 
-/// The paper's values: `(column, J_avg, Avg. time [ms])` for Tables 1 and 2.
+/// The paper's values: `(column, J_avg, Avg. time \[ms\])` for Tables 1 and 2.
 pub const PAPER_TABLE1: [(&str, f64, Option<f64>); 6] = [
     ("continuous", 3.3921, None),
     ("event-triggered", 3.6959, Some(155.7)),
@@ -115,17 +115,17 @@ pub struct Column {
     pub j_avg: f64,
     /// `J_avg / J_continuous`.
     pub j_ratio: f64,
-    /// Mean interval [s] (`None` for continuous).
+    /// Mean interval \[s\] (`None` for continuous).
     pub mean_interval: Option<f64>,
-    /// Smallest interval [s].
+    /// Smallest interval \[s\].
     pub min_interval: Option<f64>,
-    /// Largest interval [s].
+    /// Largest interval \[s\].
     pub max_interval: Option<f64>,
     /// Runs that ended `ok`, of 25.
     pub ok: usize,
     /// Runs.
     pub runs: usize,
-    /// The paper's `J_avg` and `Avg. time [ms]`, when it has this column.
+    /// The paper's `J_avg` and `Avg. time \[ms\]`, when it has this column.
     pub paper: Option<(f64, Option<f64>)>,
 }
 

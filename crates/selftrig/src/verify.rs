@@ -118,7 +118,7 @@ pub struct Worst {
     pub parameters: String,
     /// Measured value over allowed value.
     pub ratio: f64,
-    /// Time of the worst instant [s].
+    /// Time of the worst instant \[s\].
     pub t: f64,
     /// Initial condition.
     pub x0: Vec<f64>,

@@ -279,4 +279,42 @@ mod tests {
         let given = StrategyConstants { m1: Some(1.0), ..given };
         assert_eq!(robust_constants(&given, &computed, Some(1.2), 0.0).m1.source, Source::File);
     }
+
+    /// A scalar loop with a robust strategy that gives `given` (TOML lines).
+    fn problem(given: &str, disturbed: bool) -> Problem {
+        let dist = if disturbed { "disturbances = [\"w\"]\n" } else { "" };
+        let dynamics = if disturbed { "u + w" } else { "u" };
+        let bound = if disturbed { "[disturbances.w]\nbound = 0.1\n" } else { "" };
+        let text = format!(
+            "[model]\nstates = [\"x\"]\ninputs = [\"u\"]\n{dist}dynamics = [\"{dynamics}\"]\n[controller]\nlaw = [\"-x\"]\n{bound}\
+             [simulation]\nhorizon = 1.0\n[initial_conditions]\npoints = [[1.0]]\n\
+             [[strategy]]\nname = \"r\"\nkind = \"robust\"\nnu = [0.1, 1.0, 1.0, 0.1]\n{given}"
+        );
+        crate::scenario::from_str(&text, "t.toml").unwrap_or_else(|e| panic!("{e}"))
+    }
+
+    #[test]
+    fn tune_precedence() {
+        let p = problem("L = 2.0\nM1 = 1.5\n", false);
+        let s = p.strategies.first();
+        let none = Given::default();
+        let c = tune_constants(&p, s, &none, None, Some(1.2)).unwrap();
+        assert_eq!((c.l.value, c.l.source), (2.0, Source::File));
+        assert_eq!((c.m1.value, c.m1.source), (1.5, Source::File), "the file before the certificate");
+        assert_eq!((c.m2.value, c.m2.source), (0.0, Source::NoDisturbance));
+        let flags = Given { l: Some(3.0), m1: Some(1.1), m2: Some(0.5) };
+        let c = tune_constants(&p, s, &flags, None, Some(1.2)).unwrap();
+        assert_eq!([c.l.source, c.m1.source, c.m2.source], [Source::CommandLine; 3]);
+        assert_eq!([c.l.value, c.m1.value, c.m2.value], [3.0, 1.1, 0.5]);
+        let p = problem("L = 2.0\n", true);
+        let s = p.strategies.first();
+        let c = tune_constants(&p, s, &Given { m2: Some(0.4), ..none }, None, Some(1.2)).unwrap();
+        assert_eq!((c.m1.value, c.m1.source), (1.2, Source::Certificate));
+        // With a disturbance, M2 has to be computed: without a region that is an error.
+        assert!(matches!(tune_constants(&p, s, &none, None, Some(1.2)), Err(DesignError::ConstantNeeded { name: ConstantName::M2 })));
+        assert!(matches!(tune_constants(&p, s, &none, None, None), Err(DesignError::ConstantNeeded { name: ConstantName::M1 })));
+        let c = tune_constants(&p, s, &none, Some(1.0), None).unwrap();
+        assert_eq!((c.m1.source, c.m2.source), (Source::Computed { radius: 1.0 }, Source::Computed { radius: 1.0 }));
+        assert!(c.m1.value >= 1.0 && c.m2.value > 0.0);
+    }
 }

@@ -1,7 +1,7 @@
 //! Design quantities computed from a scenario by written rules: the constants of Lemma 1
 //! and the tuning rule of each robust strategy (`selftrig design`, [`report`]), the tuning
 //! of `nu` (`selftrig tune`, [`tune`]), the homogeneity degree `alpha` and `tau_star` of the
-//! homogeneous sampler (Anta & Tabuada 2010, [`tau_star`]), and the constants `L`, `W` of the
+//! homogeneous sampler (Anta & Tabuada 2010, [`tau_star()`]), and the constants `L`, `W` of the
 //! ISS-Gronwall sampler. Where each constant comes from is decided in [`constants`].
 
 pub mod constants;
@@ -679,7 +679,7 @@ impl DesignReport {
 pub struct TuneRequest<'a> {
     /// `delta` of the tuning rule.
     pub delta: f64,
-    /// The largest interval `h_max` [s].
+    /// The largest interval `h_max` \[s\].
     pub h_max: f64,
     /// `nu0` (default `0.15 delta`).
     pub nu0: Option<f64>,

@@ -28,7 +28,7 @@ pub enum TauStarError {
 /// `tau_star` of the homogeneous sampler and where it is attained.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TauStar {
-    /// The value [s].
+    /// The value \[s\].
     pub value: f64,
     /// The state `x_k` where the minimum is attained.
     pub at: Vec<f64>,

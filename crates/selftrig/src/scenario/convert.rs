@@ -349,7 +349,7 @@ impl<'a> Entry<'a> {
         format!("{}.{k}", self.base)
     }
     /// An error on the whole table.
-    fn err(&self, message: impl Into<String>) -> ScenarioError {
+    fn err(&self, message: impl std::fmt::Display) -> ScenarioError {
         self.ctx.err(self.base.clone(), Some(self.s.span()), message)
     }
     fn need(&self, k: &str) -> ScenarioError {
@@ -386,7 +386,7 @@ fn strategy(ctx: &Ctx, i: usize, s: &Spanned<RawStrategy>, env: &StrategyEnv) ->
     let r = s.get_ref();
     let base = format!("strategy[{i}]");
     let kind: StrategyKind =
-        r.kind.get_ref().parse().map_err(|e: super::kinds::UnknownKind| ctx.err(format!("{base}.kind"), Some(r.kind.span()), e.to_string()))?;
+        r.kind.get_ref().parse().map_err(|e: super::kinds::UnknownKind| ctx.err(format!("{base}.kind"), Some(r.kind.span()), e))?;
     let allowed = kind.keys();
     for (k, span) in r.present_keys() {
         if let Some(span) = span {
@@ -496,7 +496,7 @@ fn homogeneous(e: &Entry) -> Result<Converted, ScenarioError> {
     let r = e.r();
     let tau = e.positive("tau_star", &r.tau_star)?;
     let alpha = e.nonneg("alpha", &r.alpha)?;
-    let h = Homogeneous::new(tau, alpha).map_err(|err| e.err(err.to_string()))?;
+    let h = Homogeneous::new(tau, alpha).map_err(|err| e.err(err))?;
     let implements = if r.rule.is_some() {
         Some(event_rule(e)?)
     } else if let Some(k) = [("c", &r.c), ("delta", &r.delta)].iter().find(|(_, v)| v.is_some()) {
@@ -514,7 +514,7 @@ fn iss_gronwall(e: &Entry) -> Result<Converted, ScenarioError> {
     let l = e.positive("L", &r.l)?;
     let c = e.positive("c", &r.c)?;
     let w = e.nonneg("W", &r.w)?;
-    let g = IssGronwall::new(l, c, w).map_err(|err| e.err(err.to_string()))?;
+    let g = IssGronwall::new(l, c, w).map_err(|err| e.err(err))?;
     let strategy = Strategy::SelfTriggered(SelfTrigger::IssGronwall(g));
     Ok(Converted { strategy, implements: Some(EventRule::Relative { c }), constants: StrategyConstants::default() })
 }
@@ -539,7 +539,7 @@ fn robust(e: &Entry) -> Result<Converted, ScenarioError> {
         Ok(v) => {
             let u = Universal::new(v).map_err(|err| {
                 let j = ["nu0", "nu1", "nu2", "nu3"].iter().position(|n| *n == err.name()).unwrap_or(0);
-                e.ctx.err(format!("{}.nu[{j}]", e.base), Some(list[j].span()), err.to_string())
+                e.ctx.err(format!("{}.nu[{j}]", e.base), Some(list[j].span()), err)
             })?;
             SelfTrigger::Universal(u)
         }
@@ -583,7 +583,7 @@ fn lebesgue_stc(e: &Entry) -> Result<Converted, ScenarioError> {
         }
         None => 0.0,
     };
-    let lb = Lebesgue::new(l, m1, m2, delta, wbar).map_err(|err| e.err(err.to_string()))?;
+    let lb = Lebesgue::new(l, m1, m2, delta, wbar).map_err(|err| e.err(err))?;
     let constants = StrategyConstants { l: Some(l), m1: Some(m1), m2: Some(m2), delta: Some(delta) };
     Ok(Converted { strategy: Strategy::SelfTriggered(SelfTrigger::Lebesgue(lb)), implements: None, constants })
 }

@@ -52,12 +52,12 @@ impl Ctx<'_> {
     }
 
     /// An error at `key`, positioned at the start of `span` when given.
-    pub(super) fn err(&self, key: impl Into<String>, span: Option<Range<usize>>, message: impl Into<String>) -> ScenarioError {
+    pub(super) fn err(&self, key: impl Into<String>, span: Option<Range<usize>>, message: impl fmt::Display) -> ScenarioError {
         ScenarioError {
             file: self.file.to_string(),
             key: key.into(),
             position: span.map(|s| self.line_col(s.start)),
-            message: message.into(),
+            message: message.to_string(),
         }
     }
 
@@ -77,7 +77,7 @@ impl Ctx<'_> {
 
     /// A file-level error of the TOML parser (syntax, unknown or missing keys, types).
     pub(super) fn toml_err(&self, e: &toml::de::Error) -> ScenarioError {
-        let mut err = self.err("", e.span(), e.message().trim().to_string());
+        let mut err = self.err("", e.span(), e.message().trim());
         if err.position.is_none() {
             err.message = e.to_string();
         }

@@ -25,7 +25,7 @@ pub enum Strategy {
     Continuous,
     /// A fixed period.
     Periodic {
-        /// Period [s].
+        /// Period \[s\].
         period: f64,
     },
     /// Event-triggered: the plant is watched and a sample is taken when the rule fires.
@@ -39,7 +39,7 @@ pub enum Strategy {
     ModelPrediction {
         /// The event rule predicted.
         rule: EventRule,
-        /// Cap on `h_k` [s].
+        /// Cap on `h_k` \[s\].
         max_interval: f64,
     },
 }
@@ -88,7 +88,7 @@ pub enum SelfTrigger {
     /// `(1/L) ln(1 + L c |x_k| / ((1 + c)(|f_n(x_k, kappa(x_k))| + W)))`.
     IssGronwall(IssGronwall),
     /// Anta & Tabuada 2012's isochronous lower bound of the nominal event time (as refined by
-    /// Delimpaltadakis & Mazo): see [`crate::isochronous`].
+    /// Delimpaltadakis & Mazo): see [`crate::strategy::isochronous`].
     Isochronous(Box<crate::strategy::isochronous::Isochronous>),
 }
 
