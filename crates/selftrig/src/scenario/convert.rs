@@ -93,7 +93,7 @@ fn expressions(ctx: &Ctx, key: &str, list: &Spanned<Vec<Spanned<String>>>, per: 
 
 // ---------------------------------------------------------------- sections
 
-/// Parse-free conversion of a whole file.
+/// The whole file, section by section, in the order the checks run.
 pub(super) fn convert(ctx: &Ctx, raw: RawScenario) -> Result<Problem, ScenarioError> {
     let name = raw.name.as_ref().map_or_else(|| "scenario".to_string(), |n| n.get_ref().clone());
     let model = model(ctx, raw.model.get_ref(), raw.controller.get_ref())?;
