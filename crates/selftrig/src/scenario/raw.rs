@@ -160,3 +160,25 @@ impl RawStrategy {
         ]
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scenario::StrategyKind;
+
+    /// Every key a kind accepts is a key of the strategy table, and every optional key of
+    /// the table is accepted by some kind (or is `b`, which all take).
+    #[test]
+    fn kind_keys_are_table_keys() {
+        let raw: RawStrategy = toml::from_str("kind = \"robust\"").unwrap();
+        let table: Vec<&str> = raw.present_keys().iter().map(|(k, _)| *k).collect();
+        for kind in StrategyKind::ALL {
+            for k in kind.keys() {
+                assert!(table.contains(k), "{kind}: `{k}` is not a key of [[strategy]]");
+            }
+        }
+        for k in table {
+            assert!(k == "b" || StrategyKind::ALL.iter().any(|kind| kind.keys().contains(&k)), "`{k}` applies to no kind");
+        }
+    }
+}
