@@ -9,9 +9,9 @@ use selftrig::design::constants::Given;
 use selftrig::design::TuneRequest;
 use selftrig::examples::{example, EXAMPLES};
 use selftrig::report;
-use selftrig::scenario::{self, Problem};
+use selftrig::scenario;
 use std::io::IsTerminal;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// Run one subcommand.
 pub fn dispatch(cmd: Command) -> Result<(), CliError> {
@@ -43,7 +43,7 @@ pub fn dispatch(cmd: Command) -> Result<(), CliError> {
         Command::Reproduce { out, threads, quiet } => reproduce(&out, threads.map(usize::from), quiet),
         Command::Check { scenario } => {
             let p = scenario::load(&scenario)?;
-            print!("{}", describe(&p, &scenario));
+            print!("{}", report::describe(&p, &scenario));
             Ok(())
         }
     }
@@ -89,19 +89,7 @@ fn run(path: &Path, format: Format, out: Option<&Path>, trajectories: bool, thre
     pb.finish_and_clear();
 
     // Build every output in memory first: nothing is written if anything fails.
-    let mut files: Vec<(PathBuf, Vec<u8>)> = Vec::new();
-    if let Some(dir) = out {
-        files.push((dir.join("summary.csv"), report::summary_csv(&results).into_bytes()));
-        files.push((dir.join("runs.csv"), report::runs_csv(&results, &problem.model.states).into_bytes()));
-        if trajectories {
-            for s in &results {
-                for (i, samples) in s.samples.iter().enumerate() {
-                    let file = format!("trajectory-{}-{i:03}.csv", slug(&s.name));
-                    files.push((dir.join(file), report::samples_csv(samples, &problem.model.states).into_bytes()));
-                }
-            }
-        }
-    }
+    let files = if out.is_some() { report::files::run_files(&results, &problem.model.states, trajectories) } else { Vec::new() };
     let stdout = match format {
         Format::Table => {
             let sums: Vec<_> = results.iter().map(report::summarize).collect();
@@ -113,33 +101,9 @@ fn run(path: &Path, format: Format, out: Option<&Path>, trajectories: bool, thre
         }
     };
     if let Some(dir) = out {
-        write_all(dir, &files)?;
+        report::files::write_all(dir, &files)?;
     }
     print!("{stdout}");
-    Ok(())
-}
-
-/// Write files into `dir` atomically per file (temporary name, then rename); on failure,
-/// remove what was written.
-fn write_all(dir: &Path, files: &[(PathBuf, Vec<u8>)]) -> Result<(), CliError> {
-    std::fs::create_dir_all(dir).map_err(|source| CliError::CreateDir { dir: dir.to_path_buf(), source })?;
-    let mut tmps = Vec::new();
-    for (path, text) in files {
-        let mut tmp = path.clone().into_os_string();
-        tmp.push(".partial");
-        let tmp = PathBuf::from(tmp);
-        if let Err(e) = std::fs::write(&tmp, text) {
-            for t in &tmps {
-                let _ = std::fs::remove_file(t);
-            }
-            let _ = std::fs::remove_file(&tmp);
-            return Err(CliError::Write { path: path.clone(), source: e });
-        }
-        tmps.push(tmp);
-    }
-    for ((path, _), tmp) in files.iter().zip(&tmps) {
-        std::fs::rename(tmp, path).map_err(|source| CliError::Write { path: path.clone(), source })?;
-    }
     Ok(())
 }
 
@@ -147,21 +111,9 @@ fn reproduce(out: &Path, threads: Option<usize>, quiet: bool) -> Result<(), CliE
     let pb = progress_bar(selftrig::reproduce::RUNS, quiet);
     let r = selftrig::reproduce::reproduce(threads, &|| pb.inc(1))?;
     pb.finish_and_clear();
-    let mut files: Vec<(PathBuf, Vec<u8>)> = vec![
-        (out.join("table1.md"), r.table1.markdown().into_bytes()),
-        (out.join("table2.md"), r.table2.markdown().into_bytes()),
-        (out.join("table1.csv"), r.table1.csv().into_bytes()),
-        (out.join("table2.csv"), r.table2.csv().into_bytes()),
-        (out.join("table1.toml"), r.table1.scenario.clone().into_bytes()),
-        (out.join("table2.toml"), r.table2.scenario.clone().into_bytes()),
-        (out.join("baselines.md"), format!("# Constants of the comparison samplers\n\n{}", r.baselines.describe()).into_bytes()),
-    ];
-    for (stem, fig) in crate::figures::figures(&r) {
-        let png = selftrig_plot::png(&fig, 2.0).map_err(|source| CliError::Figure { stem: stem.clone(), source })?;
-        files.push((out.join(format!("{stem}.svg")), selftrig_plot::svg(&fig).into_bytes()));
-        files.push((out.join(format!("{stem}.png")), png));
-    }
-    write_all(out, &files)?;
+    let mut files = r.files();
+    files.extend(selftrig_plot::figures::files(&selftrig_plot::figures::reproduction(&r))?);
+    report::files::write_all(out, &files)?;
     println!("{}", r.table1.text());
     println!("{}", r.table2.text());
     println!("Constants of the comparison samplers:\n{}", r.baselines.describe());
@@ -169,51 +121,3 @@ fn reproduce(out: &Path, threads: Option<usize>, quiet: bool) -> Result<(), CliE
     Ok(())
 }
 
-/// A file-name-safe form of a strategy name.
-fn slug(name: &str) -> String {
-    let s: String = name.chars().map(|c| if c.is_ascii_alphanumeric() { c.to_ascii_lowercase() } else { '-' }).collect();
-    s.split('-').filter(|p| !p.is_empty()).collect::<Vec<_>>().join("-")
-}
-
-/// What `check` prints.
-fn describe(p: &Problem, path: &Path) -> String {
-    let m = &p.model;
-    let mut o = format!("{}: valid scenario `{}`\n", path.display(), p.name);
-    o += &format!("  states ({}): {}\n", m.states.len(), m.states.join(", "));
-    o += &format!("  inputs ({}): {}\n", m.inputs.len(), m.inputs.join(", "));
-    for (s, e) in m.states.iter().zip(&m.dynamics_src) {
-        o += &format!("    d{s}/dt = {e}\n");
-    }
-    for (u, e) in m.inputs.iter().zip(&m.controller_src) {
-        o += &format!("    {u} = {e}\n");
-    }
-    for par in &m.parameters {
-        o += &format!(
-            "  parameter {}: nominal {}, actual {}, range [{}, {}]{}\n",
-            par.name,
-            par.nominal,
-            par.actual,
-            par.range[0],
-            par.range[1],
-            if par.actual < par.range[0] || par.actual > par.range[1] { "  (warning: actual outside the range)" } else { "" }
-        );
-    }
-    for (name, ch) in m.disturbances.iter().zip(&p.disturbances.channels) {
-        o += &format!("  disturbance {name}: bound {}, {} segment(s)\n", ch.bound, ch.segments.len());
-    }
-    if !m.disturbances.is_empty() {
-        o += &format!("  wbar = {}\n", p.disturbances.wbar());
-    }
-    let s = &p.settings;
-    o += &format!(
-        "  simulation: horizon {} s, weights q = {}, r = {}, rtol {:e}, atol {:e}\n",
-        s.horizon, s.state_weight, s.input_weight, s.tolerances.rtol, s.tolerances.atol
-    );
-    o += &format!("  initial conditions: {}\n", p.initial_conditions.len());
-    o += &format!("  strategies ({}):\n", p.strategies.len());
-    for st in &p.strategies {
-        let detail = st.strategy.describe();
-        o += &format!("    {} [{}]: {detail}\n", st.name, st.kind);
-    }
-    o
-}

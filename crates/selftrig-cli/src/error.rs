@@ -3,9 +3,11 @@
 
 use selftrig::batch::BatchError;
 use selftrig::design::DesignError;
+use selftrig::report::files::WriteError;
 use selftrig::reproduce::ReproduceError;
 use selftrig::scenario::ScenarioError;
 use selftrig::verify::VerifyError;
+use selftrig_plot::figures::FigureError;
 use std::path::PathBuf;
 
 /// A failed command.
@@ -35,27 +37,10 @@ pub enum CliError {
     },
     /// A document could not be written as JSON.
     Json(serde_json::Error),
-    /// An output directory could not be created.
-    CreateDir {
-        /// The directory.
-        dir: PathBuf,
-        /// Why.
-        source: std::io::Error,
-    },
-    /// An output file could not be written.
-    Write {
-        /// The file.
-        path: PathBuf,
-        /// Why.
-        source: std::io::Error,
-    },
+    /// Output files could not be written.
+    Write(WriteError),
     /// A figure could not be rasterised.
-    Figure {
-        /// The figure's file stem.
-        stem: String,
-        /// Why.
-        source: selftrig_plot::PlotError,
-    },
+    Figure(FigureError),
     /// `lyapunov` failed.
     Lyapunov(LyapunovError),
 }
@@ -103,9 +88,8 @@ impl CliError {
                 format!("no built-in scenario `{name}`; there are: {}", names.join(", "))
             }
             CliError::Json(e) => format!("cannot write JSON: {e}"),
-            CliError::CreateDir { dir, source } => format!("cannot create the directory {}: {source}", dir.display()),
-            CliError::Write { path, source } => format!("cannot write {}: {source}", path.display()),
-            CliError::Figure { stem, source } => format!("figure {stem}: {source}"),
+            CliError::Write(e) => e.to_string(),
+            CliError::Figure(e) => e.to_string(),
             CliError::Lyapunov(e) => lyapunov_message(e),
         }
     }
@@ -165,6 +149,18 @@ impl From<BatchError> for CliError {
 impl From<ReproduceError> for CliError {
     fn from(e: ReproduceError) -> Self {
         CliError::Reproduce(e)
+    }
+}
+
+impl From<WriteError> for CliError {
+    fn from(e: WriteError) -> Self {
+        CliError::Write(e)
+    }
+}
+
+impl From<FigureError> for CliError {
+    fn from(e: FigureError) -> Self {
+        CliError::Figure(e)
     }
 }
 

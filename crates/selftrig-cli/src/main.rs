@@ -4,7 +4,6 @@ mod args;
 mod commands;
 mod design_cmds;
 mod error;
-mod figures;
 mod lyapunov;
 
 use clap::Parser;

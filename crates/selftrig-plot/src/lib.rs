@@ -85,6 +85,7 @@
 
 #![warn(missing_docs)]
 
+pub mod figures;
 mod geom;
 mod raster;
 mod render;

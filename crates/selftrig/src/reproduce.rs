@@ -287,6 +287,24 @@ pub struct Reproduction {
     pub figure_x0: Vec<f64>,
 }
 
+impl Reproduction {
+    /// `(file name, contents)` of the text files of `selftrig reproduce`: both tables as
+    /// Markdown and CSV, the two scenarios that were run, and the comparison samplers'
+    /// constants (`baselines.md`). The figures come from `selftrig_plot::figures`.
+    pub fn files(&self) -> Vec<(String, Vec<u8>)> {
+        let t = |name: &str, text: String| (name.to_string(), text.into_bytes());
+        vec![
+            t("table1.md", self.table1.markdown()),
+            t("table2.md", self.table2.markdown()),
+            t("table1.csv", self.table1.csv()),
+            t("table2.csv", self.table2.csv()),
+            t("table1.toml", self.table1.scenario.clone()),
+            t("table2.toml", self.table2.scenario.clone()),
+            t("baselines.md", format!("# Constants of the comparison samplers\n\n{}", self.baselines.describe())),
+        ]
+    }
+}
+
 fn base_scenario(name: &str) -> String {
     let text = example(name).expect("built-in scenario");
     let cut = text.find("[[strategy]]").expect("strategies in the built-in scenario");

@@ -4,11 +4,14 @@
 //! `csv` crate) and Markdown tables ([`mod@markdown`], for `selftrig reproduce`).
 
 pub mod csv;
+pub mod describe;
+pub mod files;
 pub mod json;
 pub mod markdown;
 pub mod table;
 
 pub use self::csv::{runs_csv, samples_csv, summary_csv};
+pub use self::describe::describe;
 pub use self::json::{json_document, RunDocument};
 pub use self::table::table;
 

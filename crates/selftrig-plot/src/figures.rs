@@ -1,7 +1,32 @@
-//! The figures of `selftrig reproduce`, built from the library's traces.
+//! The figures of selftrig's results: Figures 1-6 of `selftrig reproduce`, built from the
+//! library's traces, and their SVG and PNG files. (The rest of this crate is generic line
+//! charts; this module is where they meet the library's results, for the command line and
+//! the Python package alike.)
 
+use crate::{png, svg, Axis, Chart, Figure, PlotError, Scale, Series, Style};
 use selftrig::reproduce::{Reproduction, Trace};
-use selftrig_plot::{Axis, Chart, Figure, Scale, Series, Style};
+
+/// A figure that could not be rendered.
+#[derive(Debug, thiserror::Error)]
+#[error("figure {stem}: {source}")]
+pub struct FigureError {
+    /// The figure's file stem.
+    pub stem: String,
+    /// Why.
+    pub source: PlotError,
+}
+
+/// `(file name, contents)`: `STEM.svg` and `STEM.png` (at twice the nominal size) of each
+/// figure.
+pub fn files(figures: &[(String, Figure)]) -> Result<Vec<(String, Vec<u8>)>, FigureError> {
+    let mut out = Vec::new();
+    for (stem, fig) in figures {
+        let bitmap = png(fig, 2.0).map_err(|source| FigureError { stem: stem.clone(), source })?;
+        out.push((format!("{stem}.svg"), svg(fig).into_bytes()));
+        out.push((format!("{stem}.png"), bitmap));
+    }
+    Ok(out)
+}
 
 fn response(title: &str, traces: &[Trace], states: &[&str]) -> Figure {
     let panels = states
@@ -53,7 +78,7 @@ fn intervals(title: &str, traces: &[Trace]) -> Figure {
 }
 
 /// `(file stem, figure)` of Figures 1–6.
-pub fn figures(r: &Reproduction) -> Vec<(String, Figure)> {
+pub fn reproduction(r: &Reproduction) -> Vec<(String, Figure)> {
     let st = ["x1", "x2", "x3"];
     let x0 = r.figure_x0.iter().map(|v| format!("{v:.3}")).collect::<Vec<_>>().join(", ");
     vec![
