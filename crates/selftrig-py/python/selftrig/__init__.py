@@ -16,7 +16,7 @@ Python: it becomes a ``SelftrigError``.
 
 from . import sampler
 from ._results import Results, Trajectory
-from ._scenario import Scenario, expression, linear
+from ._scenario import Scenario, expression, linear, reproduce
 from ._selftrig import ScenarioError, SelftrigError, __version__
 
 __all__ = [
@@ -24,6 +24,7 @@ __all__ = [
     "Results",
     "Trajectory",
     "linear",
+    "reproduce",
     "expression",
     "sampler",
     "ScenarioError",

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import copy
+import json
 import os
 import re
 from typing import Any, Dict, List, Optional, Sequence
@@ -152,7 +153,48 @@ class Scenario:
             "strategies": [{"name": n, "kind": k} for n, k in i["strategies"]],
             "initial_conditions": len(i["initial_conditions"]),
             "horizon": i["horizon"],
+            "text": _selftrig.check_text(self._text, self._file),
         }
+
+    # ---------------------------------------------------------------- design tools
+    def design(self, radius: float, certificate: "Optional[os.PathLike[str] | str]" = None, seed: int = 1) -> Dict[str, Any]:
+        """The document of ``selftrig design --radius R --format json``: ``L`` of Lemma 1
+        (sampled lower estimate and rigorous upper bound over ``|x| <= radius``), ``M1`` and
+        ``M2`` (simulation estimates, or ``M1`` proven by a Lyapunov ``certificate`` file of
+        ``selftrig lyapunov --format json``), ``tau_star`` and each robust strategy's tuning
+        rule (8)."""
+        cert = os.fspath(certificate) if certificate is not None else None
+        return json.loads(_selftrig.design(self._text, self._file, float(radius), int(seed), cert))
+
+    def tune(
+        self,
+        delta: float,
+        h_max: float,
+        nu0: Optional[float] = None,
+        L: Optional[float] = None,
+        M1: Optional[float] = None,
+        M2: Optional[float] = None,
+        radius: Optional[float] = None,
+        strategy: Optional[str] = None,
+        certificate: "Optional[os.PathLike[str] | str]" = None,
+    ) -> Dict[str, Any]:
+        """The document of ``selftrig tune --format json``: ``nu`` for Theorem 1 with
+        ``nu1 = L``, ``nu3`` from ``h_max`` and the smallest ``nu2`` the tuning rule (8)
+        allows for ``delta``; constants not given are read from the robust ``strategy`` (the
+        first by default), a ``certificate``, or computed over ``|x| <= radius``, each with
+        its source in the document."""
+        cert = os.fspath(certificate) if certificate is not None else None
+        return json.loads(
+            _selftrig.tune(self._text, self._file, float(delta), float(h_max), nu0, L, M1, M2, radius, strategy, cert)
+        )
+
+    def verify(self, samples: int = 8, paths: int = 4, seed: int = 1, threads: Optional[int] = None) -> Dict[str, Any]:
+        """The document of ``selftrig verify --format json``: each strategy's claim checked at
+        every instant of the dense output, over the corners of the parameter range, ``samples``
+        seeded interior points and ``paths`` seeded time-varying paths; ``ok``: every check
+        held (the command line then exits 0)."""
+        doc, _ = _selftrig.verify_doc(self._text, self._file, int(samples), int(paths), int(seed), threads)
+        return json.loads(doc)
 
     def __repr__(self) -> str:
         return f"Scenario({self.name!r}, {len(self.strategies)} strategies, {len(self.initial_conditions)} initial conditions)"
@@ -184,6 +226,15 @@ class Scenario:
             if bar is not None:
                 bar.close()
         return Results(raw, self)
+
+
+def reproduce(out: "Optional[os.PathLike[str] | str]" = None, threads: Optional[int] = None) -> Dict[str, Any]:
+    """The paper's Section 6 (Tables 1 and 2, the comparison samplers' constants), as
+    ``selftrig reproduce`` computes it: ``table1`` and ``table2`` (each with ``csv``,
+    ``markdown``, ``text``, ``scenario``) and ``baselines``; with ``out``, every file of
+    ``selftrig reproduce --out DIR`` is written there (Figures 1-6 as SVG and PNG
+    included). ``frame(...)`` of the CSV gives a DataFrame: ``pandas.read_csv(io.StringIO(r["table1"]["csv"]))``."""
+    return _selftrig.reproduce(os.fspath(out) if out is not None else None, threads)
 
 
 def _progress(enabled: bool, total: int):

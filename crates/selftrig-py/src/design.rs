@@ -1,0 +1,139 @@
+//! `design`, `tune`, `verify`, `check` and `reproduce`: the documents of the command line's
+//! JSON outputs (as JSON text, which the Python half turns into dicts), computed with the GIL
+//! released.
+
+use crate::errors::{guard, scenario_error, selftrig_error};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use selftrig::design::constants::Given;
+use selftrig::design::{certificate_m1, report, tune as run_tune, TuneRequest};
+use selftrig::scenario::{from_str, Problem};
+use selftrig::verify::{self, VerifyOptions};
+use std::path::{Path, PathBuf};
+
+fn parse(py: Python<'_>, text: &str, file: &str) -> PyResult<Problem> {
+    from_str(text, file).map_err(|e| scenario_error(py, &e))
+}
+
+fn json(v: &impl serde::Serialize) -> PyResult<String> {
+    serde_json::to_string(v).map_err(selftrig_error)
+}
+
+/// The document of `selftrig design FILE --radius R --format json`.
+#[pyfunction]
+#[pyo3(signature = (text, file, radius, seed=1, certificate=None))]
+fn design(py: Python<'_>, text: &str, file: &str, radius: f64, seed: u64, certificate: Option<PathBuf>) -> PyResult<String> {
+    guard(|| {
+        let p = parse(py, text, file)?;
+        py.detach(|| {
+            let proven = certificate.map(|c| certificate_m1(&c, radius)).transpose()?;
+            report(&p, radius, seed, proven)
+        })
+        .map_err(selftrig_error)
+        .and_then(|r| json(&r.json()))
+    })
+}
+
+/// The document of `selftrig tune FILE --delta D --h-max H ... --format json`.
+#[pyfunction]
+#[pyo3(signature = (text, file, delta, h_max, nu0=None, l=None, m1=None, m2=None, radius=None, strategy=None, certificate=None))]
+#[allow(clippy::too_many_arguments)]
+fn tune(
+    py: Python<'_>,
+    text: &str,
+    file: &str,
+    delta: f64,
+    h_max: f64,
+    nu0: Option<f64>,
+    l: Option<f64>,
+    m1: Option<f64>,
+    m2: Option<f64>,
+    radius: Option<f64>,
+    strategy: Option<String>,
+    certificate: Option<PathBuf>,
+) -> PyResult<String> {
+    guard(|| {
+        let p = parse(py, text, file)?;
+        let req = TuneRequest {
+            delta,
+            h_max,
+            nu0,
+            given: Given { l, m1, m2 },
+            radius,
+            strategy: strategy.as_deref(),
+            certificate: certificate.as_deref().map(Path::new),
+        };
+        let t = py.detach(|| run_tune(&p, &req)).map_err(selftrig_error)?;
+        json(&t.json())
+    })
+}
+
+/// The document of `selftrig verify FILE --format json`, and whether every check held.
+#[pyfunction]
+#[pyo3(signature = (text, file, samples=8, paths=4, seed=1, threads=None))]
+fn verify_doc(
+    py: Python<'_>,
+    text: &str,
+    file: &str,
+    samples: usize,
+    paths: usize,
+    seed: u64,
+    threads: Option<usize>,
+) -> PyResult<(String, bool)> {
+    guard(|| {
+        if threads == Some(0) {
+            return Err(selftrig_error("threads must be at least 1"));
+        }
+        let p = parse(py, text, file)?;
+        let o = VerifyOptions { samples, paths, seed, threads };
+        let verdicts = py.detach(|| verify::verify(&p, &o, &|| {})).map_err(selftrig_error)?;
+        let ok = verdicts.iter().all(verify::Verdict::ok);
+        Ok((json(&verify::json(&p, &verdicts))?, ok))
+    })
+}
+
+/// What `selftrig check` prints.
+#[pyfunction]
+fn check_text(py: Python<'_>, text: &str, file: &str) -> PyResult<String> {
+    guard(|| {
+        let p = parse(py, text, file)?;
+        Ok(selftrig::report::describe(&p, Path::new(file)))
+    })
+}
+
+/// The paper's Section 6: `tables` (both tables' CSV and Markdown text and their printed
+/// form), `baselines` (the comparison samplers' constants) and, with `out`, every file of
+/// `selftrig reproduce --out DIR` written there (tables, scenarios, figures as SVG and PNG).
+#[pyfunction]
+#[pyo3(signature = (out=None, threads=None))]
+fn reproduce<'py>(py: Python<'py>, out: Option<PathBuf>, threads: Option<usize>) -> PyResult<Bound<'py, PyDict>> {
+    guard(|| {
+        let r = py.detach(|| selftrig::reproduce::reproduce(threads, &|| {})).map_err(selftrig_error)?;
+        if let Some(dir) = &out {
+            let mut files = r.files();
+            let figures = selftrig_plot::figures::reproduction(&r);
+            files.extend(py.detach(|| selftrig_plot::figures::files(&figures)).map_err(selftrig_error)?);
+            selftrig::report::files::write_all(dir, &files).map_err(selftrig_error)?;
+        }
+        let d = PyDict::new(py);
+        for (key, t) in [("table1", &r.table1), ("table2", &r.table2)] {
+            let e = PyDict::new(py);
+            e.set_item("csv", t.csv())?;
+            e.set_item("markdown", t.markdown())?;
+            e.set_item("text", t.text())?;
+            e.set_item("scenario", &t.scenario)?;
+            d.set_item(key, e)?;
+        }
+        d.set_item("baselines", r.baselines.describe())?;
+        Ok(d)
+    })
+}
+
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(design, m)?)?;
+    m.add_function(wrap_pyfunction!(tune, m)?)?;
+    m.add_function(wrap_pyfunction!(verify_doc, m)?)?;
+    m.add_function(wrap_pyfunction!(check_text, m)?)?;
+    m.add_function(wrap_pyfunction!(reproduce, m)?)?;
+    Ok(())
+}

@@ -1,0 +1,67 @@
+"""design, tune, verify, check and reproduce: the same documents as the command line's JSON."""
+
+import io
+
+import pytest
+
+import selftrig
+
+RB = "examples/rigid-body-robustness.toml"
+KINDS = "crates/selftrig-cli/tests/golden/kinds.toml"
+
+
+def test_design_equals_cli(cli_json):
+    sc = selftrig.Scenario.load(RB)
+    assert sc.design(radius=5) == cli_json("design", RB, "--radius", "5", "--format", "json")
+    k = selftrig.Scenario.load(KINDS)
+    assert k.design(radius=1, seed=3) == cli_json("design", KINDS, "--radius", "1", "--seed", "3", "--format", "json")
+
+
+def test_tune_equals_cli(cli_json):
+    sc = selftrig.Scenario.load(RB)
+    got = sc.tune(delta=2.8, h_max=0.2116, nu0=0.42, M1=1.0)
+    assert got == cli_json("tune", RB, "--delta", "2.8", "--h-max", "0.2116", "--nu0", "0.42", "--M1", "1", "--format", "json")
+    k = selftrig.Scenario.load(KINDS)
+    got = k.tune(delta=1.0, h_max=0.1, radius=1.0, strategy="robust")
+    want = cli_json("tune", KINDS, "--delta", "1.0", "--h-max", "0.1", "--radius", "1", "--strategy", "robust", "--format", "json")
+    assert got == want
+
+
+def test_tune_errors_are_selftrig_errors():
+    with pytest.raises(selftrig.SelftrigError, match="h_max"):
+        selftrig.Scenario.load(KINDS).tune(delta=1.0, h_max=0.3, radius=1.0, strategy="robust")
+
+
+def test_verify_equals_cli(cli):
+    import json
+
+    sc = selftrig.Scenario.load(RB)
+    got = sc.verify()
+    code, out, _ = cli("verify", RB, "--format", "json", "--quiet")
+    assert got == json.loads(out)
+    assert got["ok"] is (code == 0)
+    assert code == 1  # the nominal self-triggered sampler fails away from eta = 1
+
+
+def test_check_text_equals_cli(cli):
+    sc = selftrig.Scenario.load(KINDS)
+    code, out, _ = cli("check", KINDS)
+    assert code == 0
+    c = sc.check()
+    assert c["text"] == out
+    assert [s["kind"] for s in c["strategies"]][:3] == ["continuous", "periodic", "event"]
+
+
+def test_reproduce_equals_cli(cli, tmp_path):
+    d1, d2 = tmp_path / "py", tmp_path / "cli"
+    r = selftrig.reproduce(out=d1)
+    code, _, err = cli("reproduce", "--out", str(d2), "--quiet")
+    assert code == 0, err
+    names = sorted(p.name for p in d2.iterdir())
+    assert sorted(p.name for p in d1.iterdir()) == names
+    for n in names:
+        assert (d1 / n).read_bytes() == (d2 / n).read_bytes(), n
+    assert r["table1"]["csv"] == (d2 / "table1.csv").read_text()
+    pd = pytest.importorskip("pandas")
+    t1 = pd.read_csv(io.StringIO(r["table1"]["csv"]))
+    assert len(t1) == 7
