@@ -195,8 +195,8 @@ fn infeasible(s: SolverStatus) -> bool {
 
 /// Whether an SOS feasibility problem `p = b^T Q b`, `Q` PSD, with `b` all monomials of
 /// degree `<= ceil(deg p / 2)` is solved to full accuracy (`Ok(true)`), infeasible
-/// (`Ok(false)`), or neither (`Err` with the status).
-pub fn is_sos(p: &Poly) -> Result<bool, String> {
+/// (`Ok(false)`), or neither ([`SosError::Solver`] with the status).
+pub fn is_sos(p: &Poly) -> Result<bool, SosError> {
     let n = p.nvars();
     let basis: Vec<Poly> = crate::poly::monomials(n, 0, p.degree().div_ceil(2))
         .into_iter()
@@ -210,7 +210,7 @@ pub fn is_sos(p: &Poly) -> Result<bool, String> {
     } else if infeasible(sol.status) {
         Ok(false)
     } else {
-        Err(status_name(sol.status))
+        Err(SosError::Solver(status_name(sol.status)))
     }
 }
 
@@ -222,6 +222,37 @@ pub fn is_sos(p: &Poly) -> Result<bool, String> {
 /// solver failure without a point; a [`Certificate`] otherwise, whose
 /// [`status`](Certificate::status) says whether it is certified.
 pub fn lyapunov(model: &Model, radius: f64, degree: u32, opts: &Options) -> Result<Certificate, SosError> {
+    validate(radius, degree, opts)?;
+    let sys = PolySystem::from_model(model)?;
+    let (m_auto, null, range) = decay_power(&sys);
+    let m = opts.decay_power.unwrap_or(m_auto);
+    let reduce = opts.facial_reduction && m > 2 && !null.is_empty() && !range.is_empty();
+    let region = Region { sys: &sys, radius };
+    let main = region.search_v(degree, m, opts, if reduce { Some(&range) } else { None })?;
+    let (c4, solve_c4, accurate_c4) = region.search_c4(&main.v, degree, opts);
+    let e = opts.margin;
+    let cert = Certificate {
+        status: CertStatus::Inaccurate,
+        radius,
+        degree,
+        c1: 1.0 - e,
+        c2: main.c2 * (1.0 + e),
+        c3: opts.decay * (1.0 - e),
+        c4: c4 * (1.0 + e),
+        decay_power: m,
+        variables: sys.variables.clone(),
+        np: sys.np,
+        ranges: sys.ranges.clone(),
+        v: main.v,
+        reduced_directions: if reduce { null } else { Vec::new() },
+        solve: main.solve,
+        solve_c4: Some(solve_c4),
+        check: None,
+    };
+    Ok(judge(cert, model, opts, main.accurate && accurate_c4))
+}
+
+fn validate(radius: f64, degree: u32, opts: &Options) -> Result<(), SosError> {
     if !(radius.is_finite() && radius > 0.0) {
         return Err(SosError::Input(format!("radius must be > 0, got {radius}")));
     }
@@ -234,100 +265,98 @@ pub fn lyapunov(model: &Model, radius: f64, degree: u32, opts: &Options) -> Resu
     if opts.decay_power.is_some_and(|m| m < 2 || m % 2 == 1) {
         return Err(SosError::Input("decay power must be even and >= 2".into()));
     }
-    let sys = PolySystem::from_model(model)?;
-    let (m_auto, null, range) = decay_power(&sys);
-    let m = opts.decay_power.unwrap_or(m_auto);
-    let reduce = opts.facial_reduction && m > 2 && !null.is_empty() && !range.is_empty();
-    let nv = sys.np + sys.n;
-    let pidx = sys.param_idx();
-    let xidx = sys.state_idx();
-    let region = Region { sys: &sys, radius };
+    Ok(())
+}
 
-    let mut prog = SosProgram::new(nv);
-    let mut v = LinPoly::zero(nv);
-    for a in monomials_in(nv, &xidx, 2, degree) {
-        for b in monomials_in(nv, &pidx, 0, opts.param_degree) {
-            let e: Vec<u32> = a.iter().zip(&b).map(|(x, y)| x + y).collect();
-            let k = prog.new_var();
-            v.add_term(e, &LinExpr::var(k, 1.0), 1.0);
+/// The solution of the first program: `V`, `c2`, the solver's report and whether it solved
+/// to full accuracy.
+struct MainSolution {
+    v: Poly,
+    c2: f64,
+    solve: SolveInfo,
+    accurate: bool,
+}
+
+impl Region<'_> {
+    /// The first program: `V` with `V - |x|^2 >= 0`, `c2 |x|^2 - V >= 0` and `-Vdot - c3
+    /// |x|^m >= 0` on the region, minimising `c2`.
+    fn search_v(&self, degree: u32, m: u32, opts: &Options, range: Option<&[Vec<f64>]>) -> Result<MainSolution, SosError> {
+        let sys = self.sys;
+        let nv = self.nv();
+        let (pidx, xidx) = (sys.param_idx(), sys.state_idx());
+        let mut prog = SosProgram::new(nv);
+        let mut v = LinPoly::zero(nv);
+        for a in monomials_in(nv, &xidx, 2, degree) {
+            for b in monomials_in(nv, &pidx, 0, opts.param_degree) {
+                let e: Vec<u32> = a.iter().zip(&b).map(|(x, y)| x + y).collect();
+                let k = prog.new_var();
+                v.add_term(e, &LinExpr::var(k, 1.0), 1.0);
+            }
         }
+        let c2 = prog.new_var();
+        prog.minimise(c2, 1.0);
+        let xx = sum_squares(nv, &xidx);
+        // lower: V - |x|^2
+        let lower = v.add_scaled(&LinPoly::from_poly(&xx), -1.0);
+        self.constrain(&mut prog, "lower", &lower, degree, opts.param_degree, None);
+        // upper: c2 |x|^2 - V
+        let mut upper = v.add_scaled(&v, -2.0);
+        for (e, c) in xx.terms() {
+            upper.add_term(e.clone(), &LinExpr::var(c2, 1.0), c);
+        }
+        self.constrain(&mut prog, "upper", &upper, degree, opts.param_degree, None);
+        // decay: -Vdot - c3 |x|^m
+        let mut vdot = LinPoly::zero(nv);
+        for (i, f) in sys.field.iter().enumerate() {
+            vdot = vdot.add_scaled(&v.derivative(sys.np + i).mul_poly(f), 1.0);
+        }
+        let fx = sys.field.iter().map(|f| f.degree_in(&xidx)).max().unwrap_or(1);
+        let fp = sys.field.iter().map(|f| f.degree_in(&pidx)).max().unwrap_or(0);
+        let decay_x = (degree - 1 + fx).max(m);
+        let decay = LinPoly::zero(nv)
+            .add_scaled(&vdot, -1.0)
+            .add_scaled(&LinPoly::from_poly(&xx.pow(m / 2).scale(opts.decay)), -1.0);
+        self.constrain(&mut prog, "decay", &decay, decay_x, opts.param_degree + fp, range);
+        let sol = prog.solve(opts.max_iter, opts.verbose);
+        if infeasible(sol.status) {
+            return Err(SosError::Infeasible(status_name(sol.status)));
+        }
+        if !sol.z.iter().all(|x| x.is_finite()) {
+            return Err(SosError::Solver(status_name(sol.status)));
+        }
+        let vp = v.value(&sol.z);
+        let vp = vp.prune(vp.max_abs_coeff() * 1e-14);
+        Ok(MainSolution { v: vp, c2: sol.z[c2], solve: info(&prog, &sol), accurate: sol.solved() })
     }
-    let c2 = prog.new_var();
-    prog.minimise(c2, 1.0);
-    let xx = sum_squares(nv, &xidx);
-    // lower: V - |x|^2
-    let lower = v.add_scaled(&LinPoly::from_poly(&xx), -1.0);
-    region.constrain(&mut prog, "lower", &lower, degree, opts.param_degree, None);
-    // upper: c2 |x|^2 - V
-    let mut upper = v.add_scaled(&v, -2.0);
-    for (e, c) in xx.terms() {
-        upper.add_term(e.clone(), &LinExpr::var(c2, 1.0), c);
-    }
-    region.constrain(&mut prog, "upper", &upper, degree, opts.param_degree, None);
-    // decay: -Vdot - c3 |x|^m
-    let mut vdot = LinPoly::zero(nv);
-    for (i, f) in sys.field.iter().enumerate() {
-        vdot = vdot.add_scaled(&v.derivative(sys.np + i).mul_poly(f), 1.0);
-    }
-    let fx = sys.field.iter().map(|f| f.degree_in(&xidx)).max().unwrap_or(1);
-    let fp = sys.field.iter().map(|f| f.degree_in(&pidx)).max().unwrap_or(0);
-    let decay_x = (degree - 1 + fx).max(m);
-    let decay = LinPoly::zero(nv)
-        .add_scaled(&vdot, -1.0)
-        .add_scaled(&LinPoly::from_poly(&xx.pow(m / 2).scale(opts.decay)), -1.0);
-    region.constrain(&mut prog, "decay", &decay, decay_x, opts.param_degree + fp, if reduce { Some(&range) } else { None });
 
-    let sol = prog.solve(opts.max_iter, opts.verbose);
-    if infeasible(sol.status) {
-        return Err(SosError::Infeasible(status_name(sol.status)));
+    /// The second program: `c4 = sqrt t`, `t` minimal with `t |x|^2 - |dV/dx|^2 >= 0`; NaN
+    /// without a finite solution. Returns `c4`, the solver's report and whether it solved.
+    fn search_c4(&self, vp: &Poly, degree: u32, opts: &Options) -> (f64, SolveInfo, bool) {
+        let nv = self.nv();
+        let xidx = self.sys.state_idx();
+        let xx = sum_squares(nv, &xidx);
+        let mut g2 = Poly::zero(nv);
+        for &i in &xidx {
+            let d = vp.derivative(i);
+            g2 = g2.add(&d.mul(&d));
+        }
+        let mut p4 = SosProgram::new(nv);
+        let t = p4.new_var();
+        p4.minimise(t, 1.0);
+        let mut q4 = LinPoly::from_poly(&g2.scale(-1.0));
+        for (e, c) in xx.terms() {
+            q4.add_term(e.clone(), &LinExpr::var(t, 1.0), c);
+        }
+        self.constrain(&mut p4, "gradient", &q4, 2 * degree - 2, 2 * opts.param_degree, None);
+        let s4 = p4.solve(opts.max_iter, opts.verbose);
+        let c4 = if s4.z.get(t).is_some_and(|x| x.is_finite()) { s4.z[t].max(0.0).sqrt() } else { f64::NAN };
+        (c4, info(&p4, &s4), s4.solved())
     }
-    if !sol.z.iter().all(|x| x.is_finite()) {
-        return Err(SosError::Solver(status_name(sol.status)));
-    }
-    let solve = info(&prog, &sol);
-    let mut accurate = sol.solved();
-    let vp = v.value(&sol.z);
-    let vp = vp.prune(vp.max_abs_coeff() * 1e-14);
-    let c2v = sol.z[c2];
+}
 
-    // c4: minimise t with t |x|^2 - |dV/dx|^2 >= 0
-    let mut g2 = Poly::zero(nv);
-    for &i in &xidx {
-        let d = vp.derivative(i);
-        g2 = g2.add(&d.mul(&d));
-    }
-    let mut p4 = SosProgram::new(nv);
-    let t = p4.new_var();
-    p4.minimise(t, 1.0);
-    let mut q4 = LinPoly::from_poly(&g2.scale(-1.0));
-    for (e, c) in xx.terms() {
-        q4.add_term(e.clone(), &LinExpr::var(t, 1.0), c);
-    }
-    region.constrain(&mut p4, "gradient", &q4, 2 * degree - 2, 2 * opts.param_degree, None);
-    let s4 = p4.solve(opts.max_iter, opts.verbose);
-    let solve_c4 = info(&p4, &s4);
-    let c4 = if s4.z.get(t).is_some_and(|x| x.is_finite()) { s4.z[t].max(0.0).sqrt() } else { f64::NAN };
-    accurate &= s4.solved();
-
-    let e = opts.margin;
-    let mut cert = Certificate {
-        status: CertStatus::Inaccurate,
-        radius,
-        degree,
-        c1: 1.0 - e,
-        c2: c2v * (1.0 + e),
-        c3: opts.decay * (1.0 - e),
-        c4: c4 * (1.0 + e),
-        decay_power: m,
-        variables: sys.variables.clone(),
-        np: sys.np,
-        ranges: sys.ranges.clone(),
-        v: vp,
-        reduced_directions: if reduce { null } else { Vec::new() },
-        solve,
-        solve_c4: Some(solve_c4),
-        check: None,
-    };
+/// Runs the sample check and sets the status: certified when both programs solved, the check
+/// passed and every Gram matrix is PSD within [`GRAM_TOL`].
+fn judge(mut cert: Certificate, model: &Model, opts: &Options, accurate: bool) -> Certificate {
     let report = check(&cert, model, opts.samples, opts.seed);
     let gram_ok = cert
         .solve
@@ -343,5 +372,5 @@ pub fn lyapunov(model: &Model, radius: f64, degree: u32, opts: &Options) -> Resu
         CertStatus::CheckFailed
     };
     cert.check = Some(report);
-    Ok(cert)
+    cert
 }

@@ -115,3 +115,22 @@ fn rigid_body_radius_5() {
         }
     }
 }
+
+/// The loop of `selftrig/tests/isochronous.rs` with constant sub-expressions (`cos(0.1)*x1`,
+/// `2^3`): polynomial for the SOS search too. The full loop is linear, `x2' = -(1 + cos 0.1)
+/// x1 - 2 x2` (the cubic terms cancel), and Hurwitz: a quadratic `V` is certified.
+#[test]
+fn constant_sub_expressions_are_polynomial_for_lyapunov() {
+    let model = scenario(
+        r#"["x1", "x2"]"#,
+        r#"["u"]"#,
+        r#"["x2", "-cos(0.1)*x1 + x1^3/6 + u"]"#,
+        r#"["-x1 - 2*x2 - x1^3/2^3*4/3"]"#,
+        "",
+    );
+    // A decay well inside what the loop allows and a margin for the solver's residuals.
+    let opts = Options { decay: 0.5, margin: 1e-4, samples: 20_000, ..Options::default() };
+    let cert = lyapunov(&model, 1.0, 2, &opts).unwrap();
+    assert_eq!(cert.decay_power, 2);
+    assert_eq!(cert.status, CertStatus::Certified, "{}", to_text(&cert, 6));
+}

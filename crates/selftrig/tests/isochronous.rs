@@ -443,3 +443,31 @@ fn rigid_body_bound_holds_for_other_seeds() {
         }
     }
 }
+
+/// A loop with constant sub-expressions (`cos(0.1)*x1`, `2^3`): polynomial for design and the
+/// isochronous bound alike, by the one rule of `selftrig_expr::Poly::from_ast`. The same model
+/// is certified by `lyapunov` in `selftrig-sos/tests/sos.rs`.
+const FOLDED: &str = r#"
+[model]
+states = ["x1", "x2"]
+inputs = ["u"]
+dynamics = ["x2", "-cos(0.1)*x1 + x1^3/6 + u"]
+[controller]
+law = ["-x1 - 2*x2 - x1^3/2^3*4/3"]
+"#;
+
+#[test]
+fn constant_sub_expressions_are_polynomial_for_design_and_the_isochronous_bound() {
+    let model = model_from(FOLDED).unwrap();
+    // With the input held, x1^3/6 and the law's -x1_k^3/6 do not cancel: degree 3.
+    assert_eq!(selftrig::design::homogeneity_alpha(&model).unwrap(), 2.0);
+    let iso = Isochronous::new(&model, Rule::Relative { c: 0.1 }, &IsochronousSettings::default()).unwrap();
+    assert_eq!(iso.alpha(), 2.0);
+    assert!(iso.homogenised());
+    let h = iso.interval(&[0.5, -0.2]);
+    assert!(h > 0.0 && h < 1.0, "{h}");
+    // A function of the state is still refused, naming the part.
+    let bad = model_from(&FOLDED.replace("-cos(0.1)*x1", "-cos(x1)")).unwrap();
+    let msg = selftrig::design::homogeneity_alpha(&bad).unwrap_err().to_string();
+    assert!(msg.contains("dynamics[1]") && msg.contains("`cos(x1)` applies `cos` to `x1`"), "{msg}");
+}
