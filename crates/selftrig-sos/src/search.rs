@@ -254,16 +254,16 @@ pub fn lyapunov(model: &Model, radius: f64, degree: u32, opts: &Options) -> Resu
 
 fn validate(radius: f64, degree: u32, opts: &Options) -> Result<(), SosError> {
     if !(radius.is_finite() && radius > 0.0) {
-        return Err(SosError::Input(format!("radius must be > 0, got {radius}")));
+        return Err(SosError::Radius { radius });
     }
     if degree < 2 || degree % 2 != 0 {
-        return Err(SosError::Input(format!("degree must be even and >= 2, got {degree}")));
+        return Err(SosError::Degree { degree });
     }
     if !(opts.decay.is_finite() && opts.decay > 0.0) {
-        return Err(SosError::Input("decay must be > 0".into()));
+        return Err(SosError::Decay { decay: opts.decay });
     }
-    if opts.decay_power.is_some_and(|m| m < 2 || m % 2 == 1) {
-        return Err(SosError::Input("decay power must be even and >= 2".into()));
+    if let Some(power) = opts.decay_power.filter(|m| *m < 2 || m % 2 == 1) {
+        return Err(SosError::DecayPower { power });
     }
     Ok(())
 }

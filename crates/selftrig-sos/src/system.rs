@@ -38,9 +38,30 @@ pub enum SosError {
         /// Inputs.
         inputs: usize,
     },
-    /// Invalid arguments (radius, degree, options).
-    #[error("invalid input: {0}")]
-    Input(String),
+    /// The radius of the region is not positive and finite.
+    #[error("invalid input: radius must be > 0, got {radius}")]
+    Radius {
+        /// The radius given.
+        radius: f64,
+    },
+    /// The degree of `V` is odd or below 2.
+    #[error("invalid input: degree must be even and >= 2, got {degree}")]
+    Degree {
+        /// The degree given.
+        degree: u32,
+    },
+    /// The decay constant `c3` is not positive and finite.
+    #[error("invalid input: decay must be > 0, got {decay}")]
+    Decay {
+        /// The decay given.
+        decay: f64,
+    },
+    /// The decay power `m` is odd or below 2.
+    #[error("invalid input: decay power must be even and >= 2, got {power}")]
+    DecayPower {
+        /// The power given.
+        power: u32,
+    },
     /// The semidefinite program is (primal or dual) infeasible: no certificate of this form
     /// exists (up to the solver's accuracy).
     #[error("no certificate: the SOS program is infeasible (solver status {0})")]
