@@ -29,6 +29,13 @@ pub trait Enclosure {
     fn upper(&mut self, a: f64, b: f64) -> f64;
     /// The value `g(theta)`.
     fn value(&mut self, theta: f64) -> f64;
+    /// Whether [`Enclosure::upper`] on any `[a, b]` ending at `b` is surely not negative, known
+    /// from a cheaper computation than the bound itself (a point value far enough above zero
+    /// that rounding cannot bring the computed bound below it). `false` when unknown.
+    #[inline]
+    fn surely_not_negative(&mut self, _a: f64, _b: f64) -> bool {
+        false
+    }
 }
 
 /// A polynomial of degree at most 8 in `theta`, monomial coefficients.
@@ -138,6 +145,16 @@ impl Poly8 {
         self.range_with_pad(a, b, self.pad())
     }
 
+    /// The upper end of [`Poly8::range_with_pad`], alone.
+    #[inline]
+    pub fn upper_with_pad(&self, a: f64, b: f64, pad: f64) -> f64 {
+        let mut hi = f64::NEG_INFINITY;
+        for v in self.bernstein(a, b) {
+            hi = hi.max(v);
+        }
+        hi + pad
+    }
+
     /// [`Poly8::range`] with its pad ([`Poly8::pad`]) computed once by the caller.
     #[inline]
     pub fn range_with_pad(&self, a: f64, b: f64, pad: f64) -> (f64, f64) {
@@ -194,23 +211,28 @@ const STACK: usize = 64;
 
 /// The first `theta` in `(0, theta_end]` with `g(theta) >= 0`, given that `g(0) < 0`, or `None`
 /// when `g < 0` is proved on the whole interval. See the module doc for the guarantee.
+///
+/// A subinterval whose bound is known not to be negative from
+/// [`Enclosure::surely_not_negative`] is refined without computing the bound: the same
+/// subintervals are visited and the same decisions taken, at a fraction of the cost.
 pub fn first_nonneg<E: Enclosure>(g: &mut E, theta_end: f64) -> Option<f64> {
     // The common case, first: g < 0 proved on the whole step.
     if g.upper(0.0, theta_end) < 0.0 {
         return None;
     }
     let tol = THETA_TOL.max(f64::EPSILON * theta_end);
-    let mut stack = [(0.0f64, 0.0f64); STACK];
+    // (a, b, whether the bound on every subinterval ending at b is surely not negative)
+    let mut stack = [(0.0f64, 0.0f64, false); STACK];
     let mut len = 0;
-    let (mut a, mut b) = (0.0, theta_end);
+    let (mut a, mut b, mut sure) = (0.0, theta_end, false);
     loop {
         // Here g < 0 is not proved on [a, b].
         if b - a <= tol || len + 2 > STACK {
             return Some(settle(g, a, b, theta_end));
         }
         let m = 0.5 * (a + b);
-        stack[len] = (m, b);
-        stack[len + 1] = (a, m);
+        stack[len] = (m, b, sure);
+        stack[len + 1] = (a, m, false);
         len += 2;
         // Depth-first, left half first: the next subinterval not proved negative.
         loop {
@@ -218,8 +240,9 @@ pub fn first_nonneg<E: Enclosure>(g: &mut E, theta_end: f64) -> Option<f64> {
                 return None;
             }
             len -= 1;
-            (a, b) = stack[len];
-            if !(g.upper(a, b) < 0.0) {
+            (a, b, sure) = stack[len];
+            sure = sure || g.surely_not_negative(a, b);
+            if sure || !(g.upper(a, b) < 0.0) {
                 break;
             }
         }
@@ -263,7 +286,7 @@ pub fn max_on(p: &Poly8, theta_end: f64) -> (f64, f64) {
     let pad = p.pad();
     let beats = |hi: f64, best: f64| !(hi <= best + 1e-12 * best.abs() + scale);
     // The common case, first: the maximum is at an end of the step.
-    if !beats(p.range_with_pad(0.0, theta_end, pad).1, best) {
+    if !beats(p.upper_with_pad(0.0, theta_end, pad), best) {
         return (best, at);
     }
     let mut stack = [(0.0f64, 0.0f64); STACK];
@@ -288,7 +311,7 @@ pub fn max_on(p: &Poly8, theta_end: f64) -> (f64, f64) {
             }
             len -= 1;
             (a, b) = stack[len];
-            if beats(p.range_with_pad(a, b, pad).1, best) {
+            if beats(p.upper_with_pad(a, b, pad), best) {
                 break;
             }
         }

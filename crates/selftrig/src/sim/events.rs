@@ -67,22 +67,44 @@ impl<'a> EventWatch<'a> {
 struct Padded {
     p: Poly8,
     pad: f64,
+    /// A point value at least this large proves the computed bound not negative.
+    margin: f64,
 }
 
 impl Padded {
     fn new(p: Poly8) -> Self {
-        Padded { pad: p.pad(), p }
+        Padded { pad: p.pad(), margin: bound_rounding(&p), p }
     }
+}
+
+/// A bound, with a wide safety factor, of the rounding errors of a Bernstein coefficient of
+/// `p` on any `[a, b]` within `[0, 1]` ([`Poly8::bernstein`]: Taylor shift, scaling,
+/// conversion; at most about `40 eps sum_l 2^l |c_l|`) plus those of a Horner value
+/// (`16 eps sum |c_l|`) and of rounding the point `a + (b - a)`: about 100 times their sum.
+fn bound_rounding(p: &Poly8) -> f64 {
+    let (mut shifted, mut plain, mut two_l) = (0.0, 0.0, 1.0);
+    for c in p.c {
+        shifted += two_l * c.abs();
+        plain += c.abs();
+        two_l *= 2.0;
+    }
+    1e-12 * shifted + 1e-13 * plain
 }
 
 impl Enclosure for Padded {
     #[inline]
     fn upper(&mut self, a: f64, b: f64) -> f64 {
-        self.p.range_with_pad(a, b, self.pad).1
+        self.p.upper_with_pad(a, b, self.pad)
     }
     #[inline]
     fn value(&mut self, theta: f64) -> f64 {
         self.p.eval(theta)
+    }
+    /// `g(b) >= margin`: then the true `g(b)` is positive, so is the largest true Bernstein
+    /// coefficient on `[a, b]` (convex hull), and the computed one is within rounding of it.
+    #[inline]
+    fn surely_not_negative(&mut self, a: f64, b: f64) -> bool {
+        self.p.eval(a + (b - a)) >= self.margin
     }
 }
 
