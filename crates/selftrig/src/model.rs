@@ -30,6 +30,13 @@ pub trait System: Sync {
     fn field(&self, z: &[f64], dx: &mut [f64]);
     /// Write `kappa(x)` into `u` (length `m`).
     fn control(&self, z: &[f64], u: &mut [f64]);
+    /// The compiled expressions of `f` (over `[x | u | w | eta]`) and `kappa` (over
+    /// `[x | eta]`), for a system made of them: the simulator then evaluates each of the two
+    /// in one pass ([`selftrig_expr::ProgramSet`], bit for bit the same values). `None` by
+    /// default: [`System::field`] and [`System::control`] are called.
+    fn programs(&self) -> Option<(&[Program], &[Program])> {
+        None
+    }
 }
 
 /// One uncertain parameter.
@@ -114,6 +121,9 @@ impl System for Model {
         for (v, p) in u.iter_mut().zip(&self.controller) {
             *v = p.eval(z);
         }
+    }
+    fn programs(&self) -> Option<(&[Program], &[Program])> {
+        Some((&self.dynamics, &self.controller))
     }
 }
 

@@ -8,6 +8,7 @@ use crate::sim::error::StepError;
 use crate::sim::events::{norm, EventWatch};
 use crate::sim::ode::{Dopri5, StepOutcome, Tolerances};
 use crate::sim::observe::Observer;
+use selftrig_expr::ProgramSet;
 
 /// The right-hand side of `[x | J]` under a held input (or continuous control).
 pub(crate) struct Rhs<'a, S: System> {
@@ -23,6 +24,9 @@ pub(crate) struct Rhs<'a, S: System> {
     r: f64,
     /// `r |u|^2` of the held input (constant between samples).
     ru2: f64,
+    /// `f` and `kappa` as one-pass program sets, for systems of expressions
+    /// ([`System::programs`]).
+    sets: Option<(ProgramSet, ProgramSet)>,
 }
 
 impl<'a, S: System> Rhs<'a, S> {
@@ -40,6 +44,7 @@ impl<'a, S: System> Rhs<'a, S> {
             q,
             r,
             ru2: 0.0,
+            sets: system.programs().map(|(f, kappa)| (ProgramSet::new(f), ProgramSet::new(kappa))),
         }
     }
 
@@ -47,17 +52,30 @@ impl<'a, S: System> Rhs<'a, S> {
     #[inline]
     pub(crate) fn eval(&mut self, y: &[f64], dy: &mut [f64]) {
         let n = self.n;
-        self.zp[..n].copy_from_slice(&y[..n]);
+        copy_small(&mut self.zp[..n], &y[..n]);
         let ru2 = if self.continuous {
-            self.zc[..n].copy_from_slice(&y[..n]);
-            self.system.control(&self.zc, &mut self.zp[n..n + self.m]);
+            copy_small(&mut self.zc[..n], &y[..n]);
+            self.control();
             self.input_cost()
         } else {
             self.ru2
         };
-        self.system.field(&self.zp, &mut dy[..n]);
+        match &self.sets {
+            Some((field, _)) => field.eval_into(&self.zp, &mut dy[..n]),
+            None => self.system.field(&self.zp, &mut dy[..n]),
+        }
         let x2: f64 = y[..n].iter().map(|v| v * v).sum();
         dy[n] = self.q * x2 + ru2;
+    }
+
+    /// `u = kappa(zc)` into `zp`.
+    #[inline]
+    fn control(&mut self) {
+        let (n, m) = (self.n, self.m);
+        match &self.sets {
+            Some((_, control)) => control.eval_into(&self.zc, &mut self.zp[n..n + m]),
+            None => self.system.control(&self.zc, &mut self.zp[n..n + m]),
+        }
     }
 
     fn input_cost(&self) -> f64 {
@@ -69,8 +87,8 @@ impl<'a, S: System> Rhs<'a, S> {
     /// Sample: `u = kappa(x_k)`.
     pub(crate) fn hold(&mut self, xk: &[f64]) {
         let n = self.n;
-        self.zc[..n].copy_from_slice(xk);
-        self.system.control(&self.zc, &mut self.zp[n..n + self.m]);
+        copy_small(&mut self.zc[..n], xk);
+        self.control();
         self.ru2 = self.input_cost();
     }
 
@@ -85,6 +103,22 @@ impl<'a, S: System> Rhs<'a, S> {
     pub(crate) fn input(&self) -> &[f64] {
         &self.zp[self.n..self.n + self.m]
     }
+}
+
+/// `dst.copy_from_slice(src)` for the few states of a plant, as moves rather than a call to
+/// `memmove` (a copy of unknown length is a library call, dearer than the copy itself).
+#[inline(always)]
+pub(crate) fn copy_small(dst: &mut [f64], src: &[f64]) {
+    macro_rules! fixed {
+        ($($n:literal)+) => {
+            match src.len() {
+                $($n => dst[..$n].copy_from_slice(&src[..$n]),)+
+                _ => dst.copy_from_slice(src),
+            }
+        };
+    }
+    assert_eq!(dst.len(), src.len());
+    fixed!(1 2 3 4 5 6 7 8)
 }
 
 /// What is watched on every accepted step, besides events: the largest deviation and a

@@ -272,7 +272,7 @@ impl<'r, S: System> Run<'r, S> {
     /// Sample at `t_k`: `x_k`, and `u_k = kappa(x_k)` held.
     fn sample<O: Observer + ?Sized>(&mut self, obs: &mut O) -> ControlFlow<Status> {
         let n = self.go.xk.len();
-        self.go.xk.copy_from_slice(&self.go.integ.y[..n]);
+        integration::copy_small(&mut self.go.xk, &self.go.integ.y[..n]);
         self.updates += 1;
         obs.on_sample(self.t_k, &self.go.xk);
         let max = self.sim.settings.max_updates;

@@ -71,6 +71,33 @@ const FAC_MAX: f64 = 10.0;
 const BETA: f64 = 0.04;
 const EXPO1: f64 = 0.2 - BETA * 0.75;
 
+/// `facold^BETA` of the PI controller and the error threshold below which the new step-size
+/// factor is surely the clamp `1/FAC_MAX`, cached for one `facold` (it stays at its floor
+/// `1e-4` while steps are cut short by sampling instants, and the powers are then the bulk of
+/// the controller's cost).
+#[derive(Debug, Clone, Copy)]
+struct PiCache {
+    facold: f64,
+    facold_beta: f64,
+    surely_clamped: f64,
+}
+
+impl PiCache {
+    const EMPTY: PiCache = PiCache { facold: f64::NAN, facold_beta: f64::NAN, surely_clamped: 0.0 };
+
+    #[inline]
+    fn for_facold(self, facold: f64) -> PiCache {
+        if self.facold == facold {
+            return self;
+        }
+        let facold_beta = facold.powf(BETA);
+        // err^EXPO1 / facold_beta / SAFE < 1/FAC_MAX iff err < (SAFE facold_beta / FAC_MAX)^(1/EXPO1);
+        // half of that factor keeps the test far from the boundary (err a factor 50 below it).
+        let surely_clamped = (0.5 * SAFE * facold_beta / FAC_MAX).powf(1.0 / EXPO1);
+        PiCache { facold, facold_beta, surely_clamped: if surely_clamped.is_finite() { surely_clamped } else { 0.0 } }
+    }
+}
+
 /// The working storage of one integration: the state, the seven stages and the dense output
 /// of the last accepted step. Allocated once per run; stepping does not allocate.
 #[derive(Debug, Clone)]
@@ -86,9 +113,12 @@ pub struct Dopri5 {
     /// `k[0]` holds `f(t, y)` (false after a jump of the input or a restart).
     k1_valid: bool,
     facold: f64,
+    /// `facold^BETA`, and the error below which the step-size factor is surely clamped to
+    /// `1/FAC_MAX`, for the `facold` they were computed for (`NaN` when none).
+    pi_cache: PiCache,
     /// Dense output of the last accepted step, as monomial coefficients in `theta`:
-    /// `y(t0 + theta h) = sum_j dense[j][i] theta^j`, `j = 0..=4`.
-    dense: [Vec<f64>; 5],
+    /// `y_i(t0 + theta h) = sum_j dense[i][j] theta^j`, `j = 0..=4`.
+    dense: Vec<[f64; 5]>,
     /// Start and length of the last accepted step.
     pub step_t0: f64,
     pub step_h: f64,
@@ -119,7 +149,8 @@ impl Dopri5 {
             ytmp: v(),
             k1_valid: false,
             facold: 1e-4,
-            dense: [v(), v(), v(), v(), v()],
+            pi_cache: PiCache::EMPTY,
+            dense: vec![[0.0; 5]; n],
             step_t0: 0.0,
             step_h: 0.0,
             evaluations: 0,
@@ -193,15 +224,22 @@ impl Dopri5 {
         land_at: Option<f64>,
     ) -> StepOutcome {
         let err = self.trial(f, h);
-        let fac11 = err.powf(EXPO1);
         if err <= 1.0 {
             // Lund stabilisation (PI control), as in DOPRI5.
-            let fac = (fac11 / self.facold.powf(BETA) / SAFE).clamp(1.0 / FAC_MAX, 1.0 / FAC_MIN);
+            let cache = self.pi_cache.for_facold(self.facold);
+            let fac = if err < cache.surely_clamped {
+                // err^EXPO1 / facold^BETA / SAFE is far below 1/FAC_MAX: the clamp's value,
+                // without the two powers.
+                1.0 / FAC_MAX
+            } else {
+                (err.powf(EXPO1) / cache.facold_beta / SAFE).clamp(1.0 / FAC_MAX, 1.0 / FAC_MIN)
+            };
+            self.pi_cache = cache;
             self.facold = err.max(1e-4);
             self.accept(h, land_at);
             StepOutcome::Accepted { h_next: h / fac }
         } else {
-            let fac = (fac11 / SAFE).min(1.0 / FAC_MIN);
+            let fac = (err.powf(EXPO1) / SAFE).min(1.0 / FAC_MIN);
             StepOutcome::Rejected { h_next: h / fac }
         }
     }
@@ -218,7 +256,7 @@ impl Dopri5 {
     /// exactly `t_end`. Shorter than an accepted step, so within its error estimate.
     pub fn redo_to<F: FnMut(f64, &[f64], &mut [f64])>(&mut self, f: &mut F, theta: f64, t_end: f64) {
         for i in 0..self.n {
-            self.y[i] = self.dense[0][i];
+            self.y[i] = self.dense[i][0];
         }
         self.t = self.step_t0;
         self.k1_valid = false;
@@ -231,33 +269,46 @@ impl Dopri5 {
         self.ensure_k1(f);
         let n = self.n;
         let t = self.t;
-        let (y, k, yt) = (&self.y, &mut self.k, &mut self.ytmp);
-        macro_rules! stage {
-            ($dst:expr, $c:expr, $($a:expr => $j:expr),+) => {{
-                for i in 0..n {
-                    yt[i] = y[i] + h * (0.0 $(+ $a * k[$j][i])+);
-                }
-                let (head, tail) = k.split_at_mut($dst);
-                let _ = head;
-                f(t + $c * h, yt, &mut tail[0]);
-            }};
-        }
-        stage!(1, C2, A21 => 0);
-        stage!(2, C3, A31 => 0, A32 => 1);
-        stage!(3, C4, A41 => 0, A42 => 1, A43 => 2);
-        stage!(4, C5, A51 => 0, A52 => 1, A53 => 2, A54 => 3);
-        stage!(5, 1.0, A61 => 0, A62 => 1, A63 => 2, A64 => 3, A65 => 4);
+        // Every buffer as a slice of exactly n entries: the loops below run without bounds
+        // checks.
+        let [k0, k1, k2, k3, k4, k5, k6] = &mut self.k;
+        let (y, yt, ynew) = (&self.y[..n], &mut self.ytmp[..n], &mut self.ynew[..n]);
+        let k0: &[f64] = &k0[..n];
         for i in 0..n {
-            self.ynew[i] = y[i]
-                + h * (A71 * k[0][i] + A73 * k[2][i] + A74 * k[3][i] + A75 * k[4][i] + A76 * k[5][i]);
+            yt[i] = y[i] + h * (0.0 + A21 * k0[i]);
         }
-        f(t + h, &self.ynew, &mut k[6]);
+        f(t + C2 * h, yt, &mut k1[..n]);
+        let k1: &[f64] = &k1[..n];
+        for i in 0..n {
+            yt[i] = y[i] + h * (0.0 + A31 * k0[i] + A32 * k1[i]);
+        }
+        f(t + C3 * h, yt, &mut k2[..n]);
+        let k2: &[f64] = &k2[..n];
+        for i in 0..n {
+            yt[i] = y[i] + h * (0.0 + A41 * k0[i] + A42 * k1[i] + A43 * k2[i]);
+        }
+        f(t + C4 * h, yt, &mut k3[..n]);
+        let k3: &[f64] = &k3[..n];
+        for i in 0..n {
+            yt[i] = y[i] + h * (0.0 + A51 * k0[i] + A52 * k1[i] + A53 * k2[i] + A54 * k3[i]);
+        }
+        f(t + C5 * h, yt, &mut k4[..n]);
+        let k4: &[f64] = &k4[..n];
+        for i in 0..n {
+            yt[i] = y[i] + h * (0.0 + A61 * k0[i] + A62 * k1[i] + A63 * k2[i] + A64 * k3[i] + A65 * k4[i]);
+        }
+        f(t + h, yt, &mut k5[..n]);
+        let k5: &[f64] = &k5[..n];
+        for i in 0..n {
+            ynew[i] = y[i] + h * (A71 * k0[i] + A73 * k2[i] + A74 * k3[i] + A75 * k4[i] + A76 * k5[i]);
+        }
+        f(t + h, ynew, &mut k6[..n]);
+        let k6: &[f64] = &k6[..n];
         self.evaluations += 6;
         let mut err = 0.0;
         for i in 0..n {
-            let e = h
-                * (E1 * k[0][i] + E3 * k[2][i] + E4 * k[3][i] + E5 * k[4][i] + E6 * k[5][i] + E7 * k[6][i]);
-            let sk = self.tol.atol + self.tol.rtol * y[i].abs().max(self.ynew[i].abs());
+            let e = h * (E1 * k0[i] + E3 * k2[i] + E4 * k3[i] + E5 * k4[i] + E6 * k5[i] + E7 * k6[i]);
+            let sk = self.tol.atol + self.tol.rtol * y[i].abs().max(ynew[i].abs());
             err += (e / sk) * (e / sk);
         }
         let err = (err / n as f64).sqrt();
@@ -270,23 +321,20 @@ impl Dopri5 {
 
     fn accept(&mut self, h: f64, land_at: Option<f64>) {
         let n = self.n;
+        let [k0, _, k2, k3, k4, k5, k6] = &self.k;
+        let (k0, k2, k3, k4, k5, k6) = (&k0[..n], &k2[..n], &k3[..n], &k4[..n], &k5[..n], &k6[..n]);
+        let (y, ynew, dense) = (&self.y[..n], &self.ynew[..n], &mut self.dense[..n]);
         for i in 0..n {
-            let k = &self.k;
             // Continuous extension of DOPRI5 (rcont1..rcont5), then converted to monomials:
             // y(theta) = r1 + theta (r2 + (1-theta)(r3 + theta (r4 + (1-theta) r5))).
-            let r1 = self.y[i];
-            let ydiff = self.ynew[i] - r1;
-            let bspl = h * k[0][i] - ydiff;
+            let r1 = y[i];
+            let ydiff = ynew[i] - r1;
+            let bspl = h * k0[i] - ydiff;
             let r2 = ydiff;
             let r3 = bspl;
-            let r4 = ydiff - h * k[6][i] - bspl;
-            let r5 = h
-                * (D1 * k[0][i] + D3 * k[2][i] + D4 * k[3][i] + D5 * k[4][i] + D6 * k[5][i] + D7 * k[6][i]);
-            self.dense[0][i] = r1;
-            self.dense[1][i] = r2 + r3;
-            self.dense[2][i] = -r3 + r4 + r5;
-            self.dense[3][i] = -r4 - 2.0 * r5;
-            self.dense[4][i] = r5;
+            let r4 = ydiff - h * k6[i] - bspl;
+            let r5 = h * (D1 * k0[i] + D3 * k2[i] + D4 * k3[i] + D5 * k4[i] + D6 * k5[i] + D7 * k6[i]);
+            dense[i] = [r1, r2 + r3, -r3 + r4 + r5, -r4 - 2.0 * r5, r5];
         }
         self.step_t0 = self.t;
         self.step_h = h;
@@ -302,15 +350,16 @@ impl Dopri5 {
 
     /// Dense-output coefficients of the last accepted step, component `i`:
     /// `x_i(t0 + theta h) = c[0] + c[1] theta + ... + c[4] theta^4`.
+    #[inline]
     pub fn dense_coefficients(&self, i: usize) -> [f64; 5] {
-        [self.dense[0][i], self.dense[1][i], self.dense[2][i], self.dense[3][i], self.dense[4][i]]
+        self.dense[i]
     }
 
     /// Evaluate the dense output of the last accepted step at `theta` in `[0, 1]` into `out`
     /// (first `out.len()` components).
     pub fn dense_eval(&self, theta: f64, out: &mut [f64]) {
         for (i, o) in out.iter_mut().enumerate() {
-            let c = [self.dense[0][i], self.dense[1][i], self.dense[2][i], self.dense[3][i], self.dense[4][i]];
+            let c = self.dense[i];
             *o = c[0] + theta * (c[1] + theta * (c[2] + theta * (c[3] + theta * c[4])));
         }
     }
