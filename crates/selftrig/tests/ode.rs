@@ -65,24 +65,32 @@ fn order_five_on_exponential_decay() {
 /// The nonlinear `y' = y^2` from `y(0) = 1` to `t = 0.5`, exact value 2: with the default
 /// tolerances (rtol 1e-10, atol 1e-12) the relative error is below 1e-9 (global error, a few
 /// hundred steps' local errors); with rtol 1e-6, atol 1e-9 below 1e-5. The fixed-step order
-/// is 5 here too (between 4.6 and 5.6).
+/// is 5 on the nonlinear logistic equation too (within 0.5, once asymptotic).
 #[test]
-fn nonlinear_blow_up_problem_with_known_solution() {
+fn nonlinear_problems_with_known_solutions() {
     let (y, steps) = adaptive(&mut square, 1.0, 0.5, Tolerances::default());
     assert!(((y - 2.0) / 2.0).abs() < 1e-9, "y(0.5) = {y} after {steps} steps");
     let (y, _) = adaptive(&mut square, 1.0, 0.5, Tolerances { rtol: 1e-6, atol: 1e-9 });
     assert!(((y - 2.0) / 2.0).abs() < 1e-5, "y(0.5) = {y}");
-    let error = |steps: usize| {
+    // The fixed-step order, on the logistic y' = y (1 - y), y(0) = 1/2, y = 1/(1 + e^-t), to
+    // t = 2 (y^2 is too close to its pole at these step sizes for the asymptotic regime).
+    let mut logistic = |_t: f64, y: &[f64], dy: &mut [f64]| dy[0] = y[0] * (1.0 - y[0]);
+    let exact = 1.0 / (1.0 + (-2.0f64).exp());
+    let mut error = |steps: usize| {
         let mut integ = Dopri5::new(1, Tolerances::default());
-        integ.reset(0.0, &[1.0]);
-        let h = 0.5 / steps as f64;
+        integ.reset(0.0, &[0.5]);
+        let h = 2.0 / steps as f64;
         for k in 0..steps {
-            integ.step_unchecked(&mut square, h, (k + 1) as f64 * h);
+            integ.step_unchecked(&mut logistic, h, (k + 1) as f64 * h);
         }
-        (integ.y[0] - 2.0).abs()
+        (integ.y[0] - exact).abs()
     };
-    let order = (error(16) / error(32)).log2();
-    assert!((4.6..5.6).contains(&order), "observed order {order}");
+    // Pre-asymptotic below 16 steps (orders 6.9, 4.8, 4.0 from 2 to 16); then 4.69, 4.87.
+    let errors: Vec<f64> = [16, 32, 64].iter().map(|&n| error(n)).collect();
+    for w in errors.windows(2) {
+        let order = (w[0] / w[1]).log2();
+        assert!((4.5..5.5).contains(&order), "observed order {order} from errors {errors:?}");
+    }
 }
 
 /// The continuous extension is of order 4: its error at mid-step, after one step of size `h`
