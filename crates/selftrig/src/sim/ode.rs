@@ -267,7 +267,22 @@ impl Dopri5 {
     /// Compute the stages and the new state into `ynew`; return the scaled error norm.
     fn trial<F: FnMut(f64, &[f64], &mut [f64])>(&mut self, f: &mut F, h: f64) -> f64 {
         self.ensure_k1(f);
-        let n = self.n;
+        // Small systems get loops of a fixed length (unrolled by the compiler; the same
+        // operations in the same order).
+        match self.n {
+            2 => self.trial_sized::<2, F>(f, h),
+            3 => self.trial_sized::<3, F>(f, h),
+            4 => self.trial_sized::<4, F>(f, h),
+            5 => self.trial_sized::<5, F>(f, h),
+            6 => self.trial_sized::<6, F>(f, h),
+            _ => self.trial_sized::<0, F>(f, h),
+        }
+    }
+
+    /// [`Dopri5::trial`] for `N` components (`N = 0`: any number), `k1` valid.
+    #[inline(always)]
+    fn trial_sized<const N: usize, F: FnMut(f64, &[f64], &mut [f64])>(&mut self, f: &mut F, h: f64) -> f64 {
+        let n = if N == 0 { self.n } else { N };
         let t = self.t;
         // Every buffer as a slice of exactly n entries: the loops below run without bounds
         // checks.
@@ -320,7 +335,20 @@ impl Dopri5 {
     }
 
     fn accept(&mut self, h: f64, land_at: Option<f64>) {
-        let n = self.n;
+        match self.n {
+            2 => self.accept_sized::<2>(h, land_at),
+            3 => self.accept_sized::<3>(h, land_at),
+            4 => self.accept_sized::<4>(h, land_at),
+            5 => self.accept_sized::<5>(h, land_at),
+            6 => self.accept_sized::<6>(h, land_at),
+            _ => self.accept_sized::<0>(h, land_at),
+        }
+    }
+
+    /// [`Dopri5::accept`] for `N` components (`N = 0`: any number).
+    #[inline(always)]
+    fn accept_sized<const N: usize>(&mut self, h: f64, land_at: Option<f64>) {
+        let n = if N == 0 { self.n } else { N };
         let [k0, _, k2, k3, k4, k5, k6] = &self.k;
         let (k0, k2, k3, k4, k5, k6) = (&k0[..n], &k2[..n], &k3[..n], &k4[..n], &k5[..n], &k6[..n]);
         let (y, ynew, dense) = (&self.y[..n], &self.ynew[..n], &mut self.dense[..n]);
