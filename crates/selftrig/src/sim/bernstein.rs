@@ -221,18 +221,20 @@ pub fn first_nonneg<E: Enclosure>(g: &mut E, theta_end: f64) -> Option<f64> {
         return None;
     }
     let tol = THETA_TOL.max(f64::EPSILON * theta_end);
-    // (a, b, whether the bound on every subinterval ending at b is surely not negative)
-    let mut stack = [(0.0f64, 0.0f64, false); STACK];
+    // (a, b, whether the bound on every subinterval ending at b is surely not negative,
+    // whether that was checked at b): a right half ends where its parent does and inherits
+    // the parent's answer.
+    let mut stack = [(0.0f64, 0.0f64, false, false); STACK];
     let mut len = 0;
-    let (mut a, mut b, mut sure) = (0.0, theta_end, false);
+    let (mut a, mut b, mut sure) = (0.0, theta_end, g.surely_not_negative(0.0, theta_end));
     loop {
         // Here g < 0 is not proved on [a, b].
         if b - a <= tol || len + 2 > STACK {
             return Some(settle(g, a, b, theta_end));
         }
         let m = 0.5 * (a + b);
-        stack[len] = (m, b, sure);
-        stack[len + 1] = (a, m, false);
+        stack[len] = (m, b, sure, true);
+        stack[len + 1] = (a, m, false, false);
         len += 2;
         // Depth-first, left half first: the next subinterval not proved negative.
         loop {
@@ -240,8 +242,11 @@ pub fn first_nonneg<E: Enclosure>(g: &mut E, theta_end: f64) -> Option<f64> {
                 return None;
             }
             len -= 1;
-            (a, b, sure) = stack[len];
-            sure = sure || g.surely_not_negative(a, b);
+            let checked;
+            (a, b, sure, checked) = stack[len];
+            if !checked {
+                sure = g.surely_not_negative(a, b);
+            }
             if sure || !(g.upper(a, b) < 0.0) {
                 break;
             }
