@@ -264,21 +264,43 @@ fn settle<E: Enclosure>(g: &mut E, a: f64, b: f64, theta_end: f64) -> f64 {
     // is located by bisection; otherwise this is a graze, which fires at the middle.
     let c = (b + 1e-6 * theta_end).min(theta_end);
     if c > b && g.value(c) >= 0.0 {
-        let (mut lo, mut hi) = (b, c);
-        for _ in 0..80 {
-            let m = 0.5 * (lo + hi);
-            if m <= lo || m >= hi {
-                break;
-            }
-            if g.value(m) >= 0.0 {
-                hi = m;
-            } else {
-                lo = m;
-            }
-        }
-        return hi;
+        return bisect(g, b, c, 80);
     }
     0.5 * (a + b)
+}
+
+/// Bisection of `[lo, hi]` with `g(lo) < 0 <= g(hi)` for at most `rounds` halvings, to
+/// adjacent doubles; the right end. Two halvings a round: the midpoint's value and those of
+/// both possible next midpoints are independent, so they are computed side by side (the
+/// same points and decisions as one halving at a time).
+fn bisect<E: Enclosure>(g: &mut E, mut lo: f64, mut hi: f64, rounds: usize) -> f64 {
+    let mut done = 0;
+    while done < rounds {
+        let m = 0.5 * (lo + hi);
+        if m <= lo || m >= hi {
+            break;
+        }
+        let (left, right) = (0.5 * (lo + m), 0.5 * (m + hi));
+        let (vm, vl, vr) = (g.value(m), g.value(left), g.value(right));
+        let (next, v) = if vm >= 0.0 {
+            hi = m;
+            (left, vl)
+        } else {
+            lo = m;
+            (right, vr)
+        };
+        done += 1;
+        if done == rounds || next <= lo || next >= hi {
+            break;
+        }
+        if v >= 0.0 {
+            hi = next;
+        } else {
+            lo = next;
+        }
+        done += 1;
+    }
+    hi
 }
 
 /// The maximum of `p` on `[0, theta_end]`, to relative accuracy about `1e-12` (or the
@@ -386,5 +408,31 @@ mod tests {
         // Restricted to [0, 0.2] the maximum is at the end.
         let (m2, _) = max_on(&p, 0.2);
         assert!((m2 - p.eval(0.2)).abs() < 1e-12);
+    }
+
+    /// The two-halvings-a-round bisection lands on the very double of one halving at a time.
+    #[test]
+    fn paired_bisection_matches_plain_bisection() {
+        fn plain(p: &mut Poly8, mut lo: f64, mut hi: f64, rounds: usize) -> f64 {
+            for _ in 0..rounds {
+                let m = 0.5 * (lo + hi);
+                if m <= lo || m >= hi {
+                    break;
+                }
+                if p.value(m) >= 0.0 {
+                    hi = m;
+                } else {
+                    lo = m;
+                }
+            }
+            hi
+        }
+        for (k, root) in [0.1234567, 0.5, 0.70000001, 0.999].into_iter().enumerate() {
+            let mut p = from_roots(&[root, 1.7, -0.3], 1.0 + k as f64);
+            for rounds in [1, 2, 3, 7, 80] {
+                let (lo, hi) = (root - 0.01, root + 0.02);
+                assert_eq!(bisect(&mut p, lo, hi, rounds).to_bits(), plain(&mut p, lo, hi, rounds).to_bits());
+            }
+        }
     }
 }
