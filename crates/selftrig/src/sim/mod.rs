@@ -2,11 +2,12 @@
 //! stops exactly at every sampling instant and disturbance switch, locates events on the dense
 //! output, integrates the cost with the state, and returns the outcome as data.
 //!
-//! The loop is a small state machine, [`Run`]: at each sample `t_k` it takes `x_k`
-//! ([`Run::sample`]), asks the strategy when the next sample is due ([`Run::next_due`]),
-//! integrates to then or to the event ([`Run::integrate_to`], on
-//! [`integration::Integration`], which the nominal prediction of [`prediction`] shares), and
-//! closes the interval; [`Run::finish`] turns it into a [`RunResult`].
+//! The loop is a small state machine, `Run`: at each sample `t_k` it takes `x_k`
+//! (`Run::sample`), asks the strategy when the next sample is due (`Run::next_due`),
+//! integrates to then or to the event (`Run::integrate_to`, on the `integration` module's
+//! `Integration`, which the nominal prediction of the `prediction` module shares), and
+//! closes the interval; `Run::finish` turns it into a [`RunResult`]. Event functions live in
+//! `events`, observers and the monitor in [`observe`], typed errors in [`error`].
 
 // `!(a < b)` is used on purpose: it is true for NaN, which must count as failure.
 #![allow(clippy::neg_cmp_op_on_partial_ord, clippy::needless_range_loop)]
