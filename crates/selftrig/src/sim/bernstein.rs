@@ -29,6 +29,13 @@ pub trait Enclosure {
     fn upper(&mut self, a: f64, b: f64) -> f64;
     /// The value `g(theta)`.
     fn value(&mut self, theta: f64) -> f64;
+    /// Whether [`Enclosure::upper`] on any `[a, b]` ending at `b` is surely not negative, known
+    /// from a cheaper computation than the bound itself (a point value far enough above zero
+    /// that rounding cannot bring the computed bound below it). `false` when unknown.
+    #[inline]
+    fn surely_not_negative(&mut self, _a: f64, _b: f64) -> bool {
+        false
+    }
 }
 
 /// A polynomial of degree at most 8 in `theta`, monomial coefficients.
@@ -138,6 +145,16 @@ impl Poly8 {
         self.range_with_pad(a, b, self.pad())
     }
 
+    /// The upper end of [`Poly8::range_with_pad`], alone.
+    #[inline]
+    pub fn upper_with_pad(&self, a: f64, b: f64, pad: f64) -> f64 {
+        let mut hi = f64::NEG_INFINITY;
+        for v in self.bernstein(a, b) {
+            hi = hi.max(v);
+        }
+        hi + pad
+    }
+
     /// [`Poly8::range`] with its pad ([`Poly8::pad`]) computed once by the caller.
     #[inline]
     pub fn range_with_pad(&self, a: f64, b: f64, pad: f64) -> (f64, f64) {
@@ -194,23 +211,30 @@ const STACK: usize = 64;
 
 /// The first `theta` in `(0, theta_end]` with `g(theta) >= 0`, given that `g(0) < 0`, or `None`
 /// when `g < 0` is proved on the whole interval. See the module doc for the guarantee.
+///
+/// A subinterval whose bound is known not to be negative from
+/// [`Enclosure::surely_not_negative`] is refined without computing the bound: the same
+/// subintervals are visited and the same decisions taken, at a fraction of the cost.
 pub fn first_nonneg<E: Enclosure>(g: &mut E, theta_end: f64) -> Option<f64> {
     // The common case, first: g < 0 proved on the whole step.
     if g.upper(0.0, theta_end) < 0.0 {
         return None;
     }
     let tol = THETA_TOL.max(f64::EPSILON * theta_end);
-    let mut stack = [(0.0f64, 0.0f64); STACK];
+    // (a, b, whether the bound on every subinterval ending at b is surely not negative,
+    // whether that was checked at b): a right half ends where its parent does and inherits
+    // the parent's answer.
+    let mut stack = [(0.0f64, 0.0f64, false, false); STACK];
     let mut len = 0;
-    let (mut a, mut b) = (0.0, theta_end);
+    let (mut a, mut b, mut sure) = (0.0, theta_end, g.surely_not_negative(0.0, theta_end));
     loop {
         // Here g < 0 is not proved on [a, b].
         if b - a <= tol || len + 2 > STACK {
             return Some(settle(g, a, b, theta_end));
         }
         let m = 0.5 * (a + b);
-        stack[len] = (m, b);
-        stack[len + 1] = (a, m);
+        stack[len] = (m, b, sure, true);
+        stack[len + 1] = (a, m, false, false);
         len += 2;
         // Depth-first, left half first: the next subinterval not proved negative.
         loop {
@@ -218,8 +242,12 @@ pub fn first_nonneg<E: Enclosure>(g: &mut E, theta_end: f64) -> Option<f64> {
                 return None;
             }
             len -= 1;
-            (a, b) = stack[len];
-            if !(g.upper(a, b) < 0.0) {
+            let checked;
+            (a, b, sure, checked) = stack[len];
+            if !checked {
+                sure = g.surely_not_negative(a, b);
+            }
+            if sure || !(g.upper(a, b) < 0.0) {
                 break;
             }
         }
@@ -236,21 +264,43 @@ fn settle<E: Enclosure>(g: &mut E, a: f64, b: f64, theta_end: f64) -> f64 {
     // is located by bisection; otherwise this is a graze, which fires at the middle.
     let c = (b + 1e-6 * theta_end).min(theta_end);
     if c > b && g.value(c) >= 0.0 {
-        let (mut lo, mut hi) = (b, c);
-        for _ in 0..80 {
-            let m = 0.5 * (lo + hi);
-            if m <= lo || m >= hi {
-                break;
-            }
-            if g.value(m) >= 0.0 {
-                hi = m;
-            } else {
-                lo = m;
-            }
-        }
-        return hi;
+        return bisect(g, b, c, 80);
     }
     0.5 * (a + b)
+}
+
+/// Bisection of `[lo, hi]` with `g(lo) < 0 <= g(hi)` for at most `rounds` halvings, to
+/// adjacent doubles; the right end. Two halvings a round: the midpoint's value and those of
+/// both possible next midpoints are independent, so they are computed side by side (the
+/// same points and decisions as one halving at a time).
+fn bisect<E: Enclosure>(g: &mut E, mut lo: f64, mut hi: f64, rounds: usize) -> f64 {
+    let mut done = 0;
+    while done < rounds {
+        let m = 0.5 * (lo + hi);
+        if m <= lo || m >= hi {
+            break;
+        }
+        let (left, right) = (0.5 * (lo + m), 0.5 * (m + hi));
+        let (vm, vl, vr) = (g.value(m), g.value(left), g.value(right));
+        let (next, v) = if vm >= 0.0 {
+            hi = m;
+            (left, vl)
+        } else {
+            lo = m;
+            (right, vr)
+        };
+        done += 1;
+        if done == rounds || next <= lo || next >= hi {
+            break;
+        }
+        if v >= 0.0 {
+            hi = next;
+        } else {
+            lo = next;
+        }
+        done += 1;
+    }
+    hi
 }
 
 /// The maximum of `p` on `[0, theta_end]`, to relative accuracy about `1e-12` (or the
@@ -263,7 +313,7 @@ pub fn max_on(p: &Poly8, theta_end: f64) -> (f64, f64) {
     let pad = p.pad();
     let beats = |hi: f64, best: f64| !(hi <= best + 1e-12 * best.abs() + scale);
     // The common case, first: the maximum is at an end of the step.
-    if !beats(p.range_with_pad(0.0, theta_end, pad).1, best) {
+    if !beats(p.upper_with_pad(0.0, theta_end, pad), best) {
         return (best, at);
     }
     let mut stack = [(0.0f64, 0.0f64); STACK];
@@ -288,7 +338,7 @@ pub fn max_on(p: &Poly8, theta_end: f64) -> (f64, f64) {
             }
             len -= 1;
             (a, b) = stack[len];
-            if beats(p.range_with_pad(a, b, pad).1, best) {
+            if beats(p.upper_with_pad(a, b, pad), best) {
                 break;
             }
         }
@@ -358,5 +408,31 @@ mod tests {
         // Restricted to [0, 0.2] the maximum is at the end.
         let (m2, _) = max_on(&p, 0.2);
         assert!((m2 - p.eval(0.2)).abs() < 1e-12);
+    }
+
+    /// The two-halvings-a-round bisection lands on the very double of one halving at a time.
+    #[test]
+    fn paired_bisection_matches_plain_bisection() {
+        fn plain(p: &mut Poly8, mut lo: f64, mut hi: f64, rounds: usize) -> f64 {
+            for _ in 0..rounds {
+                let m = 0.5 * (lo + hi);
+                if m <= lo || m >= hi {
+                    break;
+                }
+                if p.value(m) >= 0.0 {
+                    hi = m;
+                } else {
+                    lo = m;
+                }
+            }
+            hi
+        }
+        for (k, root) in [0.1234567, 0.5, 0.70000001, 0.999].into_iter().enumerate() {
+            let mut p = from_roots(&[root, 1.7, -0.3], 1.0 + k as f64);
+            for rounds in [1, 2, 3, 7, 80] {
+                let (lo, hi) = (root - 0.01, root + 0.02);
+                assert_eq!(bisect(&mut p, lo, hi, rounds).to_bits(), plain(&mut p, lo, hi, rounds).to_bits());
+            }
+        }
     }
 }

@@ -2,22 +2,23 @@
 //! [`Monitor`] of a rule checked at every instant, with its outcome [`RuleCheck`].
 
 use crate::sim::bernstein::max_on;
+pub use crate::sim::events::RuleCheck;
 use crate::sim::events::{deviation_bound, deviation_poly, rule_check};
-use crate::sim::integration::StepWatch;
 use crate::sim::ode::Dopri5;
 use crate::strategy::EventRule;
 
-/// The worst instant of a monitored event rule `|x_k - x| <= c |x|` (relative) or
-/// `|x_k - x| <= delta` (Lebesgue), over the dense output of a whole run.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct RuleCheck {
-    /// `|x_k - x|` divided by its allowed value (`c |x|` or `delta`) at the worst instant:
-    /// the rule holds when this is at most 1.
-    pub ratio: f64,
-    /// `|x_k - x|` minus its allowed value there (state units).
-    pub excess: f64,
-    /// The worst instant [s].
-    pub t: f64,
+/// What is watched on every accepted step, besides events: the largest deviation and a
+/// monitored rule ([`Deviation`]), or nothing.
+pub(crate) trait StepWatch {
+    /// The step just accepted, restricted to `[0, theta_end]` of it.
+    fn step(&mut self, integ: &Dopri5, xk: &[f64], theta_end: f64);
+}
+
+/// Nothing is watched.
+pub(crate) struct Unwatched;
+impl StepWatch for Unwatched {
+    #[inline]
+    fn step(&mut self, _: &Dopri5, _: &[f64], _: f64) {}
 }
 
 /// What a run is watched for besides its own strategy, and how its parameters vary.

@@ -5,8 +5,8 @@
 use crate::model::System;
 use crate::sim::error::{PredictionError, StepError};
 use crate::sim::events::EventWatch;
-use crate::sim::integration::{Integration, Rhs, Stop, Switches, Unwatched};
-use crate::sim::observe::Quiet;
+use crate::sim::integration::{Integration, Rhs, Stop, Switches};
+use crate::sim::observe::{Quiet, Unwatched};
 use crate::sim::Simulator;
 use crate::strategy::EventRule;
 
