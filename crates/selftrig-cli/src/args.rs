@@ -37,6 +37,10 @@ pub enum Command {
         /// With --out, also write one CSV of sampling instants and sampled states per run.
         #[arg(long, requires = "out")]
         trajectories: bool,
+        /// With --trajectories, also write one CSV per run of t, the states and the inputs on
+        /// the grid t = 0, DT, 2 DT, ... up to the horizon, from the integrator's dense output.
+        #[arg(long, value_name = "DT", requires = "trajectories")]
+        dt: Option<f64>,
         /// Worker threads (default: all cores).
         #[arg(long, value_name = "N", value_parser = clap::value_parser!(u16).range(1..))]
         threads: Option<u16>,

@@ -16,8 +16,8 @@ use std::path::Path;
 /// Run one subcommand.
 pub fn dispatch(cmd: Command) -> Result<(), CliError> {
     match cmd {
-        Command::Run { scenario, format, out, trajectories, threads, quiet } => {
-            run(&scenario, format, out.as_deref(), trajectories, threads.map(usize::from), quiet)
+        Command::Run { scenario, format, out, trajectories, dt, threads, quiet } => {
+            run(&scenario, format, out.as_deref(), (trajectories, dt), threads.map(usize::from), quiet)
         }
         Command::Example { name } => example_cmd(name),
         Command::Design { scenario, radius, format, seed, certificate } => {
@@ -80,16 +80,17 @@ pub fn progress_bar(len: u64, quiet: bool) -> ProgressBar {
     pb
 }
 
-fn run(path: &Path, format: Format, out: Option<&Path>, trajectories: bool, threads: Option<usize>, quiet: bool) -> Result<(), CliError> {
+/// `selftrig run`; `(trajectories, dt)`: what is recorded besides the results.
+fn run(path: &Path, format: Format, out: Option<&Path>, (trajectories, dt): (bool, Option<f64>), threads: Option<usize>, quiet: bool) -> Result<(), CliError> {
     let problem = scenario::load(path)?;
     let total = (problem.strategies.len() * problem.initial_conditions.len()) as u64;
     let pb = progress_bar(total, quiet);
-    let opts = BatchOptions { threads, record_samples: trajectories, cancel: None };
+    let opts = BatchOptions { threads, record_samples: trajectories, grid: dt, cancel: None };
     let results = run_all(&problem, &opts, &|| pb.inc(1))?;
     pb.finish_and_clear();
 
     // Build every output in memory first: nothing is written if anything fails.
-    let files = if out.is_some() { report::files::run_files(&results, &problem.model.states, trajectories) } else { Vec::new() };
+    let files = if out.is_some() { report::files::run_files(&results, &problem.model.states, &problem.model.inputs, trajectories) } else { Vec::new() };
     let stdout = match format {
         Format::Table => {
             let sums: Vec<_> = results.iter().map(report::summarize).collect();

@@ -278,3 +278,41 @@ fn tune_constants_provenance() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("smaller than the design region |x| <= 2"), "{err}");
 }
+
+#[test]
+fn dense_grid_files_with_dt() {
+    let dir = tmpdir("grid");
+    let out = dir.join("out");
+    let kinds = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden/kinds.toml");
+    let o = bin().arg("run").arg(&kinds).args(["--out", out.to_str().unwrap(), "--trajectories", "--dt", "0.05", "--quiet"]).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let grid = std::fs::read_to_string(out.join("grid-periodic-50-ms-000.csv")).unwrap();
+    let samples = std::fs::read_to_string(out.join("trajectory-periodic-50-ms-000.csv")).unwrap();
+    let rows = |s: &str| -> Vec<Vec<f64>> { s.lines().skip(1).map(|l| l.split(',').map(|v| v.parse().unwrap()).collect()).collect() };
+    assert_eq!(grid.lines().next(), Some("t,p,v,u"));
+    let (g, s) = (rows(&grid), rows(&samples));
+    // 4 s in steps of 50 ms: 81 points, t = 4 included.
+    assert_eq!(g.len(), 81);
+    assert_eq!(g[80][0], 4.0);
+    // The grid falls on the periodic sampling instants: its state is the sampled state.
+    for (gj, sk) in g.iter().zip(&s) {
+        assert!((gj[0] - sk[0]).abs() < 1e-12);
+        assert!((gj[1] - sk[1]).abs() < 1e-9 && (gj[2] - sk[2]).abs() < 1e-9, "{gj:?} vs {sk:?}");
+    }
+}
+
+#[test]
+fn dt_is_checked() {
+    let dir = tmpdir("dt");
+    let out = dir.join("out");
+    let kinds = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden/kinds.toml");
+    let o = bin().arg("run").arg(&kinds).args(["--out", out.to_str().unwrap(), "--trajectories", "--dt", "0", "--quiet"]).output().unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("dt must be a positive finite number"));
+    assert!(!out.exists());
+    let o = bin().arg("run").arg(&kinds).args(["--out", out.to_str().unwrap(), "--trajectories", "--dt", "1e-9", "--quiet"]).output().unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("use a larger dt"));
+    let o = bin().arg("run").arg(&kinds).args(["--dt", "0.1"]).output().unwrap();
+    assert_eq!(o.status.code(), Some(2), "--dt needs --trajectories");
+}

@@ -425,7 +425,7 @@ pub fn reproduce(threads: Option<usize>, progress: &(dyn Fn() + Sync)) -> Result
     let text2 = format!("{base2}{}", strategies(&baselines, &baselines.iss2, NU_TABLE2));
     let p1 = parse(&text1, "table1")?;
     let p2 = parse(&text2, "table2")?;
-    let opts = BatchOptions { threads, record_samples: false, cancel: None };
+    let opts = BatchOptions { threads, ..BatchOptions::default() };
     let r1 = run_all(&p1, &opts, progress)?;
     let r2 = run_all(&p2, &opts, progress)?;
     let table1 = Table::from_runs("Table 1 (w = 0)", text1.clone(), &r1, &PAPER_TABLE1);

@@ -288,3 +288,64 @@ fn custom_event_times_match_closed_form() {
         |xk, x| (xk[0] - x[0]).abs() + (x[2] - xk[2]).abs() - 0.03,
     );
 }
+
+/// The grid of `GridRecorder` (the dense output at `t_j = j dt`) against the closed form
+/// between samples: states and inputs to 1e-8 (the run's tolerances are rtol 1e-12, atol
+/// 1e-14; the interpolant is of order 4). The input at `t_j` is that of the hold containing
+/// `t_j`, the new one at a sampling instant.
+#[test]
+fn dense_grid_matches_closed_form_between_samples() {
+    use selftrig::sim::GridRecorder;
+    let nu: [f64; 4] = [0.42, 61.1945, 10.0, 1e-6];
+    let (horizon, dt) = (1.0, 0.01);
+    let p = scenario(&format!("kind = \"robust\"\nnu = {nu:?}"), true, horizon, 1.0, 1.0);
+    let sim = p.simulator();
+    let mut rec = GridRecorder::new(dt, horizon, 3, 2);
+    let res = sim.run(&p.strategies[0].strategy, &p.initial_conditions[0], &mut rec);
+    assert_eq!(res.status, Status::Ok);
+    let g = &rec.grid;
+    assert_eq!(g.t.len(), 101, "0, 0.01, ..., 1.0");
+    assert_eq!((g.t[0], g.t[100]), (0.0, 1.0));
+    // The exact samples.
+    let ex = Exact { eta: 8.0, w: Some((0.74, 0.892, 0.6)), q: 1.0, r: 1.0 };
+    let (mut t, mut x): (f64, [f64; 3]) = (0.0, [0.6, -0.5, 0.4]);
+    let mut holds = Vec::new();
+    while t < horizon {
+        let r = (x[0] * x[0] + x[1] * x[1] + x[2] * x[2]).sqrt();
+        let h = (nu[0] / (nu[2] * r + nu[3])).ln_1p() / nu[1];
+        holds.push((t, x));
+        let t_next = (t + h).min(horizon);
+        x = ex.advance(t, x, Exact::control(&x), t_next - t).0;
+        t = t_next;
+    }
+    for (j, &tj) in g.t.iter().enumerate() {
+        assert_eq!(tj, (j as f64 * dt).min(horizon));
+        let &(tk, xk) = holds.iter().rev().find(|(tk, _)| *tk <= tj).unwrap();
+        let u = Exact::control(&xk);
+        let xe = ex.advance(tk, xk, u, tj - tk).0;
+        for i in 0..3 {
+            assert!((g.x[3 * j + i] - xe[i]).abs() < 1e-8, "x{} at t = {tj}: {} vs {}", i + 1, g.x[3 * j + i], xe[i]);
+        }
+        for i in 0..2 {
+            assert!((g.u[2 * j + i] - u[i]).abs() < 1e-8, "u{} at t = {tj}", i + 1);
+        }
+    }
+    assert_eq!(rec.samples.len(), holds.len());
+}
+
+/// Under continuous control the grid's input is `kappa(x(t_j))` of the grid's own state.
+#[test]
+fn dense_grid_of_continuous_control_applies_kappa_of_the_state() {
+    use selftrig::sim::GridRecorder;
+    let p = scenario("kind = \"continuous\"", false, 1.0, 1.0, 1.0);
+    let mut rec = GridRecorder::new(0.03, 1.0, 3, 2);
+    let res = p.simulator().run(&p.strategies[0].strategy, &p.initial_conditions[0], &mut rec);
+    assert_eq!(res.status, Status::Ok);
+    let g = &rec.grid;
+    assert_eq!(g.t.len(), 34, "0, 0.03, ..., 0.99: 1.0 is not on the grid");
+    for j in 0..g.t.len() {
+        let x = [g.x[3 * j], g.x[3 * j + 1], g.x[3 * j + 2]];
+        let u = Exact::control(&x);
+        assert!((g.u[2 * j] - u[0]).abs() < 1e-12 && (g.u[2 * j + 1] - u[1]).abs() < 1e-12);
+    }
+}

@@ -105,6 +105,19 @@ pub fn samples_csv(samples: &[(f64, Vec<f64>)], states: &[String]) -> String {
     write_records(std::iter::once(header).chain(rows))
 }
 
+/// One grid CSV: `t`, the states and the inputs at every grid point
+/// ([`crate::sim::GridRecorder`]).
+pub fn grid_csv(grid: &crate::sim::Grid, states: &[String], inputs: &[String]) -> String {
+    let header: Vec<String> = std::iter::once("t".to_string()).chain(states.iter().cloned()).chain(inputs.iter().cloned()).collect();
+    let (n, m) = (states.len(), inputs.len());
+    let rows = grid.t.iter().enumerate().map(|(j, t)| {
+        let x = &grid.x[j * n..(j + 1) * n];
+        let u = &grid.u[j * m..(j + 1) * m];
+        std::iter::once(sci(*t)).chain(x.iter().chain(u).copied().map(sci)).collect::<Vec<_>>()
+    });
+    write_records(std::iter::once(header).chain(rows))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -1,6 +1,7 @@
 //! The files of a run's `--out` directory, and writing a set of files so that a failure leaves
 //! nothing behind.
 
+use super::csv::grid_csv;
 use super::{runs_csv, samples_csv, summary_csv};
 use crate::batch::StrategyRuns;
 use std::path::{Path, PathBuf};
@@ -33,9 +34,11 @@ pub fn slug(name: &str) -> String {
     s.split('-').filter(|p| !p.is_empty()).collect::<Vec<_>>().join("-")
 }
 
-/// `(file name, contents)` of `run --out DIR`: `summary.csv`, `runs.csv` and, with
-/// `trajectories`, one `trajectory-NAME-III.csv` of sampling instants and states per run.
-pub fn run_files(results: &[StrategyRuns], states: &[String], trajectories: bool) -> Vec<(String, Vec<u8>)> {
+/// `(file name, contents)` of `run --out DIR`: `summary.csv`, `runs.csv`; with
+/// `trajectories`, one `trajectory-NAME-III.csv` of sampling instants and states per run; and
+/// for the runs that recorded a grid (`--dt`), one `grid-NAME-III.csv` of `t`, states and
+/// inputs.
+pub fn run_files(results: &[StrategyRuns], states: &[String], inputs: &[String], trajectories: bool) -> Vec<(String, Vec<u8>)> {
     let mut files = vec![
         ("summary.csv".to_string(), summary_csv(results).into_bytes()),
         ("runs.csv".to_string(), runs_csv(results, states).into_bytes()),
@@ -44,6 +47,9 @@ pub fn run_files(results: &[StrategyRuns], states: &[String], trajectories: bool
         for s in results {
             for (i, samples) in s.samples.iter().enumerate() {
                 files.push((format!("trajectory-{}-{i:03}.csv", slug(&s.name)), samples_csv(samples, states).into_bytes()));
+            }
+            for (i, grid) in s.grids.iter().enumerate() {
+                files.push((format!("grid-{}-{i:03}.csv", slug(&s.name)), grid_csv(grid, states, inputs).into_bytes()));
             }
         }
     }

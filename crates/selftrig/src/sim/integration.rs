@@ -7,7 +7,7 @@ use crate::model::{Disturbances, System};
 use crate::sim::error::StepError;
 use crate::sim::events::{norm, EventWatch};
 use crate::sim::ode::{Dopri5, StepOutcome, Tolerances};
-use crate::sim::observe::{Observer, StepWatch};
+use crate::sim::observe::{DenseStep, Observer, StepWatch};
 use selftrig_expr::ProgramSet;
 
 /// The right-hand side of `[x | J]` under a held input (or continuous control).
@@ -102,6 +102,21 @@ impl<'a, S: System> Rhs<'a, S> {
     /// The held input.
     pub(crate) fn input(&self) -> &[f64] {
         &self.zp[self.n..self.n + self.m]
+    }
+
+    /// The input applied at the state `x`: the held `u_k`, or `kappa(x)` under continuous
+    /// control (for observers of the dense output; allocates).
+    pub(crate) fn input_at(&self, x: &[f64], u: &mut [f64]) {
+        if !self.continuous {
+            u.copy_from_slice(self.input());
+            return;
+        }
+        let mut z = self.zc.clone();
+        z[..self.n].copy_from_slice(x);
+        match &self.sets {
+            Some((_, control)) => control.eval_into(&z, u),
+            None => self.system.control(&z, u),
+        }
     }
 }
 
@@ -234,7 +249,7 @@ impl<'a, S: System> Integration<'a, S> {
             if !(norm(&self.integ.y[..n]) <= self.divergence_bound) {
                 return Ok(Stop::Diverged { t: self.integ.t });
             }
-            obs.on_step(self.integ.t, &self.integ.y[..n]);
+            self.report_step(obs);
             self.pass_switches();
         }
         Ok(Stop::Reached)
@@ -275,6 +290,15 @@ impl<'a, S: System> Integration<'a, S> {
 
     /// Go back to the start of the last accepted step and integrate, without error control,
     /// to the event at `theta`, landing at exactly `t`.
+    /// Shows the last accepted step to `obs`: its dense output, then its end.
+    pub(crate) fn report_step<O: Observer + ?Sized>(&self, obs: &mut O) {
+        let n = self.xk.len();
+        let rhs = &self.rhs;
+        let input = |x: &[f64], u: &mut [f64]| rhs.input_at(x, u);
+        obs.on_dense(&DenseStep::new(&self.integ, &input));
+        obs.on_step(self.integ.t, &self.integ.y[..n]);
+    }
+
     pub(crate) fn redo_to(&mut self, theta: f64, t: f64) {
         let rhs = &mut self.rhs;
         self.integ.redo_to(&mut |_, y, dy| rhs.eval(y, dy), theta, t);

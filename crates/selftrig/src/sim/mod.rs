@@ -26,7 +26,7 @@ use crate::model::{Disturbances, System};
 use crate::sim::error::{IntervalError, PredictionError, ZenoReason};
 use crate::sim::events::{norm, EventWatch};
 use crate::sim::integration::{Integration, Rhs, Stop, Switches};
-pub use crate::sim::observe::{Monitor, Observer, Quiet, RuleCheck, SampleRecorder, TrajectoryRecorder};
+pub use crate::sim::observe::{DenseStep, Grid, GridRecorder, Monitor, Observer, Quiet, RuleCheck, SampleRecorder, TrajectoryRecorder};
 use crate::sim::observe::Deviation;
 use crate::sim::ode::Tolerances;
 use crate::sim::prediction::Prediction;
@@ -347,8 +347,7 @@ impl<'r, S: System> Run<'r, S> {
             Ok(Stop::Reached) => ControlFlow::Continue(false),
             Ok(Stop::Event { theta, t }) => {
                 self.go.redo_to(theta, t);
-                let n = self.go.xk.len();
-                obs.on_step(self.go.integ.t, &self.go.integ.y[..n]);
+                self.go.report_step(obs);
                 ControlFlow::Continue(true)
             }
             Ok(Stop::Diverged { t }) => ControlFlow::Break(Status::Diverged { t }),

@@ -37,6 +37,104 @@ pub trait Observer {
     fn on_sample(&mut self, _t: f64, _x: &[f64]) {}
     /// An accepted integration step ending at `t` with state `x`.
     fn on_step(&mut self, _t: f64, _x: &[f64]) {}
+    /// The dense output of that step (called just before [`Observer::on_step`]).
+    fn on_dense(&mut self, _step: &DenseStep<'_>) {}
+}
+
+/// One accepted step as an observer sees it: the state `x(t)` for `t` in `[t0, t1]` from the
+/// integrator's continuous extension (order 4, the interpolant the event search works on),
+/// and the input applied during the step.
+pub struct DenseStep<'s> {
+    /// Start of the step [s].
+    pub t0: f64,
+    /// End of the step [s] (exactly the stop time when the step landed on one).
+    pub t1: f64,
+    integ: &'s Dopri5,
+    input: &'s dyn Fn(&[f64], &mut [f64]),
+}
+
+impl<'s> DenseStep<'s> {
+    pub(crate) fn new(integ: &'s Dopri5, input: &'s dyn Fn(&[f64], &mut [f64])) -> Self {
+        DenseStep { t0: integ.step_t0, t1: integ.t, integ, input }
+    }
+
+    /// `x(t)` into `out` (its length: the number of states), `t` in `[t0, t1]`.
+    pub fn state(&self, t: f64, out: &mut [f64]) {
+        let theta = ((t - self.t0) / self.integ.step_h).clamp(0.0, 1.0);
+        self.integ.dense_eval(theta, out);
+    }
+
+    /// The input `u` applied at the state `x` during this step: the held `u_k`, or
+    /// `kappa(x)` under continuous control.
+    pub fn input(&self, x: &[f64], u: &mut [f64]) {
+        (self.input)(x, u)
+    }
+}
+
+/// The state and input of one run on a uniform time grid, row-major.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Grid {
+    /// `t_j = j dt`.
+    pub t: Vec<f64>,
+    /// `x(t_j)`, `n` values a row.
+    pub x: Vec<f64>,
+    /// `u(t_j)`, `m` values a row.
+    pub u: Vec<f64>,
+}
+
+/// Records the samples `(t_k, x_k)` and the state and input on the grid `t_j = j dt`,
+/// `j = 0..=J`, `J = floor(T/dt)` (`T/dt` within `1e-9` of an integer counts as that integer,
+/// so that the horizon is on the grid), from the dense output, not re-simulated: a grid point
+/// in `[t0, t1)` of a step takes that step's interpolant and input (at a sampling instant,
+/// the new input); the horizon, the last step's end. A run that stops early has the points
+/// up to its end.
+#[derive(Debug, Clone)]
+pub struct GridRecorder {
+    dt: f64,
+    horizon: f64,
+    count: usize,
+    n: usize,
+    m: usize,
+    /// `(t_k, x_k)`.
+    pub samples: Vec<(f64, Vec<f64>)>,
+    /// The grid values so far.
+    pub grid: Grid,
+}
+
+impl GridRecorder {
+    /// The number of grid points on `[0, horizon]` with step `dt`.
+    pub fn points(dt: f64, horizon: f64) -> usize {
+        let ratio = horizon / dt;
+        let j = if (ratio - ratio.round()).abs() <= 1e-9 * ratio.max(1.0) { ratio.round() } else { ratio.floor() };
+        j as usize + 1
+    }
+
+    /// A recorder for a system of `n` states and `m` inputs.
+    pub fn new(dt: f64, horizon: f64, n: usize, m: usize) -> Self {
+        let count = Self::points(dt, horizon);
+        GridRecorder { dt, horizon, count, n, m, samples: Vec::new(), grid: Grid::default() }
+    }
+}
+
+impl Observer for GridRecorder {
+    fn on_sample(&mut self, t: f64, x: &[f64]) {
+        self.samples.push((t, x.to_vec()));
+    }
+    fn on_dense(&mut self, step: &DenseStep<'_>) {
+        let last = step.t1 >= self.horizon;
+        let (mut x, mut u) = (vec![0.0; self.n], vec![0.0; self.m]);
+        while self.grid.t.len() < self.count {
+            let t = (self.grid.t.len() as f64 * self.dt).min(self.horizon);
+            if !(t < step.t1 || (last && t <= step.t1)) {
+                break;
+            }
+            step.state(t, &mut x);
+            step.input(&x, &mut u);
+            self.grid.t.push(t);
+            self.grid.x.extend_from_slice(&x);
+            self.grid.u.extend_from_slice(&u);
+        }
+    }
 }
 
 /// An observer that does nothing.
