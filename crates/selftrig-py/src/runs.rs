@@ -95,6 +95,20 @@ fn f64_bytes<'py>(py: Python<'py>, v: impl Iterator<Item = f64>) -> Bound<'py, P
     PyBytes::new(py, &out)
 }
 
+/// `[[(t bytes, x bytes, u bytes) per run] per strategy]` of the grids, row-major.
+fn grids_list<'py>(py: Python<'py>, results: &[StrategyRuns]) -> PyResult<Bound<'py, PyList>> {
+    let outer = PyList::empty(py);
+    for s in results {
+        let runs = PyList::empty(py);
+        for g in &s.grids {
+            let (t, x, u) = (g.t.iter().copied(), g.x.iter().copied(), g.u.iter().copied());
+            runs.append((f64_bytes(py, t), f64_bytes(py, x), f64_bytes(py, u)))?;
+        }
+        outer.append(runs)?;
+    }
+    Ok(outer)
+}
+
 /// `[[(t_k bytes, x_k bytes) per run] per strategy]`, `x_k` row-major `(samples, n)`.
 fn samples_list<'py>(py: Python<'py>, results: &[StrategyRuns]) -> PyResult<Bound<'py, PyList>> {
     let outer = PyList::empty(py);
@@ -112,15 +126,17 @@ fn samples_list<'py>(py: Python<'py>, results: &[StrategyRuns]) -> PyResult<Boun
 
 /// Runs every strategy from every initial condition (the same batch as `selftrig run`).
 /// Returns a dict: `document` (the JSON text of `selftrig run --format json`), `summary_csv`,
-/// `runs_csv` (the files of `--out`), `states`, and `samples` when `trajectories`.
+/// `runs_csv` (the files of `--out`), `states`, `inputs`, `samples` when `trajectories` (or
+/// `dt`), and `grids` (the state and input on the grid of step `dt`) when `dt` is given.
 #[pyfunction]
-#[pyo3(signature = (text, file, threads=None, trajectories=false, progress=None))]
+#[pyo3(signature = (text, file, threads=None, trajectories=false, dt=None, progress=None))]
 fn run<'py>(
     py: Python<'py>,
     text: &str,
     file: &str,
     threads: Option<usize>,
     trajectories: bool,
+    dt: Option<f64>,
     progress: Option<Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     guard(|| {
@@ -128,7 +144,7 @@ fn run<'py>(
             return Err(selftrig_error("threads must be at least 1"));
         }
         let problem = parse(py, text, file)?;
-        let opts = BatchOptions { threads, record_samples: trajectories, cancel: None };
+        let opts = BatchOptions { threads, record_samples: trajectories || dt.is_some(), grid: dt, cancel: None };
         let results = run_batch(py, &problem, opts, progress.as_ref())?;
         let doc = report::json_document(&problem.name, &results);
         let d = PyDict::new(py);
@@ -136,8 +152,12 @@ fn run<'py>(
         d.set_item("summary_csv", report::summary_csv(&results))?;
         d.set_item("runs_csv", report::runs_csv(&results, &problem.model.states))?;
         d.set_item("states", &problem.model.states)?;
-        if trajectories {
+        d.set_item("inputs", &problem.model.inputs)?;
+        if trajectories || dt.is_some() {
             d.set_item("samples", samples_list(py, &results)?)?;
+        }
+        if dt.is_some() {
+            d.set_item("grids", grids_list(py, &results)?)?;
         }
         Ok(d)
     })

@@ -200,3 +200,14 @@ def test_to_control_labels_and_status():
     tr = res.trajectory("periodic 50 ms", 0)
     np.testing.assert_array_equal(d.time, tr.t_k)
     np.testing.assert_array_equal(np.asarray(d.states).T, tr.x_k)
+
+
+def test_to_control_reports_a_diverged_run():
+    pytest.importorskip("control")
+    text = selftrig.Scenario.example("rigid-body").to_toml().replace("+ 3*x3^2", "- 3*x3^2")
+    res = selftrig.Scenario.from_toml(text, name="printed.toml").run(trajectories=True)
+    statuses = [r["status"] for r in res.to_dict()["strategies"][0]["runs"]]
+    run = statuses.index("diverged")
+    d = res.to_control("continuous", run)
+    assert not d.success
+    assert d.message.startswith("diverged")

@@ -105,10 +105,16 @@ class Results:
         if not 0 <= run < len(runs):
             raise IndexError(f"run {run} out of range (there are {len(runs)})")
         t, x = runs[run]
-        n = len(self._raw["states"])
+        n, m = len(self._raw["states"]), len(self._raw["inputs"])
         t_k = np.frombuffer(t, dtype=np.float64).copy()
         x_k = np.frombuffer(x, dtype=np.float64).reshape(-1, n).copy()
-        return Trajectory(t_k, x_k)
+        if "grids" not in self._raw:
+            return Trajectory(t_k, x_k)
+        tg, xg, ug = self._raw["grids"][si][run]
+        grid_t = np.frombuffer(tg, dtype=np.float64).copy()
+        grid_x = np.frombuffer(xg, dtype=np.float64).reshape(-1, n).copy()
+        grid_u = np.frombuffer(ug, dtype=np.float64).reshape(-1, m).copy()
+        return Trajectory(t_k, x_k, grid_t, grid_x, grid_u)
 
     def to_control(self, strategy: Union[str, int], run: int):
         """One run as a ``control.TimeResponseData`` (python-control): the state on the dense
@@ -119,15 +125,19 @@ class Results:
 
         tr = self.trajectory(strategy, run)
         entry = self.run(strategy, run)
-        t, x = (tr.t, tr.x) if tr.t is not None else (tr.t_k, tr.x_k)
         ok = entry["status"] == "ok"
+        if tr.t is not None:
+            t, x, u, labels = tr.t, tr.x, tr.u.T, {"input_labels": self.scenario.inputs}
+        else:
+            t, x, u, labels = tr.t_k, tr.x_k, None, {}
         data = control.TimeResponseData(
             t,
             x.T,
             x.T,
-            None,
+            u,
             output_labels=self.scenario.states,
             state_labels=self.scenario.states,
+            **labels,
             issiso=False,
             title=f"{self.scenario.name}: {self.strategies[self._strategy_index(strategy)]}, run {run}",
         )

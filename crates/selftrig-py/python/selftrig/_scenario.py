@@ -216,12 +216,10 @@ class Scenario:
         integrator's dense output (implies ``trajectories``); ``progress``: a tqdm bar
         when tqdm is installed.
         """
-        if dt is not None:
-            raise NotImplementedError("dt is not available yet")
         total = len(self.strategies) * len(self.initial_conditions)
         bar, callback = _progress(progress, total)
         try:
-            raw = _selftrig.run(self._text, self._file, threads, bool(trajectories), callback)
+            raw = _selftrig.run(self._text, self._file, threads, bool(trajectories), None if dt is None else float(dt), callback)
         finally:
             if bar is not None:
                 bar.close()

@@ -18,6 +18,7 @@ def run(
     file: str,
     threads: Optional[int] = None,
     trajectories: bool = False,
+    dt: Optional[float] = None,
     progress: Optional[Callable[[int], Any]] = None,
 ) -> Dict[str, Any]: ...
 def example(name: str) -> Optional[str]: ...
