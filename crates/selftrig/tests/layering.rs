@@ -169,3 +169,67 @@ fn the_checks_see_imports() {
     let got = referenced(&c, "crate::");
     assert_eq!(got, ["batch", "model", "sim"].into_iter().map(String::from).collect());
 }
+
+/// The length in lines of every `fn` body of `code` (comments already removed), by brace
+/// matching; string and character literals are skipped.
+fn function_lengths(code: &str) -> Vec<(String, usize, usize)> {
+    let lines: Vec<&str> = code.lines().collect();
+    let mut out = Vec::new();
+    for (i, line) in lines.iter().enumerate() {
+        let t = line.trim_start();
+        let Some(pos) = t.find("fn ") else { continue };
+        let head = &t[..pos];
+        let is_fn = head.split_whitespace().all(|w| ["pub", "pub(crate)", "const", "unsafe", "async", "extern"].contains(&w) || w.starts_with("pub("));
+        if !is_fn {
+            continue;
+        }
+        let name: String = t[pos + 3..].chars().take_while(|c| c.is_alphanumeric() || *c == '_').collect();
+        let (mut depth, mut started) = (0i64, false);
+        for (j, l) in lines.iter().enumerate().skip(i) {
+            let mut in_str = false;
+            let mut prev = ' ';
+            for c in l.chars() {
+                match c {
+                    '"' if prev != '\\' => in_str = !in_str,
+                    '{' if !in_str => {
+                        depth += 1;
+                        started = true;
+                    }
+                    '}' if !in_str => depth -= 1,
+                    _ => {}
+                }
+                prev = if prev == '\\' && c == '\\' { ' ' } else { c };
+            }
+            if started && depth == 0 {
+                out.push((name.clone(), i + 1, j - i + 1));
+                break;
+            }
+            if !started && l.trim_end().ends_with(';') {
+                break;
+            }
+        }
+    }
+    out
+}
+
+#[test]
+fn no_function_of_the_library_is_over_100_lines() {
+    let mut all = Vec::new();
+    files(&src(), &mut all);
+    let mut long = Vec::new();
+    for f in &all {
+        let text = code(&std::fs::read_to_string(src().join(f)).unwrap());
+        for (name, line, len) in function_lengths(&text) {
+            if len > 100 {
+                long.push(format!("{}:{line}: `{name}` is {len} lines", f.display()));
+            }
+        }
+    }
+    assert!(long.is_empty(), "functions over 100 lines (split them along their steps):\n{}", long.join("\n"));
+}
+
+#[test]
+fn function_lengths_are_measured() {
+    let c = "fn a() {\n    let s = \"}\";\n}\npub(crate) fn b(x: u8) -> u8 {\n    if x > 0 {\n        x\n    } else {\n        0\n    }\n}\n";
+    assert_eq!(function_lengths(c), vec![("a".to_string(), 1, 3), ("b".to_string(), 4, 7)]);
+}
