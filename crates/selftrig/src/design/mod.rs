@@ -5,16 +5,19 @@
 //! ISS-Gronwall sampler. Where each constant comes from is decided in [`constants`].
 
 pub mod constants;
+pub mod estimates;
 pub mod lipschitz;
 pub mod tau_star;
+pub mod tune;
 
 pub use constants::{Constant, ConstantName, Constants, Source};
+pub use estimates::{disturbance_gain, iss_constants, overshoot, range_corners, IssConstants, Overshoot};
 pub use tau_star::{tau_star, TauStar, TauStarDesign, TauStarError};
+pub use tune::{tune, TuneJson, TuneReport, TuneRequest};
 
-use crate::model::{Disturbances, Model};
+use crate::model::Model;
 use crate::sampling::{ball_points, sphere_points, SplitMix64};
-use crate::scenario::{NamedStrategy, Problem, StrategyKind};
-use crate::sim::Simulator;
+use crate::scenario::{NamedStrategy, Problem};
 use crate::strategy::isochronous::{nominal_closed_loop, ClosedLoopError};
 use crate::strategy::{SelfTrigger, Strategy};
 use selftrig_expr::{Ast, Poly, PolyError};
@@ -48,187 +51,6 @@ pub fn homogeneity_alpha(model: &Model) -> Result<f64, ClosedLoopError> {
     Ok(top.saturating_sub(1) as f64)
 }
 
-/// Watches the largest `|x|` at the ends of accepted steps.
-struct Peak(f64);
-impl crate::sim::Observer for Peak {
-    fn on_step(&mut self, _t: f64, x: &[f64]) {
-        self.0 = self.0.max(x.iter().map(|v| v * v).sum::<f64>().sqrt());
-    }
-}
-
-/// A simulation estimate of `M1` of Lemma 1 for the continuous loop without disturbance:
-/// the largest `sup_t |xi(t)| / |xi_0|` over the given initial states and parameter vectors.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Overshoot {
-    /// The estimate.
-    pub m1: f64,
-    /// Where it is attained: initial state and parameters.
-    pub x0: Vec<f64>,
-    /// Parameters of the worst run.
-    pub eta: Vec<f64>,
-    /// Runs it rests on.
-    pub runs: usize,
-}
-
-/// The corners of the parameter range (all `2^np` of them; the nominal values when there is
-/// no parameter).
-pub fn range_corners(model: &Model) -> Vec<Vec<f64>> {
-    let np = model.parameters.len();
-    (0..1usize << np).map(|c| (0..np).map(|j| model.parameters[j].range[(c >> j) & 1]).collect()).collect()
-}
-
-/// Estimate `M1` by simulating the continuous loop (`u = kappa(x(t))`, no disturbance) from
-/// every `x0` for every parameter vector in `etas`; `|x(t)|` is read at every accepted step.
-pub fn overshoot(model: &Model, settings: &crate::sim::Settings, x0s: &[Vec<f64>], etas: &[Vec<f64>]) -> Overshoot {
-    let nominal = model.nominal();
-    let none = Disturbances { channels: vec![crate::model::Channel { bound: 0.0, segments: Vec::new() }; model.disturbances.len()] };
-    let mut best = Overshoot { m1: 1.0, x0: Vec::new(), eta: Vec::new(), runs: 0 };
-    for eta in etas {
-        let sim = Simulator { system: model, disturbances: &none, actual: eta, nominal: &nominal, settings };
-        for x0 in x0s {
-            let r0 = x0.iter().map(|v| v * v).sum::<f64>().sqrt();
-            if r0 == 0.0 {
-                continue;
-            }
-            let mut peak = Peak(r0);
-            sim.run(&crate::strategy::Strategy::Continuous, x0, &mut peak);
-            best.runs += 1;
-            if peak.0 / r0 > best.m1 || best.x0.is_empty() {
-                best.m1 = best.m1.max(peak.0 / r0);
-                best.x0 = x0.clone();
-                best.eta = eta.clone();
-            }
-        }
-    }
-    best
-}
-
-/// Estimated constants of the ISS-Gronwall sampler over the ball `|x| <= radius`.
-#[derive(Debug, Clone, PartialEq)]
-pub struct IssConstants {
-    /// `L`: the largest induced 2-norm of `df_n/dx` (nominal parameters, input held at
-    /// `kappa(x)`, no disturbance) found.
-    pub l: f64,
-    /// `W`: the largest `|f(eta, x, u, w) - f_n(x, u)|` found over the parameter range
-    /// (corners included) and the disturbance bounds: model error plus disturbance.
-    pub w: f64,
-    /// Sampled states.
-    pub samples: usize,
-}
-
-/// Estimate `L` and `W` of the ISS-Gronwall sampler by sampling the ball (a seeded uniform
-/// sample, the sphere and the centre), the corners of the parameter range and the
-/// disturbance bounds. These are sampled estimates, not bounds; `L` uses central differences
-/// of the compiled field (step `1e-6 (1 + |x|)`).
-pub fn iss_constants(model: &Model, dist: &Disturbances, radius: f64, samples: usize, seed: u64) -> IssConstants {
-    use crate::model::System;
-    let d = model.dims();
-    let (n, m, nw, np) = (d.n, d.m, d.nw, d.np);
-    let nominal = model.nominal();
-    let mut pts = ball_points(n, samples, radius, seed);
-    pts.extend(sphere_points(n, samples / 4 + 1, radius));
-    pts.push(vec![0.0; n]);
-    // Corners of the parameter range, and a few interior points.
-    let mut etas = range_corners(model);
-    let mut rng = SplitMix64(seed ^ 0x5eed);
-    for _ in 0..4 {
-        etas.push(model.parameters.iter().map(|p| p.range[0] + rng.uniform() * (p.range[1] - p.range[0])).collect());
-    }
-    let ws: Vec<Vec<f64>> = (0..1usize << nw)
-        .map(|c| (0..nw).map(|j| if (c >> j) & 1 == 1 { dist.channels[j].bound } else { -dist.channels[j].bound }).collect())
-        .collect();
-    let ws = if ws.is_empty() { vec![Vec::new()] } else { ws };
-    let (mut l, mut wmax) = (0.0f64, 0.0f64);
-    let mut z = vec![0.0; n + m + nw + np];
-    let mut zc = vec![0.0; n + np];
-    let (mut f0, mut fp, mut fm) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
-    let mut jac = vec![0.0; n * n];
-    for x in &pts {
-        zc[..n].copy_from_slice(x);
-        zc[n..].copy_from_slice(&nominal);
-        let mut u = vec![0.0; m];
-        model.control(&zc, &mut u);
-        z[..n].copy_from_slice(x);
-        z[n..n + m].copy_from_slice(&u);
-        z[n + m..n + m + nw].fill(0.0);
-        z[n + m + nw..].copy_from_slice(&nominal);
-        model.field(&z, &mut f0);
-        // Jacobian in x by central differences.
-        for j in 0..n {
-            let hstep = 1e-6 * (1.0 + x[j].abs());
-            z[j] = x[j] + hstep;
-            model.field(&z, &mut fp);
-            z[j] = x[j] - hstep;
-            model.field(&z, &mut fm);
-            z[j] = x[j];
-            for i in 0..n {
-                jac[i * n + j] = (fp[i] - fm[i]) / (2.0 * hstep);
-            }
-        }
-        l = l.max(crate::linalg::sigma_max(&jac, n, n));
-        for eta in &etas {
-            for w in &ws {
-                z[n + m..n + m + nw].copy_from_slice(w);
-                z[n + m + nw..].copy_from_slice(eta);
-                model.field(&z, &mut fp);
-                let e: f64 = fp.iter().zip(&f0).map(|(a, b)| (a - b) * (a - b)).sum::<f64>().sqrt();
-                wmax = wmax.max(e);
-            }
-        }
-    }
-    IssConstants { l, w: wmax, samples: pts.len() }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn degrees() {
-        let deg = |n: &str| if n.starts_with('x') { Some(1) } else { None };
-        let d = |s: &str| polynomial_degree(&selftrig_expr::parse(s).unwrap(), &deg).ok();
-        assert_eq!(d("2*x1*x2*x3 + 3*x3^2 - x2"), Some(3));
-        assert_eq!(d("eta*x1*x2"), Some(2));
-        assert_eq!(d("(x1 + 1)^3 / 2"), Some(3));
-        assert_eq!(d("sin(x1)"), None);
-        assert_eq!(d("x1 / x2"), None);
-        assert_eq!(d("sqrt(2) * x1"), Some(1));
-    }
-}
-
-/// A simulation estimate of `M2` of Lemma 1: the largest `sup_t |xi(t)| / wbar` of the
-/// continuous loop started at the origin under each constant disturbance at a corner of the
-/// bound box (every sign pattern), for every parameter vector in `etas`. `None` without
-/// disturbances (`wbar = 0`).
-pub fn disturbance_gain(model: &Model, dist: &Disturbances, settings: &crate::sim::Settings, etas: &[Vec<f64>]) -> Option<(f64, usize)> {
-    let wbar = dist.wbar();
-    if wbar == 0.0 {
-        return None;
-    }
-    let nw = dist.channels.len();
-    let nominal = model.nominal();
-    let x0 = vec![0.0; model.states.len()];
-    let (mut best, mut runs) = (0.0f64, 0);
-    for signs in 0..1usize << nw {
-        let d = Disturbances {
-            channels: (0..nw)
-                .map(|j| {
-                    let b = dist.channels[j].bound;
-                    let v = if (signs >> j) & 1 == 1 { b } else { -b };
-                    crate::model::Channel { bound: b, segments: vec![crate::model::Segment { from: 0.0, to: f64::MAX, value: v }] }
-                })
-                .collect(),
-        };
-        for eta in etas {
-            let sim = Simulator { system: model, disturbances: &d, actual: eta, nominal: &nominal, settings };
-            let mut peak = Peak(0.0);
-            sim.run(&crate::strategy::Strategy::Continuous, &x0, &mut peak);
-            best = best.max(peak.0 / wbar);
-            runs += 1;
-        }
-    }
-    Some((best, runs))
-}
 
 /// An error of another module kept as the cause of a design error.
 pub type Cause = Arc<dyn std::error::Error + Send + Sync>;
@@ -362,11 +184,11 @@ pub struct RobustDesign {
     pub satisfied: Option<bool>,
     /// `r` where the tuning rule's supremum is attained (`None`: as `r -> inf`).
     pub tuning_argmax: Option<f64>,
-    /// `h_min` for the largest `|x0|` of the file (eqn:h_min).
+    /// `h_min` for the largest `|x0|` of the file (10).
     pub h_min: f64,
-    /// `h_mid` for the strategy's ultimate bound `b`, when given (eqn:h_mid).
+    /// `h_mid` for the strategy's ultimate bound `b`, when given (11).
     pub h_mid: Option<f64>,
-    /// `h_max` (eqn:h_max).
+    /// `h_max` (12).
     pub h_max: f64,
     /// The smallest `nu2` that satisfies the tuning rule with this strategy's `nu0`, `nu1`,
     /// `nu3` and the constants used (`None` without `delta`, or when none does).
@@ -397,7 +219,7 @@ pub struct DesignReport {
 }
 
 /// The largest `|x0|` of the scenario's initial conditions.
-fn largest_x0(problem: &Problem) -> f64 {
+pub(crate) fn largest_x0(problem: &Problem) -> f64 {
     problem.initial_conditions.iter().map(|x| x.iter().map(|v| v * v).sum::<f64>().sqrt()).fold(0.0, f64::max)
 }
 
@@ -636,131 +458,19 @@ impl DesignReport {
     }
 }
 
-/// A request of `selftrig tune`: choose `nu` of Theorem 1 for `delta` and `h_max`.
-#[derive(Debug, Clone, Default)]
-pub struct TuneRequest<'a> {
-    /// `delta` of the tuning rule.
-    pub delta: f64,
-    /// The largest interval `h_max` \[s\].
-    pub h_max: f64,
-    /// `nu0` (default `0.15 delta`).
-    pub nu0: Option<f64>,
-    /// Constants given directly (the command line).
-    pub given: constants::Given,
-    /// The region `|x| <= radius` over which missing constants are computed.
-    pub radius: Option<f64>,
-    /// The robust strategy whose constants, name and `b` are used (default: the first).
-    pub strategy: Option<&'a str>,
-    /// A Lyapunov certificate whose `M1` is used when neither given nor in the strategy.
-    pub certificate: Option<&'a Path>,
-}
+#[cfg(test)]
+mod tests {
+    use super::*;
 
-/// The result of `selftrig tune`.
-#[derive(Debug, Clone)]
-pub struct TuneReport {
-    /// `L`, `M1`, `M2` with their sources, and `wbar`.
-    pub constants: constants::TuneConstants,
-    /// `delta`.
-    pub delta: f64,
-    /// `nu0` used.
-    pub nu0: f64,
-    /// The tuned sampler and its tuning-rule check.
-    pub tuned: selftrig_sampler::Tuned,
-    /// `h_min` for the largest `|x0|` of the file (eqn:h_min).
-    pub h_min: f64,
-    /// `h_mid` for the strategy's ultimate bound `b`, when given (eqn:h_mid).
-    pub h_mid: Option<f64>,
-    /// The `[[strategy]]` table of the tuned sampler.
-    pub strategy_block: String,
-}
-
-/// The JSON of `selftrig tune` (fields in the order written: alphabetical).
-#[derive(Debug, Serialize)]
-pub struct TuneJson {
-    #[serde(rename = "L")]
-    l: f64,
-    #[serde(rename = "M1")]
-    m1: f64,
-    #[serde(rename = "M2")]
-    m2: f64,
-    delta: f64,
-    h_max: f64,
-    h_mid: Option<f64>,
-    h_min: f64,
-    nu: [f64; 4],
-    nu0: f64,
-    satisfied: bool,
-    /// Where `L`, `M1`, `M2` came from, in words.
-    sources: Vec<String>,
-    strategy_block: String,
-    tuning_upper: f64,
-    tuning_value: f64,
-    wbar: f64,
-}
-
-impl TuneReport {
-    /// `L`, `M1`, `M2` with their sources, in words.
-    pub fn sources(&self) -> Vec<String> {
-        let c = &self.constants;
-        [c.l, c.m1, c.m2].iter().map(Constant::describe).collect()
+    #[test]
+    fn degrees() {
+        let deg = |n: &str| if n.starts_with('x') { Some(1) } else { None };
+        let d = |s: &str| polynomial_degree(&selftrig_expr::parse(s).unwrap(), &deg).ok();
+        assert_eq!(d("2*x1*x2*x3 + 3*x3^2 - x2"), Some(3));
+        assert_eq!(d("eta*x1*x2"), Some(2));
+        assert_eq!(d("(x1 + 1)^3 / 2"), Some(3));
+        assert_eq!(d("sin(x1)"), None);
+        assert_eq!(d("x1 / x2"), None);
+        assert_eq!(d("sqrt(2) * x1"), Some(1));
     }
-
-    /// The JSON of `selftrig tune`.
-    pub fn json(&self) -> TuneJson {
-        let c = &self.constants;
-        let check = &self.tuned.check;
-        TuneJson {
-            l: c.l.value,
-            m1: c.m1.value,
-            m2: c.m2.value,
-            delta: self.delta,
-            h_max: self.tuned.sampler.h_max(),
-            h_mid: self.h_mid,
-            h_min: self.h_min,
-            nu: self.tuned.sampler.nu(),
-            nu0: self.nu0,
-            satisfied: check.satisfied,
-            sources: self.sources(),
-            strategy_block: self.strategy_block.clone(),
-            tuning_upper: check.upper,
-            tuning_value: check.value,
-            wbar: c.wbar,
-        }
-    }
-}
-
-/// The robust strategy a tuning is for: the one named, or the first.
-fn tuned_strategy<'a>(problem: &'a Problem, name: Option<&str>) -> Result<Option<&'a NamedStrategy>, DesignError> {
-    let mut robust = problem.strategies.iter().filter(|s| s.kind == StrategyKind::Robust);
-    match name {
-        Some(n) => robust.find(|s| s.name == n).map(Some).ok_or_else(|| DesignError::NoRobustStrategy { name: n.to_string() }),
-        None => Ok(robust.next()),
-    }
-}
-
-/// Choose `nu` of Theorem 1 for `delta` and `h_max` (`selftrig_sampler::tune`), with the
-/// constants decided by [`constants::tune_constants`].
-pub fn tune(problem: &Problem, req: &TuneRequest<'_>) -> Result<TuneReport, DesignError> {
-    if !(req.delta.is_finite() && req.delta > 0.0) {
-        return Err(DesignError::Delta { delta: req.delta });
-    }
-    if !(req.h_max.is_finite() && req.h_max > 0.0) {
-        return Err(DesignError::HMax { h_max: req.h_max });
-    }
-    let chosen = tuned_strategy(problem, req.strategy)?;
-    let proven = req.certificate.map(|c| certificate_m1(c, req.radius.unwrap_or(0.0))).transpose()?;
-    let constants = constants::tune_constants(problem, chosen, &req.given, req.radius, proven)?;
-    let (l, m1, m2, wbar) = (constants.l.value, constants.m1.value, constants.m2.value, constants.wbar);
-    let nu0 = req.nu0.unwrap_or(0.15 * req.delta);
-    let rule = TuningRule::new(l, m1, m2, req.delta, wbar)?;
-    let tuned = selftrig_sampler::tune(&rule, nu0, req.h_max)?;
-    let nu = tuned.sampler.nu();
-    let h_min = tuned.sampler.h_min(m1, m2, wbar, largest_x0(problem));
-    let h_mid = chosen.and_then(|s| s.ultimate_bound).map(|b| tuned.sampler.h_mid(b));
-    let name = chosen.map_or("robust self-triggered (tuned)".to_string(), |s| s.name.clone());
-    let strategy_block = format!(
-        "[[strategy]]\nname = \"{name}\"\nkind = \"robust\"\nnu = [{:?}, {:?}, {:?}, {:?}]\nL = {l:?}\nM1 = {m1:?}\nM2 = {m2:?}\ndelta = {:?}\n",
-        nu[0], nu[1], nu[2], nu[3], req.delta
-    );
-    Ok(TuneReport { constants, delta: req.delta, nu0, tuned, h_min, h_mid, strategy_block })
 }

@@ -162,7 +162,7 @@ impl Extended {
 }
 
 /// `phi` over `(x, y, w)`: `|y - x|^2 - c^2 |x|^2` (the relative rule `Gamma(x, x_k)` of the
-/// paper's motivating example, after eq. `eqn:rigid-body`, with `c = 0.79 sigma`) or
+/// paper's motivating example, after eq. (5), with `c = 0.79 sigma`) or
 /// `|y - x|^2 - delta^2 w^2`.
 pub(super) fn rule_poly(rule: Rule, n: usize) -> Poly {
     let nv = 2 * n + 1;

@@ -16,7 +16,7 @@
 //! The equations are labelled here, not numbered after the papers: (C) the comparison
 //! inequality, (K) the comparison system, (S) the stay time in the shell, (B) the bound
 //! returned. The rule `phi` is the relative rule `Gamma(x, x_k)` of the robust
-//! self-triggered paper's motivating example (after its eq. `eqn:rigid-body`, `c = 0.79
+//! self-triggered paper's motivating example (after its eq. (5), `c = 0.79
 //! sigma`).
 //!
 //! The code: [`closed_loop`] (section 1: polynomials, homogenisation, Lie derivatives),

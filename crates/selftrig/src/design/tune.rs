@@ -1,0 +1,137 @@
+//! `selftrig tune`: `nu` for Theorem 1 from `delta`, `h_max` and constants whose sources
+//! [`super::constants`] decides.
+
+use super::{certificate_m1, constants, largest_x0, Constant, DesignError};
+use selftrig_sampler::TuningRule;
+use crate::scenario::{NamedStrategy, Problem, StrategyKind};
+use serde::Serialize;
+use std::path::Path;
+
+/// A request of `selftrig tune`: choose `nu` of Theorem 1 for `delta` and `h_max`.
+#[derive(Debug, Clone, Default)]
+pub struct TuneRequest<'a> {
+    /// `delta` of the tuning rule.
+    pub delta: f64,
+    /// The largest interval `h_max` \[s\].
+    pub h_max: f64,
+    /// `nu0` (default `0.15 delta`).
+    pub nu0: Option<f64>,
+    /// Constants given directly (the command line).
+    pub given: constants::Given,
+    /// The region `|x| <= radius` over which missing constants are computed.
+    pub radius: Option<f64>,
+    /// The robust strategy whose constants, name and `b` are used (default: the first).
+    pub strategy: Option<&'a str>,
+    /// A Lyapunov certificate whose `M1` is used when neither given nor in the strategy.
+    pub certificate: Option<&'a Path>,
+}
+
+/// The result of `selftrig tune`.
+#[derive(Debug, Clone)]
+pub struct TuneReport {
+    /// `L`, `M1`, `M2` with their sources, and `wbar`.
+    pub constants: constants::TuneConstants,
+    /// `delta`.
+    pub delta: f64,
+    /// `nu0` used.
+    pub nu0: f64,
+    /// The tuned sampler and its tuning-rule check.
+    pub tuned: selftrig_sampler::Tuned,
+    /// `h_min` for the largest `|x0|` of the file (10).
+    pub h_min: f64,
+    /// `h_mid` for the strategy's ultimate bound `b`, when given (11).
+    pub h_mid: Option<f64>,
+    /// The `[[strategy]]` table of the tuned sampler.
+    pub strategy_block: String,
+}
+
+/// The JSON of `selftrig tune` (fields in the order written: alphabetical).
+#[derive(Debug, Serialize)]
+pub struct TuneJson {
+    #[serde(rename = "L")]
+    l: f64,
+    #[serde(rename = "M1")]
+    m1: f64,
+    #[serde(rename = "M2")]
+    m2: f64,
+    delta: f64,
+    h_max: f64,
+    h_mid: Option<f64>,
+    h_min: f64,
+    nu: [f64; 4],
+    nu0: f64,
+    satisfied: bool,
+    /// Where `L`, `M1`, `M2` came from, in words.
+    sources: Vec<String>,
+    strategy_block: String,
+    tuning_upper: f64,
+    tuning_value: f64,
+    wbar: f64,
+}
+
+impl TuneReport {
+    /// `L`, `M1`, `M2` with their sources, in words.
+    pub fn sources(&self) -> Vec<String> {
+        let c = &self.constants;
+        [c.l, c.m1, c.m2].iter().map(Constant::describe).collect()
+    }
+
+    /// The JSON of `selftrig tune`.
+    pub fn json(&self) -> TuneJson {
+        let c = &self.constants;
+        let check = &self.tuned.check;
+        TuneJson {
+            l: c.l.value,
+            m1: c.m1.value,
+            m2: c.m2.value,
+            delta: self.delta,
+            h_max: self.tuned.sampler.h_max(),
+            h_mid: self.h_mid,
+            h_min: self.h_min,
+            nu: self.tuned.sampler.nu(),
+            nu0: self.nu0,
+            satisfied: check.satisfied,
+            sources: self.sources(),
+            strategy_block: self.strategy_block.clone(),
+            tuning_upper: check.upper,
+            tuning_value: check.value,
+            wbar: c.wbar,
+        }
+    }
+}
+
+/// The robust strategy a tuning is for: the one named, or the first.
+fn tuned_strategy<'a>(problem: &'a Problem, name: Option<&str>) -> Result<Option<&'a NamedStrategy>, DesignError> {
+    let mut robust = problem.strategies.iter().filter(|s| s.kind == StrategyKind::Robust);
+    match name {
+        Some(n) => robust.find(|s| s.name == n).map(Some).ok_or_else(|| DesignError::NoRobustStrategy { name: n.to_string() }),
+        None => Ok(robust.next()),
+    }
+}
+
+/// Choose `nu` of Theorem 1 for `delta` and `h_max` (`selftrig_sampler::tune`), with the
+/// constants decided by [`constants::tune_constants`].
+pub fn tune(problem: &Problem, req: &TuneRequest<'_>) -> Result<TuneReport, DesignError> {
+    if !(req.delta.is_finite() && req.delta > 0.0) {
+        return Err(DesignError::Delta { delta: req.delta });
+    }
+    if !(req.h_max.is_finite() && req.h_max > 0.0) {
+        return Err(DesignError::HMax { h_max: req.h_max });
+    }
+    let chosen = tuned_strategy(problem, req.strategy)?;
+    let proven = req.certificate.map(|c| certificate_m1(c, req.radius.unwrap_or(0.0))).transpose()?;
+    let constants = constants::tune_constants(problem, chosen, &req.given, req.radius, proven)?;
+    let (l, m1, m2, wbar) = (constants.l.value, constants.m1.value, constants.m2.value, constants.wbar);
+    let nu0 = req.nu0.unwrap_or(0.15 * req.delta);
+    let rule = TuningRule::new(l, m1, m2, req.delta, wbar)?;
+    let tuned = selftrig_sampler::tune(&rule, nu0, req.h_max)?;
+    let nu = tuned.sampler.nu();
+    let h_min = tuned.sampler.h_min(m1, m2, wbar, largest_x0(problem));
+    let h_mid = chosen.and_then(|s| s.ultimate_bound).map(|b| tuned.sampler.h_mid(b));
+    let name = chosen.map_or("robust self-triggered (tuned)".to_string(), |s| s.name.clone());
+    let strategy_block = format!(
+        "[[strategy]]\nname = \"{name}\"\nkind = \"robust\"\nnu = [{:?}, {:?}, {:?}, {:?}]\nL = {l:?}\nM1 = {m1:?}\nM2 = {m2:?}\ndelta = {:?}\n",
+        nu[0], nu[1], nu[2], nu[3], req.delta
+    );
+    Ok(TuneReport { constants, delta: req.delta, nu0, tuned, h_min, h_mid, strategy_block })
+}
