@@ -1,18 +1,20 @@
 //! Parse and compile errors with exact source positions.
 
-use std::fmt;
+
 
 /// What went wrong while parsing or compiling an expression.
-#[derive(Clone, Debug, PartialEq, Eq)]
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
 pub enum ErrorKind {
     /// A character that cannot start any token (e.g. `$`, or any non-ASCII
     /// character other than whitespace).
+    #[error("unexpected character `{found}`")]
     UnexpectedChar {
         /// The offending character.
         found: char,
     },
     /// A token that is valid on its own but not at this place, e.g. the `*`
     /// in `x1 + * 2`.
+    #[error("expected {expected}, found `{found}`")]
     UnexpectedToken {
         /// Source text of the offending token.
         found: String,
@@ -20,19 +22,23 @@ pub enum ErrorKind {
         expected: &'static str,
     },
     /// The source ended where an operand was still required (e.g. `x +`).
+    #[error("unexpected end of expression")]
     UnexpectedEnd,
     /// An identifier that is neither a declared variable nor the constant
     /// `pi` (reported by [`Ast::compile`](crate::Ast::compile)).
+    #[error("unknown variable `{name}`")]
     UnknownVariable {
         /// The identifier.
         name: String,
     },
     /// A call `name(...)` of a function this crate does not know.
+    #[error("unknown function `{name}`")]
     UnknownFunction {
         /// The function name.
         name: String,
     },
     /// A known function called with the wrong number of arguments.
+    #[error("function `{name}` takes {expected} argument{}, got {got}", plural(*.expected))]
     WrongArity {
         /// The function name.
         name: String,
@@ -43,22 +49,35 @@ pub enum ErrorKind {
     },
     /// A `(` without its `)` (the position is that of the `(`), or a `)`
     /// without a `(` (the position is that of the `)`).
+    #[error("unbalanced parenthesis")]
     UnbalancedParen,
     /// A malformed numeric literal such as `1e`, `1.2.3` or `.`; the
     /// position is the start of the literal.
+    #[error("invalid number")]
     InvalidNumber,
     /// Parentheses, unary signs or powers nested deeper than
     /// [`MAX_NESTING`](crate::MAX_NESTING) levels.
+    #[error("expression nested too deeply")]
     TooDeep,
+}
+
+/// The plural ending for `n` things.
+fn plural(n: usize) -> &'static str {
+    if n == 1 {
+        ""
+    } else {
+        "s"
+    }
 }
 
 /// An error with the position where it was detected.
 ///
 /// `position` is a **0-based character index** into the source string
 /// (counted in `char`s, not bytes), which is the column for single-line
-/// sources. The [`Display`](fmt::Display) message reports the **1-based**
+/// sources. The [`Display`](std::fmt::Display) message reports the **1-based**
 /// column, `position + 1`.
-#[derive(Clone, Debug, PartialEq, Eq)]
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("{kind} at column {}", .position + 1)]
 pub struct ExprError {
     /// What went wrong.
     pub kind: ErrorKind,
@@ -72,7 +91,7 @@ impl ExprError {
         ExprError { kind, position }
     }
 
-    /// The 1-based column used in the [`Display`](fmt::Display) message.
+    /// The 1-based column used in the [`Display`](std::fmt::Display) message.
     pub fn column(&self) -> usize {
         self.position + 1
     }
@@ -107,39 +126,4 @@ impl ExprError {
     }
 }
 
-impl fmt::Display for ErrorKind {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            ErrorKind::UnexpectedChar { found } => write!(f, "unexpected character `{found}`"),
-            ErrorKind::UnexpectedToken { found, expected } => {
-                write!(f, "expected {expected}, found `{found}`")
-            }
-            ErrorKind::UnexpectedEnd => write!(f, "unexpected end of expression"),
-            ErrorKind::UnknownVariable { name } => write!(f, "unknown variable `{name}`"),
-            ErrorKind::UnknownFunction { name } => write!(f, "unknown function `{name}`"),
-            ErrorKind::WrongArity {
-                name,
-                expected,
-                got,
-            } => {
-                let s = if *expected == 1 { "" } else { "s" };
-                write!(
-                    f,
-                    "function `{name}` takes {expected} argument{s}, got {got}"
-                )
-            }
-            ErrorKind::UnbalancedParen => write!(f, "unbalanced parenthesis"),
-            ErrorKind::InvalidNumber => write!(f, "invalid number"),
-            ErrorKind::TooDeep => write!(f, "expression nested too deeply"),
-        }
-    }
-}
 
-impl fmt::Display for ExprError {
-    /// `"<message> at column <1-based column>"`.
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{} at column {}", self.kind, self.column())
-    }
-}
-
-impl std::error::Error for ExprError {}

@@ -341,12 +341,14 @@ impl fmt::Display for AxisKind {
 
 /// What can go wrong: data problems found by [`Figure::validate`], rasterisation problems
 /// returned by [`png`]. Panels and series are numbered from 0.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]
 pub enum PlotError {
     /// The figure has no panel.
+    #[error("the figure has no panel")]
     EmptyFigure,
     /// A chart's width or height is outside the drawable limits (it would be clamped).
+    #[error("panel {panel}: size {width}x{height} is outside {}x{}..={m}x{m}", Chart::MIN_WIDTH, Chart::MIN_HEIGHT, m = Chart::MAX_SIZE)]
     InvalidSize {
         /// The panel.
         panel: usize,
@@ -357,6 +359,7 @@ pub enum PlotError {
     },
     /// A fixed axis range is not finite, not increasing, or not positive on a log axis
     /// (drawing ignores it and fits the data).
+    #[error("panel {panel}: {axis} range {}..{} is not a valid range for its scale", .range.0, .range.1)]
     InvalidRange {
         /// The panel.
         panel: usize,
@@ -366,6 +369,7 @@ pub enum PlotError {
         range: (f64, f64),
     },
     /// A series has `x` and `y` of different lengths (drawing uses the shorter).
+    #[error("panel {panel}, series {series}: {x_len} x values but {y_len} y values")]
     LengthMismatch {
         /// The panel.
         panel: usize,
@@ -377,11 +381,13 @@ pub enum PlotError {
         y_len: usize,
     },
     /// A chart has no point with finite coordinates (no series, all empty, or all NaN/inf).
+    #[error("panel {panel}: no point with finite coordinates to draw")]
     NoFiniteData {
         /// The panel.
         panel: usize,
     },
     /// A chart has finite points, but none with a positive coordinate on its log axis.
+    #[error("panel {panel}: no positive {axis} value to draw on the logarithmic {axis} axis")]
     NoPositiveData {
         /// The panel.
         panel: usize,
@@ -389,8 +395,10 @@ pub enum PlotError {
         axis: AxisKind,
     },
     /// The PNG scale factor is not finite and positive.
+    #[error("PNG scale {0} is not a finite positive number")]
     InvalidScale(f32),
     /// The PNG would be too large (more than 20 000 px on a side or 10^8 pixels).
+    #[error("PNG of {width}x{height} pixels is too large")]
     ImageTooLarge {
         /// Width in pixels.
         width: u64,
@@ -398,60 +406,14 @@ pub enum PlotError {
         height: u64,
     },
     /// The rasteriser could not parse or render the SVG (a bug in this crate).
+    #[error("rendering the SVG failed: {0}")]
     Render(String),
     /// PNG encoding failed.
+    #[error("encoding the PNG failed: {0}")]
     Encode(String),
 }
 
-impl fmt::Display for PlotError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            PlotError::EmptyFigure => write!(f, "the figure has no panel"),
-            PlotError::InvalidSize {
-                panel,
-                width,
-                height,
-            } => write!(
-                f,
-                "panel {panel}: size {width}x{height} is outside {}x{}..={m}x{m}",
-                Chart::MIN_WIDTH,
-                Chart::MIN_HEIGHT,
-                m = Chart::MAX_SIZE
-            ),
-            PlotError::InvalidRange { panel, axis, range } => write!(
-                f,
-                "panel {panel}: {axis} range {}..{} is not a valid range for its scale",
-                range.0, range.1
-            ),
-            PlotError::LengthMismatch {
-                panel,
-                series,
-                x_len,
-                y_len,
-            } => write!(
-                f,
-                "panel {panel}, series {series}: {x_len} x values but {y_len} y values"
-            ),
-            PlotError::NoFiniteData { panel } => {
-                write!(f, "panel {panel}: no point with finite coordinates to draw")
-            }
-            PlotError::NoPositiveData { panel, axis } => write!(
-                f,
-                "panel {panel}: no positive {axis} value to draw on the logarithmic {axis} axis"
-            ),
-            PlotError::InvalidScale(s) => {
-                write!(f, "PNG scale {s} is not a finite positive number")
-            }
-            PlotError::ImageTooLarge { width, height } => {
-                write!(f, "PNG of {width}x{height} pixels is too large")
-            }
-            PlotError::Render(e) => write!(f, "rendering the SVG failed: {e}"),
-            PlotError::Encode(e) => write!(f, "encoding the PNG failed: {e}"),
-        }
-    }
-}
 
-impl std::error::Error for PlotError {}
 
 /// The figure as a standalone SVG 1.1 document (UTF-8, sizes in px). Never fails: see the
 /// crate documentation for how bad data is drawn.

@@ -38,13 +38,6 @@ pub enum PredictionError {
     },
 }
 
-/// For callers whose own errors are still text (`?` into `Result<_, String>`).
-impl From<PredictionError> for String {
-    fn from(e: PredictionError) -> String {
-        e.to_string()
-    }
-}
-
 /// Why a self-triggered sampler gave no interval at `x_k`.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum IntervalError {
