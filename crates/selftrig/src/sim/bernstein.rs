@@ -148,11 +148,7 @@ impl Poly8 {
     /// The upper end of [`Poly8::range_with_pad`], alone.
     #[inline]
     pub fn upper_with_pad(&self, a: f64, b: f64, pad: f64) -> f64 {
-        let mut hi = f64::NEG_INFINITY;
-        for v in self.bernstein(a, b) {
-            hi = hi.max(v);
-        }
-        hi + pad
+        largest(&self.bernstein(a, b)) + pad
     }
 
     /// [`Poly8::range`] with its pad ([`Poly8::pad`]) computed once by the caller.
@@ -175,6 +171,222 @@ impl Enclosure for Poly8 {
     fn value(&mut self, theta: f64) -> f64 {
         self.eval(theta)
     }
+}
+
+/// The largest of Bernstein coefficients (a NaN among them is skipped, as by `f64::max`).
+#[inline]
+fn largest(bc: &[f64; 9]) -> f64 {
+    let mut hi = f64::NEG_INFINITY;
+    for &v in bc {
+        hi = hi.max(v);
+    }
+    hi
+}
+
+/// A polynomial event function with its rounding pad and safety margin computed once: the
+/// enclosure [`Poly8::range`] gives, without summing `|c_j|` on every subinterval.
+pub(crate) struct Padded {
+    p: Poly8,
+    pad: f64,
+    /// A bound of the rounding errors of a computed Bernstein coefficient or point value of
+    /// `p` on `[0, 1]` ([`bound_rounding`]): a point value at least this large proves the
+    /// computed bound not negative.
+    margin: f64,
+    /// A bound of the rounding error of every coefficient [`Poly8::bernstein`] computes on a
+    /// subinterval `[a, b]` of `[0, 1]` whose width `b - a` is exact: twice the pad,
+    /// `128 eps sum |c_l|`. Each term `C(k,j)/C(8,j) w^j C(l,j) a^(l-j) c_l` of a coefficient
+    /// goes through at most 35 roundings (16 in the Taylor shift, 9 in `w^j`, the rounded
+    /// quotient, its product, 8 in the sum), so its relative error is at most
+    /// `gamma_35 < 18 eps`; the weights `C(k,j)/C(8,j)` are at most 1, and
+    /// `sum_j C(l,j) a^(l-j) w^j = (a + w)^l = b^l <= 1`, so the terms add up to at most
+    /// `sum |c_l|`. (A smallest normal is added for underflow.)
+    bernstein_err: f64,
+}
+
+impl Padded {
+    /// `p` with its pad and margins.
+    pub(crate) fn new(p: Poly8) -> Self {
+        let pad = p.pad();
+        Padded { pad, margin: bound_rounding(&p), bernstein_err: 2.0 * pad + f64::MIN_POSITIVE, p }
+    }
+}
+
+/// A bound, with a wide safety factor, of the rounding errors of a Bernstein coefficient of
+/// `p` on any `[a, b]` within `[0, 1]` ([`Poly8::bernstein`]: Taylor shift, scaling,
+/// conversion; at most about `40 eps sum_l 2^l |c_l|`) plus those of a Horner value
+/// (`16 eps sum |c_l|`) and of rounding the point `a + (b - a)`: about 100 times their sum.
+fn bound_rounding(p: &Poly8) -> f64 {
+    let (mut shifted, mut plain, mut two_l) = (0.0, 0.0, 1.0);
+    for c in p.c {
+        shifted += two_l * c.abs();
+        plain += c.abs();
+        two_l *= 2.0;
+    }
+    1e-12 * shifted + 1e-13 * plain
+}
+
+impl Enclosure for Padded {
+    #[inline]
+    fn upper(&mut self, a: f64, b: f64) -> f64 {
+        self.p.upper_with_pad(a, b, self.pad)
+    }
+    #[inline]
+    fn value(&mut self, theta: f64) -> f64 {
+        self.p.eval(theta)
+    }
+    /// `g(b) >= margin`: then the true `g(b)` is positive, so is the largest true Bernstein
+    /// coefficient on `[a, b]` (convex hull), and the computed one is within rounding of it.
+    #[inline]
+    fn surely_not_negative(&mut self, a: f64, b: f64) -> bool {
+        self.p.eval(a + (b - a)) >= self.margin
+    }
+}
+
+/// Bernstein coefficients of a polynomial on a subinterval, each within `err` of the exact
+/// Bernstein coefficient of the polynomial there (as a real number).
+#[derive(Debug, Clone, Copy)]
+struct Approx {
+    b: [f64; 9],
+    err: f64,
+}
+
+impl Approx {
+    /// The coefficients on both halves (de Casteljau at `1/2`), with their error: every
+    /// halving `0.5 (x + y)` adds at most `eps/2` of its (convex-combination) result, eight of
+    /// them on the way to each coefficient: at most `4 eps max |b|`, counted as `8 eps` (and
+    /// 16 smallest normals for an underflow).
+    #[inline]
+    fn split(&self) -> (Approx, Approx) {
+        // Row r holds 2^r times the halvings: the same roundings (a power of two scales
+        // exactly), without a product on the dependency chain from row to row.
+        let mut t = self.b;
+        let (mut left, mut right) = ([0.0; 9], [0.0; 9]);
+        let mut big = 0.0f64;
+        for v in t {
+            let v = v.abs();
+            big = if v > big { v } else { big };
+        }
+        left[0] = t[0];
+        right[8] = t[8];
+        let mut scale = 1.0;
+        for r in 1..9 {
+            for k in 0..9 - r {
+                t[k] += t[k + 1];
+            }
+            scale *= 0.5;
+            left[r] = scale * t[0];
+            right[8 - r] = scale * t[8 - r];
+        }
+        let err = self.err + 8.0 * f64::EPSILON * big + 16.0 * f64::MIN_POSITIVE;
+        (Approx { b: left, err }, Approx { b: right, err })
+    }
+
+    /// The sign of the bound [`Poly8::upper_with_pad`] would compute on this subinterval, when
+    /// these coefficients decide it: `Some(true)` when it is surely negative, `Some(false)`
+    /// when surely not, `None` when it is too close to call. The computed coefficients are
+    /// within `exact_err` of the exact ones ([`Padded::bernstein_err`]), these within `err`; the sum
+    /// `largest + pad` is compared exactly by its rounded value (a sum of doubles rounds to
+    /// zero only when it is zero), and 1 % more than the two errors covers the rounding here.
+    #[inline]
+    fn decides_negative(&self, pad: f64, exact_err: f64) -> Option<bool> {
+        // Coefficients are finite when the pad is (they are at most `sum |c_l|`); a NaN or
+        // infinite coefficient of the polynomial makes the pad, so `d`, decide nothing.
+        let mut hi = self.b[0];
+        for &v in &self.b[1..] {
+            hi = if v > hi { v } else { hi };
+        }
+        let d = 1.01 * (self.err + exact_err);
+        if hi + d + pad < 0.0 {
+            Some(true)
+        } else if hi - d + pad >= 0.0 {
+            Some(false)
+        } else {
+            None
+        }
+    }
+}
+
+/// One subinterval waiting on the search stack of [`first_nonneg_padded`].
+#[derive(Debug, Clone, Copy)]
+struct Node {
+    a: f64,
+    b: f64,
+    /// Where the point check [`Enclosure::surely_not_negative`] at `b` is made (the left end
+    /// of the first subinterval ending at `b`), and its answer once made.
+    check_from: f64,
+    sure: Option<bool>,
+    coeffs: Approx,
+}
+
+/// [`first_nonneg`] for a polynomial, with the same subintervals visited, the same decisions
+/// and the same result, at a fraction of the cost: the Bernstein coefficients of each half are
+/// carried down from its parent by de Casteljau's subdivision with a bound of their error, and
+/// the exact bound ([`Poly8::upper_with_pad`], then [`Enclosure::surely_not_negative`] first
+/// as in [`first_nonneg`]) is computed only where these do not decide its sign. Subdivision at
+/// the computed midpoint is exact when `theta_end` is a power of two (the ends are then short
+/// dyadic numbers) and at most 1 (where [`bound_rounding`] holds); otherwise the carried
+/// coefficients are not used.
+pub(crate) fn first_nonneg_padded(g: &mut Padded, theta_end: f64) -> Option<f64> {
+    // The common case, first: g < 0 proved on the whole step.
+    let root = g.p.bernstein(0.0, theta_end);
+    if largest(&root) + g.pad < 0.0 {
+        return None;
+    }
+    let dyadic = theta_end > 0.0 && theta_end <= 1.0 && theta_end.is_normal() && theta_end.to_bits() & ((1u64 << 52) - 1) == 0;
+    let err = if dyadic { g.bernstein_err } else { f64::INFINITY };
+    let tol = THETA_TOL.max(f64::EPSILON * theta_end);
+    // The right halves waiting, innermost last (zeroed: a plain memset).
+    let blank = Node { a: 0.0, b: 0.0, check_from: 0.0, sure: None, coeffs: Approx { b: [0.0; 9], err: 0.0 } };
+    let mut pending = [blank; STACK];
+    let mut len = 0;
+    let mut node = Node { b: theta_end, coeffs: Approx { b: root, err }, ..blank };
+    loop {
+        // Here g < 0 is not proved on [a, b].
+        let (a, b) = (node.a, node.b);
+        if b - a <= tol || len + 2 > STACK {
+            return Some(settle(g, a, b, theta_end));
+        }
+        let m = 0.5 * (a + b);
+        let (left, right) = node.coeffs.split();
+        // A right half ends where its parent does and inherits the parent's point check.
+        pending[len] = Node { a: m, b, coeffs: right, ..node };
+        len += 1;
+        // Depth-first, left half first: the next subinterval not proved negative.
+        node = Node { a, b: m, check_from: a, sure: None, coeffs: left };
+        while proved_negative(g, &mut node) {
+            if len == 0 {
+                return None;
+            }
+            len -= 1;
+            node = pending[len];
+        }
+    }
+}
+
+/// Whether the bound on `node` is negative, as [`first_nonneg`] decides it (a known point
+/// check first, then the carried coefficients, then the point check and the exact bound);
+/// `node`'s coefficients become the exact ones when they are computed.
+#[inline]
+fn proved_negative(g: &mut Padded, node: &mut Node) -> bool {
+    if node.sure == Some(true) {
+        return false;
+    }
+    if let Some(negative) = node.coeffs.decides_negative(g.pad, g.bernstein_err) {
+        return negative;
+    }
+    let sure = match node.sure {
+        Some(s) => s,
+        None => g.surely_not_negative(node.check_from, node.b),
+    };
+    node.sure = Some(sure);
+    if sure {
+        return false;
+    }
+    let bc = g.p.bernstein(node.a, node.b);
+    // Within `bernstein_err` of the exact ones; unusable when the subdivision is not exact.
+    let err = if node.coeffs.err.is_finite() { g.bernstein_err } else { f64::INFINITY };
+    node.coeffs = Approx { b: bc, err };
+    largest(&bc) + g.pad < 0.0
 }
 
 /// Range of a quartic (dense output of one component) on `[a, b]`, from its Bernstein
@@ -434,5 +646,81 @@ mod tests {
                 assert_eq!(bisect(&mut p, lo, hi, rounds).to_bits(), plain(&mut p, lo, hi, rounds).to_bits());
             }
         }
+    }
+
+    /// A small seeded generator for the equivalence test (xorshift64*).
+    struct Rng(u64);
+
+    impl Rng {
+        fn unit(&mut self) -> f64 {
+            self.0 ^= self.0 >> 12;
+            self.0 ^= self.0 << 25;
+            self.0 ^= self.0 >> 27;
+            (self.0.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 11) as f64 / (1u64 << 53) as f64
+        }
+        fn sym(&mut self) -> f64 {
+            2.0 * self.unit() - 1.0
+        }
+    }
+
+    /// `|x_k - x|^2 - c^2 |x|^2` for random quartic components `x` (scale `s`, three states).
+    fn relative_like(rng: &mut Rng, c: f64, spread: f64) -> Poly8 {
+        let mut g = Poly8::ZERO;
+        for _ in 0..3 {
+            let mut x = [0.0; 5];
+            for (j, v) in x.iter_mut().enumerate() {
+                *v = rng.sym() * spread.powi(j as i32);
+            }
+            let xk = x[0] + 0.05 * rng.sym();
+            let mut e = x.map(|v| -v);
+            e[0] += xk;
+            g.add_scaled_square(&e, 1.0);
+            g.add_scaled_square(&x, -c * c);
+        }
+        g
+    }
+
+    /// The search with carried coefficients returns the very double (or `None`) of the plain
+    /// search, on thousands of random event polynomials: crossings, two crossings in one step,
+    /// grazes, near misses and near-tangent touches within a few ulps of zero.
+    #[test]
+    fn carried_search_matches_plain_search() {
+        let mut rng = Rng(0x9e37_79b9_7f4a_7c15);
+        let (mut fired, mut cases) = (0, 0);
+        for k in 0..6000 {
+            let p = match k % 4 {
+                0 => {
+                    let spread = 0.3 * rng.unit();
+                    relative_like(&mut rng, 0.079, spread)
+                }
+                1 => from_roots(&[rng.unit(), rng.unit(), 2.0 * rng.sym(), 3.0 * rng.sym()], -(0.1 + rng.unit())),
+                2 => {
+                    // A touch of zero at r, lowered by 0 to a few rounding levels.
+                    let r = rng.unit();
+                    let mut p = from_roots(&[r, r + 1e-9 * rng.sym(), 1.5 + rng.unit()], 1.0 + rng.unit());
+                    p.c[0] -= f64::EPSILON * (1u64 << (k % 40)) as f64 * rng.unit();
+                    p
+                }
+                _ => {
+                    let spread = 0.3 * rng.unit();
+                    let mut p = relative_like(&mut rng, 0.079, spread);
+                    // Shift so that the maximum on the step sits near zero.
+                    let (mx, _) = max_on(&p, 1.0);
+                    p.c[0] -= mx * (1.0 + 1e-13 * rng.sym() * (k % 7) as f64);
+                    p
+                }
+            };
+            if !(p.eval(0.0) < 0.0) {
+                continue;
+            }
+            for theta_end in [1.0, 0.5, 0.73] {
+                let plain = first_nonneg(&mut Padded::new(p), theta_end);
+                let carried = first_nonneg_padded(&mut Padded::new(p), theta_end);
+                assert_eq!(plain.map(f64::to_bits), carried.map(f64::to_bits), "case {k} on [0, {theta_end}]: {p:?}");
+                fired += plain.is_some() as usize;
+                cases += 1;
+            }
+        }
+        assert!(fired > cases / 5 && fired < cases * 4 / 5, "{fired} of {cases} fire");
     }
 }

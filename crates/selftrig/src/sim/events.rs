@@ -3,7 +3,7 @@
 //! Bernstein box of the states, the check of a monitored rule, and the largest deviation
 //! `|x_k - x(t)|` of a step.
 
-use crate::sim::bernstein::{first_nonneg, max_on, quartic_range, Enclosure, Poly8};
+use crate::sim::bernstein::{first_nonneg, first_nonneg_padded, max_on, quartic_range, Enclosure, Padded, Poly8};
 use crate::sim::error::EventStartError;
 use crate::sim::ode::Dopri5;
 use crate::strategy::EventRule;
@@ -56,12 +56,12 @@ impl<'a> EventWatch<'a> {
             (EventRule::Relative { c }, _) => {
                 // |x_k - x|^2 - c^2 |x|^2, degree 8 on the interpolant.
                 let mut g = Padded::new(relative_poly(integ, xk, *c, deviation_poly(integ, xk)));
-                first_nonneg(&mut g, 1.0)
+                first_nonneg_padded(&mut g, 1.0)
             }
             (EventRule::Lebesgue { delta }, _) => {
                 let mut p = deviation_poly(integ, xk);
                 p.c[0] -= delta * delta;
-                first_nonneg(&mut Padded::new(p), 1.0)
+                first_nonneg_padded(&mut Padded::new(p), 1.0)
             }
             (EventRule::Custom { .. }, ce) => {
                 let ce = ce.expect("custom event state");
@@ -71,52 +71,6 @@ impl<'a> EventWatch<'a> {
                 first_nonneg(ce, 1.0)
             }
         }
-    }
-}
-
-/// A polynomial with its rounding pad computed once: the enclosure [`Poly8::range`] gives,
-/// without summing `|c_j|` on every subinterval.
-struct Padded {
-    p: Poly8,
-    pad: f64,
-    /// A point value at least this large proves the computed bound not negative.
-    margin: f64,
-}
-
-impl Padded {
-    fn new(p: Poly8) -> Self {
-        Padded { pad: p.pad(), margin: bound_rounding(&p), p }
-    }
-}
-
-/// A bound, with a wide safety factor, of the rounding errors of a Bernstein coefficient of
-/// `p` on any `[a, b]` within `[0, 1]` ([`Poly8::bernstein`]: Taylor shift, scaling,
-/// conversion; at most about `40 eps sum_l 2^l |c_l|`) plus those of a Horner value
-/// (`16 eps sum |c_l|`) and of rounding the point `a + (b - a)`: about 100 times their sum.
-fn bound_rounding(p: &Poly8) -> f64 {
-    let (mut shifted, mut plain, mut two_l) = (0.0, 0.0, 1.0);
-    for c in p.c {
-        shifted += two_l * c.abs();
-        plain += c.abs();
-        two_l *= 2.0;
-    }
-    1e-12 * shifted + 1e-13 * plain
-}
-
-impl Enclosure for Padded {
-    #[inline]
-    fn upper(&mut self, a: f64, b: f64) -> f64 {
-        self.p.upper_with_pad(a, b, self.pad)
-    }
-    #[inline]
-    fn value(&mut self, theta: f64) -> f64 {
-        self.p.eval(theta)
-    }
-    /// `g(b) >= margin`: then the true `g(b)` is positive, so is the largest true Bernstein
-    /// coefficient on `[a, b]` (convex hull), and the computed one is within rounding of it.
-    #[inline]
-    fn surely_not_negative(&mut self, a: f64, b: f64) -> bool {
-        self.p.eval(a + (b - a)) >= self.margin
     }
 }
 
