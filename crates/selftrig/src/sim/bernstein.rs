@@ -194,8 +194,8 @@ pub(crate) struct Padded {
     margin: f64,
     /// A bound of the rounding error of every coefficient [`Poly8::bernstein`] computes on a
     /// subinterval `[a, b]` of `[0, 1]` whose width `b - a` is exact: twice the pad,
-    /// `128 eps sum |c_l|`. Each term `C(k,j)/C(8,j) w^j C(l,j) a^(l-j) c_l` of a coefficient
-    /// goes through at most 35 roundings (16 in the Taylor shift, 9 in `w^j`, the rounded
+    /// `128 eps sum |c_l|`, seven times the bound derived here. Each term
+    /// `C(k,j)/C(8,j) w^j C(l,j) a^(l-j) c_l` of a coefficient goes through at most 35 roundings (16 in the Taylor shift, 9 in `w^j`, the rounded
     /// quotient, its product, 8 in the sum), so its relative error is at most
     /// `gamma_35 < 18 eps`; the weights `C(k,j)/C(8,j)` are at most 1, and
     /// `sum_j C(l,j) a^(l-j) w^j = (a + w)^l = b^l <= 1`, so the terms add up to at most
@@ -291,10 +291,7 @@ impl Approx {
     fn decides_negative(&self, pad: f64, exact_err: f64) -> Option<bool> {
         // Coefficients are finite when the pad is (they are at most `sum |c_l|`); a NaN or
         // infinite coefficient of the polynomial makes the pad, so `d`, decide nothing.
-        let mut hi = self.b[0];
-        for &v in &self.b[1..] {
-            hi = if v > hi { v } else { hi };
-        }
+        let hi = fast_max(&self.b);
         let d = 1.01 * (self.err + exact_err);
         if hi + d + pad < 0.0 {
             Some(true)
@@ -304,6 +301,14 @@ impl Approx {
             None
         }
     }
+}
+
+/// The largest of nine numbers as a tree of comparisons (four deep instead of eight), for the
+/// filters: a NaN may be skipped.
+#[inline(always)]
+fn fast_max(b: &[f64; 9]) -> f64 {
+    let m = |x: f64, y: f64| if x > y { x } else { y };
+    m(m(m(b[0], b[1]), m(b[2], b[3])), m(m(m(b[4], b[5]), m(b[6], b[7])), b[8]))
 }
 
 /// One subinterval waiting on the search stack of [`first_nonneg_padded`].
