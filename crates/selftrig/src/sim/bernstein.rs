@@ -195,8 +195,9 @@ pub(crate) struct Padded {
     /// A bound of the rounding error of every coefficient [`Poly8::bernstein`] computes on a
     /// subinterval `[a, b]` of `[0, 1]` whose width `b - a` is exact: twice the pad,
     /// `128 eps sum |c_l|`, seven times the bound derived here. Each term
-    /// `C(k,j)/C(8,j) w^j C(l,j) a^(l-j) c_l` of a coefficient goes through at most 35 roundings (16 in the Taylor shift, 9 in `w^j`, the rounded
-    /// quotient, its product, 8 in the sum), so its relative error is at most
+    /// `C(k,j)/C(8,j) w^j C(l,j) a^(l-j) c_l` of a coefficient goes through at most 35
+    /// roundings (16 in the Taylor shift, 9 in `w^j`, the rounded quotient, its product, 8 in
+    /// the sum), so its relative error is at most
     /// `gamma_35 < 18 eps`; the weights `C(k,j)/C(8,j)` are at most 1, and
     /// `sum_j C(l,j) a^(l-j) w^j = (a + w)^l = b^l <= 1`, so the terms add up to at most
     /// `sum |c_l|`. (A smallest normal is added for underflow.)
@@ -223,6 +224,35 @@ fn bound_rounding(p: &Poly8) -> f64 {
         two_l *= 2.0;
     }
     1e-12 * shifted + 1e-13 * plain
+}
+
+impl Padded {
+    /// [`Approx::decides_negative`] on a subinterval `[a, b]` whose exact Bernstein
+    /// coefficients increase: their largest is `p(b)`, and the value [`estrin`] computes is
+    /// within a quarter of the pad of it (`16 eps sum |c_l|`, three times the at most 10
+    /// roundings of each term `c_l b^l`, `b <= 1`).
+    #[inline]
+    fn decides_at_end(&self, b: f64) -> Option<bool> {
+        let v = estrin(&self.p.c, b);
+        let d = 1.01 * (0.25 * self.pad + self.bernstein_err);
+        if v + d + self.pad < 0.0 {
+            Some(true)
+        } else if v - d + self.pad >= 0.0 {
+            Some(false)
+        } else {
+            None
+        }
+    }
+}
+
+/// `p(x)` by Estrin's scheme (pairs, then powers `x^2`, `x^4`, `x^8`): a shorter chain of
+/// dependent operations than Horner's, for the filters only (its rounding differs).
+#[inline(always)]
+fn estrin(c: &[f64; 9], x: f64) -> f64 {
+    let (x2, x4) = (x * x, x * x * (x * x));
+    let lo = (c[0] + c[1] * x) + (c[2] + c[3] * x) * x2;
+    let hi = (c[4] + c[5] * x) + (c[6] + c[7] * x) * x2;
+    lo + (hi + c[8] * x4) * x4
 }
 
 impl Enclosure for Padded {
@@ -281,12 +311,24 @@ impl Approx {
         (Approx { b: left, err }, Approx { b: right, err })
     }
 
+    /// Whether the exact coefficients surely increase (each step more than twice `err`).
+    #[inline]
+    fn increasing(&self) -> bool {
+        let step = 2.02 * self.err;
+        let mut all = true;
+        for k in 0..8 {
+            all &= self.b[k + 1] - self.b[k] > step;
+        }
+        all
+    }
+
     /// The sign of the bound [`Poly8::upper_with_pad`] would compute on this subinterval, when
     /// these coefficients decide it: `Some(true)` when it is surely negative, `Some(false)`
     /// when surely not, `None` when it is too close to call. The computed coefficients are
-    /// within `exact_err` of the exact ones ([`Padded::bernstein_err`]), these within `err`; the sum
-    /// `largest + pad` is compared exactly by its rounded value (a sum of doubles rounds to
-    /// zero only when it is zero), and 1 % more than the two errors covers the rounding here.
+    /// within `exact_err` of the exact ones ([`Padded::bernstein_err`]), these within `err`;
+    /// the sum `largest + pad` is compared exactly by its rounded value (a sum of doubles
+    /// rounds to zero only when it is zero), and 1 % more than the two errors covers the
+    /// rounding here.
     #[inline]
     fn decides_negative(&self, pad: f64, exact_err: f64) -> Option<bool> {
         // Coefficients are finite when the pad is (they are at most `sum |c_l|`); a NaN or
@@ -320,17 +362,25 @@ struct Node {
     /// of the first subinterval ending at `b`), and its answer once made.
     check_from: f64,
     sure: Option<bool>,
-    coeffs: Approx,
+    /// The exact Bernstein coefficients of an ancestor are increasing: so are those of this
+    /// subinterval (de Casteljau's averages keep the order), the largest is the value at `b`,
+    /// and no [`Approx`] is carried.
+    increasing: bool,
+    /// The bound is known not negative from the value at `b` ([`Padded::decides_at_end`]),
+    /// true for every increasing subinterval ending at `b`.
+    end_ok: bool,
 }
 
 /// [`first_nonneg`] for a polynomial, with the same subintervals visited, the same decisions
 /// and the same result, at a fraction of the cost: the Bernstein coefficients of each half are
 /// carried down from its parent by de Casteljau's subdivision with a bound of their error, and
 /// the exact bound ([`Poly8::upper_with_pad`], then [`Enclosure::surely_not_negative`] first
-/// as in [`first_nonneg`]) is computed only where these do not decide its sign. Subdivision at
-/// the computed midpoint is exact when `theta_end` is a power of two (the ends are then short
-/// dyadic numbers) and at most 1 (where [`bound_rounding`] holds); otherwise the carried
-/// coefficients are not used.
+/// as in [`first_nonneg`]) is computed only where these do not decide its sign. Once the
+/// carried coefficients surely increase (near a crossing from below, after a few halvings),
+/// every bound below is the value at the right end, so a point value (with its error)
+/// decides instead and nothing more is carried. Subdivision at the computed midpoint is exact
+/// when `theta_end` is a power of two (the ends are then short dyadic numbers) and at most 1
+/// (where [`Padded::bernstein_err`] holds); otherwise the carried coefficients are not used.
 pub(crate) fn first_nonneg_padded(g: &mut Padded, theta_end: f64) -> Option<f64> {
     // The common case, first: g < 0 proved on the whole step.
     let root = g.p.bernstein(0.0, theta_end);
@@ -340,11 +390,14 @@ pub(crate) fn first_nonneg_padded(g: &mut Padded, theta_end: f64) -> Option<f64>
     let dyadic = theta_end > 0.0 && theta_end <= 1.0 && theta_end.is_normal() && theta_end.to_bits() & ((1u64 << 52) - 1) == 0;
     let err = if dyadic { g.bernstein_err } else { f64::INFINITY };
     let tol = THETA_TOL.max(f64::EPSILON * theta_end);
-    // The right halves waiting, innermost last (zeroed: a plain memset).
-    let blank = Node { a: 0.0, b: 0.0, check_from: 0.0, sure: None, coeffs: Approx { b: [0.0; 9], err: 0.0 } };
+    // The right halves waiting, innermost last, and their carried coefficients (zeroed: a
+    // plain memset; written only for subintervals that are not increasing).
+    let blank = Node { a: 0.0, b: 0.0, check_from: 0.0, sure: None, increasing: false, end_ok: false };
     let mut pending = [blank; STACK];
+    let mut pending_coeffs = [Approx { b: [0.0; 9], err: 0.0 }; STACK];
     let mut len = 0;
-    let mut node = Node { b: theta_end, coeffs: Approx { b: root, err }, ..blank };
+    let mut node = Node { b: theta_end, ..blank };
+    let mut coeffs = Approx { b: root, err };
     loop {
         // Here g < 0 is not proved on [a, b].
         let (a, b) = (node.a, node.b);
@@ -352,31 +405,49 @@ pub(crate) fn first_nonneg_padded(g: &mut Padded, theta_end: f64) -> Option<f64>
             return Some(settle(g, a, b, theta_end));
         }
         let m = 0.5 * (a + b);
-        let (left, right) = node.coeffs.split();
+        let increasing = node.increasing || coeffs.increasing();
         // A right half ends where its parent does and inherits the parent's point check.
-        pending[len] = Node { a: m, b, coeffs: right, ..node };
+        pending[len] = Node { a: m, b, increasing, ..node };
+        if !increasing {
+            let (left, right) = coeffs.split();
+            pending_coeffs[len] = right;
+            coeffs = left;
+        }
         len += 1;
         // Depth-first, left half first: the next subinterval not proved negative.
-        node = Node { a, b: m, check_from: a, sure: None, coeffs: left };
-        while proved_negative(g, &mut node) {
+        node = Node { a, b: m, check_from: a, sure: None, increasing, end_ok: false };
+        while proved_negative(g, &mut node, &mut coeffs) {
             if len == 0 {
                 return None;
             }
             len -= 1;
             node = pending[len];
+            if !node.increasing {
+                coeffs = pending_coeffs[len];
+            }
         }
     }
 }
 
 /// Whether the bound on `node` is negative, as [`first_nonneg`] decides it (a known point
-/// check first, then the carried coefficients, then the point check and the exact bound);
-/// `node`'s coefficients become the exact ones when they are computed.
+/// check first, then the value at the end or the carried coefficients `coeffs`, then the
+/// point check and the exact bound); `coeffs` become the exact ones when they are computed.
 #[inline]
-fn proved_negative(g: &mut Padded, node: &mut Node) -> bool {
+fn proved_negative(g: &mut Padded, node: &mut Node, coeffs: &mut Approx) -> bool {
     if node.sure == Some(true) {
         return false;
     }
-    if let Some(negative) = node.coeffs.decides_negative(g.pad, g.bernstein_err) {
+    let decided = if node.increasing {
+        if node.end_ok {
+            return false;
+        }
+        let decided = g.decides_at_end(node.b);
+        node.end_ok = decided == Some(false);
+        decided
+    } else {
+        coeffs.decides_negative(g.pad, g.bernstein_err)
+    };
+    if let Some(negative) = decided {
         return negative;
     }
     let sure = match node.sure {
@@ -389,8 +460,8 @@ fn proved_negative(g: &mut Padded, node: &mut Node) -> bool {
     }
     let bc = g.p.bernstein(node.a, node.b);
     // Within `bernstein_err` of the exact ones; unusable when the subdivision is not exact.
-    let err = if node.coeffs.err.is_finite() { g.bernstein_err } else { f64::INFINITY };
-    node.coeffs = Approx { b: bc, err };
+    let err = if coeffs.err.is_finite() { g.bernstein_err } else { f64::INFINITY };
+    *coeffs = Approx { b: bc, err };
     largest(&bc) + g.pad < 0.0
 }
 
