@@ -398,14 +398,29 @@ pub(crate) fn first_nonneg_padded(g: &mut Padded, theta_end: f64) -> Option<f64>
     let mut len = 0;
     let mut node = Node { b: theta_end, ..blank };
     let mut coeffs = Approx { b: root, err };
+    let mut predicted = false;
     loop {
         // Here g < 0 is not proved on [a, b].
         let (a, b) = (node.a, node.b);
         if b - a <= tol || len + 2 > STACK {
             return Some(settle(g, a, b, theta_end));
         }
-        let m = 0.5 * (a + b);
         let increasing = node.increasing || coeffs.increasing();
+        if increasing && !predicted {
+            // Once per search: the walk from [a, b] down to a cell around the crossing.
+            predicted = true;
+            if let Some((lo, hi, pushed)) = predicted_cell(g, a, b, tol) {
+                if len + pushed + 2 <= STACK {
+                    // The right halves passed on the way are counted (for the depth check)
+                    // but not written: the walk below [lo, hi] never returns to them
+                    // ([`predicted_cell`]).
+                    len += pushed;
+                    node = Node { a: lo, b: hi, check_from: lo, sure: None, increasing, end_ok: true };
+                    continue;
+                }
+            }
+        }
+        let m = 0.5 * (a + b);
         // A right half ends where its parent does and inherits the parent's point check.
         pending[len] = Node { a: m, b, increasing, ..node };
         if !increasing {
@@ -427,6 +442,74 @@ pub(crate) fn first_nonneg_padded(g: &mut Padded, theta_end: f64) -> Option<f64>
             }
         }
     }
+}
+
+/// Predicted-path descent: the cell `[lo, hi]` of the bisection grid below `[a, b]` that the
+/// walk of [`first_nonneg_padded`] from the increasing subinterval `[a, b]` surely reaches, and
+/// the number of right halves it pushes on the way there; `None` when the checks do not decide
+/// (the walk is then taken from `[a, b]`, as without this).
+///
+/// The root `r` of `p + pad` is estimated by Newton's method, and the cell of the grid
+/// `a + k w` (`w` = `b - a` halved `j` times, exact: the ends are short dyadic numbers) around it
+/// is taken, wide enough (16 times the width of the band where [`Padded::decides_at_end`] is
+/// undecided) for its ends to decide. If the bound on every increasing subinterval ending at
+/// `hi` is surely not negative and on every one ending at `lo` surely negative (or `lo = a`),
+/// then, `p` increasing on `[a, b]`, so is the bound on every one ending at a point `>= hi`,
+/// and negative on every one ending at a point `<= lo`, whichever check decides it (point value
+/// or exact bound: the truth is beyond their errors). Every subinterval on the walk from `[a, b]`
+/// is a grid cell containing `[lo, hi]`, whose midpoint is either `>= hi` (its left half is not
+/// negative: the walk goes left, pushing the right half) or `<= lo` (its left half is negative,
+/// its right half ending `>= hi` not: the walk goes right), so the walk reaches `[lo, hi]` with
+/// the same numbers (exact halvings), and below it never pops past it (every subinterval ending
+/// at `hi` is not negative), so returns what the walk from `[lo, hi]` returns.
+fn predicted_cell(g: &Padded, a: f64, b: f64, tol: f64) -> Option<(f64, f64, usize)> {
+    // Half the width of the undecided band of `decides_at_end` in values of `p + pad`.
+    let band = 1.01 * (0.25 * g.pad + g.bernstein_err) + 0.25 * g.pad;
+    let f = |x: f64| {
+        let (v, s) = value_and_slope(&g.p.c, x);
+        (v + g.pad, s)
+    };
+    let (fa, fb) = (f(a).0, f(b).0);
+    let mut x = a - fa * ((b - a) / (fb - fa));
+    let mut slope = 0.0;
+    for _ in 0..8 {
+        x = x.clamp(a, b);
+        let (v, s) = f(x);
+        slope = s;
+        let dx = v / s;
+        x -= dx;
+        if !(dx.abs() > 0.25 * band / s) {
+            break;
+        }
+    }
+    // The finest cell at least 16 band widths wide, above the last level of the search.
+    let want = 32.0 * band / slope;
+    let (mut w, mut levels) = (b - a, 0usize);
+    while 0.5 * w > tol && 0.5 * w >= want {
+        w *= 0.5;
+        levels += 1;
+    }
+    if levels == 0 || !(want > 0.0) {
+        return None;
+    }
+    let cells = 1u64 << levels;
+    let k = (((x - a) / w).floor().max(0.0) as u64).min(cells - 1);
+    let lo = a + k as f64 * w;
+    let hi = lo + w;
+    let decided = (k == 0 || g.decides_at_end(lo) == Some(true)) && g.decides_at_end(hi) == Some(false);
+    // The walk goes left (and pushes) at each level where the bit of `k` is 0.
+    decided.then_some((lo, hi, levels - k.count_ones() as usize))
+}
+
+/// `p(x)` and `p'(x)` by Horner's scheme, for root estimates only.
+#[inline]
+fn value_and_slope(c: &[f64; 9], x: f64) -> (f64, f64) {
+    let (mut v, mut s) = (c[8], 0.0);
+    for j in (0..8).rev() {
+        s = s * x + v;
+        v = v * x + c[j];
+    }
+    (v, s)
 }
 
 /// Whether the bound on `node` is negative, as [`first_nonneg`] decides it (a known point
@@ -789,14 +872,67 @@ mod tests {
             if !(p.eval(0.0) < 0.0) {
                 continue;
             }
-            for theta_end in [1.0, 0.5, 0.73] {
-                let plain = first_nonneg(&mut Padded::new(p), theta_end);
-                let carried = first_nonneg_padded(&mut Padded::new(p), theta_end);
-                assert_eq!(plain.map(f64::to_bits), carried.map(f64::to_bits), "case {k} on [0, {theta_end}]: {p:?}");
-                fired += plain.is_some() as usize;
-                cases += 1;
-            }
+            fired += same_search(&p, &format!("case {k}")) as usize;
+            cases += 3;
         }
         assert!(fired > cases / 5 && fired < cases * 4 / 5, "{fired} of {cases} fire");
+        predicted_descent_cases();
+    }
+
+    /// Both searches on `[0, 1]`, `[0, 1/2]` and `[0, 0.73]`: the very same double (or `None`);
+    /// how many fire.
+    fn same_search(p: &Poly8, what: &str) -> u32 {
+        let mut fired = 0;
+        for theta_end in [1.0, 0.5, 0.73] {
+            let plain = first_nonneg(&mut Padded::new(*p), theta_end);
+            let carried = first_nonneg_padded(&mut Padded::new(*p), theta_end);
+            assert_eq!(plain.map(f64::to_bits), carried.map(f64::to_bits), "{what} on [0, {theta_end}]: {p:?}");
+            fired += plain.is_some() as u32;
+        }
+        fired
+    }
+
+    /// Crossings that stress the predicted-path descent: roots right at dyadic points (coarse
+    /// ones and those of the last bisection level), a few ulps off them, and slopes from tiny
+    /// (a near-triple root) to steep (`x^8 - r^8`), at scales far from 1.
+    fn predicted_descent_cases() {
+        let mut roots = Vec::new();
+        for (q, j) in [(3, 5u64), (20, 701_011), (40, 123_456_789_012), (47, 98_765_432_101_234), (52, 3_141_592_653_589_793)] {
+            let r = j as f64 / (1u64 << q) as f64;
+            let (ulp, cell) = (f64::EPSILON * r, (-47f64).exp2());
+            for i in -3..=3 {
+                roots.extend([r + i as f64 * ulp, r + i as f64 * cell, r + 0.5 * i as f64 * cell]);
+            }
+        }
+        let mut fired = 0;
+        for &r in &roots {
+            for scale in [1e-7, 1.0, 3e5] {
+                let shapes = [
+                    from_roots(&[r], scale),
+                    from_roots(&[r, -1.5, 2.5], -scale),
+                    // x^8 - r^8, steep near 1.
+                    Poly8 { c: [-scale * r.powi(8), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, scale] },
+                    // (x - r)^3 + s (x - r): slope s at r.
+                    {
+                        let mut p = from_roots(&[r, r, r], scale);
+                        p.c[0] -= 1e-9 * scale * r;
+                        p.c[1] += 1e-9 * scale;
+                        p
+                    },
+                    {
+                        let mut p = from_roots(&[r, r, r, 1.7], -scale);
+                        p.c[0] -= 1e-13 * scale * r;
+                        p.c[1] += 1e-13 * scale;
+                        p
+                    },
+                ];
+                for p in shapes {
+                    if p.eval(0.0) < 0.0 {
+                        fired += same_search(&p, &format!("root {r:e}, scale {scale:e}"));
+                    }
+                }
+            }
+        }
+        assert!(fired > 1000, "{fired} fire");
     }
 }
