@@ -398,17 +398,18 @@ pub(crate) fn first_nonneg_padded(g: &mut Padded, theta_end: f64) -> Option<f64>
     let mut len = 0;
     let mut node = Node { b: theta_end, ..blank };
     let mut coeffs = Approx { b: root, err };
-    let mut predicted = false;
+    // A subinterval on which p is proved increasing, once one is found.
+    let mut rising: Option<(f64, f64)> = None;
     loop {
         // Here g < 0 is not proved on [a, b].
         let (a, b) = (node.a, node.b);
         if b - a <= tol || len + 2 > STACK {
-            return Some(settle(g, a, b, theta_end));
+            return Some(settle_padded(g, a, b, theta_end, rising));
         }
         let increasing = node.increasing || coeffs.increasing();
-        if increasing && !predicted {
+        if increasing && rising.is_none() {
             // Once per search: the walk from [a, b] down to a cell around the crossing.
-            predicted = true;
+            rising = Some((a, b));
             if let Some((lo, hi, pushed)) = predicted_cell(g, a, b, tol) {
                 if len + pushed + 2 <= STACK {
                     // The right halves passed on the way are counted (for the depth check)
@@ -499,6 +500,68 @@ fn predicted_cell(g: &Padded, a: f64, b: f64, tol: f64) -> Option<(f64, f64, usi
     let decided = (k == 0 || g.decides_at_end(lo) == Some(true)) && g.decides_at_end(hi) == Some(false);
     // The walk goes left (and pushes) at each level where the bit of `k` is 0.
     decided.then_some((lo, hi, levels - k.count_ones() as usize))
+}
+
+/// [`settle`] for a polynomial, with the same result: where `[b, b + 1e-6 theta_end]` lies in
+/// `rising`, a subinterval on which `p` is proved increasing, the bisection of [`settle`] first
+/// takes the halvings that [`predicted_bisection`] knows without evaluating.
+fn settle_padded(g: &mut Padded, a: f64, b: f64, theta_end: f64, rising: Option<(f64, f64)>) -> f64 {
+    let c = (b + 1e-6 * theta_end).min(theta_end);
+    if let Some((from, to)) = rising {
+        if from <= b && c <= to && g.value(b) < 0.0 && c > b && g.value(c) >= 0.0 {
+            let (lo, hi, done) = predicted_bisection(g, b, c, 80);
+            return bisect(g, lo, hi, 80 - done);
+        }
+    }
+    settle(g, a, b, theta_end)
+}
+
+/// The first halvings of [`bisect`] on `[lo, hi]` (with `p` increasing there) whose decisions
+/// are known without evaluating: the ends and the number of halvings taken. A Horner value is
+/// within `16 eps sum |c_l|` (a quarter of the pad; and 8 smallest normals for an underflow)
+/// of `p` on `[0, 1]`, so if the value at `l`
+/// is below minus half the pad, `p` is below minus a quarter of it at `l` and left of it, where
+/// every Horner value is then negative; likewise right of an `h` with a value of at least half
+/// the pad, every Horner value is `>= 0`. `l` and `h` are put a few rounding widths either side
+/// of a Newton estimate of the root; the halvings are those of [`bisect`] (the same midpoints,
+/// one at a time as it is equivalent to), taken while the midpoint is `<= l` or `>= h`.
+fn predicted_bisection(g: &mut Padded, mut lo: f64, mut hi: f64, rounds: usize) -> (f64, f64, usize) {
+    let (c, sure) = (&g.p.c, 0.5 * g.pad + 16.0 * f64::MIN_POSITIVE);
+    let (vl, vh) = (g.p.eval(lo), g.p.eval(hi));
+    let mut x = lo - vl * ((hi - lo) / (vh - vl));
+    let mut slope = 0.0;
+    for _ in 0..3 {
+        x = x.clamp(lo, hi);
+        let (v, s) = value_and_slope(c, x);
+        slope = s;
+        x -= v / s;
+    }
+    let reach = 4.0 * g.pad / slope;
+    if !(reach > 0.0 && reach.is_finite()) {
+        return (lo, hi, 0);
+    }
+    // No midpoint is `<= lo` or `>= hi`: an end beyond needs no check.
+    let (l, h) = ((x - reach).max(lo), (x + reach).min(hi));
+    let decided = (l == lo || g.p.eval(l) < -sure) && (h == hi || g.p.eval(h) >= sure);
+    if !decided {
+        return (lo, hi, 0);
+    }
+    let mut done = 0;
+    while done < rounds {
+        let m = 0.5 * (lo + hi);
+        if m <= lo || m >= hi {
+            break;
+        }
+        if m <= l {
+            lo = m;
+        } else if m >= h {
+            hi = m;
+        } else {
+            break;
+        }
+        done += 1;
+    }
+    (lo, hi, done)
 }
 
 /// `p(x)` and `p'(x)` by Horner's scheme, for root estimates only.
@@ -805,6 +868,35 @@ mod tests {
                 assert_eq!(bisect(&mut p, lo, hi, rounds).to_bits(), plain(&mut p, lo, hi, rounds).to_bits());
             }
         }
+    }
+
+    /// The halvings known in advance and then [`bisect`] land on the very double of [`bisect`]
+    /// alone, for roots at, near and between dyadic points and slopes from tiny to steep.
+    #[test]
+    fn predicted_bisection_matches_bisection() {
+        let mut rng = Rng(0x2545_f491_4f6c_dd1d);
+        let mut predicted = 0;
+        for k in 0..3000 {
+            let r = match k % 3 {
+                0 => rng.unit(),
+                1 => (rng.unit() * (1u64 << 30) as f64).floor() / (1u64 << 30) as f64,
+                _ => 0.5 + f64::EPSILON * (k % 9) as f64,
+            };
+            let slope = (1u64 << (k % 50)) as f64 * 1e-12;
+            let mut p = from_roots(&[r, r, r], 1.0 + rng.unit());
+            p.c[0] -= slope * r;
+            p.c[1] += slope;
+            let mut g = Padded::new(p);
+            let lo = r - 1e-3 * rng.unit() * (k % 4) as f64 - 1e-15;
+            let hi = (lo + 1e-6).min(1.0);
+            if !(lo > 0.0 && g.value(lo) < 0.0 && g.value(hi) >= 0.0) {
+                continue;
+            }
+            let (l, h, done) = predicted_bisection(&mut g, lo, hi, 80);
+            predicted += (done > 0) as usize;
+            assert_eq!(bisect(&mut g, l, h, 80 - done).to_bits(), bisect(&mut g, lo, hi, 80).to_bits(), "case {k}: {p:?}");
+        }
+        assert!(predicted > 200, "{predicted} predicted");
     }
 
     /// A small seeded generator for the equivalence test (xorshift64*).
