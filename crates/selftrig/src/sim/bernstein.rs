@@ -452,9 +452,10 @@ pub(crate) fn first_nonneg_padded(g: &mut Padded, theta_end: f64) -> Option<f64>
 ///
 /// The root `r` of `p + pad` is estimated by Newton's method, and the cell of the grid
 /// `a + k w` (`w` = `b - a` halved `j` times, exact: the ends are short dyadic numbers) around it
-/// is taken, wide enough (16 times the width of the band where [`Padded::decides_at_end`] is
-/// undecided) for its ends to decide. If the bound on every increasing subinterval ending at
-/// `hi` is surely not negative and on every one ending at `lo` surely negative (or `lo = a`),
+/// is taken, wide enough (4 times the width of the band where [`Padded::decides_at_end`] is
+/// undecided, or up to 4 times more) for its ends to decide. If the bound on every increasing
+/// subinterval ending at `hi` is surely not negative and on every one ending at `lo` surely
+/// negative (or `lo = a`),
 /// then, `p` increasing on `[a, b]`, so is the bound on every one ending at a point `>= hi`,
 /// and negative on every one ending at a point `<= lo`, whichever check decides it (point value
 /// or exact bound: the truth is beyond their errors). Every subinterval on the walk from `[a, b]`
@@ -483,23 +484,32 @@ fn predicted_cell(g: &Padded, a: f64, b: f64, tol: f64) -> Option<(f64, f64, usi
             break;
         }
     }
-    // The finest cell at least 16 band widths wide, above the last level of the search.
-    let want = 32.0 * band / slope;
+    // The finest cell at least 4 band widths wide, above the last level of the search; when
+    // an end of it does not decide, the cell twice as wide around it, twice more.
+    let want = 8.0 * band / slope;
     let (mut w, mut levels) = (b - a, 0usize);
     while 0.5 * w > tol && 0.5 * w >= want {
         w *= 0.5;
         levels += 1;
     }
-    if levels == 0 || !(want > 0.0) {
+    if !(want > 0.0) {
         return None;
     }
-    let cells = 1u64 << levels;
-    let k = (((x - a) / w).floor().max(0.0) as u64).min(cells - 1);
-    let lo = a + k as f64 * w;
-    let hi = lo + w;
-    let decided = (k == 0 || g.decides_at_end(lo) == Some(true)) && g.decides_at_end(hi) == Some(false);
-    // The walk goes left (and pushes) at each level where the bit of `k` is 0.
-    decided.then_some((lo, hi, levels - k.count_ones() as usize))
+    let mut k = ((x - a) / w).floor().max(0.0) as u64;
+    for _ in 0..3 {
+        if levels == 0 {
+            return None;
+        }
+        k = k.min((1u64 << levels) - 1);
+        let lo = a + k as f64 * w;
+        let hi = lo + w;
+        if (k == 0 || g.decides_at_end(lo) == Some(true)) && g.decides_at_end(hi) == Some(false) {
+            // The walk goes left (and pushes) at each level where the bit of `k` is 0.
+            return Some((lo, hi, levels - k.count_ones() as usize));
+        }
+        (w, levels, k) = (2.0 * w, levels - 1, k >> 1);
+    }
+    None
 }
 
 /// [`settle`] for a polynomial, with the same result: where `[b, b + 1e-6 theta_end]` lies in
@@ -536,7 +546,7 @@ fn predicted_bisection(g: &mut Padded, mut lo: f64, mut hi: f64, rounds: usize) 
         slope = s;
         x -= v / s;
     }
-    let reach = 4.0 * g.pad / slope;
+    let reach = g.pad / slope;
     if !(reach > 0.0 && reach.is_finite()) {
         return (lo, hi, 0);
     }
