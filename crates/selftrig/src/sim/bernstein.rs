@@ -398,14 +398,30 @@ pub(crate) fn first_nonneg_padded(g: &mut Padded, theta_end: f64) -> Option<f64>
     let mut len = 0;
     let mut node = Node { b: theta_end, ..blank };
     let mut coeffs = Approx { b: root, err };
+    // A subinterval on which p is proved increasing, once one is found.
+    let mut rising: Option<(f64, f64)> = None;
     loop {
         // Here g < 0 is not proved on [a, b].
         let (a, b) = (node.a, node.b);
         if b - a <= tol || len + 2 > STACK {
-            return Some(settle(g, a, b, theta_end));
+            return Some(settle_padded(g, a, b, theta_end, rising));
+        }
+        let increasing = node.increasing || coeffs.increasing();
+        if increasing && rising.is_none() {
+            // Once per search: the walk from [a, b] down to a cell around the crossing.
+            rising = Some((a, b));
+            if let Some((lo, hi, pushed)) = predicted_cell(g, a, b, tol) {
+                if len + pushed + 2 <= STACK {
+                    // The right halves passed on the way are counted (for the depth check)
+                    // but not written: the walk below [lo, hi] never returns to them
+                    // ([`predicted_cell`]).
+                    len += pushed;
+                    node = Node { a: lo, b: hi, check_from: lo, sure: None, increasing, end_ok: true };
+                    continue;
+                }
+            }
         }
         let m = 0.5 * (a + b);
-        let increasing = node.increasing || coeffs.increasing();
         // A right half ends where its parent does and inherits the parent's point check.
         pending[len] = Node { a: m, b, increasing, ..node };
         if !increasing {
@@ -427,6 +443,146 @@ pub(crate) fn first_nonneg_padded(g: &mut Padded, theta_end: f64) -> Option<f64>
             }
         }
     }
+}
+
+/// Predicted-path descent: the cell `[lo, hi]` of the bisection grid below `[a, b]` that the
+/// walk of [`first_nonneg_padded`] from the increasing subinterval `[a, b]` surely reaches, and
+/// the number of right halves it pushes on the way there; `None` when the checks do not decide
+/// (the walk is then taken from `[a, b]`, as without this).
+///
+/// The root `r` of `p + pad` is estimated by Newton's method, and the cell of the grid
+/// `a + k w` (`w` = `b - a` halved `j` times, exact: the ends are short dyadic numbers) around it
+/// is taken, wide enough (4 times the width of the band where [`Padded::decides_at_end`] is
+/// undecided, or up to 4 times more) for its ends to decide. If the bound on every increasing
+/// subinterval ending at `hi` is surely not negative and on every one ending at `lo` surely
+/// negative (or `lo = a`),
+/// then, `p` increasing on `[a, b]`, so is the bound on every one ending at a point `>= hi`,
+/// and negative on every one ending at a point `<= lo`, whichever check decides it (point value
+/// or exact bound: the truth is beyond their errors). Every subinterval on the walk from `[a, b]`
+/// is a grid cell containing `[lo, hi]`, whose midpoint is either `>= hi` (its left half is not
+/// negative: the walk goes left, pushing the right half) or `<= lo` (its left half is negative,
+/// its right half ending `>= hi` not: the walk goes right), so the walk reaches `[lo, hi]` with
+/// the same numbers (exact halvings), and below it never pops past it (every subinterval ending
+/// at `hi` is not negative), so returns what the walk from `[lo, hi]` returns.
+fn predicted_cell(g: &Padded, a: f64, b: f64, tol: f64) -> Option<(f64, f64, usize)> {
+    // Half the width of the undecided band of `decides_at_end` in values of `p + pad`.
+    let band = 1.01 * (0.25 * g.pad + g.bernstein_err) + 0.25 * g.pad;
+    let f = |x: f64| {
+        let (v, s) = value_and_slope(&g.p.c, x);
+        (v + g.pad, s)
+    };
+    let (fa, fb) = (f(a).0, f(b).0);
+    let mut x = a - fa * ((b - a) / (fb - fa));
+    let mut slope = 0.0;
+    for _ in 0..8 {
+        x = x.clamp(a, b);
+        let (v, s) = f(x);
+        slope = s;
+        let dx = v / s;
+        x -= dx;
+        if !(dx.abs() > 0.25 * band / s) {
+            break;
+        }
+    }
+    // The finest cell at least 4 band widths wide, above the last level of the search; when
+    // an end of it does not decide, the cell twice as wide around it, twice more.
+    let want = 8.0 * band / slope;
+    let (mut w, mut levels) = (b - a, 0usize);
+    while 0.5 * w > tol && 0.5 * w >= want {
+        w *= 0.5;
+        levels += 1;
+    }
+    if !(want > 0.0) {
+        return None;
+    }
+    let mut k = ((x - a) / w).floor().max(0.0) as u64;
+    for _ in 0..3 {
+        if levels == 0 {
+            return None;
+        }
+        k = k.min((1u64 << levels) - 1);
+        let lo = a + k as f64 * w;
+        let hi = lo + w;
+        if (k == 0 || g.decides_at_end(lo) == Some(true)) && g.decides_at_end(hi) == Some(false) {
+            // The walk goes left (and pushes) at each level where the bit of `k` is 0.
+            return Some((lo, hi, levels - k.count_ones() as usize));
+        }
+        (w, levels, k) = (2.0 * w, levels - 1, k >> 1);
+    }
+    None
+}
+
+/// [`settle`] for a polynomial, with the same result: where `[b, b + 1e-6 theta_end]` lies in
+/// `rising`, a subinterval on which `p` is proved increasing, the bisection of [`settle`] first
+/// takes the halvings that [`predicted_bisection`] knows without evaluating.
+fn settle_padded(g: &mut Padded, a: f64, b: f64, theta_end: f64, rising: Option<(f64, f64)>) -> f64 {
+    let c = (b + 1e-6 * theta_end).min(theta_end);
+    if let Some((from, to)) = rising {
+        if from <= b && c <= to && g.value(b) < 0.0 && c > b && g.value(c) >= 0.0 {
+            let (lo, hi, done) = predicted_bisection(g, b, c, 80);
+            return bisect(g, lo, hi, 80 - done);
+        }
+    }
+    settle(g, a, b, theta_end)
+}
+
+/// The first halvings of [`bisect`] on `[lo, hi]` (with `p` increasing there) whose decisions
+/// are known without evaluating: the ends and the number of halvings taken. A Horner value is
+/// within `16 eps sum |c_l|` (a quarter of the pad; and 8 smallest normals for an underflow)
+/// of `p` on `[0, 1]`, so if the value at `l`
+/// is below minus half the pad, `p` is below minus a quarter of it at `l` and left of it, where
+/// every Horner value is then negative; likewise right of an `h` with a value of at least half
+/// the pad, every Horner value is `>= 0`. `l` and `h` are put a few rounding widths either side
+/// of a Newton estimate of the root; the halvings are those of [`bisect`] (the same midpoints,
+/// one at a time as it is equivalent to), taken while the midpoint is `<= l` or `>= h`.
+fn predicted_bisection(g: &mut Padded, mut lo: f64, mut hi: f64, rounds: usize) -> (f64, f64, usize) {
+    let (c, sure) = (&g.p.c, 0.5 * g.pad + 16.0 * f64::MIN_POSITIVE);
+    let (vl, vh) = (g.p.eval(lo), g.p.eval(hi));
+    let mut x = lo - vl * ((hi - lo) / (vh - vl));
+    let mut slope = 0.0;
+    for _ in 0..3 {
+        x = x.clamp(lo, hi);
+        let (v, s) = value_and_slope(c, x);
+        slope = s;
+        x -= v / s;
+    }
+    let reach = g.pad / slope;
+    if !(reach > 0.0 && reach.is_finite()) {
+        return (lo, hi, 0);
+    }
+    // No midpoint is `<= lo` or `>= hi`: an end beyond needs no check.
+    let (l, h) = ((x - reach).max(lo), (x + reach).min(hi));
+    let decided = (l == lo || g.p.eval(l) < -sure) && (h == hi || g.p.eval(h) >= sure);
+    if !decided {
+        return (lo, hi, 0);
+    }
+    let mut done = 0;
+    while done < rounds {
+        let m = 0.5 * (lo + hi);
+        if m <= lo || m >= hi {
+            break;
+        }
+        if m <= l {
+            lo = m;
+        } else if m >= h {
+            hi = m;
+        } else {
+            break;
+        }
+        done += 1;
+    }
+    (lo, hi, done)
+}
+
+/// `p(x)` and `p'(x)` by Horner's scheme, for root estimates only.
+#[inline]
+fn value_and_slope(c: &[f64; 9], x: f64) -> (f64, f64) {
+    let (mut v, mut s) = (c[8], 0.0);
+    for j in (0..8).rev() {
+        s = s * x + v;
+        v = v * x + c[j];
+    }
+    (v, s)
 }
 
 /// Whether the bound on `node` is negative, as [`first_nonneg`] decides it (a known point
@@ -724,6 +880,35 @@ mod tests {
         }
     }
 
+    /// The halvings known in advance and then [`bisect`] land on the very double of [`bisect`]
+    /// alone, for roots at, near and between dyadic points and slopes from tiny to steep.
+    #[test]
+    fn predicted_bisection_matches_bisection() {
+        let mut rng = Rng(0x2545_f491_4f6c_dd1d);
+        let mut predicted = 0;
+        for k in 0..3000 {
+            let r = match k % 3 {
+                0 => rng.unit(),
+                1 => (rng.unit() * (1u64 << 30) as f64).floor() / (1u64 << 30) as f64,
+                _ => 0.5 + f64::EPSILON * (k % 9) as f64,
+            };
+            let slope = (1u64 << (k % 50)) as f64 * 1e-12;
+            let mut p = from_roots(&[r, r, r], 1.0 + rng.unit());
+            p.c[0] -= slope * r;
+            p.c[1] += slope;
+            let mut g = Padded::new(p);
+            let lo = r - 1e-3 * rng.unit() * (k % 4) as f64 - 1e-15;
+            let hi = (lo + 1e-6).min(1.0);
+            if !(lo > 0.0 && g.value(lo) < 0.0 && g.value(hi) >= 0.0) {
+                continue;
+            }
+            let (l, h, done) = predicted_bisection(&mut g, lo, hi, 80);
+            predicted += (done > 0) as usize;
+            assert_eq!(bisect(&mut g, l, h, 80 - done).to_bits(), bisect(&mut g, lo, hi, 80).to_bits(), "case {k}: {p:?}");
+        }
+        assert!(predicted > 200, "{predicted} predicted");
+    }
+
     /// A small seeded generator for the equivalence test (xorshift64*).
     struct Rng(u64);
 
@@ -789,14 +974,67 @@ mod tests {
             if !(p.eval(0.0) < 0.0) {
                 continue;
             }
-            for theta_end in [1.0, 0.5, 0.73] {
-                let plain = first_nonneg(&mut Padded::new(p), theta_end);
-                let carried = first_nonneg_padded(&mut Padded::new(p), theta_end);
-                assert_eq!(plain.map(f64::to_bits), carried.map(f64::to_bits), "case {k} on [0, {theta_end}]: {p:?}");
-                fired += plain.is_some() as usize;
-                cases += 1;
-            }
+            fired += same_search(&p, &format!("case {k}")) as usize;
+            cases += 3;
         }
         assert!(fired > cases / 5 && fired < cases * 4 / 5, "{fired} of {cases} fire");
+        predicted_descent_cases();
+    }
+
+    /// Both searches on `[0, 1]`, `[0, 1/2]` and `[0, 0.73]`: the very same double (or `None`);
+    /// how many fire.
+    fn same_search(p: &Poly8, what: &str) -> u32 {
+        let mut fired = 0;
+        for theta_end in [1.0, 0.5, 0.73] {
+            let plain = first_nonneg(&mut Padded::new(*p), theta_end);
+            let carried = first_nonneg_padded(&mut Padded::new(*p), theta_end);
+            assert_eq!(plain.map(f64::to_bits), carried.map(f64::to_bits), "{what} on [0, {theta_end}]: {p:?}");
+            fired += plain.is_some() as u32;
+        }
+        fired
+    }
+
+    /// Crossings that stress the predicted-path descent: roots right at dyadic points (coarse
+    /// ones and those of the last bisection level), a few ulps off them, and slopes from tiny
+    /// (a near-triple root) to steep (`x^8 - r^8`), at scales far from 1.
+    fn predicted_descent_cases() {
+        let mut roots = Vec::new();
+        for (q, j) in [(3, 5u64), (20, 701_011), (40, 123_456_789_012), (47, 98_765_432_101_234), (52, 3_141_592_653_589_793)] {
+            let r = j as f64 / (1u64 << q) as f64;
+            let (ulp, cell) = (f64::EPSILON * r, (-47f64).exp2());
+            for i in -3..=3 {
+                roots.extend([r + i as f64 * ulp, r + i as f64 * cell, r + 0.5 * i as f64 * cell]);
+            }
+        }
+        let mut fired = 0;
+        for &r in &roots {
+            for scale in [1e-7, 1.0, 3e5] {
+                let shapes = [
+                    from_roots(&[r], scale),
+                    from_roots(&[r, -1.5, 2.5], -scale),
+                    // x^8 - r^8, steep near 1.
+                    Poly8 { c: [-scale * r.powi(8), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, scale] },
+                    // (x - r)^3 + s (x - r): slope s at r.
+                    {
+                        let mut p = from_roots(&[r, r, r], scale);
+                        p.c[0] -= 1e-9 * scale * r;
+                        p.c[1] += 1e-9 * scale;
+                        p
+                    },
+                    {
+                        let mut p = from_roots(&[r, r, r, 1.7], -scale);
+                        p.c[0] -= 1e-13 * scale * r;
+                        p.c[1] += 1e-13 * scale;
+                        p
+                    },
+                ];
+                for p in shapes {
+                    if p.eval(0.0) < 0.0 {
+                        fired += same_search(&p, &format!("root {r:e}, scale {scale:e}"));
+                    }
+                }
+            }
+        }
+        assert!(fired > 1000, "{fired} fire");
     }
 }
