@@ -42,7 +42,7 @@ pub enum CliError {
     /// A figure could not be rasterised.
     Figure(FigureError),
     /// `lyapunov` failed.
-    Lyapunov(LyapunovError),
+    Lyapunov(Box<LyapunovError>),
 }
 
 /// Why `lyapunov` gave no certificate.
@@ -172,6 +172,6 @@ impl From<serde_json::Error> for CliError {
 
 impl From<LyapunovError> for CliError {
     fn from(e: LyapunovError) -> Self {
-        CliError::Lyapunov(e)
+        CliError::Lyapunov(Box::new(e))
     }
 }

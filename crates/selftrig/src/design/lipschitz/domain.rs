@@ -129,6 +129,7 @@ impl Domain {
                 g[0] = 1.0;
             }
             let norm = norm.max(f64::MIN_POSITIVE);
+            #[allow(clippy::manual_is_multiple_of)] // `is_multiple_of` needs Rust 1.87; the MSRV is 1.81
             let rad = if k % 2 == 0 { r } else { r * rng.uniform().powf(1.0 / n as f64) };
             for i in 0..n {
                 z[i] = rad * g[i] / norm;
