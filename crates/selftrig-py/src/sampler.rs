@@ -9,7 +9,7 @@ use selftrig::sampler::{Lebesgue, TuningRule, Universal};
 
 /// Reads native-endian `f64`s.
 fn floats(bytes: &[u8]) -> PyResult<Vec<f64>> {
-    if bytes.len() % 8 != 0 {
+    if !bytes.len().is_multiple_of(8) {
         return Err(selftrig_error("an array of float64 was expected"));
     }
     Ok(bytes.chunks_exact(8).map(|c| f64::from_ne_bytes(c.try_into().expect("8 bytes"))).collect())
