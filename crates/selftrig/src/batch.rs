@@ -165,10 +165,9 @@ pub fn run_all(
             for (r, sa, g) in it.by_ref().take(per) {
                 runs.push(r);
                 samples.push(sa);
-                grids.push(g);
-            }
-            if opts.grid.is_none() {
-                grids.clear();
+                if opts.grid.is_some() {
+                    grids.push(g);
+                }
             }
             StrategyRuns { name: s.name.clone(), kind: s.kind, sampled: s.strategy.is_sampled(), runs, samples, grids }
         })

@@ -93,8 +93,9 @@ pub struct GridRecorder {
     dt: f64,
     horizon: f64,
     count: usize,
-    n: usize,
-    m: usize,
+    /// Scratch for one grid point's state and input.
+    x: Vec<f64>,
+    u: Vec<f64>,
     /// `(t_k, x_k)`.
     pub samples: Vec<(f64, Vec<f64>)>,
     /// The grid values so far.
@@ -112,7 +113,7 @@ impl GridRecorder {
     /// A recorder for a system of `n` states and `m` inputs.
     pub fn new(dt: f64, horizon: f64, n: usize, m: usize) -> Self {
         let count = Self::points(dt, horizon);
-        GridRecorder { dt, horizon, count, n, m, samples: Vec::new(), grid: Grid::default() }
+        GridRecorder { dt, horizon, count, x: vec![0.0; n], u: vec![0.0; m], samples: Vec::new(), grid: Grid::default() }
     }
 }
 
@@ -122,17 +123,16 @@ impl Observer for GridRecorder {
     }
     fn on_dense(&mut self, step: &DenseStep<'_>) {
         let last = step.t1 >= self.horizon;
-        let (mut x, mut u) = (vec![0.0; self.n], vec![0.0; self.m]);
         while self.grid.t.len() < self.count {
             let t = (self.grid.t.len() as f64 * self.dt).min(self.horizon);
             if !(t < step.t1 || (last && t <= step.t1)) {
                 break;
             }
-            step.state(t, &mut x);
-            step.input(&x, &mut u);
+            step.state(t, &mut self.x);
+            step.input(&self.x, &mut self.u);
             self.grid.t.push(t);
-            self.grid.x.extend_from_slice(&x);
-            self.grid.u.extend_from_slice(&u);
+            self.grid.x.extend_from_slice(&self.x);
+            self.grid.u.extend_from_slice(&self.u);
         }
     }
 }

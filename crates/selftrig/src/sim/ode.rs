@@ -66,7 +66,7 @@ const D7: f64 = 69997945.0 / 29380423.0;
 
 /// Step-size controller constants of `DOPRI5`.
 const SAFE: f64 = 0.9;
-const FAC_MIN: f64 = 0.2; // largest decrease 1/FAC_MIN... see `propose`
+const FAC_MIN: f64 = 0.2; // the step changes by a factor in [FAC_MIN, FAC_MAX] (see `step`)
 const FAC_MAX: f64 = 10.0;
 const BETA: f64 = 0.04;
 const EXPO1: f64 = 0.2 - BETA * 0.75;
