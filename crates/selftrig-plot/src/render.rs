@@ -754,6 +754,14 @@ fn draw_series(out: &mut String, panel: usize, i: usize, s: &Series, g: &Geom) {
             if g.markers.is_empty() {
                 return;
             }
+            if let [(x, y)] = g.markers[..] {
+                // A lone point: its shape itself (a path of one moveto, below, would carry
+                // no marker in resvg, and in some viewers).
+                let _ = write!(out, "<path class=\"markers\" fill=\"{c}\" stroke=\"none\" d=\"");
+                marker(out, i, x, y);
+                out.push_str("\"/>\n");
+                return;
+            }
             // One <marker> drawn at every vertex of an invisible polyline: about 10 bytes
             // per point instead of a full shape outline.
             let m = MARKER_BOX;

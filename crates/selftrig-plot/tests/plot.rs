@@ -544,3 +544,18 @@ fn stacked_panels_are_aligned() {
         assert!(attr(box_, "x") > frames[0].0 + frames[0].1);
     }
 }
+
+#[test]
+fn a_series_of_one_marker_is_drawn_in_the_png() {
+    // One point (blue, the first colour), no legend (empty label): the only blue pixels are
+    // the marker's. A path of a lone moveto carries no marker in resvg.
+    let chart = Chart::new("", Axis::linear("x"), Axis::linear("y"))
+        .with_series(Series::points("", vec![1.0], vec![2.0]));
+    let pixmap = Pixmap::decode_png(&png(&chart.into(), 2.0).unwrap()).unwrap();
+    let blue = pixmap
+        .pixels()
+        .iter()
+        .filter(|p| p.blue() > 150 && p.red() < 60)
+        .count();
+    assert!(blue > 20, "marker drawn: {blue} blue pixels");
+}
