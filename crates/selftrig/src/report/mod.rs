@@ -8,6 +8,7 @@ pub mod describe;
 pub mod files;
 pub mod json;
 pub mod markdown;
+pub mod read;
 pub mod table;
 
 pub use self::csv::{runs_csv, samples_csv, summary_csv};
