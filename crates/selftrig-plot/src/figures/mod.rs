@@ -1,7 +1,10 @@
 //! The figures of selftrig's results: Figures 1-6 of `selftrig reproduce`, built from the
-//! library's traces, and their SVG and PNG files. (The rest of this crate is generic line
+//! library's traces, the figures of a user's own run ([`runs`]: `selftrig run --figures`,
+//! `selftrig plot`), and their SVG and PNG files. (The rest of this crate is generic line
 //! charts; this module is where they meet the library's results, for the command line and
 //! the Python package alike.)
+
+pub mod runs;
 
 use crate::{png, svg, Axis, Chart, Figure, PlotError, Scale, Series, Style};
 use selftrig::reproduce::{Reproduction, Trace};
@@ -52,18 +55,22 @@ fn response(title: &str, traces: &[Trace], states: &[&str]) -> Figure {
     Figure { panels, columns: 1, title: Some(title.to_string()) }
 }
 
+/// The inter-sampling times of `samples` as drawn: `x = t_k`, `y = (t_{k+1} - t_k)` in ms,
+/// one point per pair of consecutive samples (the time from the last sample to the horizon is
+/// not drawn: no sample ends it).
+pub fn interval_series(samples: &[(f64, Vec<f64>)]) -> (Vec<f64>, Vec<f64>) {
+    let x = samples.windows(2).map(|w| w[0].0).collect();
+    let y = samples.windows(2).map(|w| (w[1].0 - w[0].0) * 1e3).collect();
+    (x, y)
+}
+
 fn intervals(title: &str, traces: &[Trace]) -> Figure {
     let series = traces
         .iter()
         .filter(|t| t.data.samples.len() > 1)
         .map(|t| {
-            let s = &t.data.samples;
-            Series {
-                label: t.name.clone(),
-                x: s.windows(2).map(|w| w[0].0).collect(),
-                y: s.windows(2).map(|w| (w[1].0 - w[0].0) * 1e3).collect(),
-                style: Style::Steps,
-            }
+            let (x, y) = interval_series(&t.data.samples);
+            Series { label: t.name.clone(), x, y, style: Style::Steps }
         })
         .collect();
     let chart = Chart {
