@@ -41,12 +41,32 @@ pub enum Command {
         /// the grid t = 0, DT, 2 DT, ... up to the horizon, from the integrator's dense output.
         #[arg(long, value_name = "DT", requires = "trajectories")]
         dt: Option<f64>,
+        /// With --out, also draw figures (SVG and PNG): for each of the first --figure-runs
+        /// initial conditions, the state response of every strategy and the inter-sampling
+        /// times; and a summary of every strategy's cost and mean interval.
+        #[arg(long, requires = "out")]
+        figures: bool,
+        /// With --figures, how many initial conditions get figures.
+        #[arg(long, value_name = "N", default_value_t = 3, requires = "figures", value_parser = figure_runs())]
+        figure_runs: u32,
         /// Worker threads (default: all cores).
         #[arg(long, value_name = "N", value_parser = clap::value_parser!(u16).range(1..))]
         threads: Option<u16>,
         /// No progress bar.
         #[arg(long, short)]
         quiet: bool,
+    },
+    /// Draw the figures of `run --figures` from a directory written by
+    /// `selftrig run FILE --out DIR --trajectories --dt DT`.
+    Plot {
+        /// The directory of the run.
+        dir: PathBuf,
+        /// Write the figures here instead of into DIR.
+        #[arg(long, value_name = "OUT")]
+        out: Option<PathBuf>,
+        /// How many initial conditions get figures.
+        #[arg(long, value_name = "N", default_value_t = 3, value_parser = figure_runs())]
+        figure_runs: u32,
     },
     /// Print a built-in scenario (list them when no name is given).
     Example {
@@ -164,4 +184,9 @@ pub enum Command {
         /// The scenario file (TOML).
         scenario: PathBuf,
     },
+}
+
+/// `--figure-runs`: 1 to [`crate::plot_cmd::MAX_FIGURE_RUNS`].
+fn figure_runs() -> clap::builder::RangedI64ValueParser<u32> {
+    clap::value_parser!(u32).range(1..=crate::plot_cmd::MAX_FIGURE_RUNS)
 }

@@ -16,9 +16,11 @@ use std::path::Path;
 /// Run one subcommand.
 pub fn dispatch(cmd: Command) -> Result<(), CliError> {
     match cmd {
-        Command::Run { scenario, format, out, trajectories, dt, threads, quiet } => {
-            run(&scenario, format, out.as_deref(), (trajectories, dt), threads.map(usize::from), quiet)
+        Command::Run { scenario, format, out, trajectories, dt, figures, figure_runs, threads, quiet } => {
+            let figures = figures.then_some(figure_runs as usize);
+            run(&scenario, format, out.as_deref(), (trajectories, dt, figures), threads.map(usize::from), quiet)
         }
+        Command::Plot { dir, out, figure_runs } => crate::plot_cmd::plot(&dir, out.as_deref(), figure_runs as usize),
         Command::Example { name } => example_cmd(name),
         Command::Design { scenario, radius, format, seed, certificate } => {
             crate::design_cmds::design(&scenario, radius, format, seed, certificate.as_deref())
@@ -80,8 +82,9 @@ pub fn progress_bar(len: u64, quiet: bool) -> ProgressBar {
     pb
 }
 
-/// `selftrig run`; `(trajectories, dt)`: what is recorded besides the results.
-fn run(path: &Path, format: Format, out: Option<&Path>, (trajectories, dt): (bool, Option<f64>), threads: Option<usize>, quiet: bool) -> Result<(), CliError> {
+/// `selftrig run`; `(trajectories, dt, figures)`: what is recorded besides the results (with
+/// `figures`, the figures of that many initial conditions).
+fn run(path: &Path, format: Format, out: Option<&Path>, (trajectories, dt, figures): (bool, Option<f64>, Option<usize>), threads: Option<usize>, quiet: bool) -> Result<(), CliError> {
     let problem = scenario::load(path)?;
     let total = (problem.strategies.len() * problem.initial_conditions.len()) as u64;
     let pb = progress_bar(total, quiet);
@@ -90,7 +93,10 @@ fn run(path: &Path, format: Format, out: Option<&Path>, (trajectories, dt): (boo
     pb.finish_and_clear();
 
     // Build every output in memory first: nothing is written if anything fails.
-    let files = if out.is_some() { report::files::run_files(&results, &problem.model.states, &problem.model.inputs, trajectories) } else { Vec::new() };
+    let mut files = if out.is_some() { report::files::run_files(&results, &problem.model.states, &problem.model.inputs, trajectories) } else { Vec::new() };
+    if let Some(runs) = figures {
+        files.extend(crate::plot_cmd::run_figure_files(&problem, &results, runs, (dt, threads, quiet))?);
+    }
     let stdout = match format {
         Format::Table => {
             let sums: Vec<_> = results.iter().map(report::summarize).collect();

@@ -4,6 +4,7 @@
 use selftrig::batch::BatchError;
 use selftrig::design::DesignError;
 use selftrig::report::files::WriteError;
+use selftrig::report::read::ReadError;
 use selftrig::reproduce::ReproduceError;
 use selftrig::scenario::ScenarioError;
 use selftrig::verify::VerifyError;
@@ -41,6 +42,8 @@ pub enum CliError {
     Write(WriteError),
     /// A figure could not be rasterised.
     Figure(FigureError),
+    /// `plot DIR`: the directory's files could not be read.
+    Read(ReadError),
     /// `lyapunov` failed.
     Lyapunov(Box<LyapunovError>),
 }
@@ -90,6 +93,7 @@ impl CliError {
             CliError::Json(e) => format!("cannot write JSON: {e}"),
             CliError::Write(e) => e.to_string(),
             CliError::Figure(e) => e.to_string(),
+            CliError::Read(e) => e.to_string(),
             CliError::Lyapunov(e) => lyapunov_message(e),
         }
     }
@@ -161,6 +165,12 @@ impl From<WriteError> for CliError {
 impl From<FigureError> for CliError {
     fn from(e: FigureError) -> Self {
         CliError::Figure(e)
+    }
+}
+
+impl From<ReadError> for CliError {
+    fn from(e: ReadError) -> Self {
+        CliError::Read(e)
     }
 }
 

@@ -5,6 +5,7 @@ mod commands;
 mod design_cmds;
 mod error;
 mod lyapunov;
+mod plot_cmd;
 
 use clap::Parser;
 
