@@ -3,7 +3,7 @@
 
 use selftrig::report::read::{RunData, SummaryRow, Trace};
 use selftrig::sim::Grid;
-use selftrig_plot::figures::runs::{run_figures, summary_points};
+use selftrig_plot::figures::runs::{run_figures, summary_points, MAX_STATE_PANELS};
 use selftrig_plot::figures::{files, interval_series};
 use selftrig_plot::{Chart, Figure, Scale, Style};
 
@@ -164,4 +164,28 @@ fn the_files_are_svg_and_png_of_every_figure() {
 fn interval_series_of_one_sample_is_empty() {
     assert_eq!(interval_series(&[(0.0, vec![1.0])]), (vec![], vec![]));
     assert_eq!(interval_series(&[(0.0, vec![]), (0.25, vec![]), (1.0, vec![])]), (vec![0.0, 0.25], vec![250.0, 750.0]));
+}
+
+#[test]
+fn many_states_give_a_bounded_figure_that_says_what_it_shows() {
+    // 60 states: the first 24 in two columns, a PNG within the rasteriser's limits.
+    let n = 60;
+    let states: Vec<String> = (0..n).map(|j| format!("x{j}")).collect();
+    let gt: Vec<f64> = (0..=20).map(|j| j as f64 * 0.05).collect();
+    let grid = Grid { x: gt.iter().flat_map(|t| (0..n).map(move |j| t * j as f64)).collect(), u: vec![], t: gt.clone() };
+    let samples = vec![(0.0, vec![0.25; n]), (0.5, vec![0.0; n])];
+    let d = RunData {
+        states,
+        summary: vec![row("robust", "robust", Some(1.0), Some(0.5))],
+        traces: vec![vec![Trace { samples, grid }]],
+    };
+    let figs = run_figures(&d);
+    let f = find(&figs, "figure-response-000");
+    assert_eq!(f.panels.len(), MAX_STATE_PANELS);
+    assert_eq!(f.columns, 2);
+    assert_eq!(f.title.as_deref(), Some("Run 000: response from x0 = (0.250, 0.250, 0.250, 0.250, 0.250, 0.250, ...) (the first 24 of 60 states)"));
+    // Panel 23 is state x23, from its grid column.
+    assert_eq!(f.panels[23].series[0].y, gt.iter().map(|t| t * 23.0).collect::<Vec<_>>());
+    let out = files(&figs[..1].to_vec()).unwrap();
+    assert_eq!(&out[1].1[..8], b"\x89PNG\r\n\x1a\n");
 }

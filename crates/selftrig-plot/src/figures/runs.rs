@@ -30,21 +30,43 @@ pub fn run_figures(d: &RunData) -> Vec<(String, Figure)> {
     out
 }
 
-/// The initial condition of run `i`: the first sample of its first strategy that has one.
+/// The most state panels of a response figure (the first states; the title says so), so that
+/// its PNG stays within the rasteriser's limits whatever the number of states.
+pub const MAX_STATE_PANELS: usize = 24;
+
+/// The most components of `x0` written in a title.
+const X0_SHOWN: usize = 6;
+
+/// The initial condition of run `i`: the first sample of its first strategy that has one
+/// (its first [`X0_SHOWN`] components).
 fn x0_text(d: &RunData, i: usize) -> String {
     let x0 = d.traces.iter().find_map(|t| t.get(i).and_then(|t| t.samples.first()));
     match x0 {
-        Some((_, x)) => x.iter().map(|v| format!("{v:.3}")).collect::<Vec<_>>().join(", "),
+        Some((_, x)) => {
+            let mut parts: Vec<String> = x.iter().take(X0_SHOWN).map(|v| format!("{v:.3}")).collect();
+            if x.len() > X0_SHOWN {
+                parts.push("...".into());
+            }
+            parts.join(", ")
+        }
         None => "?".into(),
     }
 }
 
-/// `x_j(t)` on the grid of every strategy's run `i`, one panel per state.
+/// `x_j(t)` on the grid of every strategy's run `i`, one panel per state (at most
+/// [`MAX_STATE_PANELS`], in two columns above eight).
 fn response(d: &RunData, i: usize) -> Figure {
     let n = d.states.len().max(1);
+    let shown = d.states.len().min(MAX_STATE_PANELS);
+    let (columns, height) = match shown {
+        0..=4 => (1, 300),
+        5..=8 => (1, 220),
+        _ => (2, 220),
+    };
     let panels = d
         .states
         .iter()
+        .take(shown)
         .enumerate()
         .map(|(j, s)| Chart {
             title: format!("{s}(t)"),
@@ -60,10 +82,14 @@ fn response(d: &RunData, i: usize) -> Figure {
                 })
                 .collect(),
             width: 900,
-            height: 300,
+            height,
         })
         .collect();
-    Figure { panels, columns: 1, title: Some(format!("Run {i:03}: response from x0 = ({})", x0_text(d, i))) }
+    let part = match shown < d.states.len() {
+        true => format!(" (the first {shown} of {} states)", d.states.len()),
+        false => String::new(),
+    };
+    Figure { panels, columns, title: Some(format!("Run {i:03}: response from x0 = ({}){part}", x0_text(d, i))) }
 }
 
 /// The inter-sampling times of every sampled strategy's run `i` ([`interval_series`]).
