@@ -186,6 +186,6 @@ fn many_states_give_a_bounded_figure_that_says_what_it_shows() {
     assert_eq!(f.title.as_deref(), Some("Run 000: response from x0 = (0.250, 0.250, 0.250, 0.250, 0.250, 0.250, ...) (the first 24 of 60 states)"));
     // Panel 23 is state x23, from its grid column.
     assert_eq!(f.panels[23].series[0].y, gt.iter().map(|t| t * 23.0).collect::<Vec<_>>());
-    let out = files(&figs[..1].to_vec()).unwrap();
+    let out = files(&figs[..1]).unwrap();
     assert_eq!(&out[1].1[..8], b"\x89PNG\r\n\x1a\n");
 }
