@@ -39,7 +39,7 @@ pub fn run_figure_files(
     let opts = BatchOptions { threads, record_samples: true, grid, ..BatchOptions::default() };
     let recorded = run_all(&first, &opts, &|| pb.inc(1))?;
     pb.finish_and_clear();
-    let data = RunData::from_runs(&problem.model.states, results, &recorded)?;
+    let data = RunData::from_runs(&problem.model.states, results, recorded)?;
     Ok(files(&run_figures(&data))?)
 }
 

@@ -276,11 +276,11 @@ impl RunData {
     /// The figure data of a batch just run: the summary of `results` (through the text of
     /// `summary.csv`, as [`read_run_dir`] reads it) and the samples and grids of `recorded`
     /// (the first runs of the same strategies, recorded with a grid).
-    pub fn from_runs(states: &[String], results: &[StrategyRuns], recorded: &[StrategyRuns]) -> Result<RunData, ReadError> {
+    pub fn from_runs(states: &[String], results: &[StrategyRuns], recorded: Vec<StrategyRuns>) -> Result<RunData, ReadError> {
         let summary = parse_summary(&super::summary_csv(results), Path::new("summary.csv"))?;
         let traces = recorded
-            .iter()
-            .map(|s| s.samples.iter().zip(&s.grids).map(|(samples, grid)| Trace { samples: samples.clone(), grid: grid.clone() }).collect())
+            .into_iter()
+            .map(|s| s.samples.into_iter().zip(s.grids).map(|(samples, grid)| Trace { samples, grid }).collect())
             .collect();
         Ok(RunData { states: states.to_vec(), summary, traces })
     }
