@@ -1,6 +1,6 @@
 //! The command line, as clap definitions.
 
-use clap::{Parser, Subcommand, ValueEnum};
+use clap::{Args, Parser, Subcommand, ValueEnum};
 use std::path::PathBuf;
 
 /// Robust self-triggered sampling of uncertain nonlinear control systems.
@@ -21,33 +21,47 @@ pub enum Format {
     Json,
 }
 
+/// The options of `run`.
+#[derive(Debug, Args)]
+pub struct RunArgs {
+    /// The scenario file (TOML).
+    pub scenario: PathBuf,
+    /// Output format on stdout.
+    #[arg(long, value_enum, default_value_t = Format::Table)]
+    pub format: Format,
+    /// Also write summary.csv and runs.csv into this directory (created and checked before
+    /// the runs; every file is written at the end, all or nothing).
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// With --out: replace the results of an earlier run in DIR (only the files `run` writes:
+    /// summary.csv, runs.csv, trajectory-*.csv, grid-*.csv); without it they are an error.
+    #[arg(long, requires = "out")]
+    pub force: bool,
+    /// With --out, also write one CSV of sampling instants and sampled states per run
+    /// (streamed to disk run by run).
+    #[arg(long, requires = "out")]
+    pub trajectories: bool,
+    /// With --trajectories, also write one CSV per run of t, the states and the inputs on
+    /// the grid t = 0, DT, 2 DT, ... up to the horizon, from the integrator's dense output.
+    #[arg(long, value_name = "DT", requires = "trajectories")]
+    pub dt: Option<f64>,
+    /// Worker threads (default: all cores).
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u16).range(1..))]
+    pub threads: Option<u16>,
+    /// No progress bar.
+    #[arg(long, short)]
+    pub quiet: bool,
+    /// Exit with status 1 when any run did not end `ok` (after printing and writing the
+    /// results).
+    #[arg(long)]
+    pub strict: bool,
+}
+
 /// The subcommands.
 #[derive(Debug, Subcommand)]
 pub enum Command {
     /// Simulate every strategy of a scenario from every initial condition and compare them.
-    Run {
-        /// The scenario file (TOML).
-        scenario: PathBuf,
-        /// Output format on stdout.
-        #[arg(long, value_enum, default_value_t = Format::Table)]
-        format: Format,
-        /// Also write summary.csv and runs.csv into this directory.
-        #[arg(long, value_name = "DIR")]
-        out: Option<PathBuf>,
-        /// With --out, also write one CSV of sampling instants and sampled states per run.
-        #[arg(long, requires = "out")]
-        trajectories: bool,
-        /// With --trajectories, also write one CSV per run of t, the states and the inputs on
-        /// the grid t = 0, DT, 2 DT, ... up to the horizon, from the integrator's dense output.
-        #[arg(long, value_name = "DT", requires = "trajectories")]
-        dt: Option<f64>,
-        /// Worker threads (default: all cores).
-        #[arg(long, value_name = "N", value_parser = clap::value_parser!(u16).range(1..))]
-        threads: Option<u16>,
-        /// No progress bar.
-        #[arg(long, short)]
-        quiet: bool,
-    },
+    Run(RunArgs),
     /// Print a built-in scenario (list them when no name is given).
     Example {
         /// `rigid-body` (the paper's Table 1 setting) or `rigid-body-disturbed` (Table 2).

@@ -1,24 +1,26 @@
 //! The subcommands: each loads its input, calls the library, and writes its output only once
 //! everything has succeeded.
 
-use crate::args::{Command, Format};
+use crate::args::{Command, Format, RunArgs};
 use crate::error::CliError;
+use crate::stdout::{note, print, println};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use selftrig::batch::{run_all, BatchOptions};
+use selftrig::batch::{run_all, run_with, BatchOptions, Progress, StrategyRuns};
 use selftrig::design::constants::Given;
 use selftrig::design::TuneRequest;
 use selftrig::examples::{example, EXAMPLES};
 use selftrig::report;
+use selftrig::report::files::{RunFiles, RunOutput};
 use selftrig::scenario;
 use std::io::IsTerminal;
 use std::path::Path;
+use std::sync::Mutex;
+use std::time::Duration;
 
 /// Run one subcommand.
 pub fn dispatch(cmd: Command) -> Result<(), CliError> {
     match cmd {
-        Command::Run { scenario, format, out, trajectories, dt, threads, quiet } => {
-            run(&scenario, format, out.as_deref(), (trajectories, dt), threads.map(usize::from), quiet)
-        }
+        Command::Run(a) => run(&a),
         Command::Example { name } => example_cmd(name),
         Command::Design { scenario, radius, format, seed, certificate } => {
             crate::design_cmds::design(&scenario, radius, format, seed, certificate.as_deref())
@@ -43,8 +45,7 @@ pub fn dispatch(cmd: Command) -> Result<(), CliError> {
         Command::Reproduce { out, threads, quiet } => reproduce(&out, threads.map(usize::from), quiet),
         Command::Check { scenario } => {
             let p = scenario::load(&scenario)?;
-            print!("{}", report::describe(&p, &scenario));
-            Ok(())
+            print(&report::describe(&p, &scenario))
         }
     }
 }
@@ -53,59 +54,148 @@ pub fn dispatch(cmd: Command) -> Result<(), CliError> {
 fn example_cmd(name: Option<String>) -> Result<(), CliError> {
     match name {
         None => {
-            println!("built-in scenarios (print one with `selftrig example NAME`):");
+            let mut text = "built-in scenarios (print one with `selftrig example NAME`):\n".to_string();
             for (n, d, _) in EXAMPLES {
-                println!("  {n:<22} {d}");
+                text += &format!("  {n:<22} {d}\n");
             }
+            print(&text)
         }
         Some(n) => match example(&n) {
-            Some(text) => print!("{text}"),
-            None => return Err(CliError::NoExample { name: n }),
+            Some(text) => print(text),
+            None => Err(CliError::NoExample { name: n }),
         },
     }
-    Ok(())
 }
 
-/// A progress bar on stderr, hidden when stderr is not a terminal or when asked to be quiet.
-pub fn progress_bar(len: u64, quiet: bool) -> ProgressBar {
+/// A progress bar on stderr of `len` steps drawn with `template`, redrawn on time (a steady
+/// tick) as well as on progress; hidden when stderr is not a terminal or when asked to be
+/// quiet.
+fn bar(len: u64, quiet: bool, template: &str) -> ProgressBar {
     if quiet || !std::io::stderr().is_terminal() {
         return ProgressBar::hidden();
     }
     let pb = ProgressBar::with_draw_target(Some(len), ProgressDrawTarget::stderr_with_hz(10));
-    pb.set_style(
-        ProgressStyle::with_template("{spinner} runs {pos}/{len} [{bar:30}] {elapsed_precise} (eta {eta})")
-            .expect("valid template")
-            .progress_chars("=> "),
-    );
+    pb.set_style(ProgressStyle::with_template(template).expect("valid template").progress_chars("=> "));
+    pb.enable_steady_tick(Duration::from_millis(200));
     pb
 }
 
-/// `selftrig run`; `(trajectories, dt)`: what is recorded besides the results.
-fn run(path: &Path, format: Format, out: Option<&Path>, (trajectories, dt): (bool, Option<f64>), threads: Option<usize>, quiet: bool) -> Result<(), CliError> {
-    let problem = scenario::load(path)?;
-    let total = (problem.strategies.len() * problem.initial_conditions.len()) as u64;
-    let pb = progress_bar(total, quiet);
-    let opts = BatchOptions { threads, record_samples: trajectories, grid: dt, cancel: None };
-    let results = run_all(&problem, &opts, &|| pb.inc(1))?;
-    pb.finish_and_clear();
+/// A progress bar of `len` runs (`verify`, `reproduce`).
+pub fn progress_bar(len: u64, quiet: bool) -> ProgressBar {
+    bar(len, quiet, "{spinner} runs {pos}/{len} [{bar:30}] {elapsed_precise} (eta {eta})")
+}
 
-    // Build every output in memory first: nothing is written if anything fails.
-    let files = if out.is_some() { report::files::run_files(&results, &problem.model.states, &problem.model.inputs, trajectories) } else { Vec::new() };
-    let stdout = match format {
+/// The progress bar of `run`. Its length is runs x horizon (in thousandths of a horizon), so
+/// that the ETA weighs the work by simulated time, not by runs finished; its message counts
+/// the runs done and those that did not end `ok`.
+struct RunBar {
+    pb: ProgressBar,
+    horizon: f64,
+    runs: usize,
+    /// Simulated seconds so far, runs done, runs not `ok`.
+    state: Mutex<(f64, usize, usize)>,
+}
+
+/// Bar steps per run.
+const STEPS_PER_RUN: f64 = 1000.0;
+
+impl RunBar {
+    fn new(pb: ProgressBar, horizon: f64, runs: usize) -> RunBar {
+        pb.set_length(runs as u64 * STEPS_PER_RUN as u64);
+        let b = RunBar { pb, horizon, runs, state: Mutex::new((0.0, 0, 0)) };
+        b.pb.set_message(b.message(0, 0));
+        b
+    }
+
+    fn message(&self, done: usize, not_ok: usize) -> String {
+        let failed = if not_ok > 0 { format!(", {not_ok} not ok") } else { String::new() };
+        format!("runs {done}/{}{failed}", self.runs)
+    }
+
+    /// A report of the batch.
+    fn report(&self, p: Progress) {
+        let mut s = self.state.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+        s.0 += p.simulated;
+        if let Some(ok) = p.done {
+            s.1 += 1;
+            s.2 += usize::from(!ok);
+            self.pb.set_message(self.message(s.1, s.2));
+        }
+        self.pb.set_position((s.0 / self.horizon * STEPS_PER_RUN).round() as u64);
+    }
+}
+
+/// The results of `run` on stdout.
+fn run_text(problem: &scenario::Problem, results: &[StrategyRuns], format: Format) -> Result<String, CliError> {
+    Ok(match format {
         Format::Table => {
             let sums: Vec<_> = results.iter().map(report::summarize).collect();
             report::table(&problem.name, &sums)
         }
-        Format::Json => {
-            let doc = report::json_document(&problem.name, &results);
-            serde_json::to_string_pretty(&doc)? + "\n"
-        }
+        Format::Json => serde_json::to_string_pretty(&report::json_document(&problem.name, results))? + "\n",
+    })
+}
+
+/// `selftrig run`. With `--out`, the directory is created and probed, the strategies' file
+/// names and the results already there are checked, all before the runs; the files are
+/// streamed into a staging directory and moved into place at the end.
+fn run(a: &RunArgs) -> Result<(), CliError> {
+    let problem = scenario::load(&a.scenario)?;
+    let opts = BatchOptions { threads: a.threads.map(usize::from), record_samples: false, grid: a.dt, cancel: None };
+    selftrig::batch::check(&problem, &opts)?;
+    let files = RunFiles { trajectories: a.trajectories, grid: a.dt, replace: a.force };
+    let output = match &a.out {
+        Some(dir) => Some(RunOutput::prepare(dir, &problem, files).map_err(|e| CliError::output(&a.scenario, e))?),
+        None => None,
     };
-    if let Some(dir) = out {
-        report::files::write_all(dir, &files)?;
+    let runs = problem.strategies.len() * problem.initial_conditions.len();
+    let template = "{spinner} {msg} [{bar:30}] {elapsed_precise} (eta {eta})";
+    let bar = RunBar::new(bar(0, a.quiet, template), problem.settings.horizon, runs);
+    let results = match &output {
+        Some(o) => run_with(&problem, &opts, &|p| bar.report(p), o)?,
+        None => run_all(&problem, &opts, &|p| bar.report(p))?,
+    };
+    bar.pb.finish_and_clear();
+    let text = run_text(&problem, &results, a.format)?;
+    if let (Some(o), Some(dir)) = (output, &a.out) {
+        let earlier = o.earlier().to_vec();
+        o.finish(&results)?;
+        if !earlier.is_empty() {
+            note(&format!("--force: removed the {} files of an earlier run from {}: {}", earlier.len(), dir.display(), names(&earlier)));
+        }
     }
-    print!("{stdout}");
+    print(&text)?;
+    if a.strict {
+        strict(&results)?;
+    }
     Ok(())
+}
+
+/// Up to ten names, and how many more.
+fn names(v: &[String]) -> String {
+    let mut s = v.iter().take(10).cloned().collect::<Vec<_>>().join(", ");
+    if v.len() > 10 {
+        s += &format!(" and {} more", v.len() - 10);
+    }
+    s
+}
+
+/// `--strict`: an error when a run did not end `ok`, with the count of each status.
+fn strict(results: &[StrategyRuns]) -> Result<(), CliError> {
+    let mut by_status: Vec<(String, usize)> = Vec::new();
+    for r in results.iter().flat_map(|s| &s.runs).filter(|r| !r.status.is_ok()) {
+        let word = r.status.word();
+        match by_status.iter_mut().find(|(w, _)| w == word) {
+            Some((_, n)) => *n += 1,
+            None => by_status.push((word.to_string(), 1)),
+        }
+    }
+    let runs = results.iter().map(|s| s.runs.len()).sum();
+    let not_ok = by_status.iter().map(|(_, n)| n).sum();
+    if not_ok == 0 {
+        return Ok(());
+    }
+    Err(CliError::NotAllOk { not_ok, runs, by_status })
 }
 
 fn reproduce(out: &Path, threads: Option<usize>, quiet: bool) -> Result<(), CliError> {
@@ -115,10 +205,29 @@ fn reproduce(out: &Path, threads: Option<usize>, quiet: bool) -> Result<(), CliE
     let mut files = r.files();
     files.extend(selftrig_plot::figures::files(&selftrig_plot::figures::reproduction(&r))?);
     report::files::write_all(out, &files)?;
-    println!("{}", r.table1.text());
-    println!("{}", r.table2.text());
-    println!("Constants of the comparison samplers:\n{}", r.baselines.describe());
-    println!("wrote {} files to {}", files.len(), out.display());
-    Ok(())
+    println(&r.table1.text())?;
+    println(&r.table2.text())?;
+    println(&format!("Constants of the comparison samplers:\n{}", r.baselines.describe()))?;
+    println(&format!("wrote {} files to {}", files.len(), out.display()))
 }
 
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The bar advances by simulated time (runs x horizon in all) and counts runs done and
+    /// not `ok`.
+    #[test]
+    fn run_bar_weighs_simulated_time() {
+        let b = RunBar::new(ProgressBar::hidden(), 2.0, 3);
+        assert_eq!(b.pb.length(), Some(3000));
+        assert_eq!(b.pb.message(), "runs 0/3");
+        b.report(Progress { job: 0, simulated: 0.5, done: None });
+        assert_eq!((b.pb.position(), b.pb.message()), (250, "runs 0/3".to_string()));
+        b.report(Progress { job: 0, simulated: 1.5, done: Some(true) });
+        b.report(Progress { job: 2, simulated: 2.0, done: Some(false) });
+        assert_eq!((b.pb.position(), b.pb.message()), (2000, "runs 2/3, 1 not ok".to_string()));
+        b.report(Progress { job: 1, simulated: 2.0, done: Some(true) });
+        assert_eq!((b.pb.position(), b.pb.message()), (3000, "runs 3/3, 1 not ok".to_string()));
+    }
+}

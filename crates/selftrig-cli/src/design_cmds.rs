@@ -114,8 +114,8 @@ pub fn design(path: &Path, radius: f64, format: Format, seed: u64, certificate: 
     let proven = certificate.map(|c| certificate_m1(c, radius)).transpose().map_err(design_err(path))?;
     let r = report(&p, radius, seed, proven).map_err(design_err(path))?;
     match format {
-        Format::Table => print!("{}", design_text(&r, &p)),
-        Format::Json => println!("{}", serde_json::to_string_pretty(&r.json())?),
+        Format::Table => crate::stdout::print(&design_text(&r, &p))?,
+        Format::Json => crate::stdout::println(&serde_json::to_string_pretty(&r.json())?)?,
     }
     Ok(())
 }
@@ -125,8 +125,8 @@ pub fn tune(path: &Path, req: &TuneRequest<'_>, format: Format) -> Result<(), Cl
     let p = scenario::load(path)?;
     let t = selftrig::design::tune(&p, req).map_err(design_err(path))?;
     match format {
-        Format::Table => print!("{}", tune_text(&t)),
-        Format::Json => println!("{}", serde_json::to_string_pretty(&t.json())?),
+        Format::Table => crate::stdout::print(&tune_text(&t))?,
+        Format::Json => crate::stdout::println(&serde_json::to_string_pretty(&t.json())?)?,
     }
     Ok(())
 }
@@ -158,8 +158,8 @@ pub fn verify(path: &Path, o: &VerifyOptions, format: Format, quiet: bool) -> Re
     let verdicts = run_verify(&p, o, &|| pb.inc(1))?;
     pb.finish_and_clear();
     match format {
-        Format::Table => print!("{}", verify_text(&p, o, cases, &verdicts)),
-        Format::Json => println!("{}", serde_json::to_string_pretty(&selftrig::verify::json(&p, &verdicts))?),
+        Format::Table => crate::stdout::print(&verify_text(&p, o, cases, &verdicts))?,
+        Format::Json => crate::stdout::println(&serde_json::to_string_pretty(&selftrig::verify::json(&p, &verdicts))?)?,
     }
     if verdicts.iter().all(Verdict::ok) {
         Ok(())

@@ -1,7 +1,12 @@
 //! Every way a command can fail, and the one place that turns a failure into the message
 //! after `error: ` and an exit code.
+//!
+//! Exit statuses: 0 success; 1 every failure here (bad input, an output that cannot be
+//! written, `verify` with a check that did not hold, `run --strict` with a run not `ok`,
+//! `lyapunov` without a certificate); 2 a usage error (clap: unknown or missing arguments).
+//! A reader that closes the pipe early is not a failure ([`crate::stdout`]).
 
-use selftrig::batch::BatchError;
+use selftrig::batch::{BatchError, StreamError};
 use selftrig::design::DesignError;
 use selftrig::report::files::WriteError;
 use selftrig::reproduce::ReproduceError;
@@ -39,6 +44,24 @@ pub enum CliError {
     Json(serde_json::Error),
     /// Output files could not be written.
     Write(WriteError),
+    /// The strategies of the scenario `path` cannot be given files of their own.
+    FileNames {
+        /// The scenario file.
+        path: PathBuf,
+        /// Why ([`WriteError::SameFileName`]).
+        source: WriteError,
+    },
+    /// Standard output could not be written (other than a closed pipe).
+    Stdout(std::io::Error),
+    /// `run --strict`: some runs did not end `ok` (the results are printed and written).
+    NotAllOk {
+        /// Runs not `ok`.
+        not_ok: usize,
+        /// Runs in all.
+        runs: usize,
+        /// Runs per status word, in order of first appearance.
+        by_status: Vec<(String, usize)>,
+    },
     /// A figure could not be rasterised.
     Figure(FigureError),
     /// `lyapunov` failed.
@@ -88,15 +111,33 @@ impl CliError {
                 format!("no built-in scenario `{name}`; there are: {}", names.join(", "))
             }
             CliError::Json(e) => format!("cannot write JSON: {e}"),
+            CliError::Write(e @ WriteError::EarlierResults { .. }) => {
+                format!("{e}: give --force to replace them (only the files `selftrig run` writes are removed), or another --out directory")
+            }
             CliError::Write(e) => e.to_string(),
+            CliError::FileNames { path, source } => format!("{}: {source}", path.display()),
+            CliError::Stdout(e) => format!("cannot write to standard output: {e}"),
+            CliError::NotAllOk { not_ok, runs, by_status } => {
+                let counts: Vec<String> = by_status.iter().map(|(w, n)| format!("{n} {w}")).collect();
+                format!("--strict: {not_ok} of {runs} runs did not end ok ({})", counts.join(", "))
+            }
             CliError::Figure(e) => e.to_string(),
             CliError::Lyapunov(e) => lyapunov_message(e),
         }
     }
 
-    /// The process exit code (every failure, a failed verification included, exits 1).
+    /// The process exit code: 1 for every failure, a failed verification and `--strict`
+    /// included (2, a usage error, is clap's).
     pub fn exit_code(&self) -> i32 {
         1
+    }
+
+    /// An error of preparing `run --out` for the scenario `path`.
+    pub fn output(path: &std::path::Path, e: WriteError) -> CliError {
+        match e {
+            WriteError::SameFileName { .. } => CliError::FileNames { path: path.to_path_buf(), source: e },
+            other => CliError::Write(other),
+        }
     }
 }
 
@@ -143,6 +184,15 @@ impl From<VerifyError> for CliError {
 impl From<BatchError> for CliError {
     fn from(e: BatchError) -> Self {
         CliError::Batch(e)
+    }
+}
+
+impl From<StreamError<WriteError>> for CliError {
+    fn from(e: StreamError<WriteError>) -> Self {
+        match e {
+            StreamError::Batch(b) => CliError::Batch(b),
+            StreamError::Sink { source, .. } => CliError::Write(source),
+        }
     }
 }
 

@@ -25,8 +25,8 @@ fn search(p: &selftrig::scenario::Problem, radius: f64, degree: u32, format: For
     let opts = selftrig_sos::Options::default();
     let cert = selftrig_sos::lyapunov(&p.model, radius, degree, &opts).map_err(LyapunovError::Search)?;
     match format {
-        Format::Table => print!("{}", selftrig_sos::to_text(&cert, 6)),
-        Format::Json => println!("{}", serde_json::to_string_pretty(&selftrig_sos::to_json(&cert))?),
+        Format::Table => crate::stdout::print(&selftrig_sos::to_text(&cert, 6))?,
+        Format::Json => crate::stdout::println(&serde_json::to_string_pretty(&selftrig_sos::to_json(&cert))?)?,
     }
     if cert.is_certified() {
         Ok(())

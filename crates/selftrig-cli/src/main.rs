@@ -5,13 +5,14 @@ mod commands;
 mod design_cmds;
 mod error;
 mod lyapunov;
+mod stdout;
 
 use clap::Parser;
 
 fn main() {
     let cli = args::Cli::parse();
     if let Err(e) = commands::dispatch(cli.command) {
-        eprintln!("error: {}", e.message());
+        stdout::note(&format!("error: {}", e.message()));
         std::process::exit(e.exit_code());
     }
 }

@@ -4,7 +4,7 @@
 use crate::errors::{guard, scenario_error, selftrig_error};
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict, PyList};
-use selftrig::batch::{run_all, BatchError, BatchOptions, StrategyRuns};
+use selftrig::batch::{run_all, BatchError, BatchOptions, Progress, StrategyRuns};
 use selftrig::report;
 use selftrig::scenario::{from_str, Problem};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
@@ -50,9 +50,13 @@ fn run_batch(py: Python<'_>, problem: &Problem, opts: BatchOptions, progress: Op
     let mut interrupt: Option<PyErr> = None;
     let result = py.detach(|| {
         std::thread::scope(|scope| {
-            let worker = scope.spawn(|| run_all(problem, &opts, &|| {
-                done.fetch_add(1, Ordering::Relaxed);
-            }));
+            let worker = scope.spawn(|| {
+                run_all(problem, &opts, &|p: Progress| {
+                    if p.done.is_some() {
+                        done.fetch_add(1, Ordering::Relaxed);
+                    }
+                })
+            });
             let mut reported = 0;
             while !worker.is_finished() {
                 std::thread::sleep(Duration::from_millis(50));

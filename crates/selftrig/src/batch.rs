@@ -1,11 +1,16 @@
 //! Many runs (initial conditions times strategies) in parallel. Each run is independent and
 //! results are collected in input order, so the output is the same whatever the thread count.
+//!
+//! [`run_all`] keeps what each run recorded (samples, grids) in memory; [`run_with`] hands
+//! each run to a [`RunSink`] instead, which gives the run's observer and takes it back when
+//! the run ends (`selftrig run --out` streams trajectories to files this way, so that memory
+//! does not grow with the number of runs).
 
 use crate::scenario::{Problem, StrategyKind};
-use crate::sim::{Grid, GridRecorder, Quiet, RunResult, SampleRecorder};
+use crate::sim::{DenseStep, Grid, GridRecorder, Observer, Quiet, RunResult, SampleRecorder};
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 
 /// Sampling instants and sampled states of one run.
 pub type Samples = Vec<(f64, Vec<f64>)>;
@@ -21,9 +26,10 @@ pub struct StrategyRuns {
     pub sampled: bool,
     /// One result per initial condition, in order.
     pub runs: Vec<RunResult>,
-    /// Sampling instants and states per run, when recorded.
+    /// Sampling instants and states per run, when recorded ([`run_all`] only).
     pub samples: Vec<Samples>,
-    /// The state and input of each run on the grid of [`BatchOptions::grid`], when asked.
+    /// The state and input of each run on the grid of [`BatchOptions::grid`], when asked
+    /// ([`run_all`] only).
     pub grids: Vec<Grid>,
 }
 
@@ -36,10 +42,11 @@ pub const MAX_GRID_POINTS: usize = 20_000_000;
 pub struct BatchOptions {
     /// Worker threads (`None`: all cores).
     pub threads: Option<usize>,
-    /// Record the sampling instants and states of every run.
+    /// Record the sampling instants and states of every run ([`run_all`]).
     pub record_samples: bool,
     /// Also record `x(t)` and `u(t)` on the grid of this step [s] from the dense output
-    /// (the samples are then recorded too).
+    /// (the samples are then recorded too; [`run_all`]). Checked against
+    /// [`MAX_GRID_POINTS`] by [`check`].
     pub grid: Option<f64>,
     /// Set from another thread to stop the batch: runs not yet started are skipped and
     /// [`run_all`] returns `Err` (an interrupt from the user, checked between runs).
@@ -82,6 +89,60 @@ pub enum BatchError {
     Cancelled,
 }
 
+/// Why [`run_with`] stopped: the batch, or the sink.
+#[derive(Debug, thiserror::Error)]
+pub enum StreamError<E> {
+    /// The batch could not run.
+    #[error(transparent)]
+    Batch(#[from] BatchError),
+    /// The sink failed on `job` (the remaining runs were skipped).
+    #[error("{source}")]
+    Sink {
+        /// The job whose run the sink could not take (the lowest such job index).
+        job: Job,
+        /// Why.
+        source: E,
+    },
+}
+
+/// One run of a batch: strategy `strategy` from initial condition `run`; `index` is
+/// `strategy * initial conditions + run`, the order of the results.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Job {
+    /// Position in the batch.
+    pub index: usize,
+    /// Index of the strategy in [`Problem::strategies`].
+    pub strategy: usize,
+    /// Index of the initial condition in [`Problem::initial_conditions`].
+    pub run: usize,
+}
+
+/// What the progress callback of a batch receives, from worker threads: simulated time as
+/// it is covered (a few dozen reports a run) and the end of each run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Progress {
+    /// The job ([`Job::index`]).
+    pub job: usize,
+    /// Simulated seconds covered by this job since its previous report. On its last report,
+    /// the rest of the horizon, also when the run stopped early: the reports of one job add
+    /// up to the horizon, those of a batch to runs x horizon.
+    pub simulated: f64,
+    /// On the job's last report: whether its run ended `ok`.
+    pub done: Option<bool>,
+}
+
+/// Takes the runs of [`run_with`] as they are simulated, from worker threads.
+pub trait RunSink: Sync {
+    /// What watches one run (what it records, and where to).
+    type Observer: Observer;
+    /// Why the sink could not take a run.
+    type Error: Send;
+    /// The observer of `job`, before its run starts.
+    fn start(&self, job: Job) -> Result<Self::Observer, Self::Error>;
+    /// `job` has ended with `result`; `observer` is the one [`RunSink::start`] gave.
+    fn finish(&self, job: Job, observer: Self::Observer, result: &RunResult) -> Result<(), Self::Error>;
+}
+
 /// A worker pool of `threads` threads (`None`: all cores).
 pub fn thread_pool(threads: Option<usize>) -> Result<rayon::ThreadPool, BatchError> {
     let mut builder = rayon::ThreadPoolBuilder::new();
@@ -91,11 +152,9 @@ pub fn thread_pool(threads: Option<usize>) -> Result<rayon::ThreadPool, BatchErr
     builder.build().map_err(|source| BatchError::ThreadPool { threads: threads.unwrap_or(0), source })
 }
 
-/// One run's records: its result, samples (when recorded) and grid (when asked).
-type Recorded = (RunResult, Samples, Grid);
-
-/// Checks the grid of `opts` against the batch's size.
-fn check_grid(problem: &Problem, opts: &BatchOptions) -> Result<(), BatchError> {
+/// Checks the options against the batch before anything runs: the grid of `opts` (its step,
+/// and its size against [`MAX_GRID_POINTS`]). [`run_all`] and [`run_with`] call it too.
+pub fn check(problem: &Problem, opts: &BatchOptions) -> Result<(), BatchError> {
     let Some(dt) = opts.grid else { return Ok(()) };
     if !(dt.is_finite() && dt > 0.0) {
         return Err(BatchError::GridStep { dt });
@@ -109,67 +168,185 @@ fn check_grid(problem: &Problem, opts: &BatchOptions) -> Result<(), BatchError> 
     Ok(())
 }
 
-/// One run with the recorders `opts` asks for.
-fn record<S: crate::model::System>(sim: &crate::sim::Simulator<'_, S>, strat: &crate::strategy::Strategy, x0: &[f64], opts: &BatchOptions) -> Recorded {
-    if let Some(dt) = opts.grid {
-        let d = sim.system.dims();
-        let mut rec = GridRecorder::new(dt, sim.settings.horizon, d.n, d.m);
-        let r = sim.run(strat, x0, &mut rec);
-        (r, rec.samples, rec.grid)
-    } else if opts.record_samples {
-        let mut rec = SampleRecorder::default();
-        let r = sim.run(strat, x0, &mut rec);
-        (r, rec.samples, Grid::default())
-    } else {
-        (sim.run(strat, x0, &mut Quiet), Vec::new(), Grid::default())
+/// Reports a run's progress every `1/REPORTS` of the horizon, around the observer of the run.
+struct Ticking<'a, O> {
+    inner: O,
+    job: usize,
+    reported: f64,
+    every: f64,
+    progress: &'a (dyn Fn(Progress) + Sync),
+}
+
+/// Progress reports per run while it runs (besides the last one).
+const REPORTS: f64 = 32.0;
+
+impl<O: Observer> Observer for Ticking<'_, O> {
+    fn on_sample(&mut self, t: f64, x: &[f64]) {
+        self.inner.on_sample(t, x);
+    }
+    fn on_step(&mut self, t: f64, x: &[f64]) {
+        self.inner.on_step(t, x);
+        if t - self.reported >= self.every {
+            (self.progress)(Progress { job: self.job, simulated: t - self.reported, done: None });
+            self.reported = t;
+        }
+    }
+    fn on_dense(&mut self, step: &DenseStep<'_>) {
+        self.inner.on_dense(step);
     }
 }
 
-/// Run every strategy from every initial condition. `progress` is called once per finished
-/// run (from worker threads). Errors when the thread pool cannot be built, and with
-/// [`BatchError::Cancelled`] when [`BatchOptions::cancel`] was set.
-pub fn run_all(
+/// One job: the sink's observer, the run, the sink's finish, the last progress report.
+fn one_job<K: RunSink>(problem: &Problem, job: Job, sink: &K, progress: &(dyn Fn(Progress) + Sync)) -> Result<RunResult, K::Error> {
+    let sim = problem.simulator();
+    let horizon = problem.settings.horizon;
+    let inner = sink.start(job)?;
+    let mut obs = Ticking { inner, job: job.index, reported: 0.0, every: horizon / REPORTS, progress };
+    let r = sim.run(&problem.strategies[job.strategy].strategy, &problem.initial_conditions[job.run], &mut obs);
+    let (reported, inner) = (obs.reported, obs.inner);
+    let finished = sink.finish(job, inner, &r);
+    progress(Progress { job: job.index, simulated: (horizon - reported).max(0.0), done: Some(r.status.is_ok()) });
+    finished.map(|()| r)
+}
+
+/// Run every strategy from every initial condition, handing each run to `sink` (its
+/// observer, then its result). `progress` is called from worker threads ([`Progress`]). The
+/// results are in input order with empty [`StrategyRuns::samples`] and `grids` (what was
+/// recorded is the sink's). Errors when [`check`] fails or the thread pool cannot be built,
+/// with [`BatchError::Cancelled`] when [`BatchOptions::cancel`] was set, and with the sink's
+/// first error (by job index) when it failed, after which no further run is started.
+pub fn run_with<K: RunSink>(
     problem: &Problem,
     opts: &BatchOptions,
-    progress: &(dyn Fn() + Sync),
-) -> Result<Vec<StrategyRuns>, BatchError> {
-    check_grid(problem, opts)?;
+    progress: &(dyn Fn(Progress) + Sync),
+    sink: &K,
+) -> Result<Vec<StrategyRuns>, StreamError<K::Error>> {
+    check(problem, opts)?;
     let pool = thread_pool(opts.threads)?;
-    let sim = problem.simulator();
-    let jobs: Vec<(usize, usize)> = (0..problem.strategies.len())
-        .flat_map(|s| (0..problem.initial_conditions.len()).map(move |i| (s, i)))
-        .collect();
-    let cancelled = || opts.cancel.as_ref().is_some_and(|c| c.load(Ordering::Relaxed));
-    let results: Option<Vec<Recorded>> = pool.install(|| {
+    let per = problem.initial_conditions.len();
+    let jobs: Vec<Job> =
+        (0..problem.strategies.len() * per).map(|index| Job { index, strategy: index / per, run: index % per }).collect();
+    let failed = AtomicBool::new(false);
+    let first_error: Mutex<Option<(Job, K::Error)>> = Mutex::new(None);
+    let stopped = || failed.load(Ordering::Relaxed) || opts.cancel.as_ref().is_some_and(|c| c.load(Ordering::Relaxed));
+    let results: Vec<Option<RunResult>> = pool.install(|| {
         jobs.par_iter()
-            .map(|&(s, i)| {
-                if cancelled() {
+            .map(|&job| {
+                if stopped() {
                     return None;
                 }
-                let strat = &problem.strategies[s].strategy;
-                let x0 = &problem.initial_conditions[i];
-                let out = record(&sim, strat, x0, opts);
-                progress();
-                Some(out)
+                one_job(problem, job, sink, progress)
+                    .map_err(|e| {
+                        failed.store(true, Ordering::Relaxed);
+                        let mut first = first_error.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+                        let lower = match &*first {
+                            Some((j, _)) => job.index < j.index,
+                            None => true,
+                        };
+                        if lower {
+                            *first = Some((job, e));
+                        }
+                    })
+                    .ok()
             })
             .collect()
     });
-    let results = results.ok_or(BatchError::Cancelled)?;
-    let per = problem.initial_conditions.len();
+    if let Some((job, source)) = first_error.into_inner().unwrap_or_else(std::sync::PoisonError::into_inner) {
+        return Err(StreamError::Sink { job, source });
+    }
+    let results: Vec<RunResult> = results.into_iter().collect::<Option<_>>().ok_or(BatchError::Cancelled)?;
     let mut it = results.into_iter();
     Ok(problem
         .strategies
         .iter()
-        .map(|s| {
-            let (mut runs, mut samples, mut grids) = (Vec::new(), Vec::new(), Vec::new());
-            for (r, sa, g) in it.by_ref().take(per) {
-                runs.push(r);
-                samples.push(sa);
-                if opts.grid.is_some() {
-                    grids.push(g);
-                }
-            }
-            StrategyRuns { name: s.name.clone(), kind: s.kind, sampled: s.strategy.is_sampled(), runs, samples, grids }
+        .map(|s| StrategyRuns {
+            name: s.name.clone(),
+            kind: s.kind,
+            sampled: s.strategy.is_sampled(),
+            runs: it.by_ref().take(per).collect(),
+            samples: Vec::new(),
+            grids: Vec::new(),
         })
         .collect())
+}
+
+/// The recorder [`run_all`] gives a run.
+enum Recorder {
+    Nothing(Quiet),
+    Samples(SampleRecorder),
+    Grid(GridRecorder),
+}
+
+impl Observer for Recorder {
+    fn on_sample(&mut self, t: f64, x: &[f64]) {
+        match self {
+            Recorder::Nothing(q) => q.on_sample(t, x),
+            Recorder::Samples(r) => r.on_sample(t, x),
+            Recorder::Grid(r) => r.on_sample(t, x),
+        }
+    }
+    fn on_dense(&mut self, step: &DenseStep<'_>) {
+        if let Recorder::Grid(r) = self {
+            r.on_dense(step);
+        }
+    }
+}
+
+/// The sink of [`run_all`]: what each run recorded, kept by job index.
+struct Collect<'a> {
+    opts: &'a BatchOptions,
+    horizon: f64,
+    dims: (usize, usize),
+    slots: Mutex<Vec<(Samples, Grid)>>,
+}
+
+impl RunSink for Collect<'_> {
+    type Observer = Recorder;
+    type Error = std::convert::Infallible;
+    fn start(&self, _: Job) -> Result<Recorder, Self::Error> {
+        Ok(match (self.opts.grid, self.opts.record_samples) {
+            (Some(dt), _) => Recorder::Grid(GridRecorder::new(dt, self.horizon, self.dims.0, self.dims.1)),
+            (None, true) => Recorder::Samples(SampleRecorder::default()),
+            (None, false) => Recorder::Nothing(Quiet),
+        })
+    }
+    fn finish(&self, job: Job, observer: Recorder, _: &RunResult) -> Result<(), Self::Error> {
+        let recorded = match observer {
+            Recorder::Nothing(_) => (Vec::new(), Grid::default()),
+            Recorder::Samples(r) => (r.samples, Grid::default()),
+            Recorder::Grid(r) => (r.samples, r.grid),
+        };
+        self.slots.lock().unwrap_or_else(std::sync::PoisonError::into_inner)[job.index] = recorded;
+        Ok(())
+    }
+}
+
+/// Run every strategy from every initial condition, keeping what [`BatchOptions`] asks to
+/// record in memory. `progress` is called from worker threads ([`Progress`]). Errors when
+/// [`check`] fails or the thread pool cannot be built, and with [`BatchError::Cancelled`] when
+/// [`BatchOptions::cancel`] was set.
+pub fn run_all(problem: &Problem, opts: &BatchOptions, progress: &(dyn Fn(Progress) + Sync)) -> Result<Vec<StrategyRuns>, BatchError> {
+    let d = crate::model::System::dims(&problem.model);
+    let jobs = problem.strategies.len() * problem.initial_conditions.len();
+    let sink = Collect {
+        opts,
+        horizon: problem.settings.horizon,
+        dims: (d.n, d.m),
+        slots: Mutex::new((0..jobs).map(|_| (Vec::new(), Grid::default())).collect()),
+    };
+    let mut results = run_with(problem, opts, progress, &sink).map_err(|e| match e {
+        StreamError::Batch(b) => b,
+        StreamError::Sink { source, .. } => match source {},
+    })?;
+    let mut slots = sink.slots.into_inner().unwrap_or_else(std::sync::PoisonError::into_inner).into_iter();
+    for s in &mut results {
+        for _ in 0..s.runs.len() {
+            let (samples, grid) = slots.next().unwrap_or_default();
+            s.samples.push(samples);
+            if opts.grid.is_some() {
+                s.grids.push(grid);
+            }
+        }
+    }
+    Ok(results)
 }

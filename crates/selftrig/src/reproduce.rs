@@ -6,7 +6,7 @@
 //! The comparison samplers' constants are computed by written rules, not fitted to the
 //! paper's numbers (see [`Baselines`]).
 
-use crate::batch::{run_all, BatchError, BatchOptions, StrategyRuns};
+use crate::batch::{run_all, BatchError, BatchOptions, Progress, StrategyRuns};
 use crate::design::{
     cause, homogeneity_alpha, iss_constants, overshoot, range_corners, tau_star, Cause, IssConstants, Overshoot, TauStar,
     TauStarError,
@@ -426,8 +426,13 @@ pub fn reproduce(threads: Option<usize>, progress: &(dyn Fn() + Sync)) -> Result
     let p1 = parse(&text1, "table1")?;
     let p2 = parse(&text2, "table2")?;
     let opts = BatchOptions { threads, ..BatchOptions::default() };
-    let r1 = run_all(&p1, &opts, progress)?;
-    let r2 = run_all(&p2, &opts, progress)?;
+    let runs_done = |p: Progress| {
+        if p.done.is_some() {
+            progress();
+        }
+    };
+    let r1 = run_all(&p1, &opts, &runs_done)?;
+    let r2 = run_all(&p2, &opts, &runs_done)?;
     let table1 = Table::from_runs("Table 1 (w = 0)", text1.clone(), &r1, &PAPER_TABLE1);
     let table2 = Table::from_runs("Table 2 (w = 0.6 on x2dot for t in [7.4, 8.92) s)", text2, &r2, &PAPER_TABLE2);
 

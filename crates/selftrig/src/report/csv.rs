@@ -1,5 +1,6 @@
 //! The CSV files of `selftrig run --out DIR` (`summary.csv`, `runs.csv`, one trajectory file per
-//! run) and the writer every CSV of the crate goes through.
+//! run) and the writer every CSV of the crate goes through ([`csv_writer`]: to memory with
+//! [`write_records`], to a file with [`write_records_to`] or record by record).
 //!
 //! Quoting is the `csv` crate's, by RFC 4180: a field is quoted when it contains a comma, a
 //! double quote (doubled inside), a line feed or a carriage return; records end with `\n`.
@@ -20,12 +21,46 @@ where
     R: IntoIterator,
     R::Item: AsRef<[u8]>,
 {
-    let mut w = ::csv::WriterBuilder::new().terminator(::csv::Terminator::Any(b'\n')).from_writer(Vec::new());
-    for r in records {
-        w.write_record(r).expect("CSV records of one file have the same number of fields");
-    }
-    let bytes = w.into_inner().expect("writing to memory cannot fail");
+    let mut bytes = Vec::new();
+    write_records_to(&mut bytes, records).expect("writing to memory cannot fail");
     String::from_utf8(bytes).expect("CSV of UTF-8 fields is UTF-8")
+}
+
+/// The one CSV writer configuration of the crate (RFC 4180 quoting, records ending in `\n`).
+pub fn csv_writer<W: std::io::Write>(out: W) -> ::csv::Writer<W> {
+    ::csv::WriterBuilder::new().terminator(::csv::Terminator::Any(b'\n')).from_writer(out)
+}
+
+/// Writes the records (the header first) as CSV into `out`, the same bytes as
+/// [`write_records`]; an error of `out` is returned.
+///
+/// # Panics
+///
+/// As [`write_records`], on records of different lengths.
+pub fn write_records_to<W, R>(out: W, records: impl IntoIterator<Item = R>) -> std::io::Result<()>
+where
+    W: std::io::Write,
+    R: IntoIterator,
+    R::Item: AsRef<[u8]>,
+{
+    let mut w = csv_writer(out);
+    for r in records {
+        w.write_record(r).map_err(csv_io)?;
+    }
+    w.flush()
+}
+
+/// The I/O error inside a CSV error.
+///
+/// # Panics
+///
+/// On a CSV error that is not an I/O error: records of different lengths (a bug of the
+/// caller; the writer has no other error).
+pub fn csv_io(e: ::csv::Error) -> std::io::Error {
+    match e.into_kind() {
+        ::csv::ErrorKind::Io(e) => e,
+        other => panic!("CSV records of one file have the same number of fields: {other:?}"),
+    }
 }
 
 /// A number in `{:e}` notation.
@@ -98,24 +133,39 @@ pub fn runs_csv(results: &[StrategyRuns], states: &[String]) -> String {
     write_records(std::iter::once(header).chain(rows))
 }
 
+/// The header of a trajectory CSV: `t` and the states.
+pub fn samples_header(states: &[String]) -> Vec<String> {
+    std::iter::once("t".to_string()).chain(states.iter().cloned()).collect()
+}
+
+/// One record of a trajectory CSV: `t_k` and `x_k`.
+pub fn sample_record(t: f64, x: &[f64]) -> Vec<String> {
+    std::iter::once(sci(t)).chain(x.iter().copied().map(sci)).collect()
+}
+
 /// One trajectory CSV: `t` and the sampled states at every sampling instant.
 pub fn samples_csv(samples: &[(f64, Vec<f64>)], states: &[String]) -> String {
-    let header = std::iter::once("t".to_string()).chain(states.iter().cloned()).collect::<Vec<_>>();
-    let rows = samples.iter().map(|(t, x)| std::iter::once(sci(*t)).chain(x.iter().copied().map(sci)).collect());
-    write_records(std::iter::once(header).chain(rows))
+    let rows = samples.iter().map(|(t, x)| sample_record(*t, x));
+    write_records(std::iter::once(samples_header(states)).chain(rows))
+}
+
+/// The records of one grid CSV, the header first: `t`, the states and the inputs at every
+/// grid point ([`crate::sim::GridRecorder`]).
+pub fn grid_records<'a>(grid: &'a crate::sim::Grid, states: &[String], inputs: &[String]) -> impl Iterator<Item = Vec<String>> + 'a {
+    let header: Vec<String> = std::iter::once("t".to_string()).chain(states.iter().cloned()).chain(inputs.iter().cloned()).collect();
+    let (n, m) = (states.len(), inputs.len());
+    let rows = grid.t.iter().enumerate().map(move |(j, t)| {
+        let x = &grid.x[j * n..(j + 1) * n];
+        let u = &grid.u[j * m..(j + 1) * m];
+        std::iter::once(sci(*t)).chain(x.iter().chain(u).copied().map(sci)).collect::<Vec<_>>()
+    });
+    std::iter::once(header).chain(rows)
 }
 
 /// One grid CSV: `t`, the states and the inputs at every grid point
 /// ([`crate::sim::GridRecorder`]).
 pub fn grid_csv(grid: &crate::sim::Grid, states: &[String], inputs: &[String]) -> String {
-    let header: Vec<String> = std::iter::once("t".to_string()).chain(states.iter().cloned()).chain(inputs.iter().cloned()).collect();
-    let (n, m) = (states.len(), inputs.len());
-    let rows = grid.t.iter().enumerate().map(|(j, t)| {
-        let x = &grid.x[j * n..(j + 1) * n];
-        let u = &grid.u[j * m..(j + 1) * m];
-        std::iter::once(sci(*t)).chain(x.iter().chain(u).copied().map(sci)).collect::<Vec<_>>()
-    });
-    write_records(std::iter::once(header).chain(rows))
+    write_records(grid_records(grid, states, inputs))
 }
 
 #[cfg(test)]

@@ -1,9 +1,21 @@
 //! The files of a run's `--out` directory, and writing a set of files so that a failure leaves
 //! nothing behind.
+//!
+//! Every file is first written into a staging directory inside the output directory
+//! ([`Staging`], `.selftrig-partial-PID-K`), which is created (with the output directory) and
+//! probed before anything is simulated; only when everything is written are the files moved
+//! into place, and a failure at any point removes the staging directory (and the output
+//! directory, when this created it). [`RunOutput`] is `selftrig run --out`: trajectories are
+//! streamed into the staging directory run by run by the batch's workers
+//! ([`crate::batch::RunSink`]), `summary.csv` and `runs.csv` follow at the end.
 
-use super::csv::grid_csv;
-use super::{runs_csv, samples_csv, summary_csv};
-use crate::batch::StrategyRuns;
+use super::csv::{csv_io, csv_writer, grid_records, sample_record, samples_header, write_records_to};
+use super::{runs_csv, summary_csv};
+use crate::batch::{Job, RunSink, StrategyRuns};
+use crate::scenario::{NamedStrategy, Problem};
+use crate::sim::{DenseStep, GridRecorder, Observer, RunResult};
+use std::fs::File;
+use std::io::{BufWriter, ErrorKind};
 use std::path::{Path, PathBuf};
 
 /// Why output files could not be written.
@@ -17,14 +29,76 @@ pub enum WriteError {
         /// Why.
         source: std::io::Error,
     },
+    /// The output path exists and is not a directory.
+    #[error("{} exists and is not a directory", path.display())]
+    NotADirectory {
+        /// The path.
+        path: PathBuf,
+    },
+    /// The output directory cannot be listed.
+    #[error("cannot read the directory {}: {source}", dir.display())]
+    ReadDir {
+        /// The directory.
+        dir: PathBuf,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// No file can be written in the output directory.
+    #[error("cannot write in the directory {}: {source}", dir.display())]
+    NotWritable {
+        /// The directory.
+        dir: PathBuf,
+        /// Why.
+        source: std::io::Error,
+    },
     /// A file could not be written.
     #[error("cannot write {}: {source}", path.display())]
     Write {
-        /// The file.
+        /// The file (its final place).
         path: PathBuf,
         /// Why.
         source: std::io::Error,
     },
+    /// A written file could not be moved into place (every file moved is moved back).
+    #[error("cannot move {} into place: {source}", path.display())]
+    Move {
+        /// The file (its final place).
+        path: PathBuf,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// The output directory holds result files of an earlier run (not replaced unless asked).
+    #[error("{} already holds {} result files of an earlier run ({})", dir.display(), files.len(), excerpt(files))]
+    EarlierResults {
+        /// The directory.
+        dir: PathBuf,
+        /// Their names, sorted.
+        files: Vec<String>,
+    },
+    /// Two strategies whose names give the same file name.
+    #[error("strategies `{first}` (strategy[{first_index}]) and `{second}` (strategy[{second_index}]) would write the same files trajectory-{slug}-III.csv: give them names that differ in ASCII letters or digits")]
+    SameFileName {
+        /// The first strategy's name.
+        first: String,
+        /// Its index in the file.
+        first_index: usize,
+        /// The second one's.
+        second: String,
+        /// Its index.
+        second_index: usize,
+        /// The file-name form both have.
+        slug: String,
+    },
+}
+
+/// The first few names, and how many more.
+fn excerpt(names: &[String]) -> String {
+    const SHOWN: usize = 3;
+    let mut s = names.iter().take(SHOWN).cloned().collect::<Vec<_>>().join(", ");
+    if names.len() > SHOWN {
+        s += &format!(" and {} more", names.len() - SHOWN);
+    }
+    s
 }
 
 /// A file-name-safe form of a strategy name: ASCII letters and digits in lower case, every
@@ -34,48 +108,314 @@ pub fn slug(name: &str) -> String {
     s.split('-').filter(|p| !p.is_empty()).collect::<Vec<_>>().join("-")
 }
 
-/// `(file name, contents)` of `run --out DIR`: `summary.csv`, `runs.csv`; with
-/// `trajectories`, one `trajectory-NAME-III.csv` of sampling instants and states per run; and
-/// for the runs that recorded a grid (`--dt`), one `grid-NAME-III.csv` of `t`, states and
-/// inputs.
-pub fn run_files(results: &[StrategyRuns], states: &[String], inputs: &[String], trajectories: bool) -> Vec<(String, Vec<u8>)> {
-    let mut files = vec![
-        ("summary.csv".to_string(), summary_csv(results).into_bytes()),
-        ("runs.csv".to_string(), runs_csv(results, states).into_bytes()),
-    ];
-    if trajectories {
-        for s in results {
-            for (i, samples) in s.samples.iter().enumerate() {
-                files.push((format!("trajectory-{}-{i:03}.csv", slug(&s.name)), samples_csv(samples, states).into_bytes()));
-            }
-            for (i, grid) in s.grids.iter().enumerate() {
-                files.push((format!("grid-{}-{i:03}.csv", slug(&s.name)), grid_csv(grid, states, inputs).into_bytes()));
-            }
+/// The `NAME` of each strategy's files (`trajectory-NAME-III.csv`): its [`slug`], or
+/// `strategy-I` (`I` its index in the file) for a name without an ASCII letter or digit.
+/// Errors with [`WriteError::SameFileName`] when two strategies would share files.
+pub fn file_names(strategies: &[NamedStrategy]) -> Result<Vec<String>, WriteError> {
+    let names: Vec<String> = strategies
+        .iter()
+        .enumerate()
+        .map(|(i, s)| match slug(&s.name) {
+            n if n.is_empty() => format!("strategy-{i}"),
+            n => n,
+        })
+        .collect();
+    let mut seen: std::collections::HashMap<&str, usize> = std::collections::HashMap::new();
+    for (j, n) in names.iter().enumerate() {
+        if let Some(&i) = seen.get(n.as_str()) {
+            return Err(WriteError::SameFileName {
+                first: strategies[i].name.clone(),
+                first_index: i,
+                second: strategies[j].name.clone(),
+                second_index: j,
+                slug: n.clone(),
+            });
         }
+        seen.insert(n.as_str(), j);
     }
-    files
+    Ok(names)
 }
 
-/// Writes `files` (names relative to `dir`) into `dir`, creating it: each file under a
-/// temporary name first, then all renamed; on a failure every file written is removed.
-pub fn write_all(dir: &Path, files: &[(String, Vec<u8>)]) -> Result<(), WriteError> {
-    std::fs::create_dir_all(dir).map_err(|source| WriteError::CreateDir { dir: dir.to_path_buf(), source })?;
-    let paths: Vec<PathBuf> = files.iter().map(|(name, _)| dir.join(name)).collect();
-    let mut tmps: Vec<PathBuf> = Vec::new();
-    let remove = |tmps: &[PathBuf]| tmps.iter().for_each(|t| drop(std::fs::remove_file(t)));
-    for (path, (_, bytes)) in paths.iter().zip(files) {
-        let mut tmp = path.clone().into_os_string();
-        tmp.push(".partial");
-        let tmp = PathBuf::from(tmp);
-        if let Err(source) = std::fs::write(&tmp, bytes) {
-            remove(&tmps);
-            let _ = std::fs::remove_file(&tmp);
-            return Err(WriteError::Write { path: path.clone(), source });
+/// Whether `name` is a file `selftrig run --out` writes (`summary.csv`, `runs.csv`,
+/// `trajectory-*.csv`, `grid-*.csv`), or a `.partial` left by an earlier version.
+pub fn is_run_output(name: &str) -> bool {
+    let name = name.strip_suffix(".partial").unwrap_or(name);
+    matches!(name, "summary.csv" | "runs.csv")
+        || (name.ends_with(".csv") && (name.starts_with("trajectory-") || name.starts_with("grid-")))
+}
+
+/// The names of the result files ([`is_run_output`]) in `dir`, sorted; none when `dir` does
+/// not exist.
+pub fn run_outputs_in(dir: &Path) -> Result<Vec<String>, WriteError> {
+    let entries = match std::fs::read_dir(dir) {
+        Ok(e) => e,
+        Err(e) if e.kind() == ErrorKind::NotFound => return Ok(Vec::new()),
+        Err(source) => return Err(WriteError::ReadDir { dir: dir.to_path_buf(), source }),
+    };
+    let mut names = Vec::new();
+    for e in entries {
+        let e = e.map_err(|source| WriteError::ReadDir { dir: dir.to_path_buf(), source })?;
+        let name = e.file_name().to_string_lossy().into_owned();
+        if is_run_output(&name) && !e.file_type().is_ok_and(|t| t.is_dir()) {
+            names.push(name);
         }
-        tmps.push(tmp);
     }
-    for (path, tmp) in paths.iter().zip(&tmps) {
-        std::fs::rename(tmp, path).map_err(|source| WriteError::Write { path: path.clone(), source })?;
+    names.sort();
+    Ok(names)
+}
+
+/// Creates `dir` and its missing parents; returns those created, outermost first.
+fn create_dirs(dir: &Path) -> Result<Vec<PathBuf>, WriteError> {
+    let mut missing = Vec::new();
+    let mut p = dir;
+    loop {
+        match std::fs::metadata(p) {
+            Ok(m) if m.is_dir() => break,
+            Ok(_) => return Err(WriteError::NotADirectory { path: p.to_path_buf() }),
+            Err(e) if e.kind() == ErrorKind::NotFound => {
+                missing.push(p.to_path_buf());
+                match p.parent() {
+                    Some(q) if !q.as_os_str().is_empty() => p = q,
+                    _ => break,
+                }
+            }
+            Err(source) => return Err(WriteError::CreateDir { dir: dir.to_path_buf(), source }),
+        }
     }
-    Ok(())
+    missing.reverse();
+    for (i, d) in missing.iter().enumerate() {
+        if let Err(source) = std::fs::create_dir(d) {
+            missing[..i].iter().rev().for_each(|c| drop(std::fs::remove_dir(c)));
+            return Err(WriteError::CreateDir { dir: d.clone(), source });
+        }
+    }
+    Ok(missing)
+}
+
+/// A staging directory inside an output directory: files are written there, then moved into
+/// place together by [`Staging::commit`]. Dropped without a commit, it removes itself and the
+/// directories it created.
+#[derive(Debug)]
+pub struct Staging {
+    dir: PathBuf,
+    tmp: PathBuf,
+    created: Vec<PathBuf>,
+    committed: bool,
+}
+
+impl Staging {
+    /// Creates `dir` (and its parents) when missing, and the staging directory inside it,
+    /// and writes and removes a probe file: an output directory that cannot take files is
+    /// found here, before any work.
+    pub fn new(dir: &Path) -> Result<Staging, WriteError> {
+        let created = create_dirs(dir)?;
+        let mut s = Staging { dir: dir.to_path_buf(), tmp: PathBuf::new(), created, committed: false };
+        let not_writable = |source| WriteError::NotWritable { dir: dir.to_path_buf(), source };
+        for k in 0.. {
+            let tmp = dir.join(format!(".selftrig-partial-{}-{k}", std::process::id()));
+            match std::fs::create_dir(&tmp) {
+                Ok(()) => {
+                    s.tmp = tmp;
+                    break;
+                }
+                Err(e) if e.kind() == ErrorKind::AlreadyExists && k < 1000 => continue,
+                Err(e) => return Err(not_writable(e)),
+            }
+        }
+        let probe = s.tmp.join(".probe");
+        std::fs::write(&probe, b"selftrig").and_then(|()| std::fs::remove_file(&probe)).map_err(not_writable)?;
+        Ok(s)
+    }
+
+    /// The output directory.
+    pub fn dir(&self) -> &Path {
+        &self.dir
+    }
+
+    /// Where the staged file `name` is.
+    pub fn staged(&self, name: &str) -> PathBuf {
+        self.tmp.join(name)
+    }
+
+    /// Writes the file `name` into the staging directory.
+    pub fn write(&self, name: &str, bytes: &[u8]) -> Result<(), WriteError> {
+        std::fs::write(self.staged(name), bytes).map_err(|source| WriteError::Write { path: self.dir.join(name), source })
+    }
+
+    /// Moves every staged file into the output directory, replacing files of the same names;
+    /// the files `replace` (names in the output directory) are removed. All or nothing: on a
+    /// failure, every file moved is moved back.
+    pub fn commit(mut self, replace: &[String]) -> Result<(), WriteError> {
+        let earlier = self.tmp.join(".earlier");
+        std::fs::create_dir(&earlier).map_err(|source| WriteError::NotWritable { dir: self.dir.clone(), source })?;
+        let mut staged = Vec::new();
+        for e in std::fs::read_dir(&self.tmp).map_err(|source| WriteError::ReadDir { dir: self.tmp.clone(), source })? {
+            let e = e.map_err(|source| WriteError::ReadDir { dir: self.tmp.clone(), source })?;
+            if e.file_name() != ".earlier" {
+                staged.push(e.file_name());
+            }
+        }
+        let mut moved: Vec<(PathBuf, PathBuf)> = Vec::new();
+        // `optional`: an earlier file that is gone already is not an error.
+        let mut mv = |from: PathBuf, to: PathBuf, name: &std::ffi::OsStr, optional: bool| match std::fs::rename(&from, &to) {
+            Ok(()) => {
+                moved.push((from, to));
+                Ok(())
+            }
+            Err(e) if optional && e.kind() == ErrorKind::NotFound => Ok(()),
+            Err(source) => Err(WriteError::Move { path: self.dir.join(name), source }),
+        };
+        let result = replace
+            .iter()
+            .try_for_each(|n| mv(self.dir.join(n), earlier.join(n), n.as_ref(), true))
+            .and_then(|()| staged.iter().try_for_each(|n| mv(self.tmp.join(n), self.dir.join(n), n, false)));
+        if let Err(e) = result {
+            moved.iter().rev().for_each(|(from, to)| drop(std::fs::rename(to, from)));
+            return Err(e);
+        }
+        self.committed = true;
+        let _ = std::fs::remove_dir_all(&self.tmp);
+        Ok(())
+    }
+}
+
+impl Drop for Staging {
+    fn drop(&mut self) {
+        if self.committed {
+            return;
+        }
+        if !self.tmp.as_os_str().is_empty() {
+            let _ = std::fs::remove_dir_all(&self.tmp);
+        }
+        self.created.iter().rev().for_each(|d| drop(std::fs::remove_dir(d)));
+    }
+}
+
+/// Writes `files` (names relative to `dir`) into `dir`, creating it, all or nothing
+/// ([`Staging`]); files of the same names are replaced.
+pub fn write_all(dir: &Path, files: &[(String, Vec<u8>)]) -> Result<(), WriteError> {
+    let staging = Staging::new(dir)?;
+    for (name, bytes) in files {
+        staging.write(name, bytes)?;
+    }
+    staging.commit(&[])
+}
+
+/// What `selftrig run --out DIR` writes besides `summary.csv` and `runs.csv`.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct RunFiles {
+    /// One `trajectory-NAME-III.csv` of sampling instants and sampled states per run.
+    pub trajectories: bool,
+    /// With `trajectories`, also one `grid-NAME-III.csv` per run on the grid of this step.
+    pub grid: Option<f64>,
+    /// Replace the result files of an earlier run in `DIR` (otherwise they are an error).
+    pub replace: bool,
+}
+
+/// The `--out DIR` of `selftrig run`, prepared before the runs: a [`RunSink`] that streams
+/// each run's trajectory (and grid) into the staging directory, then [`RunOutput::finish`].
+#[derive(Debug)]
+pub struct RunOutput<'a> {
+    staging: Staging,
+    problem: &'a Problem,
+    names: Vec<String>,
+    files: RunFiles,
+    earlier: Vec<String>,
+}
+
+impl<'a> RunOutput<'a> {
+    /// Checks the strategies' file names ([`file_names`]), creates and probes the staging
+    /// directory ([`Staging::new`]) and checks the results already in `dir`
+    /// ([`WriteError::EarlierResults`] unless [`RunFiles::replace`]).
+    pub fn prepare(dir: &Path, problem: &'a Problem, files: RunFiles) -> Result<RunOutput<'a>, WriteError> {
+        let names = if files.trajectories { file_names(&problem.strategies)? } else { Vec::new() };
+        let staging = Staging::new(dir)?;
+        let earlier = run_outputs_in(dir)?;
+        if !earlier.is_empty() && !files.replace {
+            return Err(WriteError::EarlierResults { dir: dir.to_path_buf(), files: earlier });
+        }
+        Ok(RunOutput { staging, problem, names, files, earlier })
+    }
+
+    /// The result files of an earlier run that [`RunOutput::finish`] replaces.
+    pub fn earlier(&self) -> &[String] {
+        &self.earlier
+    }
+
+    /// Writes `summary.csv` and `runs.csv` of `results` and moves every file into place,
+    /// removing the earlier results ([`RunOutput::earlier`]).
+    pub fn finish(self, results: &[StrategyRuns]) -> Result<(), WriteError> {
+        self.staging.write("summary.csv", summary_csv(results).as_bytes())?;
+        self.staging.write("runs.csv", runs_csv(results, &self.problem.model.states).as_bytes())?;
+        self.staging.commit(&self.earlier)
+    }
+
+    /// `trajectory-NAME-III.csv` or `grid-NAME-III.csv` of `job`.
+    fn file(&self, prefix: &str, job: Job) -> String {
+        format!("{prefix}-{}-{:03}.csv", self.names[job.strategy], job.run)
+    }
+}
+
+/// A trajectory CSV being written, record by record.
+struct SampleFile {
+    path: PathBuf,
+    out: ::csv::Writer<BufWriter<File>>,
+    error: Option<std::io::Error>,
+}
+
+/// What a run of [`RunOutput`] records: its samples, straight to their file, and its grid.
+pub struct RunRecorder {
+    samples: Option<SampleFile>,
+    grid: Option<GridRecorder>,
+}
+
+impl Observer for RunRecorder {
+    fn on_sample(&mut self, t: f64, x: &[f64]) {
+        if let Some(f) = &mut self.samples {
+            if f.error.is_none() {
+                f.error = f.out.write_record(sample_record(t, x)).map_err(csv_io).err();
+            }
+        }
+    }
+    fn on_dense(&mut self, step: &DenseStep<'_>) {
+        if let Some(g) = &mut self.grid {
+            g.on_dense(step);
+        }
+    }
+}
+
+impl RunSink for RunOutput<'_> {
+    type Observer = RunRecorder;
+    type Error = WriteError;
+
+    fn start(&self, job: Job) -> Result<RunRecorder, WriteError> {
+        if !self.files.trajectories {
+            return Ok(RunRecorder { samples: None, grid: None });
+        }
+        let name = self.file("trajectory", job);
+        let path = self.staging.dir().join(&name);
+        let file = File::create(self.staging.staged(&name)).map_err(|source| WriteError::Write { path: path.clone(), source })?;
+        let mut out = csv_writer(BufWriter::new(file));
+        let error = out.write_record(samples_header(&self.problem.model.states)).map_err(csv_io).err();
+        let d = crate::model::System::dims(&self.problem.model);
+        let grid = self.files.grid.map(|dt| GridRecorder::new(dt, self.problem.settings.horizon, d.n, d.m));
+        Ok(RunRecorder { samples: Some(SampleFile { path, out, error }), grid })
+    }
+
+    fn finish(&self, job: Job, observer: RunRecorder, _: &RunResult) -> Result<(), WriteError> {
+        if let Some(mut f) = observer.samples {
+            if let Some(source) = f.error.take().or_else(|| f.out.flush().err()) {
+                return Err(WriteError::Write { path: f.path, source });
+            }
+        }
+        if let Some(g) = observer.grid {
+            let name = self.file("grid", job);
+            let path = self.staging.dir().join(&name);
+            let m = &self.problem.model;
+            File::create(self.staging.staged(&name))
+                .and_then(|f| write_records_to(BufWriter::new(f), grid_records(&g.grid, &m.states, &m.inputs)))
+                .map_err(|source| WriteError::Write { path, source })?;
+        }
+        Ok(())
+    }
 }

@@ -82,7 +82,7 @@ mod tests {
             .replace("name = \"event-triggered\"", "name = \"event, \\\"tight\\\"\"");
         let p = crate::scenario::from_str(&text, "quoting.toml").expect("valid scenario");
         let opts = BatchOptions { threads: Some(1), ..BatchOptions::default() };
-        let r = run_all(&p, &opts, &|| {}).expect("runs");
+        let r = run_all(&p, &opts, &|_| {}).expect("runs");
         (p, r)
     }
 
