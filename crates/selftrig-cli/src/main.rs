@@ -6,13 +6,14 @@ mod design_cmds;
 mod error;
 mod lyapunov;
 mod plot_cmd;
+mod stdout;
 
 use clap::Parser;
 
 fn main() {
     let cli = args::Cli::parse();
     if let Err(e) = commands::dispatch(cli.command) {
-        eprintln!("error: {}", e.message());
+        stdout::note(&format!("error: {}", e.message()));
         std::process::exit(e.exit_code());
     }
 }

@@ -3,7 +3,7 @@
 //! a `RunData` and draw it with `selftrig_plot::figures::runs`, so they draw the same figures.
 
 use crate::error::CliError;
-use selftrig::batch::{run_all, BatchOptions, StrategyRuns};
+use selftrig::batch::{run_all, BatchOptions, Progress, StrategyRuns};
 use selftrig::report::read::{read_run_dir, RunData};
 use selftrig::scenario::Problem;
 use selftrig_plot::figures::{files, runs::run_figures};
@@ -37,7 +37,7 @@ pub fn run_figure_files(
     let pb = crate::commands::progress_bar(total, quiet);
     let grid = Some(figure_dt(problem.settings.horizon, dt));
     let opts = BatchOptions { threads, record_samples: true, grid, ..BatchOptions::default() };
-    let recorded = run_all(&first, &opts, &|| pb.inc(1))?;
+    let recorded = run_all(&first, &opts, &|p: Progress| if p.done.is_some() { pb.inc(1) })?;
     pb.finish_and_clear();
     let data = RunData::from_runs(&problem.model.states, results, recorded)?;
     Ok(files(&run_figures(&data))?)
@@ -50,6 +50,5 @@ pub fn plot(dir: &Path, out: Option<&Path>, runs: usize) -> Result<(), CliError>
     let figures = files(&run_figures(&data))?;
     let out = out.unwrap_or(dir);
     selftrig::report::files::write_all(out, &figures)?;
-    println!("wrote {} files to {}", figures.len(), out.display());
-    Ok(())
+    crate::stdout::println(&format!("wrote {} files to {}", figures.len(), out.display()))
 }

@@ -100,19 +100,15 @@ fn list(files: &[String]) -> String {
     }
 }
 
-/// The name part of a strategy's files ([`super::files::slug`], as `run --out` names them).
-pub fn file_stem(name: &str) -> String {
-    super::files::slug(name)
+/// `trajectory-NAME-III.csv` of run `i` of strategy `index` ([`super::files::file_stem`], as
+/// `run --out` names them).
+pub fn trajectory_file(name: &str, index: usize, i: usize) -> String {
+    format!("trajectory-{}-{i:03}.csv", super::files::file_stem(name, index))
 }
 
-/// `trajectory-NAME-III.csv` of run `i`.
-pub fn trajectory_file(name: &str, i: usize) -> String {
-    format!("trajectory-{}-{i:03}.csv", file_stem(name))
-}
-
-/// `grid-NAME-III.csv` of run `i`.
-pub fn grid_file(name: &str, i: usize) -> String {
-    format!("grid-{}-{i:03}.csv", file_stem(name))
+/// `grid-NAME-III.csv` of run `i` of strategy `index`.
+pub fn grid_file(name: &str, index: usize, i: usize) -> String {
+    format!("grid-{}-{i:03}.csv", super::files::file_stem(name, index))
 }
 
 /// A CSV file's header and records, at most `max_rows` of them.
@@ -199,8 +195,9 @@ pub fn parse_summary(text: &str, path: &Path) -> Result<Vec<SummaryRow>, ReadErr
             .parse()
             .map_err(|_| csv_error(path, *line, Some("runs"), format!("`{}` is not a count of runs", field(runs))))?;
         let row = SummaryRow { name: field(name), kind: field(kind), cost_mean: t.number(r, cost)?, mean_interval: t.number(r, interval)?, runs: count };
-        if let Some(other) = out.iter().find(|o| file_stem(&o.name) == file_stem(&row.name)) {
-            let (first, second, stem) = (other.name.clone(), row.name.clone(), file_stem(&row.name));
+        let stem = |i: usize, name: &str| super::files::file_stem(name, i);
+        if let Some((_, other)) = out.iter().enumerate().find(|(i, o)| stem(*i, &o.name) == stem(r, &row.name)) {
+            let (first, second, stem) = (other.name.clone(), row.name.clone(), stem(r, &row.name));
             return Err(ReadError::SharedFileName { path: path.to_path_buf(), first, second, stem });
         }
         out.push(row);
@@ -249,23 +246,23 @@ pub fn read_run_dir(dir: &Path, runs: usize) -> Result<RunData, ReadError> {
     let text = std::fs::read_to_string(&summary_path).map_err(|source| ReadError::Io { path: summary_path.clone(), source })?;
     let summary = parse_summary(&text, &summary_path)?;
     let k = summary.iter().map(|s| s.runs).min().unwrap_or(0).min(runs);
-    let names = |i: usize| summary.iter().flat_map(move |s| [trajectory_file(&s.name, i), grid_file(&s.name, i)]);
+    let names = |i: usize| summary.iter().enumerate().flat_map(move |(j, s)| [trajectory_file(&s.name, j, i), grid_file(&s.name, j, i)]);
     let missing: Vec<String> = (0..k).flat_map(names).filter(|f| !dir.join(f).is_file()).collect();
     if !missing.is_empty() {
         return Err(ReadError::Missing { dir: dir.to_path_buf(), files: missing });
     }
     let mut states: Option<Vec<String>> = None;
     let mut traces = Vec::new();
-    for s in &summary {
+    for (j, s) in summary.iter().enumerate() {
         let mut per = Vec::new();
         for i in 0..k {
-            let path = dir.join(trajectory_file(&s.name, i));
+            let path = dir.join(trajectory_file(&s.name, j, i));
             let (names, samples) = read_samples(&path)?;
             let states = states.get_or_insert(names.clone());
             if names != *states {
                 return Err(csv_error(&path, 1, None, format!("the states are {}, not {} as in the other files", names.join(", "), states.join(", "))));
             }
-            per.push(Trace { samples, grid: read_grid(&dir.join(grid_file(&s.name, i)), states)? });
+            per.push(Trace { samples, grid: read_grid(&dir.join(grid_file(&s.name, j, i)), states)? });
         }
         traces.push(per);
     }
