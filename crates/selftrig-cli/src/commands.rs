@@ -43,9 +43,17 @@ pub fn dispatch(cmd: Command) -> Result<(), CliError> {
         Command::Reproduce { out, threads, quiet } => reproduce(&out, threads.map(usize::from), quiet),
         Command::Check { scenario } => {
             let p = scenario::load(&scenario)?;
+            print_warnings(&p);
             print!("{}", report::describe(&p, &scenario));
             Ok(())
         }
+    }
+}
+
+/// The scenario's warnings on stderr, `warning: ...` each.
+pub fn print_warnings(problem: &scenario::Problem) {
+    for w in &problem.warnings {
+        eprintln!("warning: {w}");
     }
 }
 
@@ -83,6 +91,7 @@ pub fn progress_bar(len: u64, quiet: bool) -> ProgressBar {
 /// `selftrig run`; `(trajectories, dt)`: what is recorded besides the results.
 fn run(path: &Path, format: Format, out: Option<&Path>, (trajectories, dt): (bool, Option<f64>), threads: Option<usize>, quiet: bool) -> Result<(), CliError> {
     let problem = scenario::load(path)?;
+    print_warnings(&problem);
     let total = (problem.strategies.len() * problem.initial_conditions.len()) as u64;
     let pb = progress_bar(total, quiet);
     let opts = BatchOptions { threads, record_samples: trajectories, grid: dt, cancel: None };

@@ -37,6 +37,29 @@ pub trait System: Sync {
     fn programs(&self) -> Option<(&[Program], &[Program])> {
         None
     }
+    /// For messages: the name of state `i` (`x[i]` by default).
+    fn state_name(&self, i: usize) -> String {
+        format!("x[{i}]")
+    }
+    /// For messages: component `i` of the field (`f[i]` by default; a [`Model`] says
+    /// `f[x2] = 'x1/x3'`).
+    fn field_label(&self, i: usize) -> String {
+        format!("f[{i}]")
+    }
+    /// For messages: component `j` of the law (`kappa[j]` by default).
+    fn control_label(&self, j: usize) -> String {
+        format!("kappa[{j}]")
+    }
+}
+
+/// At most 60 characters of an expression's source, for messages.
+fn excerpt(src: &str) -> String {
+    const MAX: usize = 60;
+    if src.chars().count() <= MAX {
+        src.to_string()
+    } else {
+        src.chars().take(MAX - 3).chain("...".chars()).collect()
+    }
 }
 
 /// One uncertain parameter.
@@ -124,6 +147,21 @@ impl System for Model {
     }
     fn programs(&self) -> Option<(&[Program], &[Program])> {
         Some((&self.dynamics, &self.controller))
+    }
+    fn state_name(&self, i: usize) -> String {
+        self.states.get(i).cloned().unwrap_or_else(|| format!("x[{i}]"))
+    }
+    fn field_label(&self, i: usize) -> String {
+        match (self.states.get(i), self.dynamics_src.get(i)) {
+            (Some(x), Some(src)) => format!("f[{x}] = '{}'", excerpt(src)),
+            _ => format!("f[{i}]"),
+        }
+    }
+    fn control_label(&self, j: usize) -> String {
+        match (self.inputs.get(j), self.controller_src.get(j)) {
+            (Some(u), Some(src)) => format!("kappa[{u}] = '{}'", excerpt(src)),
+            _ => format!("kappa[{j}]"),
+        }
     }
 }
 

@@ -160,7 +160,7 @@ fn divergence_is_a_status() {
     let p = problem(&format!("{UNSTABLE}[[strategy]]\nkind = \"continuous\"\n"));
     let r = run(&p, &mut SampleRecorder::default());
     // |x| = e^t passes 1e6 at t = ln 1e6 = 13.8155; checked at step ends.
-    let Status::Diverged { t } = r.status else { panic!("status {:?}", r.status) };
+    let Status::Diverged { t, .. } = r.status else { panic!("status {:?}", r.status) };
     assert!(t >= 1e6f64.ln() && t < 1e6f64.ln() + 1.0, "t = {t}");
 }
 
@@ -185,7 +185,7 @@ kind = "continuous"
 "#,
     );
     let r = run(&p, &mut SampleRecorder::default());
-    let Status::Diverged { t } = r.status else { panic!("status {:?}", r.status) };
+    let Status::Diverged { t, .. } = r.status else { panic!("status {:?}", r.status) };
     assert!((t - 4.4).abs() < 0.05, "t = {t}");
 }
 

@@ -78,7 +78,7 @@ pub struct RunEntry {
 /// When (and, for `zeno` and `failed`, why) a run stopped early.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct StatusDetail {
-    /// What limit was hit or what failed (absent for `diverged`).
+    /// What limit was hit or what failed (absent for `diverged` past the bound).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub reason: Option<String>,
     /// Time, in seconds.
@@ -90,7 +90,7 @@ impl StatusDetail {
     pub fn of(s: &Status) -> Option<StatusDetail> {
         match s {
             Status::Ok => None,
-            Status::Diverged { t } => Some(StatusDetail { reason: None, t: *t }),
+            Status::Diverged { t, reason } => Some(StatusDetail { reason: reason.clone(), t: *t }),
             Status::Zeno { t, reason } | Status::Failed { t, reason } => {
                 Some(StatusDetail { reason: Some(reason.to_string()), t: *t })
             }

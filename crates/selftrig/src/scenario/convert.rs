@@ -7,7 +7,7 @@ use super::raw::{
     NumOrExpr, RawController, RawDisturbance, RawInitial, RawModel, RawParameter, RawScenario, RawSimulation,
     RawStrategy,
 };
-use super::{NamedStrategy, Problem, ScenarioError, StrategyConstants, StrategyKind};
+use super::{NamedStrategy, Problem, ScenarioError, StrategyConstants, StrategyKind, Warning};
 use crate::model::{Channel, Disturbances, Model, Parameter, Segment};
 use crate::sampling::{ball_points, sphere_points};
 use crate::sim::ode::Tolerances;
@@ -98,12 +98,13 @@ pub(super) fn convert(ctx: &Ctx, raw: RawScenario) -> Result<Problem, ScenarioEr
     let name = raw.name.as_ref().map_or_else(|| "scenario".to_string(), |n| n.get_ref().clone());
     let model = model(ctx, raw.model.get_ref(), raw.controller.get_ref())?;
     let disturbances = disturbances(ctx, &raw.disturbances, &model.disturbances)?;
-    let settings = simulation(ctx, raw.simulation.get_ref())?;
+    let mut warnings = Vec::new();
+    let settings = simulation(ctx, raw.simulation.get_ref(), &mut warnings)?;
     let initial_conditions = initial_conditions(ctx, &raw.initial_conditions, &model.states)?;
     let env = StrategyEnv::new(&model, disturbances.wbar(), settings.horizon);
     let strategies = strategies(ctx, &raw.strategy, &env)?;
     let (nominal, actual) = (model.nominal(), model.actual());
-    Ok(Problem { name, model, disturbances, settings, initial_conditions, strategies, nominal, actual })
+    Ok(Problem { name, model, disturbances, settings, initial_conditions, strategies, nominal, actual, warnings })
 }
 
 /// `[model]` and `[controller]`: names, parameters, dynamics and the control law.
@@ -229,29 +230,64 @@ fn channel(ctx: &Ctx, key: &str, rd: &RawDisturbance) -> Result<Channel, Scenari
     Ok(Channel { bound, segments })
 }
 
-/// `[simulation]`, with the defaults of [`Settings`].
-fn simulation(ctx: &Ctx, rs: &RawSimulation) -> Result<Settings, ScenarioError> {
+/// `[simulation]`, with the defaults of [`Settings`]; loose tolerances add a warning.
+fn simulation(ctx: &Ctx, rs: &RawSimulation, warnings: &mut Vec<Warning>) -> Result<Settings, ScenarioError> {
     let horizon = positive(ctx, "simulation.horizon", &rs.horizon)?;
     let opt_pos = |k: &str, v: &Option<Spanned<f64>>, d: f64| v.as_ref().map_or(Ok(d), |v| positive(ctx, k, v));
     let opt_nonneg = |k: &str, v: &Option<Spanned<f64>>, d: f64| v.as_ref().map_or(Ok(d), |v| nonneg(ctx, k, v));
     let defaults = Settings::default();
-    let max_updates = match &rs.max_updates {
-        None => defaults.max_updates,
-        Some(v) if *v.get_ref() >= 1 => *v.get_ref() as u64,
-        Some(v) => return Err(ctx.err("simulation.max_updates", Some(v.span()), "must be at least 1")),
+    let count = |key: &str, v: &Option<Spanned<i64>>, d: u64| match v {
+        None => Ok(d),
+        Some(v) if *v.get_ref() >= 1 => Ok(*v.get_ref() as u64),
+        Some(v) => Err(ctx.err(key, Some(v.span()), "must be at least 1")),
     };
     Ok(Settings {
         horizon,
         state_weight: opt_nonneg("simulation.state_weight", &rs.state_weight, 1.0)?,
         input_weight: opt_nonneg("simulation.input_weight", &rs.input_weight, 1.0)?,
-        tolerances: Tolerances {
-            rtol: opt_pos("simulation.rtol", &rs.rtol, defaults.tolerances.rtol)?,
-            atol: opt_pos("simulation.atol", &rs.atol, defaults.tolerances.atol)?,
-        },
+        tolerances: tolerances(ctx, rs, warnings)?,
         divergence_bound: opt_pos("simulation.divergence_bound", &rs.divergence_bound, defaults.divergence_bound)?,
         zeno_floor: opt_pos("simulation.zeno_floor", &rs.zeno_floor, defaults.zeno_floor)?,
-        max_updates,
+        max_updates: count("simulation.max_updates", &rs.max_updates, defaults.max_updates)?,
+        max_steps: count("simulation.max_steps", &rs.max_steps, defaults.max_steps)?,
     })
+}
+
+/// The smallest `rtol` accepted: the error estimate of a step is a difference of stage sums,
+/// each rounded at about `1.1e-16` relative, so below some hundred units of rounding the
+/// estimate is noise and the step size collapses (or never settles).
+pub(super) const MIN_RTOL: f64 = 1e-14;
+
+/// `simulation.rtol` in `[1e-14, 1)` and `simulation.atol` a normal positive double (a
+/// subnormal or zero `atol` cannot be honoured: `atol + rtol |y|` is then 0 or inexact at a
+/// zero component); above [`crate::scenario::LOOSE_TOLERANCE`] either adds a warning.
+fn tolerances(ctx: &Ctx, rs: &RawSimulation, warnings: &mut Vec<Warning>) -> Result<Tolerances, ScenarioError> {
+    let d = Tolerances::default();
+    let mut get = |key: &str, v: &Option<Spanned<f64>>, default: f64, ok: &dyn Fn(f64) -> Option<String>| -> Result<f64, ScenarioError> {
+        let Some(v) = v else { return Ok(default) };
+        let x = positive(ctx, key, v)?;
+        if let Some(why) = ok(x) {
+            return Err(ctx.err(key, Some(v.span()), why));
+        }
+        if x > crate::scenario::LOOSE_TOLERANCE {
+            let e = ctx.err(key, Some(v.span()), "");
+            warnings.push(Warning::LooseTolerance { file: e.file, position: e.position, key: key.to_string(), value: x });
+        }
+        Ok(x)
+    };
+    let rtol = get("simulation.rtol", &rs.rtol, d.rtol, &|x| {
+        if x < MIN_RTOL {
+            Some(format!("{x:e} is below {MIN_RTOL:e}, finer than double precision can honour (rounding is 1.1e-16 relative)"))
+        } else if x >= 1.0 {
+            Some(format!("{x} allows errors as large as the state itself; give a value below 1 (1e-6 to 1e-10 is usual)"))
+        } else {
+            None
+        }
+    })?;
+    let atol = get("simulation.atol", &rs.atol, d.atol, &|x| {
+        (x < f64::MIN_POSITIVE).then(|| format!("{x:e} is below the smallest normal double {:e}: give 1e-300 or more", f64::MIN_POSITIVE))
+    })?;
+    Ok(Tolerances { rtol, atol })
 }
 
 /// `[initial_conditions]`: the points, then the sphere, then the ball.

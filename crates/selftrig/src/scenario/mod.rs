@@ -9,8 +9,10 @@ mod convert;
 mod error;
 mod kinds;
 mod raw;
+mod warning;
 
 pub use error::ScenarioError;
+pub use warning::{Warning, LOOSE_TOLERANCE};
 pub use kinds::{StrategyKind, UnknownKind};
 
 use crate::model::{Disturbances, Model};
@@ -71,6 +73,8 @@ pub struct Problem {
     pub nominal: Vec<f64>,
     /// Actual parameter values, in parameter order.
     pub actual: Vec<f64>,
+    /// What the file may get wrong without being refused (printed before running).
+    pub warnings: Vec<Warning>,
 }
 
 impl Problem {

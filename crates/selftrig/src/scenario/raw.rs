@@ -75,6 +75,7 @@ pub(super) struct RawSimulation {
     pub(super) divergence_bound: Option<Spanned<f64>>,
     pub(super) zeno_floor: Option<Spanned<f64>>,
     pub(super) max_updates: Option<Spanned<i64>>,
+    pub(super) max_steps: Option<Spanned<i64>>,
 }
 
 #[derive(Deserialize)]

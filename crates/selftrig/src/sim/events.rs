@@ -59,8 +59,15 @@ impl<'a> EventWatch<'a> {
                 first_nonneg_padded(&mut g, 1.0)
             }
             (EventRule::Lebesgue { delta }, _) => {
+                // |x_k - x|^2 - delta^2; for delta > 1 divided by delta^2 (no overflow).
                 let mut p = deviation_poly(integ, xk);
-                p.c[0] -= delta * delta;
+                if *delta > 1.0 {
+                    let s = (1.0 / delta) * (1.0 / delta);
+                    p.c.iter_mut().for_each(|c| *c *= s);
+                    p.c[0] -= 1.0;
+                } else {
+                    p.c[0] -= delta * delta;
+                }
                 first_nonneg_padded(&mut Padded::new(p), 1.0)
             }
             (EventRule::Custom { .. }, ce) => {
@@ -157,10 +164,21 @@ fn norm_poly(integ: &Dopri5, n: usize, s: f64) -> Poly8 {
     p
 }
 
-/// `g = |x_k - x|^2 - c^2 |x|^2` of the relative rule, from `dev = |x_k - x|^2`.
+/// `g = |x_k - x|^2 - c^2 |x|^2` of the relative rule, from `dev = |x_k - x|^2`; for `c > 1`
+/// the same `g` divided by `c^2`, `|x_k - x|^2 / c^2 - |x|^2` (the same sign and roots,
+/// with no `c^2` to overflow: `c = 1e300` gives `-|x|^2`, which never fires, instead of
+/// infinite coefficients).
 fn relative_poly(integ: &Dopri5, xk: &[f64], c: f64, dev: Poly8) -> Poly8 {
     let mut g = dev;
-    let q = norm_poly(integ, xk.len(), -c * c);
+    let q = if c > 1.0 {
+        let s = (1.0 / c) * (1.0 / c);
+        for gj in g.c.iter_mut() {
+            *gj *= s;
+        }
+        norm_poly(integ, xk.len(), -1.0)
+    } else {
+        norm_poly(integ, xk.len(), -c * c)
+    };
     for (gj, qj) in g.c.iter_mut().zip(q.c) {
         *gj += qj;
     }

@@ -99,6 +99,35 @@ impl<'a, S: System> Rhs<'a, S> {
         self.ru2 = self.input_cost();
     }
 
+    /// The first expression that is not finite at `y = [x | J]`: the law (under continuous
+    /// control at `x`; else the held `u_k`, `true` then: it was evaluated at the sample),
+    /// the field, the cost integrand; with its value. `None` when all are finite.
+    fn first_non_finite(&mut self, y: &[f64]) -> Option<(String, f64, bool)> {
+        let (n, m) = (self.n, self.m);
+        let mut dy = vec![0.0; n + 1];
+        self.eval(y, &mut dy);
+        if dy.iter().all(|v| v.is_finite()) {
+            return None;
+        }
+        // A law that is not finite makes the field so: it is named first.
+        let u = &self.zp[n..n + m];
+        if let Some(j) = u.iter().position(|v| !v.is_finite()) {
+            return Some((self.system.control_label(j), u[j], !self.continuous));
+        }
+        if let Some(i) = dy[..n].iter().position(|v| !v.is_finite()) {
+            return Some((self.system.field_label(i), dy[i], false));
+        }
+        if !dy[n].is_finite() {
+            return Some(("the cost integrand q |x|^2 + r |u|^2".to_string(), dy[n], false));
+        }
+        None
+    }
+
+    /// `x1 = 1, x2 = 0` for the state `x`.
+    fn describe_state(&self, x: &[f64]) -> String {
+        x.iter().enumerate().map(|(i, v)| format!("{} = {v:e}", self.system.state_name(i))).collect::<Vec<_>>().join(", ")
+    }
+
     /// The held input.
     pub(crate) fn input(&self) -> &[f64] {
         &self.zp[self.n..self.n + self.m]
@@ -202,6 +231,10 @@ pub(crate) struct Integration<'a, S: System> {
     /// The last sample `x_k`.
     pub(crate) xk: Vec<f64>,
     divergence_bound: f64,
+    /// Integrator steps attempted (accepted and rejected) so far.
+    pub(crate) steps: u64,
+    /// [`StepError::TooManySteps`] past this many steps.
+    pub(crate) max_steps: u64,
 }
 
 impl<'a, S: System> Integration<'a, S> {
@@ -212,7 +245,7 @@ impl<'a, S: System> Integration<'a, S> {
         let mut integ = Dopri5::new(n + 1, tol);
         let y0: Vec<f64> = x0.iter().copied().chain([0.0]).collect();
         integ.reset(0.0, &y0);
-        Integration { rhs, integ, h: 0.0, switches, xk: x0.to_vec(), divergence_bound }
+        Integration { rhs, integ, h: 0.0, switches, xk: x0.to_vec(), divergence_bound, steps: 0, max_steps: u64::MAX }
     }
 
     /// Hairer's initial step size from the current state, at most `h_max`.
@@ -233,7 +266,6 @@ impl<'a, S: System> Integration<'a, S> {
         watch: &mut W,
         obs: &mut O,
     ) -> Result<Stop, StepError> {
-        let n = self.xk.len();
         while self.integ.t < t_stop {
             let seg_end = self.switches.segment_end(t_stop);
             self.step_to(seg_end)?;
@@ -246,7 +278,7 @@ impl<'a, S: System> Integration<'a, S> {
                     return Ok(Stop::Event { theta, t });
                 }
             }
-            if !(norm(&self.integ.y[..n]) <= self.divergence_bound) {
+            if self.diverged() {
                 return Ok(Stop::Diverged { t: self.integ.t });
             }
             self.report_step(obs);
@@ -256,17 +288,28 @@ impl<'a, S: System> Integration<'a, S> {
     }
 
     /// One accepted step towards `seg_end` (landing on it when reached), after as many
-    /// rejected ones as needed.
+    /// rejected ones as needed. Every step advances the time: `t + h > t` for one that does
+    /// not land on `seg_end`, and after a rejection `h > 1e-14 max(|t|, 1)` (else
+    /// [`StepError::StepSizeTooSmall`], or [`StepError::NonFinite`] when an expression of the
+    /// model is not finite there); at most `max_steps` are taken.
     #[inline]
     fn step_to(&mut self, seg_end: f64) -> Result<(), StepError> {
+        // The natural step (NaN included) must advance the time unless it lands.
+        if !(self.h >= seg_end - self.integ.t) && !(self.integ.t + self.h > self.integ.t) {
+            return Err(self.step_failure());
+        }
         let rhs = &mut self.rhs;
         loop {
+            self.steps += 1;
+            if self.steps > self.max_steps {
+                return Err(StepError::TooManySteps { t: self.integ.t, max: self.max_steps });
+            }
             let h_try = self.h.min(seg_end - self.integ.t);
             match self.integ.step(&mut |_, y, dy| rhs.eval(y, dy), h_try, Some(seg_end)) {
                 StepOutcome::Rejected { h_next } => {
                     self.h = h_next;
                     if !(self.h > 1e-14 * self.integ.t.abs().max(1.0)) {
-                        return Err(StepError::StepSizeTooSmall { t: self.integ.t, h: self.h });
+                        return Err(self.step_failure());
                     }
                 }
                 StepOutcome::Accepted { h_next } => {
@@ -276,6 +319,36 @@ impl<'a, S: System> Integration<'a, S> {
                     return Ok(());
                 }
             }
+        }
+    }
+
+    /// Why the step size collapsed at the current time: an expression that is not finite at
+    /// the current state, or at a stage point of the last trial step; else the step size.
+    #[cold]
+    fn step_failure(&mut self) -> StepError {
+        let (t, n) = (self.integ.t, self.xk.len());
+        let y = self.integ.y.clone();
+        let found = match self.rhs.first_non_finite(&y) {
+            Some(f) => Some((f, y, "")),
+            None => self.integ.trial_stages().into_iter().find_map(|(point, value)| {
+                let suspect = point.iter().all(|v| v.is_finite()) && value.iter().any(|v| !v.is_finite());
+                if suspect {
+                    self.rhs.first_non_finite(&point).map(|f| (f, point, "a trial state "))
+                } else {
+                    None
+                }
+            }),
+        };
+        match found {
+            Some(((what, value, at_sample), state, which)) => {
+                let at = if at_sample {
+                    format!("the sample {}", self.rhs.describe_state(&self.xk))
+                } else {
+                    format!("{which}{}", self.rhs.describe_state(&state[..n]))
+                };
+                StepError::NonFinite { t, what, value, at }
+            }
+            None => StepError::StepSizeTooSmall { t, h: self.h },
         }
     }
 
@@ -297,6 +370,11 @@ impl<'a, S: System> Integration<'a, S> {
         let input = |x: &[f64], u: &mut [f64]| rhs.input_at(x, u);
         obs.on_dense(&DenseStep::new(&self.integ, &input));
         obs.on_step(self.integ.t, &self.integ.y[..n]);
+    }
+
+    /// Whether `|x|` is past the divergence bound (or not finite) at the current time.
+    pub(crate) fn diverged(&self) -> bool {
+        !(norm(&self.integ.y[..self.xk.len()]) <= self.divergence_bound)
     }
 
     pub(crate) fn redo_to(&mut self, theta: f64, t: f64) {

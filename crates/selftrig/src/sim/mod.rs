@@ -23,7 +23,7 @@ mod prediction;
 use std::ops::ControlFlow;
 
 use crate::model::{Disturbances, System};
-use crate::sim::error::{IntervalError, PredictionError, ZenoReason};
+use crate::sim::error::{DivergenceReason, IntervalError, PredictionError, ZenoReason};
 use crate::sim::events::{norm, EventWatch};
 use crate::sim::integration::{Integration, Rhs, Stop, Switches};
 pub use crate::sim::observe::{DenseStep, Grid, GridRecorder, Monitor, Observer, Quiet, RuleCheck, SampleRecorder, TrajectoryRecorder};
@@ -47,9 +47,16 @@ pub struct Settings {
     pub divergence_bound: f64,
     /// `zeno` when an interval is shorter than this [s].
     pub zeno_floor: f64,
-    /// `zeno` when there are more updates than this.
+    /// `zeno` when there are more updates than this; also the cap the pace check of every
+    /// [`PACE_STRIDE`] updates projects against.
     pub max_updates: u64,
+    /// `failed` when a run (with its nominal predictions) takes more integrator steps than
+    /// this, accepted and rejected.
+    pub max_steps: u64,
 }
+
+/// Updates between two pace checks of a run (see [`Settings::max_updates`]).
+pub const PACE_STRIDE: u64 = 1024;
 
 impl Default for Settings {
     fn default() -> Self {
@@ -60,7 +67,8 @@ impl Default for Settings {
             tolerances: Tolerances::default(),
             divergence_bound: 1e6,
             zeno_floor: 1e-12,
-            max_updates: 10_000_000,
+            max_updates: 1_000_000,
+            max_steps: 10_000_000,
         }
     }
 }
@@ -70,10 +78,13 @@ impl Default for Settings {
 pub enum Status {
     /// Reached the horizon.
     Ok,
-    /// `|x|` passed the divergence bound (or became non-finite) at `t`.
+    /// `|x|` passed the divergence bound (or became non-finite) at `t`; or, with a reason,
+    /// it grows at a pace that would not reach the bound within the update cap.
     Diverged {
         /// Time [s].
         t: f64,
+        /// `None` when the bound was passed; else why the run was ended before.
+        reason: Option<String>,
     },
     /// Intervals collapsed at `t`.
     Zeno {
@@ -184,7 +195,7 @@ impl<S: System> Simulator<'_, S> {
     pub fn predict_event(&self, rule: &EventRule, xk: &[f64], cap: f64) -> Result<f64, PredictionError> {
         let mut pr = Prediction::new(self, rule, xk);
         pr.hold(xk);
-        pr.first_event(xk, cap)
+        pr.first_event(xk, cap, self.settings.max_steps)
     }
 
     /// `|f_n(x_k, kappa(x_k))|`: the nominal field (nominal parameters, `w = 0`) with the held
@@ -224,6 +235,10 @@ struct Run<'r, S: System> {
     max_interval: f64,
     /// The last sampling instant.
     t_k: f64,
+    /// `(updates, |x|, t, flagged)` at the last pace check.
+    pace: (u64, f64, f64, bool),
+    /// `|x_0|`.
+    x0_norm: f64,
 }
 
 impl<'r, S: System> Run<'r, S> {
@@ -255,6 +270,8 @@ impl<'r, S: System> Run<'r, S> {
             min_interval: f64::INFINITY,
             max_interval: f64::NEG_INFINITY,
             t_k: 0.0,
+            pace: (0, norm(x0), 0.0, false),
+            x0_norm: norm(x0),
         }
     }
 
@@ -299,10 +316,12 @@ impl<'r, S: System> Run<'r, S> {
                 Err(e) => return ControlFlow::Break(Status::Failed { t: t_k, reason: e.to_string() }),
             },
             Strategy::ModelPrediction { max_interval, .. } => {
+                let budget = self.step_budget();
                 let pr = self.prediction.as_mut().expect("prediction state");
                 pr.set_input(self.go.rhs.input());
-                match pr.first_event(&self.go.xk, max_interval.min(horizon - t_k)) {
+                match pr.first_event(&self.go.xk, max_interval.min(horizon - t_k), budget) {
                     Ok(h) => t_k + self.above_floor(h, "predicted interval")?,
+                    Err(e @ PredictionError::Step(_)) => return ControlFlow::Break(Status::Failed { t: t_k, reason: e.to_string() }),
                     Err(e) => return zeno(t_k, e.into()),
                 }
             }
@@ -342,19 +361,28 @@ impl<'r, S: System> Run<'r, S> {
     /// ended the interval.
     fn integrate_to<O: Observer + ?Sized>(&mut self, t_stop: f64, obs: &mut O) -> ControlFlow<Status, bool> {
         let horizon = self.sim.settings.horizon;
+        self.go.max_steps = self.go.steps.saturating_add(self.step_budget());
         let stop = self.go.integrate_to(t_stop, self.events.as_mut(), horizon, &mut self.deviation, obs);
         match stop {
             Ok(Stop::Reached) => ControlFlow::Continue(false),
             Ok(Stop::Event { theta, t }) => {
                 self.go.redo_to(theta, t);
+                // Divergence is checked on the step up to the event too.
+                if self.go.diverged() {
+                    return ControlFlow::Break(Status::Diverged { t, reason: None });
+                }
                 self.go.report_step(obs);
                 ControlFlow::Continue(true)
             }
-            Ok(Stop::Diverged { t }) => ControlFlow::Break(Status::Diverged { t }),
-            Err(e @ error::StepError::StepSizeTooSmall { t, .. }) => {
-                ControlFlow::Break(Status::Failed { t, reason: e.to_string() })
-            }
+            Ok(Stop::Diverged { t }) => ControlFlow::Break(Status::Diverged { t, reason: None }),
+            Err(e) => ControlFlow::Break(Status::Failed { t: e.t(), reason: e.to_string() }),
         }
+    }
+
+    /// Integrator steps left for this run, its nominal predictions included.
+    fn step_budget(&self) -> u64 {
+        let used = self.go.steps + self.prediction.as_ref().map_or(0, |p| p.steps());
+        self.sim.settings.max_steps.saturating_sub(used)
     }
 
     /// A complete interval `[t_k, t_{k+1})`: checked against the Zeno floor and counted.
@@ -368,7 +396,41 @@ impl<'r, S: System> Run<'r, S> {
         self.min_interval = self.min_interval.min(h);
         self.max_interval = self.max_interval.max(h);
         self.t_k = t_new;
+        if self.updates % PACE_STRIDE == 0 {
+            self.check_pace()?;
+        }
         ControlFlow::Continue(())
+    }
+
+    /// The pace check, every [`PACE_STRIDE`] updates: the run is ended early when, at the
+    /// pace of the last stride, it would reach neither the horizon (at the stride's mean
+    /// interval `h`) nor the divergence bound (`|x|` growing linearly in updates, as under a
+    /// sampler whose intervals shrink like `1/|x|`) within `max_updates`, at this check and
+    /// the one before: `diverged` with the reason when `|x|` has grown tenfold from
+    /// `|x_0| > 0`, else `zeno`. Either way the run could not have ended `ok` unless its
+    /// intervals grew again by orders of magnitude.
+    fn check_pace(&mut self) -> ControlFlow<Status> {
+        let set = self.sim.settings;
+        let n = self.go.xk.len();
+        let (u, r, t) = (self.updates, norm(&self.go.integ.y[..n]), self.t_k);
+        let (u0, r0, t0, flagged_before) = self.pace;
+        let stride = (u - u0) as f64;
+        let h = (t - t0) / stride;
+        let max = set.max_updates as f64;
+        let to_horizon = u as f64 + (set.horizon - t) / h;
+        let slope = (r - r0) / stride;
+        let to_bound = if slope > 0.0 { u as f64 + (set.divergence_bound - r) / slope } else { f64::INFINITY };
+        let flagged = to_horizon > max && to_bound > max;
+        self.pace = (u, r, t, flagged);
+        if !(flagged && flagged_before) {
+            return ControlFlow::Continue(());
+        }
+        let (max, x0) = (set.max_updates, self.x0_norm);
+        if x0 > 0.0 && r >= 10.0 * x0 {
+            let reason = DivergenceReason::Pace { x0, x: r, updates: u, h, to_horizon, bound: set.divergence_bound, max };
+            return ControlFlow::Break(Status::Diverged { t, reason: Some(reason.to_string()) });
+        }
+        zeno(t, ZenoReason::Pace { h, projected: to_horizon, max })
     }
 
     /// The outcome of the run from `x0`, ended by `status`.

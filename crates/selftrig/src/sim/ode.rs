@@ -124,6 +124,8 @@ pub struct Dopri5 {
     pub step_h: f64,
     /// Number of right-hand-side evaluations.
     pub evaluations: u64,
+    /// The size of the last trial step.
+    trial_h: f64,
 }
 
 /// Result of one attempted step.
@@ -154,6 +156,7 @@ impl Dopri5 {
             step_t0: 0.0,
             step_h: 0.0,
             evaluations: 0,
+            trial_h: 0.0,
         }
     }
 
@@ -179,32 +182,65 @@ impl Dopri5 {
         self.tol.atol + self.tol.rtol * a.abs().max(b.abs())
     }
 
-    /// An initial step size, from Hairer's `HINIT` (order 5).
+    /// An initial step size, from Hairer's `HINIT` (order 5). The norms are sums of squares;
+    /// when one overflows (a tiny `atol`, a huge derivative) it is taken again scaled by its
+    /// largest term ([`Dopri5::scaled_norm`]), so the estimate stays positive and finite
+    /// whenever the derivative is finite. The result may still be tiny: the caller's step-size
+    /// floor then ends the run; it is 0 when `f(t, y)` is not finite or so large that its
+    /// scaled norm overflows (beyond `1e308 (atol + rtol |y|)`).
     pub fn initial_step<F: FnMut(f64, &[f64], &mut [f64])>(&mut self, f: &mut F, h_max: f64) -> f64 {
         self.ensure_k1(f);
         let n = self.n as f64;
-        let (mut dnf, mut dny) = (0.0, 0.0);
+        let (mut dnf, mut dny): (f64, f64) = (0.0, 0.0);
         for i in 0..self.n {
             let sk = self.scale(self.y[i], self.y[i]);
             dnf += (self.k[0][i] / sk).powi(2);
             dny += (self.y[i] / sk).powi(2);
         }
-        let mut h = if dnf <= 1e-10 || dny <= 1e-10 { 1e-6 } else { 0.01 * (dny / dnf).sqrt() };
+        // |f| and |y| in the scaled norm (not divided by n), without overflow.
+        let (nf, ny) = if dnf.is_finite() && dny.is_finite() {
+            (dnf.sqrt(), dny.sqrt())
+        } else {
+            (self.scaled_norm(|s, i| s.k[0][i]), self.scaled_norm(|s, i| s.y[i]))
+        };
+        if !nf.is_finite() {
+            // f(t, y) is not finite: no step can be taken (the caller's floor ends the run).
+            return 0.0;
+        }
+        let mut h = if dnf <= 1e-10 || dny <= 1e-10 { 1e-6 } else if dnf.is_finite() && dny.is_finite() { 0.01 * (dny / dnf).sqrt() } else { 0.01 * (ny / nf) };
         h = h.min(h_max);
         for i in 0..self.n {
             self.ytmp[i] = self.y[i] + h * self.k[0][i];
         }
         f(self.t + h, &self.ytmp, &mut self.k[1]);
         self.evaluations += 1;
-        let mut der2 = 0.0;
+        let mut der2: f64 = 0.0;
         for i in 0..self.n {
             let sk = self.scale(self.y[i], self.y[i]);
             der2 += ((self.k[1][i] - self.k[0][i]) / sk).powi(2);
         }
-        let der2 = (der2 / n).sqrt() / h;
-        let der12 = der2.abs().max((dnf / n).sqrt());
+        let der2 = if der2.is_finite() { (der2 / n).sqrt() / h } else { self.scaled_norm(|s, i| s.k[1][i] - s.k[0][i]) / n.sqrt() / h };
+        let der12 = der2.abs().max(nf / n.sqrt());
         let h1 = if der12 <= 1e-15 { (h * 1e-3).max(1e-6) } else { (0.01 / der12).powf(0.2) };
         (100.0 * h).min(h1).min(h_max)
+    }
+
+    /// `sqrt(sum_i (v_i / sk_i)^2)` without overflow of the squares: scaled by the largest
+    /// `|v_i / sk_i|` (infinite or NaN when a term is).
+    fn scaled_norm(&self, v: impl Fn(&Self, usize) -> f64) -> f64 {
+        let mut m = 0.0f64;
+        for i in 0..self.n {
+            let q = (v(self, i) / self.scale(self.y[i], self.y[i])).abs();
+            if q.is_nan() {
+                return q;
+            }
+            m = m.max(q);
+        }
+        if m == 0.0 || !m.is_finite() {
+            return m;
+        }
+        let s: f64 = (0..self.n).map(|i| (v(self, i) / self.scale(self.y[i], self.y[i]) / m).powi(2)).sum();
+        m * s.sqrt()
     }
 
     fn ensure_k1<F: FnMut(f64, &[f64], &mut [f64])>(&mut self, f: &mut F) {
@@ -267,6 +303,7 @@ impl Dopri5 {
     /// Compute the stages and the new state into `ynew`; return the scaled error norm.
     fn trial<F: FnMut(f64, &[f64], &mut [f64])>(&mut self, f: &mut F, h: f64) -> f64 {
         self.ensure_k1(f);
+        self.trial_h = h;
         // Small systems get loops of a fixed length (unrolled by the compiler; the same
         // operations in the same order).
         match self.n {
@@ -374,6 +411,27 @@ impl Dopri5 {
         // First same as last: f(t + h, y_new) is the next step's k1.
         self.k.swap(0, 6);
         self.k1_valid = true;
+    }
+
+    /// The points at which the stages 2 to 7 of the last trial step evaluated `f`, with the
+    /// values they got (for diagnosing a step-size collapse: meaningful after a rejection).
+    pub fn trial_stages(&self) -> Vec<(Vec<f64>, Vec<f64>)> {
+        const A: [&[f64]; 6] = [
+            &[A21],
+            &[A31, A32],
+            &[A41, A42, A43],
+            &[A51, A52, A53, A54],
+            &[A61, A62, A63, A64, A65],
+            &[A71, 0.0, A73, A74, A75, A76],
+        ];
+        let h = self.trial_h;
+        A.iter()
+            .enumerate()
+            .map(|(j, row)| {
+                let y = (0..self.n).map(|i| self.y[i] + h * row.iter().enumerate().map(|(l, a)| a * self.k[l][i]).sum::<f64>()).collect();
+                (y, self.k[j + 1].clone())
+            })
+            .collect()
     }
 
     /// Dense-output coefficients of the last accepted step, component `i`:

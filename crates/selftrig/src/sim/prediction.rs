@@ -3,7 +3,7 @@
 //! (nominal parameters, zero disturbance) is integrated until the event rule fires.
 
 use crate::model::System;
-use crate::sim::error::{PredictionError, StepError};
+use crate::sim::error::PredictionError;
 use crate::sim::events::EventWatch;
 use crate::sim::integration::{Integration, Rhs, Stop, Switches};
 use crate::sim::observe::{Quiet, Unwatched};
@@ -41,10 +41,17 @@ impl<'a, S: System> Prediction<'a, S> {
         self.go.rhs.hold(xk);
     }
 
+    /// Integrator steps taken by all predictions so far.
+    pub(crate) fn steps(&self) -> u64 {
+        self.go.steps
+    }
+
     /// The first time, within `(0, cap]`, at which the rule fires along the nominal model
-    /// from `xk` with the held input; `cap` when it does not fire before.
-    pub(crate) fn first_event(&mut self, xk: &[f64], cap: f64) -> Result<f64, PredictionError> {
+    /// from `xk` with the held input; `cap` when it does not fire before. At most `budget`
+    /// integrator steps are taken (`StepError::TooManySteps` after them).
+    pub(crate) fn first_event(&mut self, xk: &[f64], cap: f64, budget: u64) -> Result<f64, PredictionError> {
         let n = xk.len();
+        self.go.max_steps = self.go.steps.saturating_add(budget);
         self.events.start(xk)?;
         self.y0[..n].copy_from_slice(xk);
         self.y0[n] = 0.0;
@@ -57,7 +64,7 @@ impl<'a, S: System> Prediction<'a, S> {
             Ok(Stop::Reached) => Ok(cap),
             Ok(Stop::Event { t, .. }) => Ok(t),
             Ok(Stop::Diverged { t }) => Err(PredictionError::Diverged { t }),
-            Err(StepError::StepSizeTooSmall { t, .. }) => Err(PredictionError::StepSizeTooSmall { t }),
+            Err(e) => Err(PredictionError::Step(e)),
         }
     }
 }
