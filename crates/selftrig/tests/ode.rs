@@ -195,3 +195,35 @@ kind = "continuous"
     }
     assert!(r.evaluations < 100_000, "{} evaluations", r.evaluations);
 }
+
+/// `atol = 1e-300` with a component at 0 whose derivative is 1 (the cost `J` at the start of
+/// every run): `(k / sk)^2 = 1e600` overflowed and the initial step became 0. Now the norms
+/// are scaled: the estimate is the `HINIT` value `min(100 h0, h1)` with `h0 = 0.01 |y| / |f|`
+/// in the scaled norm: here `|y| = 1/1e-10`, `|f| = 1/1e-300`, so `h0 = 1e-292` and the
+/// estimate `100 h0 = 1e-290` (`h1` is about `1e-60`); and integration from it reaches
+/// `y(1) = (e^-1, 1)` to 1e-9 in a few dozen steps.
+#[test]
+fn initial_step_survives_overflowing_scales() {
+    let mut f = |_t: f64, y: &[f64], dy: &mut [f64]| {
+        dy[0] = -y[0];
+        dy[1] = 1.0;
+    };
+    let tol = Tolerances { rtol: 1e-10, atol: 1e-300 };
+    let mut integ = Dopri5::new(2, tol);
+    integ.reset(0.0, &[1.0, 0.0]);
+    let h = integ.initial_step(&mut f, 1.0);
+    assert!(h > 0.0 && h <= 1e-289 && h >= 1e-291, "h = {h:e}");
+    // Integrate as the simulator does (the step grows tenfold per accepted step).
+    let mut steps = 0;
+    let mut h = h;
+    while integ.t < 1.0 {
+        let h_try = h.min(1.0 - integ.t);
+        match integ.step(&mut f, h_try, Some(1.0)) {
+            StepOutcome::Accepted { h_next } => h = if h_try < h && h_next >= h_try { h } else { h_next },
+            StepOutcome::Rejected { h_next } => h = h_next,
+        }
+        steps += 1;
+        assert!(steps < 10_000, "spinning at t = {}", integ.t);
+    }
+    assert!((integ.y[0] - (-1.0f64).exp()).abs() < 1e-9 && (integ.y[1] - 1.0).abs() < 1e-9, "y = {:?}", integ.y);
+}

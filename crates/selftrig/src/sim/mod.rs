@@ -396,6 +396,7 @@ impl<'r, S: System> Run<'r, S> {
         self.min_interval = self.min_interval.min(h);
         self.max_interval = self.max_interval.max(h);
         self.t_k = t_new;
+        #[allow(clippy::manual_is_multiple_of)] // `is_multiple_of` needs Rust 1.87; the MSRV is 1.81
         if self.updates % PACE_STRIDE == 0 {
             self.check_pace()?;
         }
