@@ -46,8 +46,16 @@ pub fn dispatch(cmd: Command) -> Result<(), CliError> {
         Command::Reproduce { out, threads, quiet } => reproduce(&out, threads.map(usize::from), quiet),
         Command::Check { scenario } => {
             let p = scenario::load(&scenario)?;
+            print_warnings(&p);
             print(&report::describe(&p, &scenario))
         }
+    }
+}
+
+/// The scenario's warnings on stderr, `warning: ...` each.
+pub fn print_warnings(problem: &scenario::Problem) {
+    for w in &problem.warnings {
+        note(&format!("warning: {w}"));
     }
 }
 
@@ -142,6 +150,7 @@ fn run_text(problem: &scenario::Problem, results: &[StrategyRuns], format: Forma
 /// streamed into a staging directory and moved into place at the end.
 fn run(a: &RunArgs) -> Result<(), CliError> {
     let problem = scenario::load(&a.scenario)?;
+    print_warnings(&problem);
     let opts = BatchOptions { threads: a.threads.map(usize::from), record_samples: false, grid: a.dt, cancel: None };
     selftrig::batch::check(&problem, &opts)?;
     let files = RunFiles { trajectories: a.trajectories, grid: a.dt, replace: a.force };
