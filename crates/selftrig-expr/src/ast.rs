@@ -184,10 +184,15 @@ impl Func {
 /// literals so rounded. The constant `pi`, in contrast, is the real number
 /// pi (see [`Ast::compile`]).
 ///
-/// The tree algorithms (printing, compiling, differentiating, dropping) are
-/// recursive. The parser bounds nesting by [`MAX_NESTING`](crate::MAX_NESTING),
-/// but flat chains such as `x + x + ... + x` are as deep as they are long;
-/// chains of a few thousand terms are fine on a 2 MiB stack.
+/// The tree algorithms (printing, compiling, simplifying, differentiating,
+/// polynomial expansion, dropping) are recursive, as deep as the tree. The
+/// parser bounds the depth of what it builds by [`MAX_DEPTH`](crate::MAX_DEPTH)
+/// (flat chains such as `x + x + ... + x` are as deep as they are long) and
+/// nesting by [`MAX_NESTING`](crate::MAX_NESTING); a derivative is at most
+/// four times deeper than its tree. Every algorithm runs on such trees, and
+/// on the derivatives of such trees, on a 2 MiB thread stack (tested in
+/// `tests/fuzz_depth.rs`). Trees built by hand should stay within the same
+/// depth.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Ast {
     /// A number.
@@ -700,9 +705,19 @@ fn call1(func: Func, u: &Ast) -> Ast {
     call(func, vec![u.clone()], 0)
 }
 
+/// `du * v`, without copying `v` when the product is surely `0` (the value `mul` gives).
+fn times_copy(du: Ast, v: &Ast) -> Ast {
+    if is_num(&du, 0.0) && v.as_num().is_none() {
+        return Ast::Num(0.0);
+    }
+    mul(du, v.clone())
+}
+
 #[inline(never)]
 fn mul_derivative(u: &Ast, v: &Ast, var: &str) -> Ast {
-    add(mul(u.diff(var), v.clone()), mul(u.clone(), v.diff(var)))
+    let (du, dv) = (u.diff(var), v.diff(var));
+    let right = if is_num(&dv, 0.0) && u.as_num().is_none() { Ast::Num(0.0) } else { mul(u.clone(), dv) };
+    add(times_copy(du, v), right)
 }
 
 #[inline(never)]
@@ -744,48 +759,44 @@ fn func_derivative(func: Func, args: &[Ast], pos: usize, var: &str) -> Ast {
         };
     }
     let u = &args[0];
+    // `du` is moved into the result, never cloned: it is as large as the derivative so far,
+    // and a copy per level would make nested calls cubic in time.
     let du = u.diff(var);
     let one = || Ast::Num(1.0);
     let two = || Ast::Num(2.0);
     let one_minus_u2 = || sub(one(), pow(u.clone(), two()));
-    let chain = |outer: Ast| mul(outer, du.clone());
     match func {
-        Func::Sin => chain(call1(Func::Cos, u)),
-        Func::Cos => chain(neg(call1(Func::Sin, u))),
-        Func::Tan => div(du.clone(), pow(call1(Func::Cos, u), two())),
-        Func::Asin => div(du.clone(), call(Func::Sqrt, vec![one_minus_u2()], 0)),
-        Func::Acos => neg(div(du.clone(), call(Func::Sqrt, vec![one_minus_u2()], 0))),
-        Func::Atan => div(du.clone(), add(one(), pow(u.clone(), two()))),
-        Func::Sinh => chain(call1(Func::Cosh, u)),
-        Func::Cosh => chain(call1(Func::Sinh, u)),
-        Func::Tanh => chain(sub(one(), pow(call1(Func::Tanh, u), two()))),
-        Func::Exp => chain(call1(Func::Exp, u)),
-        Func::Ln => div(du.clone(), u.clone()),
-        Func::Log10 => div(
-            du.clone(),
-            mul(u.clone(), call(Func::Ln, vec![Ast::Num(10.0)], 0)),
-        ),
-        Func::Sqrt => div(du.clone(), mul(two(), call1(Func::Sqrt, u))),
-        Func::Abs => chain(call1(Func::Sign, u)),
+        Func::Sin => mul(call1(Func::Cos, u), du),
+        Func::Cos => mul(neg(call1(Func::Sin, u)), du),
+        Func::Tan => div(du, pow(call1(Func::Cos, u), two())),
+        Func::Asin => div(du, call(Func::Sqrt, vec![one_minus_u2()], 0)),
+        Func::Acos => neg(div(du, call(Func::Sqrt, vec![one_minus_u2()], 0))),
+        Func::Atan => div(du, add(one(), pow(u.clone(), two()))),
+        Func::Sinh => mul(call1(Func::Cosh, u), du),
+        Func::Cosh => mul(call1(Func::Sinh, u), du),
+        Func::Tanh => mul(sub(one(), pow(call1(Func::Tanh, u), two())), du),
+        Func::Exp => mul(call1(Func::Exp, u), du),
+        Func::Ln => div(du, u.clone()),
+        Func::Log10 => div(du, mul(u.clone(), call(Func::Ln, vec![Ast::Num(10.0)], 0))),
+        Func::Sqrt => div(du, mul(two(), call1(Func::Sqrt, u))),
+        Func::Abs => mul(call1(Func::Sign, u), du),
         Func::Sign => Ast::Num(0.0),
         Func::Min | Func::Max => {
-            // min/max(u, v) = (u + v)/2 -/+ |u - v|/2
+            // min/max(u, v) = (u + v)/2 -/+ |u - v|/2, so with s = sign(u - v)
+            // d min = (1 - s)/2 u' + (1 + s)/2 v' and d max = (1 + s)/2 u' + (1 - s)/2 v'.
+            // Each of u', v' occurs once: a derivative of nested min/max stays of quadratic
+            // size (using u' twice would double it at every level).
             let v = &args[1];
             let dv = v.diff(var);
-            let mean = div(add(du.clone(), dv.clone()), two());
-            let s = call(Func::Sign, vec![sub(u.clone(), v.clone())], 0);
-            let half_diff = div(mul(s, sub(du.clone(), dv)), two());
-            if func == Func::Min {
-                sub(mean, half_diff)
-            } else {
-                add(mean, half_diff)
-            }
+            let s = || call(Func::Sign, vec![sub(u.clone(), v.clone())], 0);
+            let (wu, wv) = if func == Func::Min { (sub(one(), s()), add(one(), s())) } else { (add(one(), s()), sub(one(), s())) };
+            add(mul(div(wu, two()), du), mul(div(wv, two()), dv))
         }
         Func::Atan2 => {
             // d atan2(u, v) = (v u' - u v') / (u^2 + v^2)
             let v = &args[1];
             let dv = v.diff(var);
-            let num = sub(mul(v.clone(), du.clone()), mul(u.clone(), dv));
+            let num = sub(mul(v.clone(), du), mul(u.clone(), dv));
             let den = add(pow(u.clone(), two()), pow(v.clone(), two()));
             div(num, den)
         }

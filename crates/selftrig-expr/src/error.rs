@@ -1,12 +1,10 @@
 //! Parse and compile errors with exact source positions.
 
-
-
 /// What went wrong while parsing or compiling an expression.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
 pub enum ErrorKind {
-    /// A character that cannot start any token (e.g. `$`, or any non-ASCII
-    /// character other than whitespace).
+    /// A character that cannot start any token (e.g. `$`, `²`, or a
+    /// combining mark); letters of any script start identifiers.
     #[error("unexpected character `{found}`")]
     UnexpectedChar {
         /// The offending character.
@@ -57,8 +55,17 @@ pub enum ErrorKind {
     InvalidNumber,
     /// Parentheses, unary signs or powers nested deeper than
     /// [`MAX_NESTING`](crate::MAX_NESTING) levels.
-    #[error("expression nested too deeply")]
+    #[error("expression nested too deeply (more than {} levels of parentheses, signs and powers)", crate::MAX_NESTING)]
     TooDeep,
+    /// A tree deeper than [`MAX_DEPTH`](crate::MAX_DEPTH): typically a chain
+    /// `a + b + c + ...` of more terms than that; the position is that of the
+    /// operator that would pass the limit.
+    #[error(
+        "expression too long: more than {} operations in one chain such as `a + b + c + ...` \
+         (group the terms in parentheses, `(a + b) + (c + d)`)",
+        crate::MAX_DEPTH
+    )]
+    TooLong,
 }
 
 /// The plural ending for `n` things.
@@ -106,23 +113,60 @@ impl ExprError {
     ///
     /// Tabs before the position are kept so that the caret lines up; for a
     /// multi-line source only the line containing the position is shown.
+    ///
+    /// A line longer than [`EXCERPT`] characters is cut to the [`EXCERPT`]
+    /// characters around the position, with `...` marking the cuts, so that
+    /// the message stays short whatever the source's length.
     pub fn caret(&self, src: &str) -> String {
         let chars: Vec<char> = src.chars().collect();
         let pos = self.position.min(chars.len());
-        let start = chars[..pos]
+        let mut start = chars[..pos]
             .iter()
             .rposition(|&c| c == '\n')
             .map_or(0, |i| i + 1);
-        let end = chars[pos..]
+        let mut end = chars[pos..]
             .iter()
             .position(|&c| c == '\n')
             .map_or(chars.len(), |i| pos + i);
+        let (mut head, mut tail) = ("", "");
+        if end - start > EXCERPT {
+            let lo = pos.saturating_sub(EXCERPT / 2).max(start);
+            let hi = (lo + EXCERPT).min(end);
+            let lo = hi.saturating_sub(EXCERPT).max(start);
+            if lo > start {
+                (start, head) = (lo, "...");
+            }
+            if hi < end {
+                (end, tail) = (hi, "...");
+            }
+        }
         let line: String = chars[start..end].iter().collect();
-        let pad: String = chars[start..pos]
-            .iter()
-            .map(|&c| if c == '\t' { '\t' } else { ' ' })
+        let pad: String = head
+            .chars()
+            .chain(chars[start..pos].iter().copied())
+            .map(|c| if c == '\t' { '\t' } else { ' ' })
             .collect();
-        format!("{line}\n{pad}^")
+        format!("{head}{line}{tail}\n{pad}^")
+    }
+}
+
+/// Characters of a source line shown by [`ExprError::caret`] and of a
+/// source quoted by [`excerpt`], at most.
+pub const EXCERPT: usize = 60;
+
+/// `src` as quoted in messages: whole when at most [`EXCERPT`] characters,
+/// else its first [`EXCERPT`] characters followed by `...` and the count.
+///
+/// ```
+/// use selftrig_expr::excerpt;
+/// assert_eq!(excerpt("x1 + x2"), "x1 + x2");
+/// let long = vec!["x"; 100].join(" + ");
+/// assert_eq!(excerpt(&long), format!("{}... (397 characters)", &long[..60]));
+/// ```
+pub fn excerpt(src: &str) -> String {
+    match src.char_indices().nth(EXCERPT) {
+        None => src.to_string(),
+        Some((cut, _)) => format!("{}... ({} characters)", &src[..cut], src.chars().count()),
     }
 }
 

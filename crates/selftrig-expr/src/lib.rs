@@ -28,8 +28,9 @@
 //!
 //! # Syntax
 //!
-//! * Numbers `1`, `1.5`, `.5`, `1e-6`, `2.5E+3`; identifiers
-//!   `[A-Za-z_][A-Za-z0-9_]*`; whitespace (any Unicode whitespace) between
+//! * Numbers `1`, `1.5`, `.5`, `1e-6`, `2.5E+3`; identifiers: a letter of
+//!   any script (`x`, `θ`, `ω`) or `_`, then letters, digits and `_`
+//!   ([`is_identifier`]); whitespace (any Unicode whitespace) between
 //!   tokens.
 //! * Binary `+ - * / ^`, with `**` an alias of `^`; unary `-` and `+`;
 //!   parentheses. `^` is right-associative and binds tighter than unary
@@ -39,6 +40,10 @@
 //!   log10 sqrt abs sign` (one argument; `log` is `ln`) and `min max atan2
 //!   pow` (two arguments; `pow(a, b)` is `a^b`).
 //! * The constant `pi`, used when no variable named `pi` is declared.
+//! * Sizes: parentheses, signs and powers nest at most [`MAX_NESTING`]
+//!   levels, and the tree is at most [`MAX_DEPTH`] levels deep (a chain
+//!   `a + b + c + ...` is as deep as it is long); beyond, [`parse`] fails
+//!   with an error, so that no expression can overflow the stack.
 //!
 //! # Example
 //!
@@ -70,8 +75,8 @@ mod poly;
 mod program;
 
 pub use ast::{Ast, BinOp, Func};
-pub use error::{ErrorKind, ExprError};
+pub use error::{excerpt, ErrorKind, ExprError, EXCERPT};
 pub use interval::{Interval, TRANSCENDENTAL_ULPS};
-pub use parser::{parse, MAX_NESTING};
-pub use poly::{Exponents, Poly, PolyError, CANCEL, MAX_EXPONENT};
+pub use parser::{is_identifier, parse, MAX_DEPTH, MAX_NESTING};
+pub use poly::{Exponents, Poly, PolyError, CANCEL, MAX_DEGREE, MAX_EXPONENT, MAX_PRODUCTS};
 pub use program::{compile, Program, ProgramSet};

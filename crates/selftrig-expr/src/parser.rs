@@ -23,6 +23,18 @@ use crate::error::{ErrorKind, ExprError};
 /// overflowing the call stack.
 pub const MAX_NESTING: usize = 256;
 
+/// Maximum depth of the tree [`parse`] builds (a number or a name is depth 1,
+/// `a + b` one more than the deeper operand). A chain `a + b + c + ...` is
+/// left-leaning, as deep as it is long: a source whose tree would be deeper
+/// fails with [`ErrorKind::TooLong`], so that every recursive algorithm on
+/// trees (printing, compiling, simplifying, differentiating, polynomial
+/// expansion, dropping) has bounded depth. Grouping terms in parentheses,
+/// `(a + b + c) + (d + e + f)`, keeps trees shallow.
+pub const MAX_DEPTH: usize = 2000;
+
+/// A parsed subtree and its depth.
+type Parsed = Result<(Ast, usize), ExprError>;
+
 #[derive(Clone, Debug, PartialEq)]
 enum Tok {
     Num(f64),
@@ -45,6 +57,30 @@ struct Token {
     pos: usize,
     /// Character index one past the last character.
     end: usize,
+}
+
+/// Whether `c` may start an identifier: a letter of any script or `_`.
+fn ident_start(c: char) -> bool {
+    c.is_alphabetic() || c == '_'
+}
+
+/// Whether `c` may continue an identifier: a letter or digit of any script, or `_`.
+fn ident_continue(c: char) -> bool {
+    c.is_alphanumeric() || c == '_'
+}
+
+/// Whether `s` is an identifier of the expression syntax: a letter (of any script, such as
+/// `x`, `θ`, `ω`) or `_`, then letters, digits and `_`. A scenario's names must be
+/// identifiers to be usable in its expressions.
+///
+/// ```
+/// use selftrig_expr::is_identifier;
+/// assert!(is_identifier("x1") && is_identifier("θ_dot") && is_identifier("_k"));
+/// assert!(!is_identifier("1x") && !is_identifier("x-y") && !is_identifier(""));
+/// ```
+pub fn is_identifier(s: &str) -> bool {
+    let mut it = s.chars();
+    it.next().is_some_and(ident_start) && it.all(ident_continue)
 }
 
 fn lex(chars: &[char]) -> Result<Vec<Token>, ExprError> {
@@ -81,8 +117,8 @@ fn lex(chars: &[char]) -> Result<Vec<Token>, ExprError> {
                 Ok(v) => Tok::Num(v),
                 Err(_) => return Err(ExprError::new(ErrorKind::InvalidNumber, start)),
             }
-        } else if c.is_ascii_alphabetic() || c == '_' {
-            while i < n && (chars[i].is_ascii_alphanumeric() || chars[i] == '_') {
+        } else if ident_start(c) {
+            while i < n && ident_continue(chars[i]) {
                 i += 1;
             }
             Tok::Ident(chars[start..i].iter().collect())
@@ -176,7 +212,17 @@ impl Parser<'_> {
         ExprError::new(kind, t.pos)
     }
 
-    fn expr(&mut self) -> Result<Ast, ExprError> {
+    /// The node `l op r` of depth one more than its deeper operand; an error
+    /// at the operator's position `pos` past [`MAX_DEPTH`].
+    fn join(op: BinOp, (l, dl): (Ast, usize), (r, dr): (Ast, usize), pos: usize) -> Parsed {
+        let depth = 1 + dl.max(dr);
+        if depth > MAX_DEPTH {
+            return Err(ExprError::new(ErrorKind::TooLong, pos));
+        }
+        Ok((Ast::binary(op, l, r), depth))
+    }
+
+    fn expr(&mut self) -> Parsed {
         let mut lhs = self.term()?;
         loop {
             let op = match self.peek().tok {
@@ -184,13 +230,13 @@ impl Parser<'_> {
                 Tok::Minus => BinOp::Sub,
                 _ => return Ok(lhs),
             };
-            self.bump();
+            let pos = self.bump().pos;
             let rhs = self.term()?;
-            lhs = Ast::binary(op, lhs, rhs);
+            lhs = Self::join(op, lhs, rhs, pos)?;
         }
     }
 
-    fn term(&mut self) -> Result<Ast, ExprError> {
+    fn term(&mut self) -> Parsed {
         let mut lhs = self.unary()?;
         loop {
             let op = match self.peek().tok {
@@ -198,21 +244,26 @@ impl Parser<'_> {
                 Tok::Slash => BinOp::Div,
                 _ => return Ok(lhs),
             };
-            self.bump();
+            let pos = self.bump().pos;
             let rhs = self.unary()?;
-            lhs = Ast::binary(op, lhs, rhs);
+            lhs = Self::join(op, lhs, rhs, pos)?;
         }
     }
 
-    fn unary(&mut self) -> Result<Ast, ExprError> {
+    fn unary(&mut self) -> Parsed {
         if self.depth >= MAX_NESTING {
             return Err(ExprError::new(ErrorKind::TooDeep, self.peek().pos));
         }
         self.depth += 1;
         let result = match self.peek().tok {
             Tok::Minus => {
-                self.bump();
-                self.unary().map(|a| Ast::Neg(Box::new(a)))
+                let pos = self.bump().pos;
+                self.unary().and_then(|(a, d)| {
+                    if d >= MAX_DEPTH {
+                        return Err(ExprError::new(ErrorKind::TooLong, pos));
+                    }
+                    Ok((Ast::Neg(Box::new(a)), d + 1))
+                })
             }
             Tok::Plus => {
                 self.bump();
@@ -224,12 +275,12 @@ impl Parser<'_> {
         result
     }
 
-    fn power(&mut self) -> Result<Ast, ExprError> {
+    fn power(&mut self) -> Parsed {
         let base = self.primary()?;
         if self.peek().tok == Tok::Caret {
-            self.bump();
+            let pos = self.bump().pos;
             let exp = self.unary()?;
-            return Ok(Ast::binary(BinOp::Pow, base, exp));
+            return Self::join(BinOp::Pow, base, exp, pos);
         }
         Ok(base)
     }
@@ -247,12 +298,12 @@ impl Parser<'_> {
         }
     }
 
-    fn primary(&mut self) -> Result<Ast, ExprError> {
+    fn primary(&mut self) -> Parsed {
         let t = self.peek().clone();
         match t.tok {
             Tok::Num(v) => {
                 self.bump();
-                Ok(Ast::Num(v))
+                Ok((Ast::Num(v), 1))
             }
             Tok::LParen => {
                 self.bump();
@@ -264,7 +315,7 @@ impl Parser<'_> {
             Tok::Ident(name) => {
                 self.bump();
                 if self.peek().tok != Tok::LParen {
-                    return Ok(Ast::Var { name, pos: t.pos });
+                    return Ok((Ast::Var { name, pos: t.pos }, 1));
                 }
                 let Some(callee) = lookup_callee(&name) else {
                     return Err(ExprError::new(ErrorKind::UnknownFunction { name }, t.pos));
@@ -272,12 +323,18 @@ impl Parser<'_> {
                 let open = self.bump();
                 self.open_parens += 1;
                 let mut args = Vec::new();
+                let mut depth = 1;
                 if self.peek().tok == Tok::RParen {
                     self.bump();
                     self.open_parens -= 1;
                 } else {
                     loop {
-                        args.push(self.expr()?);
+                        let (a, d) = self.expr()?;
+                        if d >= MAX_DEPTH {
+                            return Err(ExprError::new(ErrorKind::TooLong, t.pos));
+                        }
+                        depth = depth.max(d + 1);
+                        args.push(a);
                         if self.peek().tok == Tok::Comma {
                             self.bump();
                         } else {
@@ -298,7 +355,7 @@ impl Parser<'_> {
                     };
                     return Err(ExprError::new(kind, t.pos));
                 }
-                Ok(match callee {
+                let ast = match callee {
                     Callee::Func(func) => Ast::Call {
                         func,
                         args,
@@ -309,7 +366,8 @@ impl Parser<'_> {
                         let (a, b) = (it.next().unwrap(), it.next().unwrap());
                         Ast::binary(BinOp::Pow, a, b)
                     }
-                })
+                };
+                Ok((ast, depth))
             }
             _ => Err(self.unexpected("an operand")),
         }
@@ -338,7 +396,7 @@ pub fn parse(src: &str) -> Result<Ast, ExprError> {
         depth: 0,
         open_parens: 0,
     };
-    let ast = p.expr()?;
+    let (ast, _) = p.expr()?;
     if p.peek().tok != Tok::End {
         return Err(p.unexpected("an operator or the end of the expression"));
     }

@@ -52,6 +52,14 @@ pub const CANCEL: f64 = 1e-12;
 /// Largest integer exponent expanded by [`Poly::from_ast`].
 pub const MAX_EXPONENT: u32 = 64;
 
+/// Largest total degree [`Poly::from_ast`] expands to (`((x^64)^64)^64` is refused).
+pub const MAX_DEGREE: u32 = 1024;
+
+/// Most term products one multiplication of [`Poly::from_ast`] may take (the product of the
+/// factors' term counts), so that no expansion such as `(x1 + x2 + x3 + x4)^64^2` runs for
+/// minutes or exhausts memory.
+pub const MAX_PRODUCTS: usize = 1_000_000;
+
 /// An exponent vector: one exponent per variable.
 pub type Exponents = Vec<u32>;
 
@@ -113,6 +121,14 @@ pub enum PolyError {
     UnknownVariable {
         /// The identifier.
         name: String,
+    },
+    /// An expansion past [`MAX_DEGREE`] or [`MAX_PRODUCTS`].
+    #[error("`{expr}` expands to a polynomial too large to handle ({what})")]
+    TooLarge {
+        /// The product or power.
+        expr: String,
+        /// Which limit, in words.
+        what: String,
     },
 }
 
@@ -448,7 +464,7 @@ impl Poly {
                 match op {
                     BinOp::Add => Ok(l.add(&r)),
                     BinOp::Sub => Ok(l.sub(&r)),
-                    BinOp::Mul => Ok(l.mul(&r)),
+                    BinOp::Mul => checked_mul(ast, &l, &r),
                     BinOp::Div => quotient(ast, rhs, &l, &r),
                     BinOp::Pow => power(ast, rhs, &l, &r),
                 }
@@ -458,9 +474,7 @@ impl Poly {
                 for a in args {
                     match Poly::from_ast(a, nvars, lookup)?.as_constant() {
                         Some(v) => vals.push(v),
-                        None => {
-                            return Err(PolyError::Function { expr: ast.to_string(), func: func.name(), arg: a.to_string() })
-                        }
+                        None => return Err(PolyError::Function { expr: quote(ast), func: func.name(), arg: quote(a) }),
                     }
                 }
                 Ok(Poly::constant(nvars, func.eval(&vals)))
@@ -473,8 +487,8 @@ impl Poly {
 fn quotient(ast: &Ast, rhs: &Ast, l: &Poly, r: &Poly) -> Result<Poly, PolyError> {
     match r.as_constant() {
         Some(c) if c != 0.0 && c.is_finite() => Ok(l.div_scalar(c)),
-        Some(value) => Err(PolyError::BadDivisor { expr: ast.to_string(), value }),
-        None => Err(PolyError::VariableDivisor { expr: ast.to_string(), divisor: rhs.to_string() }),
+        Some(value) => Err(PolyError::BadDivisor { expr: quote(ast), value }),
+        None => Err(PolyError::VariableDivisor { expr: quote(ast), divisor: quote(rhs) }),
     }
 }
 
@@ -483,8 +497,45 @@ fn quotient(ast: &Ast, rhs: &Ast, l: &Poly, r: &Poly) -> Result<Poly, PolyError>
 fn power(ast: &Ast, rhs: &Ast, l: &Poly, r: &Poly) -> Result<Poly, PolyError> {
     match (l.as_constant(), r.as_constant()) {
         (Some(b), Some(k)) => Ok(Poly::constant(l.nvars, b.powf(k))),
-        (None, Some(k)) if k >= 0.0 && k.fract() == 0.0 && k <= f64::from(MAX_EXPONENT) => Ok(l.pow(k as u32)),
-        (None, Some(exponent)) => Err(PolyError::Exponent { expr: ast.to_string(), exponent }),
-        (_, None) => Err(PolyError::VariableExponent { expr: ast.to_string(), exponent: rhs.to_string() }),
+        (None, Some(k)) if k >= 0.0 && k.fract() == 0.0 && k <= f64::from(MAX_EXPONENT) => checked_pow(ast, l, k as u32),
+        (None, Some(exponent)) => Err(PolyError::Exponent { expr: quote(ast), exponent }),
+        (_, None) => Err(PolyError::VariableExponent { expr: quote(ast), exponent: quote(rhs) }),
     }
+}
+
+/// A sub-expression as quoted in a [`PolyError`]: at most [`crate::EXCERPT`] characters.
+fn quote(ast: &Ast) -> String {
+    crate::excerpt(&ast.to_string())
+}
+
+/// `l * r` for the expression `ast`, refused past [`MAX_DEGREE`] or [`MAX_PRODUCTS`] before
+/// any work is done.
+fn checked_mul(ast: &Ast, l: &Poly, r: &Poly) -> Result<Poly, PolyError> {
+    let degree = u64::from(l.degree()) + u64::from(r.degree());
+    let products = l.len().saturating_mul(r.len());
+    let what = if degree > u64::from(MAX_DEGREE) {
+        format!("degree {degree}, more than {MAX_DEGREE}")
+    } else if products > MAX_PRODUCTS {
+        format!("{} x {} term products, more than {MAX_PRODUCTS}", l.len(), r.len())
+    } else {
+        return Ok(l.mul(r));
+    };
+    Err(PolyError::TooLarge { expr: quote(ast), what })
+}
+
+/// `l^k` by the repeated squaring of [`Poly::pow`] (the same products in the same order, so
+/// the same coefficients), each product through [`checked_mul`].
+fn checked_pow(ast: &Ast, l: &Poly, mut k: u32) -> Result<Poly, PolyError> {
+    let mut r = Poly::constant(l.nvars, 1.0);
+    let mut b = l.clone();
+    while k > 0 {
+        if k & 1 == 1 {
+            r = checked_mul(ast, &r, &b)?;
+        }
+        k >>= 1;
+        if k > 0 {
+            b = checked_mul(ast, &b, &b)?;
+        }
+    }
+    Ok(r)
 }

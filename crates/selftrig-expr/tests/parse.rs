@@ -140,11 +140,27 @@ fn positions_are_character_columns() {
     let e = compile(src, &["x"]).unwrap_err();
     assert_eq!(e.position, 5);
     assert_eq!(e.caret(src), format!("{src}\n     ^"));
+    // Letters of any script are identifiers; other symbols are not.
     let e = compile("x + é", &["x"]).unwrap_err();
     assert_eq!(
         (e.kind, e.position),
-        (ErrorKind::UnexpectedChar { found: 'é' }, 4)
+        (ErrorKind::UnknownVariable { name: "é".into() }, 4)
     );
+    let e = compile("θ² + x", &["θ", "x"]).unwrap_err();
+    assert_eq!((e.kind, e.position), (ErrorKind::UnknownVariable { name: "θ²".into() }, 0));
+    let e = compile("θ + x ⋅ 2", &["θ", "x"]).unwrap_err();
+    assert_eq!((e.kind, e.position), (ErrorKind::UnexpectedChar { found: '⋅' }, 6));
+}
+
+#[test]
+fn unicode_identifiers() {
+    let p = compile("-ω^2*sin(θ) + θ_ref - θ_k2", &["θ", "ω", "θ_ref", "θ_k2"]).unwrap();
+    assert_eq!(p.eval(&[0.5, 2.0, 1.0, 0.25]), -4.0 * 0.5f64.sin() + 1.0 - 0.25);
+    assert_eq!(parse("Ω*é").unwrap().variables(), ["Ω", "é"]);
+    assert_eq!(parse("sin(φ)").unwrap().to_string(), "sin(φ)");
+    // The constant and the functions keep their names; a digit still starts a number.
+    let e = compile("2θ", &["θ"]).unwrap_err();
+    assert_eq!(e.position, 1);
 }
 
 #[test]
