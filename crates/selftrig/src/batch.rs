@@ -57,6 +57,14 @@ pub enum BatchError {
         /// Why.
         source: rayon::ThreadPoolBuildError,
     },
+    /// More worker threads than [`max_threads`].
+    #[error("{threads} threads, more than the limit of {limit} (4 per core, at least 64, at most 1024)")]
+    TooManyThreads {
+        /// Threads asked for.
+        threads: usize,
+        /// [`max_threads`].
+        limit: usize,
+    },
     /// The grid step is not a positive finite number.
     #[error("the grid step dt must be a positive finite number of seconds, got {dt}")]
     GridStep {
@@ -86,9 +94,19 @@ pub enum BatchError {
 pub fn thread_pool(threads: Option<usize>) -> Result<rayon::ThreadPool, BatchError> {
     let mut builder = rayon::ThreadPoolBuilder::new();
     if let Some(t) = threads {
+        if t > max_threads() {
+            return Err(BatchError::TooManyThreads { threads: t, limit: max_threads() });
+        }
         builder = builder.num_threads(t);
     }
     builder.build().map_err(|source| BatchError::ThreadPool { threads: threads.unwrap_or(0), source })
+}
+
+/// The most worker threads a batch or a verification may ask for: 4 per core of this
+/// machine, at least 64 and at most 1024 (more only spend time starting threads).
+pub fn max_threads() -> usize {
+    let cores = std::thread::available_parallelism().map_or(1, usize::from);
+    (4 * cores).clamp(64, 1024)
 }
 
 /// One run's records: its result, samples (when recorded) and grid (when asked).

@@ -30,6 +30,69 @@ pub enum VerifyError {
     /// The worker pool could not be started.
     #[error(transparent)]
     Batch(#[from] BatchError),
+    /// More seeded interior points than [`MAX_SAMPLES`].
+    #[error("{samples} seeded interior parameter points, more than the limit of {limit}")]
+    Samples {
+        /// Points asked for.
+        samples: usize,
+        /// [`MAX_SAMPLES`].
+        limit: usize,
+    },
+    /// More seeded parameter paths than [`MAX_PATHS`].
+    #[error("{paths} seeded parameter paths, more than the limit of {limit}")]
+    Paths {
+        /// Paths asked for.
+        paths: usize,
+        /// [`MAX_PATHS`].
+        limit: usize,
+    },
+    /// More runs per strategy than [`MAX_RUNS`].
+    #[error(
+        "{cases} parameter cases x {initial} initial conditions = {runs} runs per strategy, more than the limit of {limit}: \
+         ask for fewer samples or paths, or fewer initial conditions"
+    )]
+    Runs {
+        /// Parameter cases (corners, samples and paths).
+        cases: u128,
+        /// Initial conditions of the scenario.
+        initial: usize,
+        /// `cases * initial`.
+        runs: u128,
+        /// [`MAX_RUNS`].
+        limit: u64,
+    },
+}
+
+/// The most seeded interior parameter points of a verification.
+pub const MAX_SAMPLES: usize = 100_000;
+
+/// The most seeded parameter paths of a verification.
+pub const MAX_PATHS: usize = 100_000;
+
+/// The most runs per strategy of a verification (parameter cases times initial conditions):
+/// each run's result is kept until the strategy is judged.
+pub const MAX_RUNS: u64 = 1_000_000;
+
+/// Checks `o` against [`MAX_SAMPLES`], [`MAX_PATHS`] and [`MAX_RUNS`] before anything is
+/// allocated; [`verify`] calls it first.
+pub fn check_options(problem: &Problem, o: &VerifyOptions) -> Result<(), VerifyError> {
+    if o.samples > MAX_SAMPLES {
+        return Err(VerifyError::Samples { samples: o.samples, limit: MAX_SAMPLES });
+    }
+    if o.paths > MAX_PATHS {
+        return Err(VerifyError::Paths { paths: o.paths, limit: MAX_PATHS });
+    }
+    let model = &problem.model;
+    let np = model.parameters.len() as u32;
+    let corners = 1u128.checked_shl(np).unwrap_or(u128::MAX);
+    let paths = if model.parameters.iter().any(|p| p.time_varying) { o.paths } else { 0 };
+    let cases = if np == 0 { corners } else { corners + (o.samples + paths) as u128 };
+    let initial = problem.initial_conditions.len();
+    let runs = cases.saturating_mul(initial as u128);
+    if runs > u128::from(MAX_RUNS) {
+        return Err(VerifyError::Runs { cases, initial, runs, limit: MAX_RUNS });
+    }
+    Ok(())
 }
 
 /// Slack on the ratio `measured / allowed` for a check to hold.
@@ -258,6 +321,7 @@ pub fn check_of(s: &NamedStrategy) -> (Check, Option<String>) {
 
 /// Verify every strategy of `problem`. `progress` is called once per finished run.
 pub fn verify(problem: &Problem, o: &VerifyOptions, progress: &(dyn Fn() + Sync)) -> Result<Vec<Verdict>, VerifyError> {
+    check_options(problem, o)?;
     let cases = parameter_cases(&problem.model, problem.settings.horizon, o);
     let pool = crate::batch::thread_pool(o.threads)?;
     // One job per (parameter case, initial condition), initial conditions fastest.

@@ -163,7 +163,7 @@ horizon = 1.0
 points = [[1.0]]
 [[strategy]]
 kind = "robust"
-nu = [1, 1, "r", 1]
+nu = ["1", "1", "r", "1"]
 "#;
     let e = from_str(text, "t.toml").unwrap_err().to_string();
     assert!(e.contains("strategy[0].nu") && e.contains("named `r`"), "{e}");

@@ -193,7 +193,7 @@ kind = "continuous"
 fn zeno_by_interval_floor() {
     // nu0(r) = 1e-20: every interval is about 1e-20 s, below the 1e-12 s floor.
     let p = problem(&format!(
-        "{}[[strategy]]\nkind = \"robust\"\nnu = [\"1e-20\", 1, \"r\", 1]\n",
+        "{}[[strategy]]\nkind = \"robust\"\nnu = [\"1e-20\", \"1\", \"r\", \"1\"]\n",
         UNSTABLE.replace("x + u", "-x + u")
     ));
     let r = run(&p, &mut SampleRecorder::default());
@@ -217,7 +217,7 @@ fn zeno_by_update_cap() {
 fn functional_sampler_error_is_a_status() {
     // nu2(r) + nu3(r) = r - 2 is negative near the origin: the sampler refuses.
     let p = problem(&format!(
-        "{}[[strategy]]\nkind = \"robust\"\nnu = [1, 1, \"r\", \"-2\"]\n",
+        "{}[[strategy]]\nkind = \"robust\"\nnu = [\"1\", \"1\", \"r\", \"-2\"]\n",
         UNSTABLE.replace("x + u", "-x + u")
     ));
     let r = run(&p, &mut SampleRecorder::default());

@@ -7,7 +7,10 @@ use super::raw::{
     NumOrExpr, RawController, RawDisturbance, RawInitial, RawModel, RawParameter, RawScenario, RawSimulation,
     RawStrategy,
 };
-use super::{NamedStrategy, Problem, ScenarioError, StrategyConstants, StrategyKind};
+use super::{
+    NamedStrategy, Problem, ScenarioError, StrategyConstants, StrategyKind, DEFAULT_MAX_INITIAL_CONDITIONS, MAX_INITIAL_CONDITIONS,
+    MAX_INITIAL_NUMBERS, MAX_PARAMETERS, MAX_STRATEGIES,
+};
 use crate::model::{Channel, Disturbances, Model, Parameter, Segment};
 use crate::sampling::{ball_points, sphere_points};
 use crate::sim::ode::Tolerances;
@@ -46,10 +49,14 @@ fn reserved(name: &str) -> bool {
     selftrig_expr::Func::from_name(name).is_some() || matches!(name, "log" | "pow" | "pi")
 }
 
-/// Letters, digits and `_`, not starting with a digit.
+/// An identifier of the expressions (letters of any script, digits and `_`, not starting
+/// with a digit): the one rule of `selftrig_expr`.
 fn valid_name(s: &str) -> bool {
-    s.chars().next().is_some_and(|c| c.is_ascii_alphabetic() || c == '_') && s.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
+    selftrig_expr::is_identifier(s)
 }
+
+/// What a valid name is, for messages.
+const NAME_RULE: &str = "a letter (of any script, such as `θ`) or `_`, then letters, digits or `_`";
 
 fn check_names(ctx: &Ctx, key: &str, names: &Spanned<Vec<Spanned<String>>>, seen: &mut Vec<String>) -> Result<Vec<String>, ScenarioError> {
     let mut out = Vec::new();
@@ -57,7 +64,7 @@ fn check_names(ctx: &Ctx, key: &str, names: &Spanned<Vec<Spanned<String>>>, seen
         let s = n.get_ref();
         let k = format!("{key}[{i}]");
         if !valid_name(s) {
-            return Err(ctx.err(k, Some(n.span()), format!("`{s}` is not a valid name (letters, digits, `_`; not starting with a digit)")));
+            return Err(ctx.err(k, Some(n.span()), format!("`{}` is not a valid name ({NAME_RULE})", selftrig_expr::excerpt(s))));
         }
         if reserved(s) {
             return Err(ctx.err(k, Some(n.span()), format!("`{s}` is a function or constant name and cannot be a variable")));
@@ -141,8 +148,14 @@ fn parameters(ctx: &Ctx, raw: &BTreeMap<String, Spanned<RawParameter>>, seen: &m
     let mut out = Vec::new();
     for (pname, p) in raw {
         let key = format!("model.parameters.{pname}");
-        if !valid_name(pname) || reserved(pname) {
-            return Err(ctx.err(key, Some(p.span()), format!("`{pname}` is not a valid parameter name")));
+        if !valid_name(pname) {
+            return Err(ctx.err(key, Some(p.span()), format!("`{}` is not a valid parameter name ({NAME_RULE})", selftrig_expr::excerpt(pname))));
+        }
+        if reserved(pname) {
+            return Err(ctx.err(key, Some(p.span()), format!("`{pname}` is a function or constant name and cannot be a parameter")));
+        }
+        if out.len() == MAX_PARAMETERS {
+            return Err(ctx.err(key, Some(p.span()), format!("more than {MAX_PARAMETERS} parameters (design and verify simulate every corner of the parameter range, 2^n of them)")));
         }
         if seen.contains(pname) {
             return Err(ctx.err(key, Some(p.span()), format!("the name `{pname}` is declared twice")));
@@ -254,10 +267,12 @@ fn simulation(ctx: &Ctx, rs: &RawSimulation) -> Result<Settings, ScenarioError> 
     })
 }
 
-/// `[initial_conditions]`: the points, then the sphere, then the ball.
+/// `[initial_conditions]`: the points, then the sphere, then the ball, at most `max_count`
+/// of them (checked before any point is made).
 fn initial_conditions(ctx: &Ctx, raw: &Spanned<RawInitial>, states: &[String]) -> Result<Vec<Vec<f64>>, ScenarioError> {
     let n = states.len();
     let ri = raw.get_ref();
+    check_count(ctx, raw, n)?;
     let mut out = Vec::new();
     if let Some(pts) = &ri.points {
         for (i, p) in pts.get_ref().iter().enumerate() {
@@ -273,22 +288,54 @@ fn initial_conditions(ctx: &Ctx, raw: &Spanned<RawInitial>, states: &[String]) -
     }
     if let Some(s) = &ri.sphere {
         let r = s.get_ref();
-        if !(r.radius.is_finite() && r.radius > 0.0) || r.count < 1 {
-            return Err(ctx.err("initial_conditions.sphere", Some(s.span()), "needs radius > 0 and count >= 1"));
-        }
         out.extend(sphere_points(n, r.count as usize, r.radius));
     }
     if let Some(b) = &ri.ball {
         let r = b.get_ref();
-        if !(r.radius.is_finite() && r.radius > 0.0) || r.count < 1 {
-            return Err(ctx.err("initial_conditions.ball", Some(b.span()), "needs radius > 0 and count >= 1"));
-        }
         out.extend(ball_points(n, r.count as usize, r.radius, r.seed));
     }
     if out.is_empty() {
         return Err(ctx.err("initial_conditions", Some(raw.span()), "give `points`, `sphere` or `ball`"));
     }
     Ok(out)
+}
+
+/// The radii and counts of `sphere` and `ball`, and their total against `max_count` and
+/// [`MAX_INITIAL_NUMBERS`].
+fn check_count(ctx: &Ctx, raw: &Spanned<RawInitial>, n: usize) -> Result<(), ScenarioError> {
+    let ri = raw.get_ref();
+    let limit = match &ri.max_count {
+        None => DEFAULT_MAX_INITIAL_CONDITIONS,
+        Some(m) if (1..=MAX_INITIAL_CONDITIONS as i64).contains(m.get_ref()) => *m.get_ref() as u64,
+        Some(m) => {
+            let msg = format!("must be an integer from 1 to {MAX_INITIAL_CONDITIONS}, got {}", m.get_ref());
+            return Err(ctx.err("initial_conditions.max_count", Some(m.span()), msg));
+        }
+    };
+    let mut total = ri.points.as_ref().map_or(0, |p| p.get_ref().len() as u64);
+    let sets = [("sphere", ri.sphere.as_ref().map(|s| (s.span(), s.get_ref().radius, s.get_ref().count))), ("ball", ri.ball.as_ref().map(|b| (b.span(), b.get_ref().radius, b.get_ref().count)))];
+    for (name, set) in sets {
+        let Some((span, radius, count)) = set else { continue };
+        let key = format!("initial_conditions.{name}");
+        if !(radius.is_finite() && radius > 0.0) || count < 1 {
+            return Err(ctx.err(key, Some(span), format!("needs radius > 0 and count >= 1 (radius = {radius}, count = {count})")));
+        }
+        total = total.saturating_add(count as u64);
+        if total > limit {
+            let raise = if limit < MAX_INITIAL_CONDITIONS { format!("; `max_count = N` in [initial_conditions] raises the limit, up to {MAX_INITIAL_CONDITIONS}") } else { String::new() };
+            return Err(ctx.err(format!("{key}.count"), Some(span), format!("{total} initial conditions in all, more than the limit of {limit}{raise}")));
+        }
+    }
+    if total > limit {
+        let p = ri.points.as_ref().expect("only points remain");
+        return Err(ctx.err("initial_conditions.points", Some(p.span()), format!("{total} initial conditions, more than the limit of {limit}")));
+    }
+    let numbers = total.saturating_mul(n as u64);
+    if numbers > MAX_INITIAL_NUMBERS {
+        let msg = format!("{total} initial conditions of {n} states are {numbers} numbers, more than the limit of {MAX_INITIAL_NUMBERS}");
+        return Err(ctx.err("initial_conditions", Some(raw.span()), msg));
+    }
+    Ok(())
 }
 
 // ---------------------------------------------------------------- strategies
@@ -318,6 +365,10 @@ impl<'a> StrategyEnv<'a> {
 fn strategies(ctx: &Ctx, raw: &[Spanned<RawStrategy>], env: &StrategyEnv) -> Result<Vec<NamedStrategy>, ScenarioError> {
     if raw.is_empty() {
         return Err(ctx.err("strategy", None, "at least one [[strategy]] is needed"));
+    }
+    if raw.len() > MAX_STRATEGIES {
+        let s = &raw[MAX_STRATEGIES];
+        return Err(ctx.err(format!("strategy[{MAX_STRATEGIES}]"), Some(s.span()), format!("{} strategies, more than the limit of {MAX_STRATEGIES}", raw.len())));
     }
     let mut out: Vec<NamedStrategy> = Vec::new();
     for (i, s) in raw.iter().enumerate() {
@@ -442,6 +493,7 @@ fn event_rule(e: &Entry) -> Result<EventRule, ScenarioError> {
             not_for("c", cs)?;
             not_for("delta", ds)?;
             let g = e.required("gamma", &r.gamma)?;
+            gamma_names(e, g)?;
             let gamma = compile(e.ctx, &e.key("gamma"), g, &e.env.gamma_vars, "gamma")?;
             EventRule::Custom { gamma, source: g.get_ref().clone() }
         }
@@ -449,6 +501,22 @@ fn event_rule(e: &Entry) -> Result<EventRule, ScenarioError> {
             return Err(e.ctx.err(e.key("rule"), Some(rule.span()), format!("unknown rule `{other}`; expected relative, lebesgue or custom")))
         }
     })
+}
+
+/// The names of `gamma` are unambiguous: `<state>_k` means the state at the last sample, so
+/// no state or parameter may be named so (as no parameter may be named `r` in `nu`).
+fn gamma_names(e: &Entry, g: &Spanned<String>) -> Result<(), ScenarioError> {
+    let model = e.env.model;
+    let declared = model.states.iter().map(|n| ("state", n)).chain(model.parameters.iter().map(|p| ("parameter", &p.name)));
+    for (what, name) in declared {
+        if let Some(s) = model.states.iter().find(|s| format!("{s}_k") == *name) {
+            let msg = format!(
+                "a {what} is named `{name}`, which in `gamma` means the state `{s}` at the last sample: rename the {what}"
+            );
+            return Err(e.ctx.err(e.key("gamma"), Some(g.span()), msg));
+        }
+    }
+    Ok(())
 }
 
 /// `event`: the rule, watched on the plant.
@@ -535,6 +603,9 @@ fn robust(e: &Entry) -> Result<Converted, ScenarioError> {
         return Err(e.ctx.err(e.key("nu"), Some(nu.span()), format!("expected 4 values [nu0, nu1, nu2, nu3], got {}", list.len())));
     }
     let numbers: Vec<f64> = list.iter().filter_map(|v| if let NumOrExpr::Num(x) = v.get_ref() { Some(*x) } else { None }).collect();
+    if !numbers.is_empty() && numbers.len() < 4 {
+        return Err(mixed_nu(e, nu));
+    }
     let trigger = match <[f64; 4]>::try_from(numbers) {
         Ok(v) => {
             let u = Universal::new(v).map_err(|err| {
@@ -548,7 +619,33 @@ fn robust(e: &Entry) -> Result<Converted, ScenarioError> {
     Ok(Converted { strategy: Strategy::SelfTriggered(trigger), implements: None, constants })
 }
 
-/// `nu` with at least one expression of `r = |x_k|` and the parameters (Theorems 2–3).
+/// `nu` with both numbers and expressions: refused, since a number means something else in
+/// each form (`nu2 = 10` multiplies `|x_k|` in Theorem 1, `nu2(r) = 10` does not in
+/// Theorems 2–3).
+fn mixed_nu(e: &Entry, nu: &Spanned<Vec<Spanned<NumOrExpr>>>) -> ScenarioError {
+    let list = nu.get_ref();
+    let which = |want_num: bool| -> Vec<String> {
+        list.iter()
+            .enumerate()
+            .filter(|(_, v)| matches!(v.get_ref(), NumOrExpr::Num(_)) == want_num)
+            .map(|(j, v)| match v.get_ref() {
+                NumOrExpr::Num(x) => format!("nu{j} = {x:?}"),
+                NumOrExpr::Expr(s) => format!("nu{j} = \"{}\"", selftrig_expr::excerpt(s)),
+            })
+            .collect()
+    };
+    let msg = format!(
+        "mixes numbers ({}) and expressions ({}): four numbers are Theorem 1's constants, \
+         h = (1/nu1) ln(1 + nu0/(nu2 |x_k| + nu3)); four expressions in r = |x_k| are Theorems 2-3's functions, \
+         h = (1/nu1(r)) ln(1 + nu0(r)/(nu2(r) + nu3(r))), where a number nu2 is not multiplied by |x_k|. \
+         Write all four as numbers, or all four as strings (\"10*r\" for Theorem 1's nu2 = 10)",
+        which(true).join(", "),
+        which(false).join(", ")
+    );
+    e.ctx.err(e.key("nu"), Some(nu.span()), msg)
+}
+
+/// `nu` as four expressions of `r = |x_k|` and the parameters (Theorems 2–3).
 fn functional_nu(e: &Entry, nu: &Spanned<Vec<Spanned<NumOrExpr>>>) -> Result<SelfTrigger, ScenarioError> {
     if e.env.model.parameters.iter().any(|p| p.name == "r") {
         return Err(e.ctx.err(e.key("nu"), Some(nu.span()), "a parameter is named `r`, which in `nu` expressions means r = |x_k|: rename the parameter"));

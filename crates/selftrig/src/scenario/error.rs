@@ -71,7 +71,7 @@ impl Ctx<'_> {
             let (l, c) = self.line_col(span.start);
             err.position = Some((l, c + 1 + e.position));
         }
-        err.message = format!("{e} in `{src}`\n    {}", e.caret(src).replace('\n', "\n    "));
+        err.message = format!("{e} in `{}`\n    {}", selftrig_expr::excerpt(src), e.caret(src).replace('\n', "\n    "));
         err
     }
 

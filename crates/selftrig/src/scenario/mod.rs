@@ -18,6 +18,24 @@ use crate::sim::Settings;
 use crate::strategy::{EventRule, Strategy};
 use error::Ctx;
 
+/// Initial conditions a file may ask for (`points`, `sphere` and `ball` together) unless
+/// `initial_conditions.max_count` says otherwise.
+pub const DEFAULT_MAX_INITIAL_CONDITIONS: u64 = 1_000_000;
+
+/// The largest `initial_conditions.max_count`.
+pub const MAX_INITIAL_CONDITIONS: u64 = 10_000_000;
+
+/// The most numbers the initial conditions may hold (their count times the number of
+/// states): 800 MB.
+pub const MAX_INITIAL_NUMBERS: u64 = 100_000_000;
+
+/// The most parameters of a model: `design` and `verify` simulate every corner of the
+/// parameter range, `2^n` of them.
+pub const MAX_PARAMETERS: usize = 16;
+
+/// The most `[[strategy]]` tables of a file.
+pub const MAX_STRATEGIES: usize = 1000;
+
 /// The design constants a strategy's table gives (each `None` when absent): the constants of
 /// Lemma 1 and of the tuning rule.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]

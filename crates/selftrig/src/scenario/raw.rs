@@ -80,6 +80,7 @@ pub(super) struct RawSimulation {
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(super) struct RawInitial {
+    pub(super) max_count: Option<Spanned<i64>>,
     pub(super) points: Option<Spanned<Vec<Spanned<Vec<f64>>>>>,
     pub(super) sphere: Option<Spanned<RawSphere>>,
     pub(super) ball: Option<Spanned<RawBall>>,
