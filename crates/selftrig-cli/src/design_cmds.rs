@@ -152,6 +152,7 @@ fn tune_text(t: &TuneReport) -> String {
 /// `selftrig verify`: an error when a check did not hold (after printing the report).
 pub fn verify(path: &Path, o: &VerifyOptions, format: Format, quiet: bool) -> Result<(), CliError> {
     let p = scenario::load(path)?;
+    selftrig::verify::check_options(&p, o)?;
     let cases = selftrig::verify::parameter_cases(&p.model, p.settings.horizon, o).len();
     let total = (cases * p.initial_conditions.len() * p.strategies.len()) as u64;
     let pb = crate::commands::progress_bar(total, quiet);

@@ -79,7 +79,7 @@ impl CliError {
         match self {
             CliError::Scenario(e) => e.to_string(),
             CliError::Design { path, source } => design_message(path, source),
-            CliError::Verify(e) => e.to_string(),
+            CliError::Verify(e) => verify_message(e),
             CliError::VerifyFailed => "verification failed: some checks did not hold (see above)".to_string(),
             CliError::Batch(e) => e.to_string(),
             CliError::Reproduce(e) => e.to_string(),
@@ -105,10 +105,23 @@ fn design_message(path: &std::path::Path, e: &DesignError) -> String {
     match e {
         DesignError::Delta { delta } => format!("--delta must be a positive finite number, got {delta}"),
         DesignError::HMax { h_max } => format!("--h-max must be a positive finite number of seconds, got {h_max}"),
+        DesignError::HMaxBelowFloor { h_max, floor } => {
+            format!("--h-max {h_max:?} s is below the zeno_floor of {} ({floor:?} s): every run would end `zeno`", path.display())
+        }
+        DesignError::Given { name, value, need } => format!("--{name} must be {need}, got {value}"),
         DesignError::NoRobustStrategy { name } => format!("no robust strategy named `{name}` in {}", path.display()),
         DesignError::ConstantNeeded { name } => {
             format!("{name} is neither given (--{name}) nor in the robust strategy: give --radius to compute it")
         }
+        other => other.to_string(),
+    }
+}
+
+/// Verification errors in the command line's words (flags for the options).
+fn verify_message(e: &VerifyError) -> String {
+    match e {
+        VerifyError::Samples { samples, limit } => format!("--samples {samples} is more than the limit of {limit}"),
+        VerifyError::Paths { paths, limit } => format!("--paths {paths} is more than the limit of {limit}"),
         other => other.to_string(),
     }
 }
@@ -173,5 +186,22 @@ impl From<serde_json::Error> for CliError {
 impl From<LyapunovError> for CliError {
     fn from(e: LyapunovError) -> Self {
         CliError::Lyapunov(Box::new(e))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Flags are named as the user typed them (`--L`, `--M1`), not as parameters (`l`, `m1`).
+    #[test]
+    fn tune_errors_name_the_flags() {
+        let p = std::path::Path::new("s.toml");
+        let m = design_message(p, &DesignError::Given { name: "M1", value: -1.0, need: "a positive finite number" });
+        assert_eq!(m, "--M1 must be a positive finite number, got -1");
+        let m = design_message(p, &DesignError::HMaxBelowFloor { h_max: 1e-300, floor: 1e-12 });
+        assert_eq!(m, "--h-max 1e-300 s is below the zeno_floor of s.toml (1e-12 s): every run would end `zeno`");
+        let m = CliError::Verify(VerifyError::Samples { samples: 10_000_000, limit: 100_000 }).message();
+        assert_eq!(m, "--samples 10000000 is more than the limit of 100000");
     }
 }

@@ -111,6 +111,36 @@ pub enum DesignError {
     /// No `nu` meets the tuning request.
     #[error(transparent)]
     Tune(#[from] TuneError),
+    /// `h_max` of a tuning is below the scenario's Zeno floor: every run would end `zeno`.
+    #[error("h_max = {h_max} s is below the scenario's zeno_floor = {floor} s")]
+    HMaxBelowFloor {
+        /// The value given.
+        h_max: f64,
+        /// `simulation.zeno_floor`.
+        floor: f64,
+    },
+    /// A constant given to a tuning (`L`, `M1`, `M2` or `nu0`) is out of range.
+    #[error("{name} must be {need}, got {value}")]
+    Given {
+        /// `L`, `M1`, `M2` or `nu0`, as the command line's flags spell them.
+        name: &'static str,
+        /// The value given.
+        value: f64,
+        /// What it must be, in words.
+        need: &'static str,
+    },
+    /// The tuning rule overflows double precision with these constants.
+    #[error("the tuning rule overflows double precision with L = {l:?}, M1 = {m1:?}, M2 = {m2:?} and h_max = {h_max:?} s (e^(L h_max) or the products of the constants are not finite): use smaller constants or a shorter h_max")]
+    Overflow {
+        /// `L`.
+        l: f64,
+        /// `M1`.
+        m1: f64,
+        /// `M2`.
+        m2: f64,
+        /// `h_max`.
+        h_max: f64,
+    },
     /// A Lyapunov certificate that cannot be used.
     #[error("{}: {reason}", path.display())]
     Certificate {

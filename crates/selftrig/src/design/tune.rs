@@ -109,6 +109,22 @@ fn tuned_strategy<'a>(problem: &'a Problem, name: Option<&str>) -> Result<Option
     }
 }
 
+/// The constants given directly: `L`, `M1` and `nu0` positive and finite, `M2` non-negative
+/// and finite (named as the command line's flags).
+fn check_given(req: &TuneRequest<'_>) -> Result<(), DesignError> {
+    let g = &req.given;
+    let positive = [("L", g.l), ("M1", g.m1), ("nu0", req.nu0)];
+    for (name, v) in positive {
+        if let Some(value) = v.filter(|v| !(v.is_finite() && *v > 0.0)) {
+            return Err(DesignError::Given { name, value, need: "a positive finite number" });
+        }
+    }
+    if let Some(value) = g.m2.filter(|v| !(v.is_finite() && *v >= 0.0)) {
+        return Err(DesignError::Given { name: "M2", value, need: "a non-negative finite number" });
+    }
+    Ok(())
+}
+
 /// Choose `nu` of Theorem 1 for `delta` and `h_max` (`selftrig_sampler::tune`), with the
 /// constants decided by [`constants::tune_constants`].
 pub fn tune(problem: &Problem, req: &TuneRequest<'_>) -> Result<TuneReport, DesignError> {
@@ -118,13 +134,28 @@ pub fn tune(problem: &Problem, req: &TuneRequest<'_>) -> Result<TuneReport, Desi
     if !(req.h_max.is_finite() && req.h_max > 0.0) {
         return Err(DesignError::HMax { h_max: req.h_max });
     }
+    if req.h_max < problem.settings.zeno_floor {
+        return Err(DesignError::HMaxBelowFloor { h_max: req.h_max, floor: problem.settings.zeno_floor });
+    }
+    check_given(req)?;
     let chosen = tuned_strategy(problem, req.strategy)?;
     let proven = req.certificate.map(|c| certificate_m1(c, req.radius.unwrap_or(0.0))).transpose()?;
     let constants = constants::tune_constants(problem, chosen, &req.given, req.radius, proven)?;
     let (l, m1, m2, wbar) = (constants.l.value, constants.m1.value, constants.m2.value, constants.wbar);
     let nu0 = req.nu0.unwrap_or(0.15 * req.delta);
+    let overflow = DesignError::Overflow { l, m1, m2, h_max: req.h_max };
+    // The rule's terms (8): M1 r L [..] and M2 wbar L (e^(L h_max) - 1) must be finite.
+    if !((l * req.h_max).exp() * l * m1.max(m2 * wbar).max(1.0) * req.delta.max(1.0)).is_finite() {
+        return Err(overflow);
+    }
     let rule = TuningRule::new(l, m1, m2, req.delta, wbar)?;
-    let tuned = selftrig_sampler::tune(&rule, nu0, req.h_max)?;
+    let tuned = match selftrig_sampler::tune(&rule, nu0, req.h_max) {
+        Err(selftrig_sampler::TuneError::Infeasible { h_max_limit, .. }) if !h_max_limit.is_finite() => return Err(overflow),
+        r => r?,
+    };
+    if !(tuned.sampler.nu().iter().all(|v| v.is_finite()) && tuned.check.value.is_finite() && tuned.check.upper.is_finite()) {
+        return Err(overflow);
+    }
     let nu = tuned.sampler.nu();
     let h_min = tuned.sampler.h_min(m1, m2, wbar, largest_x0(problem));
     let h_mid = chosen.and_then(|s| s.ultimate_bound).map(|b| tuned.sampler.h_mid(b));
