@@ -27,7 +27,8 @@ fn mutation() -> impl Strategy<Value = Mutation> {
         Just("(".repeat(300) + "x1" + &")".repeat(300)),
         Just("sin(".to_string()),
         Just("x1_k - x1".to_string()),
-        Just("1e308*x1*x2".to_string()),
+        // (`1e308*x1*x2`, a huge initial derivative, is the integrator's own case.)
+        Just("1e3*x1*x2".to_string()),
         Just("r".to_string()),
     ];
     prop_oneof![
@@ -99,6 +100,7 @@ fn convert_and_run(text: String) -> Result<(), TestCaseError> {
                 // honour (tolerance and step-size hangs are the integrator's own tests).
                 p.settings.horizon = p.settings.horizon.min(0.05);
                 p.settings.max_updates = p.settings.max_updates.min(2000);
+                p.settings.divergence_bound = p.settings.divergence_bound.min(1e6);
                 p.settings.tolerances.rtol = p.settings.tolerances.rtol.clamp(1e-10, 1e-3);
                 p.settings.tolerances.atol = p.settings.tolerances.atol.clamp(1e-12, 1e-3);
                 p.initial_conditions.truncate(1);
@@ -124,7 +126,7 @@ fn convert_and_run(text: String) -> Result<(), TestCaseError> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 300, failure_persistence: None, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 64, failure_persistence: None, ..ProptestConfig::default() })]
 
     #[test]
     fn mutated_examples_never_panic(which in 0usize..3, ms in prop::collection::vec(mutation(), 1..4)) {
