@@ -142,16 +142,18 @@ pub struct Table {
 
 impl Table {
     fn from_runs(title: &str, scenario: String, results: &[StrategyRuns], paper: &[(&str, f64, Option<f64>)]) -> Table {
-        let j_cont = results.iter().find(|r| r.kind == StrategyKind::Continuous).map(|r| summarize(r).cost_mean).unwrap_or(f64::NAN);
+        let j_cont = results.iter().find(|r| r.kind == StrategyKind::Continuous).and_then(|r| summarize(r).cost_mean).unwrap_or(f64::NAN);
         let columns = results
             .iter()
             .map(|r| {
                 let s = summarize(r);
+                // The mean over the `ok` runs (NaN when none ended `ok`).
+                let j_avg = s.cost_mean.unwrap_or(f64::NAN);
                 Column {
                     name: s.name.clone(),
                     kind: r.kind,
-                    j_avg: s.cost_mean,
-                    j_ratio: s.cost_mean / j_cont,
+                    j_avg,
+                    j_ratio: j_avg / j_cont,
                     mean_interval: s.mean_interval,
                     min_interval: s.min_interval,
                     max_interval: s.max_interval,

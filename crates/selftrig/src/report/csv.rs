@@ -38,7 +38,8 @@ pub fn sci_opt(v: Option<f64>) -> String {
     v.map_or_else(String::new, sci)
 }
 
-/// `summary.csv`: one row per strategy.
+/// `summary.csv`: one row per strategy. Means (`cost_mean`, `updates_mean`, `mean_interval`)
+/// are over the `ok` runs (column `ok`), empty when none ended `ok`; extremes over all runs.
 pub fn summary_csv(results: &[StrategyRuns]) -> String {
     let header = [
         "strategy",
@@ -56,8 +57,8 @@ pub fn summary_csv(results: &[StrategyRuns]) -> String {
         vec![
             m.name,
             m.kind,
-            sci(m.cost_mean),
-            sci(m.updates_mean),
+            sci_opt(m.cost_mean),
+            sci_opt(m.updates_mean),
             sci_opt(m.mean_interval),
             sci_opt(m.min_interval),
             sci_opt(m.max_interval),

@@ -26,26 +26,27 @@ pub struct RunDocument {
 /// One strategy: its summary over the runs and the runs themselves.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct StrategyEntry {
-    /// Mean cost over runs.
-    pub cost_mean: f64,
+    /// Mean cost over the `ok` runs (`null` when none ended `ok`).
+    pub cost_mean: Option<f64>,
     /// The strategy's kind.
     pub kind: String,
-    /// Largest deviation `|x_k - x(t)|` over runs.
+    /// Largest deviation `|x_k - x(t)|` over all runs.
     pub max_deviation: f64,
-    /// Largest interval over runs, in seconds.
+    /// Largest interval over all runs, in seconds.
     pub max_interval: Option<f64>,
-    /// Mean of the runs' mean intervals, in seconds (`null` for continuous control).
+    /// Mean of the `ok` runs' mean intervals, in seconds (`null` for continuous control and
+    /// when no run ended `ok`).
     pub mean_interval: Option<f64>,
-    /// Smallest interval over runs, in seconds.
+    /// Smallest interval over all runs, in seconds.
     pub min_interval: Option<f64>,
     /// The strategy's name.
     pub name: String,
-    /// Runs that ended `ok`.
+    /// Runs that ended `ok`: the runs the means are over.
     pub ok: usize,
     /// One entry per initial condition, in order.
     pub runs: Vec<RunEntry>,
-    /// Mean number of updates.
-    pub updates_mean: f64,
+    /// Mean number of updates over the `ok` runs (`null` when none ended `ok`).
+    pub updates_mean: Option<f64>,
 }
 
 /// One run.
@@ -59,7 +60,7 @@ pub struct RunEntry {
     pub max_deviation: f64,
     /// Largest interval, in seconds.
     pub max_interval: Option<f64>,
-    /// Mean interval, in seconds.
+    /// Mean interval, in seconds: `t_end / updates`, the time the run ran over its updates.
     pub mean_interval: Option<f64>,
     /// Smallest interval, in seconds.
     pub min_interval: Option<f64>,

@@ -16,55 +16,68 @@ pub use self::json::{json_document, RunDocument};
 pub use self::table::table;
 
 use crate::batch::StrategyRuns;
-use crate::sim::{RunResult, Status};
+use crate::sim::RunResult;
 
 /// Summary of one strategy over its runs.
+///
+/// Means are over the runs that ended `ok` (`ok` of them): a run that stopped early did not
+/// run to the horizon, and its cost and updates are not comparable. They are `None` when no
+/// run ended `ok`. Extremes (`min_interval`, `max_interval`, `max_deviation`) are over all
+/// runs: an interval a sampler produced is an interval, however the run ended.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Summary {
     /// Strategy name.
     pub name: String,
     /// Kind.
     pub kind: String,
-    /// Mean cost over runs.
-    pub cost_mean: f64,
-    /// Mean number of updates.
-    pub updates_mean: f64,
-    /// Mean of the runs' mean intervals.
+    /// Whether intervals are meaningful (not `continuous`).
+    pub sampled: bool,
+    /// Mean cost over the `ok` runs.
+    pub cost_mean: Option<f64>,
+    /// Mean number of updates over the `ok` runs.
+    pub updates_mean: Option<f64>,
+    /// Mean of the `ok` runs' mean intervals (`None` for `continuous`).
     pub mean_interval: Option<f64>,
-    /// Smallest interval over runs.
+    /// Smallest interval over all runs.
     pub min_interval: Option<f64>,
-    /// Largest interval over runs.
+    /// Largest interval over all runs.
     pub max_interval: Option<f64>,
-    /// Largest deviation over runs.
+    /// Largest deviation over all runs.
     pub max_deviation: f64,
-    /// Runs that ended `ok`.
+    /// Runs that ended `ok`: the runs the means are over.
     pub ok: usize,
     /// Runs.
     pub runs: usize,
 }
 
-fn mean(v: impl Iterator<Item = f64>) -> f64 {
-    let (s, n) = v.fold((0.0, 0usize), |(s, n), x| (s + x, n + 1));
-    if n == 0 {
-        f64::NAN
-    } else {
-        s / n as f64
+impl Summary {
+    /// Whether every run ended `ok` (the means are over all runs).
+    pub fn all_ok(&self) -> bool {
+        self.ok == self.runs
     }
 }
 
-/// Summarise the runs of one strategy.
+/// The mean, `None` of nothing.
+fn mean(v: impl Iterator<Item = f64>) -> Option<f64> {
+    let (s, n) = v.fold((0.0, 0usize), |(s, n), x| (s + x, n + 1));
+    (n > 0).then(|| s / n as f64)
+}
+
+/// Summarise the runs of one strategy: means over the `ok` runs, extremes over all runs.
 pub fn summarize(s: &StrategyRuns) -> Summary {
     let opt = |f: fn(f64, f64) -> f64, get: fn(&RunResult) -> Option<f64>| s.runs.iter().filter_map(get).reduce(f);
+    let ok = || s.runs.iter().filter(|r| r.status.is_ok());
     Summary {
         name: s.name.clone(),
         kind: s.kind.to_string(),
-        cost_mean: mean(s.runs.iter().map(|r| r.cost)),
-        updates_mean: mean(s.runs.iter().map(|r| r.updates as f64)),
-        mean_interval: if s.sampled { Some(mean(s.runs.iter().filter_map(|r| r.mean_interval))) } else { None },
+        sampled: s.sampled,
+        cost_mean: mean(ok().map(|r| r.cost)),
+        updates_mean: mean(ok().map(|r| r.updates as f64)),
+        mean_interval: if s.sampled { mean(ok().filter_map(|r| r.mean_interval)) } else { None },
         min_interval: opt(f64::min, |r| r.min_interval),
         max_interval: opt(f64::max, |r| r.max_interval),
         max_deviation: s.runs.iter().map(|r| r.max_deviation).fold(0.0, f64::max),
-        ok: s.runs.iter().filter(|r| r.status == Status::Ok).count(),
+        ok: ok().count(),
         runs: s.runs.len(),
     }
 }

@@ -6,24 +6,33 @@ fn fmt_opt_ms(v: Option<f64>) -> String {
     v.map_or_else(|| "-".to_string(), |x| format!("{:.4}", x * 1e3))
 }
 
+/// A mean, or `-` when no run ended `ok`.
+fn fmt_mean(v: Option<f64>, digits: usize) -> String {
+    v.map_or_else(|| "-".to_string(), |x| format!("{x:.digits$}"))
+}
+
+/// The line under the table when some run did not end `ok`: what the means are over.
+pub const MEANS_NOTE: &str =
+    "J mean, mean h, updates: means over the runs that ended ok (column ok; - if none); min h, max h, max |x_k-x|: over all runs";
+
 /// The cells of one strategy's row.
 fn row(s: &Summary) -> Vec<String> {
-    let sampled = s.mean_interval.is_some();
+    let sampled = s.sampled;
     vec![
         s.name.clone(),
         s.kind.clone(),
-        format!("{:.6}", s.cost_mean),
+        fmt_mean(s.cost_mean, 6),
         fmt_opt_ms(s.mean_interval),
         fmt_opt_ms(s.min_interval),
         fmt_opt_ms(s.max_interval),
-        if sampled { format!("{:.1}", s.updates_mean) } else { "-".into() },
+        if sampled { fmt_mean(s.updates_mean, 1) } else { "-".into() },
         if sampled { format!("{:.3e}", s.max_deviation) } else { "-".into() },
         format!("{}/{}", s.ok, s.runs),
     ]
 }
 
 /// The comparison table as aligned text: name and kind left-aligned, numbers right-aligned,
-/// columns two spaces apart.
+/// columns two spaces apart; [`MEANS_NOTE`] under it when some run did not end `ok`.
 pub fn table(scenario: &str, summaries: &[Summary]) -> String {
     let header = ["strategy", "kind", "J mean", "mean h [ms]", "min h [ms]", "max h [ms]", "updates", "max |x_k-x|", "ok"];
     let rows: Vec<Vec<String>> = summaries.iter().map(row).collect();
@@ -50,6 +59,10 @@ pub fn table(scenario: &str, summaries: &[Summary]) -> String {
     out.push('\n');
     for r in rows {
         out += &line(r);
+        out.push('\n');
+    }
+    if !summaries.iter().all(Summary::all_ok) {
+        out += MEANS_NOTE;
         out.push('\n');
     }
     out

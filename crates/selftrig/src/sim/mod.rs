@@ -116,7 +116,10 @@ pub struct RunResult {
     pub cost: f64,
     /// Control updates, `t = 0` included.
     pub updates: u64,
-    /// `horizon / updates` (`None` for `continuous`).
+    /// The time the run ran over the intervals it ran: `horizon / updates` for a run that
+    /// ended `ok` (the last interval cut by the horizon); `t_end / updates` for a run that
+    /// stopped inside an interval, `t_end / (updates - 1)` for one that stopped at a sampling
+    /// instant (`None` for `continuous` and for a run that stopped at `t = 0`).
     pub mean_interval: Option<f64>,
     /// Smallest complete interval (the last one, cut by the horizon, excluded).
     pub min_interval: Option<f64>,
@@ -374,14 +377,17 @@ impl<'r, S: System> Run<'r, S> {
     /// The outcome of the run from `x0`, ended by `status`.
     fn finish(self, x0: &[f64], status: Status) -> RunResult {
         let n = x0.len();
-        let (horizon, integ) = (self.sim.settings.horizon, &self.go.integ);
+        let integ = &self.go.integ;
         let sampled = self.strategy.is_sampled();
         let finite = |v: f64| if v.is_finite() && sampled { Some(v) } else { None };
+        // The intervals the run spent time in: one per update, but for a run that ended at a
+        // sampling instant (stopped there), whose last update began no interval.
+        let intervals = self.updates - u64::from(self.updates > 0 && integ.t == self.t_k);
         RunResult {
             x0: x0.to_vec(),
             cost: integ.y[n],
             updates: self.updates,
-            mean_interval: if sampled { Some(horizon / self.updates as f64) } else { None },
+            mean_interval: (sampled && intervals > 0).then(|| integ.t / intervals as f64),
             min_interval: finite(self.min_interval),
             max_interval: finite(self.max_interval),
             max_deviation: self.deviation.max2.sqrt(),
