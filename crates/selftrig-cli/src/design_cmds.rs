@@ -36,18 +36,23 @@ fn design_text(r: &DesignReport, p: &scenario::Problem) -> String {
         if l.l.converged { "converged" } else { "box budget exhausted before the tolerance" }
     );
     o += &format!("  L_{{f,u}} in [{:.6}, {:.6}], L_{{kappa,x}} in [{:.6}, {:.6}]\n", l.l_fu.lower, l.l_fu.upper, l.l_kx.lower, l.l_kx.upper);
-    o += &format!(
-        "M1 = {:.4} (estimate: largest sup|x(t)|/|x0| of the continuous loop, {} runs; worst x0 = {}, eta = {})\n",
-        r.m1.m1,
-        r.m1.runs,
-        vecf(&r.m1.x0),
-        vecf(&r.m1.eta)
-    );
+    match r.m1.estimate() {
+        Ok(m1) => {
+            o += &format!(
+                "M1 = {m1:.4} (estimate: largest sup|x(t)|/|x0| of the continuous loop, {} runs; worst x0 = {}, eta = {})\n",
+                r.m1.runs,
+                vecf(&r.m1.x0),
+                vecf(&r.m1.eta)
+            )
+        }
+        Err(why) => o += &format!("M1: unavailable, the continuous loop is not stable on |x| <= {}: {why}\n", r.radius),
+    }
     if let Some(v) = r.m1_proven {
         o += &format!("M1 = {v:.4} (proven: sqrt(c2/c1) of the Lyapunov certificate)\n");
     }
-    match r.m2 {
-        Some((m2, runs)) => o += &format!("M2 = {m2:.4} (estimate: largest sup|x(t)|/wbar from x = 0 under constant disturbances at the bound corners, {runs} runs)\n"),
+    match r.m2.as_ref().map(|m| (m.estimate(), m.runs)) {
+        Some((Ok(m2), runs)) => o += &format!("M2 = {m2:.4} (estimate: largest sup|x(t)|/wbar from x = 0 under constant disturbances at the bound corners, {runs} runs)\n"),
+        Some((Err(why), _)) => o += &format!("M2: unavailable, the continuous loop is not stable under the disturbance bound: {why}\n"),
         None => o += "M2: no disturbance (wbar = 0)\n",
     }
     match &r.tau_star {

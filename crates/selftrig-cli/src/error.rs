@@ -109,6 +109,9 @@ fn design_message(path: &std::path::Path, e: &DesignError) -> String {
         DesignError::ConstantNeeded { name } => {
             format!("{name} is neither given (--{name}) nor in the robust strategy: give --radius to compute it")
         }
+        DesignError::UnstableLoop { name, .. } => {
+            format!("{e}; not tuning on it: give --{name} (a value you can justify) or a smaller --radius")
+        }
         other => other.to_string(),
     }
 }

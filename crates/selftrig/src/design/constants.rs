@@ -8,7 +8,7 @@
 //! `selftrig design` ([`robust_constants`]) there is no command line: the file, then the
 //! certificate (`M1`), then the computed values.
 
-use super::{DesignError, DesignReport};
+use super::{DesignError, DesignReport, DisturbanceGain, Instability};
 use crate::scenario::{NamedStrategy, Problem, StrategyConstants};
 use std::fmt;
 
@@ -136,45 +136,54 @@ impl Constants {
 
 /// The constants of `selftrig design` for one robust strategy: the file's values, else `M1`
 /// of the certificate (`m1_proven`), else the computed `L` upper bound, `M1` and `M2`
-/// estimates of the region `|x| <= radius`.
-pub fn robust_constants(given: &StrategyConstants, computed: &Computed, m1_proven: Option<f64>, wbar: f64) -> Constants {
+/// estimates of the region `|x| <= radius`. [`DesignError::UnstableLoop`] when an estimate
+/// it needs is unavailable (the continuous loop is not stable on the region).
+pub fn robust_constants(given: &StrategyConstants, computed: &Computed, m1_proven: Option<f64>, wbar: f64) -> Result<Constants, DesignError> {
     use ConstantName::*;
     let source = Source::Computed { radius: computed.radius };
-    let pick = |name, given: Option<f64>, value: f64, source| match given {
-        Some(v) => Constant::new(name, v, Source::File),
-        None => Constant::new(name, value, source),
+    let pick = |name, given: Option<f64>, value: &Result<f64, Instability>, source| match given {
+        Some(v) => Ok(Constant::new(name, v, Source::File)),
+        None => computed.available(name, value).map(|v| Constant::new(name, v, source)),
     };
     let m1 = match (given.m1, m1_proven) {
         (None, Some(v)) => Constant::new(M1, v, Source::Certificate),
-        _ => pick(M1, given.m1, computed.m1, source),
+        _ => pick(M1, given.m1, &computed.m1, source)?,
     };
-    let m2_source = if computed.m2.is_some() { source } else { Source::NoDisturbance };
-    Constants {
-        l: pick(L, given.l, computed.l, source),
+    let (m2_value, m2_source) = match &computed.m2 {
+        Some(m2) => (m2.clone(), source),
+        None => (Ok(0.0), Source::NoDisturbance),
+    };
+    Ok(Constants {
+        l: pick(L, given.l, &Ok(computed.l), source)?,
         m1,
-        m2: pick(M2, given.m2, computed.m2.unwrap_or(0.0), m2_source),
+        m2: pick(M2, given.m2, &m2_value, m2_source)?,
         wbar: Constant::new(Wbar, wbar, Source::File),
         delta: given.delta.map(|d| Constant::new(Delta, d, Source::File)),
-    }
+    })
 }
 
 /// The computed values a constant falls back on, over `|x| <= radius`.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Computed {
     /// The region's radius.
     pub radius: f64,
     /// `L`: the rigorous upper bound.
     pub l: f64,
-    /// `M1`: the simulation estimate.
-    pub m1: f64,
-    /// `M2`: the simulation estimate (`None` without disturbance).
-    pub m2: Option<f64>,
+    /// `M1`: the simulation estimate, or why it is unavailable.
+    pub m1: Result<f64, Instability>,
+    /// `M2`: the simulation estimate, or why it is unavailable (`None` without disturbance).
+    pub m2: Option<Result<f64, Instability>>,
 }
 
 impl Computed {
     /// The computed values of a design report.
     pub fn of(r: &DesignReport) -> Self {
-        Computed { radius: r.radius, l: r.lipschitz.l.upper, m1: r.m1.m1, m2: r.m2.map(|m| m.0) }
+        Computed { radius: r.radius, l: r.lipschitz.l.upper, m1: r.m1.estimate(), m2: r.m2.as_ref().map(DisturbanceGain::estimate) }
+    }
+
+    /// An estimate's value, or [`DesignError::UnstableLoop`] naming the constant.
+    fn available(&self, name: ConstantName, value: &Result<f64, Instability>) -> Result<f64, DesignError> {
+        value.clone().map_err(|instability| DesignError::UnstableLoop { name, radius: self.radius, instability })
     }
 }
 
@@ -232,10 +241,11 @@ pub fn tune_constants(
             computed = Some(Computed::of(&super::report(problem, radius, 1, None)?));
         }
         let c = computed.as_ref().expect("computed");
+        // An estimate of an unstable loop is refused: nothing is tuned on it.
         let value = match name {
             L => c.l,
-            M1 => c.m1,
-            _ => c.m2.unwrap_or(0.0),
+            M1 => c.available(M1, &c.m1)?,
+            _ => c.m2.as_ref().map_or(Ok(0.0), |m2| c.available(M2, m2))?,
         };
         Ok(Constant::new(name, value, Source::Computed { radius }))
     };
@@ -267,17 +277,17 @@ mod tests {
 
     #[test]
     fn design_precedence() {
-        let computed = Computed { radius: 2.0, l: 3.0, m1: 4.0, m2: None };
+        let computed = Computed { radius: 2.0, l: 3.0, m1: Ok(4.0), m2: None };
         let given = StrategyConstants { l: Some(5.0), m1: None, m2: None, delta: Some(1.0) };
-        let c = robust_constants(&given, &computed, None, 0.0);
+        let c = robust_constants(&given, &computed, None, 0.0).unwrap();
         assert_eq!((c.l.value, c.l.source), (5.0, Source::File));
         assert_eq!((c.m1.value, c.m1.source), (4.0, Source::Computed { radius: 2.0 }));
         assert_eq!((c.m2.value, c.m2.source), (0.0, Source::NoDisturbance));
         assert_eq!(c.delta.map(|d| d.source), Some(Source::File));
-        let c = robust_constants(&given, &computed, Some(1.2), 0.0);
+        let c = robust_constants(&given, &computed, Some(1.2), 0.0).unwrap();
         assert_eq!((c.m1.value, c.m1.source), (1.2, Source::Certificate));
         let given = StrategyConstants { m1: Some(1.0), ..given };
-        assert_eq!(robust_constants(&given, &computed, Some(1.2), 0.0).m1.source, Source::File);
+        assert_eq!(robust_constants(&given, &computed, Some(1.2), 0.0).unwrap().m1.source, Source::File);
     }
 
     /// A scalar loop with a robust strategy that gives `given` (TOML lines).

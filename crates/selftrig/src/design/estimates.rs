@@ -1,10 +1,86 @@
 //! Simulation and sampling estimates of the design constants: `M1` (the overshoot of the
 //! continuous loop), `M2` (its gain from a constant disturbance), and the ISS-Gronwall
 //! sampler's `L` and `W`; all labelled estimates, not bounds.
+//!
+//! `M1` and `M2` rest on the continuous loop being stable on the region: a run of it that does
+//! not end `ok` (it diverged, or the integrator failed) makes the peak it reached meaningless
+//! as a gain. Such runs are kept ([`UnstableRun`]) and the estimate is then unavailable
+//! ([`Overshoot::estimate`], [`DisturbanceGain::estimate`] give an [`Instability`]).
+
+use std::fmt;
 
 use crate::model::{Disturbances, Model};
 use crate::sampling::{ball_points, sphere_points, SplitMix64};
-use crate::sim::Simulator;
+use crate::sim::{Simulator, Status};
+
+/// A run of the continuous loop, made for an estimate, that did not end `ok`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct UnstableRun {
+    /// Its initial state.
+    pub x0: Vec<f64>,
+    /// Its parameters.
+    pub eta: Vec<f64>,
+    /// Its constant disturbance (empty for `M1`, which runs without disturbance).
+    pub w: Vec<f64>,
+    /// How it ended.
+    pub status: Status,
+}
+
+/// `(a, b, c)` with four decimals.
+fn tuple(v: &[f64]) -> String {
+    format!("({})", v.iter().map(|x| format!("{x:.4}")).collect::<Vec<_>>().join(", "))
+}
+
+impl fmt::Display for UnstableRun {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "x0 = {}, eta = {}", tuple(&self.x0), tuple(&self.eta))?;
+        if !self.w.is_empty() {
+            write!(f, ", w = {}", tuple(&self.w))?;
+        }
+        match &self.status {
+            Status::Ok => write!(f, ": ok"),
+            Status::Diverged { t } => write!(f, ": diverged at t = {t:.4} s"),
+            Status::Zeno { t, reason } | Status::Failed { t, reason } => {
+                write!(f, ": {} at t = {t:.4} s ({reason})", self.status.word())
+            }
+        }
+    }
+}
+
+/// The continuous loop is not stable on the region: the runs of an estimate that did not end
+/// `ok`, out of `runs`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Instability {
+    /// Runs the estimate made.
+    pub runs: usize,
+    /// Those that did not end `ok`, in the order they were made.
+    pub unstable: Vec<UnstableRun>,
+}
+
+/// How many unstable runs [`Instability`]'s text lists.
+const LISTED: usize = 3;
+
+impl fmt::Display for Instability {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let n = self.unstable.len();
+        write!(f, "{n} of {} runs did not end ok: ", self.runs)?;
+        let listed: Vec<String> = self.unstable.iter().take(LISTED).map(ToString::to_string).collect();
+        f.write_str(&listed.join("; "))?;
+        if n > LISTED {
+            write!(f, "; and {} more", n - LISTED)?;
+        }
+        Ok(())
+    }
+}
+
+/// `Ok(value)` when every run ended `ok`, else the [`Instability`].
+fn stable(value: f64, runs: usize, unstable: &[UnstableRun]) -> Result<f64, Instability> {
+    if unstable.is_empty() {
+        Ok(value)
+    } else {
+        Err(Instability { runs, unstable: unstable.to_vec() })
+    }
+}
 
 /// Watches the largest `|x|` at the ends of accepted steps.
 struct Peak(f64);
@@ -26,6 +102,16 @@ pub struct Overshoot {
     pub eta: Vec<f64>,
     /// Runs it rests on.
     pub runs: usize,
+    /// Runs that did not end `ok`: when there is any, the continuous loop is not stable on
+    /// the region and `m1` is not an estimate of anything.
+    pub unstable: Vec<UnstableRun>,
+}
+
+impl Overshoot {
+    /// `M1`, or why it is unavailable: runs of the continuous loop that did not end `ok`.
+    pub fn estimate(&self) -> Result<f64, Instability> {
+        stable(self.m1, self.runs, &self.unstable)
+    }
 }
 
 /// The corners of the parameter range (all `2^np` of them; the nominal values when there is
@@ -37,10 +123,11 @@ pub fn range_corners(model: &Model) -> Vec<Vec<f64>> {
 
 /// Estimate `M1` by simulating the continuous loop (`u = kappa(x(t))`, no disturbance) from
 /// every `x0` for every parameter vector in `etas`; `|x(t)|` is read at every accepted step.
+/// Runs that do not end `ok` are listed in [`Overshoot::unstable`].
 pub fn overshoot(model: &Model, settings: &crate::sim::Settings, x0s: &[Vec<f64>], etas: &[Vec<f64>]) -> Overshoot {
     let nominal = model.nominal();
     let none = Disturbances { channels: vec![crate::model::Channel { bound: 0.0, segments: Vec::new() }; model.disturbances.len()] };
-    let mut best = Overshoot { m1: 1.0, x0: Vec::new(), eta: Vec::new(), runs: 0 };
+    let mut best = Overshoot { m1: 1.0, x0: Vec::new(), eta: Vec::new(), runs: 0, unstable: Vec::new() };
     for eta in etas {
         let sim = Simulator { system: model, disturbances: &none, actual: eta, nominal: &nominal, settings };
         for x0 in x0s {
@@ -49,8 +136,11 @@ pub fn overshoot(model: &Model, settings: &crate::sim::Settings, x0s: &[Vec<f64>
                 continue;
             }
             let mut peak = Peak(r0);
-            sim.run(&crate::strategy::Strategy::Continuous, x0, &mut peak);
+            let status = sim.run(&crate::strategy::Strategy::Continuous, x0, &mut peak).status;
             best.runs += 1;
+            if !status.is_ok() {
+                best.unstable.push(UnstableRun { x0: x0.clone(), eta: eta.clone(), w: Vec::new(), status });
+            }
             if peak.0 / r0 > best.m1 || best.x0.is_empty() {
                 best.m1 = best.m1.max(peak.0 / r0);
                 best.x0 = x0.clone();
@@ -138,11 +228,30 @@ pub fn iss_constants(model: &Model, dist: &Disturbances, radius: f64, samples: u
 }
 
 
+/// A simulation estimate of `M2` of Lemma 1 ([`disturbance_gain`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct DisturbanceGain {
+    /// The estimate: the largest `sup_t |xi(t)| / wbar`.
+    pub m2: f64,
+    /// Runs it rests on.
+    pub runs: usize,
+    /// Runs that did not end `ok` (the continuous loop is then not stable on the region).
+    pub unstable: Vec<UnstableRun>,
+}
+
+impl DisturbanceGain {
+    /// `M2`, or why it is unavailable: runs of the continuous loop that did not end `ok`.
+    pub fn estimate(&self) -> Result<f64, Instability> {
+        stable(self.m2, self.runs, &self.unstable)
+    }
+}
+
 /// A simulation estimate of `M2` of Lemma 1: the largest `sup_t |xi(t)| / wbar` of the
 /// continuous loop started at the origin under each constant disturbance at a corner of the
 /// bound box (every sign pattern), for every parameter vector in `etas`. `None` without
-/// disturbances (`wbar = 0`).
-pub fn disturbance_gain(model: &Model, dist: &Disturbances, settings: &crate::sim::Settings, etas: &[Vec<f64>]) -> Option<(f64, usize)> {
+/// disturbances (`wbar = 0`). Runs that do not end `ok` are listed in
+/// [`DisturbanceGain::unstable`].
+pub fn disturbance_gain(model: &Model, dist: &Disturbances, settings: &crate::sim::Settings, etas: &[Vec<f64>]) -> Option<DisturbanceGain> {
     let wbar = dist.wbar();
     if wbar == 0.0 {
         return None;
@@ -150,24 +259,27 @@ pub fn disturbance_gain(model: &Model, dist: &Disturbances, settings: &crate::si
     let nw = dist.channels.len();
     let nominal = model.nominal();
     let x0 = vec![0.0; model.states.len()];
-    let (mut best, mut runs) = (0.0f64, 0);
+    let mut gain = DisturbanceGain { m2: 0.0, runs: 0, unstable: Vec::new() };
     for signs in 0..1usize << nw {
+        let w: Vec<f64> = (0..nw).map(|j| if (signs >> j) & 1 == 1 { dist.channels[j].bound } else { -dist.channels[j].bound }).collect();
         let d = Disturbances {
             channels: (0..nw)
                 .map(|j| {
-                    let b = dist.channels[j].bound;
-                    let v = if (signs >> j) & 1 == 1 { b } else { -b };
-                    crate::model::Channel { bound: b, segments: vec![crate::model::Segment { from: 0.0, to: f64::MAX, value: v }] }
+                    let segment = crate::model::Segment { from: 0.0, to: f64::MAX, value: w[j] };
+                    crate::model::Channel { bound: dist.channels[j].bound, segments: vec![segment] }
                 })
                 .collect(),
         };
         for eta in etas {
             let sim = Simulator { system: model, disturbances: &d, actual: eta, nominal: &nominal, settings };
             let mut peak = Peak(0.0);
-            sim.run(&crate::strategy::Strategy::Continuous, &x0, &mut peak);
-            best = best.max(peak.0 / wbar);
-            runs += 1;
+            let status = sim.run(&crate::strategy::Strategy::Continuous, &x0, &mut peak).status;
+            gain.m2 = gain.m2.max(peak.0 / wbar);
+            gain.runs += 1;
+            if !status.is_ok() {
+                gain.unstable.push(UnstableRun { x0: x0.clone(), eta: eta.clone(), w: w.clone(), status });
+            }
         }
     }
-    Some((best, runs))
+    Some(gain)
 }

@@ -11,7 +11,7 @@ pub mod tau_star;
 pub mod tune;
 
 pub use constants::{Constant, ConstantName, Constants, Source};
-pub use estimates::{disturbance_gain, iss_constants, overshoot, range_corners, IssConstants, Overshoot};
+pub use estimates::{disturbance_gain, iss_constants, overshoot, range_corners, DisturbanceGain, Instability, IssConstants, Overshoot, UnstableRun};
 pub use tau_star::{tau_star, TauStar, TauStarDesign, TauStarError};
 pub use tune::{tune, TuneJson, TuneReport, TuneRequest};
 
@@ -93,6 +93,17 @@ pub enum DesignError {
     ConstantNeeded {
         /// The constant.
         name: ConstantName,
+    },
+    /// A simulation estimate needed (of `M1` or `M2`) rests on a continuous loop that is not
+    /// stable on the region: some of its runs diverged or failed.
+    #[error("{name} cannot be estimated over |x| <= {radius}: the continuous loop is not stable there ({instability})")]
+    UnstableLoop {
+        /// The constant.
+        name: ConstantName,
+        /// The region's radius.
+        radius: f64,
+        /// The runs that did not end `ok`.
+        instability: Instability,
     },
     /// `L` of Lemma 1 could not be bounded.
     #[error(transparent)]
@@ -206,8 +217,8 @@ pub struct DesignReport {
     pub m1: Overshoot,
     /// `M1` proven by a Lyapunov certificate (`sqrt(c2/c1)`), when one was given.
     pub m1_proven: Option<f64>,
-    /// `M2` estimate and its number of runs (`None` without disturbance).
-    pub m2: Option<(f64, usize)>,
+    /// `M2` estimate (`None` without disturbance).
+    pub m2: Option<DisturbanceGain>,
     /// `wbar`.
     pub wbar: f64,
     /// `tau_star` of the homogeneous sampler for the file's event rule, or why not.
@@ -225,7 +236,7 @@ pub(crate) fn largest_x0(problem: &Problem) -> f64 {
 
 /// `M1` and `M2` estimates of the region: seeded states (uniform in the ball and on its
 /// sphere), parameters at the corners of the range and seeded interior points.
-fn estimates(problem: &Problem, radius: f64, seed: u64) -> (Overshoot, Option<(f64, usize)>) {
+fn estimates(problem: &Problem, radius: f64, seed: u64) -> (Overshoot, Option<DisturbanceGain>) {
     let model = &problem.model;
     let n = model.states.len();
     let mut x0s = ball_points(n, 48, radius, seed);
@@ -286,14 +297,21 @@ pub fn report(problem: &Problem, radius: f64, seed: u64, m1_proven: Option<f64>)
     let wbar = problem.disturbances.wbar();
     let tau = tau_star::design_tau_star(problem, radius);
     let x0max = largest_x0(problem);
-    let computed = constants::Computed { radius, l: lip.l.upper, m1: m1.m1, m2: m2.map(|m| m.0) };
+    let computed = constants::Computed { radius, l: lip.l.upper, m1: m1.estimate(), m2: m2.as_ref().map(DisturbanceGain::estimate) };
     let mut robust = Vec::new();
     let mut skipped = Vec::new();
     for s in &problem.strategies {
         match &s.strategy {
             Strategy::SelfTriggered(SelfTrigger::Universal(u)) => {
-                let c = constants::robust_constants(&s.constants, &computed, m1_proven, wbar);
-                robust.push(robust_design(s, u, c, x0max)?);
+                // A constant that would come from an unstable loop's estimate: not checked.
+                match constants::robust_constants(&s.constants, &computed, m1_proven, wbar) {
+                    Ok(c) => robust.push(robust_design(s, u, c, x0max)?),
+                    Err(DesignError::UnstableLoop { name, radius, .. }) => skipped.push((
+                        s.name.clone(),
+                        format!("tuning rule not checked: {name} is unavailable (the continuous loop is not stable on |x| <= {radius}); give `{name}` in the strategy"),
+                    )),
+                    Err(e) => return Err(e),
+                }
             }
             Strategy::SelfTriggered(SelfTrigger::Functional { .. }) => {
                 skipped.push((s.name.clone(), "nu given as functions of r (Theorems 2-3): the constant tuning rule does not apply".into()))
@@ -325,23 +343,33 @@ pub struct DesignJson<'a> {
     l_lower_eta: &'a [f64],
     #[serde(rename = "L_upper")]
     l_upper: f64,
+    /// The simulation estimate; `null` when unavailable (`M1_unstable` says why).
     #[serde(rename = "M1")]
-    m1: f64,
+    m1: Option<f64>,
     #[serde(rename = "M1_eta")]
     m1_eta: &'a [f64],
-    /// Always `estimate`: `M1` here is the simulation estimate (see `M1_proven`).
+    /// `estimate` (`M1` here is the simulation estimate, see `M1_proven`), or `unavailable`
+    /// when the continuous loop is not stable on the region.
     #[serde(rename = "M1_kind")]
     m1_kind: &'static str,
     #[serde(rename = "M1_proven")]
     m1_proven: Option<f64>,
     #[serde(rename = "M1_runs")]
     m1_runs: usize,
+    /// Runs of the continuous loop for `M1` that did not end `ok` (empty when stable).
+    #[serde(rename = "M1_unstable")]
+    m1_unstable: Vec<UnstableJson<'a>>,
     #[serde(rename = "M1_x0")]
     m1_x0: &'a [f64],
+    /// The simulation estimate; `null` without disturbance and when unavailable.
     #[serde(rename = "M2")]
     m2: Option<f64>,
     #[serde(rename = "M2_runs")]
     m2_runs: Option<usize>,
+    /// Runs of the continuous loop for `M2` that did not end `ok` (empty when stable or
+    /// without disturbance).
+    #[serde(rename = "M2_unstable")]
+    m2_unstable: Vec<UnstableJson<'a>>,
     alpha: Option<f64>,
     radius: f64,
     strategies: std::collections::BTreeMap<&'a str, RobustJson>,
@@ -349,6 +377,36 @@ pub struct DesignJson<'a> {
     /// Where `tau_star` is attained, or why it was not computed.
     tau_star_at: TauStarAt<'a>,
     wbar: f64,
+}
+
+/// One run of [`UnstableRun`] in [`DesignJson`] (alphabetical).
+#[derive(Debug, Serialize)]
+pub struct UnstableJson<'a> {
+    eta: &'a [f64],
+    /// Why, for `zeno` and `failed`.
+    reason: Option<&'a str>,
+    /// `diverged`, `zeno` or `failed`.
+    status: &'static str,
+    /// When it stopped [s].
+    t: f64,
+    w: &'a [f64],
+    x0: &'a [f64],
+}
+
+impl<'a> UnstableJson<'a> {
+    fn of(r: &'a UnstableRun) -> Self {
+        use crate::sim::Status;
+        let (t, reason) = match &r.status {
+            Status::Ok => (f64::NAN, None),
+            Status::Diverged { t } => (*t, None),
+            Status::Zeno { t, reason } | Status::Failed { t, reason } => (*t, Some(reason.as_str())),
+        };
+        UnstableJson { eta: &r.eta, reason, status: r.status.word(), t, w: &r.w, x0: &r.x0 }
+    }
+
+    fn list(runs: &'a [UnstableRun]) -> Vec<Self> {
+        runs.iter().map(UnstableJson::of).collect()
+    }
 }
 
 /// `tau_star_at` of [`DesignJson`].
@@ -440,14 +498,16 @@ impl DesignReport {
             l_lower_at: &l.l.lower_at,
             l_lower_eta: &l.l.lower_eta,
             l_upper: l.l.upper,
-            m1: self.m1.m1,
+            m1: self.m1.estimate().ok(),
             m1_eta: &self.m1.eta,
-            m1_kind: "estimate",
+            m1_kind: if self.m1.unstable.is_empty() { "estimate" } else { "unavailable" },
             m1_proven: self.m1_proven,
             m1_runs: self.m1.runs,
+            m1_unstable: UnstableJson::list(&self.m1.unstable),
             m1_x0: &self.m1.x0,
-            m2: self.m2.map(|m| m.0),
-            m2_runs: self.m2.map(|m| m.1),
+            m2: self.m2.as_ref().and_then(|m| m.estimate().ok()),
+            m2_runs: self.m2.as_ref().map(|m| m.runs),
+            m2_unstable: self.m2.as_ref().map_or_else(Vec::new, |m| UnstableJson::list(&m.unstable)),
             alpha,
             radius: self.radius,
             strategies: self.robust.iter().map(|d| (d.name.as_str(), d.json())).collect(),
