@@ -69,3 +69,30 @@ def test_progress_bar_counts_every_run(capsys):
     runs = len(sc.strategies) * len(sc.initial_conditions)
     assert f"{runs}/{runs}" in err
     assert len(res.strategies) == len(sc.strategies)
+
+
+
+def test_summary_means_are_over_the_ok_runs():
+    """With at most 1000 updates no robust run reaches the horizon: its means are NaN (None in
+    the document), the counts say why; the other strategies' means are those of all runs."""
+    pd = pytest.importorskip("pandas")
+    text = selftrig.Scenario.example("rigid-body").to_toml()
+    text = text.replace("count = 25", "count = 4").replace("atol = 1e-12\n", "atol = 1e-12\nmax_updates = 1000\n")
+    res = selftrig.Scenario.from_toml(text, "capped.toml").run()
+    frame = res.summary_frame().set_index("strategy")
+    robust = frame.loc["robust self-triggered"]
+    for key in ["cost_mean", "updates_mean", "mean_interval"]:
+        assert pd.isna(robust[key]), key
+    assert (robust["ok"], robust["runs"]) == (0, 4)
+    assert not pd.isna(robust["max_interval"])
+    cont = frame.loc["continuous"]
+    runs = res.runs_frame()
+    assert cont["ok"] == 4
+    assert cont["cost_mean"] == pytest.approx(runs[runs.strategy == "continuous"].cost.mean(), rel=1e-12)
+    doc = res.to_dict()["strategies"][2]
+    assert doc["cost_mean"] is None and doc["mean_interval"] is None and doc["ok"] == 0
+    # Each stopped run keeps its own entry: the time it ran and its mean interval over it.
+    for r in doc["runs"]:
+        assert r["status"] == "zeno" and r["t_end"] < 15.0
+        assert r["mean_interval"] == pytest.approx(r["t_end"] / 1000, rel=1e-12)
+        assert r["min_interval"] <= r["mean_interval"] <= r["max_interval"]

@@ -66,7 +66,9 @@ class Results:
         return self._raw["runs_csv"]
 
     def summary_frame(self):
-        """``summary.csv`` as a pandas DataFrame: one row per strategy."""
+        """``summary.csv`` as a pandas DataFrame: one row per strategy. The means
+        (``cost_mean``, ``updates_mean``, ``mean_interval``) are over the runs that ended
+        ``ok``, whose number is the ``ok`` column (of ``runs``); NaN when none did."""
         import pandas as pd
 
         return pd.read_csv(io.StringIO(self._raw["summary_csv"]), keep_default_na=False, na_values=[""])
