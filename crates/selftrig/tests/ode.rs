@@ -212,7 +212,7 @@ fn initial_step_survives_overflowing_scales() {
     let mut integ = Dopri5::new(2, tol);
     integ.reset(0.0, &[1.0, 0.0]);
     let h = integ.initial_step(&mut f, 1.0);
-    assert!(h > 0.0 && h <= 1e-289 && h >= 1e-291, "h = {h:e}");
+    assert!((1e-291..=1e-289).contains(&h), "h = {h:e}");
     // Integrate as the simulator does (the step grows tenfold per accepted step).
     let mut steps = 0;
     let mut h = h;

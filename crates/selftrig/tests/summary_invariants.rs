@@ -35,7 +35,9 @@ fn scenarios() -> Vec<(&'static str, String)> {
 
 fn within(what: &str, min: Option<f64>, mean: Option<f64>, max: Option<f64>) -> Result<(), String> {
     let Some(mean) = mean else { return Ok(()) };
-    if min.is_some_and(|m| !(m <= mean)) || max.is_some_and(|m| !(mean <= m)) {
+    // A NaN anywhere fails too: `m <= mean` is false for it.
+    let ordered = |lo: f64, hi: f64| lo <= hi;
+    if min.is_some_and(|m| !ordered(m, mean)) || max.is_some_and(|m| !ordered(mean, m)) {
         return Err(format!("{what}: min {min:?}, mean {mean}, max {max:?}"));
     }
     Ok(())
