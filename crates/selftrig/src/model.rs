@@ -52,16 +52,6 @@ pub trait System: Sync {
     }
 }
 
-/// At most 60 characters of an expression's source, for messages.
-fn excerpt(src: &str) -> String {
-    const MAX: usize = 60;
-    if src.chars().count() <= MAX {
-        src.to_string()
-    } else {
-        src.chars().take(MAX - 3).chain("...".chars()).collect()
-    }
-}
-
 /// One uncertain parameter.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Parameter {
@@ -153,13 +143,13 @@ impl System for Model {
     }
     fn field_label(&self, i: usize) -> String {
         match (self.states.get(i), self.dynamics_src.get(i)) {
-            (Some(x), Some(src)) => format!("f[{x}] = '{}'", excerpt(src)),
+            (Some(x), Some(src)) => format!("f[{x}] = '{}'", selftrig_expr::excerpt(src)),
             _ => format!("f[{i}]"),
         }
     }
     fn control_label(&self, j: usize) -> String {
         match (self.inputs.get(j), self.controller_src.get(j)) {
-            (Some(u), Some(src)) => format!("kappa[{u}] = '{}'", excerpt(src)),
+            (Some(u), Some(src)) => format!("kappa[{u}] = '{}'", selftrig_expr::excerpt(src)),
             _ => format!("kappa[{j}]"),
         }
     }

@@ -2,7 +2,8 @@
 //! scenarios: numbers replaced by huge, tiny, negative, zero or NaN values, lines deleted or
 //! duplicated, garbage inserted, expressions replaced by random deep or flat ones. No input
 //! panics; every error names a key or a line; a file that converts simulates (horizon,
-//! updates and tolerances capped by construction) within a time budget.
+//! updates and tolerances capped by construction) within a time budget. 2000 cases, a few
+//! seconds.
 
 use proptest::prelude::*;
 use std::sync::mpsc;
@@ -126,7 +127,7 @@ fn convert_and_run(text: String) -> Result<(), TestCaseError> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 64, failure_persistence: None, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 2000, failure_persistence: None, ..ProptestConfig::default() })]
 
     #[test]
     fn mutated_examples_never_panic(which in 0usize..3, ms in prop::collection::vec(mutation(), 1..4)) {

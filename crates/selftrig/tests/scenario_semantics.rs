@@ -194,3 +194,21 @@ fn a_flat_expression_of_fifty_thousand_terms_is_a_short_error() {
     assert_eq!(line, line_of(BASE, "law ="));
     assert_eq!(col, "law = [\"".len() + 1 + 2000 * 4 - 2);
 }
+
+/// Any text of the file that a message quotes is an excerpt: a 6,000-character `kind` or
+/// `rule` gives a message of a few hundred characters, naming the key (found by the
+/// property test of mutated scenarios).
+#[test]
+fn long_unknown_values_are_quoted_as_excerpts() {
+    let rigid = selftrig::examples::example("rigid-body").expect("built-in");
+    let long = "x1*".repeat(2100) + "x1";
+    for (from, key) in [("kind = \"continuous\"", "strategy[0].kind"), ("rule = \"relative\"", "strategy[1].rule")] {
+        let what = from.split(" = ").next().unwrap();
+        let text = rigid.replacen(from, &format!("{what} = \"{long}\""), 1);
+        let e = selftrig::scenario::from_str(&text, "long.toml").expect_err("an unknown value");
+        assert_eq!(e.key, key);
+        let m = e.to_string();
+        assert!(m.len() < 400, "{} characters: {m}", m.len());
+        assert!(m.contains("(6302 characters)"), "{m}");
+    }
+}

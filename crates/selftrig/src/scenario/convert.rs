@@ -534,7 +534,7 @@ fn event_rule(e: &Entry) -> Result<EventRule, ScenarioError> {
             EventRule::Custom { gamma, source: g.get_ref().clone() }
         }
         other => {
-            return Err(e.ctx.err(e.key("rule"), Some(rule.span()), format!("unknown rule `{other}`; expected relative, lebesgue or custom")))
+            return Err(e.ctx.err(e.key("rule"), Some(rule.span()), format!("unknown rule `{}`; expected relative, lebesgue or custom", selftrig_expr::excerpt(other))))
         }
     })
 }

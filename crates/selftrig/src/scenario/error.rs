@@ -57,7 +57,7 @@ impl Ctx<'_> {
             file: self.file.to_string(),
             key: key.into(),
             position: span.map(|s| self.line_col(s.start)),
-            message: message.to_string(),
+            message: bounded(message.to_string()),
         }
     }
 
@@ -89,5 +89,17 @@ impl ScenarioError {
     /// A file that cannot be read.
     pub(super) fn unreadable(file: &str, e: &std::io::Error) -> ScenarioError {
         ScenarioError { file: file.to_string(), key: String::new(), position: None, message: format!("cannot read the file: {e}") }
+    }
+}
+
+/// The most characters of a message: every quote of the file's text is an excerpt already
+/// ([`selftrig_expr::excerpt`]); this bounds what a message could still echo (a name, a list).
+const MAX_MESSAGE: usize = 1000;
+
+/// `m` cut to [`MAX_MESSAGE`] characters, saying how long it was.
+fn bounded(m: String) -> String {
+    match m.char_indices().nth(MAX_MESSAGE) {
+        None => m,
+        Some((cut, _)) => format!("{}... (message of {} characters cut)", &m[..cut], m.chars().count()),
     }
 }

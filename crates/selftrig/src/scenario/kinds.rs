@@ -83,7 +83,7 @@ impl fmt::Display for StrategyKind {
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 #[error("unknown kind `{name}`; expected one of {}", StrategyKind::ALL.map(StrategyKind::name).join(", "))]
 pub struct UnknownKind {
-    /// The name as written.
+    /// The name as written (at most [`selftrig_expr::excerpt`] of it).
     pub name: String,
 }
 
@@ -91,7 +91,7 @@ impl FromStr for StrategyKind {
     type Err = UnknownKind;
 
     fn from_str(s: &str) -> Result<Self, UnknownKind> {
-        StrategyKind::ALL.into_iter().find(|k| k.name() == s).ok_or_else(|| UnknownKind { name: s.to_string() })
+        StrategyKind::ALL.into_iter().find(|k| k.name() == s).ok_or_else(|| UnknownKind { name: selftrig_expr::excerpt(s) })
     }
 }
 
