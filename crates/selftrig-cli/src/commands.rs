@@ -45,15 +45,21 @@ pub fn dispatch(cmd: Command) -> Result<(), CliError> {
         }
         Command::Reproduce { out, threads, quiet } => reproduce(&out, threads.map(usize::from), quiet),
         Command::Check { scenario } => {
-            let p = scenario::load(&scenario)?;
-            print_warnings(&p);
+            let p = load(&scenario)?;
             print(&report::describe(&p, &scenario))
         }
     }
 }
 
+/// Loads a scenario and prints its warnings (every command that reads a scenario loads it here).
+pub fn load(path: &Path) -> Result<scenario::Problem, CliError> {
+    let p = scenario::load(path)?;
+    print_warnings(&p);
+    Ok(p)
+}
+
 /// The scenario's warnings on stderr, `warning: ...` each.
-pub fn print_warnings(problem: &scenario::Problem) {
+fn print_warnings(problem: &scenario::Problem) {
     for w in &problem.warnings {
         note(&format!("warning: {w}"));
     }
@@ -149,8 +155,7 @@ fn run_text(problem: &scenario::Problem, results: &[StrategyRuns], format: Forma
 /// names and the results already there are checked, all before the runs; the files are
 /// streamed into a staging directory and moved into place at the end.
 fn run(a: &RunArgs) -> Result<(), CliError> {
-    let problem = scenario::load(&a.scenario)?;
-    print_warnings(&problem);
+    let problem = load(&a.scenario)?;
     let opts = BatchOptions { threads: a.threads.map(usize::from), record_samples: false, grid: a.dt, cancel: None };
     selftrig::batch::check(&problem, &opts)?;
     let files = RunFiles { trajectories: a.trajectories, grid: a.dt, replace: a.force };

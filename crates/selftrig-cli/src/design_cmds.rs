@@ -115,7 +115,7 @@ fn design_err(path: &Path) -> impl Fn(selftrig::design::DesignError) -> CliError
 
 /// `selftrig design`.
 pub fn design(path: &Path, radius: f64, format: Format, seed: u64, certificate: Option<&Path>) -> Result<(), CliError> {
-    let p = scenario::load(path)?;
+    let p = crate::commands::load(path)?;
     let proven = certificate.map(|c| certificate_m1(c, radius)).transpose().map_err(design_err(path))?;
     let r = report(&p, radius, seed, proven).map_err(design_err(path))?;
     match format {
@@ -127,7 +127,7 @@ pub fn design(path: &Path, radius: f64, format: Format, seed: u64, certificate: 
 
 /// `selftrig tune`.
 pub fn tune(path: &Path, req: &TuneRequest<'_>, format: Format) -> Result<(), CliError> {
-    let p = scenario::load(path)?;
+    let p = crate::commands::load(path)?;
     let t = selftrig::design::tune(&p, req).map_err(design_err(path))?;
     match format {
         Format::Table => crate::stdout::print(&tune_text(&t))?,
@@ -156,7 +156,7 @@ fn tune_text(t: &TuneReport) -> String {
 
 /// `selftrig verify`: an error when a check did not hold (after printing the report).
 pub fn verify(path: &Path, o: &VerifyOptions, format: Format, quiet: bool) -> Result<(), CliError> {
-    let p = scenario::load(path)?;
+    let p = crate::commands::load(path)?;
     selftrig::verify::check_options(&p, o)?;
     let cases = selftrig::verify::parameter_cases(&p.model, p.settings.horizon, o).len();
     let total = (cases * p.initial_conditions.len() * p.strategies.len()) as u64;
