@@ -8,7 +8,7 @@ use super::raw::{
     RawStrategy,
 };
 use super::{
-    NamedStrategy, Problem, ScenarioError, StrategyConstants, StrategyKind, Warning, DEFAULT_MAX_INITIAL_CONDITIONS,
+    NamedStrategy, Problem, ScenarioError, StrategyConstants, Sweep, StrategyKind, Warning, DEFAULT_MAX_INITIAL_CONDITIONS,
     MAX_INITIAL_CONDITIONS, MAX_INITIAL_NUMBERS, MAX_PARAMETERS, MAX_STRATEGIES,
 };
 use crate::model::{Channel, Disturbances, Model, Parameter, Segment};
@@ -111,7 +111,7 @@ pub(super) fn convert(ctx: &Ctx, raw: RawScenario) -> Result<Problem, ScenarioEr
     let env = StrategyEnv::new(&model, disturbances.wbar(), settings.horizon);
     let strategies = strategies(ctx, &raw.strategy, &env)?;
     let (nominal, actual) = (model.nominal(), model.actual());
-    Ok(Problem { name, model, disturbances, settings, initial_conditions, strategies, nominal, actual, warnings })
+    Ok(Problem { name, model, disturbances, settings, initial_conditions, strategies, nominal, actual, warnings, sweep: Sweep::default(), source: ctx.src.to_string() })
 }
 
 /// `[model]` and `[controller]`: names, parameters, dynamics and the control law.

@@ -72,6 +72,18 @@ pub struct NamedStrategy {
     pub ultimate_bound: Option<f64>,
 }
 
+/// The parameter cases of a scenario's `[sweep]`: the plant is simulated with each case's
+/// actual values (the controller keeps the nominal ones). Without `[sweep]` there is one case,
+/// the file's `actual` values, and no swept parameter.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Sweep {
+    /// The swept parameters, as indices into the model's parameters (file order of `[sweep]`).
+    pub parameters: Vec<usize>,
+    /// One entry per case, in order: the values of [`Sweep::parameters`], in that order.
+    /// Empty without `[sweep]`.
+    pub cases: Vec<Vec<f64>>,
+}
+
 /// A validated scenario, ready to simulate.
 #[derive(Debug, Clone)]
 pub struct Problem {
@@ -93,19 +105,58 @@ pub struct Problem {
     pub actual: Vec<f64>,
     /// What the file may get wrong without being refused (printed before running).
     pub warnings: Vec<Warning>,
+    /// The parameter cases of `[sweep]` (none: one case, [`Problem::actual`]).
+    pub sweep: Sweep,
+    /// The text of the file, as read: what a shard's `runs.jsonl` carries, so that `merge`
+    /// needs no other input ([`fingerprint`]).
+    pub source: String,
 }
 
 impl Problem {
     /// The simulator of this problem: its model, disturbances and settings, the plant with
     /// the actual parameters and the controller with the nominal ones.
     pub fn simulator(&self) -> crate::sim::Simulator<'_, Model> {
+        self.simulator_with(&self.actual)
+    }
+
+    /// The simulator of this problem with the plant's parameters `actual` (a case of the
+    /// sweep, [`Problem::actual_of`]).
+    pub fn simulator_with<'a>(&'a self, actual: &'a [f64]) -> crate::sim::Simulator<'a, Model> {
         crate::sim::Simulator {
             system: &self.model,
             disturbances: &self.disturbances,
-            actual: &self.actual,
+            actual,
             nominal: &self.nominal,
             settings: &self.settings,
         }
+    }
+
+    /// Parameter cases: those of `[sweep]`, or 1 without it.
+    pub fn cases(&self) -> usize {
+        self.sweep.cases.len().max(1)
+    }
+
+    /// Runs of a full batch: strategies x cases x initial conditions.
+    pub fn jobs(&self) -> usize {
+        self.strategies.len() * self.cases() * self.initial_conditions.len()
+    }
+
+    /// The plant's parameter values in case `case` ([`Problem::actual`] with the swept ones
+    /// replaced; [`Problem::actual`] itself without `[sweep]`).
+    pub fn actual_of(&self, case: usize) -> Vec<f64> {
+        let mut a = self.actual.clone();
+        if let Some(values) = self.sweep.cases.get(case) {
+            for (&j, &v) in self.sweep.parameters.iter().zip(values) {
+                a[j] = v;
+            }
+        }
+        a
+    }
+
+    /// The swept parameters' names and values in case `case` (empty without `[sweep]`).
+    pub fn case_values(&self, case: usize) -> Vec<(String, f64)> {
+        let Some(values) = self.sweep.cases.get(case) else { return Vec::new() };
+        self.sweep.parameters.iter().zip(values).map(|(&j, &v)| (self.model.parameters[j].name.clone(), v)).collect()
     }
 }
 
@@ -121,4 +172,37 @@ pub fn load(path: &std::path::Path) -> Result<Problem, ScenarioError> {
     let file = path.display().to_string();
     let src = std::fs::read_to_string(path).map_err(|e| ScenarioError::unreadable(&file, &e))?;
     from_str(&src, &file)
+}
+
+/// The fingerprint of a scenario's text and of this program's version: the SHA-256 (hex) of
+/// the version and of the text's canonical TOML (parsed and written again: comments, blank
+/// lines, quoting and the order of keys do not change it; a value does). Shards and
+/// `runs.jsonl` carry it, so that runs of another scenario or of another version of the
+/// program are never mixed. Text that is not TOML is hashed as it is.
+pub fn fingerprint(src: &str) -> String {
+    use sha2::{Digest, Sha256};
+    let canonical = match toml::from_str::<toml::Table>(src) {
+        Ok(t) => toml::to_string(&t).unwrap_or_else(|_| src.to_string()),
+        Err(_) => src.to_string(),
+    };
+    let mut h = Sha256::new();
+    h.update(concat!("selftrig ", env!("CARGO_PKG_VERSION"), "\n").as_bytes());
+    h.update(canonical.as_bytes());
+    h.finalize().iter().map(|b| format!("{b:02x}")).collect()
+}
+
+#[cfg(test)]
+mod fingerprint_tests {
+    use super::fingerprint;
+
+    #[test]
+    fn comments_and_layout_do_not_change_it_values_do() {
+        let a = "name = \"a\"\n[simulation]\nhorizon = 1.0\nrtol = 1e-6\n";
+        let b = "# a comment\nname = 'a'\n\n[simulation]\nrtol = 0.000001 # same value\nhorizon = 1.0\n";
+        let c = "name = \"a\"\n[simulation]\nhorizon = 1.5\nrtol = 1e-6\n";
+        assert_eq!(fingerprint(a), fingerprint(b));
+        assert_ne!(fingerprint(a), fingerprint(c));
+        assert_eq!(fingerprint(a).len(), 64);
+        assert_ne!(fingerprint("not = [toml"), fingerprint("not = [toml "));
+    }
 }
