@@ -63,6 +63,16 @@ pub struct RunArgs {
     /// results).
     #[arg(long)]
     pub strict: bool,
+    /// With --out, run only the I-th of N slices of the batch (1 <= I <= N, counted from 1 as
+    /// Slurm's SLURM_ARRAY_TASK_ID with --array=1-N), balanced by expected work; DIR then
+    /// receives only runs.jsonl. Put the shards together with `selftrig merge`.
+    #[arg(long, value_name = "I/N", requires = "out")]
+    pub shard: Option<selftrig::batch::Shard>,
+    /// With --out, go on from the runs already in DIR/runs.jsonl (of the same scenario,
+    /// program version and shard), running only the others; start afresh when DIR has none.
+    /// The final files are the same as those of an uninterrupted run.
+    #[arg(long, requires = "out")]
+    pub resume: bool,
 }
 
 /// The subcommands.
@@ -81,6 +91,23 @@ pub enum Command {
         /// How many initial conditions get figures.
         #[arg(long, value_name = "N", default_value_t = 3, value_parser = figure_runs())]
         figure_runs: u32,
+    },
+    /// Put the shards of one batch (`run --shard I/N --out DIR` each) together: writes
+    /// summary.csv, runs.csv and results.json into --out, the same bytes as one
+    /// `run --out` of the whole batch, and prints its table (or JSON).
+    Merge {
+        /// The shards' directories (or their runs.jsonl files), in any order.
+        #[arg(required = true, value_name = "SHARD")]
+        shards: Vec<PathBuf>,
+        /// The directory for the merged results.
+        #[arg(long, value_name = "DIR")]
+        out: PathBuf,
+        /// Output format on stdout.
+        #[arg(long, value_enum, default_value_t = Format::Table)]
+        format: Format,
+        /// Replace summary.csv, runs.csv and results.json already in DIR.
+        #[arg(long)]
+        force: bool,
     },
     /// Print a built-in scenario (list them when no name is given).
     Example {

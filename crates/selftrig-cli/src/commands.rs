@@ -5,7 +5,9 @@ use crate::args::{Command, Format, RunArgs};
 use crate::error::CliError;
 use crate::stdout::{note, print, println};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use selftrig::batch::{run_all, run_with, BatchOptions, Progress, StrategyRuns};
+use crate::signals::Interrupt;
+use selftrig::batch::{group, run_all, run_jobs, BatchError, BatchOptions, Progress, StrategyRuns};
+use selftrig::report::merge::MergeError;
 use selftrig::design::constants::Given;
 use selftrig::design::TuneRequest;
 use selftrig::examples::{example, EXAMPLES};
@@ -13,7 +15,7 @@ use selftrig::report;
 use selftrig::report::files::{RunFiles, RunOutput};
 use selftrig::scenario;
 use std::io::IsTerminal;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 use std::time::Duration;
 
@@ -21,6 +23,7 @@ use std::time::Duration;
 pub fn dispatch(cmd: Command) -> Result<(), CliError> {
     match cmd {
         Command::Run(a) => run(&a),
+        Command::Merge { shards, out, format, force } => merge(&shards, &out, format, force),
         Command::Plot { dir, out, figure_runs } => crate::plot_cmd::plot(&dir, out.as_deref(), figure_runs as usize),
         Command::Example { name } => example_cmd(name),
         Command::Design { scenario, radius, format, seed, certificate } => {
@@ -152,42 +155,160 @@ fn run_text(problem: &scenario::Problem, results: &[StrategyRuns], format: Forma
 }
 
 /// `selftrig run`. With `--out`, the directory is created and probed, the strategies' file
-/// names and the results already there are checked, all before the runs; the files are
-/// streamed into a staging directory and moved into place at the end.
+/// names and the results already there are checked, all before the runs; each run is appended
+/// to `DIR/runs.jsonl` as it ends; the other files are streamed into a staging directory and
+/// moved into place at the end. SIGINT or SIGTERM stops the batch between runs
+/// ([`crate::signals`]).
 fn run(a: &RunArgs) -> Result<(), CliError> {
     let problem = load(&a.scenario)?;
-    let opts = BatchOptions { threads: a.threads.map(usize::from), record_samples: false, grid: a.dt, cancel: None };
+    let interrupt = Interrupt::install().map_err(CliError::Signals)?;
+    let opts = BatchOptions {
+        threads: a.threads.map(usize::from),
+        record_samples: false,
+        grid: a.dt,
+        cancel: Some(interrupt.flag.clone()),
+    };
     selftrig::batch::check(&problem, &opts)?;
-    let files = RunFiles { trajectories: a.trajectories, grid: a.dt, replace: a.force };
-    let output = match &a.out {
-        Some(dir) => Some(RunOutput::prepare(dir, &problem, files).map_err(|e| CliError::output(&a.scenario, e))?),
-        None => None,
-    };
-    let runs = problem.strategies.len() * problem.initial_conditions.len();
-    let template = "{spinner} {msg} [{bar:30}] {elapsed_precise} (eta {eta})";
-    let bar = RunBar::new(bar(0, a.quiet, template), problem.settings.horizon, runs);
-    let results = match &output {
-        Some(o) => run_with(&problem, &opts, &|p| bar.report(p), o)?,
-        None => run_all(&problem, &opts, &|p| bar.report(p))?,
-    };
-    bar.pb.finish_and_clear();
-    let text = run_text(&problem, &results, a.format)?;
-    let figures = match a.figures {
-        true => crate::plot_cmd::run_figure_files(&problem, &results, a.figure_runs as usize, (a.dt, opts.threads, a.quiet))?,
-        false => Vec::new(),
-    };
-    if let (Some(o), Some(dir)) = (output, &a.out) {
-        let earlier = o.earlier().to_vec();
-        o.finish(&results, &figures)?;
-        if !earlier.is_empty() {
-            note(&format!("--force: removed the {} files of an earlier run from {}: {}", earlier.len(), dir.display(), names(&earlier)));
+    match &a.out {
+        Some(dir) => run_to_dir(a, dir, &problem, &opts, &interrupt),
+        None => {
+            let bar = run_bar(&problem, problem.jobs(), a.quiet);
+            let results = run_all(&problem, &opts, &|p| bar.report(p));
+            bar.pb.finish_and_clear();
+            let results = results.map_err(|e| interrupted(e.into(), &interrupt, None))?;
+            print(&run_text(&problem, &results, a.format)?)?;
+            strict_if(a.strict, &results)
         }
     }
+}
+
+/// The progress bar of `runs` runs of `problem`.
+fn run_bar(problem: &scenario::Problem, runs: usize, quiet: bool) -> RunBar {
+    let template = "{spinner} {msg} [{bar:30}] {elapsed_precise} (eta {eta})";
+    RunBar::new(bar(0, quiet, template), problem.settings.horizon, runs)
+}
+
+/// `e`, or [`CliError::Interrupted`] when a signal stopped the batch (`kept`: the runs in
+/// `runs.jsonl`, of how many, and the command that goes on).
+fn interrupted(e: CliError, interrupt: &Interrupt, kept: Option<(usize, usize, String)>) -> CliError {
+    match (&e, interrupt.received()) {
+        (CliError::Batch(BatchError::Cancelled), Some((signal, status))) => CliError::Interrupted { signal, status, kept },
+        _ => e,
+    }
+}
+
+/// The command that resumes `a` in `dir`.
+fn resume_command(a: &RunArgs, dir: &Path) -> String {
+    let shard = a.shard.map_or(String::new(), |s| format!(" --shard {s}"));
+    format!("selftrig run {} --out {}{shard} --resume", a.scenario.display(), dir.display())
+}
+
+/// `selftrig run --out DIR` (with `--shard`, `--resume`). A failure once `runs.jsonl` is
+/// open keeps the runs it holds, and says how to go on; but with `--trajectories`, which
+/// cannot be resumed, a `runs.jsonl` this run made is removed (the directory is left as it
+/// was).
+fn run_to_dir(a: &RunArgs, dir: &Path, problem: &scenario::Problem, opts: &BatchOptions, interrupt: &Interrupt) -> Result<(), CliError> {
+    let files = RunFiles { trajectories: a.trajectories, grid: a.dt, replace: a.force, resume: a.resume, shard: a.shard };
+    let (o, torn) = RunOutput::prepare(dir, problem, files).map_err(|e| CliError::output(&a.scenario, e))?;
+    interrupt.guard_journal(o.journal().write_lock());
+    let journal = o.journal().path().to_path_buf();
+    let made_here = o.resumed() == 0 && !torn;
+    run_in_dir(a, dir, problem, opts, interrupt, o, torn).inspect_err(|e| {
+        if matches!(e, CliError::Interrupted { .. }) {
+            return;
+        }
+        let kept = selftrig::report::records::read_file(&journal).map_or(0, |j| j.runs.len());
+        match a.trajectories && made_here {
+            true => drop(std::fs::remove_file(&journal)),
+            false if kept > 0 => note(&format!(
+                "the {kept} finished runs are kept in {}: once the cause is fixed, go on with `{}`",
+                journal.display(),
+                resume_command(a, dir)
+            )),
+            false => {}
+        }
+    })
+}
+
+/// [`run_to_dir`] once its output is prepared.
+fn run_in_dir(
+    a: &RunArgs,
+    dir: &Path,
+    problem: &scenario::Problem,
+    opts: &BatchOptions,
+    interrupt: &Interrupt,
+    mut o: RunOutput<'_>,
+    torn: bool,
+) -> Result<(), CliError> {
+    if torn {
+        note("--resume: dropped the incomplete last line of runs.jsonl (a run cut off while it was written; it runs again)");
+    }
+    if o.resumed() > 0 {
+        note(&format!("--resume: {} of {} runs already in runs.jsonl, {} to run", o.resumed(), o.range().len(), o.to_do().len()));
+    }
+    let to_do = o.to_do();
+    let bar = run_bar(problem, to_do.len(), a.quiet);
+    let new = run_jobs(problem, &to_do, opts, &|p| bar.report(p), &o);
+    bar.pb.finish_and_clear();
+    let new = new.map_err(|e| interrupted(e.into(), interrupt, Some((o.kept(), o.range().len(), resume_command(a, dir)))))?;
+    let all = o.all_runs(new);
+    if let Some(shard) = a.shard {
+        let ok = all.values().filter(|r| r.status.is_ok()).count();
+        let range = o.range();
+        o.finish_shard();
+        println(&format!(
+            "shard {shard}: jobs {}..{} of {}, {} runs ({ok} ok) in {}",
+            range.start,
+            range.end,
+            problem.jobs(),
+            all.len(),
+            dir.join(selftrig::report::records::FILE).display()
+        ))?;
+        return strict_if(a.strict, &[runs_of(problem, all.into_values().collect())]);
+    }
+    let results = group(problem, all.into_values().collect());
+    let text = run_text(problem, &results, a.format)?;
+    let figures = match a.figures {
+        true => crate::plot_cmd::run_figure_files(problem, &results, a.figure_runs as usize, (a.dt, opts.threads, a.quiet))?,
+        false => Vec::new(),
+    };
+    let earlier = o.earlier().to_vec();
+    o.finish(&results, &figures)?;
+    if !earlier.is_empty() && !a.resume {
+        note(&format!("--force: removed the {} files of an earlier run from {}: {}", earlier.len(), dir.display(), names(&earlier)));
+    }
     print(&text)?;
-    if a.strict {
-        strict(&results)?;
+    strict_if(a.strict, &results)
+}
+
+/// The runs of a shard as one group, for `--strict`.
+fn runs_of(problem: &scenario::Problem, runs: Vec<selftrig::sim::RunResult>) -> StrategyRuns {
+    let s = &problem.strategies[0];
+    StrategyRuns { name: s.name.clone(), case: (0, Vec::new()), kind: s.kind, sampled: true, runs, samples: Vec::new(), grids: Vec::new() }
+}
+
+/// [`strict`] when `--strict` was given.
+fn strict_if(on: bool, results: &[StrategyRuns]) -> Result<(), CliError> {
+    if on {
+        strict(results)?;
     }
     Ok(())
+}
+
+/// `selftrig merge SHARD... --out DIR`.
+fn merge(shards: &[PathBuf], out: &Path, format: Format, force: bool) -> Result<(), CliError> {
+    let mut journals = Vec::with_capacity(shards.len());
+    for p in shards {
+        let file = if p.is_dir() { p.join(selftrig::report::records::FILE) } else { p.clone() };
+        journals.push(selftrig::report::records::read_file(&file).map_err(MergeError::from)?);
+    }
+    let (problem, results) = selftrig::report::merge::merge(journals)?;
+    let text = run_text(&problem, &results, format)?;
+    let replaced = report::files::write_results(out, &problem, &results, force)?;
+    if !replaced.is_empty() {
+        note(&format!("--force: replaced {} in {}", names(&replaced), out.display()));
+    }
+    print(&text)
 }
 
 /// Up to ten names, and how many more.

@@ -3,12 +3,14 @@
 //!
 //! Exit statuses: 0 success; 1 every failure here (bad input, an output that cannot be
 //! written, `verify` with a check that did not hold, `run --strict` with a run not `ok`,
-//! `lyapunov` without a certificate); 2 a usage error (clap: unknown or missing arguments).
+//! `lyapunov` without a certificate, shards that cannot be merged); 2 a usage error (clap:
+//! unknown or missing arguments); 130 and 143, `run` stopped by SIGINT or SIGTERM.
 //! A reader that closes the pipe early is not a failure ([`crate::stdout`]).
 
 use selftrig::batch::{BatchError, StreamError};
 use selftrig::design::DesignError;
 use selftrig::report::files::WriteError;
+use selftrig::report::merge::MergeError;
 use selftrig::report::read::ReadError;
 use selftrig::reproduce::ReproduceError;
 use selftrig::scenario::ScenarioError;
@@ -69,6 +71,19 @@ pub enum CliError {
     Read(ReadError),
     /// `lyapunov` failed.
     Lyapunov(Box<LyapunovError>),
+    /// `merge` could not put the shards together.
+    Merge(MergeError),
+    /// `run` was stopped by a signal.
+    Interrupted {
+        /// `SIGINT` or `SIGTERM`.
+        signal: &'static str,
+        /// Its exit status (128 + its number).
+        status: i32,
+        /// The runs kept in `runs.jsonl`, of how many, and how to go on (none without --out).
+        kept: Option<(usize, usize, String)>,
+    },
+    /// The signal handler could not be installed.
+    Signals(std::io::Error),
 }
 
 /// Why `lyapunov` gave no certificate.
@@ -114,6 +129,9 @@ impl CliError {
                 format!("no built-in scenario `{name}`; there are: {}", names.join(", "))
             }
             CliError::Json(e) => format!("cannot write JSON: {e}"),
+            CliError::Write(e @ WriteError::EarlierResults { files, .. }) if files.iter().any(|f| f == "runs.jsonl") => {
+                format!("{e}: give --resume to go on from the runs in its runs.jsonl, --force to replace them (only the files `selftrig run` writes are removed), or another --out directory")
+            }
             CliError::Write(e @ WriteError::EarlierResults { .. }) => {
                 format!("{e}: give --force to replace them (only the files `selftrig run` writes are removed), or another --out directory")
             }
@@ -127,13 +145,24 @@ impl CliError {
             CliError::Figure(e) => e.to_string(),
             CliError::Read(e) => e.to_string(),
             CliError::Lyapunov(e) => lyapunov_message(e),
+            CliError::Merge(e) => e.to_string(),
+            CliError::Interrupted { signal, kept: None, .. } => {
+                format!("interrupted by {signal}: no run was kept (with --out DIR, the finished runs are kept in DIR/runs.jsonl for --resume)")
+            }
+            CliError::Interrupted { signal, kept: Some((kept, of, resume)), .. } => {
+                format!("interrupted by {signal}: {kept} of {of} runs kept in runs.jsonl; go on with `{resume}`")
+            }
+            CliError::Signals(e) => format!("cannot take SIGINT and SIGTERM: {e}"),
         }
     }
 
     /// The process exit code: 1 for every failure, a failed verification and `--strict`
     /// included (2, a usage error, is clap's).
     pub fn exit_code(&self) -> i32 {
-        1
+        match self {
+            CliError::Interrupted { status, .. } => *status,
+            _ => 1,
+        }
     }
 
     /// An error of preparing `run --out` for the scenario `path`.
@@ -243,6 +272,12 @@ impl From<ReadError> for CliError {
 impl From<serde_json::Error> for CliError {
     fn from(e: serde_json::Error) -> Self {
         CliError::Json(e)
+    }
+}
+
+impl From<MergeError> for CliError {
+    fn from(e: MergeError) -> Self {
+        CliError::Merge(e)
     }
 }
 

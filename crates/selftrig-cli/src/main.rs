@@ -6,6 +6,7 @@ mod design_cmds;
 mod error;
 mod lyapunov;
 mod plot_cmd;
+mod signals;
 mod stdout;
 
 use clap::Parser;

@@ -93,8 +93,10 @@ fn run_outputs() {
         stdout_case(&format!("run-{name}.json"), &["run", file, "--format", "json", "--quiet"]);
         stdout_case(&format!("run-{name}.txt"), &["run", file, "--quiet"]);
     }
-    dir_case("out-kinds", &["run", KINDS, "--trajectories"], &[]);
-    dir_case("out-rigid-body-disturbed", &["run", "examples/rigid-body-disturbed.toml"], &[]);
+    // runs.jsonl lists the runs in the order they finished, which varies: it is checked by
+    // the tests of shards and resume instead.
+    dir_case("out-kinds", &["run", KINDS, "--trajectories"], &[".jsonl"]);
+    dir_case("out-rigid-body-disturbed", &["run", "examples/rigid-body-disturbed.toml"], &[".jsonl"]);
 }
 
 #[test]

@@ -58,7 +58,8 @@ fn trajectories_are_streamed_with_memory_independent_of_the_runs() {
     let (small, files_small) = peak_kb(&dir, 10);
     let (large, files_large) = peak_kb(&dir, 120);
     let _ = std::fs::remove_dir_all(&dir);
-    assert_eq!((files_small, files_large), (12, 122));
+    // The trajectories, summary.csv, runs.csv, results.json and runs.jsonl.
+    assert_eq!((files_small, files_large), (14, 124));
     // Held in memory, 110 runs more of 10,001 samples are at least 110 * 10,001 * 48 bytes
     // = 53 MB (a sample is a (f64, Vec<f64>) of 32 bytes plus its one-element allocation);
     // streamed, the peak stays within 10 MB.

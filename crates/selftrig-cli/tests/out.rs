@@ -83,7 +83,7 @@ fn non_ascii_names_get_their_own_files() {
     let names = listing(&out);
     assert_eq!(
         names,
-        ["runs.csv", "summary.csv", "trajectory-strategy-0-000.csv", "trajectory-strategy-0-001.csv", "trajectory-strategy-1-000.csv", "trajectory-strategy-1-001.csv"]
+        ["results.json", "runs.csv", "runs.jsonl", "summary.csv", "trajectory-strategy-0-000.csv", "trajectory-strategy-0-001.csv", "trajectory-strategy-1-000.csv", "trajectory-strategy-1-001.csv"]
     );
     // 2 s sampled every 0.1 s: 20 samples; every 0.25 s: 8 samples (plus the header line).
     let lines = |n: &str| std::fs::read_to_string(out.join(n)).unwrap().lines().count();
@@ -91,7 +91,8 @@ fn non_ascii_names_get_their_own_files() {
 }
 
 /// A failure while writing (here: a directory in the way of one file) leaves the directory as
-/// it was: no summary, no runs.csv, no `.partial` file, no staging directory.
+/// it was: no summary, no runs.csv, no `.partial` file, no staging directory; and, as runs
+/// with trajectories cannot be resumed, no runs.jsonl either.
 #[test]
 fn a_failure_while_writing_leaves_nothing() {
     let dir = tmpdir("write-failure");
@@ -176,8 +177,11 @@ fn earlier_results_are_refused_unless_force() {
     let o = bin().arg("run").args(args(&f2, &["--force"])).output().unwrap();
     let err = stderr(&o);
     assert!(o.status.success(), "{err}");
-    assert!(err.contains("removed") && err.contains("6 files") && err.contains("summary.csv.partial"), "{err}");
-    assert_eq!(listing(&out), ["notes.txt", "runs.csv", "summary.csv", "trajectory-p-000.csv", "trajectory-p-001.csv"]);
+    assert!(err.contains("removed") && err.contains("7 files") && err.contains("summary.csv.partial"), "{err}");
+    assert_eq!(
+        listing(&out),
+        ["notes.txt", "results.json", "runs.csv", "runs.jsonl", "summary.csv", "trajectory-p-000.csv", "trajectory-p-001.csv"]
+    );
     assert_eq!(std::fs::read_to_string(out.join("notes.txt")).unwrap(), "mine");
     assert_eq!(std::fs::read_to_string(out.join("runs.csv")).unwrap().lines().count(), 3);
     // Without --out, --force is a usage error.

@@ -91,13 +91,17 @@ fn streamed_files_equal_the_in_memory_exporters() {
     let memory = run_all(&p, &opts, &|_| {}).unwrap();
     let dir = std::env::temp_dir().join(format!("selftrig-streaming-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
-    let out = RunOutput::prepare(&dir, &p, RunFiles { trajectories: true, grid: Some(dt), replace: false }).unwrap();
+    let out = RunOutput::prepare(&dir, &p, RunFiles { trajectories: true, grid: Some(dt), ..RunFiles::default() }).unwrap().0;
     let streamed = run_with(&p, &opts, &|_| {}, &out).unwrap();
     out.finish(&streamed, &[]).unwrap();
     let read = |n: &str| std::fs::read_to_string(dir.join(n)).unwrap_or_else(|e| panic!("{n}: {e}"));
     assert_eq!(read("summary.csv"), summary_csv(&memory));
     assert_eq!(read("runs.csv"), runs_csv(&memory, &p.model.states));
-    let mut expected = vec!["runs.csv".to_string(), "summary.csv".to_string()];
+    let doc = serde_json::to_string_pretty(&selftrig::report::json_document(&p.name, &memory)).unwrap() + "\n";
+    assert_eq!(read("results.json"), doc);
+    let journal = selftrig::report::records::read_file(&dir.join("runs.jsonl")).unwrap();
+    assert_eq!(journal.runs.len(), p.jobs());
+    let mut expected = ["runs.csv", "summary.csv", "results.json", "runs.jsonl"].map(String::from).to_vec();
     for s in &memory {
         for i in 0..s.runs.len() {
             let (traj, grid) = (format!("trajectory-{}-{i:03}.csv", slug(&s.name)), format!("grid-{}-{i:03}.csv", slug(&s.name)));

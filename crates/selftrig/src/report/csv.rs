@@ -73,12 +73,18 @@ pub fn sci_opt(v: Option<f64>) -> String {
     v.map_or_else(String::new, sci)
 }
 
-/// `summary.csv`: one row per strategy. Means (`cost_mean`, `updates_mean`, `mean_interval`)
-/// are over the `ok` runs (column `ok`), empty when none ended `ok`; extremes over all runs.
+/// The swept parameters' names (none without `[sweep]`).
+fn parameter_names(results: &[StrategyRuns]) -> Vec<String> {
+    results.first().map_or_else(Vec::new, |s| s.case.1.iter().map(|(n, _)| n.clone()).collect())
+}
+
+/// `summary.csv`: one row per strategy (and parameter case of a `[sweep]`, whose values are
+/// the columns after `kind`). Means (`cost_mean`, `updates_mean`, `mean_interval`) are over
+/// the `ok` runs (column `ok`), empty when none ended `ok`; extremes over all runs.
 pub fn summary_csv(results: &[StrategyRuns]) -> String {
-    let header = [
-        "strategy",
-        "kind",
+    let mut header = vec!["strategy".to_string(), "kind".to_string()];
+    header.extend(parameter_names(results));
+    header.extend([
         "cost_mean",
         "updates_mean",
         "mean_interval",
@@ -87,11 +93,11 @@ pub fn summary_csv(results: &[StrategyRuns]) -> String {
         "max_deviation",
         "ok",
         "runs",
-    ];
+    ].map(String::from));
     let rows = results.iter().map(summarize).map(|m| {
-        vec![
-            m.name,
-            m.kind,
+        let mut row = vec![m.name, m.kind];
+        row.extend(m.parameters.iter().map(|(_, v)| sci(*v)));
+        row.extend([
             sci_opt(m.cost_mean),
             sci_opt(m.updates_mean),
             sci_opt(m.mean_interval),
@@ -100,14 +106,18 @@ pub fn summary_csv(results: &[StrategyRuns]) -> String {
             sci(m.max_deviation),
             m.ok.to_string(),
             m.runs.to_string(),
-        ]
+        ]);
+        row
     });
-    write_records(std::iter::once(header.map(String::from).to_vec()).chain(rows))
+    write_records(std::iter::once(header).chain(rows))
 }
 
-/// `runs.csv`: one row per run; state columns named after the states.
+/// `runs.csv`: one row per run; state columns named after the states; with a `[sweep]`, the
+/// swept parameters' values after `strategy`.
 pub fn runs_csv(results: &[StrategyRuns], states: &[String]) -> String {
-    let mut header = vec!["strategy".to_string(), "run".to_string()];
+    let mut header = vec!["strategy".to_string()];
+    header.extend(parameter_names(results));
+    header.push("run".to_string());
     header.extend(states.iter().map(|s| format!("{s}_0")));
     header.extend(
         ["cost", "updates", "mean_interval", "min_interval", "max_interval", "max_deviation"].map(String::from),
@@ -116,7 +126,9 @@ pub fn runs_csv(results: &[StrategyRuns], states: &[String]) -> String {
     header.extend(["status", "t_end"].map(String::from));
     let rows = results.iter().flat_map(|s| {
         s.runs.iter().enumerate().map(|(i, r)| {
-            let mut row = vec![s.name.clone(), i.to_string()];
+            let mut row = vec![s.name.clone()];
+            row.extend(s.case.1.iter().map(|(_, v)| sci(*v)));
+            row.push(i.to_string());
             row.extend(r.x0.iter().copied().map(sci));
             row.extend([
                 sci(r.cost),

@@ -7,13 +7,18 @@
 //! into place, and a failure at any point removes the staging directory (and the output
 //! directory, when this created it). [`RunOutput`] is `selftrig run --out`: trajectories are
 //! streamed into the staging directory run by run by the batch's workers
-//! ([`crate::batch::RunSink`]), `summary.csv` and `runs.csv` follow at the end.
+//! ([`crate::batch::RunSink`]), `summary.csv`, `runs.csv` and `results.json` follow at the end
+//! ([`result_files`]). Each run is also appended, as it ends, to `runs.jsonl` in the output
+//! directory itself ([`super::records`]): what an interrupted run keeps, and what
+//! `--resume` and `selftrig merge` read.
 
 use super::csv::{csv_io, csv_writer, grid_records, sample_record, samples_header, write_records_to};
-use super::{runs_csv, summary_csv};
-use crate::batch::{Job, RunSink, StrategyRuns};
+use super::records::{Header, Journal, RecordError, FILE as RUNS_JSONL};
+use super::{json_document, runs_csv, summary_csv};
+use crate::batch::{shard_range, Job, RunSink, Shard, StrategyRuns};
 use crate::scenario::{NamedStrategy, Problem};
 use crate::sim::{DenseStep, GridRecorder, Observer, RunResult};
+use std::collections::BTreeMap;
 use std::fs::File;
 use std::io::{BufWriter, ErrorKind};
 use std::path::{Path, PathBuf};
@@ -75,6 +80,9 @@ pub enum WriteError {
         /// Their names, sorted.
         files: Vec<String>,
     },
+    /// The `runs.jsonl` of the directory could not be used.
+    #[error(transparent)]
+    Runs(#[from] RecordError),
     /// Two strategies whose names give the same file name.
     #[error("strategies `{first}` (strategy[{first_index}]) and `{second}` (strategy[{second_index}]) would write the same files trajectory-{slug}-III.csv: give them names that differ in ASCII letters or digits")]
     SameFileName {
@@ -88,6 +96,12 @@ pub enum WriteError {
         second_index: usize,
         /// The file-name form both have.
         slug: String,
+    },
+    /// Options that do not go together.
+    #[error("{what}")]
+    Unsupported {
+        /// Which, and why.
+        what: &'static str,
     },
 }
 
@@ -139,11 +153,11 @@ pub fn file_names(strategies: &[NamedStrategy]) -> Result<Vec<String>, WriteErro
 }
 
 /// Whether `name` is a file `selftrig run --out` writes (`summary.csv`, `runs.csv`,
-/// `trajectory-*.csv`, `grid-*.csv`, `figure-*.svg`, `figure-*.png`), or a `.partial` left by
-/// an earlier version.
+/// `results.json`, `runs.jsonl`, `trajectory-*.csv`, `grid-*.csv`, `figure-*.svg`,
+/// `figure-*.png`), or a `.partial` left by an earlier version.
 pub fn is_run_output(name: &str) -> bool {
     let name = name.strip_suffix(".partial").unwrap_or(name);
-    matches!(name, "summary.csv" | "runs.csv")
+    matches!(name, "summary.csv" | "runs.csv" | "results.json" | RUNS_JSONL)
         || (name.ends_with(".csv") && (name.starts_with("trajectory-") || name.starts_with("grid-")))
         || (name.starts_with("figure-") && (name.ends_with(".svg") || name.ends_with(".png")))
 }
@@ -305,6 +319,25 @@ pub fn write_all(dir: &Path, files: &[(String, Vec<u8>)]) -> Result<(), WriteErr
     staging.commit(&[])
 }
 
+/// The names of [`result_files`].
+pub const RESULT_FILES: [&str; 3] = ["summary.csv", "runs.csv", "results.json"];
+
+/// Writes the [`result_files`] of a batch into `dir` (`selftrig merge --out DIR`), all or
+/// nothing. Result files of an earlier run there ([`RESULT_FILES`]) are an error unless
+/// `replace`; the other files of `dir` are left alone. Returns the names replaced.
+pub fn write_results(dir: &Path, problem: &Problem, results: &[StrategyRuns], replace: bool) -> Result<Vec<String>, WriteError> {
+    let staging = Staging::new(dir)?;
+    let earlier: Vec<String> = run_outputs_in(dir)?.into_iter().filter(|n| RESULT_FILES.contains(&n.as_str())).collect();
+    if !earlier.is_empty() && !replace {
+        return Err(WriteError::EarlierResults { dir: dir.to_path_buf(), files: earlier });
+    }
+    for (name, bytes) in result_files(problem, results) {
+        staging.write(&name, &bytes)?;
+    }
+    staging.commit(&[])?;
+    Ok(earlier)
+}
+
 /// What `selftrig run --out DIR` writes besides `summary.csv` and `runs.csv`.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct RunFiles {
@@ -314,10 +347,39 @@ pub struct RunFiles {
     pub grid: Option<f64>,
     /// Replace the result files of an earlier run in `DIR` (otherwise they are an error).
     pub replace: bool,
+    /// Go on from the runs already in `DIR/runs.jsonl` (which must be of the same scenario,
+    /// program version and shard); without that file, start afresh.
+    pub resume: bool,
+    /// Run only this shard of the batch: `runs.jsonl` is then the only file written.
+    pub shard: Option<Shard>,
+}
+
+impl RunFiles {
+    /// Trajectories are streamed into the staging directory, which an interrupted run does
+    /// not keep, and a shard writes only `runs.jsonl`: neither combines with them.
+    fn check(&self) -> Result<(), WriteError> {
+        match (self.trajectories, self.resume, self.shard) {
+            (true, true, _) => Err(WriteError::Unsupported { what: "--resume with --trajectories: the trajectories of the runs before the interrupt were not kept; run again without --resume" }),
+            (true, _, Some(_)) => Err(WriteError::Unsupported { what: "--shard with --trajectories: a shard writes only runs.jsonl; run the trajectories you want without --shard" }),
+            _ => Ok(()),
+        }
+    }
+}
+
+/// The final result files of a batch: `summary.csv`, `runs.csv` and `results.json` (the JSON
+/// document of `selftrig run --format json`), written by `run --out` and by `merge`.
+pub fn result_files(problem: &Problem, results: &[StrategyRuns]) -> Vec<(String, Vec<u8>)> {
+    let doc = serde_json::to_string_pretty(&json_document(&problem.name, results)).expect("a document serialises") + "\n";
+    vec![
+        ("summary.csv".to_string(), summary_csv(results).into_bytes()),
+        ("runs.csv".to_string(), runs_csv(results, &problem.model.states).into_bytes()),
+        ("results.json".to_string(), doc.into_bytes()),
+    ]
 }
 
 /// The `--out DIR` of `selftrig run`, prepared before the runs: a [`RunSink`] that streams
-/// each run's trajectory (and grid) into the staging directory, then [`RunOutput::finish`].
+/// each run's trajectory (and grid) into the staging directory and appends the run to
+/// `DIR/runs.jsonl`, then [`RunOutput::finish`].
 #[derive(Debug)]
 pub struct RunOutput<'a> {
     staging: Staging,
@@ -325,20 +387,44 @@ pub struct RunOutput<'a> {
     names: Vec<String>,
     files: RunFiles,
     earlier: Vec<String>,
+    journal: Journal,
+    header: Header,
+    done: BTreeMap<usize, RunResult>,
+}
+
+/// `runs.jsonl` of a run about to start: the runs already there when resuming (with the
+/// journal reopened after them), else a new journal with its header.
+fn open_journal(dir: &Path, header: &Header, resume: bool) -> Result<(Journal, BTreeMap<usize, RunResult>, bool), WriteError> {
+    let path = dir.join(RUNS_JSONL);
+    let write_err = |source| WriteError::Write { path: path.clone(), source };
+    if resume && path.exists() {
+        let j = super::records::read_file(&path)?;
+        j.check_same(header)?;
+        let journal = Journal::reopen(&j).map_err(write_err)?;
+        return Ok((journal, j.runs, j.torn));
+    }
+    Ok((Journal::create(&path, header).map_err(write_err)?, BTreeMap::new(), false))
 }
 
 impl<'a> RunOutput<'a> {
-    /// Checks the strategies' file names ([`file_names`]), creates and probes the staging
-    /// directory ([`Staging::new`]) and checks the results already in `dir`
-    /// ([`WriteError::EarlierResults`] unless [`RunFiles::replace`]).
-    pub fn prepare(dir: &Path, problem: &'a Problem, files: RunFiles) -> Result<RunOutput<'a>, WriteError> {
+    /// Checks the options ([`RunFiles`]) and the strategies' file names ([`file_names`]),
+    /// creates and probes the staging directory ([`Staging::new`]), checks the results
+    /// already in `dir` ([`WriteError::EarlierResults`] unless [`RunFiles::replace`] or
+    /// [`RunFiles::resume`]) and opens `runs.jsonl` (reading the runs already done when
+    /// resuming). Returns also whether an incomplete last line of `runs.jsonl` was dropped.
+    pub fn prepare(dir: &Path, problem: &'a Problem, files: RunFiles) -> Result<(RunOutput<'a>, bool), WriteError> {
+        files.check()?;
         let names = if files.trajectories { file_names(&problem.strategies)? } else { Vec::new() };
         let staging = Staging::new(dir)?;
-        let earlier = run_outputs_in(dir)?;
-        if !earlier.is_empty() && !files.replace {
+        let mut earlier = run_outputs_in(dir)?;
+        if !earlier.is_empty() && !files.replace && !files.resume {
             return Err(WriteError::EarlierResults { dir: dir.to_path_buf(), files: earlier });
         }
-        Ok(RunOutput { staging, problem, names, files, earlier })
+        let range = files.shard.map_or(0..problem.jobs(), |s| shard_range(problem, s));
+        let header = Header::new(problem, files.shard, range);
+        let (journal, done, torn) = open_journal(dir, &header, files.resume)?;
+        earlier.retain(|n| n != RUNS_JSONL);
+        Ok((RunOutput { staging, problem, names, files, earlier, journal, header, done }, torn))
     }
 
     /// The result files of an earlier run that [`RunOutput::finish`] replaces.
@@ -346,20 +432,62 @@ impl<'a> RunOutput<'a> {
         &self.earlier
     }
 
-    /// Writes `summary.csv` and `runs.csv` of `results` and the `extra` files (the figures)
-    /// and moves every file into place, removing the earlier results ([`RunOutput::earlier`]).
+    /// The jobs this run is for (the shard's, or all), [`super::records::Header::range`].
+    pub fn range(&self) -> std::ops::Range<usize> {
+        self.header.range()
+    }
+
+    /// The jobs of [`RunOutput::range`] not yet in `runs.jsonl`, in order.
+    pub fn to_do(&self) -> Vec<usize> {
+        self.range().filter(|j| !self.done.contains_key(j)).collect()
+    }
+
+    /// Runs found in `runs.jsonl` when resuming.
+    pub fn resumed(&self) -> usize {
+        self.done.len()
+    }
+
+    /// Runs in `runs.jsonl` now: those resumed and those recorded since.
+    pub fn kept(&self) -> usize {
+        self.done.len() + self.journal.written()
+    }
+
+    /// The journal (`runs.jsonl`).
+    pub fn journal(&self) -> &Journal {
+        &self.journal
+    }
+
+    /// The runs of [`RunOutput::range`]: those resumed and `new` (the runs of
+    /// [`RunOutput::to_do`], in its order), by job index.
+    pub fn all_runs(&mut self, new: Vec<RunResult>) -> BTreeMap<usize, RunResult> {
+        let to_do = self.to_do();
+        let mut all = std::mem::take(&mut self.done);
+        all.extend(to_do.into_iter().zip(new));
+        all
+    }
+
+    /// Writes the [`result_files`] of `results` and the `extra` files (the figures) and
+    /// moves every file into place, removing the earlier results ([`RunOutput::earlier`]).
     pub fn finish(self, results: &[StrategyRuns], extra: &[(String, Vec<u8>)]) -> Result<(), WriteError> {
-        self.staging.write("summary.csv", summary_csv(results).as_bytes())?;
-        self.staging.write("runs.csv", runs_csv(results, &self.problem.model.states).as_bytes())?;
-        for (name, bytes) in extra {
+        for (name, bytes) in result_files(self.problem, results).iter().chain(extra) {
             self.staging.write(name, bytes)?;
         }
         self.staging.commit(&self.earlier)
     }
 
-    /// `trajectory-NAME-III.csv` or `grid-NAME-III.csv` of `job`.
+    /// Ends a shard's run: `runs.jsonl` is complete; no other file is written (the staging
+    /// directory is removed).
+    pub fn finish_shard(self) {
+        drop(self.staging);
+    }
+
+    /// `trajectory-NAME-III.csv` or `grid-NAME-III.csv` of `job` (`NAME-cCCC-III` with a
+    /// `[sweep]`, `CCC` the case).
     fn file(&self, prefix: &str, job: Job) -> String {
-        format!("{prefix}-{}-{:03}.csv", self.names[job.strategy], job.run)
+        match self.problem.sweep.cases.is_empty() {
+            true => format!("{prefix}-{}-{:03}.csv", self.names[job.strategy], job.run),
+            false => format!("{prefix}-{}-c{:03}-{:03}.csv", self.names[job.strategy], job.case, job.run),
+        }
     }
 }
 
@@ -409,7 +537,16 @@ impl RunSink for RunOutput<'_> {
         Ok(RunRecorder { samples: Some(SampleFile { path, out, error }), grid })
     }
 
-    fn finish(&self, job: Job, observer: RunRecorder, _: &RunResult) -> Result<(), WriteError> {
+    fn finish(&self, job: Job, observer: RunRecorder, result: &RunResult) -> Result<(), WriteError> {
+        self.finish_files(job, observer)?;
+        let path = self.journal.path().to_path_buf();
+        self.journal.record(job.index, result).map_err(|source| WriteError::Write { path, source })
+    }
+}
+
+impl RunOutput<'_> {
+    /// Closes the trajectory of `job` and writes its grid.
+    fn finish_files(&self, job: Job, observer: RunRecorder) -> Result<(), WriteError> {
         if let Some(mut f) = observer.samples {
             if let Some(source) = f.error.take().or_else(|| f.out.flush().err()) {
                 return Err(WriteError::Write { path: f.path, source });

@@ -9,6 +9,7 @@
 
 use serde::Serialize;
 use serde_json::Value;
+use std::collections::BTreeMap;
 
 use super::summarize;
 use crate::batch::StrategyRuns;
@@ -23,7 +24,8 @@ pub struct RunDocument {
     pub strategies: Vec<StrategyEntry>,
 }
 
-/// One strategy: its summary over the runs and the runs themselves.
+/// One strategy (in one parameter case of a `[sweep]`): its summary over the runs and the runs
+/// themselves.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct StrategyEntry {
     /// Mean cost over the `ok` runs (`null` when none ended `ok`).
@@ -43,6 +45,9 @@ pub struct StrategyEntry {
     pub name: String,
     /// Runs that ended `ok`: the runs the means are over.
     pub ok: usize,
+    /// The swept parameters' values in this entry's case (absent without `[sweep]`).
+    #[serde(skip_serializing_if = "BTreeMap::is_empty")]
+    pub parameters: BTreeMap<String, f64>,
     /// One entry per initial condition, in order.
     pub runs: Vec<RunEntry>,
     /// Mean number of updates over the `ok` runs (`null` when none ended `ok`).
@@ -131,6 +136,7 @@ impl StrategyEntry {
             min_interval: sum.min_interval,
             name: sum.name,
             ok: sum.ok,
+            parameters: sum.parameters.into_iter().collect(),
             runs: s.runs.iter().map(RunEntry::of).collect(),
             updates_mean: sum.updates_mean,
         }

@@ -8,7 +8,9 @@ pub mod describe;
 pub mod files;
 pub mod json;
 pub mod markdown;
+pub mod merge;
 pub mod read;
+pub mod records;
 pub mod table;
 
 pub use self::csv::{runs_csv, samples_csv, summary_csv};
@@ -33,6 +35,8 @@ pub struct Summary {
     pub kind: String,
     /// Whether intervals are meaningful (not `continuous`).
     pub sampled: bool,
+    /// The swept parameters' names and values in this case (empty without `[sweep]`).
+    pub parameters: Vec<(String, f64)>,
     /// Mean cost over the `ok` runs.
     pub cost_mean: Option<f64>,
     /// Mean number of updates over the `ok` runs.
@@ -72,6 +76,7 @@ pub fn summarize(s: &StrategyRuns) -> Summary {
         name: s.name.clone(),
         kind: s.kind.to_string(),
         sampled: s.sampled,
+        parameters: s.case.1.clone(),
         cost_mean: mean(ok().map(|r| r.cost)),
         updates_mean: mean(ok().map(|r| r.updates as f64)),
         mean_interval: if s.sampled { mean(ok().filter_map(|r| r.mean_interval)) } else { None },

@@ -18,9 +18,9 @@ pub const MEANS_NOTE: &str =
 /// The cells of one strategy's row.
 fn row(s: &Summary) -> Vec<String> {
     let sampled = s.sampled;
-    vec![
-        s.name.clone(),
-        s.kind.clone(),
+    let mut cells = vec![s.name.clone(), s.kind.clone()];
+    cells.extend(s.parameters.iter().map(|(_, v)| v.to_string()));
+    cells.extend([
         fmt_mean(s.cost_mean, 6),
         fmt_opt_ms(s.mean_interval),
         fmt_opt_ms(s.min_interval),
@@ -28,13 +28,17 @@ fn row(s: &Summary) -> Vec<String> {
         if sampled { fmt_mean(s.updates_mean, 1) } else { "-".into() },
         if sampled { format!("{:.3e}", s.max_deviation) } else { "-".into() },
         format!("{}/{}", s.ok, s.runs),
-    ]
+    ]);
+    cells
 }
 
 /// The comparison table as aligned text: name and kind left-aligned, numbers right-aligned,
-/// columns two spaces apart; [`MEANS_NOTE`] under it when some run did not end `ok`.
+/// columns two spaces apart, the swept parameters' values after the kind (one row per
+/// strategy and case); [`MEANS_NOTE`] under it when some run did not end `ok`.
 pub fn table(scenario: &str, summaries: &[Summary]) -> String {
-    let header = ["strategy", "kind", "J mean", "mean h [ms]", "min h [ms]", "max h [ms]", "updates", "max |x_k-x|", "ok"];
+    let mut header = vec!["strategy", "kind"];
+    header.extend(summaries.first().map_or(&[][..], |s| &s.parameters[..]).iter().map(|(n, _)| n.as_str()));
+    header.extend(["J mean", "mean h [ms]", "min h [ms]", "max h [ms]", "updates", "max |x_k-x|", "ok"]);
     let rows: Vec<Vec<String>> = summaries.iter().map(row).collect();
     let mut w: Vec<usize> = header.iter().map(|h| h.chars().count()).collect();
     for r in &rows {

@@ -1,5 +1,10 @@
-//! Many runs (initial conditions times strategies) in parallel. Each run is independent and
-//! results are collected in input order, so the output is the same whatever the thread count.
+//! Many runs (strategies times parameter cases times initial conditions) in parallel. Each run
+//! is independent and results are collected in input order, so the output is the same
+//! whatever the thread count.
+//!
+//! A batch is a list of jobs ([`Job`], numbered in the order of a full run); [`run_jobs`] runs
+//! any subset of them (a shard, [`shard`], or the jobs a resumed run has not done), and
+//! [`group`] puts the results of a full batch together by strategy and case.
 //!
 //! [`run_all`] keeps what each run recorded (samples, grids) in memory; [`run_with`] hands
 //! each run to a [`RunSink`] instead, which gives the run's observer and takes it back when
@@ -9,17 +14,23 @@
 use crate::scenario::{Problem, StrategyKind};
 use crate::sim::{DenseStep, Grid, GridRecorder, Observer, Quiet, RunResult, SampleRecorder};
 use rayon::prelude::*;
+
+pub mod shard;
+pub use shard::{shard_range, Shard, ShardError};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 
 /// Sampling instants and sampled states of one run.
 pub type Samples = Vec<(f64, Vec<f64>)>;
 
-/// The runs of one strategy.
+/// The runs of one strategy in one parameter case (the only case without `[sweep]`).
 #[derive(Debug, Clone)]
 pub struct StrategyRuns {
     /// Strategy name.
     pub name: String,
+    /// The case: its index ([`Problem::cases`]) and the swept parameters' names and values
+    /// (empty without `[sweep]`).
+    pub case: (usize, Vec<(String, f64)>),
     /// Its kind.
     pub kind: StrategyKind,
     /// Whether intervals are meaningful (not `continuous`).
@@ -113,16 +124,28 @@ pub enum StreamError<E> {
     },
 }
 
-/// One run of a batch: strategy `strategy` from initial condition `run`; `index` is
-/// `strategy * initial conditions + run`, the order of the results.
+/// One run of a batch: strategy `strategy` in parameter case `case` from initial condition
+/// `run`; `index` is `(strategy * cases + case) * initial conditions + run`, the order of the
+/// results (and, without `[sweep]`, `strategy * initial conditions + run`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Job {
     /// Position in the batch.
     pub index: usize,
     /// Index of the strategy in [`Problem::strategies`].
     pub strategy: usize,
+    /// Index of the parameter case ([`Problem::actual_of`]).
+    pub case: usize,
     /// Index of the initial condition in [`Problem::initial_conditions`].
     pub run: usize,
+}
+
+impl Job {
+    /// Job `index` of `problem`'s batch (`index < problem.jobs()`).
+    pub fn of(problem: &Problem, index: usize) -> Job {
+        let per = problem.initial_conditions.len().max(1);
+        let group = index / per;
+        Job { index, strategy: group / problem.cases(), case: group % problem.cases(), run: index % per }
+    }
 }
 
 /// What the progress callback of a batch receives, from worker threads: simulated time as
@@ -178,7 +201,7 @@ pub fn check(problem: &Problem, opts: &BatchOptions) -> Result<(), BatchError> {
         return Err(BatchError::GridStep { dt });
     }
     let horizon = problem.settings.horizon;
-    let runs = problem.strategies.len() * problem.initial_conditions.len();
+    let runs = problem.jobs();
     let points = (horizon / dt + 1.0) * runs as f64;
     if points > MAX_GRID_POINTS as f64 {
         return Err(BatchError::GridTooLarge { dt, horizon, runs, points, limit: MAX_GRID_POINTS });
@@ -216,7 +239,8 @@ impl<O: Observer> Observer for Ticking<'_, O> {
 
 /// One job: the sink's observer, the run, the sink's finish, the last progress report.
 fn one_job<K: RunSink>(problem: &Problem, job: Job, sink: &K, progress: &(dyn Fn(Progress) + Sync)) -> Result<RunResult, K::Error> {
-    let sim = problem.simulator();
+    let actual = problem.actual_of(job.case);
+    let sim = problem.simulator_with(&actual);
     let horizon = problem.settings.horizon;
     let inner = sink.start(job)?;
     let mut obs = Ticking { inner, job: job.index, reported: 0.0, every: horizon / REPORTS, progress };
@@ -227,41 +251,36 @@ fn one_job<K: RunSink>(problem: &Problem, job: Job, sink: &K, progress: &(dyn Fn
     finished.map(|()| r)
 }
 
-/// Run every strategy from every initial condition, handing each run to `sink` (its
-/// observer, then its result). `progress` is called from worker threads ([`Progress`]). The
-/// results are in input order with empty [`StrategyRuns::samples`] and `grids` (what was
-/// recorded is the sink's). Errors when [`check`] fails or the thread pool cannot be built,
-/// with [`BatchError::Cancelled`] when [`BatchOptions::cancel`] was set, and with the sink's
-/// first error (by job index) when it failed, after which no further run is started.
-pub fn run_with<K: RunSink>(
+/// Run the jobs `jobs` (indices into `problem`'s batch, [`Job::of`]), handing each run to
+/// `sink` (its observer, then its result). `progress` is called from worker threads
+/// ([`Progress`]). The results are in the order of `jobs`. Errors when [`check`] fails or the
+/// thread pool cannot be built, with [`BatchError::Cancelled`] when [`BatchOptions::cancel`]
+/// was set (the runs in flight finish and reach the sink; no other run starts), and with the
+/// sink's first error (by job index) when it failed, after which no further run is started.
+pub fn run_jobs<K: RunSink>(
     problem: &Problem,
+    jobs: &[usize],
     opts: &BatchOptions,
     progress: &(dyn Fn(Progress) + Sync),
     sink: &K,
-) -> Result<Vec<StrategyRuns>, StreamError<K::Error>> {
+) -> Result<Vec<RunResult>, StreamError<K::Error>> {
     check(problem, opts)?;
     let pool = thread_pool(opts.threads)?;
-    let per = problem.initial_conditions.len();
-    let jobs: Vec<Job> =
-        (0..problem.strategies.len() * per).map(|index| Job { index, strategy: index / per, run: index % per }).collect();
     let failed = AtomicBool::new(false);
     let first_error: Mutex<Option<(Job, K::Error)>> = Mutex::new(None);
     let stopped = || failed.load(Ordering::Relaxed) || opts.cancel.as_ref().is_some_and(|c| c.load(Ordering::Relaxed));
     let results: Vec<Option<RunResult>> = pool.install(|| {
         jobs.par_iter()
-            .map(|&job| {
+            .map(|&index| {
                 if stopped() {
                     return None;
                 }
+                let job = Job::of(problem, index);
                 one_job(problem, job, sink, progress)
                     .map_err(|e| {
                         failed.store(true, Ordering::Relaxed);
                         let mut first = first_error.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
-                        let lower = match &*first {
-                            Some((j, _)) => job.index < j.index,
-                            None => true,
-                        };
-                        if lower {
+                        if first.as_ref().is_none_or(|(j, _)| job.index < j.index) {
                             *first = Some((job, e));
                         }
                     })
@@ -272,20 +291,47 @@ pub fn run_with<K: RunSink>(
     if let Some((job, source)) = first_error.into_inner().unwrap_or_else(std::sync::PoisonError::into_inner) {
         return Err(StreamError::Sink { job, source });
     }
-    let results: Vec<RunResult> = results.into_iter().collect::<Option<_>>().ok_or(BatchError::Cancelled)?;
+    Ok(results.into_iter().collect::<Option<_>>().ok_or(BatchError::Cancelled)?)
+}
+
+/// The results of a full batch (`results[i]` the run of job `i`, all `problem.jobs()` of
+/// them) by strategy and case, in job order, with empty [`StrategyRuns::samples`] and
+/// `grids`.
+///
+/// # Panics
+///
+/// If `results` does not hold one run per job (a bug of the caller).
+pub fn group(problem: &Problem, results: Vec<RunResult>) -> Vec<StrategyRuns> {
+    assert_eq!(results.len(), problem.jobs(), "one result per job");
+    let per = problem.initial_conditions.len();
     let mut it = results.into_iter();
-    Ok(problem
-        .strategies
-        .iter()
-        .map(|s| StrategyRuns {
-            name: s.name.clone(),
-            kind: s.kind,
-            sampled: s.strategy.is_sampled(),
-            runs: it.by_ref().take(per).collect(),
-            samples: Vec::new(),
-            grids: Vec::new(),
-        })
-        .collect())
+    let mut groups = Vec::with_capacity(problem.strategies.len() * problem.cases());
+    for s in &problem.strategies {
+        for case in 0..problem.cases() {
+            groups.push(StrategyRuns {
+                name: s.name.clone(),
+                case: (case, problem.case_values(case)),
+                kind: s.kind,
+                sampled: s.strategy.is_sampled(),
+                runs: it.by_ref().take(per).collect(),
+                samples: Vec::new(),
+                grids: Vec::new(),
+            });
+        }
+    }
+    groups
+}
+
+/// Run every job of the batch (every strategy in every case from every initial condition),
+/// handing each run to `sink`: [`run_jobs`] over all jobs, then [`group`].
+pub fn run_with<K: RunSink>(
+    problem: &Problem,
+    opts: &BatchOptions,
+    progress: &(dyn Fn(Progress) + Sync),
+    sink: &K,
+) -> Result<Vec<StrategyRuns>, StreamError<K::Error>> {
+    let all: Vec<usize> = (0..problem.jobs()).collect();
+    Ok(group(problem, run_jobs(problem, &all, opts, progress, sink)?))
 }
 
 /// The recorder [`run_all`] gives a run.
@@ -345,7 +391,7 @@ impl RunSink for Collect<'_> {
 /// [`BatchOptions::cancel`] was set.
 pub fn run_all(problem: &Problem, opts: &BatchOptions, progress: &(dyn Fn(Progress) + Sync)) -> Result<Vec<StrategyRuns>, BatchError> {
     let d = crate::model::System::dims(&problem.model);
-    let jobs = problem.strategies.len() * problem.initial_conditions.len();
+    let jobs = problem.jobs();
     let sink = Collect {
         opts,
         horizon: problem.settings.horizon,

@@ -1,0 +1,56 @@
+//! SIGINT and SIGTERM during `run`: the first stops the batch from starting new runs (the
+//! runs in flight finish and are kept in `runs.jsonl`); a second ends the process at once,
+//! after the line being written to `runs.jsonl` is complete.
+
+use signal_hook::consts::{SIGINT, SIGTERM};
+use signal_hook::iterator::Signals;
+use std::fs::File;
+use std::sync::atomic::{AtomicBool, AtomicI32, Ordering};
+use std::sync::{Arc, Mutex, OnceLock};
+
+/// What the signal thread shares with the run.
+#[derive(Debug, Clone)]
+pub struct Interrupt {
+    /// Set by the first signal: the batch's cancel flag.
+    pub flag: Arc<AtomicBool>,
+    /// The signal received (0 before any).
+    signal: Arc<AtomicI32>,
+    /// The lock of `runs.jsonl`'s lines, once it is open.
+    journal: Arc<OnceLock<Arc<Mutex<File>>>>,
+}
+
+impl Interrupt {
+    /// Starts the thread that takes SIGINT and SIGTERM.
+    pub fn install() -> std::io::Result<Interrupt> {
+        let i = Interrupt { flag: Arc::default(), signal: Arc::default(), journal: Arc::default() };
+        let mut signals = Signals::new([SIGINT, SIGTERM])?;
+        let shared = i.clone();
+        std::thread::spawn(move || {
+            for sig in signals.forever() {
+                if shared.flag.swap(true, Ordering::SeqCst) {
+                    // A second signal: end now, but not in the middle of a line.
+                    let _held = shared.journal.get().map(|j| j.lock().unwrap_or_else(std::sync::PoisonError::into_inner));
+                    crate::stdout::note("stopped at once (second signal)");
+                    std::process::exit(128 + sig);
+                }
+                shared.signal.store(sig, Ordering::SeqCst);
+                crate::stdout::note("stopping: no new run starts; the runs in flight finish (a second Ctrl-C stops at once)");
+            }
+        });
+        Ok(i)
+    }
+
+    /// From now on, a second signal waits for `lock` (the journal's line lock) before exiting.
+    pub fn guard_journal(&self, lock: Arc<Mutex<File>>) {
+        let _ = self.journal.set(lock);
+    }
+
+    /// The signal received, if any: its name and the exit status it gives (128 + number).
+    pub fn received(&self) -> Option<(&'static str, i32)> {
+        match self.signal.load(Ordering::SeqCst) {
+            0 => None,
+            SIGINT => Some(("SIGINT", 128 + SIGINT)),
+            s => Some(("SIGTERM", 128 + s)),
+        }
+    }
+}

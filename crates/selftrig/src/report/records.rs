@@ -1,0 +1,412 @@
+//! `runs.jsonl`: a batch's runs as they finish, one JSON object per line, read back exactly.
+//!
+//! The first line is a [`Header`]: the format, the program's version, the scenario's
+//! [`fingerprint`] and text, the number of jobs of the full batch, the shard and the range of
+//! job indices the file is for. Every other line is one run ([`Record`]: its global job index
+//! and its [`RunResult`], every field), in the order the runs finished. Numbers are written as
+//! JSON numbers in the shortest form that reads back to the same `f64` (and read back with
+//! `serde_json`'s exact float parsing), so a result read from the file is bit for bit the one
+//! simulated; a non-finite number is written as the string `"inf"`, `"-inf"` or `"nan"`.
+//!
+//! [`Journal`] writes such a file line by line (each line with one `write` and no buffer:
+//! a run that reached the file is on disk even if the process is killed). [`read_text`] reads
+//! one back, dropping an incomplete last line (a process killed while writing it) and refusing
+//! anything else that is not a header and records of the header's range.
+
+use crate::batch::Shard;
+use crate::scenario::{fingerprint, Problem};
+use crate::sim::{RuleCheck, RunResult, Status};
+use serde::{Deserialize, Deserializer, Serialize, Serializer};
+use std::collections::BTreeMap;
+use std::io::Write;
+use std::ops::Range;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{Arc, Mutex};
+
+/// The `format` of a header.
+pub const FORMAT: &str = "selftrig-runs/1";
+
+/// The name of the file in an output directory.
+pub const FILE: &str = "runs.jsonl";
+
+/// The longest line read back (a corrupt file without line feeds is not read into memory).
+pub const MAX_LINE: usize = 16 << 20;
+
+/// The first line of `runs.jsonl`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Header {
+    /// [`FORMAT`].
+    pub format: String,
+    /// The version of the program that wrote the file.
+    pub version: String,
+    /// The scenario's [`fingerprint`] (which includes the program's version).
+    pub fingerprint: String,
+    /// The scenario's name.
+    pub scenario: String,
+    /// Jobs of the full batch ([`Problem::jobs`]).
+    pub jobs: usize,
+    /// The shard the file is for (`None`: a whole run).
+    pub shard: Option<Shard>,
+    /// The job indices the file is for, `[start, end)`.
+    pub range: [usize; 2],
+    /// The scenario's text ([`Problem::source`]), from which `merge` rebuilds the batch.
+    pub source: String,
+}
+
+impl Header {
+    /// The header of `problem`'s runs `range` (shard `shard`).
+    pub fn new(problem: &Problem, shard: Option<Shard>, range: Range<usize>) -> Header {
+        Header {
+            format: FORMAT.to_string(),
+            version: env!("CARGO_PKG_VERSION").to_string(),
+            fingerprint: fingerprint(&problem.source),
+            scenario: problem.name.clone(),
+            jobs: problem.jobs(),
+            shard,
+            range: [range.start, range.end],
+            source: problem.source.clone(),
+        }
+    }
+
+    /// The job range.
+    pub fn range(&self) -> Range<usize> {
+        self.range[0]..self.range[1]
+    }
+
+    /// The shard, `1/1` for a whole run.
+    pub fn shard_or_whole(&self) -> Shard {
+        self.shard.unwrap_or(Shard { index: 1, count: 1 })
+    }
+}
+
+/// A number that may not be finite (a string then).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Num(f64);
+
+impl Serialize for Num {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        match self.0 {
+            v if v.is_finite() => s.serialize_f64(v),
+            v if v.is_nan() => s.serialize_str("nan"),
+            v if v > 0.0 => s.serialize_str("inf"),
+            _ => s.serialize_str("-inf"),
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for Num {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Num, D::Error> {
+        struct V;
+        impl serde::de::Visitor<'_> for V {
+            type Value = Num;
+            fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str("a number, or \"inf\", \"-inf\" or \"nan\"")
+            }
+            fn visit_f64<E>(self, v: f64) -> Result<Num, E> {
+                Ok(Num(v))
+            }
+            fn visit_i64<E>(self, v: i64) -> Result<Num, E> {
+                Ok(Num(v as f64))
+            }
+            fn visit_u64<E>(self, v: u64) -> Result<Num, E> {
+                Ok(Num(v as f64))
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<Num, E> {
+                match v {
+                    "inf" => Ok(Num(f64::INFINITY)),
+                    "-inf" => Ok(Num(f64::NEG_INFINITY)),
+                    "nan" => Ok(Num(f64::NAN)),
+                    _ => Err(E::invalid_value(serde::de::Unexpected::Str(v), &self)),
+                }
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+fn nums(v: &[f64]) -> Vec<Num> {
+    v.iter().copied().map(Num).collect()
+}
+
+fn floats(v: &[Num]) -> Vec<f64> {
+    v.iter().map(|n| n.0).collect()
+}
+
+/// The worst instant of a monitored rule ([`RuleCheck`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RuleRecord {
+    ratio: Num,
+    excess: Num,
+    t: Num,
+}
+
+/// One line of `runs.jsonl` after the header: a run and its job index.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Record {
+    index: usize,
+    x0: Vec<Num>,
+    cost: Num,
+    updates: u64,
+    mean_interval: Option<Num>,
+    min_interval: Option<Num>,
+    max_interval: Option<Num>,
+    max_deviation: Num,
+    max_deviation_t: Num,
+    final_state: Vec<Num>,
+    t_end: Num,
+    status: String,
+    status_t: Option<Num>,
+    reason: Option<String>,
+    rule_check: Option<RuleRecord>,
+    evaluations: u64,
+}
+
+impl Record {
+    /// The record of job `index`'s run `r`.
+    pub fn new(index: usize, r: &RunResult) -> Record {
+        let (status_t, reason) = match &r.status {
+            Status::Ok => (None, None),
+            Status::Diverged { t, reason } => (Some(Num(*t)), reason.clone()),
+            Status::Zeno { t, reason } | Status::Failed { t, reason } => (Some(Num(*t)), Some(reason.clone())),
+        };
+        Record {
+            index,
+            x0: nums(&r.x0),
+            cost: Num(r.cost),
+            updates: r.updates,
+            mean_interval: r.mean_interval.map(Num),
+            min_interval: r.min_interval.map(Num),
+            max_interval: r.max_interval.map(Num),
+            max_deviation: Num(r.max_deviation),
+            max_deviation_t: Num(r.max_deviation_t),
+            final_state: nums(&r.final_state),
+            t_end: Num(r.t_end),
+            status: r.status.word().to_string(),
+            status_t,
+            reason,
+            rule_check: r.rule_check.as_ref().map(|c| RuleRecord { ratio: Num(c.ratio), excess: Num(c.excess), t: Num(c.t) }),
+            evaluations: r.evaluations,
+        }
+    }
+
+    /// The job index.
+    pub fn index(&self) -> usize {
+        self.index
+    }
+
+    /// The run, or why the record does not describe one.
+    pub fn result(&self) -> Result<RunResult, String> {
+        let t = || self.status_t.map(|n| n.0).ok_or_else(|| format!("status `{}` without status_t", self.status));
+        let reason = || self.reason.clone().ok_or_else(|| format!("status `{}` without reason", self.status));
+        let status = match self.status.as_str() {
+            "ok" => Status::Ok,
+            "diverged" => Status::Diverged { t: t()?, reason: self.reason.clone() },
+            "zeno" => Status::Zeno { t: t()?, reason: reason()? },
+            "failed" => Status::Failed { t: t()?, reason: reason()? },
+            other => return Err(format!("unknown status `{}`", selftrig_expr::excerpt(other))),
+        };
+        Ok(RunResult {
+            x0: floats(&self.x0),
+            cost: self.cost.0,
+            updates: self.updates,
+            mean_interval: self.mean_interval.map(|n| n.0),
+            min_interval: self.min_interval.map(|n| n.0),
+            max_interval: self.max_interval.map(|n| n.0),
+            max_deviation: self.max_deviation.0,
+            final_state: floats(&self.final_state),
+            t_end: self.t_end.0,
+            status,
+            max_deviation_t: self.max_deviation_t.0,
+            rule_check: self.rule_check.as_ref().map(|c| RuleCheck { ratio: c.ratio.0, excess: c.excess.0, t: c.t.0 }),
+            evaluations: self.evaluations,
+        })
+    }
+}
+
+/// The line (with its `\n`) of a value.
+fn line<T: Serialize>(v: &T) -> String {
+    // These structs have string keys and numbers made finite or strings: they serialise.
+    serde_json::to_string(v).expect("a record serialises") + "\n"
+}
+
+/// The header line (with its `\n`).
+pub fn header_line(h: &Header) -> String {
+    line(h)
+}
+
+/// The line of job `index`'s run (with its `\n`).
+pub fn record_line(index: usize, r: &RunResult) -> String {
+    line(&Record::new(index, r))
+}
+
+/// Why `runs.jsonl` could not be read or used.
+#[derive(Debug, thiserror::Error)]
+pub enum RecordError {
+    /// The file could not be read.
+    #[error("cannot read {}: {source}", path.display())]
+    Unreadable {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// The file has no complete first line.
+    #[error("{} is empty: it holds no header line (is it a runs.jsonl of selftrig run --out?)", path.display())]
+    Empty {
+        /// The file.
+        path: PathBuf,
+    },
+    /// A line is not what it should be.
+    #[error("{}:{line}: {reason}; the file is not a complete runs.jsonl of selftrig (remove that line, or run again without --resume)", path.display())]
+    Corrupt {
+        /// The file.
+        path: PathBuf,
+        /// The line (1-based).
+        line: usize,
+        /// What is wrong.
+        reason: String,
+    },
+    /// The file is of another scenario or another version of the program.
+    #[error("{} holds the runs of {what}: it is not mixed with these runs", path.display())]
+    Foreign {
+        /// The file.
+        path: PathBuf,
+        /// Whose runs they are.
+        what: String,
+    },
+}
+
+/// A `runs.jsonl` read back.
+#[derive(Debug, Clone)]
+pub struct Journaled {
+    /// The file it was read from (for messages).
+    pub path: PathBuf,
+    /// Its header.
+    pub header: Header,
+    /// Its runs by job index.
+    pub runs: BTreeMap<usize, RunResult>,
+    /// The length of its complete lines, in bytes: an incomplete last line (dropped) ends
+    /// past it.
+    pub complete_len: u64,
+    /// Whether an incomplete last line was dropped.
+    pub torn: bool,
+}
+
+/// Reads `runs.jsonl` from its text; `path` names it in errors.
+pub fn read_text(text: &[u8], path: &Path) -> Result<Journaled, RecordError> {
+    let corrupt = |line: usize, reason: String| RecordError::Corrupt { path: path.to_path_buf(), line, reason };
+    let complete = text.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
+    let mut lines = text[..complete].split(|&b| b == b'\n');
+    let first = lines.next().filter(|l| !l.is_empty()).ok_or_else(|| RecordError::Empty { path: path.to_path_buf() })?;
+    let header: Header =
+        serde_json::from_slice(first).map_err(|e| corrupt(1, format!("not the header of a runs.jsonl ({e})")))?;
+    if header.format != FORMAT {
+        return Err(corrupt(1, format!("format `{}`, this program reads `{FORMAT}`", selftrig_expr::excerpt(&header.format))));
+    }
+    let range = header.range();
+    let mut runs = BTreeMap::new();
+    for (i, l) in lines.enumerate().filter(|(_, l)| !l.is_empty()) {
+        let n = i + 2;
+        let rec: Record = serde_json::from_slice(l).map_err(|e| corrupt(n, format!("not a run record ({e})")))?;
+        if !range.contains(&rec.index) {
+            return Err(corrupt(n, format!("job {} is outside the file's range {}..{}", rec.index, range.start, range.end)));
+        }
+        let r = rec.result().map_err(|e| corrupt(n, e))?;
+        if runs.insert(rec.index, r).is_some() {
+            return Err(corrupt(n, format!("job {} is recorded twice", rec.index)));
+        }
+    }
+    Ok(Journaled { path: path.to_path_buf(), header, runs, complete_len: complete as u64, torn: complete < text.len() })
+}
+
+/// Reads the `runs.jsonl` at `path` ([`read_text`]), refusing lines over [`MAX_LINE`].
+pub fn read_file(path: &Path) -> Result<Journaled, RecordError> {
+    let text = std::fs::read(path).map_err(|source| RecordError::Unreadable { path: path.to_path_buf(), source })?;
+    if let Some((n, _)) = text.split(|&b| b == b'\n').enumerate().find(|(_, l)| l.len() > MAX_LINE) {
+        return Err(RecordError::Corrupt { path: path.to_path_buf(), line: n + 1, reason: format!("a line longer than {MAX_LINE} bytes") });
+    }
+    read_text(&text, path)
+}
+
+impl Journaled {
+    /// Checks that the file is of the runs `expected` describes: the same scenario and
+    /// program version (the fingerprint) and the same shard.
+    pub fn check_same(&self, expected: &Header) -> Result<(), RecordError> {
+        let foreign = |what: String| Err(RecordError::Foreign { path: self.path.clone(), what });
+        let h = &self.header;
+        if h.version != expected.version {
+            return foreign(format!("selftrig {} (this is {}): run them again with this version", h.version, expected.version));
+        }
+        if h.fingerprint != expected.fingerprint {
+            return foreign(format!("another scenario (`{}`, fingerprint {}, not {})", h.scenario, &h.fingerprint[..h.fingerprint.len().min(12)], &expected.fingerprint[..12]));
+        }
+        if h.shard != expected.shard || h.range != expected.range {
+            let of = |s: Option<Shard>| s.map_or("the whole batch".to_string(), |s| format!("shard {s}"));
+            return foreign(format!("{} (jobs {}..{}), not {}", of(h.shard), h.range[0], h.range[1], of(expected.shard)));
+        }
+        Ok(())
+    }
+}
+
+/// Writes `runs.jsonl` line by line, from worker threads.
+#[derive(Debug)]
+pub struct Journal {
+    path: PathBuf,
+    file: Arc<Mutex<std::fs::File>>,
+    written: AtomicUsize,
+}
+
+impl Journal {
+    /// Creates (or replaces) the file at `path` with the header line.
+    pub fn create(path: &Path, header: &Header) -> std::io::Result<Journal> {
+        let mut file = std::fs::File::create(path)?;
+        file.write_all(header_line(header).as_bytes())?;
+        Ok(Journal { path: path.to_path_buf(), file: Arc::new(Mutex::new(file)), written: AtomicUsize::new(0) })
+    }
+
+    /// Opens the file read as `j` to append to it, cutting an incomplete last line.
+    pub fn reopen(j: &Journaled) -> std::io::Result<Journal> {
+        let file = std::fs::OpenOptions::new().append(true).open(&j.path)?;
+        file.set_len(j.complete_len)?;
+        Ok(Journal { path: j.path.clone(), file: Arc::new(Mutex::new(file)), written: AtomicUsize::new(0) })
+    }
+
+    /// The file.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// Appends the line of job `index`'s run, in one write.
+    pub fn record(&self, index: usize, r: &RunResult) -> std::io::Result<()> {
+        let line = record_line(index, r);
+        let mut f = self.file.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+        f.write_all(line.as_bytes())?;
+        self.written.fetch_add(1, Ordering::Relaxed);
+        Ok(())
+    }
+
+    /// Runs recorded by this journal (not counting those of the file it reopened).
+    pub fn written(&self) -> usize {
+        self.written.load(Ordering::Relaxed)
+    }
+
+    /// The lock every line is written under: a process that must exit at once takes it
+    /// first (waiting for the line being written), so that it leaves no torn line.
+    pub fn write_lock(&self) -> Arc<Mutex<std::fs::File>> {
+        Arc::clone(&self.file)
+    }
+}
+
+/// The text of a finished `runs.jsonl` of runs `runs` (job index and run, any order): the
+/// header, then the runs in job order.
+pub fn journal_text(header: &Header, runs: &BTreeMap<usize, RunResult>) -> String {
+    let mut s = header_line(header);
+    for (i, r) in runs {
+        s += &record_line(*i, r);
+    }
+    s
+}
