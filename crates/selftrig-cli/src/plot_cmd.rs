@@ -24,7 +24,8 @@ pub fn figure_dt(horizon: f64, dt: Option<f64>) -> f64 {
 /// The figure files of `run --figures`, for the batch `results` of `problem` just run. The
 /// first `runs` initial conditions are simulated again with a grid recorder (so that the
 /// batch keeps no grid and no sample in memory for the other runs); the simulation is
-/// deterministic, so these are the same runs, bit for bit, as those of `results`.
+/// deterministic, so these are the same runs, bit for bit, as those of `results`. With a
+/// `[sweep]`, the figures are those of its first case.
 pub fn run_figure_files(
     problem: &Problem,
     results: &[StrategyRuns],
@@ -33,13 +34,15 @@ pub fn run_figure_files(
 ) -> Result<Vec<(String, Vec<u8>)>, CliError> {
     let mut first = problem.clone();
     first.initial_conditions.truncate(runs);
+    first.sweep.cases.truncate(1);
+    let results: Vec<StrategyRuns> = results.iter().filter(|g| g.case.0 == 0).cloned().collect();
     let total = (first.strategies.len() * first.initial_conditions.len()) as u64;
     let pb = crate::commands::progress_bar(total, quiet);
     let grid = Some(figure_dt(problem.settings.horizon, dt));
     let opts = BatchOptions { threads, record_samples: true, grid, ..BatchOptions::default() };
     let recorded = run_all(&first, &opts, &|p: Progress| if p.done.is_some() { pb.inc(1) })?;
     pb.finish_and_clear();
-    let data = RunData::from_runs(&problem.model.states, results, recorded)?;
+    let data = RunData::from_runs(&problem.model.states, &results, recorded)?;
     Ok(files(&run_figures(&data))?)
 }
 
