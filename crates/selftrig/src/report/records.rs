@@ -410,3 +410,105 @@ pub fn journal_text(header: &Header, runs: &BTreeMap<usize, RunResult>) -> Strin
     }
     s
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sampling::SplitMix64;
+
+    fn result(values: &[f64], status: Status) -> RunResult {
+        RunResult {
+            x0: values.to_vec(),
+            cost: values[0],
+            updates: 7,
+            mean_interval: Some(values[1]),
+            min_interval: None,
+            max_interval: Some(values[2]),
+            max_deviation: values[3],
+            final_state: values.iter().rev().copied().collect(),
+            t_end: values[4],
+            status,
+            max_deviation_t: values[5],
+            rule_check: Some(RuleCheck { ratio: values[6], excess: values[7], t: values[0] }),
+            evaluations: u64::MAX,
+        }
+    }
+
+    /// Every bit pattern class reads back to the same bits: random doubles over the whole
+    /// exponent range, subnormals, signed zeros, extremes, infinities (NaN as NaN).
+    #[test]
+    fn records_read_back_bit_for_bit() {
+        let mut rng = SplitMix64(42);
+        let mut specials = vec![0.0, -0.0, 5e-324, -5e-324, f64::MIN_POSITIVE, f64::MAX, f64::MIN, 1.0 / 3.0, 0.1, 1e-310, f64::EPSILON];
+        specials.extend((0..2000).map(|_| f64::from_bits(rng.next_u64())).filter(|v| v.is_finite()));
+        for chunk in specials.chunks(8).filter(|c| c.len() == 8) {
+            let r = result(chunk, Status::Zeno { t: chunk[2], reason: "intervals below the floor, \"quoted\"\n".into() });
+            let line = record_line(3, &r);
+            assert!(line.ends_with('\n') && !line[..line.len() - 1].contains('\n'));
+            let back: Record = serde_json::from_str(&line).unwrap();
+            let b = back.result().unwrap();
+            let bits = |v: &RunResult| (v.x0.iter().chain(&v.final_state).map(|x| x.to_bits()).collect::<Vec<_>>(), v.cost.to_bits(), v.t_end.to_bits());
+            assert_eq!(bits(&b), bits(&r), "{line}");
+            assert_eq!(b.status, r.status);
+            assert_eq!((b.evaluations, b.mean_interval.map(f64::to_bits), b.min_interval), (u64::MAX, r.mean_interval.map(f64::to_bits), None));
+        }
+        let odd = result(&[f64::INFINITY, f64::NEG_INFINITY, f64::NAN, 1.0, 2.0, 3.0, 4.0, 5.0], Status::Diverged { t: 1.5, reason: None });
+        let back: Record = serde_json::from_str(&record_line(0, &odd)).unwrap();
+        let b = back.result().unwrap();
+        assert_eq!((b.cost, b.mean_interval, b.max_interval.map(f64::is_nan)), (f64::INFINITY, Some(f64::NEG_INFINITY), Some(true)));
+        assert_eq!(b.status, Status::Diverged { t: 1.5, reason: None });
+    }
+
+    fn header(range: Range<usize>) -> Header {
+        Header {
+            format: FORMAT.into(),
+            version: "0.1.0".into(),
+            fingerprint: "ab".repeat(32),
+            scenario: "s".into(),
+            jobs: 10,
+            shard: None,
+            range: [range.start, range.end],
+            source: "name = \"s\"\n".into(),
+        }
+    }
+
+    /// A torn last line is dropped (its length known, so that appending cuts it); a bad line
+    /// anywhere else, a record outside the range or twice, and a missing header are refused
+    /// with the line number.
+    #[test]
+    fn reading_drops_a_torn_tail_and_refuses_the_rest() {
+        let path = Path::new("runs.jsonl");
+        let r = result(&[1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0], Status::Ok);
+        let good = header_line(&header(0..4)) + &record_line(2, &r) + &record_line(0, &r);
+        let j = read_text(good.as_bytes(), path).unwrap();
+        assert_eq!((j.runs.keys().copied().collect::<Vec<_>>(), j.torn, j.complete_len), (vec![0, 2], false, good.len() as u64));
+        let torn = good.clone() + &record_line(1, &r)[..40];
+        let j = read_text(torn.as_bytes(), path).unwrap();
+        assert_eq!((j.runs.len(), j.torn, j.complete_len), (2, true, good.len() as u64));
+        let line_of = |text: String| match read_text(text.as_bytes(), path) {
+            Err(RecordError::Corrupt { line, reason, .. }) => (line, reason),
+            other => panic!("{other:?}"),
+        };
+        assert_eq!(line_of(header_line(&header(0..4)) + "{\"index\": 1}\n" + &record_line(0, &r)).0, 2);
+        assert!(line_of(good.clone() + &record_line(2, &r)).1.contains("twice"));
+        assert!(line_of(good.clone() + &record_line(4, &r)).1.contains("outside"));
+        assert_eq!(line_of(record_line(0, &r)).0, 1);
+        assert!(matches!(read_text(b"", path), Err(RecordError::Empty { .. })));
+        assert!(matches!(read_text(b"{\"format\"", path), Err(RecordError::Empty { .. })));
+    }
+
+    #[test]
+    fn another_scenario_version_or_shard_is_foreign() {
+        let j = read_text(header_line(&header(0..10)).as_bytes(), Path::new("d/runs.jsonl")).unwrap();
+        assert!(j.check_same(&header(0..10)).is_ok());
+        let mut other = header(0..10);
+        other.fingerprint = "cd".repeat(32);
+        assert!(j.check_same(&other).unwrap_err().to_string().contains("another scenario"));
+        let mut other = header(0..10);
+        other.version = "9.9.9".into();
+        assert!(j.check_same(&other).unwrap_err().to_string().contains("selftrig 0.1.0 (this is 9.9.9)"));
+        let mut other = header(0..5);
+        other.shard = Some(Shard { index: 1, count: 2 });
+        assert!(j.check_same(&other).unwrap_err().to_string().contains("not shard 1/2"));
+    }
+}
