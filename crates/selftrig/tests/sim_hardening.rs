@@ -308,7 +308,7 @@ fn loose_tolerance_warns() {
     let text = decay("horizon = 2.0\nrtol = 0.1\natol = 1e-12", "kind = \"continuous\"");
     let p = problem(&text);
     assert_eq!(p.warnings.len(), 1);
-    let Warning::LooseTolerance { key, value, position, .. } = &p.warnings[0];
+    let Warning::LooseTolerance { key, value, position, .. } = &p.warnings[0] else { panic!("not a loose tolerance: {:?}", p.warnings[0]) };
     assert_eq!((key.as_str(), *value, *position), ("simulation.rtol", 0.1, Some((10, 8))));
     assert!(p.warnings[0].to_string().starts_with("test.toml:10:8: `simulation.rtol` = 1e-1 is above 1e-4"), "{}", p.warnings[0]);
     let exact = (1.0 - (-4.0f64).exp()) / 2.0;

@@ -4,7 +4,7 @@ use crate::scenario::Problem;
 use std::path::Path;
 
 /// What `selftrig check` prints of a valid scenario read from `path`: its variables, laws,
-/// parameters, disturbances, settings and strategies.
+/// parameters, disturbances, settings, parameter sweep and strategies.
 pub fn describe(p: &Problem, path: &Path) -> String {
     let m = &p.model;
     let mut o = format!("{}: valid scenario `{}`\n", path.display(), p.name);
@@ -39,6 +39,9 @@ pub fn describe(p: &Problem, path: &Path) -> String {
         s.horizon, s.state_weight, s.input_weight, s.tolerances.rtol, s.tolerances.atol
     );
     o += &format!("  initial conditions: {}\n", p.initial_conditions.len());
+    if let Some(sweep) = p.sweep_summary() {
+        o += &format!("  sweep: {sweep}\n");
+    }
     o += &format!("  strategies ({}):\n", p.strategies.len());
     for st in &p.strategies {
         let detail = st.strategy.describe();

@@ -3,12 +3,13 @@
 //! file's structure.
 
 use super::error::Ctx;
+use super::sweep::{sweep, SweepEnv};
 use super::raw::{
     NumOrExpr, RawController, RawDisturbance, RawInitial, RawModel, RawParameter, RawScenario, RawSimulation,
     RawStrategy,
 };
 use super::{
-    NamedStrategy, Problem, ScenarioError, StrategyConstants, Sweep, StrategyKind, Warning, DEFAULT_MAX_INITIAL_CONDITIONS,
+    NamedStrategy, Problem, ScenarioError, StrategyConstants, StrategyKind, Warning, DEFAULT_MAX_INITIAL_CONDITIONS,
     MAX_INITIAL_CONDITIONS, MAX_INITIAL_NUMBERS, MAX_PARAMETERS, MAX_STRATEGIES,
 };
 use crate::model::{Channel, Disturbances, Model, Parameter, Segment};
@@ -108,10 +109,13 @@ pub(super) fn convert(ctx: &Ctx, raw: RawScenario) -> Result<Problem, ScenarioEr
     let mut warnings = Vec::new();
     let settings = simulation(ctx, raw.simulation.get_ref(), &mut warnings)?;
     let initial_conditions = initial_conditions(ctx, &raw.initial_conditions, &model.states)?;
+    let ic_limit = raw.initial_conditions.get_ref().max_count.as_ref().map_or(DEFAULT_MAX_INITIAL_CONDITIONS, |m| *m.get_ref() as u64);
+    let sweep_env = SweepEnv { model: &model, initial_conditions: initial_conditions.len(), ic_limit };
+    let sweep = sweep(ctx, raw.sweep.as_ref(), &sweep_env, &mut warnings)?;
     let env = StrategyEnv::new(&model, disturbances.wbar(), settings.horizon);
     let strategies = strategies(ctx, &raw.strategy, &env)?;
     let (nominal, actual) = (model.nominal(), model.actual());
-    Ok(Problem { name, model, disturbances, settings, initial_conditions, strategies, nominal, actual, warnings, sweep: Sweep::default(), source: ctx.src.to_string() })
+    Ok(Problem { name, model, disturbances, settings, initial_conditions, strategies, nominal, actual, warnings, sweep, source: ctx.src.to_string() })
 }
 
 /// `[model]` and `[controller]`: names, parameters, dynamics and the control law.

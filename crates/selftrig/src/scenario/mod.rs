@@ -9,6 +9,7 @@ mod convert;
 mod error;
 mod kinds;
 mod raw;
+mod sweep;
 mod warning;
 
 pub use error::ScenarioError;
@@ -37,6 +38,11 @@ pub const MAX_PARAMETERS: usize = 16;
 
 /// The most `[[strategy]]` tables of a file.
 pub const MAX_STRATEGIES: usize = 1000;
+
+/// The most parameter cases of a `[sweep]` (the product of its axes' counts, or its
+/// `samples`); the cases times the initial conditions must also stay within the
+/// initial-condition limit in force.
+pub const MAX_SWEEP_CASES: usize = 1_000_000;
 
 /// The design constants a strategy's table gives (each `None` when absent): the constants of
 /// Lemma 1 and of the tuning rule.
@@ -77,7 +83,7 @@ pub struct NamedStrategy {
 /// the file's `actual` values, and no swept parameter.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Sweep {
-    /// The swept parameters, as indices into the model's parameters (file order of `[sweep]`).
+    /// The swept parameters, as indices into the model's parameters, in the model's order.
     pub parameters: Vec<usize>,
     /// One entry per case, in order: the values of [`Sweep::parameters`], in that order.
     /// Empty without `[sweep]`.

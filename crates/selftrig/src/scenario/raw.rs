@@ -16,6 +16,7 @@ pub(super) struct RawScenario {
     pub(super) disturbances: BTreeMap<String, Spanned<RawDisturbance>>,
     pub(super) simulation: Spanned<RawSimulation>,
     pub(super) initial_conditions: Spanned<RawInitial>,
+    pub(super) sweep: Option<Spanned<RawSweep>>,
     #[serde(default)]
     pub(super) strategy: Vec<Spanned<RawStrategy>>,
 }
@@ -160,6 +161,131 @@ impl RawStrategy {
             ("W", span(&self.w)),
             ("p", span(&self.p)),
         ]
+    }
+}
+
+/// `[sweep]` as written: its keys in file order, each with its value. The keys are
+/// `samples`, `seed` and parameter names, so the table is read by hand (no derived struct);
+/// values of any type are kept, for [`super::sweep`] to refuse with the key's name.
+pub(super) struct RawSweep {
+    pub(super) entries: Vec<(Spanned<String>, Spanned<SweepValue>)>,
+}
+
+/// A value of `[sweep]`: a number (`samples`, `seed`), a list of values, an axis table
+/// (`from`, `to`, `count`), or something else (what it is, for the message).
+pub(super) enum SweepValue {
+    Int(i64),
+    Float(f64),
+    List(Vec<Spanned<SweepItem>>),
+    Table(Vec<(Spanned<String>, Spanned<SweepItem>)>),
+    Other(&'static str),
+}
+
+/// An element of a list of `[sweep]` or a value of an axis table: a number, or something
+/// else (not read further: nothing of `[sweep]` nests deeper).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) enum SweepItem {
+    Int(i64),
+    Float(f64),
+    Other(&'static str),
+}
+
+impl SweepItem {
+    /// The number, integer or not.
+    pub(super) fn number(self) -> Option<f64> {
+        match self {
+            SweepItem::Int(i) => Some(i as f64),
+            SweepItem::Float(x) => Some(x),
+            SweepItem::Other(_) => None,
+        }
+    }
+}
+
+/// The visitor of [`SweepValue`] and [`SweepItem`]: `nest` says whether lists and tables are
+/// read (a value of `[sweep]`) or only named (an item).
+struct SweepVisitor {
+    nest: bool,
+}
+
+impl<'de> serde::de::Visitor<'de> for SweepVisitor {
+    type Value = SweepValue;
+    fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        f.write_str("any TOML value")
+    }
+    fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<SweepValue, E> {
+        Ok(SweepValue::Int(v))
+    }
+    fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<SweepValue, E> {
+        Ok(i64::try_from(v).map_or(SweepValue::Float(v as f64), SweepValue::Int))
+    }
+    fn visit_f64<E: serde::de::Error>(self, v: f64) -> Result<SweepValue, E> {
+        Ok(SweepValue::Float(v))
+    }
+    fn visit_bool<E: serde::de::Error>(self, _: bool) -> Result<SweepValue, E> {
+        Ok(SweepValue::Other("a boolean"))
+    }
+    fn visit_str<E: serde::de::Error>(self, _: &str) -> Result<SweepValue, E> {
+        Ok(SweepValue::Other("a string"))
+    }
+    fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut seq: A) -> Result<SweepValue, A::Error> {
+        if !self.nest {
+            while seq.next_element::<serde::de::IgnoredAny>()?.is_some() {}
+            return Ok(SweepValue::Other("a list"));
+        }
+        let mut out = Vec::new();
+        while let Some(v) = seq.next_element::<Spanned<SweepItem>>()? {
+            out.push(v);
+        }
+        Ok(SweepValue::List(out))
+    }
+    fn visit_map<A: serde::de::MapAccess<'de>>(self, mut map: A) -> Result<SweepValue, A::Error> {
+        if !self.nest {
+            while map.next_entry::<serde::de::IgnoredAny, serde::de::IgnoredAny>()?.is_some() {}
+            return Ok(SweepValue::Other("a table"));
+        }
+        let mut out = Vec::new();
+        while let Some(k) = map.next_key::<Spanned<String>>()? {
+            out.push((k, map.next_value::<Spanned<SweepItem>>()?));
+        }
+        Ok(SweepValue::Table(out))
+    }
+}
+
+impl<'de> Deserialize<'de> for SweepValue {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        d.deserialize_any(SweepVisitor { nest: true })
+    }
+}
+
+impl<'de> Deserialize<'de> for SweepItem {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        Ok(match d.deserialize_any(SweepVisitor { nest: false })? {
+            SweepValue::Int(i) => SweepItem::Int(i),
+            SweepValue::Float(x) => SweepItem::Float(x),
+            SweepValue::Other(what) => SweepItem::Other(what),
+            SweepValue::List(_) => SweepItem::Other("a list"),
+            SweepValue::Table(_) => SweepItem::Other("a table"),
+        })
+    }
+}
+
+impl<'de> Deserialize<'de> for RawSweep {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct Entries;
+        impl<'de> serde::de::Visitor<'de> for Entries {
+            type Value = RawSweep;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a table `[sweep]`")
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(self, mut map: A) -> Result<RawSweep, A::Error> {
+                let mut entries = Vec::new();
+                while let Some(k) = map.next_key::<Spanned<String>>()? {
+                    entries.push((k, map.next_value::<Spanned<SweepValue>>()?));
+                }
+                Ok(RawSweep { entries })
+            }
+        }
+        d.deserialize_map(Entries)
     }
 }
 
