@@ -148,115 +148,134 @@ fn axis(ctx: &Ctx, name: &Spanned<String>, value: &Spanned<SweepValue>, model: &
         );
         return Err(ctx.err(key, Some(name.span()), msg));
     }
+    let at = AxisAt { ctx, key, span: value.span(), index: parameter, p, sampled };
     let mut outside = Vec::new();
     let axis = match value.get_ref() {
-        SweepValue::List(items) => list(ctx, &key, value.span(), items, p, sampled, &mut outside)?,
-        SweepValue::Table(entries) => range(ctx, &key, value.span(), entries, p, sampled, &mut outside)?,
+        SweepValue::List(items) => list(&at, items, &mut outside)?,
+        SweepValue::Table(entries) => range(&at, entries, &mut outside)?,
         SweepValue::Int(_) | SweepValue::Float(_) => {
             let msg = format!("expected {}, got a number (for one value write it as a list: `[x]`)", expected(sampled));
-            return Err(ctx.err(key, Some(value.span()), msg));
+            return Err(ctx.err(at.key, Some(at.span), msg));
         }
-        SweepValue::Other(kind) => return Err(ctx.err(key, Some(value.span()), format!("expected {}, got {kind}", expected(sampled)))),
+        SweepValue::Other(kind) => return Err(ctx.err(at.key, Some(at.span), format!("expected {}, got {kind}", expected(sampled)))),
     };
-    if let Some((k, span, v)) = outside.first() {
-        let e = ctx.err("", Some(span.clone()), "");
-        let (key, others) = (k.clone(), outside.len() - 1);
-        warnings.push(Warning::SweepOutsideRange { file: e.file, position: e.position, key, parameter: n.clone(), value: *v, range: p.range, others });
+    if let Some(first) = outside.first() {
+        let e = ctx.err("", Some(first.span.clone()), "");
+        let (key, others) = (first.key.clone(), outside.len() - 1);
+        warnings.push(Warning::SweepOutsideRange { file: e.file, position: e.position, key, parameter: n.clone(), value: first.value, range: p.range, others });
     }
-    Ok(Axis { parameter, ..axis })
+    Ok(axis)
 }
 
-/// A value of an axis outside its parameter's range: key, span, value.
-type Outside = Vec<(String, Range<usize>, f64)>;
+/// The axis being read: where it is and whose.
+struct AxisAt<'a> {
+    ctx: &'a Ctx<'a>,
+    /// `sweep.NAME`.
+    key: String,
+    /// The span of its value.
+    span: Range<usize>,
+    /// The parameter's index in the model, and the parameter.
+    index: usize,
+    p: &'a Parameter,
+    /// Whether `[sweep]` has `samples`.
+    sampled: bool,
+}
 
-/// Whether `v` lies outside the range of `p`.
-fn is_outside(p: &Parameter, v: f64) -> bool {
-    v < p.range[0] || v > p.range[1]
+impl AxisAt<'_> {
+    fn err(&self, key: impl Into<String>, span: Range<usize>, message: impl std::fmt::Display) -> ScenarioError {
+        self.ctx.err(key, Some(span), message)
+    }
+    /// Whether `v` lies outside the parameter's range.
+    fn outside(&self, v: f64) -> bool {
+        v < self.p.range[0] || v > self.p.range[1]
+    }
+    /// A number of the axis: finite.
+    fn number(&self, key: &str, v: &Spanned<SweepItem>) -> Result<f64, ScenarioError> {
+        let x = match *v.get_ref() {
+            SweepItem::Other(kind) => return Err(self.err(key, v.span(), format!("expected a number, got {kind}"))),
+            it => it.number().unwrap_or(f64::NAN),
+        };
+        if !x.is_finite() {
+            return Err(self.err(key, v.span(), format!("must be a finite number, got {x}")));
+        }
+        Ok(x)
+    }
+}
+
+/// A value of the file with its key and span.
+struct Given<T> {
+    value: T,
+    key: String,
+    span: Range<usize>,
 }
 
 /// A list of values: numbers, finite, at least one; not with `samples`. Values outside the
 /// parameter's range go to `outside`.
-fn list(ctx: &Ctx, key: &str, span: Range<usize>, items: &[Spanned<SweepItem>], p: &Parameter, sampled: bool, outside: &mut Outside) -> Result<Axis, ScenarioError> {
-    if sampled {
-        let msg = format!("a list of values cannot be sampled: {}", expected(true));
-        return Err(ctx.err(key, Some(span), msg));
+fn list(at: &AxisAt, items: &[Spanned<SweepItem>], outside: &mut Vec<Given<f64>>) -> Result<Axis, ScenarioError> {
+    if at.sampled {
+        return Err(at.err(at.key.clone(), at.span.clone(), format!("a list of values cannot be sampled: {}", expected(true))));
     }
     if items.is_empty() {
-        return Err(ctx.err(key, Some(span), "an empty list: give at least one value"));
+        return Err(at.err(at.key.clone(), at.span.clone(), "an empty list: give at least one value"));
     }
     let mut values = Vec::with_capacity(items.len());
     for (i, item) in items.iter().enumerate() {
-        let k = || format!("{key}[{i}]");
-        let v = match *item.get_ref() {
-            SweepItem::Other(kind) => return Err(ctx.err(k(), Some(item.span()), format!("expected a number, got {kind}"))),
-            it => it.number().unwrap_or(f64::NAN),
-        };
-        if !v.is_finite() {
-            return Err(ctx.err(k(), Some(item.span()), format!("must be a finite number, got {v}")));
-        }
-        if is_outside(p, v) {
-            outside.push((k(), item.span(), v));
+        let key = format!("{}[{i}]", at.key);
+        let v = at.number(&key, item)?;
+        if at.outside(v) {
+            outside.push(Given { value: v, key, span: item.span() });
         }
         values.push(v);
     }
-    Ok(Axis { parameter: 0, values: Values::List(values), size_key: key.to_string(), size_span: span })
+    Ok(Axis { parameter: at.index, values: Values::List(values), size_key: at.key.clone(), size_span: at.span.clone() })
 }
-
-/// A bound of a range as read: value, key, span.
-type Bound = (f64, String, Range<usize>);
 
 /// A range `{ from, to, count }`: `from` and `to` finite (default the parameter's range),
 /// `from <= to`; `count` an integer of at least 1 for a grid, absent with `samples`.
-fn range(ctx: &Ctx, key: &str, span: Range<usize>, entries: &[(Spanned<String>, Spanned<SweepItem>)], p: &Parameter, sampled: bool, outside: &mut Outside) -> Result<Axis, ScenarioError> {
-    let (mut from, mut to, mut count): (Option<Bound>, Option<Bound>, Option<(u64, String, Range<usize>)>) = (None, None, None);
+fn range(at: &AxisAt, entries: &[(Spanned<String>, Spanned<SweepItem>)], outside: &mut Vec<Given<f64>>) -> Result<Axis, ScenarioError> {
+    let (mut from, mut to): (Option<Given<f64>>, Option<Given<f64>>) = (None, None);
+    let mut count: Option<Given<u64>> = None;
     for (k, v) in entries {
-        let sub = format!("{key}.{}", selftrig_expr::excerpt(k.get_ref()));
+        let key = format!("{}.{}", at.key, selftrig_expr::excerpt(k.get_ref()));
         let slot = match k.get_ref().as_str() {
             "from" => &mut from,
             "to" => &mut to,
-            "count" if sampled => return Err(ctx.err(sub, Some(k.span()), "`count` does not apply with `samples`: each sample draws every swept parameter uniformly in [from, to]")),
+            "count" if at.sampled => return Err(at.err(key, k.span(), "`count` does not apply with `samples`: each sample draws every swept parameter uniformly in [from, to]")),
             "count" => {
-                count = Some((grid_count(ctx, &sub, v)?, sub, v.span()));
+                count = Some(Given { value: grid_count(at.ctx, &key, v)?, key, span: v.span() });
                 continue;
             }
             other => {
-                let takes = if sampled { "`from` and `to` (with `samples`)" } else { "`from`, `to` and `count`" };
-                return Err(ctx.err(sub, Some(k.span()), format!("unknown key `{}`: an axis table takes {takes}", selftrig_expr::excerpt(other))));
+                let takes = if at.sampled { "`from` and `to` (with `samples`)" } else { "`from`, `to` and `count`" };
+                return Err(at.err(key, k.span(), format!("unknown key `{}`: an axis table takes {takes}", selftrig_expr::excerpt(other))));
             }
         };
-        let x = match *v.get_ref() {
-            SweepItem::Other(kind) => return Err(ctx.err(sub, Some(v.span()), format!("expected a number, got {kind}"))),
-            it => it.number().unwrap_or(f64::NAN),
-        };
-        if !x.is_finite() {
-            return Err(ctx.err(sub, Some(v.span()), format!("must be a finite number, got {x}")));
-        }
-        *slot = Some((x, sub, v.span()));
+        *slot = Some(Given { value: at.number(&key, v)?, key, span: v.span() });
     }
     let (lo_given, hi_given) = (from.is_some(), to.is_some());
-    let lo = from.unwrap_or((p.range[0], format!("{key}.from"), span.clone()));
-    let hi = to.unwrap_or((p.range[1], format!("{key}.to"), span.clone()));
-    if lo.0 > hi.0 {
+    let lo = from.unwrap_or(Given { value: at.p.range[0], key: format!("{}.from", at.key), span: at.span.clone() });
+    let hi = to.unwrap_or(Given { value: at.p.range[1], key: format!("{}.to", at.key), span: at.span.clone() });
+    if lo.value > hi.value {
         let what_lo = if lo_given { "" } else { " (the bottom of the parameter's range)" };
         let what_hi = if hi_given { "" } else { " (the top of the parameter's range)" };
-        return Err(ctx.err(lo.1, Some(lo.2), format!("from = {}{what_lo} is above to = {}{what_hi}", short(lo.0), short(hi.0))));
+        return Err(at.err(lo.key, lo.span, format!("from = {}{what_lo} is above to = {}{what_hi}", short(lo.value), short(hi.value))));
     }
-    if !(hi.0 - lo.0).is_finite() {
-        return Err(ctx.err(hi.1, Some(hi.2), format!("to - from = {} - ({}) overflows a double", short(hi.0), short(lo.0))));
+    if !(hi.value - lo.value).is_finite() {
+        return Err(at.err(hi.key, hi.span, format!("to - from = {} - ({}) overflows a double", short(hi.value), short(lo.value))));
     }
-    let (from, to) = (lo.0, hi.0);
-    let (count, size_key, size_span) = match (sampled, count) {
-        (true, _) => (None, key.to_string(), span),
-        (false, Some((c, k, s))) => (Some(c), k, s),
+    let (from, to) = (lo.value, hi.value);
+    let (count, size_key, size_span) = match (at.sampled, count) {
+        (true, _) => (None, at.key.clone(), at.span.clone()),
+        (false, Some(c)) => (Some(c.value), c.key, c.span),
         (false, None) => {
             let msg = "needs `count`, the number of evenly spaced values from `from` to `to` (ends included), or give `samples` in [sweep] for seeded samples";
-            return Err(ctx.err(key, Some(span), msg));
+            return Err(at.err(at.key.clone(), at.span.clone(), msg));
         }
     };
     // The values reach `from` and, unless a grid has one value, `to`.
     let ends = if count == Some(1) { vec![lo] } else { vec![lo, hi] };
-    outside.extend(ends.into_iter().filter(|b| is_outside(p, b.0)).map(|(v, k, s)| (k, s, v)));
-    Ok(Axis { parameter: 0, values: Values::Range { from, to, count }, size_key, size_span })
+    outside.extend(ends.into_iter().filter(|b| at.outside(b.value)));
+    Ok(Axis { parameter: at.index, values: Values::Range { from, to, count }, size_key, size_span })
 }
 
 /// `count` of a grid: an integer of at least 1.
