@@ -2,8 +2,8 @@
 //! scenarios: numbers replaced by huge, tiny, negative, zero or NaN values, lines deleted or
 //! duplicated, garbage inserted, expressions replaced by random deep or flat ones. No input
 //! panics; every error names a key or a line; a file that converts simulates (horizon,
-//! updates and tolerances capped by construction) within a time budget. 2000 cases, a few
-//! seconds.
+//! updates and tolerances capped by construction) within a time budget. The seeds include three
+//! files with a `[sweep]`; the last case of a sweep is simulated. 2000 cases, a few seconds.
 
 use proptest::prelude::*;
 use std::sync::mpsc;
@@ -105,7 +105,8 @@ fn convert_and_run(text: String) -> Result<(), TestCaseError> {
                 p.settings.tolerances.rtol = p.settings.tolerances.rtol.clamp(1e-10, 1e-3);
                 p.settings.tolerances.atol = p.settings.tolerances.atol.clamp(1e-12, 1e-3);
                 p.initial_conditions.truncate(1);
-                let sim = p.simulator();
+                let actual = p.actual_of(p.cases() - 1);
+                let sim = p.simulator_with(&actual);
                 for s in &p.strategies {
                     let _ = sim.run(&s.strategy, &p.initial_conditions[0], &mut selftrig::sim::Quiet);
                 }
@@ -126,16 +127,37 @@ fn convert_and_run(text: String) -> Result<(), TestCaseError> {
     }
 }
 
+/// The seeds: the built-in scenarios, and three of them with a `[sweep]` (a list, a grid,
+/// seeded samples).
+fn seed(which: usize) -> String {
+    let examples = selftrig::examples::EXAMPLES;
+    let text = |i: usize| examples[i % examples.len()].2.to_string();
+    match which {
+        3 => text(0) + "\n[sweep]\neta = [1.0, 4.0, 8.0]\n",
+        4 => text(1) + "\n[sweep]\neta = { from = 1.0, to = 8.0, count = 3 }\n",
+        5 => text(2) + "\n[sweep]\nsamples = 3\nseed = 7\neta = { from = 1.0, to = 8.2 }\n",
+        _ => text(which),
+    }
+}
+
 proptest! {
     #![proptest_config(ProptestConfig { cases: 2000, failure_persistence: None, ..ProptestConfig::default() })]
 
     #[test]
-    fn mutated_examples_never_panic(which in 0usize..3, ms in prop::collection::vec(mutation(), 1..4)) {
-        let (_, _, text) = selftrig::examples::EXAMPLES[which % selftrig::examples::EXAMPLES.len()];
-        let mut t = text.to_string();
+    fn mutated_examples_never_panic(which in 0usize..6, ms in prop::collection::vec(mutation(), 1..4)) {
+        let mut t = seed(which);
         for m in &ms {
             t = apply(&t, m);
         }
         convert_and_run(t)?;
+    }
+}
+
+/// The seeds themselves are valid, and those with a `[sweep]` have its cases.
+#[test]
+fn seeds_convert() {
+    for which in 0..6 {
+        let p = selftrig::scenario::from_str(&seed(which), "seed.toml").unwrap_or_else(|e| panic!("seed {which}: {e}"));
+        assert_eq!(p.cases(), if which < 3 { 1 } else { 3 }, "seed {which}");
     }
 }
