@@ -29,6 +29,16 @@ pub enum MergeError {
         /// What is wrong.
         reason: String,
     },
+    /// A shard written by another version of the program (its runs may differ).
+    #[error("{} was written by selftrig {version}, this is {this}: run the shard again with this version", path.display())]
+    Version {
+        /// The shard's file.
+        path: PathBuf,
+        /// The version that wrote it.
+        version: String,
+        /// This program's version.
+        this: &'static str,
+    },
     /// A shard of another scenario (or program version) than the first.
     #[error("{} is a shard of another batch than {}: {what}", path.display(), first.display())]
     Foreign {
@@ -95,6 +105,14 @@ fn check_shards(mut shards: Vec<Journaled>) -> Result<Vec<Journaled>, MergeError
     let (fp, count, first_path) = (first.header.fingerprint.clone(), first.header.shard_or_whole().count, first.path.clone());
     for s in &shards {
         let h = &s.header;
+        if h.version != env!("CARGO_PKG_VERSION") {
+            return Err(MergeError::Version { path: s.path.clone(), version: h.version.clone(), this: env!("CARGO_PKG_VERSION") });
+        }
+        // Every shard's text, not only the first's (the one merged): an edited one is refused.
+        if fingerprint(&h.source) != h.fingerprint {
+            let reason = "does not match the fingerprint of the header (the file was edited)".to_string();
+            return Err(MergeError::Scenario { path: s.path.clone(), reason });
+        }
         let foreign = |what: String| MergeError::Foreign { path: s.path.clone(), first: first_path.clone(), what };
         if h.fingerprint != fp {
             return Err(foreign(format!("scenario `{}` of selftrig {}, fingerprints {} and {}", h.scenario, h.version, &h.fingerprint[..12.min(h.fingerprint.len())], &fp[..12.min(fp.len())])));
@@ -117,12 +135,10 @@ fn check_shards(mut shards: Vec<Journaled>) -> Result<Vec<Journaled>, MergeError
     Ok(shards)
 }
 
-/// The scenario the shards carry, checked against their fingerprint and job count.
+/// The scenario the shards carry (its fingerprint checked by [`check_shards`]), checked against
+/// their job count.
 fn scenario_of(s: &Journaled) -> Result<Problem, MergeError> {
     let bad = |reason: String| MergeError::Scenario { path: s.path.clone(), reason };
-    if fingerprint(&s.header.source) != s.header.fingerprint {
-        return Err(bad("does not match the fingerprint of the header (the file was edited)".to_string()));
-    }
     let name = format!("{} (its scenario)", s.path.display());
     let p = crate::scenario::from_str(&s.header.source, &name).map_err(|e: ScenarioError| bad(format!("does not load: {e}")))?;
     if p.jobs() != s.header.jobs {
