@@ -210,7 +210,7 @@ fn resume_command(a: &RunArgs, dir: &Path) -> String {
 fn run_to_dir(a: &RunArgs, dir: &Path, problem: &scenario::Problem, opts: &BatchOptions, interrupt: &Interrupt) -> Result<(), CliError> {
     let files = RunFiles { trajectories: a.trajectories, grid: a.dt, replace: a.force, resume: a.resume, shard: a.shard };
     let (o, torn) = RunOutput::prepare(dir, problem, files).map_err(|e| CliError::output(&a.scenario, e))?;
-    interrupt.guard_journal(o.journal().write_lock());
+    interrupt.guard_journal(o.journal().write_lock(), o.staging_dir());
     let journal = o.journal().path().to_path_buf();
     let made_here = o.resumed() == 0 && !torn;
     run_in_dir(a, dir, problem, opts, interrupt, o, torn).inspect_err(|e| {

@@ -1,10 +1,12 @@
 //! SIGINT and SIGTERM during `run`: the first stops the batch from starting new runs (the
 //! runs in flight finish and are kept in `runs.jsonl`); a second ends the process at once,
-//! after the line being written to `runs.jsonl` is complete.
+//! after the line being written to `runs.jsonl` is complete, removing the staging directory
+//! of the other files (which no destructor removes on that way out).
 
 use signal_hook::consts::{SIGINT, SIGTERM};
 use signal_hook::iterator::Signals;
 use std::fs::File;
+use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, AtomicI32, Ordering};
 use std::sync::{Arc, Mutex, OnceLock};
 
@@ -17,12 +19,14 @@ pub struct Interrupt {
     signal: Arc<AtomicI32>,
     /// The lock of `runs.jsonl`'s lines, once it is open.
     journal: Arc<OnceLock<Arc<Mutex<File>>>>,
+    /// The staging directory of the output, once it is made.
+    staging: Arc<OnceLock<PathBuf>>,
 }
 
 impl Interrupt {
     /// Starts the thread that takes SIGINT and SIGTERM.
     pub fn install() -> std::io::Result<Interrupt> {
-        let i = Interrupt { flag: Arc::default(), signal: Arc::default(), journal: Arc::default() };
+        let i = Interrupt { flag: Arc::default(), signal: Arc::default(), journal: Arc::default(), staging: Arc::default() };
         let mut signals = Signals::new([SIGINT, SIGTERM])?;
         let shared = i.clone();
         std::thread::spawn(move || {
@@ -30,6 +34,9 @@ impl Interrupt {
                 if shared.flag.swap(true, Ordering::SeqCst) {
                     // A second signal: end now, but not in the middle of a line.
                     let _held = shared.journal.get().map(|j| j.lock().unwrap_or_else(std::sync::PoisonError::into_inner));
+                    if let Some(d) = shared.staging.get() {
+                        let _ = std::fs::remove_dir_all(d);
+                    }
                     crate::stdout::note("stopped at once (second signal)");
                     std::process::exit(128 + sig);
                 }
@@ -40,8 +47,10 @@ impl Interrupt {
         Ok(i)
     }
 
-    /// From now on, a second signal waits for `lock` (the journal's line lock) before exiting.
-    pub fn guard_journal(&self, lock: Arc<Mutex<File>>) {
+    /// From now on, a second signal waits for `lock` (the journal's line lock) before exiting,
+    /// and removes `staging` (the output's staging directory).
+    pub fn guard_journal(&self, lock: Arc<Mutex<File>>, staging: &std::path::Path) {
+        let _ = self.staging.set(staging.to_path_buf());
         let _ = self.journal.set(lock);
     }
 

@@ -250,6 +250,11 @@ impl Staging {
         &self.dir
     }
 
+    /// The staging directory itself (what a process that must exit at once removes).
+    pub fn tmp_dir(&self) -> &Path {
+        &self.tmp
+    }
+
     /// Where the staged file `name` is.
     pub fn staged(&self, name: &str) -> PathBuf {
         self.tmp.join(name)
@@ -397,13 +402,22 @@ pub struct RunOutput<'a> {
 fn open_journal(dir: &Path, header: &Header, resume: bool) -> Result<(Journal, BTreeMap<usize, RunResult>, bool), WriteError> {
     let path = dir.join(RUNS_JSONL);
     let write_err = |source| WriteError::Write { path: path.clone(), source };
+    // A file without a complete header line (a process stopped before its header was
+    // written, as a Slurm task preempted at once) holds no run: resumed, it starts afresh,
+    // as with no file at all (reported as a dropped incomplete line).
+    let mut torn = false;
     if resume && path.exists() {
-        let j = super::records::read_file(&path)?;
-        j.check_same(header)?;
-        let journal = Journal::reopen(&j).map_err(write_err)?;
-        return Ok((journal, j.runs, j.torn));
+        match super::records::read_file(&path) {
+            Err(RecordError::Empty { .. }) => torn = true,
+            j => {
+                let j = j?;
+                j.check_same(header)?;
+                let journal = Journal::reopen(&j).map_err(write_err)?;
+                return Ok((journal, j.runs, j.torn));
+            }
+        }
     }
-    Ok((Journal::create(&path, header).map_err(write_err)?, BTreeMap::new(), false))
+    Ok((Journal::create(&path, header).map_err(write_err)?, BTreeMap::new(), torn))
 }
 
 impl<'a> RunOutput<'a> {
@@ -450,6 +464,11 @@ impl<'a> RunOutput<'a> {
     /// Runs in `runs.jsonl` now: those resumed and those recorded since.
     pub fn kept(&self) -> usize {
         self.done.len() + self.journal.written()
+    }
+
+    /// The staging directory ([`Staging::tmp_dir`]).
+    pub fn staging_dir(&self) -> &Path {
+        self.staging.tmp_dir()
     }
 
     /// The journal (`runs.jsonl`).
