@@ -183,8 +183,9 @@ fn without_line(text: &str, n: usize) -> String {
 /// message naming the file and what is wrong, and nothing written: a missing shard, a
 /// doubled one, one of another scenario (one value changed), one of another N, one with a
 /// run removed, one whose scenario text was edited (as the first shard, whose text merge
-/// uses, and as another), one of another program version, one with a corrupt line in the middle, an empty runs.jsonl, and a
-/// directory without runs.jsonl.
+/// uses, and as another), one of another program version, one with a corrupt line in the
+/// middle, an empty runs.jsonl, a directory without runs.jsonl, and headers edited to
+/// overlapping ranges.
 #[test]
 fn merge_refuses_what_is_not_one_batch() {
     let root = tmpdir("refuse");
@@ -227,6 +228,19 @@ fn merge_refuses_what_is_not_one_batch() {
     let bare = root.join("bare");
     std::fs::create_dir_all(&bare).unwrap();
     refused(&[s1.clone(), bare.clone(), s3.clone()], &out, &[&p(&bare.join("runs.jsonl")), "cannot read"], "no runs.jsonl");
+    // Headers edited to ranges that chain from 0 to 60 but overlap (0..40, 40..20, 20..60),
+    // each shard holding its range's runs: refused, not 80 runs for 60 jobs.
+    let full = root.join("full");
+    ok(&["run".as_ref(), f.as_ref(), "--out".as_ref(), full.as_ref(), "--quiet".as_ref()]);
+    let text = std::fs::read_to_string(full.join("runs.jsonl")).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    let mut crafted = Vec::new();
+    for (i, (a, b)) in [(0, 40), (40, 20), (20, 60)].into_iter().enumerate() {
+        let header = lines[0].replacen("\"shard\":null", &format!("\"shard\":{{\"index\":{},\"count\":3}}", i + 1), 1).replacen("\"range\":[0,60]", &format!("\"range\":[{a},{b}]"), 1);
+        let runs: String = lines[1..].iter().filter(|l| (a..b).any(|j| l.starts_with(&format!("{{\"index\":{j},")))).map(|l| format!("{l}\n")).collect();
+        crafted.push(copy_shard(&full, &root.join(format!("crafted{i}")), |_| format!("{header}\n{runs}")));
+    }
+    refused(&crafted, &out, &["do not tile the batch of 60 jobs", "2/3: 40..20"], "overlapping ranges");
     // The complete set still merges.
     let o = merge(&[s3, s1, s2], &out, &[]);
     assert!(o.status.success(), "{}", stderr(&o));
@@ -259,4 +273,24 @@ fn shards_are_balanced_by_work() {
     let counts: Vec<usize> = ranges.iter().map(|r| r.1 - r.0).collect();
     // Every cheap run (jobs 0..12) is in the first shard, with some expensive ones.
     assert!(counts[0] > 12 && counts[0] > counts[3], "{counts:?}");
+}
+
+/// A shard that is not `I/N` with 1 <= I <= N, or without --out, is a usage error (exit 2)
+/// that says how shards count, before any run.
+#[test]
+fn bad_shard_arguments_are_usage_errors() {
+    let root = tmpdir("args");
+    let f = root.join("kinds.toml");
+    std::fs::write(&f, KINDS).unwrap();
+    let out = root.join("out");
+    for (shard, fragment) in [("0/3", "shards count from 1"), ("4/3", "between 1 and N"), ("1/0", "between 1 and N"), ("2", "write I/N"), ("a/b", "write I/N"), ("1/2/3", "write I/N")] {
+        let o = bin().arg("run").arg(&f).arg("--shard").arg(shard).arg("--out").arg(&out).output().unwrap();
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{shard}: {err}");
+        assert!(err.contains(fragment), "{shard}: `{fragment}` not in: {err}");
+        assert!(!out.exists(), "{shard}");
+    }
+    let o = bin().arg("run").arg(&f).arg("--shard").arg("1/2").output().unwrap();
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("--out"), "{}", stderr(&o));
 }

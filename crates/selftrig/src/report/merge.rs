@@ -155,7 +155,8 @@ pub fn merge(shards: Vec<Journaled>) -> Result<(Problem, Vec<StrategyRuns>), Mer
     let jobs = problem.jobs();
     let tiles = shards.first().is_some_and(|s| s.header.range[0] == 0)
         && shards.last().is_some_and(|s| s.header.range[1] == jobs)
-        && shards.windows(2).all(|w| w[0].header.range[1] == w[1].header.range[0]);
+        && shards.windows(2).all(|w| w[0].header.range[1] == w[1].header.range[0])
+        && shards.iter().all(|s| s.header.range[0] <= s.header.range[1]);
     if !tiles {
         let ranges = shards.iter().map(|s| format!("{}: {}..{}", s.header.shard_or_whole(), s.header.range[0], s.header.range[1]));
         return Err(MergeError::Slices { jobs, ranges: ranges.collect::<Vec<_>>().join(", ") });
