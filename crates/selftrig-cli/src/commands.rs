@@ -197,10 +197,19 @@ fn interrupted(e: CliError, interrupt: &Interrupt, kept: Option<(usize, usize, S
     }
 }
 
-/// The command that resumes `a` in `dir`.
+/// `p` as one word of a POSIX shell: as it is when plain, else in single quotes.
+fn shell_word(p: &Path) -> String {
+    let s = p.display().to_string();
+    match !s.is_empty() && s.chars().all(|c| c.is_ascii_alphanumeric() || "-_./=:,+@%".contains(c)) {
+        true => s,
+        false => format!("'{}'", s.replace('\'', "'\\''")),
+    }
+}
+
+/// The command that resumes `a` in `dir` (paths quoted for a shell, to be pasted).
 fn resume_command(a: &RunArgs, dir: &Path) -> String {
     let shard = a.shard.map_or(String::new(), |s| format!(" --shard {s}"));
-    format!("selftrig run {} --out {}{shard} --resume", a.scenario.display(), dir.display())
+    format!("selftrig run {} --out {}{shard} --resume", shell_word(&a.scenario), shell_word(dir))
 }
 
 /// `selftrig run --out DIR` (with `--shard`, `--resume`). A failure once `runs.jsonl` is
@@ -208,6 +217,10 @@ fn resume_command(a: &RunArgs, dir: &Path) -> String {
 /// cannot be resumed, a `runs.jsonl` this run made is removed (the directory is left as it
 /// was).
 fn run_to_dir(a: &RunArgs, dir: &Path, problem: &scenario::Problem, opts: &BatchOptions, interrupt: &Interrupt) -> Result<(), CliError> {
+    if a.shard.is_some() && a.figures {
+        let what = "--shard with --figures: a shard writes only runs.jsonl; draw the figures with a run without --shard";
+        return Err(CliError::Write(selftrig::report::files::WriteError::Unsupported { what }));
+    }
     let files = RunFiles { trajectories: a.trajectories, grid: a.dt, replace: a.force, resume: a.resume, shard: a.shard };
     let (o, torn) = RunOutput::prepare(dir, problem, files).map_err(|e| CliError::output(&a.scenario, e))?;
     interrupt.guard_journal(o.journal().write_lock(), o.staging_dir());
@@ -354,6 +367,15 @@ fn reproduce(out: &Path, threads: Option<usize>, quiet: bool) -> Result<(), CliE
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Paths in the resume command are pasted into a shell as one word each.
+    #[test]
+    fn shell_words_are_quoted_when_needed() {
+        assert_eq!(shell_word(Path::new("shards/3")), "shards/3");
+        assert_eq!(shell_word(Path::new("my runs/a.toml")), "'my runs/a.toml'");
+        assert_eq!(shell_word(Path::new("it's")), "'it'\\''s'");
+        assert_eq!(shell_word(Path::new("")), "''");
+    }
 
     /// The bar advances by simulated time (runs x horizon in all) and counts runs done and
     /// not `ok`.

@@ -165,6 +165,13 @@ fn check_interrupted(o: &Output, out: &Path, signal: &str, code: i32, of: usize,
     jobs.len()
 }
 
+/// `p` as a POSIX shell word: in single quotes when it holds a space (the test's paths hold
+/// no quote).
+fn shell_word(p: &Path) -> String {
+    let s = p.display().to_string();
+    if s.contains(' ') { format!("'{s}'") } else { s }
+}
+
 /// `selftrig run FILE --out DIR --resume --quiet` (with `extra`), which must succeed.
 fn resume(scenario: &Path, out: &Path, extra: &[&str]) -> Output {
     let mut c = bin();
@@ -181,9 +188,11 @@ fn an_interrupted_run_resumes_to_the_same_files() {
     let (f, full, stdout) = reference();
     for (signal, code) in [("INT", 130), ("TERM", 143)] {
         let dir = tmpdir(&format!("sig{signal}"));
-        let out = dir.join("out");
+        // A directory name with a space: the command to paste quotes it.
+        let out = dir.join(if signal == "TERM" { "out dir" } else { "out" });
         let o = interrupted_run(f, &out, &["--quiet"], 5, &[signal]);
-        let kept = check_interrupted(&o, &out, &format!("SIG{signal}"), code, 900, &format!("selftrig run {} --out {} --resume", f.display(), out.display()));
+        let resume_cmd = format!("selftrig run {} --out {} --resume", shell_word(f), shell_word(&out));
+        let kept = check_interrupted(&o, &out, &format!("SIG{signal}"), code, 900, &resume_cmd);
         let r = resume(f, &out, &[]);
         let note = format!("--resume: {kept} of 900 runs already in runs.jsonl, {} to run", 900 - kept);
         assert!(stderr(&r).contains(&note), "SIG{signal}: `{note}` not in: {}", stderr(&r));
@@ -324,7 +333,8 @@ fn resume_refuses_foreign_or_corrupt_runs() {
 
 /// `--resume` without runs.jsonl starts afresh; on a finished directory it runs nothing and
 /// rewrites the same files; a directory holding runs.jsonl without --resume or --force is
-/// refused, pointing at --resume; --resume and --shard do not go with --trajectories.
+/// refused, pointing at --resume; --resume and --shard do not go with --trajectories, nor
+/// --shard with --figures (which a shard would not draw).
 #[test]
 fn resume_without_runs_on_finished_and_refused_options() {
     let root = tmpdir("options");
@@ -354,6 +364,7 @@ fn resume_without_runs_on_finished_and_refused_options() {
     for (extra, fragment) in [
         (["--resume", "--trajectories"], "--resume with --trajectories"),
         (["--shard=1/2", "--trajectories"], "--shard with --trajectories"),
+        (["--shard=1/2", "--figures"], "--shard with --figures"),
     ] {
         let out = root.join("never");
         let mut c = bin();
