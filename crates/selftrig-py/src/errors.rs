@@ -4,8 +4,10 @@ use pyo3::exceptions::{PyException, PyValueError};
 use pyo3::prelude::*;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
+// Their module is `selftrig`, where the package exports them: an exception raised on a Dask
+// or Ray worker is pickled by that name and arrives as the same class.
 pyo3::create_exception!(
-    _selftrig,
+    selftrig,
     ScenarioError,
     PyValueError,
     "A scenario that cannot be read or is not valid. Attributes: `file`, `key` (a dotted path \
@@ -14,7 +16,7 @@ pyo3::create_exception!(
      line prints."
 );
 pyo3::create_exception!(
-    _selftrig,
+    selftrig,
     SelftrigError,
     PyException,
     "Any other failure of selftrig (a computation that cannot be done, an internal error)."

@@ -10,6 +10,7 @@ mod design;
 mod errors;
 mod runs;
 mod sampler;
+mod shards;
 
 use pyo3::prelude::*;
 
@@ -25,5 +26,6 @@ fn _selftrig(m: &Bound<'_, PyModule>) -> PyResult<()> {
     runs::register(m)?;
     design::register(m)?;
     sampler::register(m)?;
+    shards::register(m)?;
     Ok(())
 }

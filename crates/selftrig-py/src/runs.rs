@@ -6,18 +6,18 @@ use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict, PyList};
 use selftrig::batch::{run_all, BatchError, BatchOptions, Progress, StrategyRuns};
 use selftrig::report;
-use selftrig::scenario::{from_str, Problem};
+use selftrig::scenario::{fingerprint, from_str, Problem};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
 
-fn parse(py: Python<'_>, text: &str, file: &str) -> PyResult<Problem> {
+pub(crate) fn parse(py: Python<'_>, text: &str, file: &str) -> PyResult<Problem> {
     from_str(text, file).map_err(|e| scenario_error(py, &e))
 }
 
 /// Validates a scenario and describes it: name, states, inputs, disturbances, parameters
-/// `(name, nominal, actual, lo, hi)`, strategies `(name, kind)`, the number of initial
-/// conditions and the horizon.
+/// `(name, nominal, actual, lo, hi)`, strategies `(name, kind)`, the initial conditions, the
+/// horizon, the number of parameter cases and of jobs, and the fingerprint of the scenario.
 #[pyfunction]
 fn describe<'py>(py: Python<'py>, text: &str, file: &str) -> PyResult<Bound<'py, PyDict>> {
     guard(|| {
@@ -35,28 +35,29 @@ fn describe<'py>(py: Python<'py>, text: &str, file: &str) -> PyResult<Bound<'py,
         d.set_item("strategies", strategies)?;
         d.set_item("initial_conditions", p.initial_conditions.clone())?;
         d.set_item("horizon", p.settings.horizon)?;
+        d.set_item("cases", p.cases())?;
+        d.set_item("jobs", p.jobs())?;
+        d.set_item("fingerprint", fingerprint(&p.source))?;
         Ok(d)
     })
 }
 
-/// Runs the batch on a worker thread with the GIL released; this thread wakes every 50 ms to
-/// report progress (`progress(done)`, under the GIL) and to check for Ctrl-C, which stops the
-/// batch between runs and raises `KeyboardInterrupt`.
-fn run_batch(py: Python<'_>, problem: &Problem, opts: BatchOptions, progress: Option<&Bound<'_, PyAny>>) -> PyResult<Vec<StrategyRuns>> {
-    let cancel = Arc::new(AtomicBool::new(false));
-    let opts = BatchOptions { cancel: Some(cancel.clone()), ..opts };
-    let done = AtomicUsize::new(0);
+/// Runs `work` on a worker thread with the GIL released; this thread wakes every 50 ms to
+/// report progress (`progress(done)`, under the GIL, `done` the runs `work` counted) and to
+/// check for Ctrl-C, which sets `cancel` (the batch then stops between runs) and raises
+/// `KeyboardInterrupt`.
+pub(crate) fn detached<T: Send>(
+    py: Python<'_>,
+    cancel: &AtomicBool,
+    done: &AtomicUsize,
+    progress: Option<&Bound<'_, PyAny>>,
+    work: impl FnOnce() -> Result<T, BatchError> + Send,
+) -> PyResult<T> {
     let progress = progress.map(|p| p.clone().unbind());
     let mut interrupt: Option<PyErr> = None;
     let result = py.detach(|| {
         std::thread::scope(|scope| {
-            let worker = scope.spawn(|| {
-                run_all(problem, &opts, &|p: Progress| {
-                    if p.done.is_some() {
-                        done.fetch_add(1, Ordering::Relaxed);
-                    }
-                })
-            });
+            let worker = scope.spawn(work);
             let mut reported = 0;
             while !worker.is_finished() {
                 std::thread::sleep(Duration::from_millis(50));
@@ -82,16 +83,29 @@ fn run_batch(py: Python<'_>, problem: &Problem, opts: BatchOptions, progress: Op
         return Err(e);
     }
     match result {
-        Ok(Ok(runs)) => {
+        Ok(Ok(v)) => {
             if let Some(p) = &progress {
                 let _ = p.call1(py, (done.load(Ordering::Relaxed),));
             }
-            Ok(runs)
+            Ok(v)
         }
         Ok(Err(BatchError::Cancelled)) => Err(pyo3::exceptions::PyKeyboardInterrupt::new_err("interrupted")),
         Ok(Err(e)) => Err(selftrig_error(e)),
         Err(panic) => std::panic::resume_unwind(panic),
     }
+}
+
+/// Runs the whole batch ([`detached`]).
+fn run_batch(py: Python<'_>, problem: &Problem, opts: BatchOptions, progress: Option<&Bound<'_, PyAny>>) -> PyResult<Vec<StrategyRuns>> {
+    let cancel = Arc::new(AtomicBool::new(false));
+    let opts = BatchOptions { cancel: Some(cancel.clone()), ..opts };
+    let done = AtomicUsize::new(0);
+    let count = |p: Progress| {
+        if p.done.is_some() {
+            done.fetch_add(1, Ordering::Relaxed);
+        }
+    };
+    detached(py, &cancel, &done, progress, || run_all(problem, &opts, &count))
 }
 
 fn f64_bytes<'py>(py: Python<'py>, v: impl Iterator<Item = f64>) -> Bound<'py, PyBytes> {
@@ -128,6 +142,19 @@ fn samples_list<'py>(py: Python<'py>, results: &[StrategyRuns]) -> PyResult<Boun
     Ok(outer)
 }
 
+/// The dict of a batch's results: `document` (the JSON text of `selftrig run --format
+/// json`), `summary_csv`, `runs_csv`, `states` and `inputs`.
+pub(crate) fn results_dict<'py>(py: Python<'py>, problem: &Problem, results: &[StrategyRuns]) -> PyResult<Bound<'py, PyDict>> {
+    let doc = report::json_document(&problem.name, results);
+    let d = PyDict::new(py);
+    d.set_item("document", serde_json::to_string(&doc).map_err(selftrig_error)?)?;
+    d.set_item("summary_csv", report::summary_csv(results))?;
+    d.set_item("runs_csv", report::runs_csv(results, &problem.model.states))?;
+    d.set_item("states", &problem.model.states)?;
+    d.set_item("inputs", &problem.model.inputs)?;
+    Ok(d)
+}
+
 /// Runs every strategy from every initial condition (the same batch as `selftrig run`).
 /// Returns a dict: `document` (the JSON text of `selftrig run --format json`), `summary_csv`,
 /// `runs_csv` (the files of `--out`), `states`, `inputs`, `samples` when `trajectories` (or
@@ -150,13 +177,7 @@ fn run<'py>(
         let problem = parse(py, text, file)?;
         let opts = BatchOptions { threads, record_samples: trajectories || dt.is_some(), grid: dt, cancel: None };
         let results = run_batch(py, &problem, opts, progress.as_ref())?;
-        let doc = report::json_document(&problem.name, &results);
-        let d = PyDict::new(py);
-        d.set_item("document", serde_json::to_string(&doc).map_err(selftrig_error)?)?;
-        d.set_item("summary_csv", report::summary_csv(&results))?;
-        d.set_item("runs_csv", report::runs_csv(&results, &problem.model.states))?;
-        d.set_item("states", &problem.model.states)?;
-        d.set_item("inputs", &problem.model.inputs)?;
+        let d = results_dict(py, &problem, &results)?;
         if trajectories || dt.is_some() {
             d.set_item("samples", samples_list(py, &results)?)?;
         }

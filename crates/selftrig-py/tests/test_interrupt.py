@@ -43,3 +43,16 @@ def test_keyboard_interrupt_is_prompt():
     timer.cancel()
     # 4,000 runs take minutes; the interrupt lands between runs of ~30 ms.
     assert elapsed < 5.0, elapsed
+
+
+def test_keyboard_interrupt_stops_a_shard():
+    sc = selftrig.Scenario.from_toml(LONG)
+    timer = threading.Timer(0.5, _thread.interrupt_main)
+    start = time.monotonic()
+    timer.start()
+    with pytest.raises(KeyboardInterrupt):
+        sc.run_shard(1, 2, threads=1)
+    elapsed = time.monotonic() - start
+    timer.cancel()
+    # Its 2,000 runs take a minute.
+    assert elapsed < 5.0, elapsed

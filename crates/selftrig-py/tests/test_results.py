@@ -96,3 +96,40 @@ def test_summary_means_are_over_the_ok_runs():
         assert r["status"] == "zeno" and r["t_end"] < 15.0
         assert r["mean_interval"] == pytest.approx(r["t_end"] / 1000, rel=1e-12)
         assert r["min_interval"] <= r["mean_interval"] <= r["max_interval"]
+
+
+def test_results_with_several_cases_of_each_strategy():
+    """The results of a `[sweep]`: one document entry (and one list of recorded runs) per
+    strategy and parameter case, strategy by strategy, entries of the same name told apart by
+    `case`. Built here from two runs of the rigid body at eta = 2 and eta = 8."""
+    import json
+
+    base = selftrig.Scenario.example("rigid-body").to_toml().replace("count = 25", "count = 3")
+    etas = (2.0, 8.0)
+    runs = [selftrig.Scenario.from_toml(base.replace("actual = 8.0", f"actual = {eta}")).run(trajectories=True) for eta in etas]
+    docs = [r.to_dict() for r in runs]
+    entries, samples = [], []
+    for s in range(3):
+        for c, eta in enumerate(etas):
+            entries.append(dict(docs[c]["strategies"][s], parameters={"eta": eta}))
+            samples.append(runs[c]._raw["samples"][s])
+    raw = dict(runs[0]._raw, document=json.dumps({"scenario": "rigid-body", "strategies": entries}), samples=samples)
+    res = selftrig.Results(raw, selftrig.Scenario.from_toml(base))
+    assert res.strategies == ["continuous", "event-triggered", "robust self-triggered"]
+    assert res.cases == [{"eta": 2.0}, {"eta": 8.0}]
+    assert runs[0].cases == [{}]
+    assert "cases=2" in repr(res)
+    robust = "robust self-triggered"
+    assert runs[0].run(robust, 2) != runs[1].run(robust, 2)
+    for c in range(2):
+        assert res.run(robust, 2, case=c) == runs[c].run(robust, 2)
+        assert res.run(1, 0, case=c) == runs[c].run(1, 0)
+        got, want = res.trajectory(robust, 1, case=c), runs[c].trajectory(robust, 1)
+        np.testing.assert_array_equal(got.t_k, want.t_k)
+        np.testing.assert_array_equal(got.x_k, want.x_k)
+    assert res.run(robust, 2) == runs[0].run(robust, 2)
+    for bad in (2, -1, True):
+        with pytest.raises(IndexError, match="case"):
+            res.run(robust, 0, case=bad)
+    with pytest.raises(IndexError, match="case"):
+        res.trajectory(robust, 0, case=2)

@@ -9,6 +9,10 @@ The Rust engine of the ``selftrig`` command line, from Python::
     tr = res.trajectory("robust self-triggered", 0)     # numpy: t_k, x_k
     selftrig.sampler.robust_interval([0.1, 1.0], nu=[0.42, 61.1945, 10.0, 1e-6])
 
+On a Dask cluster: ``selftrig.distributed.run(sc, client)`` (the same results, from shards
+run on the workers); for other schedulers, ``sc.run_shard(i, n)`` on each worker and
+``selftrig.merge(texts)`` of what they return.
+
 Errors: :class:`ScenarioError` (a ``ValueError``) names the file, key, line and column of a
 bad scenario; :class:`SelftrigError` is every other failure. A Rust panic never reaches
 Python: it becomes a ``SelftrigError``.
@@ -16,7 +20,7 @@ Python: it becomes a ``SelftrigError``.
 
 from . import sampler
 from ._results import Results, Trajectory
-from ._scenario import Scenario, expression, linear, reproduce
+from ._scenario import Scenario, expression, linear, merge, reproduce
 from ._selftrig import ScenarioError, SelftrigError, __version__
 
 __all__ = [
@@ -25,6 +29,7 @@ __all__ = [
     "Trajectory",
     "linear",
     "reproduce",
+    "merge",
     "expression",
     "sampler",
     "ScenarioError",

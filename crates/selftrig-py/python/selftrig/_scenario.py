@@ -225,6 +225,36 @@ class Scenario:
                 bar.close()
         return Results(raw, self)
 
+    def run_shard(self, index: int, count: int, threads: Optional[int] = None) -> str:
+        """Run shard ``index`` of ``count`` (1-based) of the batch, as ``selftrig run --shard
+        I/N`` does: the jobs (strategy x parameter case x initial condition, in the order of
+        a full run) cut into ``count`` contiguous slices balanced by expected work. Returns
+        the text of the shard's ``runs.jsonl`` (a header with the scenario, then one line per
+        run in job order, exact floats), for :func:`selftrig.merge`: what a Dask or Ray task
+        returns. The GIL is released and Ctrl-C honoured as in :meth:`run`; ``threads`` as
+        there."""
+        for what, v in (("index", index), ("count", count)):
+            if isinstance(v, bool) or not isinstance(v, int):
+                raise TypeError(f"shard {what} must be an integer, got {v!r}")
+        return _selftrig.run_shard(self._text, self._file, index, count, threads)
+
+def merge(texts: Sequence[str], names: Optional[Sequence[str]] = None) -> Results:
+    """The results of a full batch from the ``runs.jsonl`` texts of all its shards, in any
+    order (:meth:`Scenario.run_shard`, or the files of ``selftrig run --shard I/N --out
+    DIR``): equal to ``Scenario.run()`` of the scenario the shards carry, to the last bit
+    (no trajectories). ``names`` name the texts in errors. A missing, doubled or incomplete
+    shard, or one of another scenario or program version, raises ``SelftrigError`` with the
+    message of ``selftrig merge``."""
+    if isinstance(texts, str):
+        raise TypeError("merge takes a list of shard texts, not one string")
+    raw = _selftrig.merge_shards(list(texts), None if names is None else [str(n) for n in names])
+    return Results(raw, _merged_scenario(raw))
+
+
+def _merged_scenario(raw: Dict[str, Any]) -> Scenario:
+    """The scenario that merged shards carry."""
+    return Scenario(raw["source"], f"{json.loads(raw['document'])['scenario']}.toml")
+
 
 def reproduce(out: "Optional[os.PathLike[str] | str]" = None, threads: Optional[int] = None) -> Dict[str, Any]:
     """The paper's Section 6 (Tables 1 and 2, the comparison samplers' constants), as
