@@ -1,0 +1,141 @@
+"""Sweeps on a Dask cluster: the batch cut into shards, one task per shard, merged locally.
+
+    from dask.distributed import Client
+    import selftrig, selftrig.distributed
+
+    client = Client("scheduler:8786")          # or LocalCluster(...), or any running client
+    sc = selftrig.Scenario.load("sweep.toml")
+    res = selftrig.distributed.run(sc, shards=64, progress=True)
+    res.to_json() == sc.run().to_json()        # True: the same numbers, to the last bit
+
+Each task carries only the scenario's text, its file name and the shard's index and count;
+the worker runs that shard (:meth:`selftrig.Scenario.run_shard`, the ``selftrig run --shard
+I/N`` of the command line) and sends back the text of its ``runs.jsonl`` (a few hundred bytes
+a run, exact floats), and the shards are merged here (:func:`selftrig.merge`). The workers
+need the same version of ``selftrig`` installed (a shard of another version is refused by
+the merge).
+"""
+
+from __future__ import annotations
+
+import os
+from typing import Any, Dict, List, Optional, Union
+
+from . import _selftrig
+from ._results import Results
+from ._scenario import Scenario
+
+__all__ = ["run", "default_shards"]
+
+
+def _run_shard(text: str, file: str, index: int, count: int, threads: Optional[int]) -> str:
+    """The task: shard ``index`` of ``count`` of the scenario ``text``, as ``runs.jsonl`` text.
+    Module-level, so that Dask sends it by name and not by value."""
+    return _selftrig.run_shard(text, file, index, count, threads)
+
+
+def default_shards(jobs: int, threads: int) -> int:
+    """The number of shards :func:`run` cuts a batch of ``jobs`` runs into for a cluster of
+    ``threads`` worker threads in all: 4 per thread (so that a slow worker or a heavy shard
+    does not leave the others idle at the end), at most one per job, at least 1."""
+    return max(1, min(4 * max(threads, 1), jobs))
+
+
+def _client(client: Any) -> Any:
+    try:
+        from distributed import Client
+    except ImportError:  # pragma: no cover - the test extra installs it
+        raise ImportError("selftrig.distributed needs Dask: pip install dask distributed") from None
+    if client is not None:
+        return client
+    try:
+        return Client.current()
+    except ValueError:
+        raise _selftrig.SelftrigError(
+            "selftrig.distributed.run: no Dask client: pass client=..., or make one first "
+            "(dask.distributed.Client(address) or Client(LocalCluster(...)))"
+        ) from None
+
+
+def run(
+    scenario: "Union[Scenario, os.PathLike[str], str]",
+    client: Any = None,
+    shards: Optional[int] = None,
+    progress: bool = False,
+    threads: Optional[int] = 1,
+) -> Results:
+    """Run the batch of ``scenario`` (a :class:`selftrig.Scenario`, or the path of a scenario
+    file) on a Dask cluster; returns the same :class:`selftrig.Results` as
+    ``scenario.run()``: :meth:`~selftrig.Results.to_json`, ``summary_csv()`` and
+    ``runs_csv()`` are identical strings.
+
+    ``client``: a ``dask.distributed.Client`` (default: the current one; ``SelftrigError``
+    when there is none). ``shards``: how many tasks the batch is cut into (balanced by
+    expected work, contiguous in job order; default :func:`default_shards` of the workers'
+    threads: coarse tasks, not one per run). ``progress``: a tqdm bar over the shards as they
+    complete. ``threads``: threads each shard uses on its worker (default 1: Dask's worker
+    threads are the parallelism; ``None``: all of the worker machine's cores).
+
+    Tasks are keyed by the scenario's fingerprint and the shard, so a repeated call with the
+    same client reuses the shards it still holds. Only the results travel back, no trajectories:
+    :meth:`~selftrig.Results.trajectory` of the results raises ``ValueError`` (run the few runs
+    whose trajectories you need locally, with ``Scenario.run(trajectories=True)``).
+
+    A shard that fails on a worker raises ``SelftrigError`` naming the shard, the other shards
+    are cancelled; so are all on ``KeyboardInterrupt``.
+    """
+    if not isinstance(scenario, Scenario):
+        scenario = Scenario.load(scenario)
+    client = _client(client)
+    jobs = scenario._info["jobs"]
+    if shards is None:
+        shards = default_shards(jobs, sum(client.nthreads().values()))
+    if isinstance(shards, bool) or not isinstance(shards, int) or shards < 1:
+        raise ValueError(f"shards must be a positive integer, got {shards!r}")
+    if threads is not None and (isinstance(threads, bool) or not isinstance(threads, int) or threads < 1):
+        raise ValueError(f"threads must be a positive integer or None, got {threads!r}")
+    texts = _gather(client, scenario, shards, threads, progress)
+    names = [f"shard {i}/{shards}" for i in range(1, shards + 1)]
+    return Results(_selftrig.merge_shards(texts, names), scenario)
+
+
+def _gather(client: Any, scenario: Scenario, count: int, threads: Optional[int], progress: bool) -> List[str]:
+    """Submits the shards, and their texts in shard order once all have completed."""
+    from distributed import as_completed
+
+    text, file, fp = scenario.to_toml(), scenario.file, scenario._info["fingerprint"]
+    futures: Dict[Any, int] = {}
+    for i in range(1, count + 1):
+        # The same shard of the same scenario gives the same text: a key Dask can reuse (the
+        # threads are in it so that a shard that failed for its threads is not reused).
+        key = f"selftrig-shard-{fp}-{i}-of-{count}-threads-{threads}"
+        futures[client.submit(_run_shard, text, file, i, count, threads, key=key)] = i
+    bar = _bar(progress, count)
+    texts: Dict[int, str] = {}
+    try:
+        for fut in as_completed(list(futures)):
+            i = futures[fut]
+            try:
+                texts[i] = fut.result()
+            except Exception as e:
+                raise _selftrig.SelftrigError(f"shard {i}/{count} failed on a Dask worker: {type(e).__name__}: {e}") from e
+            if bar is not None:
+                bar.update(1)
+    except BaseException:
+        client.cancel([f for f in futures if not f.done()])
+        raise
+    finally:
+        if bar is not None:
+            bar.close()
+    return [texts[i] for i in range(1, count + 1)]
+
+
+def _bar(enabled: bool, total: int):
+    if not enabled:
+        return None
+    try:
+        from tqdm.auto import tqdm
+    except ImportError:
+        return None
+    return tqdm(total=total, unit="shard")
+
