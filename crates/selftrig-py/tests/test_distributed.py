@@ -98,6 +98,8 @@ def test_bad_arguments_raise_before_submitting(client, kinds, monkeypatch):
     for shards in [0, -2, 1.5, True]:
         with pytest.raises(ValueError, match="shards must be a positive integer"):
             selftrig.distributed.run(sc, client, shards=shards)
+    with pytest.raises(ValueError, match="1000001 shards, more than the limit of 1000000"):
+        selftrig.distributed.run(sc, client, shards=1_000_001)
     with pytest.raises(ValueError, match="threads must be a positive integer"):
         selftrig.distributed.run(sc, client, threads=0)
 
@@ -216,6 +218,10 @@ def test_shard_arguments_are_checked(kinds):
     sc, _ = kinds
     with pytest.raises(selftrig.SelftrigError, match=r"shard 4/3: I must be between 1 and N"):
         sc.run_shard(4, 3)
+    limit = selftrig.distributed.MAX_SHARDS
+    with pytest.raises(selftrig.SelftrigError, match=f"N between 1 and {limit} "):
+        sc.run_shard(1, limit + 1)
+    assert json.loads(sc.run_shard(limit, limit).splitlines()[0])["range"] == [60, 60]
     with pytest.raises(selftrig.SelftrigError, match=r"`-1/3` is not a shard"):
         sc.run_shard(-1, 3)
     with pytest.raises(TypeError, match="shard count must be an integer"):

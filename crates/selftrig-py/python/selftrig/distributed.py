@@ -25,7 +25,10 @@ from . import _selftrig
 from ._results import Results
 from ._scenario import Scenario
 
-__all__ = ["run", "default_shards"]
+__all__ = ["run", "default_shards", "MAX_SHARDS"]
+
+MAX_SHARDS = 1_000_000
+"""The most shards a batch may be cut into (``selftrig::batch::shard::MAX_SHARDS``)."""
 
 
 def _run_shard(text: str, file: str, index: int, count: int, threads: Optional[int]) -> str:
@@ -92,6 +95,8 @@ def run(
         shards = default_shards(jobs, sum(client.nthreads().values()))
     if isinstance(shards, bool) or not isinstance(shards, int) or shards < 1:
         raise ValueError(f"shards must be a positive integer, got {shards!r}")
+    if shards > MAX_SHARDS:
+        raise ValueError(f"{shards} shards, more than the limit of {MAX_SHARDS} (that of selftrig run --shard)")
     if threads is not None and (isinstance(threads, bool) or not isinstance(threads, int) or threads < 1):
         raise ValueError(f"threads must be a positive integer or None, got {threads!r}")
     texts = _gather(client, scenario, shards, threads, progress)
