@@ -4,13 +4,14 @@
 //! Runs of different strategies cost differently (an event-triggered run searches every
 //! integrator step for its event; a periodic run with a short period samples often), so a
 //! slice of equal counts would leave some shards with most of the work. The expected work of
-//! a run of strategy `s` is measured once, deterministically, by a pilot run of `s` from the
-//! first initial condition in the first case: its right-hand-side evaluations plus its
-//! updates (counts, not times, so every machine that runs the same program on the same
-//! scenario computes the same slices). Job `j` then belongs to the shard in which the middle
+//! a run of strategy `s` in case `c` of a `[sweep]` (a parameter value changes the work too)
+//! is measured once, deterministically, by a pilot run from the first initial condition: its
+//! right-hand-side evaluations plus its updates (counts, not times, so every machine that runs
+//! the same program on the same scenario computes the same slices). With more than
+//! [`MAX_PILOTS`] strategy-case pairs, one pilot per strategy in the first case stands for
+//! all its cases. Job `j` then belongs to the shard in which the middle
 //! of its work falls, on the line of the batch's cumulative work cut into `N` equal parts.
 
-use super::Job;
 use crate::scenario::Problem;
 use crate::sim::Quiet;
 use std::ops::Range;
@@ -73,29 +74,34 @@ impl std::fmt::Display for Shard {
     }
 }
 
-/// The expected work of one run of each strategy: the right-hand-side evaluations plus the
-/// updates of a pilot run from the first initial condition in the first case (at least 1).
-pub fn strategy_work(problem: &Problem) -> Vec<u64> {
-    let Some(x0) = problem.initial_conditions.first() else { return vec![1; problem.strategies.len()] };
-    let actual = problem.actual_of(0);
-    let sim = problem.simulator_with(&actual);
-    problem
-        .strategies
-        .iter()
-        .map(|s| {
-            let r = sim.run(&s.strategy, x0, &mut Quiet);
-            r.evaluations.saturating_add(r.updates).max(1)
-        })
-        .collect()
+/// The most pilot runs of [`group_work`]: one per strategy and case up to this many pairs.
+pub const MAX_PILOTS: usize = 64;
+
+/// The expected work of one run of each group (strategy `s`, case `c` at `s * cases + c`):
+/// the right-hand-side evaluations plus the updates of a pilot run from the first initial
+/// condition (at least 1); one pilot per strategy, in the first case, for all its cases when
+/// there are more than [`MAX_PILOTS`] groups.
+pub fn group_work(problem: &Problem) -> Vec<u64> {
+    let cases = problem.cases();
+    let groups = problem.strategies.len() * cases;
+    let Some(x0) = problem.initial_conditions.first() else { return vec![1; groups] };
+    let per_case = groups <= MAX_PILOTS;
+    let pilot = |s: usize, c: usize| {
+        let actual = problem.actual_of(c);
+        let r = problem.simulator_with(&actual).run(&problem.strategies[s].strategy, x0, &mut Quiet);
+        r.evaluations.saturating_add(r.updates).max(1)
+    };
+    let by_strategy: Vec<u64> = if per_case { Vec::new() } else { (0..problem.strategies.len()).map(|s| pilot(s, 0)).collect() };
+    (0..groups).map(|g| if per_case { pilot(g / cases, g % cases) } else { by_strategy[g / cases] }).collect()
 }
 
-/// The jobs of `shard` ([`Job::index`] range) given the work of a run of each strategy
-/// ([`strategy_work`]): contiguous, in job order, the shards of `1..=count` tiling the batch.
+/// The jobs of `shard` ([`Job::index`] range) given the work of a run of each group
+/// ([`group_work`]): contiguous, in job order, the shards of `1..=count` tiling the batch.
 pub fn shard_range_with(problem: &Problem, work: &[u64], shard: Shard) -> Range<usize> {
     let jobs = problem.jobs();
-    let weight = |j: usize| u128::from(work[Job::of(problem, j).strategy]);
-    let per_strategy = (problem.cases() * problem.initial_conditions.len()) as u128;
-    let total: u128 = work.iter().map(|&w| u128::from(w) * per_strategy).sum::<u128>().max(1);
+    let per = problem.initial_conditions.len().max(1);
+    let weight = |j: usize| u128::from(work[j / per]);
+    let total: u128 = work.iter().map(|&w| u128::from(w) * per as u128).sum::<u128>().max(1);
     let n = shard.count as u128;
     // Job j with cumulative work c before it is in shard floor(n (c + w_j / 2) / total):
     // exact in integers (doubled), and non-decreasing in j, so each shard is one range.
@@ -121,14 +127,15 @@ pub fn shard_range_with(problem: &Problem, work: &[u64], shard: Shard) -> Range<
     start.min(end)..end
 }
 
-/// The jobs of `shard` of `problem`'s batch ([`shard_range_with`] of [`strategy_work`]).
+/// The jobs of `shard` of `problem`'s batch ([`shard_range_with`] of [`group_work`]).
 pub fn shard_range(problem: &Problem, shard: Shard) -> Range<usize> {
-    shard_range_with(problem, &strategy_work(problem), shard)
+    shard_range_with(problem, &group_work(problem), shard)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::batch::Job;
 
     fn problem(count: usize) -> Problem {
         let text = crate::examples::example("rigid-body")
@@ -153,6 +160,7 @@ mod tests {
     #[test]
     fn shards_tile_the_batch_and_balance_work() {
         let p = problem(5);
+        // One case: a group per strategy.
         let work = vec![10, 1000, 1];
         let jobs = p.jobs();
         assert_eq!(jobs, 15);
@@ -178,9 +186,31 @@ mod tests {
     #[test]
     fn pilot_work_is_deterministic_and_positive() {
         let p = problem(2);
-        let w = strategy_work(&p);
+        let w = group_work(&p);
         assert_eq!(w.len(), 3);
         assert!(w.iter().all(|&x| x > 1), "{w:?}");
-        assert_eq!(w, strategy_work(&p));
+        assert_eq!(w, group_work(&p));
+    }
+
+    /// With a sweep, each case gets its own pilot: a parameter value that makes runs longer
+    /// weighs more. Beyond MAX_PILOTS groups, a strategy's cases share its first case's.
+    #[test]
+    fn sweep_cases_get_their_own_pilots() {
+        let text = |values: &str| {
+            format!(
+                "[model]\nstates = [\"x\"]\ninputs = [\"u\"]\ndynamics = [\"-a*x + u\"]\n[model.parameters.a]\nnominal = 1.0\nrange = [0.1, 100.0]\n\
+                 [controller]\nlaw = [\"0\"]\n[simulation]\nhorizon = 1.0\n[initial_conditions]\npoints = [[1.0]]\n[sweep]\na = {values}\n\
+                 [[strategy]]\nkind = \"continuous\"\n"
+            )
+        };
+        let p = crate::scenario::from_str(&text("[0.1, 100.0]"), "stiff.toml").expect("valid");
+        let w = group_work(&p);
+        // The stiff case (a = 100) takes many more integrator steps than the slow one.
+        assert!(w[1] > 3 * w[0], "{w:?}");
+        let many = (0..=MAX_PILOTS).map(|i| format!("{}", 0.1 + i as f64)).collect::<Vec<_>>().join(", ");
+        let p = crate::scenario::from_str(&text(&format!("[{many}]")), "many.toml").expect("valid");
+        let w = group_work(&p);
+        assert_eq!(w.len(), MAX_PILOTS + 1);
+        assert!(w.iter().all(|&x| x == w[0]), "{w:?}");
     }
 }
