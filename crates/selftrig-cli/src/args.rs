@@ -204,6 +204,31 @@ pub enum Command {
         #[arg(long, short)]
         quiet: bool,
     },
+    /// Prove by validated integration that each sampler keeps its claim over every hold
+    /// interval: for every x_k with |x_k| <= R, every parameter in its range and every
+    /// disturbance in its bounds. Exit status 0 when every claim is proved.
+    Certify {
+        /// The scenario file (TOML).
+        scenario: PathBuf,
+        /// Radius R of the region |x_k| <= R.
+        #[arg(long)]
+        radius: f64,
+        /// Only the strategy of this name.
+        #[arg(long, value_name = "NAME")]
+        strategy: Option<String>,
+        /// Budget of boxes per strategy.
+        #[arg(long, value_name = "N", default_value_t = 200_000)]
+        max_boxes: usize,
+        /// Seed of the witness search.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Output format.
+        #[arg(long, value_enum, default_value_t = Format::Table)]
+        format: Format,
+        /// Worker threads (default: all cores).
+        #[arg(long, value_name = "N", value_parser = clap::value_parser!(u16).range(1..))]
+        threads: Option<u16>,
+    },
     /// Search a Lyapunov function V(eta, x) by sum-of-squares (needs the `sos` feature):
     /// c1|x|^2 <= V <= c2|x|^2, Vdot <= -c3|x|^m, |dV/dx| <= c4|x| on |x| <= R for every
     /// parameter in its range; prints V, the constants, M1 = sqrt(c2/c1) and the checks.

@@ -46,6 +46,10 @@ pub fn dispatch(cmd: Command) -> Result<(), CliError> {
             let o = selftrig::verify::VerifyOptions { samples, paths, seed, threads: threads.map(usize::from) };
             crate::design_cmds::verify(&scenario, &o, format, quiet)
         }
+        Command::Certify { scenario, radius, strategy, max_boxes, seed, format, threads } => {
+            let o = selftrig::certify::CertifyOptions { radius, strategy, max_boxes, threads: threads.map(usize::from), seed };
+            crate::certify_cmd::certify(&scenario, &o, format)
+        }
         Command::Reproduce { out, threads, quiet } => reproduce(&out, threads.map(usize::from), quiet),
         Command::Check { scenario } => {
             let p = load(&scenario)?;

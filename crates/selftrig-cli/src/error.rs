@@ -34,6 +34,10 @@ pub enum CliError {
     Verify(VerifyError),
     /// `verify` ran and some check did not hold (its report is already printed).
     VerifyFailed,
+    /// `certify` could not run.
+    Certify(selftrig::certify::CertifyError),
+    /// `certify` ran and some claim was not proved (its report is already printed).
+    NotProved,
     /// `run` could not run.
     Batch(BatchError),
     /// `reproduce` could not run.
@@ -122,6 +126,8 @@ impl CliError {
             CliError::Design { path, source } => design_message(path, source),
             CliError::Verify(e) => verify_message(e),
             CliError::VerifyFailed => "verification failed: some checks did not hold (see above)".to_string(),
+            CliError::Certify(e) => e.to_string(),
+            CliError::NotProved => "not every claim was proved (see above)".to_string(),
             CliError::Batch(e) => e.to_string(),
             CliError::Reproduce(e) => e.to_string(),
             CliError::NoExample { name } => {

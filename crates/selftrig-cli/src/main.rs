@@ -1,6 +1,7 @@
 //! `selftrig`: a thin command line over the `selftrig` library.
 
 mod args;
+mod certify_cmd;
 mod commands;
 mod design_cmds;
 mod error;

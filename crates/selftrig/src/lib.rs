@@ -19,6 +19,7 @@
 //!   and [`reproduce`] (the paper's Section 6).
 
 pub mod batch;
+pub mod certify;
 pub mod design;
 pub mod examples;
 pub mod linalg;

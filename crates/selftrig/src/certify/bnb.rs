@@ -1,0 +1,140 @@
+//! The branch and bound over boxes of sampled states: each box is proved, found outside the
+//! region, or split in two along its widest side; the boxes left when the budget runs out are
+//! undecided.
+
+use rayon::prelude::*;
+use selftrig_expr::Interval;
+
+/// What a box came to.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum Outcome {
+    /// The box misses the region `|x_k| <= R`.
+    Outside,
+    /// The claim holds on the whole box, with this certified upper bound of the ratio.
+    Proved(f64),
+    /// Not proved: the best bound found (`inf` or NaN when there is none).
+    Open(f64),
+}
+
+/// A box left undecided, with its bound.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct OpenBox {
+    pub(crate) bounds: Vec<Interval>,
+    pub(crate) ratio: f64,
+}
+
+/// The result of a search.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Search {
+    /// Boxes judged.
+    pub(crate) boxes: usize,
+    /// Volume of the proved boxes.
+    pub(crate) proved_volume: f64,
+    /// Largest ratio bound over the proved boxes.
+    pub(crate) worst_ratio: f64,
+    /// Boxes not proved (split to the budget or to the smallest width).
+    pub(crate) open: Vec<OpenBox>,
+}
+
+/// Split boxes no further than this fraction of the region's side.
+const MIN_WIDTH_FRACTION: f64 = 1.0 / 65536.0;
+
+/// Branch and bound from `start` (boxes covering the region), judging at most `budget` boxes,
+/// in parallel and deterministically (a generation of boxes at a time, results in order).
+pub(crate) fn search(start: Vec<Vec<Interval>>, side: f64, budget: usize, judge: impl Fn(&[Interval]) -> Outcome + Sync) -> Search {
+    let mut out = Search::default();
+    let mut frontier = start;
+    let min_width = side * MIN_WIDTH_FRACTION;
+    while !frontier.is_empty() {
+        let room = budget.saturating_sub(out.boxes);
+        if room == 0 {
+            out.open.extend(frontier.drain(..).map(|bounds| OpenBox { bounds, ratio: f64::NAN }));
+            break;
+        }
+        let rest = if frontier.len() > room { frontier.split_off(room) } else { Vec::new() };
+        let outcomes: Vec<Outcome> = frontier.par_iter().map(|b| judge(b)).collect();
+        out.boxes += frontier.len();
+        let mut next = Vec::new();
+        for (b, o) in frontier.into_iter().zip(outcomes) {
+            match o {
+                Outcome::Outside => {}
+                Outcome::Proved(r) => {
+                    out.proved_volume += volume(&b);
+                    out.worst_ratio = out.worst_ratio.max(r);
+                }
+                Outcome::Open(ratio) if widest(&b).1 <= min_width => out.open.push(OpenBox { bounds: b, ratio }),
+                Outcome::Open(_) => next.extend(bisect(&b)),
+            }
+        }
+        out.open.extend(rest.into_iter().map(|bounds| OpenBox { bounds, ratio: f64::NAN }));
+        frontier = next;
+    }
+    out
+}
+
+/// The box's volume.
+pub(crate) fn volume(b: &[Interval]) -> f64 {
+    b.iter().map(|v| v.hi - v.lo).product()
+}
+
+/// The index and width of the widest side.
+fn widest(b: &[Interval]) -> (usize, f64) {
+    b.iter().map(|v| v.hi - v.lo).enumerate().fold((0, 0.0), |m, (i, w)| if w > m.1 { (i, w) } else { m })
+}
+
+/// The two halves of `b` along its widest side.
+pub(crate) fn bisect(b: &[Interval]) -> [Vec<Interval>; 2] {
+    let (i, _) = widest(b);
+    let mid = b[i].mid();
+    let mut lo = b.to_vec();
+    let mut hi = b.to_vec();
+    lo[i] = Interval::new(b[i].lo, mid);
+    hi[i] = Interval::new(mid, b[i].hi);
+    [lo, hi]
+}
+
+/// The `2^n` orthants of the cube `[-r, r]^n` (the origin is a corner of each).
+pub(crate) fn orthants(n: usize, r: f64) -> Vec<Vec<Interval>> {
+    (0..1usize << n)
+        .map(|k| (0..n).map(|i| if k >> i & 1 == 0 { Interval::new(-r, 0.0) } else { Interval::new(0.0, r) }).collect())
+        .collect()
+}
+
+/// The volume of the Euclidean ball of radius `r` in `n` dimensions.
+pub(crate) fn ball_volume(n: usize, r: f64) -> f64 {
+    // V_n = V_{n-2} 2 pi / n, V_0 = 1, V_1 = 2.
+    let mut v = if n % 2 == 0 { 1.0 } else { 2.0 };
+    let mut k = if n % 2 == 0 { 2 } else { 3 };
+    while k <= n {
+        v *= 2.0 * std::f64::consts::PI / k as f64;
+        k += 2;
+    }
+    v * r.powi(n as i32)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ball_volumes_match_closed_forms() {
+        let pi = std::f64::consts::PI;
+        for (n, v) in [(1, 2.0), (2, pi), (3, 4.0 * pi / 3.0), (4, pi * pi / 2.0), (5, 8.0 * pi * pi / 15.0)] {
+            assert!((ball_volume(n, 1.0) - v).abs() < 1e-14 * v, "n = {n}");
+        }
+        assert!((ball_volume(3, 2.0) - 32.0 * pi / 3.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn search_proves_what_judge_proves_and_counts_volume() {
+        // Prove boxes entirely in x >= 0.25 of [-1, 1]^2; the rest is open down to the width.
+        let judge = |b: &[Interval]| if b[0].lo >= 0.25 { Outcome::Proved(0.5) } else { Outcome::Open(2.0) };
+        let s = search(orthants(2, 1.0), 2.0, 2000, judge);
+        // proved: the strip [0.25, 1] x [-1, 1] of area 1.5, exactly (dyadic boundaries)
+        assert_eq!(s.proved_volume, 1.5);
+        assert_eq!(s.worst_ratio, 0.5);
+        assert!(s.boxes <= 2000 && !s.open.is_empty());
+        let open: f64 = s.open.iter().map(|o| volume(&o.bounds)).sum();
+        assert!((open + s.proved_volume - 4.0).abs() < 1e-12);
+    }
+}

@@ -1,0 +1,117 @@
+//! What `certify` proves for a strategy, and the two bounds a box needs: the longest hold the
+//! sampler can give a sample in the box, and the ratio measured / allowed over an enclosure.
+
+use selftrig_expr::Interval;
+
+use super::field::{norm, Field};
+use crate::scenario::NamedStrategy;
+use crate::strategy::{EventRule, SelfTrigger, Strategy};
+use crate::verify::{check_of, Check};
+
+/// A claim over one hold interval `[0, h(x_k)]`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Claim {
+    /// `|x_k - x(t)| <= limit` (`lebesgue-stc`: `delta`; `robust`: `delta / L`).
+    Deviation {
+        /// The limit.
+        limit: f64,
+    },
+    /// `|x_k - x(t)| <= c |x(t)|` (the relative rule).
+    Relative {
+        /// The threshold `c`.
+        c: f64,
+    },
+}
+
+impl Claim {
+    /// The claim `verify` checks for `s`, with its text; `None` (and why) when there is none
+    /// that certify can prove.
+    pub fn of(s: &NamedStrategy) -> Result<(Claim, String), String> {
+        match check_of(s) {
+            (Check::Deviation { limit, text }, _) => Ok((Claim::Deviation { limit }, text)),
+            (Check::Rule(EventRule::Lebesgue { delta }), _) => {
+                Ok((Claim::Deviation { limit: delta }, format!("|x_k - x| <= {delta}")))
+            }
+            (Check::Rule(EventRule::Relative { c }), _) => Ok((Claim::Relative { c }, format!("|x_k - x| <= {c} |x|"))),
+            (Check::Rule(EventRule::Custom { .. }), _) => Err("custom rules are not certified".into()),
+            (Check::None, note) => Err(note.unwrap_or_else(|| "the strategy makes no claim over an interval".into())),
+        }
+    }
+
+    /// A rigorous upper bound of `measured / allowed` over the boxes `x` of `x_k` and `e` of
+    /// `e(t) = x(t) - x_k` (NaN when there is none). For the relative rule, `|x(t)|` is bounded
+    /// below by the larger of `min |x_k + e|` over the boxes and `min |x_k| - max |e|`.
+    pub fn ratio(self, x: &[Interval], e: &[Interval]) -> f64 {
+        let dev = norm(e).hi;
+        let r = match self {
+            Claim::Deviation { limit } => Interval::point(dev) / Interval::point(limit),
+            Claim::Relative { c } => {
+                let xe: Vec<Interval> = x.iter().zip(e).map(|(a, b)| *a + *b).collect();
+                let by_box = norm(&xe).lo;
+                let by_triangle = (Interval::point(norm(x).lo) - Interval::point(dev)).lo;
+                let lower = by_box.max(by_triangle);
+                if lower <= 0.0 {
+                    return f64::INFINITY;
+                }
+                Interval::point(dev) / (Interval::point(c) * Interval::point(lower))
+            }
+        };
+        if r.is_empty() {
+            f64::NAN
+        } else {
+            r.hi
+        }
+    }
+}
+
+/// The relative slack on a hold bound for the sampler's own floating-point evaluation (the
+/// simulator computes `h` with `libm`, within a few ulps of the exact value the interval
+/// arithmetic encloses).
+const HOLD_SLACK: f64 = 1e-12;
+
+/// An upper bound of the hold `h(x_k)` the strategy gives every `x_k` in the box `x`
+/// (`inf` when none is finite), or why the strategy's holds cannot be bounded.
+pub(crate) fn hold_upper(s: &Strategy, field: &Field, x: &[Interval]) -> Result<f64, String> {
+    let r = norm(x);
+    let h = match s {
+        Strategy::Periodic { period } => Interval::point(*period),
+        Strategy::SelfTriggered(t) => self_triggered(t, field, x, r)?,
+        other => return Err(format!("certify cannot bound the intervals of `{}`", other.describe())),
+    };
+    if h.is_empty() || h.hi.is_nan() {
+        return Ok(f64::INFINITY);
+    }
+    Ok(h.hi * (1.0 + HOLD_SLACK))
+}
+
+/// The interval of `h` over `|x_k|` in `r`, by the sampler's formula in interval arithmetic.
+fn self_triggered(t: &SelfTrigger, field: &Field, x: &[Interval], r: Interval) -> Result<Interval, String> {
+    let one = Interval::point(1.0);
+    let pt = Interval::point;
+    Ok(match t {
+        // (9): (1/nu1) ln(1 + nu0/(nu2 r + nu3))
+        SelfTrigger::Universal(u) => {
+            let [nu0, nu1, nu2, nu3] = u.nu();
+            (one + pt(nu0) / (pt(nu2) * r + pt(nu3))).ln() / pt(nu1)
+        }
+        // Proposition 1: (1/L) ln(1 + delta/(M1 r + M2 wbar))
+        SelfTrigger::Lebesgue(l) => {
+            (one + pt(l.delta()) / (pt(l.m1()) * r + pt(l.m2()) * pt(l.wbar()))).ln() / pt(l.l())
+        }
+        SelfTrigger::Homogeneous(h) => pt(h.tau_star()) * (one + r.sqr()).pow(pt(-0.5 * h.alpha())),
+        SelfTrigger::IssGronwall(g) => {
+            let (l, c, w) = g.constants();
+            let u = field.control(x);
+            let zero = vec![Interval::point(0.0); field.nw];
+            let fnorm = norm(&field.eval(&field.args(x, &u, &zero, &field.nominal)));
+            (one + pt(l) * pt(c) * r / ((one + pt(c)) * (fnorm + pt(w)))).ln() / pt(l)
+        }
+        SelfTrigger::Functional { nu, .. } => {
+            let mut z = vec![r];
+            z.extend_from_slice(&field.nominal);
+            let v: Vec<Interval> = nu.iter().map(|p| p.eval_interval(&z)).collect();
+            (one + v[0] / (v[2] + v[3])).ln() / v[1]
+        }
+        SelfTrigger::Isochronous(_) => return Err("certify cannot bound the isochronous sampler's intervals".into()),
+    })
+}

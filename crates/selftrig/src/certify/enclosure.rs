@@ -1,0 +1,165 @@
+//! Validated enclosures of one hold interval.
+//!
+//! # What is enclosed
+//!
+//! For a box `X` of sampled states `x_k`, a box `P` of plant parameters and the disturbance
+//! box `W = {|w_i| <= bound_i}` (any measurable signal with values in it), the deviation
+//! `e(t) = x(t) - x_k` of the plant `xdot = f(x, u, w, eta)` under the held input
+//! `u = kappa(x_k)` (nominal parameters in `kappa`), for `t` in `[0, T]`. It solves
+//! `edot = f(x_k + e, u, w(t), eta)`, `e(0) = 0`, and is enclosed directly (not as the
+//! difference of two enclosures of `x`), which keeps it tight for short holds: its width is of
+//! the order of `T` times the width of `X`, not of the width of `X` itself.
+//!
+//! # Method
+//!
+//! The input is enclosed once, `U = kappa(X)`, so that every `(x_k, u)` pair lies in
+//! `X x U`. Time is cut into steps `[t_a, t_b]`; at the start of a step the state lies in
+//! `S = X + E_a` (`E_a` enclosing `e(t_a)`, `E_0 = {0}`).
+//!
+//! 1. **A-priori enclosure** (Picard–Lindelöf; Moore 1966, Lohner 1987): a box `B` with
+//!    `[0, h] F(S + B, U, W, P) ⊆ B`, found by inflating and iterating. The Picard operator
+//!    then maps functions with values in `B` to functions with values in `B`, so the
+//!    solution's increment `x(t_a + s) - x(t_a)` lies in `B` for `s` in `[0, h]` — for every
+//!    measurable `w` with values in `W`, since the integral of such a function lies in `s W'`
+//!    for the convex box `W'` of its values.
+//! 2. **First-order tightening**: the increment then lies in `[0, s] F(S + B, U, W, P)` (the
+//!    same operator applied once more), which is what the step reports over its range; at its
+//!    end, `h F(S + B, ...)`.
+//!
+//! Steps are halved when the a-priori iteration fails (the step is too long for the Picard
+//! operator to contract), down to [`MIN_STEP_FRACTION`] of `T`.
+//!
+//! Every operation is outward rounded, so every enclosure contains the true set. References:
+//! R. E. Moore, *Interval Analysis* (1966); R. J. Lohner, "Enclosing the solutions of ordinary
+//! initial and boundary value problems" (1987); N. S. Nedialkov, K. R. Jackson, G. F. Corliss,
+//! "Validated solutions of initial value problems for ordinary differential equations" (1999);
+//! M. Berz, K. Makino, "Verified integration of ODEs and flows using differential algebraic
+//! methods on high-order Taylor models" (1998).
+
+use selftrig_expr::Interval;
+
+use super::field::Field;
+
+/// The shortest step, as a fraction of the hold, before an enclosure is given up.
+pub const MIN_STEP_FRACTION: f64 = 1.0 / 1024.0;
+
+/// Iterations of the a-priori inflation before a step is halved.
+const APRIORI_ITERATIONS: usize = 12;
+
+/// The data of one enclosure problem: the boxes of `x_k`, `u`, `w`, parameters.
+pub(crate) struct Hold<'a> {
+    pub(crate) field: &'a Field,
+    pub(crate) x: Vec<Interval>,
+    pub(crate) u: Vec<Interval>,
+    pub(crate) w: &'a [Interval],
+    pub(crate) p: &'a [Interval],
+}
+
+/// One step of an enclosure.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Step {
+    /// Start time.
+    pub t0: f64,
+    /// End time.
+    pub t1: f64,
+    /// Encloses `e(t)` for every `t` in `[t0, t1]`.
+    pub range: Vec<Interval>,
+    /// Encloses `e(t1)`.
+    pub end: Vec<Interval>,
+}
+
+impl<'a> Hold<'a> {
+    /// The hold of `x_k` in `x`, with `u = kappa(x)`.
+    pub(crate) fn new(field: &'a Field, x: Vec<Interval>, w: &'a [Interval], p: &'a [Interval]) -> Self {
+        let u = field.control(&x);
+        Hold { field, x, u, w, p }
+    }
+
+    /// Steps enclosing `e` on `[0, t_end]`, each of at most `max_step`, while `accept` takes
+    /// them (the first step it refuses is returned last, so that the caller sees where it
+    /// stopped). `None` when a step cannot be enclosed.
+    pub(crate) fn steps(&self, t_end: f64, max_step: f64, mut accept: impl FnMut(&Step) -> bool) -> Option<Vec<Step>> {
+        let n = self.x.len();
+        let min_step = t_end * MIN_STEP_FRACTION;
+        let mut e = vec![Interval::point(0.0); n];
+        let mut t = 0.0;
+        let mut h = max_step.min(t_end);
+        let mut out = Vec::new();
+        while t < t_end {
+            h = h.min(t_end - t);
+            let Some(step) = self.step(&e, t, h) else {
+                if h <= min_step {
+                    return None;
+                }
+                h *= 0.5;
+                continue;
+            };
+            let go_on = accept(&step);
+            e.clone_from(&step.end);
+            t = step.t1;
+            out.push(step);
+            if !go_on {
+                break;
+            }
+            h = max_step;
+        }
+        Some(out)
+    }
+
+    /// One step of length `h` from `t0`, with `e(t0)` in `e0`.
+    fn step(&self, e0: &[Interval], t0: f64, h: f64) -> Option<Step> {
+        let s: Vec<Interval> = self.x.iter().zip(e0).map(|(x, e)| *x + *e).collect();
+        let b = self.apriori(&s, h)?;
+        let sb: Vec<Interval> = s.iter().zip(&b).map(|(s, b)| *s + *b).collect();
+        let fb = self.field.eval(&self.field.args(&sb, &self.u, self.w, self.p));
+        let span = Interval::new(0.0, h);
+        let range = e0.iter().zip(&fb).map(|(e, f)| *e + span * *f).collect();
+        let end = e0.iter().zip(&fb).map(|(e, f)| *e + Interval::point(h) * *f).collect();
+        Some(Step { t0, t1: t0 + h, range, end })
+    }
+
+    /// A box `B` with `[0, h] F(s + B) ⊆ B` (step 1 of the method), or `None`.
+    fn apriori(&self, s: &[Interval], h: f64) -> Option<Vec<Interval>> {
+        let span = Interval::new(0.0, h);
+        let picard = |b: &[Interval]| -> Vec<Interval> {
+            let sb: Vec<Interval> = s.iter().zip(b).map(|(s, b)| *s + *b).collect();
+            let f = self.field.eval(&self.field.args(&sb, &self.u, self.w, self.p));
+            f.into_iter().map(|v| span * v).collect()
+        };
+        let mut b = picard(&vec![Interval::point(0.0); s.len()]);
+        for _ in 0..APRIORI_ITERATIONS {
+            if b.iter().any(|v| v.is_empty() || !v.lo.is_finite() || !v.hi.is_finite()) {
+                return None;
+            }
+            let trial: Vec<Interval> = b.iter().map(|v| inflate(*v)).collect();
+            let next = picard(&trial);
+            if next.iter().zip(&trial).all(|(n, t)| t.encloses(*n)) {
+                return Some(trial);
+            }
+            b = trial.iter().zip(&next).map(|(t, n)| t.hull(*n)).collect();
+        }
+        None
+    }
+}
+
+/// `v` widened by 10% of its width (and a little more), the epsilon-inflation of Lohner.
+fn inflate(v: Interval) -> Interval {
+    let r = 0.1 * v.width() + 1e-300 + 1e-15 * v.mag();
+    Interval::new(v.lo - r, v.hi + r)
+}
+
+/// Steps enclosing the deviation `e(t) = x(t) - x_k` on `[0, t_end]` (each at most
+/// `max_step` long) for every `x_k` in the box `x`, plant parameter in `p` and disturbance
+/// signal with values in `w` (see the [module documentation](self)); `None` when a step
+/// cannot be enclosed.
+pub fn deviation(
+    model: &crate::model::Model,
+    x: &[Interval],
+    p: &[Interval],
+    w: &[Interval],
+    t_end: f64,
+    max_step: f64,
+) -> Option<Vec<Step>> {
+    let field = Field::new(model);
+    Hold::new(&field, x.to_vec(), w, p).steps(t_end, max_step, |_| true)
+}

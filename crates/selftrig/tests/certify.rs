@@ -1,0 +1,176 @@
+//! `certify`: soundness first. Enclosures against the rigid body's closed form under hold,
+//! verdicts against exact references, and refutations confirmed.
+
+use selftrig::certify::{certify, enclosure, CertifyOptions, Verdict};
+use selftrig::sampling::SplitMix64;
+use selftrig_expr::Interval;
+
+/// The rigid body of the paper with Table 1's robust sampler and its claim (`L`, `delta`),
+/// with `nu` and an optional additive disturbance on `x2dot` of bound `w`.
+fn rigid_body(nu: [f64; 4], w: f64) -> selftrig::scenario::Problem {
+    let (dist, plus_w, section) = if w > 0.0 {
+        ("disturbances = [\"w\"]\n", " + w", format!("[disturbances.w]\nbound = {w}\n"))
+    } else {
+        ("", "", String::new())
+    };
+    let text = format!(
+        r#"name = "rb"
+[model]
+states = ["x1", "x2", "x3"]
+inputs = ["u1", "u2"]
+{dist}dynamics = ["u1", "u2{plus_w}", "eta*x1*x2"]
+[model.parameters.eta]
+nominal = 1.0
+actual = 8.0
+range = [1.0, 8.2]
+[controller]
+law = ["-x1*x2 - 2*x2*x3 - x1 - x3", "2*x1*x2*x3 + 3*x3^2 - x2"]
+{section}
+[simulation]
+horizon = 1.0
+rtol = 1e-10
+atol = 1e-12
+[initial_conditions]
+points = [[1.0, 0.0, 0.0]]
+[[strategy]]
+name = "robust"
+kind = "robust"
+nu = {nu:?}
+L = 61.1945
+delta = 2.8
+"#
+    );
+    selftrig::scenario::from_str(&text, "rb.toml").unwrap()
+}
+
+/// The exact deviation of the rigid body under the held input `u = kappa(x_k)` with a
+/// constant disturbance `w` on `x2dot`: `x1, x2` move linearly, `x3dot = eta x1 x2` is a cubic.
+fn exact_deviation(xk: [f64; 3], eta: f64, w: f64, t: f64) -> [f64; 3] {
+    let [x1, x2, x3] = xk;
+    let u1 = -x1 * x2 - 2.0 * x2 * x3 - x1 - x3;
+    let u2 = 2.0 * x1 * x2 * x3 + 3.0 * x3 * x3 - x2 + w;
+    [u1 * t, u2 * t, eta * (x1 * x2 * t + (x1 * u2 + x2 * u1) * t * t / 2.0 + u1 * u2 * t * t * t / 3.0)]
+}
+
+fn ball_point(rng: &mut SplitMix64, r: f64) -> [f64; 3] {
+    loop {
+        let x = [r * (2.0 * rng.uniform() - 1.0), r * (2.0 * rng.uniform() - 1.0), r * (2.0 * rng.uniform() - 1.0)];
+        if x.iter().map(|v| v * v).sum::<f64>() <= r * r {
+            return x;
+        }
+    }
+}
+
+#[test]
+fn every_enclosure_contains_the_exact_deviation() {
+    let p = rigid_body([0.42, 61.1945, 10.0, 1e-6], 0.6);
+    let mut rng = SplitMix64(7);
+    let eta = [Interval::new(1.0, 8.2)];
+    let w = [Interval::new(-0.6, 0.6)];
+    for case in 0..200 {
+        let c = ball_point(&mut rng, 3.0);
+        let half = [0.3, 0.05, 0.01, 0.001][case % 4];
+        let xb: Vec<Interval> = c.iter().map(|v| Interval::new(v - half, v + half)).collect();
+        let t_end = [1e-4, 1e-3, 5e-3, 2e-2][case / 4 % 4];
+        let Some(steps) = enclosure::deviation(&p.model, &xb, &eta, &w, t_end, t_end / 3.0) else {
+            continue;
+        };
+        assert!((steps.last().unwrap().t1 - t_end).abs() <= 1e-15 * t_end.max(1.0));
+        for _ in 0..50 {
+            let xk: [f64; 3] = std::array::from_fn(|i| xb[i].lo + (xb[i].hi - xb[i].lo) * rng.uniform());
+            let e = rng.uniform() * 7.2 + 1.0;
+            let wv = 1.2 * rng.uniform() - 0.6;
+            let t = t_end * rng.uniform();
+            let exact = exact_deviation(xk, e, wv, t);
+            let step = steps.iter().find(|s| s.t0 <= t && t <= s.t1).unwrap();
+            for i in 0..3 {
+                // the exact value is computed in f64: allow its rounding (1e-12 relative)
+                let tol = 1e-12 * exact[i].abs() + 1e-300;
+                assert!(
+                    step.range[i].lo - tol <= exact[i] && exact[i] <= step.range[i].hi + tol,
+                    "case {case}: e{i}({t}) = {} not in {:?} (x_k = {xk:?}, eta = {e}, w = {wv})",
+                    exact[i],
+                    step.range[i]
+                );
+            }
+        }
+        let end = exact_deviation(c, 8.2, 0.6, t_end);
+        let last = steps.last().unwrap();
+        for i in 0..3 {
+            assert!(last.end[i].lo - 1e-12 * end[i].abs() <= end[i] && end[i] <= last.end[i].hi + 1e-12 * end[i].abs());
+        }
+    }
+}
+
+/// The exact worst ratio `L |e(t)| / delta` at `x_k` over `t` in `[0, h(x_k)]` and the ends of
+/// the eta range (the deviation's norm is checked on a grid of 200 instants).
+fn exact_ratio(nu: [f64; 4], xk: [f64; 3], w: f64) -> f64 {
+    let r = xk.iter().map(|v| v * v).sum::<f64>().sqrt();
+    let h = (nu[0] / (nu[2] * r + nu[3])).ln_1p() / nu[1];
+    let mut worst: f64 = 0.0;
+    for eta in [1.0, 8.2] {
+        for wv in [-w, 0.0, w] {
+            for k in 0..=200 {
+                let e = exact_deviation(xk, eta, wv, h * k as f64 / 200.0);
+                worst = worst.max(61.1945 * e.iter().map(|v| v * v).sum::<f64>().sqrt() / 2.8);
+            }
+        }
+    }
+    worst
+}
+
+#[test]
+fn the_papers_tunings_are_proved_and_the_exact_ratio_agrees() {
+    for (nu, w, radius) in [([0.42, 61.1945, 10.0, 1e-6], 0.0, 1.5), ([0.42, 61.1945, 10.0, 1e-6], 0.0, 5.0), ([0.14, 61.1945, 3.3, 7.86], 0.6, 1.5)] {
+        let p = rigid_body(nu, w);
+        let rep = certify(&p, &CertifyOptions::new(radius)).unwrap();
+        let s = &rep.strategies[0];
+        assert_eq!(s.verdict, Verdict::Proved, "{nu:?} on R = {radius}");
+        assert_eq!(s.proved_fraction, 1.0);
+        let bound = s.worst_ratio.unwrap();
+        // soundness: the certified bound is above the exact ratio at every sampled x_k
+        let mut rng = SplitMix64(3);
+        for _ in 0..3000 {
+            let x = ball_point(&mut rng, radius);
+            let exact = exact_ratio(nu, x, w);
+            assert!(exact <= bound, "exact ratio {exact} at {x:?} above the certified bound {bound}");
+        }
+    }
+}
+
+#[test]
+fn a_false_claim_is_never_proved_and_is_refuted_with_a_real_witness() {
+    // nu0 a hundred times too large
+    let nu = [42.0, 61.1945, 10.0, 1e-6];
+    let p = rigid_body(nu, 0.0);
+    let mut o = CertifyOptions::new(1.5);
+    o.max_boxes = 20_000;
+    let rep = certify(&p, &o).unwrap();
+    let s = &rep.strategies[0];
+    assert_eq!(s.verdict, Verdict::Refuted);
+    assert!(s.proved_fraction < 1.0);
+    let w = s.witness.as_ref().unwrap();
+    let xk = [w.x_k[0], w.x_k[1], w.x_k[2]];
+    // the closed form confirms it: the deviation at the witness's instant exceeds delta / L
+    let e = exact_deviation(xk, w.parameters["eta"], 0.0, w.t);
+    let ratio = 61.1945 * e.iter().map(|v| v * v).sum::<f64>().sqrt() / 2.8;
+    assert!(ratio > 1.0 && (ratio - w.ratio).abs() < 1e-6 * ratio, "closed form {ratio}, witness {}", w.ratio);
+}
+
+#[test]
+fn a_claim_slightly_false_somewhere_is_not_proved() {
+    // Choose nu0 so that the exact worst ratio on R = 1.5 is just above 1: scale Table 1's
+    // nu0 up until a sampled point violates, then certify must not prove it.
+    let mut rng = SplitMix64(11);
+    let pts: Vec<[f64; 3]> = (0..400).map(|_| ball_point(&mut rng, 1.5)).collect();
+    let mut nu0 = 0.42;
+    let worst = |nu0: f64| pts.iter().map(|x| exact_ratio([nu0, 61.1945, 10.0, 1e-6], *x, 0.0)).fold(0.0, f64::max);
+    while worst(nu0) <= 1.02 {
+        nu0 *= 1.05;
+    }
+    let p = rigid_body([nu0, 61.1945, 10.0, 1e-6], 0.0);
+    let mut o = CertifyOptions::new(1.5);
+    o.max_boxes = 20_000;
+    let s = &certify(&p, &o).unwrap().strategies[0];
+    assert_ne!(s.verdict, Verdict::Proved, "nu0 = {nu0}: exact ratio {} > 1", worst(nu0));
+}
