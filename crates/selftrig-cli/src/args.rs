@@ -228,6 +228,25 @@ pub enum Command {
         /// Worker threads (default: all cores).
         #[arg(long, value_name = "N", value_parser = clap::value_parser!(u16).range(1..))]
         threads: Option<u16>,
+        /// Instead of proving claims, build a certified timing table of an event rule: for
+        /// each box of the region, tau_lo (the rule fires before it for no x_k of the box, no
+        /// parameter, no disturbance) and tau_hi (it has fired by then).
+        #[arg(long)]
+        timing: bool,
+        /// The rule of --timing: `lebesgue:D` (|x_k - x| <= D) or `relative:C`
+        /// (|x_k - x| <= C |x|); default: the claim of --strategy, or of the only strategy
+        /// with one.
+        #[arg(long, value_name = "RULE", requires = "timing")]
+        rule: Option<String>,
+        /// Bisections of each orthant of [-R, R]^n for --timing (2^n 2^depth boxes).
+        #[arg(long, value_name = "D", default_value_t = 9, requires = "timing")]
+        depth: u32,
+        /// The longest time --timing searches, in seconds.
+        #[arg(long, value_name = "SECONDS", default_value_t = 1.0, requires = "timing")]
+        cap: f64,
+        /// Write the timing table (JSON) to this file.
+        #[arg(long, value_name = "FILE", requires = "timing")]
+        out: Option<PathBuf>,
     },
     /// Search a Lyapunov function V(eta, x) by sum-of-squares (needs the `sos` feature):
     /// c1|x|^2 <= V <= c2|x|^2, Vdot <= -c3|x|^m, |dV/dx| <= c4|x| on |x| <= R for every

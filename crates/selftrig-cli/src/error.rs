@@ -36,6 +36,8 @@ pub enum CliError {
     VerifyFailed,
     /// `certify` could not run.
     Certify(selftrig::certify::CertifyError),
+    /// `certify --timing` was given what it cannot use.
+    Timing(String),
     /// `certify` ran and some claim was not proved (its report is already printed).
     NotProved,
     /// `run` could not run.
@@ -127,6 +129,7 @@ impl CliError {
             CliError::Verify(e) => verify_message(e),
             CliError::VerifyFailed => "verification failed: some checks did not hold (see above)".to_string(),
             CliError::Certify(e) => e.to_string(),
+            CliError::Timing(m) => m.clone(),
             CliError::NotProved => "not every claim was proved (see above)".to_string(),
             CliError::Batch(e) => e.to_string(),
             CliError::Reproduce(e) => e.to_string(),

@@ -174,3 +174,83 @@ fn a_claim_slightly_false_somewhere_is_not_proved() {
     let s = &certify(&p, &o).unwrap().strategies[0];
     assert_ne!(s.verdict, Verdict::Proved, "nu0 = {nu0}: exact ratio {} > 1", worst(nu0));
 }
+
+use selftrig::certify::timing::{timing, TimingOptions};
+use selftrig::certify::Claim;
+
+#[test]
+fn timing_brackets_the_exact_event_time_of_the_rigid_body() {
+    let p = rigid_body([0.42, 61.1945, 10.0, 1e-6], 0.0);
+    let limit = 2.8 / 61.1945;
+    let t = timing(&p, Claim::Deviation { limit }, &TimingOptions { radius: 1.5, depth: 6, cap: 0.5 });
+    assert!(!t.regions.is_empty());
+    let mut rng = SplitMix64(5);
+    let norm = |e: [f64; 3]| e.iter().map(|v| v * v).sum::<f64>().sqrt();
+    let mut checked = 0;
+    for r in t.regions.iter().step_by(7) {
+        for _ in 0..20 {
+            let xk: [f64; 3] = std::array::from_fn(|i| r.lower[i] + (r.upper[i] - r.lower[i]) * rng.uniform());
+            let eta = 1.0 + 7.2 * rng.uniform();
+            // the rule does not fire before tau_lo: |e| < limit on a fine grid of [0, tau_lo]
+            for k in 0..=100 {
+                let s = r.tau_lo * k as f64 / 100.0;
+                assert!(norm(exact_deviation(xk, eta, 0.0, s)) < limit * (1.0 + 1e-12), "fires before tau_lo at {xk:?}");
+            }
+            // it has fired by tau_hi: somewhere on [0, tau_hi] |e| reaches the limit
+            if let Some(hi) = r.tau_hi {
+                let fired = (0..=2000).any(|k| norm(exact_deviation(xk, eta, 0.0, hi * k as f64 / 2000.0)) >= limit * (1.0 - 1e-9));
+                assert!(fired, "not fired by tau_hi = {hi} at {xk:?}, eta = {eta}");
+            }
+            checked += 1;
+        }
+    }
+    assert!(checked > 1000);
+}
+
+/// `xdot = -x + u`, `u = -2 x_k`: `e(t) = -3 x_k (1 - e^{-t})`, so `|e| = D` first at
+/// `t = -ln(1 - D / (3 |x_k|))` when `3 |x_k| > D`, never otherwise.
+fn linear_plant() -> selftrig::scenario::Problem {
+    let text = r#"name = "lin"
+[model]
+states = ["x"]
+inputs = ["u"]
+dynamics = ["-x + u"]
+[controller]
+law = ["-2*x"]
+[simulation]
+horizon = 1.0
+[initial_conditions]
+points = [[1.0]]
+[[strategy]]
+name = "p"
+kind = "periodic"
+period = 0.01
+"#;
+    selftrig::scenario::from_str(text, "lin.toml").unwrap()
+}
+
+#[test]
+fn timing_on_a_linear_plant_is_sound_and_tight() {
+    let p = linear_plant();
+    let d = 0.1;
+    let t = timing(&p, Claim::Deviation { limit: d }, &TimingOptions { radius: 2.0, depth: 6, cap: 5.0 });
+    let exact = |x: f64| if 3.0 * x.abs() > d { -(1.0 - d / (3.0 * x.abs())).ln() } else { f64::INFINITY };
+    let mut ratios = Vec::new();
+    for r in &t.regions {
+        let (lo, hi) = (r.lower[0], r.upper[0]);
+        // the exact minimum and maximum over the box are at its ends (|x_k| largest, smallest)
+        let far = lo.abs().max(hi.abs());
+        let near = if lo <= 0.0 && hi >= 0.0 { 0.0 } else { lo.abs().min(hi.abs()) };
+        let (t_min, t_max) = (exact(far), exact(near));
+        assert!(r.tau_lo <= t_min, "tau_lo {} above the exact minimum {t_min} on [{lo}, {hi}]", r.tau_lo);
+        if let Some(h) = r.tau_hi {
+            assert!(h >= t_max, "tau_hi {h} below the exact maximum {t_max} on [{lo}, {hi}]");
+        }
+        if t_min.is_finite() && t_min < 5.0 {
+            ratios.push(r.tau_lo / t_min);
+        }
+    }
+    let mean = ratios.iter().sum::<f64>() / ratios.len() as f64;
+    eprintln!("linear plant: mean tau_lo / exact minimum over {} boxes = {mean:.3}", ratios.len());
+    assert!(mean >= 0.5, "mean tau_lo / exact minimum = {mean}");
+}

@@ -29,6 +29,7 @@ pub mod bnb;
 pub mod claim;
 pub mod enclosure;
 pub mod field;
+pub mod timing;
 pub mod witness;
 
 use std::time::Instant;
