@@ -73,6 +73,7 @@ mod interval;
 mod parser;
 mod poly;
 mod program;
+mod taylor;
 
 pub use ast::{Ast, BinOp, Func};
 pub use error::{excerpt, ErrorKind, ExprError, EXCERPT};
@@ -80,3 +81,4 @@ pub use interval::{Interval, TRANSCENDENTAL_ULPS};
 pub use parser::{is_identifier, parse, MAX_DEPTH, MAX_NESTING};
 pub use poly::{Exponents, Poly, PolyError, CANCEL, MAX_DEGREE, MAX_EXPONENT, MAX_PRODUCTS};
 pub use program::{compile, Program, ProgramSet};
+pub use taylor::{ode_taylor, OdeTaylor, Taylor, TaylorError, TaylorProgram, MAX_ORDER};

@@ -8,11 +8,12 @@ use std::mem::MaybeUninit;
 use crate::ast::{sign, Ast, BinOp, Func};
 use crate::error::{ErrorKind, ExprError};
 use crate::interval::{next_up, powi_f64, Interval};
+use crate::taylor::{Taylor, TaylorProgram};
 use point::PointOp;
 
 /// Unary functions on the top of the stack.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Fn1 {
+pub(crate) enum Fn1 {
     Sin,
     Cos,
     Tan,
@@ -31,7 +32,7 @@ enum Fn1 {
 
 /// Binary functions of the two topmost stack values.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Fn2 {
+pub(crate) enum Fn2 {
     Pow,
     Min,
     Max,
@@ -47,7 +48,7 @@ enum Fn2 {
 /// `top op c`. Each instruction carrying an `f64` constant consumes the next
 /// entry of the interval-constant table in interval evaluation.
 #[derive(Clone, Copy, Debug, PartialEq)]
-enum Op {
+pub(crate) enum Op {
     LoadVar(u32),
     PushVar(u32),
     LoadConst(f64),
@@ -130,7 +131,7 @@ fn fn2(f: Fn2, a: f64, b: f64) -> f64 {
     }
 }
 
-fn ifn2(f: Fn2, a: Interval, b: Interval) -> Interval {
+pub(crate) fn ifn2(f: Fn2, a: Interval, b: Interval) -> Interval {
     match f {
         Fn2::Pow => a.pow(b),
         Fn2::Min => a.min(b),
@@ -157,7 +158,7 @@ fn unary_point(op: Op, x: f64) -> f64 {
 
 /// Applies a unary instruction to an interval; `c` is the enclosure of the
 /// instruction's constant (for `PowConst`).
-fn unary_interval(op: Op, x: Interval, c: Interval) -> Interval {
+pub(crate) fn unary_interval(op: Op, x: Interval, c: Interval) -> Interval {
     match op {
         Op::Neg => -x,
         Op::Sqr => x.sqr(),
@@ -305,6 +306,43 @@ impl Program {
             }
         }
         top
+    }
+
+    /// The Taylor series of the expression when the inputs are the series
+    /// `x` (`x[i]` for `vars[i]`), of order `min(order, MAX_ORDER)` and at
+    /// most the order of every input the expression reads (see
+    /// [`Taylor`] for the rules on domains and kinks).
+    ///
+    /// The same tape as [`eval_interval`](Program::eval_interval): every
+    /// instruction, with the same enclosures of the constants, so that
+    /// coefficient 0 is exactly `eval_interval` of the inputs' coefficients
+    /// 0, bit for bit. Builds a [`TaylorProgram`] per call; keep one for
+    /// repeated evaluations.
+    ///
+    /// ```
+    /// use selftrig_expr::{compile, Interval, Taylor};
+    ///
+    /// let f = compile("x*x + 1", &["x"]).unwrap();
+    /// // f(2 + t) = 5 + 4 t + t^2
+    /// let y = f.eval_taylor(&[Taylor::variable(Interval::point(2.0), 3)], 3);
+    /// assert_eq!(y[0], Interval::point(5.0));
+    /// assert!(y[1].contains(4.0) && y[2].contains(1.0) && y[3].contains(0.0));
+    /// ```
+    ///
+    /// # Panics
+    ///
+    /// If `x.len()` is smaller than [`n_inputs`](Program::n_inputs).
+    pub fn eval_taylor(&self, x: &[Taylor], order: usize) -> Taylor {
+        let mut out = [Taylor::constant(Interval::EMPTY, 0)];
+        TaylorProgram::new(std::slice::from_ref(self)).eval_into(x, order, &mut out);
+        let [y] = out;
+        y
+    }
+
+    /// The canonical tape and its interval constants, for
+    /// [`TaylorProgram`].
+    pub(crate) fn interval_tape(&self) -> (&[Op], &[Interval]) {
+        (&self.ops, &self.iconsts)
     }
 
     /// `Some(value)` if the expression is a constant (after folding).
@@ -473,7 +511,7 @@ fn arith_point(op: Op, a: f64, b: f64) -> f64 {
     }
 }
 
-fn arith_interval(op: Op, a: Interval, b: Interval) -> Interval {
+pub(crate) fn arith_interval(op: Op, a: Interval, b: Interval) -> Interval {
     match op {
         Op::Add => a + b,
         Op::Sub => a - b,
