@@ -222,6 +222,9 @@ pub enum Command {
         /// Seed of the witness search.
         #[arg(long, default_value_t = 1)]
         seed: u64,
+        /// Order of the Taylor tightening of the enclosures (1: first order only).
+        #[arg(long, default_value_t = 4, value_parser = clap::value_parser!(u32).range(1..=24))]
+        order: u32,
         /// Output format.
         #[arg(long, value_enum, default_value_t = Format::Table)]
         format: Format,

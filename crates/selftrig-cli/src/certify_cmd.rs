@@ -101,7 +101,7 @@ pub fn timing(path: &Path, o: &CertifyOptions, t: &TimingArgs, format: Format) -
     let claim = timing_claim(&p, o, t)?;
     let pool = selftrig::batch::thread_pool(o.threads).map_err(CliError::Batch)?;
     let start = std::time::Instant::now();
-    let table = pool.install(|| build(&p, claim, &TimingOptions { radius: o.radius, depth: t.depth, cap: t.cap }));
+    let table = pool.install(|| build(&p, claim, &TimingOptions { radius: o.radius, depth: t.depth, cap: t.cap, order: o.order }));
     let seconds = start.elapsed().as_secs_f64();
     let doc = serde_json::json!({ "scenario": p.name, "radius": o.radius, "seconds": seconds, "timing": table });
     if let Some(out) = &t.out {

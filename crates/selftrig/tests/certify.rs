@@ -63,24 +63,30 @@ fn ball_point(rng: &mut SplitMix64, r: f64) -> [f64; 3] {
 
 #[test]
 fn every_enclosure_contains_the_exact_deviation() {
-    let p = rigid_body([0.42, 61.1945, 10.0, 1e-6], 0.6);
+    // with a disturbance (first order) and without (Taylor orders 1 to 8)
+    let with_w = rigid_body([0.42, 61.1945, 10.0, 1e-6], 0.6);
+    let without = rigid_body([0.42, 61.1945, 10.0, 1e-6], 0.0);
     let mut rng = SplitMix64(7);
     let eta = [Interval::new(1.0, 8.2)];
-    let w = [Interval::new(-0.6, 0.6)];
-    for case in 0..200 {
+    let mut enclosed = 0;
+    for case in 0..400 {
+        let (p, wbar) = if case % 2 == 0 { (&with_w, 0.6) } else { (&without, 0.0) };
+        let w: Vec<Interval> = if wbar > 0.0 { vec![Interval::new(-wbar, wbar)] } else { vec![] };
         let c = ball_point(&mut rng, 3.0);
-        let half = [0.3, 0.05, 0.01, 0.001][case % 4];
+        let half = [0.3, 0.05, 0.01, 0.001][case / 2 % 4];
         let xb: Vec<Interval> = c.iter().map(|v| Interval::new(v - half, v + half)).collect();
-        let t_end = [1e-4, 1e-3, 5e-3, 2e-2][case / 4 % 4];
-        let Some(steps) = enclosure::deviation(&p.model, &xb, &eta, &w, t_end, t_end / 3.0) else {
+        let t_end = [1e-4, 1e-3, 5e-3, 2e-2][case / 8 % 4];
+        let order = 1 + case / 32 % 8;
+        let Some(steps) = enclosure::deviation(&p.model, &xb, &eta, &w, t_end, t_end / 3.0, order) else {
             continue;
         };
+        enclosed += 1;
         assert!((steps.last().unwrap().t1 - t_end).abs() <= 1e-15 * t_end.max(1.0));
-        for _ in 0..50 {
+        for k in 0..51 {
             let xk: [f64; 3] = std::array::from_fn(|i| xb[i].lo + (xb[i].hi - xb[i].lo) * rng.uniform());
-            let e = rng.uniform() * 7.2 + 1.0;
-            let wv = 1.2 * rng.uniform() - 0.6;
-            let t = t_end * rng.uniform();
+            let e = if k == 0 { 8.2 } else { rng.uniform() * 7.2 + 1.0 };
+            let wv = wbar * (2.0 * rng.uniform() - 1.0);
+            let t = if k == 0 { t_end } else { t_end * rng.uniform() };
             let exact = exact_deviation(xk, e, wv, t);
             let step = steps.iter().find(|s| s.t0 <= t && t <= s.t1).unwrap();
             for i in 0..3 {
@@ -88,18 +94,18 @@ fn every_enclosure_contains_the_exact_deviation() {
                 let tol = 1e-12 * exact[i].abs() + 1e-300;
                 assert!(
                     step.range[i].lo - tol <= exact[i] && exact[i] <= step.range[i].hi + tol,
-                    "case {case}: e{i}({t}) = {} not in {:?} (x_k = {xk:?}, eta = {e}, w = {wv})",
+                    "case {case} (order {order}): e{i}({t}) = {} not in {:?} (x_k = {xk:?}, eta = {e}, w = {wv})",
                     exact[i],
                     step.range[i]
                 );
+                if k == 0 {
+                    let last = steps.last().unwrap();
+                    assert!(last.end[i].lo - tol <= exact[i] && exact[i] <= last.end[i].hi + tol, "case {case}: end");
+                }
             }
         }
-        let end = exact_deviation(c, 8.2, 0.6, t_end);
-        let last = steps.last().unwrap();
-        for i in 0..3 {
-            assert!(last.end[i].lo - 1e-12 * end[i].abs() <= end[i] && end[i] <= last.end[i].hi + 1e-12 * end[i].abs());
-        }
     }
+    assert!(enclosed >= 300, "only {enclosed} of 400 cases enclosed");
 }
 
 /// The exact worst ratio `L |e(t)| / delta` at `x_k` over `t` in `[0, h(x_k)]` and the ends of
@@ -182,7 +188,7 @@ use selftrig::certify::Claim;
 fn timing_brackets_the_exact_event_time_of_the_rigid_body() {
     let p = rigid_body([0.42, 61.1945, 10.0, 1e-6], 0.0);
     let limit = 2.8 / 61.1945;
-    let t = timing(&p, Claim::Deviation { limit }, &TimingOptions { radius: 1.5, depth: 6, cap: 0.5 });
+    let t = timing(&p, Claim::Deviation { limit }, &TimingOptions { radius: 1.5, depth: 6, cap: 0.5, order: 4 });
     assert!(!t.regions.is_empty());
     let mut rng = SplitMix64(5);
     let norm = |e: [f64; 3]| e.iter().map(|v| v * v).sum::<f64>().sqrt();
@@ -233,7 +239,7 @@ period = 0.01
 fn timing_on_a_linear_plant_is_sound_and_tight() {
     let p = linear_plant();
     let d = 0.1;
-    let t = timing(&p, Claim::Deviation { limit: d }, &TimingOptions { radius: 2.0, depth: 6, cap: 5.0 });
+    let t = timing(&p, Claim::Deviation { limit: d }, &TimingOptions { radius: 2.0, depth: 6, cap: 5.0, order: 4 });
     let exact = |x: f64| if 3.0 * x.abs() > d { -(1.0 - d / (3.0 * x.abs())).ln() } else { f64::INFINITY };
     let mut ratios = Vec::new();
     for r in &t.regions {

@@ -23,8 +23,17 @@
 //!    measurable `w` with values in `W`, since the integral of such a function lies in `s W'`
 //!    for the convex box `W'` of its values.
 //! 2. **First-order tightening**: the increment then lies in `[0, s] F(S + B, U, W, P)` (the
-//!    same operator applied once more), which is what the step reports over its range; at its
-//!    end, `h F(S + B, ...)`.
+//!    same operator applied once more); at the step's end, in `h F(S + B, ...)`.
+//! 3. **Taylor tightening** of order `p >= 2` (Moore 1966, Section 11; the Taylor-coefficient
+//!    step of Nedialkov, Jackson & Corliss 1999): the increment is
+//!    `sum_{j=1}^{p-1} x_j(S) s^j + x_p(S + B) s^p`, where `x_j(S)` are the Taylor coefficients
+//!    of the solution through the box `S` (by automatic differentiation of the compiled field,
+//!    [`selftrig_expr::OdeTaylor`]) and `x_p(S + B)` encloses the Lagrange remainder, the
+//!    solution staying in `S + B` on the step. Evaluated at `s` in `[0, h]` (the range) and at
+//!    `s = h` (the end), and intersected with the first-order enclosures (both are valid).
+//!    The coefficients assume a disturbance constant in time, so this step is used only when
+//!    the disturbance box is `{0}`; with disturbances the enclosure is of first order (valid
+//!    for every measurable signal in the box).
 //!
 //! Steps are halved when the a-priori iteration fails (the step is too long for the Picard
 //! operator to contract), down to [`MIN_STEP_FRACTION`] of `T`.
@@ -36,7 +45,9 @@
 //! M. Berz, K. Makino, "Verified integration of ODEs and flows using differential algebraic
 //! methods on high-order Taylor models" (1998).
 
-use selftrig_expr::Interval;
+use std::cell::RefCell;
+
+use selftrig_expr::{Interval, OdeTaylor};
 
 use super::field::Field;
 
@@ -53,6 +64,8 @@ pub(crate) struct Hold<'a> {
     pub(crate) u: Vec<Interval>,
     pub(crate) w: &'a [Interval],
     pub(crate) p: &'a [Interval],
+    /// The Taylor workspace and order (step 3), when it applies.
+    taylor: Option<(RefCell<OdeTaylor>, usize)>,
 }
 
 /// One step of an enclosure.
@@ -70,9 +83,16 @@ pub struct Step {
 
 impl<'a> Hold<'a> {
     /// The hold of `x_k` in `x`, with `u = kappa(x)`.
-    pub(crate) fn new(field: &'a Field, x: Vec<Interval>, w: &'a [Interval], p: &'a [Interval]) -> Self {
+    /// Taylor tightening of `order` (1: none).
+    pub(crate) fn new(field: &'a Field, x: Vec<Interval>, w: &'a [Interval], p: &'a [Interval], order: usize) -> Self {
         let u = field.control(&x);
-        Hold { field, x, u, w, p }
+        let still = w.iter().all(|v| v.lo == 0.0 && v.hi == 0.0);
+        let consts = u.len() + w.len() + p.len();
+        let taylor = (order >= 2 && still)
+            .then(|| OdeTaylor::new(&field.f, field.n, consts).ok())
+            .flatten()
+            .map(|t| (RefCell::new(t), order.min(selftrig_expr::MAX_ORDER)));
+        Hold { field, x, u, w, p, taylor }
     }
 
     /// Steps enclosing `e` on `[0, t_end]`, each of at most `max_step`, while `accept` takes
@@ -113,9 +133,45 @@ impl<'a> Hold<'a> {
         let sb: Vec<Interval> = s.iter().zip(&b).map(|(s, b)| *s + *b).collect();
         let fb = self.field.eval(&self.field.args(&sb, &self.u, self.w, self.p));
         let span = Interval::new(0.0, h);
-        let range = e0.iter().zip(&fb).map(|(e, f)| *e + span * *f).collect();
-        let end = e0.iter().zip(&fb).map(|(e, f)| *e + Interval::point(h) * *f).collect();
+        let mut range: Vec<Interval> = fb.iter().map(|f| span * *f).collect();
+        let mut end: Vec<Interval> = fb.iter().map(|f| Interval::point(h) * *f).collect();
+        if let Some((tay, order)) = &self.taylor {
+            let (r, e) = self.taylor_increment(&mut tay.borrow_mut(), *order, &s, &sb, h)?;
+            range = range.iter().zip(&r).map(|(a, b)| a.intersect(*b)).collect();
+            end = end.iter().zip(&e).map(|(a, b)| a.intersect(*b)).collect();
+        }
+        if range.iter().chain(&end).any(|v| v.is_empty()) {
+            return None;
+        }
+        let range = e0.iter().zip(&range).map(|(e, r)| *e + *r).collect();
+        let end = e0.iter().zip(&end).map(|(e, r)| *e + *r).collect();
         Some(Step { t0, t1: t0 + h, range, end })
+    }
+
+    /// The increment of step 3 over `[0, h]` and at `h`: coefficients `1..p-1` on the state
+    /// box `s`, the remainder's on the a-priori box `sb`.
+    fn taylor_increment(&self, tay: &mut OdeTaylor, order: usize, s: &[Interval], sb: &[Interval], h: f64) -> Option<(Vec<Interval>, Vec<Interval>)> {
+        let mut consts = self.u.clone();
+        consts.extend_from_slice(self.w);
+        consts.extend_from_slice(self.p);
+        let n = s.len();
+        tay.compute(s, &consts, order - 1).ok()?;
+        let coef: Vec<Vec<Interval>> = (1..order).map(|j| tay.coefficient(j).to_vec()).collect();
+        tay.compute(sb, &consts, order).ok()?;
+        let rem = tay.coefficient(order).to_vec();
+        let (span, at) = (Interval::new(0.0, h), Interval::point(h));
+        let sum = |t: Interval| -> Vec<Interval> {
+            (0..n)
+                .map(|i| {
+                    let mut v = rem[i] * t.powi(order as i32);
+                    for (j, c) in coef.iter().enumerate() {
+                        v = v + c[i] * t.powi(j as i32 + 1);
+                    }
+                    v
+                })
+                .collect()
+        };
+        Some((sum(span), sum(at)))
     }
 
     /// A box `B` with `[0, h] F(s + B) ⊆ B` (step 1 of the method), or `None`.
@@ -150,7 +206,8 @@ fn inflate(v: Interval) -> Interval {
 
 /// Steps enclosing the deviation `e(t) = x(t) - x_k` on `[0, t_end]` (each at most
 /// `max_step` long) for every `x_k` in the box `x`, plant parameter in `p` and disturbance
-/// signal with values in `w` (see the [module documentation](self)); `None` when a step
+/// signal with values in `w`, with Taylor tightening of `order` (1: none; see the [module
+/// documentation](self)); `None` when a step
 /// cannot be enclosed.
 pub fn deviation(
     model: &crate::model::Model,
@@ -159,7 +216,8 @@ pub fn deviation(
     w: &[Interval],
     t_end: f64,
     max_step: f64,
+    order: usize,
 ) -> Option<Vec<Step>> {
     let field = Field::new(model);
-    Hold::new(&field, x.to_vec(), w, p).steps(t_end, max_step, |_| true)
+    Hold::new(&field, x.to_vec(), w, p, order).steps(t_end, max_step, |_| true)
 }

@@ -60,12 +60,14 @@ pub struct CertifyOptions {
     pub threads: Option<usize>,
     /// Seed of the witness search (default 1).
     pub seed: u64,
+    /// Order of the Taylor tightening of the enclosures (1: first order only; default 4).
+    pub order: usize,
 }
 
 impl CertifyOptions {
     /// Defaults on the ball of radius `radius`.
     pub fn new(radius: f64) -> Self {
-        CertifyOptions { radius, strategy: None, max_boxes: 200_000, threads: None, seed: 1 }
+        CertifyOptions { radius, strategy: None, max_boxes: 200_000, threads: None, seed: 1, order: 4 }
     }
 }
 
@@ -221,7 +223,7 @@ fn certify_one(problem: &Problem, s: &NamedStrategy, field: &Field, claim: Claim
     let n = field.n;
     let w: Vec<Interval> = problem.disturbances.channels.iter().map(|c| Interval::new(-c.bound, c.bound)).collect();
     let p: Vec<Interval> = problem.model.parameters.iter().map(|q| Interval::new(q.range[0], q.range[1])).collect();
-    let judge = |b: &[Interval]| judge_box(s, field, claim, b, o.radius, &w, &p);
+    let judge = |b: &[Interval]| judge_box(s, field, claim, b, o, &w, &p);
     let found = bnb::search(bnb::orthants(n, o.radius), 2.0 * o.radius, o.max_boxes, judge);
     let witness = if found.open.is_empty() { None } else { find_witness(problem, s, claim, &found, o) };
     let open_volume: f64 = found.open.iter().map(|b| bnb::volume(&b.bounds)).sum();
@@ -246,15 +248,15 @@ fn certify_one(problem: &Problem, s: &NamedStrategy, field: &Field, claim: Claim
 }
 
 /// The outcome of one box.
-fn judge_box(s: &NamedStrategy, field: &Field, claim: Claim, b: &[Interval], radius: f64, w: &[Interval], p: &[Interval]) -> Outcome {
-    if norm(b).lo > radius {
+fn judge_box(s: &NamedStrategy, field: &Field, claim: Claim, b: &[Interval], o: &CertifyOptions, w: &[Interval], p: &[Interval]) -> Outcome {
+    if norm(b).lo > o.radius {
         return Outcome::Outside;
     }
     let t = match claim::hold_upper(&s.strategy, field, b) {
         Ok(t) if t.is_finite() => t,
         _ => return Outcome::Open(f64::INFINITY),
     };
-    let hold = Hold::new(field, b.to_vec(), w, p);
+    let hold = Hold::new(field, b.to_vec(), w, p, o.order);
     let mut worst: f64 = 0.0;
     let steps = hold.steps(t, t, |step| {
         let r = claim.ratio(b, &step.range);

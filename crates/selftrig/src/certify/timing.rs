@@ -52,6 +52,8 @@ pub struct TimingOptions {
     pub depth: u32,
     /// The longest time searched \[s\].
     pub cap: f64,
+    /// Order of the Taylor tightening (see [`super::enclosure`]).
+    pub order: usize,
 }
 
 /// The most boxes a timing table may have before those outside the ball are dropped.
@@ -79,7 +81,7 @@ pub fn timing(problem: &Problem, claim: Claim, o: &TimingOptions) -> Timing {
     let regions = boxes
         .par_iter()
         .map(|b| {
-            let hold = Hold::new(&field, b.clone(), &w, &p);
+            let hold = Hold::new(&field, b.clone(), &w, &p, o.order);
             Region {
                 lower: b.iter().map(|v| v.lo).collect(),
                 upper: b.iter().map(|v| v.hi).collect(),
