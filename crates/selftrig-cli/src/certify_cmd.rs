@@ -44,7 +44,11 @@ fn strategy_text(s: &StrategyCertificate) -> String {
     let verdict = match s.verdict {
         Verdict::Proved => "PROVED".to_string(),
         Verdict::Refuted => "REFUTED".to_string(),
-        Verdict::Undecided => format!("undecided (proved on at least {:.4}% of the ball)", 100.0 * s.proved_fraction),
+        Verdict::Undecided => format!(
+            "undecided (proved on at least {:.4}% of the ball; undecided boxes of total volume {:.3e})",
+            100.0 * s.proved_fraction,
+            s.undecided_volume
+        ),
     };
     let mut out = format!("{} [{}]: {}: {verdict}\n", s.name, s.kind, s.claim);
     out += &format!("    {} boxes in {:.2} s", s.boxes, s.seconds);

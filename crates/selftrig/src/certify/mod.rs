@@ -108,6 +108,8 @@ pub struct StrategyCertificate {
     /// A certified lower bound of the proved fraction of the region's volume:
     /// `1 - (volume of the undecided boxes) / (volume of the ball)`, at least 0.
     pub proved_fraction: f64,
+    /// Total volume of the undecided boxes (an upper bound of the unproved part's volume).
+    pub undecided_volume: f64,
     /// Boxes judged.
     pub boxes: usize,
     /// Wall time \[s\].
@@ -238,6 +240,7 @@ fn certify_one(problem: &Problem, s: &NamedStrategy, field: &Field, claim: Claim
         claim: text,
         verdict,
         proved_fraction: (1.0 - open_volume / bnb::ball_volume(n, o.radius)).clamp(0.0, 1.0),
+        undecided_volume: open_volume,
         boxes: found.boxes,
         seconds: start.elapsed().as_secs_f64(),
         worst_ratio: (found.proved_volume > 0.0).then_some(found.worst_ratio),
