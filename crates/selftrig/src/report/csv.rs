@@ -78,10 +78,18 @@ fn parameter_names(results: &[StrategyRuns]) -> Vec<String> {
     results.first().map_or_else(Vec::new, |s| s.case.1.iter().map(|(n, _)| n.clone()).collect())
 }
 
+/// Whether some strategy is a `region-table` one: its CSV files then have a last column
+/// `fallback_updates` (empty for the other strategies).
+fn with_fallback(results: &[StrategyRuns]) -> bool {
+    results.iter().any(|s| s.kind == crate::scenario::StrategyKind::RegionTable)
+}
+
 /// `summary.csv`: one row per strategy (and parameter case of a `[sweep]`, whose values are
 /// the columns after `kind`). Means (`cost_mean`, `updates_mean`, `mean_interval`) are over
-/// the `ok` runs (column `ok`), empty when none ended `ok`; extremes over all runs.
+/// the `ok` runs (column `ok`), empty when none ended `ok`; extremes over all runs. With a
+/// `region-table` strategy, a last column `fallback_updates` (over all its runs).
 pub fn summary_csv(results: &[StrategyRuns]) -> String {
+    let fallback = with_fallback(results);
     let mut header = vec!["strategy".to_string(), "kind".to_string()];
     header.extend(parameter_names(results));
     header.extend([
@@ -94,6 +102,9 @@ pub fn summary_csv(results: &[StrategyRuns]) -> String {
         "ok",
         "runs",
     ].map(String::from));
+    if fallback {
+        header.push("fallback_updates".to_string());
+    }
     let rows = results.iter().map(summarize).map(|m| {
         let mut row = vec![m.name, m.kind];
         row.extend(m.parameters.iter().map(|(_, v)| sci(*v)));
@@ -107,14 +118,19 @@ pub fn summary_csv(results: &[StrategyRuns]) -> String {
             m.ok.to_string(),
             m.runs.to_string(),
         ]);
+        if fallback {
+            row.push(m.fallback_updates.map_or_else(String::new, |f| f.to_string()));
+        }
         row
     });
     write_records(std::iter::once(header).chain(rows))
 }
 
 /// `runs.csv`: one row per run; state columns named after the states; with a `[sweep]`, the
-/// swept parameters' values after `strategy`.
+/// swept parameters' values after `strategy`; with a `region-table` strategy, a last column
+/// `fallback_updates`.
 pub fn runs_csv(results: &[StrategyRuns], states: &[String]) -> String {
+    let fallback = with_fallback(results);
     let mut header = vec!["strategy".to_string()];
     header.extend(parameter_names(results));
     header.push("run".to_string());
@@ -124,6 +140,9 @@ pub fn runs_csv(results: &[StrategyRuns], states: &[String]) -> String {
     );
     header.extend(states.iter().map(|s| format!("{s}_final")));
     header.extend(["status", "t_end"].map(String::from));
+    if fallback {
+        header.push("fallback_updates".to_string());
+    }
     let rows = results.iter().flat_map(|s| {
         s.runs.iter().enumerate().map(|(i, r)| {
             let mut row = vec![s.name.clone()];
@@ -140,6 +159,10 @@ pub fn runs_csv(results: &[StrategyRuns], states: &[String]) -> String {
             ]);
             row.extend(r.final_state.iter().copied().map(sci));
             row.extend([r.status.word().to_string(), sci(r.t_end)]);
+            if fallback {
+                let region = s.kind == crate::scenario::StrategyKind::RegionTable;
+                row.push(if region { r.fallback_updates.to_string() } else { String::new() });
+            }
             row
         })
     });

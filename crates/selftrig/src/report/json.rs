@@ -30,6 +30,10 @@ pub struct RunDocument {
 pub struct StrategyEntry {
     /// Mean cost over the `ok` runs (`null` when none ended `ok`).
     pub cost_mean: Option<f64>,
+    /// For a `region-table` strategy, the updates over all runs whose interval came from the
+    /// fallback formula (absent for other kinds).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub fallback_updates: Option<u64>,
     /// The strategy's kind.
     pub kind: String,
     /// Largest deviation `|x_k - x(t)|` over all runs.
@@ -59,6 +63,10 @@ pub struct StrategyEntry {
 pub struct RunEntry {
     /// The cost `J`.
     pub cost: f64,
+    /// For a `region-table` strategy, the updates whose interval came from the fallback
+    /// formula (absent for other kinds).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub fallback_updates: Option<u64>,
     /// The state at the end of the run.
     pub final_state: Vec<f64>,
     /// Largest deviation `|x_k - x(t)|`.
@@ -105,10 +113,12 @@ impl StatusDetail {
 }
 
 impl RunEntry {
-    /// The entry of one run.
-    pub fn of(r: &RunResult) -> RunEntry {
+    /// The entry of one run; `region` when it is a `region-table` strategy's (its fallback
+    /// count is then given).
+    pub fn of(r: &RunResult, region: bool) -> RunEntry {
         RunEntry {
             cost: r.cost,
+            fallback_updates: region.then_some(r.fallback_updates),
             final_state: r.final_state.clone(),
             max_deviation: r.max_deviation,
             max_interval: r.max_interval,
@@ -127,8 +137,10 @@ impl StrategyEntry {
     /// The entry of one strategy: its [`summarize`] and its runs.
     pub fn of(s: &StrategyRuns) -> StrategyEntry {
         let sum = summarize(s);
+        let region = sum.fallback_updates.is_some();
         StrategyEntry {
             cost_mean: sum.cost_mean,
+            fallback_updates: sum.fallback_updates,
             kind: sum.kind,
             max_deviation: sum.max_deviation,
             max_interval: sum.max_interval,
@@ -137,7 +149,7 @@ impl StrategyEntry {
             name: sum.name,
             ok: sum.ok,
             parameters: sum.parameters.into_iter().collect(),
-            runs: s.runs.iter().map(RunEntry::of).collect(),
+            runs: s.runs.iter().map(|r| RunEntry::of(r, region)).collect(),
             updates_mean: sum.updates_mean,
         }
     }

@@ -19,6 +19,7 @@ pub use self::json::{json_document, RunDocument};
 pub use self::table::table;
 
 use crate::batch::StrategyRuns;
+use crate::scenario::StrategyKind;
 use crate::sim::RunResult;
 
 /// Summary of one strategy over its runs.
@@ -53,6 +54,9 @@ pub struct Summary {
     pub ok: usize,
     /// Runs.
     pub runs: usize,
+    /// For a `region-table` strategy, the updates over all runs whose interval came from the
+    /// fallback formula (no box of the table held `x_k`); `None` for every other kind.
+    pub fallback_updates: Option<u64>,
 }
 
 impl Summary {
@@ -85,6 +89,7 @@ pub fn summarize(s: &StrategyRuns) -> Summary {
         max_deviation: s.runs.iter().map(|r| r.max_deviation).fold(0.0, f64::max),
         ok: ok().count(),
         runs: s.runs.len(),
+        fallback_updates: (s.kind == StrategyKind::RegionTable).then(|| s.runs.iter().map(|r| r.fallback_updates).sum()),
     }
 }
 

@@ -163,6 +163,13 @@ pub struct Record {
     reason: Option<String>,
     rule_check: Option<RuleRecord>,
     evaluations: u64,
+    /// Updates from a region table's fallback (absent when 0, as for every other kind).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    fallback_updates: u64,
+}
+
+fn is_zero(v: &u64) -> bool {
+    *v == 0
 }
 
 impl Record {
@@ -190,6 +197,7 @@ impl Record {
             reason,
             rule_check: r.rule_check.as_ref().map(|c| RuleRecord { ratio: Num(c.ratio), excess: Num(c.excess), t: Num(c.t) }),
             evaluations: r.evaluations,
+            fallback_updates: r.fallback_updates,
         }
     }
 
@@ -223,6 +231,7 @@ impl Record {
             max_deviation_t: self.max_deviation_t.0,
             rule_check: self.rule_check.as_ref().map(|c| RuleCheck { ratio: c.ratio.0, excess: c.excess.0, t: c.t.0 }),
             evaluations: self.evaluations,
+            fallback_updates: self.fallback_updates,
         })
     }
 }
@@ -431,6 +440,7 @@ mod tests {
             max_deviation_t: values[5],
             rule_check: Some(RuleCheck { ratio: values[6], excess: values[7], t: values[0] }),
             evaluations: u64::MAX,
+            fallback_updates: values[0].to_bits() % 3,
         }
     }
 
@@ -451,6 +461,8 @@ mod tests {
             assert_eq!(bits(&b), bits(&r), "{line}");
             assert_eq!(b.status, r.status);
             assert_eq!((b.evaluations, b.mean_interval.map(f64::to_bits), b.min_interval), (u64::MAX, r.mean_interval.map(f64::to_bits), None));
+            assert_eq!(b.fallback_updates, r.fallback_updates);
+            assert_eq!(line.contains("fallback_updates"), r.fallback_updates > 0, "written only when not 0: {line}");
         }
         let odd = result(&[f64::INFINITY, f64::NEG_INFINITY, f64::NAN, 1.0, 2.0, 3.0, 4.0, 5.0], Status::Diverged { t: 1.5, reason: None });
         let back: Record = serde_json::from_str(&record_line(0, &odd)).unwrap();

@@ -15,8 +15,8 @@ fn fmt_mean(v: Option<f64>, digits: usize) -> String {
 pub const MEANS_NOTE: &str =
     "J mean, mean h, updates: means over the runs that ended ok (column ok; - if none); min h, max h, max |x_k-x|: over all runs";
 
-/// The cells of one strategy's row.
-fn row(s: &Summary) -> Vec<String> {
+/// The cells of one strategy's row (with the column `fallback` when `with_fallback`).
+fn row(s: &Summary, with_fallback: bool) -> Vec<String> {
     let sampled = s.sampled;
     let mut cells = vec![s.name.clone(), s.kind.clone()];
     cells.extend(s.parameters.iter().map(|(_, v)| v.to_string()));
@@ -29,17 +29,26 @@ fn row(s: &Summary) -> Vec<String> {
         if sampled { format!("{:.3e}", s.max_deviation) } else { "-".into() },
         format!("{}/{}", s.ok, s.runs),
     ]);
+    if with_fallback {
+        cells.push(s.fallback_updates.map_or_else(|| "-".to_string(), |f| f.to_string()));
+    }
     cells
 }
 
 /// The comparison table as aligned text: name and kind left-aligned, numbers right-aligned,
 /// columns two spaces apart, the swept parameters' values after the kind (one row per
-/// strategy and case); [`MEANS_NOTE`] under it when some run did not end `ok`.
+/// strategy and case); [`MEANS_NOTE`] under it when some run did not end `ok`. With a
+/// `region-table` strategy, a last column `fallback`: its updates, over all runs, whose
+/// interval came from the fallback formula (`-` for the other strategies).
 pub fn table(scenario: &str, summaries: &[Summary]) -> String {
+    let with_fallback = summaries.iter().any(|s| s.fallback_updates.is_some());
     let mut header = vec!["strategy", "kind"];
     header.extend(summaries.first().map_or(&[][..], |s| &s.parameters[..]).iter().map(|(n, _)| n.as_str()));
     header.extend(["J mean", "mean h [ms]", "min h [ms]", "max h [ms]", "updates", "max |x_k-x|", "ok"]);
-    let rows: Vec<Vec<String>> = summaries.iter().map(row).collect();
+    if with_fallback {
+        header.push("fallback");
+    }
+    let rows: Vec<Vec<String>> = summaries.iter().map(|s| row(s, with_fallback)).collect();
     let mut w: Vec<usize> = header.iter().map(|h| h.chars().count()).collect();
     for r in &rows {
         for (i, c) in r.iter().enumerate() {

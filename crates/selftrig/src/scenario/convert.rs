@@ -5,8 +5,8 @@
 use super::error::Ctx;
 use super::sweep::{sweep, SweepEnv};
 use super::raw::{
-    NumOrExpr, RawController, RawDisturbance, RawInitial, RawModel, RawParameter, RawScenario, RawSimulation,
-    RawStrategy,
+    NumOrExpr, RawController, RawDisturbance, RawInitial, RawModel, RawParameter, RawRegion, RawScenario,
+    RawSimulation, RawStrategy,
 };
 use super::{
     NamedStrategy, Problem, ScenarioError, StrategyConstants, StrategyKind, Warning, DEFAULT_MAX_INITIAL_CONDITIONS,
@@ -17,11 +17,14 @@ use crate::sampling::{ball_points, sphere_points};
 use crate::sim::ode::Tolerances;
 use crate::sim::Settings;
 use crate::strategy::isochronous::{Isochronous, IsochronousSettings, Rule as IsoRule};
+use crate::strategy::region::{Region, RegionTable, RegionTrigger, MAX_REGIONS, MAX_TABLE_BYTES};
 use crate::strategy::{EventRule, SelfTrigger, Strategy};
 use selftrig_expr::Program;
 use selftrig_sampler::{Homogeneous, IssGronwall, Lebesgue, Universal};
 use std::collections::BTreeMap;
 use std::ops::Range;
+use std::path::Path;
+use std::sync::Arc;
 use toml::Spanned;
 
 // ---------------------------------------------------------------- values and names
@@ -101,8 +104,9 @@ fn expressions(ctx: &Ctx, key: &str, list: &Spanned<Vec<Spanned<String>>>, per: 
 
 // ---------------------------------------------------------------- sections
 
-/// The whole file, section by section, in the order the checks run.
-pub(super) fn convert(ctx: &Ctx, raw: RawScenario) -> Result<Problem, ScenarioError> {
+/// The whole file, section by section, in the order the checks run; `dir` is the directory
+/// that relative file names of the scenario (a region table's `table`) are resolved against.
+pub(super) fn convert(ctx: &Ctx, raw: RawScenario, dir: &Path) -> Result<Problem, ScenarioError> {
     let name = raw.name.as_ref().map_or_else(|| "scenario".to_string(), |n| n.get_ref().clone());
     let model = model(ctx, raw.model.get_ref(), raw.controller.get_ref())?;
     let disturbances = disturbances(ctx, &raw.disturbances, &model.disturbances)?;
@@ -112,7 +116,7 @@ pub(super) fn convert(ctx: &Ctx, raw: RawScenario) -> Result<Problem, ScenarioEr
     let ic_limit = raw.initial_conditions.get_ref().max_count.as_ref().map_or(DEFAULT_MAX_INITIAL_CONDITIONS, |m| *m.get_ref() as u64);
     let sweep_env = SweepEnv { model: &model, initial_conditions: initial_conditions.len(), ic_limit };
     let sweep = sweep(ctx, raw.sweep.as_ref(), &sweep_env, &mut warnings)?;
-    let env = StrategyEnv::new(&model, disturbances.wbar(), settings.horizon);
+    let env = StrategyEnv::new(&model, disturbances.wbar(), settings.horizon, dir);
     let strategies = strategies(ctx, &raw.strategy, &env)?;
     let (nominal, actual) = (model.nominal(), model.actual());
     Ok(Problem { name, model, disturbances, settings, initial_conditions, strategies, nominal, actual, warnings, sweep, source: ctx.src.to_string() })
@@ -389,15 +393,17 @@ struct StrategyEnv<'a> {
     wbar: f64,
     model: &'a Model,
     horizon: f64,
+    /// Where relative file names are resolved.
+    dir: &'a Path,
 }
 
 impl<'a> StrategyEnv<'a> {
-    fn new(model: &'a Model, wbar: f64, horizon: f64) -> Self {
+    fn new(model: &'a Model, wbar: f64, horizon: f64, dir: &'a Path) -> Self {
         let pnames: Vec<String> = model.parameters.iter().map(|p| p.name.clone()).collect();
         let states = &model.states;
         let gamma_vars = states.iter().cloned().chain(states.iter().map(|s| format!("{s}_k"))).chain(pnames.iter().cloned()).collect();
         let nu_vars = std::iter::once("r".to_string()).chain(pnames).collect();
-        StrategyEnv { gamma_vars, nu_vars, wbar, model, horizon }
+        StrategyEnv { gamma_vars, nu_vars, wbar, model, horizon, dir }
     }
 }
 
@@ -499,6 +505,7 @@ fn strategy(ctx: &Ctx, i: usize, s: &Spanned<RawStrategy>, env: &StrategyEnv) ->
         StrategyKind::IssGronwall => iss_gronwall(&e)?,
         StrategyKind::Robust => robust(&e)?,
         StrategyKind::LebesgueStc => lebesgue_stc(&e)?,
+        StrategyKind::RegionTable => region_table(&e)?,
     };
     let name = r.name.as_ref().map_or_else(|| kind.to_string(), |n| n.get_ref().clone());
     if name.trim().is_empty() {
@@ -723,4 +730,100 @@ fn lebesgue_stc(e: &Entry) -> Result<Converted, ScenarioError> {
     let lb = Lebesgue::new(l, m1, m2, delta, wbar).map_err(|err| e.err(err))?;
     let constants = StrategyConstants { l: Some(l), m1: Some(m1), m2: Some(m2), delta: Some(delta) };
     Ok(Converted { strategy: Strategy::SelfTriggered(SelfTrigger::Lebesgue(lb)), implements: None, constants })
+}
+
+/// `region-table`: a table of boxes (`table = "FILE"`, or inline `regions` with an optional
+/// `rule`) and the `fallback` outside it; it implements the table's rule (when it states one).
+fn region_table(e: &Entry) -> Result<Converted, ScenarioError> {
+    let r = e.r();
+    let (table, origin) = match (&r.table, &r.regions) {
+        (Some(_), Some(g)) => return Err(e.ctx.err(e.key("regions"), Some(g.span()), "give `table` or `regions`, not both")),
+        (None, None) => return Err(e.err("kind `region-table` needs `table = \"FILE\"` (a table of `certify --timing`) or inline `regions`")),
+        (Some(f), None) => {
+            if let Some(rule) = &r.rule {
+                return Err(e.ctx.err(e.key("rule"), Some(rule.span()), "the table file states the rule: give `rule` only with inline `regions`"));
+            }
+            (table_file(e, f)?, f.get_ref().clone())
+        }
+        (None, Some(g)) => (inline_regions(e, g)?, "inline".to_string()),
+    };
+    let (fallback, source) = fallback(e)?;
+    let states = e.env.model.states.len();
+    // The table is checked and its rule parsed above: this cannot fail, but say so if it did.
+    let trigger = RegionTrigger::new(table, states, fallback, source, origin).map_err(|err| e.err(err))?;
+    let implements = trigger.claim().cloned();
+    let strategy = Strategy::SelfTriggered(SelfTrigger::RegionTable(Arc::new(trigger)));
+    Ok(Converted { strategy, implements, constants: StrategyConstants::default() })
+}
+
+/// The table of `table = "FILE"` (relative to the scenario's directory): at most
+/// [`MAX_TABLE_BYTES`], JSON of `certify --timing`, its boxes and rule checked. Errors are at
+/// the key `table` and name the file.
+fn table_file(e: &Entry, f: &Spanned<String>) -> Result<RegionTable, ScenarioError> {
+    let path = e.env.dir.join(f.get_ref());
+    let fail = |m: String| e.ctx.err(e.key("table"), Some(f.span()), format!("the table `{}`: {m}", path.display()));
+    let meta = std::fs::metadata(&path).map_err(|err| fail(format!("cannot be read: {err}")))?;
+    if meta.len() > MAX_TABLE_BYTES {
+        return Err(fail(format!("{} bytes, more than the limit of {MAX_TABLE_BYTES}", meta.len())));
+    }
+    let text = std::fs::read_to_string(&path).map_err(|err| fail(format!("cannot be read: {err}")))?;
+    let table = RegionTable::from_json(&text).map_err(|err| fail(err.to_string()))?;
+    table.check(e.env.model.states.len()).map_err(|err| fail(err.to_string()))?;
+    table.claim().map_err(|err| fail(err.to_string()))?;
+    Ok(table)
+}
+
+/// Inline `regions` (at most [`MAX_REGIONS`], counted before they are copied) with the
+/// optional `rule`; an error in a box is at its key (`regions[j].lower`, ...).
+fn inline_regions(e: &Entry, g: &Spanned<Vec<Spanned<RawRegion>>>) -> Result<RegionTable, ScenarioError> {
+    let list = g.get_ref();
+    if list.is_empty() || list.len() > MAX_REGIONS {
+        let msg = if list.is_empty() { "has no box".to_string() } else { format!("{} boxes, more than the limit of {MAX_REGIONS}", list.len()) };
+        return Err(e.ctx.err(e.key("regions"), Some(g.span()), msg));
+    }
+    let regions = list
+        .iter()
+        .map(|b| {
+            let b = b.get_ref();
+            Region { lower: b.lower.get_ref().clone(), upper: b.upper.get_ref().clone(), tau_lo: *b.tau_lo.get_ref(), tau_hi: b.tau_hi.as_ref().map(|t| *t.get_ref()) }
+        })
+        .collect();
+    let rule = e.r().rule.as_ref().map_or_else(String::new, |r| r.get_ref().clone());
+    let table = RegionTable { rule, regions };
+    if let Err(err) = table.check(e.env.model.states.len()) {
+        let (j, field) = err.location().unwrap_or((0, "lower"));
+        let b = list[j].get_ref();
+        let span = match field {
+            "upper" => b.upper.span(),
+            "tau_lo" => b.tau_lo.span(),
+            "tau_hi" => b.tau_hi.as_ref().map_or(list[j].span(), |t| t.span()),
+            _ => b.lower.span(),
+        };
+        return Err(e.ctx.err(format!("{}.regions[{j}].{field}", e.base), Some(span), err));
+    }
+    if let (Err(err), Some(rule)) = (table.claim(), &e.r().rule) {
+        return Err(e.ctx.err(e.key("rule"), Some(rule.span()), err));
+    }
+    Ok(table)
+}
+
+/// `fallback`: the interval outside the table, a number or an expression of `r = |x_k|` and
+/// the parameters (nominal values), as a `nu` of Theorems 2-3; positive and finite at `r = 0`.
+fn fallback(e: &Entry) -> Result<(Program, String), ScenarioError> {
+    let f = e.required("fallback", &e.r().fallback)?;
+    if e.env.model.parameters.iter().any(|p| p.name == "r") {
+        return Err(e.ctx.err(e.key("fallback"), Some(f.span()), "a parameter is named `r`, which in `fallback` means r = |x_k|: rename the parameter"));
+    }
+    let text = match f.get_ref() {
+        NumOrExpr::Num(v) => format!("{v:?}"),
+        NumOrExpr::Expr(s) => s.clone(),
+    };
+    let program = compile(e.ctx, &e.key("fallback"), &Spanned::new(f.span(), text.clone()), &e.env.nu_vars, "the fallback")?;
+    let at_zero: Vec<f64> = std::iter::once(0.0).chain(e.env.model.nominal()).collect();
+    let h0 = program.eval(&at_zero);
+    if !(h0.is_finite() && h0 > 0.0) {
+        let msg = format!("is {h0} at r = 0 (nominal parameters): the fallback must be a positive finite interval there");
+        return Err(e.ctx.err(e.key("fallback"), Some(f.span()), msg));
+    }
+    Ok((program, text))
 }

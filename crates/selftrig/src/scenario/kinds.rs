@@ -26,11 +26,14 @@ pub enum StrategyKind {
     IssGronwall,
     /// `isochronous`: Anta & Tabuada 2012's isochronous lower bound.
     Isochronous,
+    /// `region-table`: the certified `tau_lo` of the box of a table holding `x_k`
+    /// ([`crate::strategy::region`]), a fallback formula outside the table.
+    RegionTable,
 }
 
 impl StrategyKind {
     /// Every kind, in the order the documentation and error messages list them.
-    pub const ALL: [StrategyKind; 9] = [
+    pub const ALL: [StrategyKind; 10] = [
         StrategyKind::Continuous,
         StrategyKind::Periodic,
         StrategyKind::Event,
@@ -40,6 +43,7 @@ impl StrategyKind {
         StrategyKind::Homogeneous,
         StrategyKind::IssGronwall,
         StrategyKind::Isochronous,
+        StrategyKind::RegionTable,
     ];
 
     /// The name written in scenario files.
@@ -54,6 +58,7 @@ impl StrategyKind {
             StrategyKind::Homogeneous => "homogeneous",
             StrategyKind::IssGronwall => "iss-gronwall",
             StrategyKind::Isochronous => "isochronous",
+            StrategyKind::RegionTable => "region-table",
         }
     }
 
@@ -69,6 +74,7 @@ impl StrategyKind {
             StrategyKind::Homogeneous => &["tau_star", "alpha", "rule", "c", "delta"],
             StrategyKind::IssGronwall => &["L", "c", "W"],
             StrategyKind::Isochronous => &["rule", "c", "delta", "p", "max_interval"],
+            StrategyKind::RegionTable => &["table", "regions", "rule", "fallback"],
         }
     }
 }
@@ -121,7 +127,7 @@ mod tests {
         assert_eq!(
             e.to_string(),
             "unknown kind `robustt`; expected one of continuous, periodic, event, robust, lebesgue-stc, \
-             model-prediction, homogeneous, iss-gronwall, isochronous"
+             model-prediction, homogeneous, iss-gronwall, isochronous, region-table"
         );
     }
 

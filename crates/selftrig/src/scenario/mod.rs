@@ -72,7 +72,8 @@ pub struct NamedStrategy {
     pub constants: StrategyConstants,
     /// The event rule a self-triggered implementation stands for, checked by `verify`:
     /// the rule of `model-prediction` and `isochronous`, the relative rule with the `c` of
-    /// `iss-gronwall`, the optional `rule` of `homogeneous`, the rule of `event` itself.
+    /// `iss-gronwall`, the optional `rule` of `homogeneous`, the rule of `event` itself, the
+    /// rule a `region-table`'s table was certified for ([`crate::strategy::region::parse_rule`]).
     pub implements: Option<EventRule>,
     /// An ultimate bound `b` the trajectory should end inside (optional key `b`).
     pub ultimate_bound: Option<f64>,
@@ -166,18 +167,26 @@ impl Problem {
     }
 }
 
-/// Parse and validate a scenario from its text; `file` names it in errors.
+/// Parse and validate a scenario from its text; `file` names it in errors, and files the
+/// scenario names by relative paths (a region table's `table`) are read relative to the
+/// directory part of `file` (the current directory when it has none).
 pub fn from_str(src: &str, file: &str) -> Result<Problem, ScenarioError> {
-    let ctx = Ctx { file, src };
-    let raw: raw::RawScenario = toml::from_str(src).map_err(|e| ctx.toml_err(&e))?;
-    convert::convert(&ctx, raw)
+    parse(src, file, std::path::Path::new(file).parent().unwrap_or(std::path::Path::new("")))
 }
 
-/// Read, parse and validate a scenario file.
+/// [`from_str`] with relative file names resolved against `dir`.
+fn parse(src: &str, file: &str, dir: &std::path::Path) -> Result<Problem, ScenarioError> {
+    let ctx = Ctx { file, src };
+    let raw: raw::RawScenario = toml::from_str(src).map_err(|e| ctx.toml_err(&e))?;
+    convert::convert(&ctx, raw, dir)
+}
+
+/// Read, parse and validate a scenario file (relative file names it gives are read relative
+/// to its directory).
 pub fn load(path: &std::path::Path) -> Result<Problem, ScenarioError> {
     let file = path.display().to_string();
     let src = std::fs::read_to_string(path).map_err(|e| ScenarioError::unreadable(&file, &e))?;
-    from_str(&src, &file)
+    parse(&src, &file, path.parent().unwrap_or(std::path::Path::new("")))
 }
 
 /// The fingerprint of a scenario's text and of this program's version: the SHA-256 (hex) of

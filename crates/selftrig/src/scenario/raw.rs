@@ -135,12 +135,25 @@ pub(super) struct RawStrategy {
     pub(super) w: Option<Spanned<f64>>,
     pub(super) p: Option<Spanned<i64>>,
     pub(super) b: Option<Spanned<f64>>,
+    pub(super) table: Option<Spanned<String>>,
+    pub(super) regions: Option<Spanned<Vec<Spanned<RawRegion>>>>,
+    pub(super) fallback: Option<Spanned<NumOrExpr>>,
+}
+
+/// One box of an inline `regions` list of a `region-table` strategy.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawRegion {
+    pub(super) lower: Spanned<Vec<f64>>,
+    pub(super) upper: Spanned<Vec<f64>>,
+    pub(super) tau_lo: Spanned<f64>,
+    pub(super) tau_hi: Option<Spanned<f64>>,
 }
 
 impl RawStrategy {
     /// Every optional key of a strategy table with its span when present, in the order they
     /// are checked against the keys a kind accepts.
-    pub(super) fn present_keys(&self) -> [(&'static str, Option<Range<usize>>); 15] {
+    pub(super) fn present_keys(&self) -> [(&'static str, Option<Range<usize>>); 18] {
         fn span<T>(v: &Option<Spanned<T>>) -> Option<Range<usize>> {
             v.as_ref().map(|v| v.span())
         }
@@ -160,6 +173,9 @@ impl RawStrategy {
             ("alpha", span(&self.alpha)),
             ("W", span(&self.w)),
             ("p", span(&self.p)),
+            ("table", span(&self.table)),
+            ("regions", span(&self.regions)),
+            ("fallback", span(&self.fallback)),
         ]
     }
 }

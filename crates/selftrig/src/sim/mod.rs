@@ -151,6 +151,9 @@ pub struct RunResult {
     pub rule_check: Option<RuleCheck>,
     /// Right-hand-side evaluations.
     pub evaluations: u64,
+    /// Updates whose interval a `region-table` strategy took from its fallback formula (no
+    /// box of its table held `x_k`); 0 for every other strategy.
+    pub fallback_updates: u64,
 }
 
 /// A plant, its disturbances and its parameter values, ready to simulate.
@@ -234,6 +237,8 @@ struct Run<'r, S: System> {
     /// Scratch for `|f_n(x_k)|`: `[x | u | w | eta | f]`.
     fn_scratch: Vec<f64>,
     updates: u64,
+    /// Updates whose interval came from a region table's fallback.
+    fallback_updates: u64,
     min_interval: f64,
     max_interval: f64,
     /// The last sampling instant.
@@ -270,6 +275,7 @@ impl<'r, S: System> Run<'r, S> {
             nu_scratch: [&[0.0][..], sim.nominal].concat(),
             fn_scratch,
             updates: 0,
+            fallback_updates: 0,
             min_interval: f64::INFINITY,
             max_interval: f64::NEG_INFINITY,
             t_k: 0.0,
@@ -344,7 +350,18 @@ impl<'r, S: System> Run<'r, S> {
         } else {
             0.0
         };
-        let h = s.interval(&self.go.xk, &mut self.nu_scratch, fn_norm).map_err(IntervalError::Sampler)?;
+        let h = match s {
+            SelfTrigger::RegionTable(t) => {
+                let (h, fell_back) = t.interval(&self.go.xk, &mut self.nu_scratch);
+                self.fallback_updates += u64::from(fell_back);
+                // A fallback formula may also be infinite somewhere: no interval either.
+                if h.is_infinite() {
+                    return Err(IntervalError::NotPositive { h });
+                }
+                h
+            }
+            _ => s.interval(&self.go.xk, &mut self.nu_scratch, fn_norm).map_err(IntervalError::Sampler)?,
+        };
         if h.is_nan() || h <= 0.0 {
             return Err(IntervalError::NotPositive { h });
         }
@@ -460,6 +477,7 @@ impl<'r, S: System> Run<'r, S> {
             t_end: integ.t,
             status,
             evaluations: integ.evaluations,
+            fallback_updates: self.fallback_updates,
         }
     }
 }

@@ -3,6 +3,7 @@
 //! (event-triggered).
 
 pub mod isochronous;
+pub mod region;
 
 use selftrig_expr::Program;
 use selftrig_sampler::{functional_interval, Homogeneous, IssGronwall, Lebesgue, SamplerError, Universal};
@@ -90,6 +91,9 @@ pub enum SelfTrigger {
     /// Anta & Tabuada 2012's isochronous lower bound of the nominal event time (as refined by
     /// Delimpaltadakis & Mazo): see [`crate::strategy::isochronous`].
     Isochronous(Box<crate::strategy::isochronous::Isochronous>),
+    /// The certified `tau_lo` of the box of a table that holds `x_k`, else a fallback
+    /// formula: see [`crate::strategy::region`]. Shared, as its table may be large.
+    RegionTable(std::sync::Arc<crate::strategy::region::RegionTrigger>),
 }
 
 impl SelfTrigger {
@@ -110,6 +114,7 @@ impl SelfTrigger {
             SelfTrigger::Homogeneous(s) => Ok(s.interval(r)),
             SelfTrigger::IssGronwall(s) => Ok(s.interval(r, fn_norm)),
             SelfTrigger::Isochronous(s) => Ok(s.interval(xk)),
+            SelfTrigger::RegionTable(s) => Ok(s.interval(xk, scratch).0),
             SelfTrigger::Functional { nu, .. } => {
                 scratch[0] = r;
                 let v = [nu[0].eval(scratch), nu[1].eval(scratch), nu[2].eval(scratch), nu[3].eval(scratch)];
@@ -163,6 +168,7 @@ impl Strategy {
                 let (d, dc) = s.coefficients();
                 format!("isochronous lower bound of the nominal event time, p = {}, alpha = {}, d = {d:?}, d_c = {dc:e}", s.order(), s.alpha())
             }
+            Strategy::SelfTriggered(SelfTrigger::RegionTable(t)) => t.describe(),
             Strategy::SelfTriggered(SelfTrigger::IssGronwall(g)) => {
                 let (l, c, w) = g.constants();
                 format!("ISS-Gronwall (a reconstruction of Tiberi & Johansson 2013), L = {l}, c = {c}, W = {w}")
