@@ -34,7 +34,11 @@ fn brute(t: &RegionTable, x: &[f64]) -> Option<(usize, f64)> {
     let mut best: Option<(usize, f64)> = None;
     for (i, r) in t.regions.iter().enumerate() {
         let inside = (0..x.len()).all(|a| r.lower[a] <= x[a] && x[a] <= r.upper[a]);
-        if inside && best.map_or(true, |(_, b)| r.tau_lo > b) {
+        let better = match best {
+            None => true,
+            Some((_, b)) => r.tau_lo > b,
+        };
+        if inside && better {
             best = Some((i, r.tau_lo));
         }
     }

@@ -474,7 +474,11 @@ impl RegionIndex {
                 for j in node.start as usize..node.end as usize {
                     if inside(&self.lower[j * d..(j + 1) * d], &self.upper[j * d..(j + 1) * d]) {
                         let (id, tau) = (self.id[j], self.tau[j]);
-                        if best.map_or(true, |(bi, bt)| tau > bt || (tau == bt && id < bi)) {
+                        let better = match best {
+                            None => true,
+                            Some((bi, bt)) => tau > bt || (tau == bt && id < bi),
+                        };
+                        if better {
                             best = Some((id, tau));
                         }
                     }
