@@ -152,7 +152,7 @@ fn parse_rule(r: &str) -> Option<Claim> {
     }
 }
 
-fn timing_text(name: &str, radius: f64, t: &selftrig::certify::timing::Timing, cap: f64, seconds: f64) -> String {
+fn timing_text(name: &str, radius: f64, t: &selftrig::strategy::region::RegionTable, cap: f64, seconds: f64) -> String {
     let n = t.regions.len();
     let lo: Vec<f64> = t.regions.iter().map(|r| r.tau_lo).collect();
     let min = lo.iter().copied().fold(f64::INFINITY, f64::min);

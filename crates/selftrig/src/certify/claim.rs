@@ -38,6 +38,14 @@ impl Claim {
         }
     }
 
+    /// The event rule of the claim: Lebesgue with `delta = limit`, or relative.
+    pub fn rule(self) -> EventRule {
+        match self {
+            Claim::Deviation { limit } => EventRule::Lebesgue { delta: limit },
+            Claim::Relative { c } => EventRule::Relative { c },
+        }
+    }
+
     /// A rigorous upper bound of `measured / allowed` over the boxes `x` of `x_k` and `e` of
     /// `e(t) = x(t) - x_k` (NaN when there is none). For the relative rule, `|x(t)|` is bounded
     /// below by the larger of `min |x_k + e|` over the boxes and `min |x_k| - max |e|`.
@@ -113,5 +121,8 @@ fn self_triggered(t: &SelfTrigger, field: &Field, x: &[Interval], r: Interval) -
             (one + v[0] / (v[2] + v[3])).ln() / v[1]
         }
         SelfTrigger::Isochronous(_) => return Err("certify cannot bound the isochronous sampler's intervals".into()),
+        SelfTrigger::RegionTable(_) => {
+            return Err("a region table's intervals are certified where they are made (`certify --timing`)".into())
+        }
     })
 }

@@ -12,35 +12,12 @@
 
 use rayon::prelude::*;
 use selftrig_expr::Interval;
-use serde::{Deserialize, Serialize};
 
 use super::claim::Claim;
 use super::enclosure::Hold;
 use super::field::{norm, Field};
 use crate::scenario::Problem;
-
-/// One box of a timing table.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Region {
-    /// Lower corner (state order).
-    pub lower: Vec<f64>,
-    /// Upper corner.
-    pub upper: Vec<f64>,
-    /// The rule fires for no `x_k` of the box before this time \[s\].
-    pub tau_lo: f64,
-    /// The rule has fired for every `x_k` of the box by this time \[s\] (`null`: not proved
-    /// within the cap).
-    pub tau_hi: Option<f64>,
-}
-
-/// A timing table: the rule and its regions.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Timing {
-    /// The rule, `|x_k - x| <= D` or `|x_k - x| <= C |x|`.
-    pub rule: String,
-    /// The boxes, covering the part of `[-R, R]^n` that meets the ball `|x| <= R`.
-    pub regions: Vec<Region>,
-}
+use crate::strategy::region::{rule_text, Region, RegionTable};
 
 /// Settings of [`timing`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -59,17 +36,10 @@ pub struct TimingOptions {
 /// The most boxes a timing table may have before those outside the ball are dropped.
 pub const MAX_TIMING_BOXES: u64 = 1 << 20;
 
-/// The rule's text, in the grammar a `region-table` reads.
-pub fn rule_text(claim: Claim) -> String {
-    match claim {
-        Claim::Deviation { limit } => format!("|x_k - x| <= {limit}"),
-        Claim::Relative { c } => format!("|x_k - x| <= {c} |x|"),
-    }
-}
-
 /// The timing table of `claim`'s rule on `problem`'s plant (parameters in their ranges,
-/// disturbances in their bounds).
-pub fn timing(problem: &Problem, claim: Claim, o: &TimingOptions) -> Timing {
+/// disturbances in their bounds): the table a `region-table` strategy reads
+/// ([`crate::strategy::region`]).
+pub fn timing(problem: &Problem, claim: Claim, o: &TimingOptions) -> RegionTable {
     let field = Field::new(&problem.model);
     let w: Vec<Interval> = problem.disturbances.channels.iter().map(|c| Interval::new(-c.bound, c.bound)).collect();
     let p: Vec<Interval> = problem.model.parameters.iter().map(|q| Interval::new(q.range[0], q.range[1])).collect();
@@ -90,7 +60,7 @@ pub fn timing(problem: &Problem, claim: Claim, o: &TimingOptions) -> Timing {
             }
         })
         .collect();
-    Timing { rule: rule_text(claim), regions }
+    RegionTable { rule: rule_text(&claim.rule()).unwrap_or_default(), regions }
 }
 
 /// Whether the enclosure on `[0, t]` keeps the rule's ratio below 1.
