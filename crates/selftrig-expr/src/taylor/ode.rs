@@ -3,6 +3,7 @@
 use crate::interval::Interval;
 use crate::program::Program;
 
+use super::rec::shrink;
 use super::tape::{constant_series, Tape};
 use super::{TaylorError, MAX_ORDER};
 
@@ -123,7 +124,7 @@ impl OdeTaylor {
         for k in 0..order {
             tape.sweep(store, stride, k);
             for i in 0..n {
-                let v = store[tape.output(i) * stride + k] / (k + 1) as f64;
+                let v = shrink(store[tape.output(i) * stride + k], (k + 1) as f64);
                 store[i * stride + k + 1] = v;
                 self.coeffs.push(v);
             }

@@ -151,11 +151,77 @@ fn inv_ln10() -> Interval {
     }
 }
 
+/// Whether `x` is exactly `[0, 0]`: its products with bounded or
+/// unbounded intervals are exactly 0 and adding them changes nothing, so
+/// sums skip them (the series of inputs such as `x0 + v t` are mostly
+/// zeros). A product with an empty coefficient is skipped too, which only
+/// matters for series whose coefficient 0 is empty, and those are replaced
+/// by empty series (see [`guarded`]).
+#[inline]
+fn is_zero(x: Interval) -> bool {
+    x.lo == 0.0 && x.hi == 0.0
+}
+
+/// `a * b` rounded outward once per bound: the extremes of the four
+/// round-to-nearest endpoint products, moved one ulp outward. The exact
+/// product lies within one ulp of its rounding and `next_down` is monotone,
+/// so this equals `Interval::mul` (which widens each of the four products)
+/// except that it skips four of its eight `next_up`/`next_down` steps.
+/// Exact zeros stay exact; empty and unbounded operands take
+/// `Interval::mul` (its `0 * inf = 0` convention).
+#[inline]
+fn mul(a: Interval, b: Interval) -> Interval {
+    if a.is_empty() || b.is_empty() {
+        return Interval::EMPTY;
+    }
+    if is_zero(a) || is_zero(b) {
+        return ZERO;
+    }
+    if !(a.lo.is_finite() && a.hi.is_finite() && b.lo.is_finite() && b.hi.is_finite()) {
+        return a * b;
+    }
+    let (p, q, r, t) = (a.lo * b.lo, a.lo * b.hi, a.hi * b.lo, a.hi * b.hi);
+    Interval {
+        lo: next_down(p.min(q).min(r.min(t))),
+        hi: next_up(p.max(q).max(r.max(t))),
+    }
+}
+
+/// `a * f` for a finite `f > 0` (an order `j`), rounded outward.
+#[inline]
+fn scale(a: Interval, f: f64) -> Interval {
+    let out = |x: f64, up: bool| match x * f {
+        _ if x == 0.0 => 0.0,
+        y if up => next_up(y),
+        y => next_down(y),
+    };
+    Interval {
+        lo: out(a.lo, false),
+        hi: out(a.hi, true),
+    }
+}
+
+/// `a / f` for a finite `f > 0` (an order `k`), rounded outward.
+#[inline]
+pub(crate) fn shrink(a: Interval, f: f64) -> Interval {
+    let out = |x: f64, up: bool| match x / f {
+        _ if x == 0.0 => 0.0,
+        y if up => next_up(y),
+        y => next_down(y),
+    };
+    Interval {
+        lo: out(a.lo, false),
+        hi: out(a.hi, true),
+    }
+}
+
 /// `sum_{j=lo}^{hi} a_j b_{k-j}`.
 fn cauchy(a: &[Interval], b: &[Interval], lo: usize, hi: usize, k: usize) -> Interval {
     let mut s = ZERO;
     for j in lo..=hi {
-        s = s + a[j] * b[k - j];
+        if !(is_zero(a[j]) || is_zero(b[k - j])) {
+            s = s + mul(a[j], b[k - j]);
+        }
     }
     s
 }
@@ -165,7 +231,9 @@ fn cauchy(a: &[Interval], b: &[Interval], lo: usize, hi: usize, k: usize) -> Int
 fn weighted(a: &[Interval], b: &[Interval], lo: usize, hi: usize, k: usize) -> Interval {
     let mut s = ZERO;
     for j in lo..=hi {
-        s = s + (a[j] * j as f64) * b[k - j];
+        if !(is_zero(a[j]) || is_zero(b[k - j])) {
+            s = s + scale(mul(a[j], b[k - j]), j as f64);
+        }
     }
     s
 }
@@ -175,9 +243,9 @@ fn weighted(a: &[Interval], b: &[Interval], lo: usize, hi: usize, k: usize) -> I
 fn inner_sqr(a: &[Interval], k: usize) -> Interval {
     let mut s = ZERO;
     for j in 1..=(k - 1) / 2 {
-        s = s + a[j] * a[k - j];
+        s = s + mul(a[j], a[k - j]);
     }
-    s = s * 2.0;
+    s = scale(s, 2.0);
     if k % 2 == 0 {
         s = s + a[k / 2].sqr();
     }
@@ -186,12 +254,12 @@ fn inner_sqr(a: &[Interval], k: usize) -> Interval {
 
 /// Coefficient `k` of `a^2` (Cauchy product by symmetry).
 fn sqr_coef(a: &[Interval], k: usize) -> Interval {
-    (a[0] * a[k]) * 2.0 + inner_sqr(a, k)
+    scale(mul(a[0], a[k]), 2.0) + inner_sqr(a, k)
 }
 
 /// Coefficient `k` of `y^2` from `y_0..y_{k-1}` and the new `y_k`.
 fn sqr_with(y: &[Interval], yk: Interval, k: usize) -> Interval {
-    (y[0] * yk) * 2.0 + if k >= 2 { inner_sqr(y, k) } else { ZERO }
+    scale(mul(y[0], yk), 2.0) + if k >= 2 { inner_sqr(y, k) } else { ZERO }
 }
 
 /// Coefficient `k >= 1` of the result, and of its auxiliary series.
@@ -205,8 +273,8 @@ pub(crate) fn step(rest: Rest, s: &Args, k: usize) -> (Interval, Interval) {
         Rest::PassB => (s.b[k], ZERO),
         Rest::NegB => (-s.b[k], ZERO),
         Rest::Mul => (cauchy(s.a, s.b, 0, k, k), ZERO),
-        Rest::MulByA => (s.a[0] * s.b[k], ZERO),
-        Rest::MulByB => (s.a[k] * s.b[0], ZERO),
+        Rest::MulByA => (mul(s.a[0], s.b[k]), ZERO),
+        Rest::MulByB => (mul(s.a[k], s.b[0]), ZERO),
         Rest::Sqr => (sqr_coef(s.a, k), ZERO),
         // y = a / b: b y = a, so y_k = (a_k - sum_{j=1}^{k} b_j y_{k-j}) / b_0.
         Rest::Div => ((s.a[k] - cauchy(s.b, s.y, 1, k, k)) / s.b[0], ZERO),
@@ -216,15 +284,15 @@ pub(crate) fn step(rest: Rest, s: &Args, k: usize) -> (Interval, Interval) {
         Rest::CopyM => (s.m[k], ZERO),
         Rest::PowConst(_) | Rest::PowNeg(_) => (power(rest, s, k), ZERO),
         // y = exp(m), m = b ln a, only where a > 0 on the whole box.
-        Rest::Pow if s.a[0].lo > 0.0 => (weighted(s.m, s.y, 1, k, k) / k as f64, ZERO),
+        Rest::Pow if s.a[0].lo > 0.0 => (shrink(weighted(s.m, s.y, 1, k, k), k as f64), ZERO),
         Rest::Pow => (Interval::ENTIRE, ZERO),
         // y^2 = a: y_k = (a_k - sum_{j=1}^{k-1} y_j y_{k-j}) / (2 y_0).
         Rest::Sqrt => {
             let inner = if k >= 2 { inner_sqr(s.y, k) } else { ZERO };
-            ((s.a[k] - inner) / (s.y[0] * 2.0), ZERO)
+            ((s.a[k] - inner) / scale(s.y[0], 2.0), ZERO)
         }
         // y' = a' y.
-        Rest::Exp => (weighted(s.a, s.y, 1, k, k) / k as f64, ZERO),
+        Rest::Exp => (shrink(weighted(s.a, s.y, 1, k, k), k as f64), ZERO),
         Rest::Ln | Rest::Log10 => (log(rest, s, k), ZERO),
         _ => elementary(rest, s, k),
     }
@@ -246,7 +314,7 @@ fn power(rest: Rest, s: &Args, k: usize) -> Interval {
     let mut sum = ZERO;
     for j in 1..=k {
         let f = c * j as f64 - (k - j) as f64;
-        sum = sum + f * (s.a[j] * s.y[k - j]);
+        sum = sum + mul(f, mul(s.a[j], s.y[k - j]));
     }
     sum / (a0 * k as f64)
 }
@@ -261,7 +329,7 @@ fn log(rest: Rest, s: &Args, k: usize) -> Interval {
         s.a[k]
     };
     let sum = if k >= 2 {
-        weighted(s.y, s.a, 1, k - 1, k) / k as f64
+        shrink(weighted(s.y, s.a, 1, k - 1, k), k as f64)
     } else {
         ZERO
     };
@@ -270,12 +338,11 @@ fn log(rest: Rest, s: &Args, k: usize) -> Interval {
 
 /// The trigonometric and hyperbolic functions and the non-smooth ones.
 fn elementary(rest: Rest, s: &Args, k: usize) -> (Interval, Interval) {
-    let kf = k as f64;
     match rest {
         // (sin a)' = a' cos a, (cos a)' = -a' sin a; y and w swap for cos.
         Rest::Sin | Rest::Sinh | Rest::Cos | Rest::Cosh => {
-            let p = weighted(s.a, s.w, 1, k, k) / kf;
-            let q = weighted(s.a, s.y, 1, k, k) / kf;
+            let p = shrink(weighted(s.a, s.w, 1, k, k), k as f64);
+            let q = shrink(weighted(s.a, s.y, 1, k, k), k as f64);
             match rest {
                 Rest::Sin => (p, -q),
                 Rest::Cos => (-p, q),
@@ -284,7 +351,7 @@ fn elementary(rest: Rest, s: &Args, k: usize) -> (Interval, Interval) {
         }
         // y' = a' w with w = 1 + y^2 (tan) or 1 - y^2 (tanh).
         Rest::Tan | Rest::Tanh => {
-            let y = weighted(s.a, s.w, 1, k, k) / kf;
+            let y = shrink(weighted(s.a, s.w, 1, k, k), k as f64);
             let q = sqr_with(s.y, y, k);
             (y, if rest == Rest::Tan { q } else { -q })
         }
@@ -292,7 +359,7 @@ fn elementary(rest: Rest, s: &Args, k: usize) -> (Interval, Interval) {
         // w y' = a' with w = 1 + a^2.
         Rest::Atan => {
             let sum = if k >= 2 {
-                weighted(s.y, s.w, 1, k - 1, k) / kf
+                shrink(weighted(s.y, s.w, 1, k - 1, k), k as f64)
             } else {
                 ZERO
             };
@@ -309,12 +376,12 @@ fn elementary(rest: Rest, s: &Args, k: usize) -> (Interval, Interval) {
 fn inverse_sine(rest: Rest, s: &Args, k: usize) -> (Interval, Interval) {
     let ak = if rest == Rest::Acos { -s.a[k] } else { s.a[k] };
     let (sum, inner) = if k >= 2 {
-        (weighted(s.y, s.w, 1, k - 1, k) / k as f64, inner_sqr(s.w, k))
+        (shrink(weighted(s.y, s.w, 1, k - 1, k), k as f64), inner_sqr(s.w, k))
     } else {
         (ZERO, ZERO)
     };
     let y = (ak - sum) / s.w[0];
-    let w = (-sqr_coef(s.a, k) - inner) / (s.w[0] * 2.0);
+    let w = (-sqr_coef(s.a, k) - inner) / scale(s.w[0], 2.0);
     (y, w)
 }
 
@@ -363,4 +430,85 @@ pub(crate) fn guarded(rest: Rest, s: &Args, k: usize) -> (Interval, Interval) {
     let (y, w) = step(rest, s, k);
     let fix = |v: Interval| if v.is_empty() { Interval::ENTIRE } else { v };
     (fix(y), fix(w))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Endpoints with zeros, signs, subnormals, huge and infinite values.
+    const ENDS: [f64; 12] = [
+        0.0,
+        -0.0,
+        1.0,
+        -1.5,
+        0.1,
+        -3.7e-5,
+        5e-324,
+        1e300,
+        -1e300,
+        2.5e-160,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+    ];
+
+    fn intervals() -> Vec<Interval> {
+        let mut v = vec![Interval::EMPTY, Interval::ENTIRE];
+        for &a in &ENDS {
+            for &b in &ENDS {
+                if a <= b {
+                    v.push(Interval { lo: a, hi: b });
+                }
+            }
+        }
+        v
+    }
+
+    #[test]
+    fn fast_product_encloses_the_interval_product() {
+        // Equal to Interval::mul where no endpoint is zero or infinite,
+        // never narrower; empty stays empty.
+        for a in intervals() {
+            for b in intervals() {
+                let (fast, slow) = (mul(a, b), a * b);
+                if slow.is_empty() {
+                    assert!(fast.is_empty(), "{a} * {b}: {fast}");
+                    continue;
+                }
+                assert!(fast.encloses(slow), "{a} * {b}: {fast} vs {slow}");
+                let plain = [a.lo, a.hi, b.lo, b.hi].iter().all(|x| x.is_finite() && *x != 0.0);
+                if plain {
+                    assert_eq!(fast, slow, "{a} * {b}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn scaling_by_orders_encloses_the_interval_operations() {
+        for a in intervals() {
+            for f in [1.0, 2.0, 3.0, 7.0, 24.0] {
+                let (s, d) = (scale(a, f), shrink(a, f));
+                if a.is_empty() {
+                    assert!(s.is_empty() && d.is_empty());
+                    continue;
+                }
+                // As the interval operations, except that a zero endpoint
+                // stays exactly zero (Interval's quotient may move it by a
+                // subnormal, taking the other endpoint's rounding).
+                let exact_zero = |mut r: Interval| {
+                    if a.lo == 0.0 {
+                        r.lo = 0.0;
+                    }
+                    if a.hi == 0.0 {
+                        r.hi = 0.0;
+                    }
+                    r
+                };
+                let (ms, md) = (exact_zero(a * f), exact_zero(a / f));
+                assert!(s.encloses(ms) && d.encloses(md), "{a} by {f}: {s}, {d} vs {ms}, {md}");
+                assert!(s.lo <= s.hi && d.lo <= d.hi);
+            }
+        }
+    }
 }
