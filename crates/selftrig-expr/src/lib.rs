@@ -10,7 +10,10 @@
 //! ([`Program::eval_interval`]). [`Poly`] is the workspace's sparse
 //! polynomial type, with the one rule for which expressions are polynomials
 //! ([`Poly::from_ast`]: constant sub-expressions such as `cos(0.1)` fold to
-//! numbers).
+//! numbers). [`Taylor`] is interval Taylor arithmetic (truncated power
+//! series with interval coefficients, [`Program::eval_taylor`]) and
+//! [`ode_taylor`] / [`OdeTaylor`] the Taylor coefficients of the solutions
+//! of `x' = F(x, c)` on boxes, the building block of validated integration.
 //!
 //! # Why our own code instead of an expression crate
 //!

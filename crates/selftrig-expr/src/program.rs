@@ -325,8 +325,9 @@ impl Program {
     /// let f = compile("x*x + 1", &["x"]).unwrap();
     /// // f(2 + t) = 5 + 4 t + t^2
     /// let y = f.eval_taylor(&[Taylor::variable(Interval::point(2.0), 3)], 3);
-    /// assert_eq!(y[0], Interval::point(5.0));
-    /// assert!(y[1].contains(4.0) && y[2].contains(1.0) && y[3].contains(0.0));
+    /// assert_eq!(y[0], f.eval_interval(&[Interval::point(2.0)]));
+    /// assert!(y[0].contains(5.0) && y[1].contains(4.0) && y[2].contains(1.0));
+    /// assert_eq!(y[3], Interval::point(0.0));
     /// ```
     ///
     /// # Panics

@@ -672,3 +672,44 @@ fn ode_over_an_enclosure_bounds_the_remainder() {
         assert!(meet(c[3][0], third.eval_interval(&[p(x)])), "{x}: {}", c[3][0]);
     }
 }
+
+#[test]
+fn orders_truncate_and_polynomials_evaluate() {
+    let a = Taylor::variable(p(1.0), 5);
+    let b = Taylor::constant(p(2.0), 3);
+    assert_eq!((&a * &b).order(), 3);
+    assert_eq!((a.clone() - b.clone()).order(), 3);
+    // eval_taylor: the order is limited by the inputs read and MAX_ORDER,
+    // not by unused ones. x y on (1 + t, 3 + t) is 3 + 4 t + t^2.
+    let f = compile("x*y", &["x", "y", "z"]).unwrap();
+    let s = f.eval_taylor(&[a.clone(), Taylor::variable(p(3.0), 4), Taylor::constant(p(0.0), 0)], 10);
+    assert_eq!(s.order(), 4);
+    for (j, want) in [3.0, 4.0, 1.0, 0.0, 0.0].into_iter().enumerate() {
+        assert!(s[j].contains(want) && s[j].width() < 1e-14, "{s}");
+    }
+    let long = Taylor::variable(p(1.0), MAX_ORDER);
+    let full = f.eval_taylor(&[long.clone(), long.clone(), long], 100);
+    assert_eq!(full.order(), MAX_ORDER);
+    // Several programs in one evaluator, outputs reused across calls.
+    let ps = [compile("x + y", &["x", "y"]).unwrap(), compile("exp(x)*y", &["x", "y"]).unwrap()];
+    let mut tp = TaylorProgram::new(&ps);
+    assert_eq!(tp.n_inputs(), 2);
+    let mut out = vec![Taylor::constant(p(0.0), 0); 2];
+    let xs = [Taylor::variable(p(0.0), 6), Taylor::constant(p(2.0), 6)];
+    assert_eq!(tp.eval_into(&xs, 6, &mut out), 6);
+    assert!(out[0][1].contains(1.0) && out[0][2] == p(0.0));
+    assert!(out[1][3].contains(2.0 / 6.0) && out[1][3].width() < 1e-14, "{}", out[1]);
+    assert_eq!(tp.eval_into(&xs, 2, &mut out), 2);
+    assert_eq!(out[1].order(), 2);
+    // Horner: (1 + t)^2 on t in [0, 0.5] is [1, 2.25] (positive terms: exact up to rounding).
+    let v = a.sqr().eval_polynomial(iv(0.0, 0.5));
+    assert!(v.encloses(iv(1.0, 2.25)) && v.width() < 1.25 + 1e-12, "{v}");
+    assert_eq!(Taylor::variable(p(1.0), 2).to_string(), "[1, 1] + [1, 1] t + [0, 0] t^2");
+    assert_eq!(Taylor::new(vec![p(1.0), p(2.0)]).coeffs(), &[p(1.0), p(2.0)]);
+}
+
+#[test]
+#[should_panic(expected = "Taylor order 25 is above the maximum 24")]
+fn constructors_reject_orders_above_the_maximum() {
+    let _ = Taylor::constant(p(1.0), MAX_ORDER + 1);
+}

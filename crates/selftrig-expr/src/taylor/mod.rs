@@ -9,40 +9,8 @@
 //! Griewank & Walther, "Evaluating Derivatives", 2nd ed., ch. 13; Jorba &
 //! Zou 2005; the same as in VNODE-LP), each step outward rounded, so that
 //! the result encloses the true coefficients at every point (see
-//! `rec.rs` for the formulas).
-//!
-//! # Rules at the edges
-//!
-//! * **Coefficient 0** of every operation is the [`Interval`] operation
-//!   itself, so [`Program::eval_taylor`](crate::Program::eval_taylor) agrees
-//!   at order 0 bit for bit with
-//!   [`Program::eval_interval`](crate::Program::eval_interval).
-//! * **Domains**: a box entirely outside a function's domain (`ln` of
-//!   `[-2, -1]`) gives the empty interval at order 0 and then an **empty
-//!   series** (every coefficient [`Interval::EMPTY`]), as for intervals.
-//!   A box reaching outside the domain or onto a singularity (`ln` or
-//!   `sqrt` of an interval containing 0, a divisor containing 0, `tan`
-//!   near a pole, `x^c` or `pow` with a base that may be `<= 0`) gives
-//!   order 0 by [`Interval`]'s convention and the entire line
-//!   [`Interval::ENTIRE`] for the orders whose recurrence would divide by
-//!   an interval containing 0, or that are not defined: sound, and the
-//!   caller splits the box. No other coefficient is ever empty (an empty
-//!   one is widened to the entire line).
-//! * **Non-smooth functions** (`abs`, `sign`, `min`, `max`, and `atan2` on
-//!   its branch cut `x <= 0, y = 0`): when coefficient 0 of the argument
-//!   stays on one side of the kink, the series of that branch (`abs(x) =
-//!   +-x`, `sign` constant, `min`/`max` the operand that is smaller/larger
-//!   on the whole box); when it may touch the kink, coefficients `>= 1`
-//!   are the entire line.
-//! * **Orders**: at most [`MAX_ORDER`]. Binary operations of series of
-//!   different orders give the smaller order (the higher coefficients of
-//!   the shorter one are unknown).
-//!
-//! # Cost
-//!
-//! A product or an elementary function costs `O(k)` interval operations
-//! for coefficient `k`, so `O(p^2)` for a series of order `p`; sums,
-//! differences and products by constants `O(p)`.
+//! `rec.rs` for the formulas, and [`Taylor`] for the rules at domain
+//! edges and kinks).
 
 mod ode;
 mod rec;
@@ -102,7 +70,51 @@ pub enum TaylorError {
 }
 
 /// A truncated power series `sum_j c_j t^j` with interval coefficients,
-/// `j = 0..=order` (see the [module docs](self) for the semantics).
+/// `j = 0..=order`: enclosures of the coefficients `y_j = y^(j)(0) / j!` of
+/// every function `y(t)` of a family (all the points of a box of initial
+/// values and parameters). Operations compute the coefficients of the
+/// result by the standard recurrences (Moore 1966, ch. 11; Griewank &
+/// Walther, "Evaluating Derivatives", 2nd ed., ch. 13; Jorba & Zou 2005; the
+/// same as in VNODE-LP), outward rounded, so that the result encloses the
+/// true coefficients at every point.
+///
+/// # Rules at the edges
+///
+/// * **Coefficient 0** of every operation is the [`Interval`] operation
+///   itself, so [`Program::eval_taylor`](crate::Program::eval_taylor) agrees
+///   at order 0 bit for bit with
+///   [`Program::eval_interval`](crate::Program::eval_interval).
+/// * **Domains**: a box entirely outside a function's domain (`ln` of
+///   `[-2, -1]`) gives the empty interval at order 0 and then an **empty
+///   series** (every coefficient [`Interval::EMPTY`]), as for intervals.
+///   A box reaching outside the domain or onto a singularity (`ln` or
+///   `sqrt` of an interval containing 0, a divisor containing 0, `x^n`
+///   (`n < 0`) with a base containing 0, `x^c` (`c` not an integer) or
+///   `pow` with a base that may be `<= 0`) gives
+///   order 0 by [`Interval`]'s convention and the entire line
+///   [`Interval::ENTIRE`] for the orders whose recurrence would divide by
+///   an interval containing 0, or that are not defined: sound, and the
+///   caller splits the box (`tan` over a pole: order 0 is the entire line,
+///   the others unbounded, e.g. `[1, inf]` for the slope of `tan(x0 + t)`).
+///   No other coefficient is ever empty (an empty one is widened to the
+///   entire line).
+/// * **Non-smooth functions** (`abs`, `sign`, `min`, `max`, and `atan2` on
+///   its branch cut `x <= 0, y = 0`): when coefficient 0 of the argument
+///   stays on one side of the kink, the series of that branch (`abs(x) =
+///   +-x`, `sign` constant, `min`/`max` the operand that is smaller/larger
+///   on the whole box); when it may touch the kink, coefficients `>= 1`
+///   are the entire line.
+/// * **Orders**: at most [`MAX_ORDER`]. Binary operations of series of
+///   different orders give the smaller order (the higher coefficients of
+///   the shorter one are unknown).
+///
+/// # Cost
+///
+/// A product or an elementary function costs `O(k)` interval operations
+/// for coefficient `k`, so `O(p^2)` for a series of order `p`; sums,
+/// differences and products by constants `O(p)`.
+///
+/// # Example
 ///
 /// ```
 /// use selftrig_expr::{Interval, Taylor};
