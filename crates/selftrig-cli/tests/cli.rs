@@ -1,18 +1,10 @@
 //! The real binary: exit codes, messages, outputs.
 
+mod support;
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
-
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_selftrig"))
-}
-
-fn tmpdir(tag: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("selftrig-cli-{tag}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
+use support::{bin, kinds_path, tmpdir, KINDS};
 
 fn example(name: &str) -> String {
     let o = bin().args(["example", name]).output().unwrap();
@@ -203,8 +195,7 @@ fn deterministic_across_thread_counts() {
 
 /// The golden `kinds` scenario whose `robust` strategy gives only `M2` and `delta`.
 fn kinds_without_l_m1(dir: &Path) -> PathBuf {
-    let text = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden/kinds.toml")).unwrap();
-    let text = text.replace("nu = [0.3, 5.0, 4.0, 0.1]\nL = 5.0\nM1 = 1.5\n", "nu = [0.3, 5.0, 4.0, 0.1]\n");
+    let text = KINDS.replace("nu = [0.3, 5.0, 4.0, 0.1]\nL = 5.0\nM1 = 1.5\n", "nu = [0.3, 5.0, 4.0, 0.1]\n");
     assert!(text.contains("nu = [0.3, 5.0, 4.0, 0.1]\nM2 = 1.0\n"));
     let f = dir.join("kinds.toml");
     std::fs::write(&f, text).unwrap();
@@ -283,7 +274,7 @@ fn tune_constants_provenance() {
 fn dense_grid_files_with_dt() {
     let dir = tmpdir("grid");
     let out = dir.join("out");
-    let kinds = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden/kinds.toml");
+    let kinds = kinds_path();
     let o = bin().arg("run").arg(&kinds).args(["--out", out.to_str().unwrap(), "--trajectories", "--dt", "0.05", "--quiet"]).output().unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let grid = std::fs::read_to_string(out.join("grid-periodic-50-ms-000.csv")).unwrap();
@@ -305,7 +296,7 @@ fn dense_grid_files_with_dt() {
 fn dt_is_checked() {
     let dir = tmpdir("dt");
     let out = dir.join("out");
-    let kinds = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden/kinds.toml");
+    let kinds = kinds_path();
     let o = bin().arg("run").arg(&kinds).args(["--out", out.to_str().unwrap(), "--trajectories", "--dt", "0", "--quiet"]).output().unwrap();
     assert_eq!(o.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&o.stderr).contains("dt must be a positive finite number"));

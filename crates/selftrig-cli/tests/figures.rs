@@ -3,27 +3,15 @@
 //! instants written by the same run, the response is its grid, the summary its summary.csv;
 //! `plot DIR` draws the same files from the directory.
 
+mod support;
+
 use selftrig::report::read::read_run_dir;
 use selftrig_plot::figures::runs::{run_figures, summary_points};
 use selftrig_plot::{svg, Figure};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 use std::sync::OnceLock;
-
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_selftrig"))
-}
-
-fn kinds() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden/kinds.toml")
-}
-
-fn tmpdir(tag: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("selftrig-figures-{tag}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
+use support::{bin, kinds_path as kinds, tmpdir};
 
 fn ok(o: Output) -> Output {
     let err = String::from_utf8_lossy(&o.stderr);

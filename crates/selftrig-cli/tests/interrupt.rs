@@ -4,60 +4,13 @@
 //! a torn last line is run again; a `runs.jsonl` of another scenario or shard, or corrupt,
 //! is refused and left as it was.
 
-use std::ffi::OsStr;
+mod support;
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 use std::sync::OnceLock;
 use std::time::{Duration, Instant};
-
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_selftrig"))
-}
-
-fn tmpdir(tag: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("selftrig-interrupt-{tag}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-/// `selftrig ARGS`.
-fn selftrig(args: &[&OsStr]) -> Output {
-    bin().args(args).output().unwrap()
-}
-
-/// `selftrig ARGS`, which must succeed.
-fn ok(args: &[&OsStr]) -> Output {
-    let o = selftrig(args);
-    assert!(o.status.success(), "selftrig {args:?}: {}", stderr(&o));
-    o
-}
-
-const RESULT_FILES: [&str; 3] = ["summary.csv", "runs.csv", "results.json"];
-
-/// The names in `dir`, sorted (hidden ones too).
-fn listing(dir: &Path) -> Vec<String> {
-    let mut v: Vec<String> = std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
-    v.sort();
-    v
-}
-
-/// Every file of `dir` with its bytes.
-fn contents(dir: &Path) -> Vec<(String, Vec<u8>)> {
-    listing(dir).into_iter().map(|n| (n.clone(), std::fs::read(dir.join(&n)).unwrap())).collect()
-}
-
-/// Asserts that `dir` holds the result files of `reference`, byte for byte.
-fn same_results(dir: &Path, reference: &Path, case: &str) {
-    for name in RESULT_FILES {
-        let (a, b) = (std::fs::read(dir.join(name)), std::fs::read(reference.join(name)));
-        assert!(a.is_ok() && a.as_ref().ok() == b.as_ref().ok(), "{case}: {name} differs from the uninterrupted run's");
-    }
-}
+use support::{bin, contents, listing, merge, ok, same_results, scalar_loop, stderr, tmpdir, wait_at_most, KINDS};
 
 /// The long batch: the rigid body of Table 1 from 300 initial conditions (900 runs, a few
 /// seconds in a debug build).
@@ -138,15 +91,7 @@ fn interrupted_run(scenario: &Path, out: &Path, extra: &[&str], runs: usize, sig
         let k = Command::new("kill").arg(format!("-{sig}")).arg(child.id().to_string()).status().unwrap();
         assert!(k.success(), "kill -{sig}");
     }
-    let deadline = Instant::now() + Duration::from_secs(120);
-    while child.try_wait().unwrap().is_none() {
-        if Instant::now() > deadline {
-            let _ = child.kill();
-            panic!("the run did not stop within two minutes of {signals:?}");
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    child.wait_with_output().unwrap()
+    wait_at_most(child, Duration::from_secs(120)).unwrap_or_else(|| panic!("the run did not stop within two minutes of {signals:?}"))
 }
 
 /// What an interrupted run must leave: exit status `code`, a message with the runs kept
@@ -210,10 +155,7 @@ fn an_interrupted_run_resumes_to_the_same_files() {
 fn a_second_signal_stops_at_once_without_a_torn_line() {
     let dir = tmpdir("twice");
     let f = dir.join("slow.toml");
-    let text = "name = \"slow\"\n[model]\nstates = [\"x\"]\ninputs = [\"u\"]\ndynamics = [\"x + u\"]\n\
-        [controller]\nlaw = [\"-3*x\"]\n[simulation]\nhorizon = 30.0\nrtol = 1e-8\natol = 1e-10\n\
-        [initial_conditions]\nsphere = { radius = 1.0, count = 12 }\n\
-        [[strategy]]\nname = \"fast periodic\"\nkind = \"periodic\"\nperiod = 1e-4\n";
+    let text = scalar_loop("slow", 1.0, 3.0, 12, 30.0, "[[strategy]]\nname = \"fast periodic\"\nkind = \"periodic\"\nperiod = 1e-4\n");
     std::fs::write(&f, text).unwrap();
     let full = dir.join("full");
     ok(&["run".as_ref(), f.as_ref(), "--out".as_ref(), full.as_ref(), "--quiet".as_ref(), "--threads".as_ref(), "2".as_ref()]);
@@ -246,8 +188,7 @@ fn an_interrupted_shard_resumes_and_merges_to_the_full_run() {
         ok(&["run".as_ref(), f.as_ref(), "--shard".as_ref(), shard.as_ref(), "--out".as_ref(), d.as_ref(), "--quiet".as_ref()]);
     }
     let merged = dir.join("merged");
-    let mut c = bin();
-    let m = c.arg("merge").args(&dirs).arg("--out").arg(&merged).output().unwrap();
+    let m = merge(&dirs, &merged, &[]);
     assert!(m.status.success(), "{}", stderr(&m));
     assert!(&m.stdout == stdout, "merge prints other results");
     same_results(&merged, full, "shard 2/3 resumed, merged");
@@ -256,7 +197,7 @@ fn an_interrupted_shard_resumes_and_merges_to_the_full_run() {
 /// The small batch of the resume cases (every strategy kind, 60 runs), and its full run.
 fn small(dir: &Path) -> (PathBuf, PathBuf) {
     let f = dir.join("kinds.toml");
-    std::fs::write(&f, include_str!("golden/kinds.toml")).unwrap();
+    std::fs::write(&f, KINDS).unwrap();
     let full = dir.join("full");
     ok(&["run".as_ref(), f.as_ref(), "--out".as_ref(), full.as_ref(), "--quiet".as_ref()]);
     (f, full)
@@ -302,7 +243,7 @@ fn resume_refuses_foreign_or_corrupt_runs() {
     let root = tmpdir("foreign");
     let (f, full) = small(&root);
     let other = root.join("other.toml");
-    std::fs::write(&other, include_str!("golden/kinds.toml").replace("actual = 1.7", "actual = 1.8")).unwrap();
+    std::fs::write(&other, KINDS.replace("actual = 1.7", "actual = 1.8")).unwrap();
     let other_out = root.join("other-out");
     ok(&["run".as_ref(), other.as_ref(), "--out".as_ref(), other_out.as_ref(), "--quiet".as_ref()]);
     let shard1 = root.join("shard1");

@@ -1,26 +1,9 @@
 //! `selftrig lyapunov` and certificates fed to `design` and `tune`. The solver tests need the
 //! `sos` feature (`cargo test -p selftrig-cli --features sos`).
 
-use std::path::PathBuf;
-use std::process::Command;
+mod support;
 
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_selftrig"))
-}
-
-fn tmpdir(tag: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("selftrig-lyap-{tag}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn example_file(dir: &std::path::Path, name: &str) -> PathBuf {
-    let o = bin().args(["example", name]).output().unwrap();
-    let f = dir.join(format!("{name}.toml"));
-    std::fs::write(&f, o.stdout).unwrap();
-    f
-}
+use support::{bin, example_file, tmpdir};
 
 #[test]
 fn non_polynomial_scenario_is_refused() {

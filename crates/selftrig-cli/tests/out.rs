@@ -2,20 +2,12 @@
 //! file names, earlier results refused unless `--force`; closed pipes and full disks on stdout;
 //! `--strict`.
 
+mod support;
+
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
-use std::time::{Duration, Instant};
-
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_selftrig"))
-}
-
-fn tmpdir(tag: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("selftrig-out-{tag}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
+use std::process::{Output, Stdio};
+use std::time::Duration;
+use support::{bin, listing, scalar_loop, stderr, tmpdir, wait_at_most};
 
 /// A small scenario: one state, `x' = a x + u`, `u = -k x`, `count` initial conditions, a
 /// horizon of 2 s, and the strategies given (TOML `[[strategy]]` blocks).
@@ -24,11 +16,7 @@ fn scenario(dir: &Path, a: f64, k: f64, count: usize, strategies: &str) -> PathB
 }
 
 fn scenario_named(dir: &Path, file: &str, a: f64, k: f64, count: usize, horizon: f64, strategies: &str) -> PathBuf {
-    let text = format!(
-        "name = \"small\"\n[model]\nstates = [\"x\"]\ninputs = [\"u\"]\ndynamics = [\"{a}*x + u\"]\n\
-         [controller]\nlaw = [\"-{k}*x\"]\n[simulation]\nhorizon = {horizon}\nrtol = 1e-8\natol = 1e-10\n\
-         [initial_conditions]\nsphere = {{ radius = 1.0, count = {count} }}\n{strategies}"
-    );
+    let text = scalar_loop("small", a, k, count, horizon, strategies);
     let f = dir.join(file);
     std::fs::write(&f, text).unwrap();
     f
@@ -40,17 +28,6 @@ fn periodic(name: &str, period: f64) -> String {
 
 fn run(args: &[&std::ffi::OsStr]) -> Output {
     bin().arg("run").args(args).output().unwrap()
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-/// The names in `dir`, sorted (hidden ones too).
-fn listing(dir: &Path) -> Vec<String> {
-    let mut v: Vec<String> = std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
-    v.sort();
-    v
 }
 
 /// Strategy names that differ only in case, or only in punctuation, would share trajectory
@@ -106,20 +83,6 @@ fn a_failure_while_writing_leaves_nothing() {
     assert!(err.contains("trajectory-p-001.csv"), "{err}");
     assert!(o.stdout.is_empty());
     assert_eq!(listing(&out), before, "{err}");
-}
-
-/// Waits for `child` at most `limit`; kills it after.
-fn wait_at_most(mut child: std::process::Child, limit: Duration) -> Option<Output> {
-    let start = Instant::now();
-    while start.elapsed() < limit {
-        if child.try_wait().unwrap().is_some() {
-            return Some(child.wait_with_output().unwrap());
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    let _ = child.kill();
-    let _ = child.wait();
-    None
 }
 
 /// `--out` at a file, or where no directory can be made, is an error before any run: a batch

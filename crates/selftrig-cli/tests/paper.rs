@@ -1,27 +1,9 @@
 //! The paper's experiments and claims through the real binary: `reproduce`, `verify`,
 //! `design`, `tune`.
 
-use std::path::PathBuf;
-use std::process::Command;
+mod support;
 
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_selftrig"))
-}
-
-fn tmpdir(tag: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("selftrig-paper-{tag}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn example_file(dir: &std::path::Path, name: &str) -> PathBuf {
-    let o = bin().args(["example", name]).output().unwrap();
-    assert!(o.status.success());
-    let f = dir.join(format!("{name}.toml"));
-    std::fs::write(&f, o.stdout).unwrap();
-    f
-}
+use support::{bin, example_file, tmpdir};
 
 /// One row of a reproduced table CSV.
 struct Col {

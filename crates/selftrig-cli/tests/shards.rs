@@ -3,34 +3,10 @@
 //! every shard set that is not one batch's complete shards is refused, naming the file, with
 //! nothing written; the shards are balanced by work, not by count.
 
-use std::ffi::OsStr;
+mod support;
+
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_selftrig"))
-}
-
-fn tmpdir(tag: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("selftrig-shards-{tag}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-/// `selftrig ARGS`, which must succeed.
-fn ok(args: &[&OsStr]) -> Output {
-    let o = bin().args(args).output().unwrap();
-    assert!(o.status.success(), "selftrig {args:?}: {}", stderr(&o));
-    o
-}
-
-/// Every strategy kind on a small uncertain plant with a disturbance (the golden scenario).
-const KINDS: &str = include_str!("golden/kinds.toml");
+use support::{bin, listing, merge, ok, scalar_loop, same_results, stderr, tmpdir, KINDS};
 
 /// Runs that do not all end `ok`: `0*sqrt(x + 1e200)` is NaN from x0 = -1e201 (every
 /// strategy `failed` at t = 0); a period of 1 s does not stabilise `x' = x - 3 x_k` (the
@@ -53,8 +29,6 @@ const UNSTABLE: &str = "name = \"unstable\"\n[model]\nstates = [\"x\"]\ninputs =
     rtol = 1e-8\natol = 1e-10\n[initial_conditions]\nsphere = { radius = 1.0, count = 3 }\n\
     [[strategy]]\nname = \"p\"\nkind = \"periodic\"\nperiod = 0.1\n\
     [[strategy]]\nname = \"e\"\nkind = \"event\"\nrule = \"relative\"\nc = 0.1\n";
-
-const RESULT_FILES: [&str; 3] = ["summary.csv", "runs.csv", "results.json"];
 
 /// The bytes of `dir/name`.
 fn bytes(dir: &Path, name: &str) -> Vec<u8> {
@@ -93,21 +67,13 @@ fn run_shards(scenario: &Path, root: &Path, n: usize) -> Vec<PathBuf> {
         assert_eq!(a, next, "shard {shard} starts where {} ended", i - 1);
         assert!(b >= a && total.is_none_or(|x| x == t), "shard {shard}: {a}..{b} of {t}");
         (next, total) = (b, Some(t));
-        let names: Vec<String> = std::fs::read_dir(&d).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
-        assert_eq!(names, ["runs.jsonl"], "shard {shard}");
+        assert_eq!(listing(&d), ["runs.jsonl"], "shard {shard}");
         // The header and one line per job of the range.
         assert_eq!(std::fs::read_to_string(d.join("runs.jsonl")).unwrap().lines().count(), 1 + b - a, "shard {shard}");
         dirs.push(d);
     }
     assert_eq!(Some(next), total, "the last shard ends at the batch's end");
     dirs
-}
-
-/// `selftrig merge DIRS --out OUT` with `extra` arguments.
-fn merge(dirs: &[PathBuf], out: &Path, extra: &[&str]) -> Output {
-    let mut c = bin();
-    c.arg("merge").args(dirs).arg("--out").arg(out).args(extra);
-    c.output().unwrap()
 }
 
 /// Shards 1..N for N in {1, 2, 3, 7}, given to merge in reverse order, merged are the full
@@ -144,9 +110,7 @@ fn shards_merged_are_the_full_run_to_the_byte() {
             assert!(o.status.success(), "{tag} N = {n}: {}", stderr(&o));
             assert!(o.stdout == json, "{tag} N = {n}: merge's JSON differs");
             for m in [&m_table, &m_json] {
-                for name in RESULT_FILES {
-                    assert!(bytes(m, name) == bytes(&full, name), "{tag} N = {n}: {name} differs");
-                }
+                same_results(m, &full, &format!("{tag} N = {n}"));
             }
         }
     }
@@ -254,11 +218,9 @@ fn merge_refuses_what_is_not_one_batch() {
 fn shards_are_balanced_by_work() {
     let root = tmpdir("balance");
     let f = root.join("scenario.toml");
-    let text = "name = \"balance\"\n[model]\nstates = [\"x\"]\ninputs = [\"u\"]\ndynamics = [\"x + u\"]\n\
-        [controller]\nlaw = [\"-3*x\"]\n[simulation]\nhorizon = 5.0\nrtol = 1e-8\natol = 1e-10\n\
-        [initial_conditions]\nsphere = { radius = 1.0, count = 12 }\n\
-        [[strategy]]\nname = \"cheap\"\nkind = \"periodic\"\nperiod = 0.5\n\
+    let strategies = "[[strategy]]\nname = \"cheap\"\nkind = \"periodic\"\nperiod = 0.5\n\
         [[strategy]]\nname = \"dear\"\nkind = \"event\"\nrule = \"relative\"\nc = 0.01\n";
+    let text = scalar_loop("balance", 1.0, 3.0, 12, 5.0, strategies);
     std::fs::write(&f, text).unwrap();
     let mut ranges = Vec::new();
     for i in 1..=4 {
