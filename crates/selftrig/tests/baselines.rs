@@ -1,13 +1,12 @@
 //! The comparison samplers in the simulator: nominal-model prediction, homogeneous scaling and
 //! ISS-Gronwall, each against an independent computation.
 
-use selftrig::examples::example;
-use selftrig::scenario::{from_str, Problem};
-use selftrig::sim::{SampleRecorder, Status};
+mod support;
 
-fn problem(text: &str) -> Problem {
-    from_str(text, "test.toml").unwrap_or_else(|e| panic!("{e}"))
-}
+use selftrig::examples::example;
+use selftrig::scenario::Problem;
+use selftrig::sim::{SampleRecorder, Status};
+use support::{problem, refusal};
 
 fn samples(p: &Problem, strategy: usize, ic: usize) -> (selftrig::sim::RunResult, Vec<(f64, Vec<f64>)>) {
     let sim = p.simulator();
@@ -104,7 +103,7 @@ fn bad_baseline_parameters_are_rejected() {
         ("kind = \"model-prediction\"\nrule = \"relative\"\nc = 0.1\nperiod = 1", "does not apply"),
     ] {
         let text = format!("{}[[strategy]]\n{strategy}\n", &base[..cut]);
-        let e = from_str(&text, "t.toml").unwrap_err().to_string();
+        let e = refusal(&text).to_string();
         assert!(e.contains(frag), "`{frag}` missing from: {e}");
     }
 }
@@ -137,12 +136,12 @@ fn isochronous_kind_from_a_scenario() {
         ("kind = \"isochronous\"\nc = 0.079", "needs the key `rule`"),
     ] {
         let text = format!("{}[[strategy]]\n{strategy}\n", &base[..cut]);
-        let e = from_str(&text, "t.toml").unwrap_err().to_string();
+        let e = refusal(&text).to_string();
         assert!(e.contains(frag), "`{frag}` missing from: {e}");
     }
     // A non-polynomial plant cannot be homogenised.
     let text = base[..cut].replace("eta*x1*x2", "eta*sin(x1)*x2");
-    let e = from_str(&format!("{text}[[strategy]]\nkind = \"isochronous\"\nrule = \"relative\"\nc = 0.1\n"), "t.toml").unwrap_err().to_string();
+    let e = refusal(&format!("{text}[[strategy]]\nkind = \"isochronous\"\nrule = \"relative\"\nc = 0.1\n")).to_string();
     assert!(e.contains("not polynomial"), "{e}");
 }
 
@@ -165,6 +164,6 @@ points = [[1.0]]
 kind = "robust"
 nu = ["1", "1", "r", "1"]
 "#;
-    let e = from_str(text, "t.toml").unwrap_err().to_string();
+    let e = refusal(text).to_string();
     assert!(e.contains("strategy[0].nu") && e.contains("named `r`"), "{e}");
 }

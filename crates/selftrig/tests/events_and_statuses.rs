@@ -1,12 +1,11 @@
 //! Event location that a per-step sign check would miss, and the `zeno`, `diverged` and
 //! `failed` statuses.
 
-use selftrig::scenario::{from_str, Problem};
-use selftrig::sim::{Observer, RunResult, SampleRecorder, Status};
+mod support;
 
-fn problem(text: &str) -> Problem {
-    from_str(text, "test.toml").unwrap_or_else(|e| panic!("{e}"))
-}
+use selftrig::scenario::Problem;
+use selftrig::sim::{Observer, RunResult, SampleRecorder, Status};
+use support::problem;
 
 #[derive(Default)]
 struct Steps {

@@ -3,8 +3,11 @@
 //! is refused with a message naming the key and the line (or, for Unicode names, works
 //! through to every output).
 
+mod support;
+
 use selftrig::scenario::{from_str, ScenarioError, DEFAULT_MAX_INITIAL_CONDITIONS, MAX_INITIAL_CONDITIONS, MAX_PARAMETERS, MAX_STRATEGIES};
 use std::time::{Duration, Instant};
+use support::{problem, refusal};
 
 const BASE: &str = r#"name = "t"
 [model]
@@ -21,10 +24,6 @@ horizon = 1.0
 points = [[1.0, 0.0]]
 "#;
 
-fn err(text: &str) -> ScenarioError {
-    from_str(text, "t.toml").expect_err("refused")
-}
-
 fn line_of(text: &str, needle: &str) -> usize {
     text.lines().position(|l| l.contains(needle)).expect(needle) + 1
 }
@@ -36,20 +35,20 @@ fn a_state_named_like_a_sampled_state_is_refused_in_gamma() {
     // `x_k` would silently be the state x_k, not x at the last sample.
     let text = BASE.replace(r#"states = ["x", "y"]"#, r#"states = ["x", "x_k"]"#).replace(r#"dynamics = ["y", "u"]"#, r#"dynamics = ["x_k", "u"]"#).replace("-x - 2*y", "-x - 2*x_k")
         + "[[strategy]]\nkind = \"event\"\nrule = \"custom\"\ngamma = \"(x - x_k)^2 - 0.01\"\n";
-    let e = err(&text);
+    let e = refusal(&text);
     assert_eq!(e.key, "strategy[0].gamma", "{e}");
     assert_eq!(e.position.map(|p| p.0), Some(line_of(&text, "gamma =")));
     assert!(e.message.contains("a state is named `x_k`") && e.message.contains("the state `x` at the last sample"), "{e}");
     // Without a custom rule the names are harmless and accepted.
     let plain = text.replace("kind = \"event\"\nrule = \"custom\"\ngamma = \"(x - x_k)^2 - 0.01\"\n", "kind = \"continuous\"\n");
-    from_str(&plain, "t.toml").unwrap();
+    problem(&plain);
 }
 
 #[test]
 fn a_parameter_named_like_a_sampled_state_is_refused_in_gamma() {
     let text = BASE.replace("[model.parameters.a]", "[model.parameters.y_k]")
         + "[[strategy]]\nkind = \"model-prediction\"\nrule = \"custom\"\ngamma = \"abs(y - y_k) - 0.1\"\n";
-    let e = err(&text);
+    let e = refusal(&text);
     assert_eq!(e.key, "strategy[0].gamma", "{e}");
     assert!(e.message.contains("a parameter is named `y_k`"), "{e}");
 }
@@ -58,7 +57,7 @@ fn a_parameter_named_like_a_sampled_state_is_refused_in_gamma() {
 fn a_parameter_named_r_is_still_refused_in_functional_nu() {
     let text = BASE.replace("[model.parameters.a]", "[model.parameters.r]")
         + "[[strategy]]\nkind = \"robust\"\nnu = [\"1\", \"1\", \"r\", \"1\"]\n";
-    let e = err(&text);
+    let e = refusal(&text);
     assert_eq!(e.key, "strategy[0].nu");
     assert!(e.message.contains("named `r`"), "{e}");
 }
@@ -70,7 +69,7 @@ fn function_and_constant_names_are_refused_everywhere() {
         (r#"inputs = ["u"]"#, r#"inputs = ["exp"]"#, "model.inputs[0]"),
         ("[model.parameters.a]", "[model.parameters.log]", "model.parameters.log"),
     ] {
-        let e = err(&(BASE.replace(from, to) + "[[strategy]]\nkind = \"continuous\"\n"));
+        let e = refusal(&(BASE.replace(from, to) + "[[strategy]]\nkind = \"continuous\"\n"));
         assert_eq!(e.key, key, "{e}");
         assert!(e.message.contains("function or constant name"), "{e}");
     }
@@ -82,7 +81,7 @@ fn function_and_constant_names_are_refused_everywhere() {
 fn mixed_nu_vectors_are_refused() {
     // The issue's vector: with one string, 10.0 silently became nu2(r) = 10, not 10 |x_k|.
     let text = BASE.to_string() + "[[strategy]]\nkind = \"robust\"\nnu = [0.42, \"61.1945\", 10.0, 1e-6]\n";
-    let e = err(&text);
+    let e = refusal(&text);
     assert_eq!(e.key, "strategy[0].nu");
     assert_eq!(e.position.map(|p| p.0), Some(line_of(&text, "nu =")));
     for part in ["nu0 = 0.42, nu2 = 10.0, nu3 = 1e-6", "nu1 = \"61.1945\"", "\"10*r\""] {
@@ -90,7 +89,7 @@ fn mixed_nu_vectors_are_refused() {
     }
     // All numbers and all strings are the two accepted forms.
     for nu in [r#"[0.42, 61.1945, 10.0, 1e-6]"#, r#"["0.42", "61.1945", "10*r", "1e-6"]"#] {
-        from_str(&format!("{BASE}[[strategy]]\nkind = \"robust\"\nnu = {nu}\n"), "t.toml").unwrap();
+        problem(&format!("{BASE}[[strategy]]\nkind = \"robust\"\nnu = {nu}\n"));
     }
 }
 
@@ -103,7 +102,7 @@ fn unicode_names_work_through_every_output() {
         .replace("-x - 2*y", "-θ - 2*ω")
         .replace("[model.parameters.a]", "[model.parameters.\"α\"]  # TOML quotes keys that are not ASCII")
         + "[[strategy]]\nname = \"ωθ\"\nkind = \"event\"\nrule = \"custom\"\ngamma = \"(θ - θ_k)^2 + (ω - ω_k)^2 - 0.01*α\"\n";
-    let p = from_str(&text, "t.toml").unwrap();
+    let p = problem(&text);
     assert_eq!(p.model.states, ["θ", "ω"]);
     let opts = selftrig::batch::BatchOptions { threads: Some(1), record_samples: true, grid: Some(0.5), cancel: None };
     let runs = selftrig::batch::run_all(&p, &opts, &|_| ()).unwrap();
@@ -123,7 +122,7 @@ fn unicode_names_work_through_every_output() {
 #[test]
 fn invalid_names_get_an_accurate_message() {
     for bad in ["1x", "x-y", "θ̇", "x y", ""] {
-        let e = err(&(BASE.replace(r#"states = ["x", "y"]"#, &format!("states = [\"x\", \"{bad}\"]")) + "[[strategy]]\nkind = \"continuous\"\n"));
+        let e = refusal(&(BASE.replace(r#"states = ["x", "y"]"#, &format!("states = [\"x\", \"{bad}\"]")) + "[[strategy]]\nkind = \"continuous\"\n"));
         assert_eq!(e.key, "model.states[1]", "{bad}: {e}");
         assert!(e.message.contains("a letter (of any script"), "{bad}: {e}");
         assert!(!e.message.contains("θ` is not a letter"), "{e}");
@@ -158,10 +157,10 @@ fn huge_counts_are_refused_before_any_point_is_made() {
     assert!(e.message.starts_with("11 initial conditions in all, more than the limit of 10"), "{e}");
     // max_count raises the limit, up to MAX_INITIAL_CONDITIONS.
     let text = BASE.replace("points = [[1.0, 0.0]]", "max_count = 1200000\nsphere = { radius = 1.0, count = 1100000 }") + "[[strategy]]\nkind = \"continuous\"\n";
-    let p = from_str(&text, "t.toml").unwrap();
+    let p = problem(&text);
     assert_eq!(p.initial_conditions.len(), 1_100_000);
     let text = BASE.replace("points = [[1.0, 0.0]]", &format!("max_count = {}\nsphere = {{ radius = 1.0, count = 5 }}", MAX_INITIAL_CONDITIONS + 1)) + "[[strategy]]\nkind = \"continuous\"\n";
-    let e = err(&text);
+    let e = refusal(&text);
     assert_eq!(e.key, "initial_conditions.max_count", "{e}");
 }
 
@@ -172,10 +171,10 @@ fn too_many_parameters_or_strategies_are_refused() {
         params += &format!("[model.parameters.p{i:02}]\nnominal = 1.0\n");
     }
     let text = BASE.replace("[model.parameters.a]\nnominal = 1.0\n", &params) + "[[strategy]]\nkind = \"continuous\"\n";
-    let e = err(&text);
+    let e = refusal(&text);
     assert_eq!(e.key, format!("model.parameters.p{MAX_PARAMETERS}"), "{e}");
     let text = BASE.to_string() + &"[[strategy]]\nkind = \"continuous\"\n".repeat(MAX_STRATEGIES + 1);
-    let e = err(&text);
+    let e = refusal(&text);
     assert_eq!(e.key, format!("strategy[{MAX_STRATEGIES}]"), "{e}");
 }
 
@@ -185,7 +184,7 @@ fn a_flat_expression_of_fifty_thousand_terms_is_a_short_error() {
     // message echoed it whole.
     let long = vec!["x"; 50_000].join(" + ");
     let text = BASE.replace("-x - 2*y", &long) + "[[strategy]]\nkind = \"continuous\"\n";
-    let e = std::thread::Builder::new().stack_size(2 << 20).spawn(move || err(&text)).unwrap().join().unwrap();
+    let e = std::thread::Builder::new().stack_size(2 << 20).spawn(move || refusal(&text)).unwrap().join().unwrap();
     assert_eq!(e.key, "controller.law[0]");
     assert!(e.message.contains("expression too long"), "{}", &e.message[..200.min(e.message.len())]);
     assert!(e.to_string().len() < 600, "a bounded message: {} bytes", e.to_string().len());

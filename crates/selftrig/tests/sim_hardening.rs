@@ -3,14 +3,13 @@
 //! the robust sampler, divergence on event steps, non-finite expressions, a huge relative
 //! threshold, tolerance checks and warnings.
 
-use selftrig::scenario::{from_str, Problem, Warning};
+mod support;
+
+use selftrig::scenario::Warning;
 use selftrig::sim::{Quiet, RunResult, SampleRecorder, Status};
 use std::sync::mpsc;
 use std::time::Duration;
-
-fn problem(text: &str) -> Problem {
-    from_str(text, "test.toml").unwrap_or_else(|e| panic!("{e}"))
-}
+use support::{problem, refusal};
 
 /// `f()` on another thread; a panic naming `what` when it takes more than `secs` seconds (a
 /// hang before the fixes: the thread is left behind, the test fails).
@@ -125,7 +124,7 @@ fn step_cap_ends_a_long_horizon() {
     assert_eq!(selftrig::sim::Settings::default().max_steps, 10_000_000);
     let p = problem(&decay("horizon = 1.0\nmax_steps = 1", "kind = \"continuous\""));
     assert_eq!(p.settings.max_steps, 1);
-    let e = from_str(&decay("horizon = 1.0\nmax_steps = 0", "kind = \"continuous\""), "t.toml").unwrap_err();
+    let e = refusal(&decay("horizon = 1.0\nmax_steps = 0", "kind = \"continuous\""));
     assert_eq!(e.key, "simulation.max_steps");
 }
 
@@ -292,7 +291,7 @@ fn tolerances_are_checked() {
         ("atol = 1e-310", "simulation.atol", "smallest normal double"),
         ("atol = 0.0", "simulation.atol", "positive"),
     ] {
-        let e = from_str(&decay(&format!("horizon = 1.0\n{sim}"), "kind = \"continuous\""), "t.toml").unwrap_err();
+        let e = refusal(&decay(&format!("horizon = 1.0\n{sim}"), "kind = \"continuous\""));
         assert_eq!(e.key, key, "{sim}");
         assert_eq!(e.position, Some((10, 8)), "{sim}: {e}");
         assert!(e.message.contains(words), "{sim}: {e}");
@@ -310,7 +309,7 @@ fn loose_tolerance_warns() {
     assert_eq!(p.warnings.len(), 1);
     let Warning::LooseTolerance { key, value, position, .. } = &p.warnings[0] else { panic!("not a loose tolerance: {:?}", p.warnings[0]) };
     assert_eq!((key.as_str(), *value, *position), ("simulation.rtol", 0.1, Some((10, 8))));
-    assert!(p.warnings[0].to_string().starts_with("test.toml:10:8: `simulation.rtol` = 1e-1 is above 1e-4"), "{}", p.warnings[0]);
+    assert!(p.warnings[0].to_string().starts_with("t.toml:10:8: `simulation.rtol` = 1e-1 is above 1e-4"), "{}", p.warnings[0]);
     let exact = (1.0 - (-4.0f64).exp()) / 2.0;
     let r = p.simulator().run(&p.strategies[0].strategy, &p.initial_conditions[0], &mut Quiet);
     assert!(((r.cost - exact) / exact).abs() > 1e-2, "J = {} vs {exact}: the warning would not be needed", r.cost);

@@ -3,9 +3,12 @@
 //! key and line:col, the warning for values outside a parameter's range, the limits (refused
 //! from the counts alone, fast), and what `selftrig check` says.
 
-use selftrig::scenario::{from_str, Problem, ScenarioError, Warning, MAX_SWEEP_CASES};
+mod support;
+
+use selftrig::scenario::{Warning, MAX_SWEEP_CASES};
 use std::path::Path;
 use std::time::{Duration, Instant};
+use support::{problem, refusal};
 
 /// Three parameters, in the model's (name) order: `eta` (range [0.5, 2], actual 1.2), `k`
 /// (range [0.5, 2.5]) and `w` (time-varying).
@@ -40,14 +43,6 @@ fn with_sweep(body: &str) -> String {
     format!("{BASE}[sweep]\n{body}\n")
 }
 
-fn ok(text: &str) -> Problem {
-    from_str(text, "t.toml").unwrap_or_else(|e| panic!("{e}"))
-}
-
-fn err(text: &str) -> ScenarioError {
-    from_str(text, "t.toml").expect_err("refused")
-}
-
 /// 1-based line and column of the first `needle` after `[sweep]`.
 fn at(text: &str, needle: &str) -> (usize, usize) {
     let start = text.find("[sweep]").expect("[sweep]");
@@ -59,7 +54,7 @@ fn at(text: &str, needle: &str) -> (usize, usize) {
 /// The error of `body` names `key`, points at `needle` and says `says`.
 fn refused(body: &str, key: &str, needle: &str, says: &[&str]) {
     let text = with_sweep(body);
-    let e = err(&text);
+    let e = refusal(&text);
     assert_eq!(e.key, key, "{body}: {e}");
     assert_eq!(e.position, Some(at(&text, needle)), "{body}: {e}");
     for s in says {
@@ -71,7 +66,7 @@ fn refused(body: &str, key: &str, needle: &str, says: &[&str]) {
 
 #[test]
 fn without_sweep_there_is_one_case_the_actual_values() {
-    let p = ok(BASE);
+    let p = problem(BASE);
     assert!(p.sweep.cases.is_empty() && p.sweep.parameters.is_empty());
     assert_eq!(p.cases(), 1);
     assert_eq!(p.actual_of(0), vec![1.2, 1.0, 0.0]);
@@ -82,7 +77,7 @@ fn without_sweep_there_is_one_case_the_actual_values() {
 
 #[test]
 fn a_list_gives_its_values_in_order() {
-    let p = ok(&with_sweep("eta = [0.8, 1.0, 1.2, 1]"));
+    let p = problem(&with_sweep("eta = [0.8, 1.0, 1.2, 1]"));
     assert_eq!(p.model.parameters[p.sweep.parameters[0]].name, "eta");
     assert_eq!(p.sweep.parameters, vec![0]);
     assert_eq!(p.sweep.cases, vec![vec![0.8], vec![1.0], vec![1.2], vec![1.0]]);
@@ -92,12 +87,12 @@ fn a_list_gives_its_values_in_order() {
 
 #[test]
 fn a_grid_has_evenly_spaced_values_ends_included() {
-    let p = ok(&with_sweep("k = { from = 0.5, to = 2.0, count = 4 }"));
+    let p = problem(&with_sweep("k = { from = 0.5, to = 2.0, count = 4 }"));
     assert_eq!(p.sweep.parameters, vec![1]);
     assert_eq!(p.sweep.cases, vec![vec![0.5], vec![1.0], vec![1.5], vec![2.0]]);
     // Values that are not exact in binary: within one rounding of 0.1 + 0.1 i; the last is
     // `to` itself.
-    let p = ok(&with_sweep("k = { from = 0.1, to = 0.7, count = 7 }"));
+    let p = problem(&with_sweep("k = { from = 0.1, to = 0.7, count = 7 }"));
     assert_eq!(p.sweep.cases.len(), 7);
     for (i, c) in p.sweep.cases.iter().enumerate() {
         let exact = 0.1 + 0.1 * i as f64;
@@ -105,17 +100,17 @@ fn a_grid_has_evenly_spaced_values_ends_included() {
     }
     assert_eq!(p.sweep.cases[6], vec![0.7]);
     // `from` and `to` default to the parameter's range [0.5, 2.5].
-    assert_eq!(ok(&with_sweep("k = { count = 3 }")).sweep.cases, vec![vec![0.5], vec![1.5], vec![2.5]]);
-    assert_eq!(ok(&with_sweep("k = { to = 1.5, count = 2 }")).sweep.cases, vec![vec![0.5], vec![1.5]]);
+    assert_eq!(problem(&with_sweep("k = { count = 3 }")).sweep.cases, vec![vec![0.5], vec![1.5], vec![2.5]]);
+    assert_eq!(problem(&with_sweep("k = { to = 1.5, count = 2 }")).sweep.cases, vec![vec![0.5], vec![1.5]]);
     // One value is `from`; `from = to` repeats it.
-    assert_eq!(ok(&with_sweep("k = { from = 0.7, to = 2.0, count = 1 }")).sweep.cases, vec![vec![0.7]]);
-    assert_eq!(ok(&with_sweep("k = { from = 1, to = 1, count = 3 }")).sweep.cases, vec![vec![1.0]; 3]);
+    assert_eq!(problem(&with_sweep("k = { from = 0.7, to = 2.0, count = 1 }")).sweep.cases, vec![vec![0.7]]);
+    assert_eq!(problem(&with_sweep("k = { from = 1, to = 1, count = 3 }")).sweep.cases, vec![vec![1.0]; 3]);
 }
 
 #[test]
 fn a_product_is_in_the_models_order_first_axis_slowest() {
     // `k` is written first, but `eta` comes first among the model's parameters.
-    let p = ok(&with_sweep("k = { from = 0.5, to = 2.0, count = 4 }\neta = [0.8, 1.2]"));
+    let p = problem(&with_sweep("k = { from = 0.5, to = 2.0, count = 4 }\neta = [0.8, 1.2]"));
     assert_eq!(p.sweep.parameters, vec![0, 1]);
     let mut expected = Vec::new();
     for eta in [0.8, 1.2] {
@@ -150,7 +145,7 @@ fn splitmix(state: &mut u64) -> f64 {
 #[test]
 fn samples_are_seeded_uniform_in_the_box() {
     let body = "samples = 100\nseed = 7\neta = { from = 0.6, to = 1.5 }\nk = {}";
-    let p = ok(&with_sweep(body));
+    let p = problem(&with_sweep(body));
     assert_eq!(p.sweep.parameters, vec![0, 1]);
     assert_eq!(p.sweep.cases.len(), 100);
     for c in &p.sweep.cases {
@@ -164,10 +159,10 @@ fn samples_are_seeded_uniform_in_the_box() {
         assert_eq!(c, &vec![eta, k]);
     }
     // The same seed gives the same cases, another seed others; no seed is seed 0.
-    assert_eq!(ok(&with_sweep(body)).sweep, p.sweep);
-    assert_ne!(ok(&with_sweep(&body.replace("seed = 7", "seed = 8"))).sweep.cases, p.sweep.cases);
-    let unseeded = ok(&with_sweep(&body.replace("seed = 7\n", "")));
-    assert_eq!(unseeded.sweep, ok(&with_sweep(&body.replace("seed = 7", "seed = 0"))).sweep);
+    assert_eq!(problem(&with_sweep(body)).sweep, p.sweep);
+    assert_ne!(problem(&with_sweep(&body.replace("seed = 7", "seed = 8"))).sweep.cases, p.sweep.cases);
+    let unseeded = problem(&with_sweep(&body.replace("seed = 7\n", "")));
+    assert_eq!(unseeded.sweep, problem(&with_sweep(&body.replace("seed = 7", "seed = 0"))).sweep);
     assert_ne!(unseeded.sweep.cases, p.sweep.cases);
     // The spread is that of uniform numbers: the mean of 100 draws of eta is within 4
     // standard deviations (0.9 / sqrt(12 * 100) = 0.026) of 1.05.
@@ -184,7 +179,7 @@ fn an_axis_must_be_a_parameter_that_does_not_vary_in_time() {
     let none = BASE.replace("dynamics = [\"y\", \"eta*u - k*x + w\"]", "dynamics = [\"y\", \"u\"]");
     let none = none[..none.find("[model.parameters.k]").unwrap()].to_string() + &none[none.find("[controller]").unwrap()..];
     let text = format!("{none}[sweep]\neta = [1.0]\n");
-    let e = err(&text);
+    let e = refusal(&text);
     assert_eq!((e.key.as_str(), e.position), ("sweep.eta", Some(at(&text, "eta ="))), "{e}");
     assert!(e.message.contains("the model has no parameters"), "{e}");
 }
@@ -220,7 +215,7 @@ fn values_of_the_wrong_type_say_what_is_expected() {
     refused("eta = true", "sweep.eta", "true", &["got a boolean"]);
     // A date is refused by the TOML reader itself, at its line and column.
     let text = with_sweep("eta = 1979-05-27");
-    assert_eq!(err(&text).position, Some(at(&text, "1979")));
+    assert_eq!(refusal(&text).position, Some(at(&text, "1979")));
 }
 
 #[test]
@@ -239,7 +234,7 @@ fn samples_take_ranges_only() {
 #[test]
 fn an_empty_sweep_is_refused() {
     let text = with_sweep("");
-    let e = err(&text);
+    let e = refusal(&text);
     assert_eq!(e.key, "sweep", "{e}");
     assert_eq!(e.position.map(|p| p.0), Some(at(&text, "[sweep]").0), "{e}");
     assert!(e.message.contains("names no parameter"), "{e}");
@@ -249,9 +244,9 @@ fn an_empty_sweep_is_refused() {
 fn parameters_named_samples_or_seed_cannot_be_swept() {
     for name in ["samples", "seed"] {
         let base = BASE.replace("[model.parameters.k]", &format!("[model.parameters.{name}]")).replace("k*x", &format!("{name}*x"));
-        ok(&base);
+        problem(&base);
         let text = format!("{base}[sweep]\n{name} = [1.0, 2.0]\n");
-        let e = err(&text);
+        let e = refusal(&text);
         assert_eq!((e.key.as_str(), e.position), (format!("sweep.{name}").as_str(), Some(at(&text, "[1.0"))), "{e}");
         assert!(e.message.contains(&format!("a parameter named `{name}` cannot be swept")), "{e}");
     }
@@ -269,37 +264,37 @@ fn too_many_cases_are_refused_from_the_counts_fast() {
     ] {
         let text = with_sweep(body);
         let t = Instant::now();
-        let e = err(&text);
+        let e = refusal(&text);
         assert!(t.elapsed() < Duration::from_millis(500), "{body}: {:?}", t.elapsed());
         assert!(e.message.contains(&format!("more than the limit of {MAX_SWEEP_CASES}")), "{e}");
         let (l, c) = at(&text, before);
         assert_eq!((e.key.as_str(), e.position), (key, Some((l, c + before.len()))), "{e}");
     }
-    let e = err(&with_sweep("eta = { count = 10000 }\nk = { count = 1000 }"));
+    let e = refusal(&with_sweep("eta = { count = 10000 }\nk = { count = 1000 }"));
     assert!(e.message.contains("eta: 10000 x k: 1000") && e.message.contains("10000000 cases"), "{e}");
     // The limit itself is accepted (1000 x 1000 cases).
-    let p = ok(&with_sweep("eta = { count = 1000 }\nk = { count = 1000 }"));
+    let p = problem(&with_sweep("eta = { count = 1000 }\nk = { count = 1000 }"));
     assert_eq!(p.sweep.cases.len(), MAX_SWEEP_CASES);
     assert_eq!(p.sweep.cases[1000], vec![0.5 + 1.5 / 999.0, 0.5]);
-    assert!(err(&with_sweep("eta = { count = 1000 }\nk = { count = 1001 }")).message.contains("1001000 cases"));
+    assert!(refusal(&with_sweep("eta = { count = 1000 }\nk = { count = 1001 }")).message.contains("1001000 cases"));
 }
 
 #[test]
 fn cases_times_initial_conditions_stay_within_the_initial_condition_limit() {
     let ics = BASE.replace("points = [[1.0, 0.0]]", "sphere = { radius = 1.0, count = 1000 }");
     let text = format!("{ics}[sweep]\neta = {{ count = 2000 }}\n");
-    let e = err(&text);
+    let e = refusal(&text);
     assert_eq!((e.key.as_str(), e.position), ("sweep", Some((at(&text, "[sweep]").0, 1))), "{e}");
     for s in ["2000 parameter cases x 1000 initial conditions = 2000000 runs", "limit of 1000000", "max_count = N", "10000000"] {
         assert!(e.message.contains(s), "`{s}` not in: {e}");
     }
     // Raised, it is accepted.
     let raised = text.replace("[initial_conditions]\n", "[initial_conditions]\nmax_count = 2000000\n");
-    assert_eq!(ok(&raised).jobs(), 2_000_000);
+    assert_eq!(problem(&raised).jobs(), 2_000_000);
     // At the largest limit the message says it cannot be raised; with samples it names them.
     let top = ics.replace("[initial_conditions]\n", "[initial_conditions]\nmax_count = 10000000\n").replace("count = 1000 }", "count = 100000 }");
     let text = format!("{top}[sweep]\nsamples = 101\neta = {{}}\n");
-    let e = err(&text);
+    let e = refusal(&text);
     assert_eq!((e.key.as_str(), e.position), ("sweep.samples", Some(at(&text, "101"))), "{e}");
     assert!(e.message.contains("10100000 runs") && e.message.contains("at its largest"), "{e}");
 }
@@ -309,7 +304,7 @@ fn cases_times_initial_conditions_stay_within_the_initial_condition_limit() {
 #[test]
 fn values_outside_the_range_warn_naming_the_parameter_value_and_range() {
     let text = with_sweep("eta = [1.0, 0.4, 2.5, 3.0]");
-    let p = ok(&text);
+    let p = problem(&text);
     assert_eq!(p.sweep.cases.len(), 4);
     assert_eq!(p.warnings.len(), 1, "{:?}", p.warnings);
     let Warning::SweepOutsideRange { key, parameter, value, range, others, position, .. } = &p.warnings[0] else { panic!("{:?}", p.warnings[0]) };
@@ -319,21 +314,21 @@ fn values_outside_the_range_warn_naming_the_parameter_value_and_range() {
     let shown = p.warnings[0].to_string();
     assert!(shown.starts_with(&format!("t.toml:{l}:{c}: `sweep.eta[1]` = 0.4 is outside the range [0.5, 2] of the parameter `eta` (and 2 more values of this axis)")), "{shown}");
     // A grid's `from`, a sample's `to`; a grid of one value does not reach `to`.
-    let p = ok(&with_sweep("k = { from = 0.1, count = 3 }"));
+    let p = problem(&with_sweep("k = { from = 0.1, count = 3 }"));
     assert!(matches!(&p.warnings[..], [Warning::SweepOutsideRange { key, value, others: 0, .. }] if key == "sweep.k.from" && *value == 0.1), "{:?}", p.warnings);
-    let p = ok(&with_sweep("samples = 3\nk = { to = 3.0 }"));
+    let p = problem(&with_sweep("samples = 3\nk = { to = 3.0 }"));
     assert!(matches!(&p.warnings[..], [Warning::SweepOutsideRange { key, value, .. }] if key == "sweep.k.to" && *value == 3.0), "{:?}", p.warnings);
-    assert!(ok(&with_sweep("k = { from = 1.0, to = 9.0, count = 1 }")).warnings.is_empty());
+    assert!(problem(&with_sweep("k = { from = 1.0, to = 9.0, count = 1 }")).warnings.is_empty());
     // Huge values are written in scientific notation.
-    let p = ok(&with_sweep("k = { from = 1e300, to = 1e301, count = 3 }"));
+    let p = problem(&with_sweep("k = { from = 1e300, to = 1e301, count = 3 }"));
     assert!(p.warnings[0].to_string().contains("`sweep.k.from` = 1e300 is outside the range [0.5, 2.5] of the parameter `k` (and 1 more value"), "{}", p.warnings[0]);
-    assert!(ok(&with_sweep("eta = [0.5, 2.0]\nk = {count = 5}")).warnings.is_empty());
+    assert!(problem(&with_sweep("eta = [0.5, 2.0]\nk = {count = 5}")).warnings.is_empty());
 }
 
 #[test]
 fn check_says_the_sweep() {
     let says = |body: &str| {
-        let p = ok(&with_sweep(body));
+        let p = problem(&with_sweep(body));
         let d = selftrig::report::describe(&p, Path::new("t.toml"));
         d.lines().find(|l| l.trim_start().starts_with("sweep:")).unwrap_or_else(|| panic!("no sweep line in:\n{d}")).trim().to_string()
     };
