@@ -14,6 +14,7 @@ use selftrig::examples::{example, EXAMPLES};
 use selftrig::report;
 use selftrig::report::files::{RunFiles, RunOutput};
 use selftrig::scenario;
+use selftrig::sim::RunResult;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
@@ -177,7 +178,7 @@ fn run(a: &RunArgs) -> Result<(), CliError> {
             bar.pb.finish_and_clear();
             let results = results.map_err(|e| interrupted(e.into(), &interrupt, None))?;
             print(&run_text(&problem, &results, a.format)?)?;
-            strict_if(a.strict, &results)
+            strict_if(a.strict, results.iter().flat_map(|s| &s.runs))
         }
     }
 }
@@ -256,10 +257,10 @@ fn run_in_dir(
     if torn {
         note("--resume: dropped the incomplete last line of runs.jsonl (a run cut off while it was written; it runs again)");
     }
-    if o.resumed() > 0 {
-        note(&format!("--resume: {} of {} runs already in runs.jsonl, {} to run", o.resumed(), o.range().len(), o.to_do().len()));
-    }
     let to_do = o.to_do();
+    if o.resumed() > 0 {
+        note(&format!("--resume: {} of {} runs already in runs.jsonl, {} to run", o.resumed(), o.range().len(), to_do.len()));
+    }
     let bar = run_bar(problem, to_do.len(), a.quiet);
     let new = run_jobs(problem, &to_do, opts, &|p| bar.report(p), &o);
     bar.pb.finish_and_clear();
@@ -277,7 +278,7 @@ fn run_in_dir(
             all.len(),
             dir.join(selftrig::report::records::FILE).display()
         ))?;
-        return strict_if(a.strict, &[runs_of(problem, all.into_values().collect())]);
+        return strict_if(a.strict, all.values());
     }
     let results = group(problem, all.into_values().collect());
     let text = run_text(problem, &results, a.format)?;
@@ -291,19 +292,13 @@ fn run_in_dir(
         note(&format!("--force: removed the {} files of an earlier run from {}: {}", earlier.len(), dir.display(), names(&earlier)));
     }
     print(&text)?;
-    strict_if(a.strict, &results)
+    strict_if(a.strict, results.iter().flat_map(|s| &s.runs))
 }
 
-/// The runs of a shard as one group, for `--strict`.
-fn runs_of(problem: &scenario::Problem, runs: Vec<selftrig::sim::RunResult>) -> StrategyRuns {
-    let s = &problem.strategies[0];
-    StrategyRuns { name: s.name.clone(), case: (0, Vec::new()), kind: s.kind, sampled: true, runs, samples: Vec::new(), grids: Vec::new() }
-}
-
-/// [`strict`] when `--strict` was given.
-fn strict_if(on: bool, results: &[StrategyRuns]) -> Result<(), CliError> {
+/// [`strict`] over `runs` when `--strict` was given.
+fn strict_if<'a>(on: bool, runs: impl IntoIterator<Item = &'a RunResult>) -> Result<(), CliError> {
     if on {
-        strict(results)?;
+        strict(runs)?;
     }
     Ok(())
 }
@@ -334,21 +329,25 @@ fn names(v: &[String]) -> String {
 }
 
 /// `--strict`: an error when a run did not end `ok`, with the count of each status.
-fn strict(results: &[StrategyRuns]) -> Result<(), CliError> {
+fn strict<'a>(runs: impl IntoIterator<Item = &'a RunResult>) -> Result<(), CliError> {
     let mut by_status: Vec<(String, usize)> = Vec::new();
-    for r in results.iter().flat_map(|s| &s.runs).filter(|r| !r.status.is_ok()) {
+    let mut total = 0;
+    for r in runs {
+        total += 1;
+        if r.status.is_ok() {
+            continue;
+        }
         let word = r.status.word();
         match by_status.iter_mut().find(|(w, _)| w == word) {
             Some((_, n)) => *n += 1,
             None => by_status.push((word.to_string(), 1)),
         }
     }
-    let runs = results.iter().map(|s| s.runs.len()).sum();
     let not_ok = by_status.iter().map(|(_, n)| n).sum();
     if not_ok == 0 {
         return Ok(());
     }
-    Err(CliError::NotAllOk { not_ok, runs, by_status })
+    Err(CliError::NotAllOk { not_ok, runs: total, by_status })
 }
 
 fn reproduce(out: &Path, threads: Option<usize>, quiet: bool) -> Result<(), CliError> {

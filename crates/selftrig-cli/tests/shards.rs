@@ -256,3 +256,24 @@ fn bad_shard_arguments_are_usage_errors() {
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("--out"), "{}", stderr(&o));
 }
+
+/// `--strict` on a shard counts the runs of the shard: exit 1 on the unstable plant (every
+/// run `diverged`), naming the shard's count, after the shard's line; 0 when all end `ok`.
+#[test]
+fn strict_counts_the_runs_of_the_shard() {
+    let root = tmpdir("strict");
+    for (name, text, code) in [("unstable", UNSTABLE, 1), ("kinds", KINDS, 0)] {
+        let f = root.join(format!("{name}.toml"));
+        std::fs::write(&f, text).unwrap();
+        let d = root.join(name);
+        let o = bin().arg("run").arg(&f).args(["--shard", "1/2", "--out"]).arg(&d).args(["--quiet", "--strict"]).output().unwrap();
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(code), "{name}: {err}");
+        let (a, b, _) = printed_range(&o.stdout, "1/2");
+        assert!(b > a, "{name}: an empty shard");
+        if code == 1 {
+            let says = format!("--strict: {n} of {n} runs did not end ok ({n} diverged)", n = b - a);
+            assert!(err.contains(&says), "{name}: `{says}` not in: {err}");
+        }
+    }
+}
