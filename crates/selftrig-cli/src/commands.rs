@@ -288,7 +288,7 @@ fn run_in_dir(
     };
     let earlier = o.earlier().to_vec();
     o.finish(&results, &figures)?;
-    if !earlier.is_empty() && !a.resume {
+    if !earlier.is_empty() {
         note(&format!("--force: removed the {} files of an earlier run from {}: {}", earlier.len(), dir.display(), names(&earlier)));
     }
     print(&text)?;

@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 use std::sync::OnceLock;
 use std::time::{Duration, Instant};
-use support::{bin, contents, listing, merge, ok, same_results, scalar_loop, stderr, tmpdir, wait_at_most, KINDS};
+use support::{bin, contents, listing, merge, ok, same_results, scalar_loop, stderr, tmpdir, wait_at_most, KINDS, RESULT_FILES};
 
 /// The long batch: the rigid body of Table 1 from 300 initial conditions (900 runs, a few
 /// seconds in a debug build).
@@ -315,4 +315,36 @@ fn resume_without_runs_on_finished_and_refused_options() {
         assert!(err.contains(fragment), "{extra:?}: {err}");
         assert!(!out.exists(), "{extra:?}: made {}", out.display());
     }
+}
+
+/// `--resume` on a finished directory leaves what it does not rewrite (the trajectories of
+/// the earlier run). Results without a runs.jsonl (a merge's --out, or an earlier version's
+/// run) are another run's: `--resume` would start afresh, so it refuses them as a run
+/// without `--resume` does, leaving them as they were, unless `--force`.
+#[test]
+fn resume_keeps_the_files_of_its_run_and_refuses_others() {
+    let root = tmpdir("keeps");
+    let f = root.join("kinds.toml");
+    std::fs::write(&f, KINDS).unwrap();
+    let d = root.join("with-trajectories");
+    ok(&["run".as_ref(), f.as_ref(), "--out".as_ref(), d.as_ref(), "--trajectories".as_ref(), "--quiet".as_ref()]);
+    let before = contents(&d);
+    assert_eq!(before.iter().filter(|(n, _)| n.starts_with("trajectory-")).count(), 60, "{:?}", listing(&d));
+    resume(&f, &d, &[]);
+    assert!(contents(&d) == before, "resumed, the directory changed: {:?}", listing(&d));
+
+    let other = root.join("results-only");
+    std::fs::create_dir_all(&other).unwrap();
+    for name in RESULT_FILES {
+        std::fs::copy(d.join(name), other.join(name)).unwrap();
+    }
+    let before = contents(&other);
+    let o = bin().arg("run").arg(&f).arg("--out").arg(&other).args(["--resume", "--quiet"]).output().unwrap();
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("summary.csv") && err.contains("--force") && err.contains(&other.display().to_string()), "{err}");
+    assert!(contents(&other) == before, "refused, yet changed: {:?}", listing(&other));
+    let o = resume(&f, &other, &["--force"]);
+    assert!(stderr(&o).contains("--force: removed the 3 files of an earlier run"), "{}", stderr(&o));
+    same_results(&other, &d, "afresh with --force");
 }

@@ -13,7 +13,7 @@
 //! `--resume` and `selftrig merge` read.
 
 use super::csv::{csv_io, csv_writer, grid_records, sample_record, samples_header, write_records_to};
-use super::records::{Header, Journal, RecordError, FILE as RUNS_JSONL};
+use super::records::{Header, Journal, Journaled, RecordError, FILE as RUNS_JSONL};
 use super::{json_document, runs_csv, summary_csv};
 use crate::batch::{shard_range, Job, RunSink, Shard, StrategyRuns};
 use crate::scenario::{NamedStrategy, Problem};
@@ -397,35 +397,33 @@ pub struct RunOutput<'a> {
     done: BTreeMap<usize, RunResult>,
 }
 
-/// `runs.jsonl` of a run about to start: the runs already there when resuming (with the
-/// journal reopened after them), else a new journal with its header.
-fn open_journal(dir: &Path, header: &Header, resume: bool) -> Result<(Journal, BTreeMap<usize, RunResult>, bool), WriteError> {
-    let path = dir.join(RUNS_JSONL);
-    let write_err = |source| WriteError::Write { path: path.clone(), source };
-    // A file without a complete header line (a process stopped before its header was
-    // written, as a Slurm task preempted at once) holds no run: resumed, it starts afresh,
-    // as with no file at all (reported as a dropped incomplete line).
-    let mut torn = false;
-    if resume && path.exists() {
-        match super::records::read_file(&path) {
-            Err(RecordError::Empty { .. }) => torn = true,
-            j => {
-                let j = j?;
-                j.check_same(header)?;
-                let journal = Journal::reopen(&j).map_err(write_err)?;
-                return Ok((journal, j.runs, j.torn));
-            }
+/// The `runs.jsonl` at `path` to go on from, checked against `header`; `None` when there is
+/// none: no file, or one without a complete header line (a process stopped before its header
+/// was written, as a Slurm task preempted at once), which holds no run and is reported as a
+/// dropped incomplete line (the `bool`).
+fn resumable(path: &Path, header: &Header) -> Result<(Option<Journaled>, bool), WriteError> {
+    if !path.exists() {
+        return Ok((None, false));
+    }
+    match super::records::read_file(path) {
+        Err(RecordError::Empty { .. }) => Ok((None, true)),
+        j => {
+            let j = j?;
+            j.check_same(header)?;
+            Ok((Some(j), false))
         }
     }
-    Ok((Journal::create(&path, header).map_err(write_err)?, BTreeMap::new(), torn))
 }
 
 impl<'a> RunOutput<'a> {
     /// Checks the options ([`RunFiles`]) and the strategies' file names ([`file_names`]),
     /// creates and probes the staging directory ([`Staging::new`]), checks the results
-    /// already in `dir` ([`WriteError::EarlierResults`] unless [`RunFiles::replace`] or
-    /// [`RunFiles::resume`]) and opens `runs.jsonl` (reading the runs already done when
-    /// resuming). Returns also whether an incomplete last line of `runs.jsonl` was dropped.
+    /// already in `dir` and opens `runs.jsonl` (reading the runs already done when resuming).
+    /// Results already in `dir` are an error ([`WriteError::EarlierResults`]) unless
+    /// [`RunFiles::replace`], or [`RunFiles::resume`] goes on from the `runs.jsonl` they came
+    /// with: they are then left (those rewritten get the same bytes; trajectories and figures
+    /// of the earlier run stay). Returns also whether an incomplete last line of `runs.jsonl`
+    /// was dropped.
     pub fn prepare(dir: &Path, problem: &'a Problem, files: RunFiles) -> Result<(RunOutput<'a>, bool), WriteError> {
         files.check()?;
         let names = if files.trajectories { file_names(&problem.strategies)? } else { Vec::new() };
@@ -436,8 +434,21 @@ impl<'a> RunOutput<'a> {
         }
         let range = files.shard.map_or(0..problem.jobs(), |s| shard_range(problem, s));
         let header = Header::new(problem, files.shard, range);
-        let (journal, done, torn) = open_journal(dir, &header, files.resume)?;
+        let path = dir.join(RUNS_JSONL);
+        let (resumed, torn_header) = if files.resume { resumable(&path, &header)? } else { (None, false) };
         earlier.retain(|n| n != RUNS_JSONL);
+        if files.resume && !files.replace {
+            // Starting afresh, the results there are another run's: refused as without --resume.
+            if resumed.is_none() && !earlier.is_empty() {
+                return Err(WriteError::EarlierResults { dir: dir.to_path_buf(), files: earlier });
+            }
+            earlier.clear();
+        }
+        let write_err = |source| WriteError::Write { path: path.clone(), source };
+        let (journal, done, torn) = match resumed {
+            Some(j) => (Journal::reopen(&j).map_err(write_err)?, j.runs, j.torn),
+            None => (Journal::create(&path, &header).map_err(write_err)?, BTreeMap::new(), torn_header),
+        };
         Ok((RunOutput { staging, problem, names, files, earlier, journal, header, done }, torn))
     }
 
