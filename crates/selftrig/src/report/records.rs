@@ -30,7 +30,8 @@ pub const FORMAT: &str = "selftrig-runs/1";
 /// The name of the file in an output directory.
 pub const FILE: &str = "runs.jsonl";
 
-/// The longest line read back (a corrupt file without line feeds is not read into memory).
+/// The longest line read back: [`read_file`] refuses a longer one (a corrupt file without
+/// line feeds) before it reaches the JSON parser. The file itself is read whole.
 pub const MAX_LINE: usize = 16 << 20;
 
 /// The first line of `runs.jsonl`.
