@@ -402,7 +402,8 @@ impl RegionIndex {
         let mut todo = vec![0usize];
         while let Some(k) = todo.pop() {
             let (s, e) = (nodes[k].start as usize, nodes[k].end as usize);
-            if e - s <= LEAF {
+            // (Without components, every box holds every point: one leaf.)
+            if e - s <= LEAF || dim == 0 {
                 continue;
             }
             let axis = widest_axis(&order[s..e], dim, centre);
