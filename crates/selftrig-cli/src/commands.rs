@@ -368,7 +368,7 @@ fn reproduce(out: &Path, threads: Option<usize>, quiet: bool) -> Result<(), CliE
     report::files::write_all(out, &files)?;
     println(&r.table1.text())?;
     println(&r.table2.text())?;
-    println(&format!("Constants of the comparison samplers:\n{}", r.baselines.describe()))?;
+    println(&format!("Constants of the comparison samplers:\n{}{}", r.baselines.describe(), r.certified.describe()))?;
     println(&format!("wrote {} files to {}", files.len(), out.display()))
 }
 

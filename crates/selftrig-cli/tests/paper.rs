@@ -49,7 +49,7 @@ fn reproduce_writes_everything_and_the_paper_result_holds() {
     let t1 = read_table(&out.join("table1.csv"));
     let t2 = read_table(&out.join("table2.csv"));
     let col = |t: &[Col], n: &str| t.iter().find(|c| c.name == n).map(|c| (c.j, c.mean)).unwrap();
-    assert_eq!(t1.len(), 7, "seven columns");
+    assert_eq!(t1.len(), 8, "seven columns and the certified table");
     // Table 1: the nominal-prediction sampler has the largest mean interval, and a cost at
     // least 15% above continuous control at eta = 8.
     let (j_cont1, _) = col(&t1, "continuous");
@@ -66,6 +66,28 @@ fn reproduce_writes_everything_and_the_paper_result_holds() {
     // Its mean interval in Table 2 is within 5% of the paper's 0.2678 ms.
     let (_, mean_r2) = col(&t2, "proposed (robust)");
     assert!((mean_r2.unwrap() / 0.2678e-3 - 1.0).abs() <= 0.05, "mean {:?}", mean_r2);
+    certified_table_keeps_the_claim_with_fewer_updates(&out, &t1);
+}
+
+/// Table 1's certified table (issue #12): at least 3 times the proposed sampler's mean
+/// interval, and `verify` finds `L |x_k - x| <= delta` kept at every instant, at the corners
+/// of the `eta` range and seeded interior points, from the reproduced `table1.toml` (its
+/// table file beside it).
+fn certified_table_keeps_the_claim_with_fewer_updates(out: &std::path::Path, t1: &[Col]) {
+    let mean = |n: &str| t1.iter().find(|c| c.name == n).and_then(|c| c.mean).unwrap();
+    let factor = mean("certified table") / mean("proposed (robust)");
+    assert!(factor >= 3.0, "certified table: {factor} times the proposed sampler's mean interval");
+    let text = std::fs::read_to_string(out.join("table1.toml")).unwrap();
+    let head = &text[..text.find("[[strategy]]").unwrap()];
+    let block = &text[text.find("[[strategy]]\nname = \"certified table\"").unwrap()..];
+    let only = out.join("certified.toml");
+    std::fs::write(&only, format!("{head}{block}")).unwrap();
+    let o = bin().arg("verify").arg(&only).args(["--format", "json", "--quiet", "--samples", "2"]).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let doc: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let s = &doc["strategies"][0];
+    assert_eq!((s["ok"].as_bool(), s["held"].as_u64()), (Some(true), Some(25 * 4)), "{s}");
+    assert!(s["worst"]["ratio"].as_f64().unwrap() <= 1.0);
 }
 
 /// `verify` on the rigid body: the nominal self-triggered sampler violates its own event rule

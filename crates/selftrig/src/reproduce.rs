@@ -6,16 +6,21 @@
 //! The comparison samplers' constants are computed by written rules, not fitted to the
 //! paper's numbers (see [`Baselines`]).
 
+use std::sync::Arc;
+
 use crate::batch::{run_all, BatchError, BatchOptions, Progress, StrategyRuns};
+use crate::certify::timing::{timing, TimingOptions};
+use crate::certify::Claim;
 use crate::design::{
     cause, homogeneity_alpha, iss_constants, overshoot, range_corners, tau_star, Cause, IssConstants, Overshoot, TauStar,
     TauStarError,
 };
 use crate::examples::example;
 use crate::report::summarize;
-use crate::scenario::{from_str, Problem, ScenarioError, StrategyKind};
+use crate::scenario::{from_str, NamedStrategy, Problem, ScenarioError, StrategyConstants, StrategyKind};
 use crate::sim::{Simulator, TrajectoryRecorder};
-use crate::strategy::EventRule;
+use crate::strategy::region::{RegionTable, RegionTrigger};
+use crate::strategy::{EventRule, SelfTrigger, Strategy};
 
 /// The relative threshold of the paper's event rule, `0.79 sigma` with `sigma = 0.1`.
 pub const C_EVENT: f64 = 0.079;
@@ -30,6 +35,15 @@ pub const NU_TABLE2: [f64; 4] = [0.05 * 2.8, 61.1945, 3.3, 7.86];
 pub const ISO_ORDER: usize = 3;
 /// Index of the initial condition shown in the figures.
 pub const FIGURE_RUN: usize = 0;
+/// `delta` of the paper's robustness claim `L |x_k - x| <= delta` (Table 1).
+pub const DELTA: f64 = 2.8;
+/// The name of Table 1's extra column: the `region-table` sampler of `certify --timing`.
+pub const CERTIFIED: &str = "certified table";
+/// The file of its table, beside `table1.toml`.
+pub const CERTIFIED_FILE: &str = "table1-timing.json";
+/// Bisections of each orthant for the certified table (2,728 boxes on the region of radius
+/// about 1.45).
+pub const CERTIFIED_DEPTH: u32 = 9;
 
 /// The paper's values: `(column, J_avg, Avg. time \[ms\])` for Tables 1 and 2.
 pub const PAPER_TABLE1: [(&str, f64, Option<f64>); 6] = [
@@ -287,6 +301,44 @@ pub struct Reproduction {
     pub traces_w06: Vec<Trace>,
     /// The initial condition of the figures.
     pub figure_x0: Vec<f64>,
+    /// Table 1's certified table and what it achieved.
+    pub certified: Certified,
+}
+
+/// The `region-table` column of Table 1: a `certify --timing` table of the rule
+/// `|x_k - x| <= delta / L` (Lebesgue, the claim of the proposed sampler) on the region the loop
+/// visits from the unit sphere (radius [`Baselines::region`]), every `eta` in its range; outside
+/// it, the proposed sampler's formula.
+#[derive(Debug, Clone)]
+pub struct Certified {
+    /// The table.
+    pub table: RegionTable,
+    /// Radius of the region it covers.
+    pub radius: f64,
+    /// Updates of the proposed sampler over Table 1's runs divided by the table's.
+    pub factor: f64,
+    /// The largest `L |x_k - x| / delta` at any instant of the table's 25 runs (at most 1 keeps
+    /// the claim).
+    pub max_ratio: f64,
+    /// Updates that fell back to the formula (no box held `x_k`).
+    pub fallback_updates: u64,
+}
+
+impl Certified {
+    /// One paragraph of Markdown.
+    pub fn describe(&self) -> String {
+        format!(
+            "- certified table (region-table): `certify --timing` of the rule `{}` on the ball of radius {:.4} ({} boxes, every eta in [1, 8.2]), \
+             the proposed sampler's formula outside it; over Table 1's runs: {:.2} times fewer updates than the proposed sampler, \
+             largest L |x_k - x| / delta = {:.4} (the claim holds when <= 1), {} updates fell back\n",
+            self.table.rule,
+            self.radius,
+            self.table.regions.len(),
+            self.factor,
+            self.max_ratio,
+            self.fallback_updates
+        )
+    }
 }
 
 impl Reproduction {
@@ -302,7 +354,8 @@ impl Reproduction {
             t("table2.csv", self.table2.csv()),
             t("table1.toml", self.table1.scenario.clone()),
             t("table2.toml", self.table2.scenario.clone()),
-            t("baselines.md", format!("# Constants of the comparison samplers\n\n{}", self.baselines.describe())),
+            t("baselines.md", format!("# Constants of the comparison samplers\n\n{}{}", self.baselines.describe(), self.certified.describe())),
+            t(CERTIFIED_FILE, serde_json::to_string_pretty(&self.certified.table).unwrap_or_default() + "\n"),
         ]
     }
 }
@@ -380,6 +433,9 @@ pub enum ReproduceError {
     /// The runs could not start.
     #[error(transparent)]
     Batch(#[from] BatchError),
+    /// The certified table's strategy could not be made (a bug of this module).
+    #[error("the certified table: {0}")]
+    Certified(String),
 }
 
 fn parse(text: &str, name: &str) -> Result<Problem, ReproduceError> {
@@ -425,8 +481,11 @@ pub fn reproduce(threads: Option<usize>, progress: &(dyn Fn() + Sync)) -> Result
 
     let text1 = format!("{base1}{}", strategies(&baselines, &baselines.iss1, NU_TABLE1));
     let text2 = format!("{base2}{}", strategies(&baselines, &baselines.iss2, NU_TABLE2));
-    let p1 = parse(&text1, "table1")?;
+    let mut p1 = parse(&text1, "table1")?;
     let p2 = parse(&text2, "table2")?;
+    let pool = crate::batch::thread_pool(threads)?;
+    let (column, table) = pool.install(|| certified_column(&p1, baselines.region))?;
+    p1.strategies.push(column);
     let opts = BatchOptions { threads, ..BatchOptions::default() };
     let runs_done = |p: Progress| {
         if p.done.is_some() {
@@ -435,7 +494,8 @@ pub fn reproduce(threads: Option<usize>, progress: &(dyn Fn() + Sync)) -> Result
     };
     let r1 = run_all(&p1, &opts, &runs_done)?;
     let r2 = run_all(&p2, &opts, &runs_done)?;
-    let table1 = Table::from_runs("Table 1 (w = 0)", text1.clone(), &r1, &PAPER_TABLE1);
+    let table1 = Table::from_runs("Table 1 (w = 0)", format!("{text1}{}", certified_block()), &r1, &PAPER_TABLE1);
+    let certified = certified_outcome(&r1, table, baselines.region);
     let table2 = Table::from_runs("Table 2 (w = 0.6 on x2dot for t in [7.4, 8.92) s)", text2, &r2, &PAPER_TABLE2);
 
     // Figures 1 and 2: the motivating example, eta = 1 and eta = 8.
@@ -450,8 +510,60 @@ pub fn reproduce(threads: Option<usize>, progress: &(dyn Fn() + Sync)) -> Result
         traces_w0: traces(&p1, &[], FIGURE_RUN),
         traces_w06: traces(&p2, &[], FIGURE_RUN),
         figure_x0: p1.initial_conditions[FIGURE_RUN].clone(),
+        certified,
     })
 }
 
+/// The fallback of the certified table: the proposed sampler of Table 1, `h(r)` of (9).
+fn certified_fallback() -> String {
+    let [nu0, nu1, nu2, nu3] = NU_TABLE1;
+    format!("ln(1 + {nu0:?}/({nu2:?}*r + {nu3:?}))/{nu1:?}")
+}
+
+/// The column's strategy block in `table1.toml` (its table is [`CERTIFIED_FILE`] beside it).
+fn certified_block() -> String {
+    format!(
+        "\n[[strategy]]\nname = \"{CERTIFIED}\"\nkind = \"region-table\"\ntable = \"{CERTIFIED_FILE}\"\nfallback = \"{}\"\n",
+        certified_fallback()
+    )
+}
+
+/// The certified table on the ball of radius `radius` and its strategy (as `table1.toml`'s
+/// block reads it).
+fn certified_column(p: &Problem, radius: f64) -> Result<(NamedStrategy, RegionTable), ReproduceError> {
+    let claim = Claim::Deviation { limit: DELTA / NU_TABLE1[1] };
+    let table = timing(p, claim, &TimingOptions { radius, depth: CERTIFIED_DEPTH, cap: 1.0, order: 4 });
+    let mut vars = vec!["r".to_string()];
+    vars.extend(p.model.parameters.iter().map(|q| q.name.clone()));
+    let names: Vec<&str> = vars.iter().map(String::as_str).collect();
+    let source = certified_fallback();
+    let fallback = selftrig_expr::compile(&source, &names).map_err(|e| ReproduceError::Certified(e.to_string()))?;
+    let trigger = RegionTrigger::new(table.clone(), p.model.states.len(), fallback, source, CERTIFIED_FILE.to_string())
+        .map_err(|e| ReproduceError::Certified(e.to_string()))?;
+    let column = NamedStrategy {
+        name: CERTIFIED.to_string(),
+        kind: StrategyKind::RegionTable,
+        implements: trigger.claim().cloned(),
+        strategy: Strategy::SelfTriggered(SelfTrigger::RegionTable(Arc::new(trigger))),
+        constants: StrategyConstants::default(),
+        ultimate_bound: None,
+    };
+    Ok((column, table))
+}
+
+/// What the certified table achieved over Table 1's runs.
+fn certified_outcome(r1: &[StrategyRuns], table: RegionTable, radius: f64) -> Certified {
+    let runs = |name: &str| r1.iter().find(|r| r.name == name).map_or(&[][..], |r| &r.runs[..]);
+    let updates = |name: &str| runs(name).iter().map(|x| x.updates).sum::<u64>() as f64;
+    let limit = DELTA / NU_TABLE1[1];
+    Certified {
+        table,
+        radius,
+        factor: updates("proposed (robust)") / updates(CERTIFIED),
+        max_ratio: runs(CERTIFIED).iter().map(|x| x.max_deviation / limit).fold(0.0, f64::max),
+        fallback_updates: runs(CERTIFIED).iter().map(|x| x.fallback_updates).sum(),
+    }
+}
+
 /// Number of runs [`reproduce`] reports through its progress callback.
-pub const RUNS: u64 = 2 * 7 * 25;
+pub const RUNS: u64 = (8 + 7) * 25;
