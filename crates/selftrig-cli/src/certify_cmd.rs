@@ -128,7 +128,7 @@ fn timing_claim(p: &selftrig::scenario::Problem, o: &CertifyOptions, t: &TimingA
     let with: Vec<(String, Claim)> = p
         .strategies
         .iter()
-        .filter(|s| o.strategy.as_ref().map_or(true, |n| n == &s.name))
+        .filter(|s| o.strategy.is_none() || o.strategy.as_deref() == Some(s.name.as_str()))
         .filter_map(|s| Claim::of(s).ok().map(|(c, _)| (s.name.clone(), c)))
         .collect();
     match with.as_slice() {

@@ -1,6 +1,8 @@
 //! `certify`: soundness first. Enclosures against the rigid body's closed form under hold,
 //! verdicts against exact references, and refutations confirmed.
 
+#![allow(clippy::needless_range_loop)] // index loops over the three states mirror the formulas
+
 use selftrig::certify::{certify, enclosure, CertifyOptions, Verdict};
 use selftrig::sampling::SplitMix64;
 use selftrig_expr::Interval;

@@ -103,8 +103,9 @@ pub(crate) fn orthants(n: usize, r: f64) -> Vec<Vec<Interval>> {
 /// The volume of the Euclidean ball of radius `r` in `n` dimensions.
 pub(crate) fn ball_volume(n: usize, r: f64) -> f64 {
     // V_n = V_{n-2} 2 pi / n, V_0 = 1, V_1 = 2.
-    let mut v = if n % 2 == 0 { 1.0 } else { 2.0 };
-    let mut k = if n % 2 == 0 { 2 } else { 3 };
+    let even = n & 1 == 0;
+    let mut v = if even { 1.0 } else { 2.0 };
+    let mut k = if even { 2 } else { 3 };
     while k <= n {
         v *= 2.0 * std::f64::consts::PI / k as f64;
         k += 2;

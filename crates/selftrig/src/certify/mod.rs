@@ -351,7 +351,7 @@ fn nominal_field_norm(problem: &Problem, x: &[f64]) -> f64 {
     m.control(&zc, &mut u);
     let mut z = x.to_vec();
     z.extend_from_slice(&u);
-    z.extend(std::iter::repeat(0.0).take(m.disturbances.len()));
+    z.resize(z.len() + m.disturbances.len(), 0.0);
     z.extend_from_slice(&problem.nominal);
     let mut dx = vec![0.0; x.len()];
     m.field(&z, &mut dx);

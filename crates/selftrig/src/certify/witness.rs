@@ -89,8 +89,9 @@ pub(crate) fn search(problem: &Problem, s: &NamedStrategy, claim: Claim, c: &Can
         for p in &c.parameters {
             for w in &c.disturbances {
                 if let Some(found) = simulate(problem, s, claim, x, p, w) {
-                    if worst.as_ref().map_or(true, |b| found.ratio > b.ratio) {
-                        worst = Some(found);
+                    match &worst {
+                        Some(b) if b.ratio >= found.ratio => {}
+                        _ => worst = Some(found),
                     }
                 }
             }
