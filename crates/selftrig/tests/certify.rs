@@ -262,3 +262,80 @@ fn timing_on_a_linear_plant_is_sound_and_tight() {
     eprintln!("linear plant: mean tau_lo / exact minimum over {} boxes = {mean:.3}", ratios.len());
     assert!(mean >= 0.5, "mean tau_lo / exact minimum = {mean}");
 }
+
+/// The rigid body under a homogeneous sampler that stands for the relative rule
+/// `|x_k - x| <= 0.079 |x|` (`tau_star`, `alpha = 2`).
+fn relative_rigid_body(tau_star: f64) -> selftrig::scenario::Problem {
+    let text = format!(
+        r#"name = "rb-rel"
+[model]
+states = ["x1", "x2", "x3"]
+inputs = ["u1", "u2"]
+dynamics = ["u1", "u2", "eta*x1*x2"]
+[model.parameters.eta]
+nominal = 1.0
+actual = 8.0
+range = [1.0, 8.2]
+[controller]
+law = ["-x1*x2 - 2*x2*x3 - x1 - x3", "2*x1*x2*x3 + 3*x3^2 - x2"]
+[simulation]
+horizon = 1.0
+[initial_conditions]
+points = [[1.0, 0.0, 0.0]]
+[[strategy]]
+name = "h"
+kind = "homogeneous"
+tau_star = {tau_star:?}
+alpha = 2.0
+rule = "relative"
+c = 0.079
+"#
+    );
+    selftrig::scenario::from_str(&text, "rel.toml").unwrap()
+}
+
+/// The exact worst `|e(t)| / (0.079 |x_k + e(t)|)` over `[0, h(x_k)]` (200 instants) and the
+/// ends of the eta range.
+fn exact_relative_ratio(tau_star: f64, xk: [f64; 3]) -> f64 {
+    let r2: f64 = xk.iter().map(|v| v * v).sum();
+    let h = tau_star / (1.0 + r2);
+    let mut worst: f64 = 0.0;
+    for eta in [1.0, 8.2] {
+        for k in 1..=200 {
+            let e = exact_deviation(xk, eta, 0.0, h * k as f64 / 200.0);
+            let x: Vec<f64> = (0..3).map(|i| xk[i] + e[i]).collect();
+            let n = |v: &[f64]| v.iter().map(|a| a * a).sum::<f64>().sqrt();
+            worst = worst.max(n(&e) / (0.079 * n(&x)));
+        }
+    }
+    worst
+}
+
+#[test]
+fn relative_claims_are_proved_at_the_origin_by_scaling_and_only_when_true() {
+    // tau_star = 2 ms: proved on the whole ball, the origin included, and the certified bound
+    // is above the exact ratio everywhere, down to |x_k| = 1e-6
+    let p = relative_rigid_body(0.002);
+    let s = &certify(&p, &CertifyOptions::new(1.5)).unwrap().strategies[0];
+    assert_eq!(s.verdict, Verdict::Proved, "{}", s.origin);
+    let bound = s.worst_ratio.unwrap();
+    let mut rng = SplitMix64(9);
+    for k in 0..2000 {
+        let scale = [1.5, 0.1, 1e-3, 1e-6][k % 4];
+        let x = ball_point(&mut rng, scale);
+        let exact = exact_relative_ratio(0.002, x);
+        assert!(exact <= bound, "exact {exact} above the certified {bound} at {x:?}");
+    }
+    // A tau_star that violates the rule near the origin (the linearisation alone breaks it):
+    // never proved.
+    let mut tau = 0.002;
+    let near: Vec<[f64; 3]> = (0..200).map(|_| ball_point(&mut rng, 1e-4)).collect();
+    while near.iter().map(|x| exact_relative_ratio(tau, *x)).fold(0.0, f64::max) <= 1.02 {
+        tau *= 1.1;
+    }
+    let p = relative_rigid_body(tau);
+    let mut o = CertifyOptions::new(1.5);
+    o.max_boxes = 20_000;
+    let s = &certify(&p, &o).unwrap().strategies[0];
+    assert_ne!(s.verdict, Verdict::Proved, "tau_star = {tau} violates near the origin");
+}

@@ -31,9 +31,9 @@
 //!    [`selftrig_expr::OdeTaylor`]) and `x_p(S + B)` encloses the Lagrange remainder, the
 //!    solution staying in `S + B` on the step. Evaluated at `s` in `[0, h]` (the range) and at
 //!    `s = h` (the end), and intersected with the first-order enclosures (both are valid).
-//!    The coefficients assume a disturbance constant in time, so this step is used only when
-//!    the disturbance box is `{0}`; with disturbances the enclosure is of first order (valid
-//!    for every measurable signal in the box).
+//!    The coefficients assume a disturbance and parameters constant in time, so this step is
+//!    used only when the disturbance box is `{0}` and no parameter is `time_varying`; otherwise
+//!    the enclosure is of first order (valid for every measurable signal in the boxes).
 //!
 //! Steps are halved when the a-priori iteration fails (the step is too long for the Picard
 //! operator to contract), down to [`MIN_STEP_FRACTION`] of `T`.
@@ -86,7 +86,7 @@ impl<'a> Hold<'a> {
     /// Taylor tightening of `order` (1: none).
     pub(crate) fn new(field: &'a Field, x: Vec<Interval>, w: &'a [Interval], p: &'a [Interval], order: usize) -> Self {
         let u = field.control(&x);
-        let still = w.iter().all(|v| v.lo == 0.0 && v.hi == 0.0);
+        let still = w.iter().all(|v| v.lo == 0.0 && v.hi == 0.0) && !field.time_varying;
         let consts = u.len() + w.len() + p.len();
         let taylor = (order >= 2 && still)
             .then(|| OdeTaylor::new(&field.f, field.n, consts).ok())

@@ -1,7 +1,7 @@
 //! The model's vector field and its Jacobians, compiled once and evaluated over boxes with
 //! outward-rounded interval arithmetic ([`selftrig_expr::Interval`]).
 
-use selftrig_expr::{Interval, Program};
+use selftrig_expr::{parse, Interval, Program};
 
 use crate::model::Model;
 
@@ -14,6 +14,20 @@ pub(crate) struct Field {
     pub(crate) kappa: Vec<Program>,
     /// Nominal parameter values (the controller's).
     pub(crate) nominal: Vec<Interval>,
+    /// Whether some parameter may vary in time (then the Taylor tightening, which assumes
+    /// constant parameters, is not used).
+    pub(crate) time_varying: bool,
+    /// `df/dx`, `df/du` over `[x | u | w | eta]` and `dkappa/dx` over `[x | eta]` (symbolic
+    /// derivatives of the source text), for the scaled enclosures at the origin; `None` when
+    /// an expression cannot be differentiated.
+    pub(crate) jacobians: Option<Jacobians>,
+}
+
+/// The Jacobians of [`Field::jacobians`], row `i`, column `j`.
+pub(crate) struct Jacobians {
+    pub(crate) fx: Vec<Vec<Program>>,
+    pub(crate) fu: Vec<Vec<Program>>,
+    pub(crate) kx: Vec<Vec<Program>>,
 }
 
 impl Field {
@@ -25,6 +39,8 @@ impl Field {
             f: model.dynamics.clone(),
             kappa: model.controller.clone(),
             nominal: model.nominal().into_iter().map(Interval::point).collect(),
+            time_varying: model.parameters.iter().any(|p| p.time_varying),
+            jacobians: jacobians(model),
         }
     }
 
@@ -66,4 +82,33 @@ pub(crate) fn norm(x: &[Interval]) -> Interval {
         hi = hi + Interval::point(v.mag()).sqr();
     }
     Interval::new(lo.sqrt().lo, hi.sqrt().hi)
+}
+
+/// The Jacobians of `model`, or `None` when some derivative cannot be formed.
+fn jacobians(model: &Model) -> Option<Jacobians> {
+    let fvars = model.field_variables();
+    let kvars = model.control_variables();
+    Some(Jacobians {
+        fx: jacobian(&model.dynamics_src, &model.states, &fvars)?,
+        fu: jacobian(&model.dynamics_src, &model.inputs, &fvars)?,
+        kx: jacobian(&model.controller_src, &model.states, &kvars)?,
+    })
+}
+
+/// `d src_i / d wrt_j`, compiled over `vars`.
+fn jacobian(src: &[String], wrt: &[String], vars: &[String]) -> Option<Vec<Vec<Program>>> {
+    let names: Vec<&str> = vars.iter().map(String::as_str).collect();
+    src.iter()
+        .map(|s| {
+            let ast = parse(s).ok()?;
+            wrt.iter().map(|v| ast.derivative(v).compile(&names).ok()).collect()
+        })
+        .collect()
+}
+
+/// `A v` for an interval matrix `A` (rows of programs evaluated over `z`) and a box `v`.
+pub(crate) fn times(a: &[Vec<Program>], z: &[Interval], v: &[Interval]) -> Vec<Interval> {
+    a.iter()
+        .map(|row| row.iter().zip(v).fold(Interval::point(0.0), |acc, (p, vj)| acc + p.eval_interval(z) * *vj))
+        .collect()
 }

@@ -21,14 +21,16 @@
 //! The origin: the boxes of the region have the origin as a corner. A deviation claim is
 //! proved near it like anywhere else when the sampler's hold is bounded there (`nu3 > 0`, or a
 //! disturbance bound in the formula); when it is not (`h(0) = inf`), the boxes at the origin
-//! stay undecided and the report says so. A relative claim `|x_k - x| <= c |x|` cannot be
-//! proved by a box that contains the origin (both sides vanish there); those boxes stay
-//! undecided and the proved fraction says how much of the region they are.
+//! stay undecided and the report says so. A relative claim `|x_k - x| <= c |x|` vanishes on
+//! both sides at the origin: a box containing it is proved in scaled coordinates
+//! `x_k = s z` ([`origin`]) when the origin is an equilibrium without disturbance; otherwise
+//! those boxes stay undecided and the proved fraction says how much of the region they are.
 
 pub mod bnb;
 pub mod claim;
 pub mod enclosure;
 pub mod field;
+pub mod origin;
 pub mod timing;
 pub mod witness;
 
@@ -259,6 +261,15 @@ fn judge_box(s: &NamedStrategy, field: &Field, claim: Claim, b: &[Interval], o: 
         Ok(t) if t.is_finite() => t,
         _ => return Outcome::Open(f64::INFINITY),
     };
+    let at_origin = b.iter().all(|v| v.contains(0.0));
+    if let (Claim::Relative { .. }, true) = (claim, at_origin) {
+        let still = w.iter().all(|v| v.lo == 0.0 && v.hi == 0.0);
+        return match origin::ratio_at_origin(field, claim, b, t, p).filter(|_| still) {
+            Some(r) if r <= 1.0 => Outcome::Proved(r),
+            Some(r) => Outcome::Open(r),
+            None => Outcome::Open(f64::INFINITY),
+        };
+    }
     let hold = Hold::new(field, b.to_vec(), w, p, o.order);
     let mut worst: f64 = 0.0;
     let steps = hold.steps(t, t, |step| {
@@ -316,9 +327,10 @@ fn origin_note(s: &NamedStrategy, field: &Field, claim: Claim) -> String {
     let tiny = vec![Interval::new(-1e-9, 1e-9); field.n];
     let bounded = claim::hold_upper(&s.strategy, field, &tiny).is_ok_and(f64::is_finite);
     match (claim, bounded) {
-        (Claim::Relative { .. }, _) => {
-            "the relative claim vanishes at x_k = 0: boxes containing the origin are not proved".into()
-        }
+        (Claim::Relative { .. }, _) => "the relative claim vanishes at x_k = 0: boxes containing the origin are enclosed in \
+             scaled coordinates x_k = s z, e = s e~ (mean-value form of the field along the segment from the origin; \
+             needs f(0, kappa(0), 0, eta) = 0 and no disturbance)"
+            .into(),
         (Claim::Deviation { .. }, true) => "the hold is bounded at x_k = 0: boxes at the origin are enclosed like any other".into(),
         (Claim::Deviation { .. }, false) => {
             "the hold is unbounded at x_k = 0 (h(0) = inf): boxes containing the origin are not proved".into()
