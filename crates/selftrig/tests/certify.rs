@@ -339,3 +339,95 @@ fn relative_claims_are_proved_at_the_origin_by_scaling_and_only_when_true() {
     let s = &certify(&p, &o).unwrap().strategies[0];
     assert_ne!(s.verdict, Verdict::Proved, "tau_star = {tau} violates near the origin");
 }
+
+/// A damped oscillator `x1' = x2`, `x2' = -x1 - 0.5 x2 + u` with `u = -x1_k - x2_k` held: the
+/// deviation is `e(t) = (e^{At} - I) x_k + (int_0^t e^{As} ds) b u`, computed here by the
+/// exponential series (60 terms, `|A t| <= 6`: terms below 1e-30 of the sum).
+fn oscillator_deviation(xk: [f64; 2], t: f64) -> [f64; 2] {
+    let a = [[0.0, 1.0], [-1.0, -0.5]];
+    let u = -xk[0] - xk[1];
+    // sum_k A^k t^k / k! and sum_k A^k t^(k+1) / (k+1)!
+    let mut term = [[1.0, 0.0], [0.0, 1.0]];
+    let mut exp = [[0.0; 2]; 2];
+    let mut int = [[0.0; 2]; 2];
+    for k in 0..60 {
+        for i in 0..2 {
+            for j in 0..2 {
+                exp[i][j] += term[i][j];
+                int[i][j] += term[i][j] * t / (k + 1) as f64;
+            }
+        }
+        let mut next = [[0.0; 2]; 2];
+        for i in 0..2 {
+            for j in 0..2 {
+                next[i][j] = (a[i][0] * term[0][j] + a[i][1] * term[1][j]) * t / (k + 1) as f64;
+            }
+        }
+        term = next;
+    }
+    std::array::from_fn(|i| exp[i][0] * xk[0] + exp[i][1] * xk[1] - xk[i] + int[i][1] * u)
+}
+
+#[test]
+fn timing_on_a_linear_oscillator_brackets_the_exact_event_times() {
+    let text = r#"name = "osc"
+[model]
+states = ["x1", "x2"]
+inputs = ["u"]
+dynamics = ["x2", "-x1 - 0.5*x2 + u"]
+[controller]
+law = ["-x1 - x2"]
+[simulation]
+horizon = 1.0
+[initial_conditions]
+points = [[1.0, 0.0]]
+[[strategy]]
+name = "p"
+kind = "periodic"
+period = 0.01
+"#;
+    let p = selftrig::scenario::from_str(text, "osc.toml").unwrap();
+    let d = 0.1;
+    let t = timing(&p, Claim::Deviation { limit: d }, &TimingOptions { radius: 2.0, depth: 6, cap: 3.0, order: 4 });
+    let norm = |e: [f64; 2]| e.iter().map(|v| v * v).sum::<f64>().sqrt();
+    // the exact first time |e| reaches d, on a grid of 3000 steps refined by bisection
+    let first_event = |x: [f64; 2]| -> f64 {
+        let n = 3000;
+        for k in 1..=n {
+            let (t0, t1) = (3.0 * (k - 1) as f64 / n as f64, 3.0 * k as f64 / n as f64);
+            if norm(oscillator_deviation(x, t1)) >= d {
+                let (mut lo, mut hi) = (t0, t1);
+                for _ in 0..60 {
+                    let mid = 0.5 * (lo + hi);
+                    if norm(oscillator_deviation(x, mid)) >= d { hi = mid } else { lo = mid }
+                }
+                return hi;
+            }
+        }
+        f64::INFINITY
+    };
+    let mut rng = SplitMix64(21);
+    let mut ratios = Vec::new();
+    for r in &t.regions {
+        let mut min_event = f64::INFINITY;
+        for k in 0..25 {
+            let x: [f64; 2] = if k < 4 {
+                [if k & 1 == 0 { r.lower[0] } else { r.upper[0] }, if k & 2 == 0 { r.lower[1] } else { r.upper[1] }]
+            } else {
+                std::array::from_fn(|i| r.lower[i] + (r.upper[i] - r.lower[i]) * rng.uniform())
+            };
+            let te = first_event(x);
+            assert!(r.tau_lo <= te * (1.0 + 1e-9), "tau_lo {} after the exact event {te} at {x:?}", r.tau_lo);
+            if let Some(h) = r.tau_hi {
+                assert!(h >= te * (1.0 - 1e-9), "tau_hi {h} before the exact event {te} at {x:?}");
+            }
+            min_event = min_event.min(te);
+        }
+        if min_event < 3.0 {
+            ratios.push(r.tau_lo / min_event);
+        }
+    }
+    let mean = ratios.iter().sum::<f64>() / ratios.len() as f64;
+    eprintln!("oscillator: mean tau_lo / sampled exact minimum over {} boxes = {mean:.3}", ratios.len());
+    assert!(mean >= 0.5, "mean tau_lo / exact minimum = {mean}");
+}
