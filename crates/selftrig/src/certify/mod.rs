@@ -271,16 +271,32 @@ fn judge_box(s: &NamedStrategy, field: &Field, claim: Claim, b: &[Interval], o: 
         };
     }
     let hold = Hold::new(field, b.to_vec(), w, p, o.order);
+    // One step over the hold; when that is too wide to prove the claim, steps of a quarter
+    // (the enclosure is then split in time: each step's range is taken from its own start).
+    let mut best = f64::INFINITY;
+    for pieces in TIME_SPLITS {
+        let r = worst_ratio(&hold, claim, b, t, t / pieces);
+        if r <= 1.0 {
+            return Outcome::Proved(r);
+        }
+        best = best.min(r);
+    }
+    Outcome::Open(best)
+}
+
+/// The time splits `judge_box` tries, in order.
+const TIME_SPLITS: [f64; 2] = [1.0, 4.0];
+
+/// The largest ratio bound over the steps of an enclosure on `[0, t]` (NaN or `inf` when
+/// there is none), stopping at the first step above 1.
+fn worst_ratio(hold: &Hold<'_>, claim: Claim, b: &[Interval], t: f64, max_step: f64) -> f64 {
     let mut worst: f64 = 0.0;
-    let steps = hold.steps(t, t, |step| {
+    let steps = hold.steps(t, max_step, |step| {
         let r = claim.ratio(b, &step.range);
         worst = if r.is_nan() { f64::NAN } else { worst.max(r) };
         worst <= 1.0
     });
-    match steps {
-        Some(_) if worst <= 1.0 => Outcome::Proved(worst),
-        _ => Outcome::Open(worst),
-    }
+    if steps.is_some() { worst } else { f64::INFINITY }
 }
 
 /// Witness candidates: seeded points of the region and of the undecided boxes with the
