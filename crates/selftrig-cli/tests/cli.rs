@@ -213,7 +213,7 @@ fn kinds_without_l_m1(dir: &Path) -> PathBuf {
 
 fn certificate(dir: &Path, radius: f64, m1: f64) -> PathBuf {
     let f = dir.join("cert.json");
-    std::fs::write(&f, format!("{{\"status\": \"certified\", \"radius\": {radius}, \"M1\": {m1}}}")).unwrap();
+    std::fs::write(&f, format!("{{\"status\": \"certified\", \"proof\": {{\"proved\": true}}, \"radius\": {radius}, \"M1\": {m1}}}")).unwrap();
     f
 }
 

@@ -6,17 +6,19 @@ use selftrig::sampling::{ball_points, SplitMix64};
 use serde_json::{json, Value};
 
 use crate::poly::Poly;
+use crate::proof::ProofReport;
 use crate::system::PolySystem;
 
 /// What a certificate is worth.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum CertStatus {
-    /// The solver reached full accuracy and the independent check passed.
+    /// Every inequality is proved ([`crate::proof`]: rounded Gram matrices with a rigorous
+    /// residual bound) and the independent sample check passed.
     Certified,
-    /// The solver reached full accuracy but the independent check failed.
+    /// The independent sample check found a violation: not a certificate.
     CheckFailed,
-    /// The solver did not reach full accuracy (e.g. `AlmostSolved`,
-    /// `InsufficientProgress`): the numbers are reported, not certified.
+    /// Not proved (the solver's numbers do not survive rounding, e.g. after an inaccurate
+    /// solve): the numbers are reported, not certified.
     Inaccurate,
 }
 
@@ -100,22 +102,30 @@ pub struct Certificate {
     /// Directions removed from the linear part of the decay constraint's bases (facial
     /// reduction; the common null space of the linearisation).
     pub reduced_directions: Vec<Vec<f64>>,
-    /// The main solve (`V`, `c2`).
+    /// The main solve (`c2`).
     pub solve: SolveInfo,
+    /// The back-off solve (`V` with the constants fixed), when it ran and gave a point.
+    pub solve_backoff: Option<SolveInfo>,
     /// The solve for `c4`.
     pub solve_c4: Option<SolveInfo>,
+    /// The back-off solve of the gradient inequality.
+    pub solve_c4_backoff: Option<SolveInfo>,
+    /// The proof of the inequalities (`None`: not attempted).
+    pub proof: Option<ProofReport>,
     /// The independent check.
     pub check: Option<CheckReport>,
 }
 
 impl Certificate {
-    /// Whether this is a certificate that passed its check.
+    /// Whether this is a proved certificate that passed its check.
     pub fn is_certified(&self) -> bool {
         self.status == CertStatus::Certified
     }
-    /// `M1 = sqrt(c2 / c1)`: `|x(t)| <= M1 |x(0)|` while the trajectory stays in the ball.
+    /// `M1 = sqrt(c2 / c1)`, rounded up (division and `sqrt` are correctly rounded; one ulp
+    /// up after each): `|x(t)| <= M1 |x(0)|` while the trajectory stays in the ball.
     pub fn m1(&self) -> f64 {
-        (self.c2 / self.c1).sqrt()
+        let up = |x: f64| if x > 0.0 && x.is_finite() { f64::from_bits(x.to_bits() + 1) } else { x };
+        up(up(self.c2 / self.c1).sqrt())
     }
 }
 
@@ -200,11 +210,41 @@ fn solve_json(s: &SolveInfo) -> Value {
     })
 }
 
+fn num(x: f64) -> Value {
+    if x.is_finite() {
+        json!(x)
+    } else {
+        json!(format!("{x}"))
+    }
+}
+
+fn proof_json(p: &ProofReport) -> Value {
+    json!({
+        "method": ProofReport::METHOD,
+        "proved": p.proved(),
+        "seconds": p.seconds,
+        "change_of_variables": p.change_of_variables,
+        "constraints": p.constraints.iter().map(|c| json!({
+            "name": c.name,
+            "proved": c.proved(),
+            "gram_size": c.size,
+            "min_eigenvalue_lower_bound": num(c.min_eigenvalue),
+            "residual_norm_bound": num(c.residual),
+            "multiplier_min_eigenvalue_lower_bound": num(c.multiplier_min_eigenvalue),
+            "failure": c.failure.as_ref().map(ToString::to_string),
+        })).collect::<Vec<_>>(),
+    })
+}
+
 /// The certificate as one JSON document: `status`, `radius`, `degree`, `c1`..`c4`,
 /// `decay_power`, `M1`, `variables` (parameter names first, then state names), `V` (terms
 /// `{"coefficient", "exponents"}` over `variables`, full precision), `parameter_ranges`,
-/// `reduced_directions`, `solver` and `solver_c4` (status, iterations, times, Gram
-/// eigenvalues) and `check` (worst margins, samples, seed, passed).
+/// `reduced_directions`, `solver`, `solver_backoff`, `solver_c4` and `solver_c4_backoff`
+/// (status, iterations, times, Gram eigenvalues), `proof` (`method`, `proved`, `seconds`,
+/// `change_of_variables` and per inequality `name`, `proved`, `gram_size`,
+/// `min_eigenvalue_lower_bound`, `residual_norm_bound`,
+/// `multiplier_min_eigenvalue_lower_bound`, `failure`; non-finite numbers as strings) and
+/// `check` (worst margins, samples, seed, passed).
 pub fn to_json(cert: &Certificate) -> Value {
     let terms: Vec<Value> = cert
         .v
@@ -226,7 +266,10 @@ pub fn to_json(cert: &Certificate) -> Value {
         "V": terms,
         "reduced_directions": cert.reduced_directions,
         "solver": solve_json(&cert.solve),
+        "solver_backoff": cert.solve_backoff.as_ref().map(solve_json),
         "solver_c4": cert.solve_c4.as_ref().map(solve_json),
+        "solver_c4_backoff": cert.solve_c4_backoff.as_ref().map(solve_json),
+        "proof": cert.proof.as_ref().map(proof_json),
         "check": cert.check.as_ref().map(|c| json!({
             "samples": c.samples, "seed": c.seed, "passed": c.passed,
             "lower_margin": c.lower, "upper_margin": c.upper,
@@ -235,8 +278,25 @@ pub fn to_json(cert: &Certificate) -> Value {
     })
 }
 
+fn proof_text(s: &mut String, p: &ProofReport) {
+    s.push_str(&format!("proof ({:.3} s): {}; {}\n", p.seconds, if p.proved() { "proved" } else { "NOT proved" }, ProofReport::METHOD));
+    for c in &p.constraints {
+        s.push_str(&format!(
+            "  {}: {}, Gram size {}, lambda_min >= {:.3e}, residual <= {:.3e}, multipliers' lambda_min >= {:.3e}{}\n",
+            c.name,
+            if c.proved() { "proved" } else { "not proved" },
+            c.size,
+            c.min_eigenvalue,
+            c.residual,
+            c.multiplier_min_eigenvalue,
+            c.failure.as_ref().map(|f| format!(" ({f})")).unwrap_or_default()
+        ));
+    }
+}
+
 /// The certificate as text: status, `V` with `digits` significant digits, the constants,
-/// `m`, `M1`, solver status, iterations and times, and the check.
+/// `m`, `M1`, solver status, iterations and times, the proof's margins per inequality, and
+/// the check.
 pub fn to_text(cert: &Certificate, digits: usize) -> String {
     let mut s = String::new();
     let line = |s: &mut String, t: String| {
@@ -272,8 +332,13 @@ pub fn to_text(cert: &Certificate, digits: usize) -> String {
         )
     };
     line(&mut s, solve_line("solver", &cert.solve));
-    if let Some(c4) = &cert.solve_c4 {
-        line(&mut s, solve_line("solver (c4)", c4));
+    for (what, x) in [("solver (back-off)", &cert.solve_backoff), ("solver (c4)", &cert.solve_c4), ("solver (c4, back-off)", &cert.solve_c4_backoff)] {
+        if let Some(x) = x {
+            line(&mut s, solve_line(what, x));
+        }
+    }
+    if let Some(p) = &cert.proof {
+        proof_text(&mut s, p);
     }
     if let Some(c) = &cert.check {
         line(&mut s, format!(

@@ -7,13 +7,19 @@
 //! - [`system`]: the polynomial closed loop of a [`selftrig::model::Model`];
 //! - [`cert`]: certificates, their independent sample check, text and JSON;
 //! - [`linalg`]: Jacobi eigenvalues, Gaussian elimination, Hurwitz test;
+//! - [`exact`] and [`proof`]: tight interval arithmetic and the rigorous part of the proofs
+//!   (rounded and projected Gram matrices, residual and eigenvalue bounds);
 //! - with the cargo feature `sos`: [`sdp`] (SOS programs as semidefinite programs, solved by
 //!   Clarabel with the system OpenBLAS) and [`search`] (the Lyapunov search
-//!   [`search::lyapunov`]).
+//!   [`search::lyapunov`]), and [`certify`] (the proof of a found certificate).
 
 pub mod cert;
+#[cfg(feature = "sos")]
+pub mod certify;
+pub mod exact;
 pub mod linalg;
 pub mod poly;
+pub mod proof;
 #[cfg(feature = "sos")]
 pub mod sdp;
 #[cfg(feature = "sos")]
@@ -23,5 +29,5 @@ pub mod system;
 pub use cert::{check, to_json, to_text, CertStatus, Certificate, CheckReport, SolveInfo};
 pub use poly::{monomials, sum_squares, Poly, PolyError};
 #[cfg(feature = "sos")]
-pub use search::{is_sos, lyapunov, Options};
+pub use search::{is_sos, lyapunov, prove_certificate, Options};
 pub use system::{PolySystem, SosError};

@@ -58,6 +58,10 @@ pub struct Options {
     pub max_iter: u32,
     /// Clarabel's progress output (default off).
     pub verbose: bool,
+    /// The back-off solves before the proof (default on): with the reported constants fixed,
+    /// maximise the distance of the Gram matrices to the boundary of the PSD cone (Löfberg
+    /// 2009), so that rounding keeps them positive definite.
+    pub backoff: bool,
 }
 
 impl Default for Options {
@@ -72,6 +76,7 @@ impl Default for Options {
             seed: 1,
             max_iter: 200,
             verbose: false,
+            backoff: true,
         }
     }
 }
@@ -85,13 +90,27 @@ pub fn decay_power(sys: &PolySystem) -> (u32, Vec<Vec<f64>>, Vec<Vec<f64>>) {
     (if hurwitz { 2 } else { 4 }, null, range)
 }
 
-struct Region<'a> {
-    sys: &'a PolySystem,
-    radius: f64,
+/// Which multiplier a Gram matrix of a constraint belongs to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Mult {
+    /// `s0` (multiplier 1).
+    One,
+    /// `s_R`, multiplier `R^2 - |x|^2`.
+    Ball,
+    /// `s_j`, multiplier `(eta_j - a_j)(b_j - eta_j)`.
+    Param(usize),
+}
+
+/// The Gram matrices of one constraint (index in the program's list) and their multipliers.
+pub(crate) type Parts = Vec<(usize, Mult)>;
+
+pub(crate) struct Region<'a> {
+    pub(crate) sys: &'a PolySystem,
+    pub(crate) radius: f64,
 }
 
 impl Region<'_> {
-    fn nv(&self) -> usize {
+    pub(crate) fn nv(&self) -> usize {
         self.sys.np + self.sys.n
     }
     /// State part of a basis: linear part (monomials or the given linear forms), then the
@@ -129,18 +148,21 @@ impl Region<'_> {
     }
     /// Adds `p >= 0` on the region; `p` has state degree `xdeg` and parameter degree
     /// `pdeg`.
-    fn constrain(&self, prog: &mut SosProgram, name: &str, p: &LinPoly, xdeg: u32, pdeg: u32, linear: Option<&[Vec<f64>]>) {
+    /// Returns the Gram matrices created, each with its multiplier `g` (`1` for `s0`).
+    fn constrain(&self, prog: &mut SosProgram, name: &str, p: &LinPoly, xdeg: u32, pdeg: u32, linear: Option<&[Vec<f64>]>) -> Parts {
         let nv = self.nv();
         let k = i64::from(pdeg.div_ceil(2));
         let hi = i64::from(xdeg.div_ceil(2));
-        let (_, s0) = prog.new_sos(&format!("{name}.s0"), self.basis(k, hi, linear));
+        let (g0, s0) = prog.new_sos(&format!("{name}.s0"), self.basis(k, hi, linear));
+        let mut parts = vec![(g0, Mult::One)];
         let mut rest = p.add_scaled(&s0, -1.0);
         let xi = self.sys.state_idx();
         let ball = Poly::constant(nv, self.radius * self.radius).sub(&sum_squares(nv, &xi));
         let bb = self.basis(k, hi - 1, linear);
         if !bb.is_empty() {
-            let (_, sr) = prog.new_sos(&format!("{name}.ball"), bb);
+            let (gr, sr) = prog.new_sos(&format!("{name}.ball"), bb);
             rest = rest.add_scaled(&sr.mul_poly(&ball), -1.0);
+            parts.push((gr, Mult::Ball));
         }
         for (j, r) in self.sys.ranges.iter().enumerate() {
             let bj = self.basis(k - 1, hi, linear);
@@ -149,10 +171,12 @@ impl Region<'_> {
             }
             let e = Poly::var(nv, j);
             let g = e.sub(&Poly::constant(nv, r[0])).mul(&Poly::constant(nv, r[1]).sub(&e));
-            let (_, sj) = prog.new_sos(&format!("{name}.{}", self.sys.variables[j]), bj);
+            let (gj, sj) = prog.new_sos(&format!("{name}.{}", self.sys.variables[j]), bj);
             rest = rest.add_scaled(&sj.mul_poly(&g), -1.0);
+            parts.push((gj, Mult::Param(j)));
         }
         prog.add_zero(&rest);
+        parts
     }
 }
 
@@ -214,13 +238,21 @@ pub fn is_sos(p: &Poly) -> Result<bool, SosError> {
     }
 }
 
+/// The constants of the reported certificate (the first solve's `c2`, with the safety margin).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Constants {
+    pub(crate) c1: f64,
+    pub(crate) c2: f64,
+    pub(crate) c3: f64,
+}
+
 /// Searches a Lyapunov function of state degree `degree` (even, `>= 2`) for the closed loop
 /// of `model` on `|x| <= radius` and the parameter box (see the module documentation for
-/// the formulation), then checks it on samples.
+/// the formulation), proves its inequalities ([`crate::certify`]) and checks it on samples.
 ///
 /// Returns `Err` for a non-polynomial model, bad arguments, an infeasible program or a
 /// solver failure without a point; a [`Certificate`] otherwise, whose
-/// [`status`](Certificate::status) says whether it is certified.
+/// [`status`](Certificate::status) says whether it is proved.
 pub fn lyapunov(model: &Model, radius: f64, degree: u32, opts: &Options) -> Result<Certificate, SosError> {
     validate(radius, degree, opts)?;
     let sys = PolySystem::from_model(model)?;
@@ -228,28 +260,59 @@ pub fn lyapunov(model: &Model, radius: f64, degree: u32, opts: &Options) -> Resu
     let m = opts.decay_power.unwrap_or(m_auto);
     let reduce = opts.facial_reduction && m > 2 && !null.is_empty() && !range.is_empty();
     let region = Region { sys: &sys, radius };
-    let main = region.search_v(degree, m, opts, if reduce { Some(&range) } else { None })?;
-    let (c4, solve_c4, accurate_c4) = region.search_c4(&main.v, degree, opts);
+    let lin = if reduce { Some(range.as_slice()) } else { None };
     let e = opts.margin;
+    let first = region.search_v(degree, m, opts, lin, None)?;
+    let k = Constants { c1: 1.0 - e, c2: first.c2 * (1.0 + e), c3: opts.decay * (1.0 - e) };
+    let accurate = first.accurate;
+    let first_info = first.solve.clone();
+    // The back-off solve (fixed constants, Gram matrices pushed into the cone's interior);
+    // without a finite point, the first solve's point is proved instead.
+    let (main, backoff) = match opts.backoff.then(|| region.search_v(degree, m, opts, lin, Some(k))) {
+        Some(Ok(b)) => {
+            let info = b.solve.clone();
+            (b, Some(info))
+        }
+        Some(Err(_)) | None => (first, None),
+    };
+    let face = if reduce { crate::certify::face(&null, sys.n) } else { None };
+    let v = match &face {
+        Some(f) => crate::certify::project_face(&sys, &main.v, f),
+        None => main.v.clone(),
+    };
+    let grad = region.search_c4(&v, degree, opts);
+    let c4 = grad.c4 * (1.0 + e);
+    let t0 = std::time::Instant::now();
+    let mut proof = crate::certify::prove_all(
+        &region,
+        &v,
+        &crate::certify::Targets { c1: k.c1, c2: k.c2, c3: k.c3, c4, m },
+        &[(&main.prog, &main.z, &main.parts), (&grad.prog, &grad.z, &grad.parts)],
+        face.as_ref(),
+    );
+    proof.seconds = t0.elapsed().as_secs_f64();
     let cert = Certificate {
         status: CertStatus::Inaccurate,
         radius,
         degree,
-        c1: 1.0 - e,
-        c2: main.c2 * (1.0 + e),
-        c3: opts.decay * (1.0 - e),
-        c4: c4 * (1.0 + e),
+        c1: k.c1,
+        c2: k.c2,
+        c3: k.c3,
+        c4,
         decay_power: m,
         variables: sys.variables.clone(),
         np: sys.np,
         ranges: sys.ranges.clone(),
-        v: main.v,
+        v,
         reduced_directions: if reduce { null } else { Vec::new() },
-        solve: main.solve,
-        solve_c4: Some(solve_c4),
+        solve: first_info,
+        solve_backoff: backoff,
+        solve_c4: Some(grad.solve_min),
+        solve_c4_backoff: grad.solve_backoff,
+        proof: Some(proof),
         check: None,
     };
-    Ok(judge(cert, model, opts, main.accurate && accurate_c4))
+    Ok(judge(cert, model, opts, accurate && grad.accurate))
 }
 
 fn validate(radius: f64, degree: u32, opts: &Options) -> Result<(), SosError> {
@@ -268,43 +331,91 @@ fn validate(radius: f64, degree: u32, opts: &Options) -> Result<(), SosError> {
     Ok(())
 }
 
-/// The solution of the first program: `V`, `c2`, the solver's report and whether it solved
-/// to full accuracy.
-struct MainSolution {
-    v: Poly,
-    c2: f64,
-    solve: SolveInfo,
-    accurate: bool,
+/// The solution of the first program (or of its back-off): `V`, `c2`, the solver's report,
+/// whether it solved to full accuracy, and the program with its point (for the proof).
+pub(crate) struct MainSolution {
+    pub(crate) v: Poly,
+    pub(crate) c2: f64,
+    pub(crate) solve: SolveInfo,
+    pub(crate) accurate: bool,
+    pub(crate) prog: SosProgram,
+    pub(crate) z: Vec<f64>,
+    pub(crate) parts: Vec<(String, Parts)>,
+}
+
+/// The gradient programs: `c4` (before the margin), both solves' reports, whether the first
+/// solved, and the program and point that the proof uses.
+pub(crate) struct GradSolution {
+    pub(crate) c4: f64,
+    pub(crate) solve_min: SolveInfo,
+    pub(crate) solve_backoff: Option<SolveInfo>,
+    pub(crate) accurate: bool,
+    pub(crate) prog: SosProgram,
+    pub(crate) z: Vec<f64>,
+    pub(crate) parts: Vec<(String, Parts)>,
+}
+
+/// `Q - t I` PSD for every Gram matrix, `0 <= t <= 1`, maximise `t` (the back-off).
+fn add_backoff(prog: &mut SosProgram) {
+    let t = prog.new_var();
+    prog.shift_grams(t);
+    prog.minimise(t, -1.0);
+    prog.add_nonneg(LinExpr::var(t, 1.0));
+    let mut cap = LinExpr::constant(1.0);
+    cap.add_scaled(&LinExpr::var(t, 1.0), -1.0);
+    prog.add_nonneg(cap);
 }
 
 impl Region<'_> {
     /// The first program: `V` with `V - |x|^2 >= 0`, `c2 |x|^2 - V >= 0` and `-Vdot - c3
-    /// |x|^m >= 0` on the region, minimising `c2`.
-    fn search_v(&self, degree: u32, m: u32, opts: &Options, range: Option<&[Vec<f64>]>) -> Result<MainSolution, SosError> {
+    /// |x|^m >= 0` on the region, minimising `c2`; with `fixed`, the back-off: the constants
+    /// fixed, the Gram matrices' distance `t` to the cone's boundary maximised.
+    fn search_v(&self, degree: u32, m: u32, opts: &Options, range: Option<&[Vec<f64>]>, fixed: Option<Constants>) -> Result<MainSolution, SosError> {
+        self.search_v_with(degree, m, opts, range, fixed, None)
+    }
+
+    /// [`Self::search_v`], or with `V` given (`vfix`, then only the multipliers are searched).
+    fn search_v_with(&self, degree: u32, m: u32, opts: &Options, range: Option<&[Vec<f64>]>, fixed: Option<Constants>, vfix: Option<&Poly>) -> Result<MainSolution, SosError> {
         let sys = self.sys;
         let nv = self.nv();
         let (pidx, xidx) = (sys.param_idx(), sys.state_idx());
         let mut prog = SosProgram::new(nv);
         let mut v = LinPoly::zero(nv);
-        for a in monomials_in(nv, &xidx, 2, degree) {
-            for b in monomials_in(nv, &pidx, 0, opts.param_degree) {
-                let e: Vec<u32> = a.iter().zip(&b).map(|(x, y)| x + y).collect();
-                let k = prog.new_var();
-                v.add_term(e, &LinExpr::var(k, 1.0), 1.0);
+        match vfix {
+            Some(p) => v = LinPoly::from_poly(p),
+            None => {
+                for a in monomials_in(nv, &xidx, 2, degree) {
+                    for b in monomials_in(nv, &pidx, 0, opts.param_degree) {
+                        let e: Vec<u32> = a.iter().zip(&b).map(|(x, y)| x + y).collect();
+                        let k = prog.new_var();
+                        v.add_term(e, &LinExpr::var(k, 1.0), 1.0);
+                    }
+                }
             }
         }
         let c2 = prog.new_var();
-        prog.minimise(c2, 1.0);
+        let (c1v, c3v) = match fixed {
+            Some(k) => {
+                prog.add_eq(LinExpr { constant: -k.c2, coeffs: [(c2, 1.0)].into_iter().collect() });
+                add_backoff(&mut prog);
+                (k.c1, k.c3)
+            }
+            None => {
+                prog.minimise(c2, 1.0);
+                (1.0, opts.decay)
+            }
+        };
         let xx = sum_squares(nv, &xidx);
-        // lower: V - |x|^2
-        let lower = v.add_scaled(&LinPoly::from_poly(&xx), -1.0);
-        self.constrain(&mut prog, "lower", &lower, degree, opts.param_degree, None);
+        let mut parts = Vec::new();
+        // lower: V - c1 |x|^2
+        let lower = v.add_scaled(&LinPoly::from_poly(&xx), -c1v);
+        parts.push(("lower".to_string(), self.constrain(&mut prog, "lower", &lower, degree, opts.param_degree, None)));
         // upper: c2 |x|^2 - V
         let mut upper = v.add_scaled(&v, -2.0);
         for (e, c) in xx.terms() {
             upper.add_term(e.clone(), &LinExpr::var(c2, 1.0), c);
         }
-        self.constrain(&mut prog, "upper", &upper, degree, opts.param_degree, None);
+        parts.push(("upper".to_string(), self.constrain(&mut prog, "upper", &upper, degree, opts.param_degree, None)));
         // decay: -Vdot - c3 |x|^m
         let mut vdot = LinPoly::zero(nv);
         for (i, f) in sys.field.iter().enumerate() {
@@ -315,8 +426,8 @@ impl Region<'_> {
         let decay_x = (degree - 1 + fx).max(m);
         let decay = LinPoly::zero(nv)
             .add_scaled(&vdot, -1.0)
-            .add_scaled(&LinPoly::from_poly(&xx.pow(m / 2).scale(opts.decay)), -1.0);
-        self.constrain(&mut prog, "decay", &decay, decay_x, opts.param_degree + fp, range);
+            .add_scaled(&LinPoly::from_poly(&xx.pow(m / 2).scale(c3v)), -1.0);
+        parts.push(("decay".to_string(), self.constrain(&mut prog, "decay", &decay, decay_x, opts.param_degree + fp, range)));
         let sol = prog.solve(opts.max_iter, opts.verbose);
         if infeasible(sol.status) {
             return Err(SosError::Infeasible(status_name(sol.status)));
@@ -326,12 +437,13 @@ impl Region<'_> {
         }
         let vp = v.value(&sol.z);
         let vp = vp.prune(vp.max_abs_coeff() * 1e-14);
-        Ok(MainSolution { v: vp, c2: sol.z[c2], solve: info(&prog, &sol), accurate: sol.solved() })
+        let solve = info(&prog, &sol);
+        Ok(MainSolution { v: vp, c2: sol.z[c2], solve, accurate: sol.solved(), prog, z: sol.z, parts })
     }
 
-    /// The second program: `c4 = sqrt t`, `t` minimal with `t |x|^2 - |dV/dx|^2 >= 0`; NaN
-    /// without a finite solution. Returns `c4`, the solver's report and whether it solved.
-    fn search_c4(&self, vp: &Poly, degree: u32, opts: &Options) -> (f64, SolveInfo, bool) {
+    /// The program for `t |x|^2 - |dV/dx|^2 >= 0`: minimising `t` (`fixed = None`), or the
+    /// back-off at the fixed `t`.
+    fn gradient_program(&self, vp: &Poly, degree: u32, opts: &Options, fixed: Option<f64>) -> (SosProgram, usize, Vec<(String, Parts)>) {
         let nv = self.nv();
         let xidx = self.sys.state_idx();
         let xx = sum_squares(nv, &xidx);
@@ -342,34 +454,80 @@ impl Region<'_> {
         }
         let mut p4 = SosProgram::new(nv);
         let t = p4.new_var();
-        p4.minimise(t, 1.0);
+        match fixed {
+            Some(tf) => {
+                p4.add_eq(LinExpr { constant: -tf, coeffs: [(t, 1.0)].into_iter().collect() });
+                add_backoff(&mut p4);
+            }
+            None => p4.minimise(t, 1.0),
+        }
         let mut q4 = LinPoly::from_poly(&g2.scale(-1.0));
         for (e, c) in xx.terms() {
             q4.add_term(e.clone(), &LinExpr::var(t, 1.0), c);
         }
-        self.constrain(&mut p4, "gradient", &q4, 2 * degree - 2, 2 * opts.param_degree, None);
+        let parts = self.constrain(&mut p4, "gradient", &q4, 2 * degree - 2, 2 * opts.param_degree, None);
+        (p4, t, vec![("gradient".to_string(), parts)])
+    }
+
+    /// `c4 = sqrt t`, `t` minimal (NaN without a finite solution), then the back-off at
+    /// `t (1 + margin)^2` for the proof (when [`Options::backoff`]).
+    fn search_c4(&self, vp: &Poly, degree: u32, opts: &Options) -> GradSolution {
+        let (p4, t, parts) = self.gradient_program(vp, degree, opts, None);
         let s4 = p4.solve(opts.max_iter, opts.verbose);
         let c4 = if s4.z.get(t).is_some_and(|x| x.is_finite()) { s4.z[t].max(0.0).sqrt() } else { f64::NAN };
-        (c4, info(&p4, &s4), s4.solved())
+        let first = GradSolution { c4, solve_min: info(&p4, &s4), solve_backoff: None, accurate: s4.solved(), prog: p4, z: s4.z, parts };
+        if !opts.backoff || !c4.is_finite() {
+            return first;
+        }
+        let tf = c4 * (1.0 + opts.margin);
+        let (pb, _, parts) = self.gradient_program(vp, degree, opts, Some(tf * tf));
+        let sb = pb.solve(opts.max_iter, opts.verbose);
+        if !sb.z.iter().all(|x| x.is_finite()) {
+            return first;
+        }
+        GradSolution { solve_backoff: Some(info(&pb, &sb)), prog: pb, z: sb.z, parts, ..first }
     }
 }
 
-/// Runs the sample check and sets the status: certified when both programs solved, the check
-/// passed and every Gram matrix is PSD within [`GRAM_TOL`].
-fn judge(mut cert: Certificate, model: &Model, opts: &Options, accurate: bool) -> Certificate {
+/// Proves the inequalities of a given certificate (its `V`, constants, radius, degree and
+/// decay power, e.g. a certificate edited by hand) for `model`: the multipliers are searched
+/// with `V` and the constants fixed (the back-off programs), then the proof of
+/// [`crate::certify`] runs on exactly that `V`; no projection of `V` is made. `Err` when a
+/// program has no finite point (then nothing is proved either).
+pub fn prove_certificate(model: &Model, cert: &Certificate, opts: &Options) -> Result<crate::proof::ProofReport, SosError> {
+    let sys = PolySystem::from_model(model)?;
+    let (_, null, range) = decay_power(&sys);
+    let reduce = opts.facial_reduction && cert.decay_power > 2 && !null.is_empty() && !range.is_empty();
+    let region = Region { sys: &sys, radius: cert.radius };
+    let lin = if reduce { Some(range.as_slice()) } else { None };
+    let k = Constants { c1: cert.c1, c2: cert.c2, c3: cert.c3 };
+    let main = region.search_v_with(cert.degree, cert.decay_power, opts, lin, Some(k), Some(&cert.v))?;
+    let (pg, _, gparts) = region.gradient_program(&cert.v, cert.degree, opts, Some(cert.c4 * cert.c4));
+    let sg = pg.solve(opts.max_iter, opts.verbose);
+    if !sg.z.iter().all(|x| x.is_finite()) {
+        return Err(SosError::Solver(status_name(sg.status)));
+    }
+    let face = if reduce { crate::certify::face(&null, sys.n) } else { None };
+    let t0 = std::time::Instant::now();
+    let targets = crate::certify::Targets { c1: cert.c1, c2: cert.c2, c3: cert.c3, c4: cert.c4, m: cert.decay_power };
+    let mut proof = crate::certify::prove_all(&region, &cert.v, &targets, &[(&main.prog, &main.z, &main.parts), (&pg, &sg.z, &gparts)], face.as_ref());
+    proof.seconds = t0.elapsed().as_secs_f64();
+    Ok(proof)
+}
+
+/// Runs the sample check and sets the status: `check failed` when a sample violates an
+/// inequality, else `certified` when the proof holds for every inequality, else
+/// `inaccurate`. (`accurate`, whether the minimising solves reached full accuracy, is
+/// reported in the solver lines; a proof does not depend on it.)
+fn judge(mut cert: Certificate, model: &Model, opts: &Options, _accurate: bool) -> Certificate {
     let report = check(&cert, model, opts.samples, opts.seed);
-    let gram_ok = cert
-        .solve
-        .gram_min_eigenvalues
-        .iter()
-        .chain(cert.solve_c4.iter().flat_map(|s| s.gram_min_eigenvalues.iter()))
-        .all(|(_, l)| *l >= -GRAM_TOL);
-    cert.status = if !accurate {
-        CertStatus::Inaccurate
-    } else if report.passed && gram_ok {
+    let proved = cert.proof.as_ref().is_some_and(|p| p.proved());
+    cert.status = if !report.passed {
+        CertStatus::CheckFailed
+    } else if proved {
         CertStatus::Certified
     } else {
-        CertStatus::CheckFailed
+        CertStatus::Inaccurate
     };
     cert.check = Some(report);
     cert

@@ -1,7 +1,7 @@
 //! SOS search tests (need the `sos` feature and the system OpenBLAS).
 #![cfg(feature = "sos")]
 
-use selftrig_sos::{is_sos, lyapunov, to_json, to_text, CertStatus, Options, Poly};
+use selftrig_sos::{check, is_sos, lyapunov, prove_certificate, to_json, to_text, CertStatus, Options, Poly};
 
 fn scenario(states: &str, inputs: &str, dynamics: &str, law: &str, params: &str) -> selftrig::model::Model {
     let text = format!(
@@ -46,6 +46,46 @@ fn scalar_plant_closed_form() {
     assert!((cert.c2 - 2.0).abs() < 1e-4, "c2 = {}", cert.c2);
     // at eta = 1 the coefficient must be exactly 2 (the binding point)
     assert!((cert.v.eval(&[1.0, 1.0]) - 2.0).abs() < 1e-4);
+    let proof = cert.proof.as_ref().unwrap();
+    assert!(proof.proved(), "{proof:?}");
+    assert_eq!(proof.constraints.iter().map(|c| c.name.as_str()).collect::<Vec<_>>(), ["lower", "upper", "decay", "gradient"]);
+}
+
+/// Soundness: the scalar plant's certificate with `V` lowered so that `V - c1 x^2 = -0.01` at
+/// the known point `eta = 0, x = 1` is never proved (the lower inequality fails), nor
+/// certified; the certificate as found is proved again by the same route.
+#[test]
+fn a_perturbed_certificate_is_never_certified() {
+    let model = scenario(
+        r#"["x"]"#,
+        r#"["u"]"#,
+        r#"["eta*x + u"]"#,
+        r#"["-3*x"]"#,
+        "[model.parameters.eta]\nnominal = 0.5\nrange = [0.0, 1.0]\n",
+    );
+    let opts = Options { decay: 8.0, samples: 20_000, ..Options::default() };
+    let cert = lyapunov(&model, 2.0, 2, &opts).unwrap();
+    assert_eq!(cert.status, CertStatus::Certified, "{}", to_text(&cert, 6));
+    assert!(prove_certificate(&model, &cert, &opts).unwrap().proved());
+    let mut bad = cert.clone();
+    let gap = bad.v.eval(&[0.0, 1.0]) - bad.c1 + 0.01;
+    bad.v.add_term(vec![0, 2], -gap);
+    assert!(bad.v.eval(&[0.0, 1.0]) - bad.c1 < -0.009, "the perturbation is a real violation");
+    match prove_certificate(&model, &bad, &opts) {
+        Ok(p) => {
+            assert!(!p.proved(), "{p:?}");
+            assert!(!p.constraints[0].proved(), "lower: {:?}", p.constraints[0]);
+        }
+        Err(e) => println!("no point: {e}"),
+    }
+    assert!(!check(&bad, &model, 20_000, 1).passed);
+    // a decay constant a little too large (the binding eta = 1 allows 8 with this V) is not
+    // proved either
+    let mut fast = cert.clone();
+    fast.c3 *= 1.01;
+    if let Ok(p) = prove_certificate(&model, &fast, &opts) {
+        assert!(!p.proved(), "{p:?}");
+    }
 }
 
 /// `xdot = A x + B u`, `A = [[0, 1], [0, 0]]`, `B = I`, `u = K x` with `A + BK = -I`; with
@@ -100,7 +140,8 @@ fn rigid_body_radius_5() {
             Ok(cert) => {
                 println!("{}", to_text(&cert, 5));
                 if degree == 4 {
-                    assert_eq!(cert.status, CertStatus::Certified);
+                    assert_eq!(cert.status, CertStatus::Certified, "{}", to_text(&cert, 5));
+                    assert!(cert.proof.as_ref().unwrap().proved());
                     assert_eq!(cert.decay_power, 4);
                     assert!(cert.m1() >= 2.414, "M1 = {}", cert.m1());
                     let j = to_json(&cert);

@@ -177,6 +177,10 @@ pub enum CertificateProblem {
         /// The status written.
         status: String,
     },
+    /// It is `certified` but carries no proof (`"proof": {"proved": true}`), as written by a
+    /// `selftrig lyapunov` whose `certified` meant a sample check only.
+    #[error("the certificate carries no proof (`proof.proved` is not true); run `selftrig lyapunov` again")]
+    NotProved,
     /// It has no `radius`.
     #[error("no `radius`")]
     NoRadius,
@@ -194,7 +198,8 @@ pub enum CertificateProblem {
 }
 
 /// `M1` of a certificate file written by `selftrig lyapunov --format json`, checked to be a
-/// certificate that passed its check and that covers the ball of radius `radius`.
+/// proved certificate (`status` `certified` and `proof.proved` true) that covers the ball of
+/// radius `radius`.
 pub fn certificate_m1(path: &Path, radius: f64) -> Result<f64, DesignError> {
     let fail = |reason| DesignError::Certificate { path: path.to_path_buf(), reason };
     let text = std::fs::read_to_string(path).map_err(|e| fail(CertificateProblem::Unreadable(Arc::new(e))))?;
@@ -202,6 +207,9 @@ pub fn certificate_m1(path: &Path, radius: f64) -> Result<f64, DesignError> {
     let status = v["status"].as_str().unwrap_or("");
     if status != "certified" {
         return Err(fail(CertificateProblem::NotCertified { status: status.to_string() }));
+    }
+    if v["proof"]["proved"].as_bool() != Some(true) {
+        return Err(fail(CertificateProblem::NotProved));
     }
     let certified = v["radius"].as_f64().ok_or_else(|| fail(CertificateProblem::NoRadius))?;
     if certified < radius {
