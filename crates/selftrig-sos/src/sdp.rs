@@ -155,7 +155,7 @@ pub struct SosProgram {
     /// The Gram matrices, in creation order.
     pub grams: Vec<Gram>,
     objective: BTreeMap<usize, f64>,
-    shift: Option<usize>,
+    shift: BTreeMap<usize, usize>,
 }
 
 /// Outcome of [`SosProgram::solve`].
@@ -190,7 +190,7 @@ pub fn status_name(s: SolverStatus) -> String {
 impl SosProgram {
     /// A program over polynomials in `nvars` variables.
     pub fn new(nvars: usize) -> Self {
-        SosProgram { nvars, ndec: 0, eqs: Vec::new(), ineqs: Vec::new(), grams: Vec::new(), objective: BTreeMap::new(), shift: None }
+        SosProgram { nvars, ndec: 0, eqs: Vec::new(), ineqs: Vec::new(), grams: Vec::new(), objective: BTreeMap::new(), shift: BTreeMap::new() }
     }
     /// Number of polynomial variables.
     pub fn nvars(&self) -> usize {
@@ -240,11 +240,11 @@ impl SosProgram {
     pub fn add_nonneg(&mut self, e: LinExpr) {
         self.ineqs.push(e);
     }
-    /// Requires `Q - z_t I` PSD instead of `Q` PSD for every Gram matrix `Q` (the back-off of
+    /// Requires `Q - z_t I` PSD instead of `Q` PSD for the Gram matrix `g` (the back-off of
     /// Löfberg 2009: maximising `z_t` keeps the solution away from the boundary of the cone, so
     /// that its rounded Gram matrices stay positive definite).
-    pub fn shift_grams(&mut self, t: usize) {
-        self.shift = Some(t);
+    pub fn shift_gram(&mut self, g: usize, t: usize) {
+        self.shift.insert(g, t);
     }
     /// Adds `s z_k` to the objective (minimised).
     pub fn minimise(&mut self, k: usize, s: f64) {
@@ -287,8 +287,9 @@ impl SosProgram {
             cones.push(SupportedConeT::NonnegativeConeT(self.ineqs.len()));
         }
         let sqrt2 = std::f64::consts::SQRT_2;
-        for g in &self.grams {
+        for (gi, g) in self.grams.iter().enumerate() {
             let d = g.basis.len();
+            let shift = self.shift.get(&gi).copied();
             if d == 0 {
                 continue;
             }
@@ -296,7 +297,7 @@ impl SosProgram {
                 for i in 0..=j {
                     let w = if i == j { 1.0 } else { sqrt2 };
                     trip.push((row, g.index(i, j), -w));
-                    if let (Some(t), true) = (self.shift, i == j) {
+                    if let (Some(t), true) = (shift, i == j) {
                         // slack s_jj = Q_jj - t
                         trip.push((row, t, 1.0));
                     }

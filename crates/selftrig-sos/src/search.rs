@@ -25,9 +25,13 @@
 //! orthonormal basis `u` of the complement of the common null space of the `A(eta)`
 //! (computed by Jacobi on `sum A^T A`).
 //!
-//! Safety margins: the reported constants are `c1 (1 - e)`, `c2 (1 + e)`, `c3 (1 - e)`,
-//! `c4 (1 + e)` with `e = Options::margin`, to absorb the solver's residuals; the sample
-//! check is then run on the reported numbers.
+//! Safety margins and back-off: the reported constants are `c1 (1 - e)`, `c2 (1 + e)`,
+//! `c3 (1 - e3)`, `c4 (1 + e)` with `e = Options::margin`, `e3 = Options::decay_margin`. With
+//! them fixed, a second solve (the back-off, Löfberg 2009) finds `V` and multipliers whose
+//! Gram matrices are as far inside the PSD cone as the margins allow (per constraint, `Q - t
+//! I` PSD with `t` maximised), and likewise for `c4`. With facial reduction `V` is then
+//! projected onto the exact face ([`crate::certify`]). That `V` is proved ([`crate::proof`])
+//! and checked on samples, on the reported numbers.
 
 use crate::cert::{check, CertStatus, Certificate, SolveInfo};
 use crate::linalg::{common_null_space, is_hurwitz, min_eigenvalue};
@@ -48,8 +52,12 @@ pub struct Options {
     pub decay_power: Option<u32>,
     /// Facial reduction of the decay constraint's bases (default on).
     pub facial_reduction: bool,
-    /// Relative safety margin of the reported constants (default `1e-6`).
+    /// Relative safety margin of the reported `c1`, `c2`, `c4` (default `1e-4`: the room the
+    /// back-off needs for the rounded Gram matrices of the rigid body to stay definite).
     pub margin: f64,
+    /// Relative margin of the reported `c3` below [`Options::decay`] (default `1e-2`: `c3` is
+    /// chosen, not optimised, and its slack is the room the back-off needs near the origin).
+    pub decay_margin: f64,
     /// Sample points of the check (default 100,000).
     pub samples: usize,
     /// Seed of the check (default 1).
@@ -71,7 +79,8 @@ impl Default for Options {
             param_degree: 1,
             decay_power: None,
             facial_reduction: true,
-            margin: 1e-6,
+            margin: 1e-4,
+            decay_margin: 1e-2,
             samples: 100_000,
             seed: 1,
             max_iter: 200,
@@ -263,7 +272,7 @@ pub fn lyapunov(model: &Model, radius: f64, degree: u32, opts: &Options) -> Resu
     let lin = if reduce { Some(range.as_slice()) } else { None };
     let e = opts.margin;
     let first = region.search_v(degree, m, opts, lin, None)?;
-    let k = Constants { c1: 1.0 - e, c2: first.c2 * (1.0 + e), c3: opts.decay * (1.0 - e) };
+    let k = Constants { c1: 1.0 - e, c2: first.c2 * (1.0 + e), c3: opts.decay * (1.0 - opts.decay_margin) };
     let accurate = first.accurate;
     let first_info = first.solve.clone();
     // The back-off solve (fixed constants, Gram matrices pushed into the cone's interior);
@@ -355,10 +364,16 @@ pub(crate) struct GradSolution {
     pub(crate) parts: Vec<(String, Parts)>,
 }
 
-/// `Q - t I` PSD for every Gram matrix, `0 <= t <= 1`, maximise `t` (the back-off).
-fn add_backoff(prog: &mut SosProgram) {
+/// The back-off: one `t` with `Q - t I` PSD for every Gram matrix, `0 <= t <= 1`, maximise
+/// `t` (a sum of per-constraint `t_c` would let one constraint sit on the boundary; the
+/// decay's `c3 |x|^m` slack, which bounds `t`, is widened by [`Options::decay_margin`]).
+fn add_backoff(prog: &mut SosProgram, parts: &[(String, Parts)]) {
     let t = prog.new_var();
-    prog.shift_grams(t);
+    for (_, grams) in parts {
+        for &(g, _) in grams {
+            prog.shift_gram(g, t);
+        }
+    }
     prog.minimise(t, -1.0);
     prog.add_nonneg(LinExpr::var(t, 1.0));
     let mut cap = LinExpr::constant(1.0);
@@ -397,7 +412,6 @@ impl Region<'_> {
         let (c1v, c3v) = match fixed {
             Some(k) => {
                 prog.add_eq(LinExpr { constant: -k.c2, coeffs: [(c2, 1.0)].into_iter().collect() });
-                add_backoff(&mut prog);
                 (k.c1, k.c3)
             }
             None => {
@@ -428,6 +442,9 @@ impl Region<'_> {
             .add_scaled(&vdot, -1.0)
             .add_scaled(&LinPoly::from_poly(&xx.pow(m / 2).scale(c3v)), -1.0);
         parts.push(("decay".to_string(), self.constrain(&mut prog, "decay", &decay, decay_x, opts.param_degree + fp, range)));
+        if fixed.is_some() {
+            add_backoff(&mut prog, &parts);
+        }
         let sol = prog.solve(opts.max_iter, opts.verbose);
         if infeasible(sol.status) {
             return Err(SosError::Infeasible(status_name(sol.status)));
@@ -457,7 +474,6 @@ impl Region<'_> {
         match fixed {
             Some(tf) => {
                 p4.add_eq(LinExpr { constant: -tf, coeffs: [(t, 1.0)].into_iter().collect() });
-                add_backoff(&mut p4);
             }
             None => p4.minimise(t, 1.0),
         }
@@ -465,8 +481,11 @@ impl Region<'_> {
         for (e, c) in xx.terms() {
             q4.add_term(e.clone(), &LinExpr::var(t, 1.0), c);
         }
-        let parts = self.constrain(&mut p4, "gradient", &q4, 2 * degree - 2, 2 * opts.param_degree, None);
-        (p4, t, vec![("gradient".to_string(), parts)])
+        let parts = vec![("gradient".to_string(), self.constrain(&mut p4, "gradient", &q4, 2 * degree - 2, 2 * opts.param_degree, None))];
+        if fixed.is_some() {
+            add_backoff(&mut p4, &parts);
+        }
+        (p4, t, parts)
     }
 
     /// `c4 = sqrt t`, `t` minimal (NaN without a finite solution), then the back-off at

@@ -42,10 +42,11 @@ fn scalar_plant_closed_form() {
     println!("{}", to_text(&cert, 6));
     assert_eq!(cert.decay_power, 2);
     assert_eq!(cert.status, CertStatus::Certified, "{}", to_text(&cert, 6));
-    // tolerance: solver accuracy 1e-8 relative plus the 1e-6 safety margin
-    assert!((cert.c2 - 2.0).abs() < 1e-4, "c2 = {}", cert.c2);
-    // at eta = 1 the coefficient must be exactly 2 (the binding point)
-    assert!((cert.v.eval(&[1.0, 1.0]) - 2.0).abs() < 1e-4);
+    // tolerance: solver accuracy 1e-8 relative plus the 1e-4 safety margin
+    assert!((cert.c2 - 2.0).abs() < 3e-4, "c2 = {}", cert.c2);
+    // the back-off's V: at the binding eta = 1 the coefficient lies in [c3 / 4, c2]
+    let p1 = cert.v.eval(&[1.0, 1.0]);
+    assert!(p1 >= cert.c3 / 4.0 - 1e-9 && p1 <= cert.c2 + 1e-9, "{p1}");
     let proof = cert.proof.as_ref().unwrap();
     assert!(proof.proved(), "{proof:?}");
     assert_eq!(proof.constraints.iter().map(|c| c.name.as_str()).collect::<Vec<_>>(), ["lower", "upper", "decay", "gradient"]);
@@ -111,10 +112,13 @@ fn linear_plant_matches_lyapunov_equation() {
         &vec![vec![4.0, 0.0], vec![0.0, 4.0]],
     )
     .unwrap();
-    assert!((cert.v.coeff(&[2, 0]) - p[0][0]).abs() < 1e-4);
-    assert!((cert.v.coeff(&[0, 2]) - p[1][1]).abs() < 1e-4);
-    assert!((cert.v.coeff(&[1, 1]) - 2.0 * p[0][1]).abs() < 1e-4);
-    assert!((cert.c2 - 2.0).abs() < 1e-4);
+    // The back-off's V (c3 lowered by 1%): P between (c3 / 2) I and c2 I, i.e. within 1% of
+    // the Lyapunov equation's P = 2 I.
+    for (e, want) in [([2, 0], p[0][0]), ([0, 2], p[1][1]), ([1, 1], 2.0 * p[0][1])] {
+        assert!((cert.v.coeff(&e) - want).abs() < 0.021, "{e:?}: {} vs {want}", cert.v.coeff(&e));
+    }
+    assert!((cert.c2 - 2.0).abs() < 3e-4);
+    assert!(cert.proof.as_ref().unwrap().proved());
 }
 
 #[test]
