@@ -49,6 +49,11 @@ fn bad_requests_are_refused() {
     let o = bin().arg("design").arg(&f).args(["--radius", "5", "--certificate"]).arg(&bogus).output().unwrap();
     assert_eq!(o.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&o.stderr).contains("not `certified`"));
+    // `certified` without a proof (what a sampled-only certificate looked like) is refused too.
+    std::fs::write(&bogus, r#"{"status": "certified", "radius": 5, "M1": 2}"#).unwrap();
+    let o = bin().arg("design").arg(&f).args(["--radius", "5", "--certificate"]).arg(&bogus).output().unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("no proof"));
 }
 
 #[cfg(not(feature = "sos"))]
@@ -61,7 +66,7 @@ fn without_the_feature_the_command_says_how_to_get_it() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("--features sos"));
 }
 
-/// The rigid body, eta in [1, 8.2], R = 5: a certificate whose independent check passes,
+/// The rigid body, eta in [1, 8.2], R = 5: a proved certificate whose independent check passes,
 /// `M1 >= 1 + sqrt 2` (NOTES.md: no V can do better); fed to `design`, the paper's Table 1
 /// `nu` fail the tuning rule, and `design` says which `nu2` would satisfy it; `tune` uses it.
 #[cfg(feature = "sos")]
@@ -74,6 +79,12 @@ fn rigid_body_certificate_feeds_design_and_tune() {
     let c: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(c["status"], "certified");
     assert_eq!(c["check"]["passed"], true);
+    assert_eq!(c["proof"]["proved"], true);
+    let names: Vec<&str> = c["proof"]["constraints"].as_array().unwrap().iter().map(|k| k["name"].as_str().unwrap()).collect();
+    assert_eq!(names, ["lower", "upper", "decay", "gradient"]);
+    for k in c["proof"]["constraints"].as_array().unwrap() {
+        assert!(k["min_eigenvalue_lower_bound"].as_f64().unwrap() > k["residual_norm_bound"].as_f64().unwrap(), "{k}");
+    }
     for k in ["c1", "c2", "c3", "c4", "decay_power", "M1", "radius"] {
         assert!(c[k].is_number(), "{k}");
     }
