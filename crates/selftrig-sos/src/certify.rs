@@ -201,7 +201,7 @@ fn target(region: &Region, v: &Poly, k: &Targets, name: &str) -> IPoly {
         }
         _ => {
             let c4 = Ival::point(k.c4);
-            let mut p = xx.scale_ival(c4.mul(c4));
+            let mut p = xx.scale_ival(c4 * c4);
             for g in &grad {
                 p = p.add_scaled(&g.mul(g), -1.0);
             }
@@ -218,7 +218,7 @@ fn multiplier(region: &Region, m: Mult) -> IPoly {
         Mult::One => one,
         Mult::Ball => {
             let r = Ival::point(region.radius);
-            one.scale_ival(r.mul(r)).add_scaled(&IPoly::from_poly(&sum_squares(nv, &region.sys.state_idx())), -1.0)
+            one.scale_ival(r * r).add_scaled(&IPoly::from_poly(&sum_squares(nv, &region.sys.state_idx())), -1.0)
         }
         Mult::Param(j) => {
             let [a, b] = region.sys.ranges[j];
@@ -230,13 +230,16 @@ fn multiplier(region: &Region, m: Mult) -> IPoly {
     }
 }
 
+/// A solved program, its solution and the Gram parts of each of its inequalities.
+pub(crate) type ProgramParts<'a> = (&'a SosProgram, &'a Vec<f64>, &'a Vec<(String, Parts)>);
+
 /// Proves every inequality of the programs' `parts` (see the module documentation); the
 /// decay inequality in the coordinates `y` of `face` when given.
 pub(crate) fn prove_all(
     region: &Region,
     v: &Poly,
     k: &Targets,
-    programs: &[(&SosProgram, &Vec<f64>, &Vec<(String, Parts)>)],
+    programs: &[ProgramParts<'_>],
     face: Option<&(Matrix, Vec<usize>)>,
 ) -> ProofReport {
     let np = region.sys.np;

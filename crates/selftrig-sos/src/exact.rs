@@ -82,28 +82,9 @@ impl Ival {
     pub fn point(x: f64) -> Ival {
         Ival { lo: x, hi: x }
     }
-    /// `self + o`.
-    pub fn add(self, o: Ival) -> Ival {
-        Ival { lo: add_dir(self.lo, o.lo, false), hi: add_dir(self.hi, o.hi, true) }
-    }
-    /// `-self` (exact).
-    pub fn neg(self) -> Ival {
-        Ival { lo: -self.hi, hi: -self.lo }
-    }
-    /// `self - o`.
-    pub fn sub(self, o: Ival) -> Ival {
-        self.add(o.neg())
-    }
-    /// `self * o` (hull of the endpoint products).
-    pub fn mul(self, o: Ival) -> Ival {
-        let c = [(self.lo, o.lo), (self.lo, o.hi), (self.hi, o.lo), (self.hi, o.hi)];
-        let lo = c.iter().map(|&(a, b)| mul_dir(a, b, false)).fold(f64::INFINITY, f64::min);
-        let hi = c.iter().map(|&(a, b)| mul_dir(a, b, true)).fold(f64::NEG_INFINITY, f64::max);
-        Ival { lo, hi }
-    }
     /// `self * s` for a float `s`.
     pub fn scale(self, s: f64) -> Ival {
-        self.mul(Ival::point(s))
+        self * Ival::point(s)
     }
     /// `max |v|` over the interval (`+inf` if a bound is not finite).
     pub fn mag(self) -> f64 {
@@ -127,6 +108,41 @@ impl Ival {
     /// Whether `x` lies in the interval.
     pub fn contains(self, x: f64) -> bool {
         self.lo <= x && x <= self.hi
+    }
+}
+
+/// `self + o`, rounded outward (exact when the float sum is).
+impl std::ops::Add for Ival {
+    type Output = Ival;
+    fn add(self, o: Ival) -> Ival {
+        Ival { lo: add_dir(self.lo, o.lo, false), hi: add_dir(self.hi, o.hi, true) }
+    }
+}
+
+/// `-self` (exact).
+impl std::ops::Neg for Ival {
+    type Output = Ival;
+    fn neg(self) -> Ival {
+        Ival { lo: -self.hi, hi: -self.lo }
+    }
+}
+
+/// `self - o`.
+impl std::ops::Sub for Ival {
+    type Output = Ival;
+    fn sub(self, o: Ival) -> Ival {
+        self + (-o)
+    }
+}
+
+/// `self * o` (hull of the endpoint products, each rounded outward).
+impl std::ops::Mul for Ival {
+    type Output = Ival;
+    fn mul(self, o: Ival) -> Ival {
+        let c = [(self.lo, o.lo), (self.lo, o.hi), (self.hi, o.lo), (self.hi, o.hi)];
+        let lo = c.iter().map(|&(a, b)| mul_dir(a, b, false)).fold(f64::INFINITY, f64::min);
+        let hi = c.iter().map(|&(a, b)| mul_dir(a, b, true)).fold(f64::NEG_INFINITY, f64::max);
+        Ival { lo, hi }
     }
 }
 
@@ -181,7 +197,7 @@ impl IPoly {
             return;
         }
         let t = self.terms.entry(e).or_insert(Ival::ZERO);
-        *t = t.add(c);
+        *t = *t + c;
     }
     /// `self + s other` for a float `s`.
     pub fn add_scaled(&self, other: &IPoly, s: f64) -> IPoly {
@@ -197,7 +213,7 @@ impl IPoly {
         for (e1, c1) in &self.terms {
             for (e2, c2) in &other.terms {
                 let e: Exponents = e1.iter().zip(e2).map(|(a, b)| a + b).collect();
-                r.add_term(e, c1.mul(*c2));
+                r.add_term(e, *c1 * *c2);
             }
         }
         r
@@ -206,7 +222,7 @@ impl IPoly {
     pub fn scale_ival(&self, c: Ival) -> IPoly {
         let mut r = IPoly::zero(self.nvars);
         for (e, v) in &self.terms {
-            r.add_term(e.clone(), v.mul(c));
+            r.add_term(e.clone(), *v * c);
         }
         r
     }

@@ -49,7 +49,7 @@ pub fn eig_lower_bound(q: &Matrix) -> f64 {
     let sym: Matrix = (0..n).map(|i| (0..n).map(|j| if i <= j { q[i][j] } else { q[j][i] }).collect()).collect();
     let (_, v) = sym_eigen(&sym);
     // QV = Q V, then B = V^T (Q V), E = V^T V - I, all enclosed.
-    let dot = |a: &dyn Fn(usize) -> Ival, b: &dyn Fn(usize) -> Ival| (0..n).fold(Ival::ZERO, |s, k| s.add(a(k).mul(b(k))));
+    let dot = |a: &dyn Fn(usize) -> Ival, b: &dyn Fn(usize) -> Ival| (0..n).fold(Ival::ZERO, |s, k| s + a(k) * b(k));
     let qv: Vec<Vec<Ival>> = (0..n)
         .map(|i| (0..n).map(|j| dot(&|k| Ival::point(sym[i][k]), &|k| Ival::point(v[k][j]))).collect())
         .collect();
@@ -61,7 +61,7 @@ pub fn eig_lower_bound(q: &Matrix) -> f64 {
         for j in 0..n {
             let bij = dot(&|k| Ival::point(v[k][i]), &|k| qv[k][j]);
             let eij = dot(&|k| Ival::point(v[k][i]), &|k| Ival::point(v[k][j]));
-            let eij = if i == j { eij.sub(Ival::point(1.0)) } else { eij };
+            let eij = if i == j { eij - Ival::point(1.0) } else { eij };
             e2 = dot_up(&[e2, eij.mag()], &[1.0, eij.mag()]);
             if i == j {
                 diag = bij.lo;
@@ -69,16 +69,16 @@ pub fn eig_lower_bound(q: &Matrix) -> f64 {
                 radius = dot_up(&[radius, bij.mag()], &[1.0, 1.0]);
             }
         }
-        beta = beta.min(Ival::point(diag).sub(Ival::point(radius)).lo);
+        beta = beta.min((Ival::point(diag) - Ival::point(radius)).lo);
     }
     let e = sqrt_up(e2);
-    if !(e < 1.0) || !beta.is_finite() {
+    if e.is_nan() || e >= 1.0 || !beta.is_finite() {
         return f64::NEG_INFINITY;
     }
     if beta >= 0.0 {
-        div_down(beta, Ival::point(1.0).add(Ival::point(e)).hi)
+        div_down(beta, (Ival::point(1.0) + Ival::point(e)).hi)
     } else {
-        div_down(beta, Ival::point(1.0).sub(Ival::point(e)).lo)
+        div_down(beta, (Ival::point(1.0) - Ival::point(e)).lo)
     }
 }
 
@@ -297,7 +297,7 @@ pub fn prove(id: &Identity) -> ConstraintProof {
         Ok(rho) => {
             out.residual = rho;
             out.min_eigenvalue = eig_lower_bound(&q0);
-            if !(out.min_eigenvalue > rho) {
+            if out.min_eigenvalue.is_nan() || rho.is_nan() || out.min_eigenvalue <= rho {
                 out.failure = Some(ProofFailure::NotPositive { eigenvalue: out.min_eigenvalue, residual: rho });
             }
         }

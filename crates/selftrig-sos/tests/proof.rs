@@ -137,12 +137,12 @@ fn a_false_inequality_is_never_proved() {
 #[test]
 fn tight_intervals_are_exact_when_the_float_operation_is() {
     let a = Ival::point(0.1);
-    assert!(a.sub(a).is_zero());
-    assert_eq!(Ival::point(3.0).mul(Ival::point(0.5)), Ival::point(1.5));
+    assert!((a - a).is_zero());
+    assert_eq!(Ival::point(3.0) * Ival::point(0.5), Ival::point(1.5));
     // 0.1 + 0.2 is inexact: the enclosure has width one ulp and contains both roundings
-    let s = Ival::point(0.1).add(Ival::point(0.2));
+    let s = Ival::point(0.1) + Ival::point(0.2);
     assert!(s.lo < s.hi && s.contains(0.1 + 0.2));
     // the float 1/3 times 3 is exactly 1 - 2^-54, which rounds to 1: enclosed by [1 - 2^-53, 1]
-    let t = Ival::point(1.0 / 3.0).mul(Ival::point(3.0));
+    let t = Ival::point(1.0 / 3.0) * Ival::point(3.0);
     assert!(t.lo < 1.0 && t.hi >= 1.0 - 2f64.powi(-54));
 }
