@@ -182,20 +182,27 @@ impl<'a> Hold<'a> {
             let f = self.field.eval(&self.field.args(&sb, &self.u, self.w, self.p));
             f.into_iter().map(|v| span * v).collect()
         };
-        let mut b = picard(&vec![Interval::point(0.0); s.len()]);
-        for _ in 0..APRIORI_ITERATIONS {
-            if b.iter().any(|v| v.is_empty() || !v.lo.is_finite() || !v.hi.is_finite()) {
-                return None;
-            }
-            let trial: Vec<Interval> = b.iter().map(|v| inflate(*v)).collect();
-            let next = picard(&trial);
-            if next.iter().zip(&trial).all(|(n, t)| t.encloses(*n)) {
-                return Some(trial);
-            }
-            b = trial.iter().zip(&next).map(|(t, n)| t.hull(*n)).collect();
-        }
-        None
+        fixed_box(s.len(), picard)
     }
+}
+
+/// A box `B` with `picard(B) ⊆ B`, found from `picard({0})` by epsilon-inflation and
+/// iteration (Lohner), or `None` after [`APRIORI_ITERATIONS`] or when a bound is not finite.
+/// For the Picard operator of an ODE such a `B` encloses the solution.
+pub(crate) fn fixed_box(n: usize, picard: impl Fn(&[Interval]) -> Vec<Interval>) -> Option<Vec<Interval>> {
+    let mut b = picard(&vec![Interval::point(0.0); n]);
+    for _ in 0..APRIORI_ITERATIONS {
+        if b.iter().any(|v| v.is_empty() || !v.lo.is_finite() || !v.hi.is_finite()) {
+            return None;
+        }
+        let trial: Vec<Interval> = b.iter().map(|v| inflate(*v)).collect();
+        let next = picard(&trial);
+        if next.iter().zip(&trial).all(|(n, t)| t.encloses(*n)) {
+            return Some(trial);
+        }
+        b = trial.iter().zip(&next).map(|(t, n)| t.hull(*n)).collect();
+    }
+    None
 }
 
 /// `v` widened by 10% of its width (and a little more), the epsilon-inflation of Lohner.

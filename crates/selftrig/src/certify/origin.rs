@@ -23,6 +23,7 @@
 use selftrig_expr::Interval;
 
 use super::claim::Claim;
+use super::enclosure::fixed_box;
 use super::field::{times, Field};
 
 /// Pieces per side of a face.
@@ -103,20 +104,6 @@ fn scaled_enclosure(field: &Field, z: &[Interval], t: f64, p: &[Interval]) -> Op
         let b = times(&j.fu, &args, &v);
         a.iter().zip(&b).map(|(a, b)| span * (*a + *b)).collect()
     };
-    let mut e = field_at(&vec![Interval::point(0.0); z.len()]);
-    for _ in 0..12 {
-        if e.iter().any(|v| v.is_empty() || !v.lo.is_finite() || !v.hi.is_finite()) {
-            return None;
-        }
-        let trial: Vec<Interval> = e.iter().map(|v| {
-            let r = 0.1 * v.width() + 1e-300 + 1e-15 * v.mag();
-            Interval::new(v.lo - r, v.hi + r)
-        }).collect();
-        let next = field_at(&trial);
-        if next.iter().zip(&trial).all(|(n, t)| t.encloses(*n)) {
-            return Some(next);
-        }
-        e = trial.iter().zip(&next).map(|(t, n)| t.hull(*n)).collect();
-    }
-    None
+    let b = fixed_box(z.len(), field_at)?;
+    Some(field_at(&b))
 }
