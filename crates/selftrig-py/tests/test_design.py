@@ -64,4 +64,4 @@ def test_reproduce_equals_cli(cli, tmp_path):
     assert r["table1"]["csv"] == (d2 / "table1.csv").read_text()
     pd = pytest.importorskip("pandas")
     t1 = pd.read_csv(io.StringIO(r["table1"]["csv"]))
-    assert len(t1) == 7
+    assert len(t1) == 8  # the paper's seven columns and the certified table
