@@ -17,16 +17,7 @@ fn rigid_body(nu: [f64; 4], w: f64) -> selftrig::scenario::Problem {
     };
     let text = format!(
         r#"name = "rb"
-[model]
-states = ["x1", "x2", "x3"]
-inputs = ["u1", "u2"]
-{dist}dynamics = ["u1", "u2{plus_w}", "eta*x1*x2"]
-[model.parameters.eta]
-nominal = 1.0
-actual = 8.0
-range = [1.0, 8.2]
-[controller]
-law = ["-x1*x2 - 2*x2*x3 - x1 - x3", "2*x1*x2*x3 + 3*x3^2 - x2"]
+{model}
 {section}
 [simulation]
 horizon = 1.0
@@ -40,9 +31,27 @@ kind = "robust"
 nu = {nu:?}
 L = 61.1945
 delta = 2.8
-"#
+"#,
+        model = rigid_body_model(dist, plus_w)
     );
     selftrig::scenario::from_str(&text, "rb.toml").unwrap()
+}
+
+/// The rigid body's `[model]` and `[controller]` (the erratum's `+ 3 x3^2`), with optional
+/// disturbance declarations and a term added to `x2dot`.
+fn rigid_body_model(disturbances: &str, plus_w: &str) -> String {
+    format!(
+        r#"[model]
+states = ["x1", "x2", "x3"]
+inputs = ["u1", "u2"]
+{disturbances}dynamics = ["u1", "u2{plus_w}", "eta*x1*x2"]
+[model.parameters.eta]
+nominal = 1.0
+actual = 8.0
+range = [1.0, 8.2]
+[controller]
+law = ["-x1*x2 - 2*x2*x3 - x1 - x3", "2*x1*x2*x3 + 3*x3^2 - x2"]"#
+    )
 }
 
 /// The exact deviation of the rigid body under the held input `u = kappa(x_k)` with a
@@ -268,16 +277,7 @@ fn timing_on_a_linear_plant_is_sound_and_tight() {
 fn relative_rigid_body(tau_star: f64) -> selftrig::scenario::Problem {
     let text = format!(
         r#"name = "rb-rel"
-[model]
-states = ["x1", "x2", "x3"]
-inputs = ["u1", "u2"]
-dynamics = ["u1", "u2", "eta*x1*x2"]
-[model.parameters.eta]
-nominal = 1.0
-actual = 8.0
-range = [1.0, 8.2]
-[controller]
-law = ["-x1*x2 - 2*x2*x3 - x1 - x3", "2*x1*x2*x3 + 3*x3^2 - x2"]
+{}
 [simulation]
 horizon = 1.0
 [initial_conditions]
@@ -289,7 +289,8 @@ tau_star = {tau_star:?}
 alpha = 2.0
 rule = "relative"
 c = 0.079
-"#
+"#,
+        rigid_body_model("", "")
     );
     selftrig::scenario::from_str(&text, "rel.toml").unwrap()
 }
