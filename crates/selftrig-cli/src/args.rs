@@ -132,8 +132,8 @@ pub enum Command {
         /// The scenario file (TOML).
         scenario: PathBuf,
         /// Radius R of the region |x| <= R.
-        #[arg(long)]
-        radius: f64,
+        #[arg(long, required_unless_present = "global")]
+        radius: Option<f64>,
         /// Output format.
         #[arg(long, value_enum, default_value_t = Format::Table)]
         format: Format,
@@ -142,8 +142,11 @@ pub enum Command {
         seed: u64,
         /// A Lyapunov certificate (`selftrig lyapunov --format json`): its M1 is used, as a
         /// proven bound, in the tuning rule.
-        #[arg(long, value_name = "FILE")]
+        #[arg(long, value_name = "FILE", conflicts_with = "global")]
         certificate: Option<PathBuf>,
+        /// Theorem 3's Lhat(r) on a grid of radii instead (see the grid flags).
+        #[command(flatten)]
+        global: DesignGlobal,
     },
     /// Choose nu for the robust sampler: nu1 = L, nu3 from h_max, nu2 as small as the tuning
     /// rule allows.
@@ -180,6 +183,9 @@ pub enum Command {
         /// Output format.
         #[arg(long, value_enum, default_value_t = Format::Table)]
         format: Format,
+        /// Theorem 3's functional nu(r) on a grid of radii instead.
+        #[command(flatten)]
+        global: TuneGlobal,
     },
     /// Check the robustness claims by simulation over the parameter range, at every instant.
     Verify {
@@ -277,4 +283,54 @@ pub enum Command {
 /// `--figure-runs`: 1 to [`crate::plot_cmd::MAX_FIGURE_RUNS`].
 fn figure_runs() -> clap::builder::RangedI64ValueParser<u32> {
     clap::value_parser!(u32).range(1..=crate::plot_cmd::MAX_FIGURE_RUNS)
+}
+
+/// The grid of radii of `design --global` and `tune --global`.
+#[derive(Debug, Clone, Args)]
+pub struct GlobalGrid {
+    /// The radii r_1 < ... < r_n, comma-separated.
+    #[arg(long, value_delimiter = ',', value_name = "R,..", conflicts_with_all = ["radius_max", "grid", "radius_min"])]
+    pub radii: Option<Vec<f64>>,
+    /// The largest radius of a geometric grid.
+    #[arg(long, value_name = "R")]
+    pub radius_max: Option<f64>,
+    /// The smallest radius of a geometric grid (default R / 2^(N-1)).
+    #[arg(long, value_name = "R", requires = "radius_max")]
+    pub radius_min: Option<f64>,
+    /// Radii of a geometric grid.
+    #[arg(long, value_name = "N", default_value_t = 8, value_parser = clap::value_parser!(u16).range(1..=64))]
+    pub grid: u16,
+    /// Budget of boxes of each branch and bound.
+    #[arg(long, value_name = "N", default_value_t = 200_000)]
+    pub max_boxes: usize,
+    /// Relative tolerance of each branch and bound.
+    #[arg(long, default_value_t = 0.05)]
+    pub tol: f64,
+}
+
+/// `design --global`.
+#[derive(Debug, Clone, Args)]
+pub struct DesignGlobal {
+    /// Lhat(r) of Theorem 3: a certified upper bound of L of Lemma 1 over the ball reachable
+    /// within one interval, on a grid of radii (--radii, or --radius-max and --grid).
+    #[arg(long)]
+    pub global: bool,
+    /// delta of the claim Lhat |x_k - x| <= delta (default: the first robust strategy's).
+    #[arg(long, requires = "global")]
+    pub delta: Option<f64>,
+    /// The grid.
+    #[command(flatten)]
+    pub grid: GlobalGrid,
+}
+
+/// `tune --global`.
+#[derive(Debug, Clone, Args)]
+pub struct TuneGlobal {
+    /// nu_i(r) of Theorem 3 meeting rule (15) on every cell of a grid of radii (--radii, or
+    /// --radius-max and --grid), with Lhat(r) of `design --global`.
+    #[arg(long, conflicts_with_all = ["l", "m1", "m2", "radius", "certificate"])]
+    pub global: bool,
+    /// The grid.
+    #[command(flatten)]
+    pub grid: GlobalGrid,
 }

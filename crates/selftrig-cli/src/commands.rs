@@ -27,10 +27,15 @@ pub fn dispatch(cmd: Command) -> Result<(), CliError> {
         Command::Merge { shards, out, format, force } => merge(&shards, &out, format, force),
         Command::Plot { dir, out, figure_runs } => crate::plot_cmd::plot(&dir, out.as_deref(), figure_runs as usize),
         Command::Example { name } => example_cmd(name),
-        Command::Design { scenario, radius, format, seed, certificate } => {
-            crate::design_cmds::design(&scenario, radius, format, seed, certificate.as_deref())
+        Command::Design { scenario, radius, format, seed, certificate, global } => match radius {
+            _ if global.global => crate::design_cmds::design_global(&scenario, &global, format, seed),
+            Some(radius) => crate::design_cmds::design(&scenario, radius, format, seed, certificate.as_deref()),
+            None => crate::design_cmds::design_global(&scenario, &global, format, seed),
+        },
+        Command::Tune { scenario, delta, h_max, nu0, strategy, format, global, .. } if global.global => {
+            crate::design_cmds::tune_global(&scenario, &global, delta, h_max, nu0, strategy.as_deref(), format)
         }
-        Command::Tune { scenario, delta, h_max, nu0, l, m1, m2, radius, strategy, certificate, format } => {
+        Command::Tune { scenario, delta, h_max, nu0, l, m1, m2, radius, strategy, certificate, format, .. } => {
             let req = TuneRequest {
                 delta,
                 h_max,

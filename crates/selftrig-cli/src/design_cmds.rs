@@ -202,3 +202,127 @@ fn verify_text(p: &scenario::Problem, o: &VerifyOptions, cases: usize, verdicts:
     out += if verdicts.iter().all(Verdict::ok) { "all checks held\n" } else { "some checks failed\n" };
     out
 }
+
+// ---- `design --global` and `tune --global` (Theorem 3's Lhat(r)) ----
+
+use selftrig::design::global::{geometric_grid, global_lipschitz, tune_global as run_tune_global, GlobalLipschitz, GlobalError, GlobalSettings, GlobalTune, GlobalTuneRequest};
+
+/// The grid and search settings of `--global`, `delta` from the flag or else the robust
+/// strategy's (the named one, else the first that has `delta`).
+fn global_settings(
+    path: &Path,
+    p: &scenario::Problem,
+    g: &crate::args::GlobalGrid,
+    delta: Option<f64>,
+    strategy: Option<&str>,
+    seed: u64,
+) -> Result<GlobalSettings, CliError> {
+    let radii = match (&g.radii, g.radius_max) {
+        (Some(r), _) => r.clone(),
+        (None, Some(r_max)) => geometric_grid(r_max, usize::from(g.grid), g.radius_min),
+        (None, None) => return Err(global_err(path)(GlobalError::NoGrid)),
+    };
+    let from_file = p
+        .strategies
+        .iter()
+        .filter(|s| s.kind == scenario::StrategyKind::Robust && strategy.is_none_or_eq(&s.name))
+        .find_map(|s| s.constants.delta);
+    let Some(delta) = delta.or(from_file) else {
+        return Err(global_err(path)(GlobalError::NoDelta));
+    };
+    Ok(GlobalSettings { radii, delta, tol: g.tol, max_boxes: g.max_boxes, seed })
+}
+
+/// `Option<&str>` that matches every name when `None`.
+trait NameFilter {
+    fn is_none_or_eq(&self, name: &str) -> bool;
+}
+
+impl NameFilter for Option<&str> {
+    fn is_none_or_eq(&self, name: &str) -> bool {
+        match self {
+            None => true,
+            Some(n) => *n == name,
+        }
+    }
+}
+
+fn global_err(path: &Path) -> impl Fn(GlobalError) -> CliError + '_ {
+    move |e| CliError::Design { path: path.to_path_buf(), source: Box::new(selftrig::design::DesignError::Global(Box::new(e))) }
+}
+
+/// `selftrig design --global`.
+pub fn design_global(path: &Path, g: &crate::args::DesignGlobal, format: Format, seed: u64) -> Result<(), CliError> {
+    let p = crate::commands::load(path)?;
+    let s = global_settings(path, &p, &g.grid, g.delta, None, seed)?;
+    let r = global_lipschitz(&p, &s).map_err(global_err(path))?;
+    match format {
+        Format::Table => crate::stdout::print(&global_text(&r, &p))?,
+        Format::Json => crate::stdout::println(&serde_json::to_string_pretty(&r)?)?,
+    }
+    Ok(())
+}
+
+fn global_text(r: &GlobalLipschitz, p: &scenario::Problem) -> String {
+    let mut o = format!(
+        "Lhat(r) of Theorem 3 for `{}`, delta = {}: on (r_prev, r], Lhat(r) <= Lhat upper (rigorous bound of L over the ball |x| <= rho that the state reaches within one interval from |x_k| <= r; rho = r + delta / L inner, a lower bound of L on the inner ball; L at the origin {:.6})\n",
+        p.name, r.delta, r.l_origin
+    );
+    o += &format!("{:>12} {:>12} {:>12} {:>14} {:>14} {:>14} {:>9}\n", "r", "rho", "L inner", "L sampled(r)", "L lower(rho)", "Lhat upper", "boxes");
+    for c in &r.cells {
+        o += &format!(
+            "{:>12.6} {:>12.6} {:>12.6} {:>14.6} {:>14.6} {:>14.6} {:>9}{}\n",
+            c.r,
+            c.rho,
+            c.l_inner,
+            c.l_sampled,
+            c.l_lower,
+            c.l_upper,
+            c.boxes,
+            if c.converged { "" } else { " (budget spent: still a bound)" }
+        );
+    }
+    let last = r.cells.last().map_or(0.0, |c| c.r);
+    o + &format!("beyond r = {last}: no guarantee (extend the grid)\n")
+}
+
+/// `selftrig tune --global`.
+pub fn tune_global(
+    path: &Path,
+    g: &crate::args::TuneGlobal,
+    delta: f64,
+    h_max: f64,
+    nu0: Option<f64>,
+    strategy: Option<&str>,
+    format: Format,
+) -> Result<(), CliError> {
+    let p = crate::commands::load(path)?;
+    let settings = global_settings(path, &p, &g.grid, Some(delta), strategy, 1)?;
+    let t = run_tune_global(&p, &GlobalTuneRequest { settings, h_max, nu0 }).map_err(global_err(path))?;
+    let name = strategy.unwrap_or("robust global (tuned)");
+    match format {
+        Format::Table => crate::stdout::print(&tune_global_text(&t, name))?,
+        Format::Json => {
+            let v = serde_json::json!({ "tuning": t, "strategy_block": t.strategy_block(name) });
+            crate::stdout::println(&serde_json::to_string_pretty(&v)?)?
+        }
+    }
+    Ok(())
+}
+
+fn tune_global_text(t: &GlobalTune, name: &str) -> String {
+    let mut o = format!(
+        "Theorem 3 tuning: nu1(r) = Lhat(r), nu0 = {:?}, nu2(r) = c_i r on each cell, nu3 = {:?}; M1 per cell and M2 = {} are simulation estimates, wbar = {}\n",
+        t.nu0, t.nu3, t.m2, t.wbar
+    );
+    o += &format!("{:>12} {:>12} {:>12} {:>10} {:>12} {:>24}\n", "r from", "r to", "Lhat", "M1", "c_i", "rule (15) at ends");
+    for c in &t.cells {
+        o += &format!(
+            "{:>12.6} {:>12.6} {:>12.6} {:>10.4} {:>12.6} {:>11.6} {:>11.6}\n",
+            c.r_lo, c.r_hi, c.lhat, c.m1, c.nu2_slope, c.rule[0], c.rule[1]
+        );
+    }
+    let last = t.cells.last().map_or(0.0, |c| c.r_hi);
+    o += &format!("rule (15) <= delta = {} on every cell (checked in interval arithmetic at both ends; monotone on a cell); beyond |x_k| = {last}: no guarantee\n", t.lipschitz.delta);
+    o + &format!("\n{}\n", t.strategy_block(name))
+}

@@ -6,6 +6,7 @@
 
 pub mod constants;
 pub mod estimates;
+pub mod global;
 pub mod lipschitz;
 pub mod tau_star;
 pub mod tune;
@@ -105,6 +106,9 @@ pub enum DesignError {
         /// The runs that did not end `ok`.
         instability: Instability,
     },
+    /// `design --global` or `tune --global` failed.
+    #[error(transparent)]
+    Global(Box<global::GlobalError>),
     /// `L` of Lemma 1 could not be bounded.
     #[error(transparent)]
     Lipschitz(#[from] lipschitz::LipschitzError),

@@ -18,7 +18,7 @@ use crate::sim::ode::Tolerances;
 use crate::sim::Settings;
 use crate::strategy::isochronous::{Isochronous, IsochronousSettings, Rule as IsoRule};
 use crate::strategy::region::{Region, RegionTable, RegionTrigger, MAX_REGIONS, MAX_TABLE_BYTES};
-use crate::strategy::{EventRule, SelfTrigger, Strategy};
+use crate::strategy::{EventRule, NuFn, NuTable, SelfTrigger, Strategy};
 use selftrig_expr::Program;
 use selftrig_sampler::{Homogeneous, IssGronwall, Lebesgue, Universal};
 use std::collections::BTreeMap;
@@ -678,6 +678,7 @@ fn mixed_nu(e: &Entry, nu: &Spanned<Vec<Spanned<NumOrExpr>>>) -> ScenarioError {
             .map(|(j, v)| match v.get_ref() {
                 NumOrExpr::Num(x) => format!("nu{j} = {x:?}"),
                 NumOrExpr::Expr(s) => format!("nu{j} = \"{}\"", selftrig_expr::excerpt(s)),
+                NumOrExpr::Table(_) => format!("nu{j} = a table"),
             })
             .collect()
     };
@@ -692,7 +693,8 @@ fn mixed_nu(e: &Entry, nu: &Spanned<Vec<Spanned<NumOrExpr>>>) -> ScenarioError {
     e.ctx.err(e.key("nu"), Some(nu.span()), msg)
 }
 
-/// `nu` as four expressions of `r = |x_k|` and the parameters (Theorems 2–3).
+/// `nu` as four expressions of `r = |x_k|` and the parameters, or tables in `r` (Theorems
+/// 2–3).
 fn functional_nu(e: &Entry, nu: &Spanned<Vec<Spanned<NumOrExpr>>>) -> Result<SelfTrigger, ScenarioError> {
     if e.env.model.parameters.iter().any(|p| p.name == "r") {
         return Err(e.ctx.err(e.key("nu"), Some(nu.span()), "a parameter is named `r`, which in `nu` expressions means r = |x_k|: rename the parameter"));
@@ -700,15 +702,22 @@ fn functional_nu(e: &Entry, nu: &Spanned<Vec<Spanned<NumOrExpr>>>) -> Result<Sel
     let mut progs = Vec::new();
     let mut srcs = Vec::new();
     for (j, x) in nu.get_ref().iter().enumerate() {
+        let key = format!("{}.nu[{j}]", e.base);
         let text = match x.get_ref() {
             NumOrExpr::Num(v) => format!("{v:?}"),
             NumOrExpr::Expr(s) => s.clone(),
+            NumOrExpr::Table(t) => {
+                let table = NuTable::new(t.r.clone(), t.value.clone()).map_err(|err| e.ctx.err(key.clone(), Some(x.span()), err))?;
+                srcs.push(table.source());
+                progs.push(NuFn::Table(table));
+                continue;
+            }
         };
         let sp = Spanned::new(x.span(), text.clone());
-        progs.push(compile(e.ctx, &format!("{}.nu[{j}]", e.base), &sp, &e.env.nu_vars, "nu expressions")?);
+        progs.push(NuFn::Expr(compile(e.ctx, &key, &sp, &e.env.nu_vars, "nu expressions")?));
         srcs.push(text);
     }
-    let nu: [Program; 4] = progs.try_into().expect("four programs");
+    let nu: [NuFn; 4] = progs.try_into().expect("four entries");
     let source: [String; 4] = srcs.try_into().expect("four sources");
     Ok(SelfTrigger::Functional { nu: Box::new(nu), source })
 }
@@ -817,6 +826,7 @@ fn fallback(e: &Entry) -> Result<(Program, String), ScenarioError> {
     let text = match f.get_ref() {
         NumOrExpr::Num(v) => format!("{v:?}"),
         NumOrExpr::Expr(s) => s.clone(),
+        NumOrExpr::Table(_) => return Err(e.ctx.err(e.key("fallback"), Some(f.span()), "must be a number or an expression of r, not a table")),
     };
     let program = compile(e.ctx, &e.key("fallback"), &Spanned::new(f.span(), text.clone()), &e.env.nu_vars, "the fallback")?;
     let at_zero: Vec<f64> = std::iter::once(0.0).chain(e.env.model.nominal()).collect();

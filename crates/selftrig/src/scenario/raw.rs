@@ -109,6 +109,16 @@ pub(super) struct RawBall {
 pub(super) enum NumOrExpr {
     Num(f64),
     Expr(String),
+    /// A piecewise-linear table of `nu_i(r)` (Theorem 3's `nu` on a grid of radii).
+    Table(RawNuTable),
+}
+
+/// `{ r = [...], value = [...] }`: see [`crate::strategy::NuTable`].
+#[derive(Deserialize, Clone)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawNuTable {
+    pub(super) r: Vec<f64>,
+    pub(super) value: Vec<f64>,
 }
 
 #[derive(Deserialize)]

@@ -5,7 +5,7 @@
 pub mod isochronous;
 pub mod region;
 
-use selftrig_expr::Program;
+use selftrig_expr::{Interval, Program};
 use selftrig_sampler::{functional_interval, Homogeneous, IssGronwall, Lebesgue, SamplerError, Universal};
 
 /// A sampler that cannot give an interval for a sample (for example a `nu_i(r)` that is not
@@ -77,7 +77,7 @@ pub enum SelfTrigger {
     /// (eqns. `sts nonlinear`, `sts global`); expressions over `[r | parameters]`.
     Functional {
         /// `nu0(r) .. nu3(r)`.
-        nu: Box<[Program; 4]>,
+        nu: Box<[NuFn; 4]>,
         /// Their sources.
         source: [String; 4],
     },
@@ -94,6 +94,170 @@ pub enum SelfTrigger {
     /// The certified `tau_lo` of the box of a table that holds `x_k`, else a fallback
     /// formula: see [`crate::strategy::region`]. Shared, as its table may be large.
     RegionTable(std::sync::Arc<crate::strategy::region::RegionTrigger>),
+}
+
+/// The most knots a [`NuTable`] may have.
+pub const MAX_KNOTS: usize = 100_000;
+
+/// One `nu_i(r)` of a functional sampler: an expression over `[r | parameters]`, or a table.
+#[derive(Debug, Clone)]
+pub enum NuFn {
+    /// An expression.
+    Expr(Program),
+    /// A piecewise-linear table in `r`.
+    Table(NuTable),
+}
+
+impl NuFn {
+    /// The value at `z = [r | nominal parameters]`.
+    pub fn eval(&self, z: &[f64]) -> f64 {
+        match self {
+            NuFn::Expr(p) => p.eval(z),
+            NuFn::Table(t) => t.at(z[0]),
+        }
+    }
+
+    /// An enclosure of the values over the box `z = [r | parameters]`.
+    pub fn eval_interval(&self, z: &[Interval]) -> Interval {
+        match self {
+            NuFn::Expr(p) => p.eval_interval(z),
+            NuFn::Table(t) => t.range(z[0].lo, z[0].hi),
+        }
+    }
+}
+
+/// A piecewise-linear function of `r` through the knots `(r[j], value[j])`, constant beyond
+/// the first and the last knot. Knots are non-decreasing; a knot may appear twice in a row (a
+/// jump: at the knot itself the function takes the first, left value; just after it, the
+/// second), never three times. So a piecewise-constant function, `v_i` on `(r_{i-1}, r_i]`, is
+/// written with doubled knots.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NuTable {
+    r: Vec<f64>,
+    value: Vec<f64>,
+}
+
+/// Why a [`NuTable`] is not valid (indices 0-based).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum NuTableError {
+    /// No knot.
+    #[error("a table needs at least one knot")]
+    Empty,
+    /// More than [`MAX_KNOTS`] knots.
+    #[error("a table has at most {MAX_KNOTS} knots, got {0}")]
+    TooMany(usize),
+    /// `r` and `value` differ in length.
+    #[error("`r` has {r} entries but `value` has {value}: they must have equal lengths")]
+    Lengths {
+        /// Entries of `r`.
+        r: usize,
+        /// Entries of `value`.
+        value: usize,
+    },
+    /// An entry is not finite.
+    #[error("{which}[{index}] = {v} is not finite")]
+    NotFinite {
+        /// `r` or `value`.
+        which: &'static str,
+        /// Its index.
+        index: usize,
+        /// The entry.
+        v: f64,
+    },
+    /// A knot is below the one before it.
+    #[error("r[{index}] = {v} is below r[{}]: the knots must not decrease", .index - 1)]
+    Decreasing {
+        /// Its index.
+        index: usize,
+        /// The knot.
+        v: f64,
+    },
+    /// A knot appears three times in a row.
+    #[error("r[{index}] = {v} is the third equal knot in a row: a knot may be doubled (a jump), not more")]
+    Tripled {
+        /// Its index.
+        index: usize,
+        /// The knot.
+        v: f64,
+    },
+}
+
+impl NuTable {
+    /// A table checked as the type says.
+    pub fn new(r: Vec<f64>, value: Vec<f64>) -> Result<Self, NuTableError> {
+        if r.len() != value.len() {
+            return Err(NuTableError::Lengths { r: r.len(), value: value.len() });
+        }
+        if r.is_empty() {
+            return Err(NuTableError::Empty);
+        }
+        if r.len() > MAX_KNOTS {
+            return Err(NuTableError::TooMany(r.len()));
+        }
+        for (which, v) in [("r", &r), ("value", &value)] {
+            if let Some((index, &v)) = v.iter().enumerate().find(|(_, x)| !x.is_finite()) {
+                return Err(NuTableError::NotFinite { which, index, v });
+            }
+        }
+        for j in 1..r.len() {
+            if r[j] < r[j - 1] {
+                return Err(NuTableError::Decreasing { index: j, v: r[j] });
+            }
+            if j >= 2 && r[j] == r[j - 2] {
+                return Err(NuTableError::Tripled { index: j, v: r[j] });
+            }
+        }
+        Ok(NuTable { r, value })
+    }
+
+    /// The knots and values.
+    pub fn knots(&self) -> (&[f64], &[f64]) {
+        (&self.r, &self.value)
+    }
+
+    /// The value at `r`.
+    pub fn at(&self, r: f64) -> f64 {
+        let (k, v) = (&self.r, &self.value);
+        // The first knot at or after r: at a doubled knot, the first (left) one.
+        let j = k.partition_point(|&x| x < r);
+        if j == 0 {
+            v[0]
+        } else if j == k.len() {
+            v[k.len() - 1]
+        } else if k[j] == r {
+            v[j]
+        } else {
+            // k[j - 1] < r < k[j].
+            v[j - 1] + (v[j] - v[j - 1]) * ((r - k[j - 1]) / (k[j] - k[j - 1]))
+        }
+    }
+
+    /// An enclosure of the values over `[lo, hi]`: the hull of the values at both ends and at
+    /// every knot inside (a linear piece takes its extremes at its ends), widened by the
+    /// rounding of the interpolation (a few units in the last place of the largest value).
+    pub fn range(&self, lo: f64, hi: f64) -> Interval {
+        if !(lo <= hi) {
+            return Interval::new(f64::NEG_INFINITY, f64::INFINITY);
+        }
+        let (a, b) = (self.at(lo), self.at(hi));
+        let (mut min, mut max) = (a.min(b), a.max(b));
+        let first = self.r.partition_point(|&x| x < lo);
+        for j in first..self.r.len() {
+            if self.r[j] > hi {
+                break;
+            }
+            min = min.min(self.value[j]);
+            max = max.max(self.value[j]);
+        }
+        let pad = 8.0 * f64::EPSILON * min.abs().max(max.abs()) + f64::MIN_POSITIVE;
+        Interval::new(min - pad, max + pad)
+    }
+
+    /// The table as written in a scenario file.
+    pub fn source(&self) -> String {
+        let list = |v: &[f64]| v.iter().map(|x| format!("{x:?}")).collect::<Vec<_>>().join(", ");
+        format!("{{ r = [{}], value = [{}] }}", list(&self.r), list(&self.value))
+    }
 }
 
 impl SelfTrigger {

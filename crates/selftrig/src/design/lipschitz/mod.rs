@@ -323,6 +323,43 @@ pub fn lipschitz(
     Ok(LipschitzReport { l, l_fu, l_kx, u_hull: u.hull, u_attained: u.attained, u_boxes: u.boxes, factor_tol })
 }
 
+/// `L_{f,u} L_{kappa,x}` at the single point `x = 0`, `u = kappa(0)`, `w = 0`, `eta` nominal
+/// (the Jacobian norms evaluated there, in floating point): a value attained in the region of
+/// every ball `B_R`, `R >= 0` (the origin is in every ball, `kappa(0)` in its input set, `w = 0`
+/// in the disturbance box and the nominal parameters in `D_eta`), so a lower estimate of `L` of
+/// [`lipschitz`] for every radius at once. [`crate::design::global`] uses it for the first cell
+/// of its grid. The model is checked as by [`lipschitz`] (with no disturbance bounds needed).
+pub fn at_origin(model: &Model) -> Result<f64, LipschitzError> {
+    let zero_bounds = vec![0.0; model.disturbances.len()];
+    validate(model, &zero_bounds, &LipschitzSettings::new(1.0))?;
+    let (n, m) = (model.states.len(), model.inputs.len());
+    let (kappa, dk) = controller(model)?;
+    let df = plant_jacobian(model)?;
+    let x = vec![0.0; n];
+    let eval = |c: &Compiled, z: &[f64]| -> Result<Vec<f64>, LipschitzError> {
+        c.programs
+            .iter()
+            .zip(&c.labels)
+            .map(|(p, l)| {
+                let v = p.eval(z);
+                if v.is_finite() {
+                    Ok(v)
+                } else {
+                    Err(LipschitzError::NotEvaluable { what: l.clone(), at: "at the origin".into() })
+                }
+            })
+            .collect()
+    };
+    let u = eval(&kappa, &x)?;
+    let kx = crate::linalg::sigma_max(&eval(&dk, &x)?, m, n);
+    let mut z = x;
+    z.extend_from_slice(&u);
+    z.extend(std::iter::repeat(0.0).take(model.disturbances.len()));
+    z.extend(model.nominal());
+    let fu = crate::linalg::sigma_max(&eval(&df, &z)?, n, m);
+    Ok(fu * kx)
+}
+
 /// The checks of [`lipschitz`]'s arguments, in the order of [`LipschitzError`]'s variants.
 fn validate(model: &Model, disturbance_bounds: &[f64], s: &LipschitzSettings) -> Result<(), LipschitzError> {
     if !(s.radius > 0.0 && s.radius.is_finite()) {

@@ -1,0 +1,380 @@
+//! Theorem 3's `Lhat(r)` (`selftrig design --global`) and a functional tuning of `nu(r)` that
+//! meets the theorem's rule (15) on a whole grid of radii (`selftrig tune --global`).
+//!
+//! # `Lhat(r)`
+//!
+//! Theorem 3 ((15)-(16)) replaces `L` of Lemma 1 by `Lhat(r)`, the constant
+//! `L = max_eta L_{f,u} L_{kappa,x}` of [`super::lipschitz`] over the ball that the state can
+//! reach from `|x_k| <= r` within one interval. Within an interval the sampler keeps
+//! `Lhat |x_k - x(t)| <= delta`, so `|x(t)| <= |x_k| + delta / Lhat`. On a grid
+//! `0 = r_0 < r_1 < ... < r_n`, cell `i` is `(r_{i-1}, r_i]` (the first one `[0, r_1]`). For
+//! `|x_k|` in cell `i`, the exact constant on the reachable ball is at least the exact constant
+//! on `B_{r_{i-1}}` (balls nest), which is at least `Llow_{i-1}`, the lower estimate of
+//! [`super::lipschitz::lipschitz`] on `B_{r_{i-1}}`: every value of that estimate is attained
+//! at a point of `B_{r_{i-1}}` (with an input `kappa` takes there, a disturbance in its box and
+//! parameters in their range), so it is a true lower bound of the exact constant, not merely an
+//! estimate of it (up to the rounding of one floating-point evaluation). For the first cell,
+//! `Llow_0` is the value at the origin ([`super::lipschitz::at_origin`]), which lies in every
+//! ball. Hence every state the interval reaches lies in the ball of radius
+//!
+//! ```text
+//! rho_i = r_i + delta / Llow_{i-1}
+//! ```
+//!
+//! and `Lhat_i`, the rigorous upper bound of `L` over `B_{rho_i}` by the interval branch and
+//! bound, bounds `Lhat(r)` for every `r` in the cell. `Lhat` is then the piecewise-constant
+//! function `Lhat(r) = Lhat_i` on `(r_{i-1}, r_i]`. Beyond `r_n` nothing is claimed. When
+//! `Llow_{i-1} = 0` (a controller with no linear part has `L = 0` at the origin) the reachable
+//! ball of the cell is not bounded this way: [`GlobalError::ZeroLower`].
+//!
+//! # The tuning
+//!
+//! With `M1_i` the overshoot estimate over `B_{r_i}` ([`super::estimates`], simulated: an
+//! estimate, as in `design`) and `gamma1(wbar) = M2 wbar`, rule (15) on cell `i` reads
+//! `G(r) = (M1_i r + M2 wbar) Lhat_i [(1 + nu0/(nu2(r) + nu3))^(Lhat_i/nu1(r)) - 1] <= delta`.
+//! The tuning takes `nu1(r) = Lhat(r)` (exponent 1), `nu0` constant, `nu2(r) = c_i r` on cell
+//! `i` with `c_i = M1_i Lhat_i nu0 / delta` (times `1 + 1e-9`, a margin for rounding), and
+//! `nu3 = max(M2 wbar Lhat_max nu0 / delta, nu0 / (e^(Lhat_1 h_max) - 1))`, so that
+//! `h(0) <= h_max`. Then `G(r) = delta (M1_i r + M2 wbar) / ((1 + 1e-9) M1_i r + delta nu3 /
+//! (Lhat_i nu0))`, at most `delta`; each cell's check is made in interval arithmetic at both
+//! ends ([`cell_rule`]).
+
+use super::{estimates, DesignError};
+use crate::design::lipschitz::{self, LipschitzError, LipschitzSettings};
+use crate::scenario::Problem;
+use selftrig_expr::Interval;
+use serde::Serialize;
+
+/// The most radii a grid may have (each costs two branch and bounds and the runs of `M1`).
+pub const MAX_RADII: usize = 64;
+
+/// Settings of [`global_lipschitz`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct GlobalSettings {
+    /// The grid `r_1 < ... < r_n` (positive, finite, increasing, at most [`MAX_RADII`]).
+    pub radii: Vec<f64>,
+    /// `delta` of the sampler's claim `Lhat |x_k - x| <= delta`.
+    pub delta: f64,
+    /// Relative tolerance of each branch and bound.
+    pub tol: f64,
+    /// Budget of boxes of each branch and bound.
+    pub max_boxes: usize,
+    /// Seed of the samples.
+    pub seed: u64,
+}
+
+/// The geometric grid `r_i = r_max q^(i - n)`, `i = 1..n`, `q = (r_max / r_min)^(1/(n-1))`
+/// (`r_min` default `r_max / 2^(n-1)`); `[r_max]` for `n = 1`.
+pub fn geometric_grid(r_max: f64, n: usize, r_min: Option<f64>) -> Vec<f64> {
+    if n <= 1 {
+        return vec![r_max];
+    }
+    let r_min = r_min.unwrap_or(r_max / 2f64.powi((n - 1).min(1000) as i32));
+    let q = (r_max / r_min).powf(1.0 / (n - 1) as f64);
+    let mut v: Vec<f64> = (1..=n).map(|i| r_max * q.powi(i as i32 - n as i32)).collect();
+    v[n - 1] = r_max;
+    v[0] = r_min;
+    v
+}
+
+/// Why [`global_lipschitz`] or [`tune_global`] could not run.
+#[derive(Debug, Clone, thiserror::Error)]
+pub enum GlobalError {
+    /// The grid is empty, too long, or not positive, finite and increasing.
+    #[error("the radii must be 1 to {max} positive finite increasing numbers, got {radii:?}")]
+    Grid {
+        /// The radii given.
+        radii: Vec<f64>,
+        /// [`MAX_RADII`].
+        max: usize,
+    },
+    /// No grid given (the command line's `--radii` or `--radius-max`).
+    #[error("--global needs a grid of radii: --radii R1,R2,.. or --radius-max R (with --grid N)")]
+    NoGrid,
+    /// No `delta` given, and no robust strategy has one.
+    #[error("--global needs --delta: no robust strategy of the file gives `delta`")]
+    NoDelta,
+    /// `delta` is not positive and finite.
+    #[error("delta must be a positive finite number, got {0}")]
+    Delta(f64),
+    /// The lower estimate that bounds the reachable ball of a cell is zero.
+    #[error("cell {cell} (|x_k| <= {r}): the lower estimate of L on the inner ball is {lower}, so the ball reachable within one interval is not bounded; start the grid further out")]
+    ZeroLower {
+        /// 1-based index of the cell.
+        cell: usize,
+        /// Its outer radius.
+        r: f64,
+        /// The lower estimate.
+        lower: f64,
+    },
+    /// A branch and bound failed on a radius.
+    #[error("radius {r} (reachable ball {rho}): {source}")]
+    Radius {
+        /// The radius of the grid.
+        r: f64,
+        /// The ball searched.
+        rho: f64,
+        /// Why.
+        source: LipschitzError,
+    },
+    /// The constant at the origin could not be evaluated.
+    #[error("L at the origin: {0}")]
+    Origin(LipschitzError),
+    /// A design constant (`M1`, `M2`, `h_max`, `nu0`) of the tuning is not usable.
+    #[error(transparent)]
+    Design(#[from] DesignError),
+    /// A cell's rule check failed (it should not with the tuning's choice: a bug or overflow).
+    #[error("cell {cell} ({lo} < r <= {hi}): the rule (15) is {value} > delta = {delta}")]
+    Rule {
+        /// 1-based cell.
+        cell: usize,
+        /// Inner radius.
+        lo: f64,
+        /// Outer radius.
+        hi: f64,
+        /// Rigorous upper bound of the rule's left-hand side at the worse end.
+        value: f64,
+        /// `delta`.
+        delta: f64,
+    },
+}
+
+/// One cell `(r_{i-1}, r_i]` of the grid.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Cell {
+    /// Outer radius `r_i`.
+    pub r: f64,
+    /// Radius of the reachable ball `rho_i = r_i + delta / Llow_{i-1}`.
+    pub rho: f64,
+    /// `Llow_{i-1}` (the origin's value for the first cell).
+    pub l_inner: f64,
+    /// The sampled lower estimate of `L` over `B_{r_i}`.
+    pub l_sampled: f64,
+    /// The sampled lower estimate of `L` over `B_{rho_i}`.
+    pub l_lower: f64,
+    /// `Lhat_i`: the rigorous upper bound of `L` over `B_{rho_i}`.
+    pub l_upper: f64,
+    /// Boxes of the branch and bounds over `B_{rho_i}`.
+    pub boxes: usize,
+    /// Whether that search reached its tolerance (else the budget ran out: still a bound).
+    pub converged: bool,
+}
+
+/// The result of [`global_lipschitz`].
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct GlobalLipschitz {
+    /// `delta`.
+    pub delta: f64,
+    /// `L` at the origin (a lower estimate valid for every ball).
+    pub l_origin: f64,
+    /// The cells, in increasing radius.
+    pub cells: Vec<Cell>,
+}
+
+impl GlobalLipschitz {
+    /// `Lhat(r)`: the bound of the cell holding `r`, `None` beyond the last radius.
+    pub fn lhat(&self, r: f64) -> Option<f64> {
+        self.cells.iter().find(|c| r <= c.r).map(|c| c.l_upper)
+    }
+}
+
+fn check_grid(radii: &[f64]) -> Result<(), GlobalError> {
+    let ok = !radii.is_empty()
+        && radii.len() <= MAX_RADII
+        && radii.iter().all(|r| r.is_finite() && *r > 0.0)
+        && radii.windows(2).all(|w| w[0] < w[1]);
+    if ok {
+        Ok(())
+    } else {
+        Err(GlobalError::Grid { radii: radii.to_vec(), max: MAX_RADII })
+    }
+}
+
+/// `Lhat(r)` on the grid of `s`: see the [module documentation](self).
+pub fn global_lipschitz(problem: &Problem, s: &GlobalSettings) -> Result<GlobalLipschitz, GlobalError> {
+    check_grid(&s.radii)?;
+    if !(s.delta.is_finite() && s.delta > 0.0) {
+        return Err(GlobalError::Delta(s.delta));
+    }
+    let model = &problem.model;
+    let bounds = lipschitz::disturbance_bounds(&problem.disturbances);
+    let settings = |radius: f64| LipschitzSettings { radius, tol: s.tol, max_boxes: s.max_boxes, samples: 4_000, seed: s.seed };
+    let l_origin = lipschitz::at_origin(model).map_err(GlobalError::Origin)?;
+    let mut inner = l_origin;
+    let mut cells = Vec::with_capacity(s.radii.len());
+    for (i, &r) in s.radii.iter().enumerate() {
+        if !(inner > 0.0) {
+            return Err(GlobalError::ZeroLower { cell: i + 1, r, lower: inner });
+        }
+        // Rounded up: the reachable ball may only grow.
+        let rho = (Interval::point(r) + Interval::point(s.delta) / Interval::point(inner)).hi;
+        let fail = |source| GlobalError::Radius { r, rho, source };
+        let at_r = lipschitz::lipschitz(model, &bounds, &settings(r)).map_err(fail)?;
+        let at_rho = lipschitz::lipschitz(model, &bounds, &settings(rho)).map_err(fail)?;
+        cells.push(Cell {
+            r,
+            rho,
+            l_inner: inner,
+            l_sampled: at_r.l.lower,
+            l_lower: at_rho.l.lower,
+            l_upper: at_rho.l.upper,
+            boxes: at_rho.l.boxes + at_rho.u_boxes,
+            converged: at_rho.l.converged,
+        });
+        // The next cell's inner ball is B_{r_i}: its lower estimate (never below the origin's).
+        inner = at_r.l.lower.max(l_origin);
+    }
+    Ok(GlobalLipschitz { delta: s.delta, l_origin, cells })
+}
+
+/// A request of [`tune_global`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct GlobalTuneRequest {
+    /// The grid, `delta` and the search settings.
+    pub settings: GlobalSettings,
+    /// `h(0)` at most this \[s\].
+    pub h_max: f64,
+    /// `nu0` (default `0.15 delta`).
+    pub nu0: Option<f64>,
+}
+
+/// One cell of the tuning.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TunedCell {
+    /// Inner radius `r_{i-1}`.
+    pub r_lo: f64,
+    /// Outer radius `r_i`.
+    pub r_hi: f64,
+    /// `Lhat_i` (= `nu1` on the cell).
+    #[serde(rename = "Lhat")]
+    pub lhat: f64,
+    /// `M1_i` (estimate over `B_{r_i}`).
+    #[serde(rename = "M1")]
+    pub m1: f64,
+    /// `nu2(r) = c_i r` on the cell.
+    pub nu2_slope: f64,
+    /// Rigorous upper bound of the rule's left-hand side at the two ends.
+    pub rule: [f64; 2],
+}
+
+/// The result of [`tune_global`].
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct GlobalTune {
+    /// `Lhat` on the grid.
+    pub lipschitz: GlobalLipschitz,
+    /// `M2` used (0 without disturbance).
+    #[serde(rename = "M2")]
+    pub m2: f64,
+    /// `wbar`.
+    pub wbar: f64,
+    /// `nu0`.
+    pub nu0: f64,
+    /// `nu3`.
+    pub nu3: f64,
+    /// The cells.
+    pub cells: Vec<TunedCell>,
+    /// The four `nu` entries as TOML (strings and tables).
+    pub nu_toml: [String; 4],
+}
+
+/// Rule (15) on a cell, a rigorous upper bound at `r` (interval arithmetic):
+/// `(M1 r + M2 wbar) Lhat [(1 + nu0/(c r + nu3))^(Lhat/nu1) - 1]` with `nu1 = Lhat`.
+///
+/// On a cell every quantity but `r` is constant and `nu1 = Lhat` makes the exponent 1, so the
+/// expression is `Lhat nu0 (M1 r + M2 wbar) / (c r + nu3)`, a ratio of two affine functions of
+/// `r` with a positive denominator: monotone in `r`, so its largest value on the cell is at
+/// one of the two ends, where it is checked.
+pub fn cell_rule(m1: f64, m2wbar: f64, lhat: f64, nu0: f64, c: f64, nu3: f64, r: f64) -> f64 {
+    let p = Interval::point;
+    let bracket = (p(1.0) + p(nu0) / (p(c) * p(r) + p(nu3))).pow(p(lhat) / p(lhat)) - p(1.0);
+    ((p(m1) * p(r) + p(m2wbar)) * p(lhat) * bracket).hi
+}
+
+/// Functional `nu(r)` meeting rule (15) on every cell of the grid: see the
+/// [module documentation](self).
+pub fn tune_global(problem: &Problem, req: &GlobalTuneRequest) -> Result<GlobalTune, GlobalError> {
+    let delta = req.settings.delta;
+    if !(req.h_max.is_finite() && req.h_max > 0.0) {
+        return Err(DesignError::HMax { h_max: req.h_max }.into());
+    }
+    let nu0 = req.nu0.unwrap_or(0.15 * delta);
+    if !(nu0.is_finite() && nu0 > 0.0) {
+        return Err(DesignError::Given { name: "nu0", value: nu0, need: "a positive finite number" }.into());
+    }
+    let lip = global_lipschitz(problem, &req.settings)?;
+    let wbar = problem.disturbances.wbar();
+    let mut m1s = Vec::with_capacity(lip.cells.len());
+    let mut m2 = 0.0f64;
+    for c in &lip.cells {
+        let (o, g) = estimates(problem, c.r, req.settings.seed);
+        let m1 = o.estimate().map_err(|instability| DesignError::UnstableLoop { name: super::ConstantName::M1, radius: c.r, instability })?;
+        if let Some(g) = g {
+            let v = g.estimate().map_err(|instability| DesignError::UnstableLoop { name: super::ConstantName::M2, radius: c.r, instability })?;
+            m2 = m2.max(v);
+        }
+        m1s.push(m1);
+    }
+    let lmax = lip.cells.iter().map(|c| c.l_upper).fold(0.0, f64::max);
+    let l1 = lip.cells[0].l_upper;
+    let nu3 = (m2 * wbar * lmax * nu0 / delta).max(nu0 / (l1 * req.h_max).exp_m1());
+    if !(nu3.is_finite() && nu3 > 0.0) {
+        return Err(DesignError::Overflow { l: l1, m1: m1s[0], m2, h_max: req.h_max }.into());
+    }
+    let mut cells = Vec::with_capacity(lip.cells.len());
+    let mut lo = 0.0;
+    for (i, (c, &m1)) in lip.cells.iter().zip(&m1s).enumerate() {
+        let slope = m1 * c.l_upper * nu0 / delta * (1.0 + 1e-9);
+        let rule = [lo, c.r].map(|r| cell_rule(m1, m2 * wbar, c.l_upper, nu0, slope, nu3, r));
+        let worst = rule[0].max(rule[1]);
+        if !(worst <= delta) {
+            return Err(GlobalError::Rule { cell: i + 1, lo, hi: c.r, value: worst, delta });
+        }
+        cells.push(TunedCell { r_lo: lo, r_hi: c.r, lhat: c.l_upper, m1, nu2_slope: slope, rule });
+        lo = c.r;
+    }
+    let nu_toml = nu_tables(&cells, nu0, nu3);
+    Ok(GlobalTune { lipschitz: lip, m2, wbar, nu0, nu3, cells, nu_toml })
+}
+
+/// A list of numbers as TOML (shortest round-trip form).
+fn toml_list(v: &[f64]) -> String {
+    format!("[{}]", v.iter().map(|x| format!("{x:?}")).collect::<Vec<_>>().join(", "))
+}
+
+/// The four `nu` entries: `nu0`, `nu3` constant expressions; `nu1` the step `Lhat` and `nu2`
+/// the cell-wise linear `c_i r`, both as tables with doubled knots at the inner radii (a jump,
+/// the left value at the knot itself).
+fn nu_tables(cells: &[TunedCell], nu0: f64, nu3: f64) -> [String; 4] {
+    let (mut k1, mut v1, mut k2, mut v2) = (Vec::new(), Vec::new(), vec![0.0], vec![0.0]);
+    for (i, c) in cells.iter().enumerate() {
+        if i > 0 {
+            k1.push(c.r_lo);
+            v1.push(c.lhat);
+        }
+        k1.push(c.r_hi);
+        v1.push(c.lhat);
+        if i > 0 {
+            k2.push(c.r_lo);
+            v2.push(c.nu2_slope * c.r_lo);
+        }
+        k2.push(c.r_hi);
+        v2.push(c.nu2_slope * c.r_hi);
+    }
+    [
+        format!("\"{nu0:?}\""),
+        format!("{{ r = {}, value = {} }}", toml_list(&k1), toml_list(&v1)),
+        format!("{{ r = {}, value = {} }}", toml_list(&k2), toml_list(&v2)),
+        format!("\"{nu3:?}\""),
+    ]
+}
+
+impl GlobalTune {
+    /// The `[[strategy]]` table of the tuned sampler (`delta` for the record; no `L` key: the
+    /// claim `Lhat(|x_k|) |x_k - x| <= delta` depends on `r`).
+    pub fn strategy_block(&self, name: &str) -> String {
+        format!(
+            "[[strategy]]\nname = \"{name}\"\nkind = \"robust\"\nnu = [\n  {},\n  {},\n  {},\n  {},\n]\ndelta = {:?}\n",
+            self.nu_toml[0], self.nu_toml[1], self.nu_toml[2], self.nu_toml[3], self.lipschitz.delta
+        )
+    }
+}
