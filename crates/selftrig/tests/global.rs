@@ -235,3 +235,63 @@ fn bad_grids_and_deltas_are_refused() {
     assert!((g[0] - 0.625).abs() < 1e-15 && g[5] == 20.0);
     assert!(g.windows(2).all(|w| (w[1] / w[0] - 2.0).abs() < 1e-12));
 }
+
+/// The `Lhat` table of a strategy's `nu1` (the global tuning's).
+fn lhat_table(s: &selftrig::scenario::NamedStrategy) -> NuTable {
+    match &s.strategy {
+        Strategy::SelfTriggered(SelfTrigger::Functional { nu, .. }) => match &nu[1] {
+            selftrig::strategy::NuFn::Table(t) => t.clone(),
+            selftrig::strategy::NuFn::Expr(_) => panic!("nu1 is not a table"),
+        },
+        _ => panic!("not functional"),
+    }
+}
+
+/// Runs the example `rigid-body-global.toml` with its initial conditions replaced by a sphere of
+/// radius `radius` (`count` points).
+fn run_example(radius: f64, count: usize) -> (Problem, Vec<selftrig::batch::StrategyRuns>) {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../examples/rigid-body-global.toml");
+    let text = std::fs::read_to_string(path).unwrap();
+    let text = text.replace("sphere = { radius = 20.0, count = 25 }", &format!("sphere = {{ radius = {radius:?}, count = {count} }}"));
+    let p = from_str(&text, "rigid-body-global.toml").unwrap_or_else(|e| panic!("{e}"));
+    let runs = selftrig::batch::run_all(&p, &selftrig::batch::BatchOptions { threads: Some(1), ..Default::default() }, &|_| {}).unwrap();
+    (p, runs)
+}
+
+#[test]
+fn example_global_keeps_its_claim_and_is_longer_than_local_inside_the_small_ball() {
+    // |x0| = 1 (Table 1's initial conditions): both end ok; the global tuning's intervals are
+    // longer (its Lhat there is far below Table 1's L = 61.19).
+    let (p, runs) = run_example(1.0, 25);
+    let (local, global) = (&runs[0], &runs[1]);
+    assert!(local.runs.iter().chain(&global.runs).all(|r| r.status.word() == "ok"));
+    let mean = |s: &selftrig::batch::StrategyRuns| s.runs.iter().map(|r| r.mean_interval.unwrap()).sum::<f64>() / s.runs.len() as f64;
+    let ratio = mean(global) / mean(local);
+    assert!(ratio > 5.0, "global / local mean interval {ratio}");
+    // The claim Lhat(|x_k|) |x_k - x| <= delta at every instant, checked through the recorded
+    // largest deviation against the smallest limit delta / Lhat(r) of the cells the state can
+    // visit (|x| <= M1 |x0| with M1 < 2 on these runs: r <= 2.5).
+    let lhat = lhat_table(&p.strategies[1]);
+    let delta = p.strategies[1].constants.delta.unwrap();
+    for r in &global.runs {
+        assert!(r.max_deviation <= delta / lhat.at(2.5), "{} > {}", r.max_deviation, delta / lhat.at(2.5));
+    }
+}
+
+#[test]
+fn example_at_radius_20_global_stops_on_the_zeno_pace_check_local_runs_unguaranteed() {
+    // From |x0| = 20 rule (15) forces h of about delta / (M1 r Lhat^2) = 4.3e-8 s: the pace check
+    // stops every global run (`zeno`) before the horizon; the local tuning ends ok but with no
+    // guarantee (its L holds on |x| <= 5 only). The global runs keep their claim while they run.
+    let (p, runs) = run_example(20.0, 5);
+    let (local, global) = (&runs[0], &runs[1]);
+    assert!(local.runs.iter().all(|r| r.status.word() == "ok"));
+    let lhat = lhat_table(&p.strategies[1]);
+    for r in &global.runs {
+        assert_eq!(r.status.word(), "zeno", "{:?}", r.status);
+        let h = r.mean_interval.unwrap();
+        assert!(h > 1e-8 && h < 1e-7, "mean interval {h}");
+        // Every x_k stayed near |x0| = 20 (t < 1e-3 s): the limit is delta / Lhat(20).
+        assert!(r.t_end < 1e-3 && r.max_deviation <= 2.8 / lhat.at(20.0), "{} at t = {}", r.max_deviation, r.t_end);
+    }
+}
