@@ -162,7 +162,7 @@ fn tune_global_meets_rule_15_at_many_radii_through_the_scenario_tables() {
             assert!(g <= delta * (1.0 + 1e-12), "cell {i}, r = {r}: {g} > {delta}");
             worst = worst.max(g / delta);
             // The interval is the formula with the cell's values.
-            let want = (c.nu2_slope * r + t.nu3).recip().mul_add(t.nu0, 0.0).ln_1p() / c.lhat;
+            let want = (t.nu0 / (c.nu2_slope * r + t.nu3)).ln_1p() / c.lhat;
             assert!((h - want).abs() <= 1e-12 * want, "cell {i}, r = {r}: h {h} vs {want}");
         }
         assert!(c.rule.iter().all(|&v| v <= delta));

@@ -203,7 +203,7 @@ pub fn global_lipschitz(problem: &Problem, s: &GlobalSettings) -> Result<GlobalL
     let mut inner = l_origin;
     let mut cells = Vec::with_capacity(s.radii.len());
     for (i, &r) in s.radii.iter().enumerate() {
-        if !(inner > 0.0) {
+        if inner.is_nan() || inner <= 0.0 {
             return Err(GlobalError::ZeroLower { cell: i + 1, r, lower: inner });
         }
         // Rounded up: the reachable ball may only grow.
@@ -326,7 +326,7 @@ pub fn tune_global(problem: &Problem, req: &GlobalTuneRequest) -> Result<GlobalT
         let slope = m1 * c.l_upper * nu0 / delta * (1.0 + 1e-9);
         let rule = [lo, c.r].map(|r| cell_rule(m1, m2 * wbar, c.l_upper, nu0, slope, nu3, r));
         let worst = rule[0].max(rule[1]);
-        if !(worst <= delta) {
+        if worst.is_nan() || worst > delta {
             return Err(GlobalError::Rule { cell: i + 1, lo, hi: c.r, value: worst, delta });
         }
         cells.push(TunedCell { r_lo: lo, r_hi: c.r, lhat: c.l_upper, m1, nu2_slope: slope, rule });

@@ -236,7 +236,7 @@ impl NuTable {
     /// every knot inside (a linear piece takes its extremes at its ends), widened by the
     /// rounding of the interpolation (a few units in the last place of the largest value).
     pub fn range(&self, lo: f64, hi: f64) -> Interval {
-        if !(lo <= hi) {
+        if lo.is_nan() || hi.is_nan() || lo > hi {
             return Interval::new(f64::NEG_INFINITY, f64::INFINITY);
         }
         let (a, b) = (self.at(lo), self.at(hi));

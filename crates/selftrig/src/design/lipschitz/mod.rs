@@ -354,7 +354,7 @@ pub fn at_origin(model: &Model) -> Result<f64, LipschitzError> {
     let kx = crate::linalg::sigma_max(&eval(&dk, &x)?, m, n);
     let mut z = x;
     z.extend_from_slice(&u);
-    z.extend(std::iter::repeat(0.0).take(model.disturbances.len()));
+    z.resize(z.len() + model.disturbances.len(), 0.0);
     z.extend(model.nominal());
     let fu = crate::linalg::sigma_max(&eval(&df, &z)?, n, m);
     Ok(fu * kx)
