@@ -295,3 +295,30 @@ fn example_at_radius_20_global_stops_on_the_zeno_pace_check_local_runs_unguarant
         assert!(r.t_end < 1e-3 && r.max_deviation <= 2.8 / lhat.at(20.0), "{} at t = {}", r.max_deviation, r.t_end);
     }
 }
+
+#[test]
+fn tune_global_with_a_disturbance_meets_rule_15_with_m2_wbar() {
+    // Table 2's rigid body (wbar = 0.6): nu3 carries M2 wbar Lhat_max nu0 / delta.
+    let text = selftrig::examples::example("rigid-body-disturbed").unwrap();
+    let p = from_str(text, "rigid-body-disturbed.toml").unwrap();
+    let delta = 2.8;
+    let req = GlobalTuneRequest { settings: settings(vec![1.0, 3.0], delta), h_max: 0.2, nu0: Some(0.1) };
+    let t = tune_global(&p, &req).unwrap();
+    assert!(t.wbar == 0.6 && t.m2 > 0.0, "wbar {} M2 {}", t.wbar, t.m2);
+    let lmax = t.cells.iter().map(|c| c.lhat).fold(0.0, f64::max);
+    assert!(t.nu3 >= t.m2 * t.wbar * lmax * 0.1 / delta);
+    let q = from_str(&format!("{text}\n{}", t.strategy_block("g")), "d.toml").unwrap();
+    let s = q.strategies.iter().find(|s| s.name == "g").unwrap();
+    let Strategy::SelfTriggered(trigger) = &s.strategy else { panic!("not self-triggered") };
+    let mut scratch = vec![0.0; 2];
+    for c in &t.cells {
+        for k in 0..=200 {
+            // r_lo itself belongs to the cell before (the tables' left value at a knot).
+            let r = if k == 0 && c.r_lo > 0.0 { c.r_lo * (1.0 + 1e-12) } else { c.r_lo + (c.r_hi - c.r_lo) * k as f64 / 200.0 };
+            let h = trigger.interval(&[r, 0.0, 0.0], &mut scratch, 0.0).unwrap();
+            let g = (c.m1 * r + t.m2 * t.wbar) * c.lhat * (c.lhat * h).exp_m1();
+            assert!(g <= delta * (1.0 + 1e-12), "r = {r}: {g} > {delta}");
+        }
+        assert!(c.rule.iter().all(|&v| v <= delta));
+    }
+}
