@@ -40,6 +40,12 @@
 //! With `nu = (delta, L, M1, M2 wbar)` Theorem 1's sampler is Proposition 1's
 //! ([`Lebesgue::as_universal`]).
 //!
+//! Under transmission delays up to `D` and up to `m` consecutive packet losses, (8) becomes
+//! the delay-aware rule of [`delay`] (derived there from Lemma 1's (6)):
+//! `(M1 r + M2 wbar) L [E' e^{L D} - 1] + delta E' (e^{L D} - 1) <= delta` on `[0, R]`,
+//! `E' = (1 + nu0/(nu2 r + nu3))^(L/nu1) e^{L m h_max}` ([`delay::check`],
+//! [`max_delay`], [`tune_delayed`]).
+//!
 //! # Equation numbers
 //!
 //! Comments across `selftrig` cite the paper's equations by number, `(N)`. The paper's LaTeX
@@ -98,6 +104,7 @@
 #![warn(missing_docs)]
 
 mod baselines;
+pub mod delay;
 mod error;
 mod functional;
 mod lebesgue;
@@ -110,7 +117,8 @@ pub use error::SamplerError;
 pub use functional::{functional_interval, interval_of, NuFunctions};
 pub use lebesgue::Lebesgue;
 pub use tuning::{Argmax, TuningCheck, TuningRule};
-pub use tune::{min_nu2, tune, TuneError, Tuned};
+pub use delay::{max_delay, DelayCheck, MaxDelay, Network};
+pub use tune::{min_nu2, tune, tune_delayed, TuneError, Tuned};
 pub use universal::Universal;
 
 /// `(1 + s)^p - 1`, accurate for tiny `s` and for `p s` near zero.

@@ -9,6 +9,7 @@
 //! M2 wbar L (e^{L h_max} - 1)`: the request is feasible only when that is below `delta`.
 
 use crate::error::{non_negative, positive, SamplerError};
+use crate::delay::Network;
 use crate::{TuningCheck, TuningRule, Universal};
 use core::fmt;
 
@@ -28,6 +29,19 @@ pub enum TuneError {
         /// `(1/L) ln(1 + delta/(M2 wbar L))`: the supremum of feasible `h_max`.
         h_max_limit: f64,
     },
+    /// No `nu2` meets the delay-aware rule ([`tune_delayed`]): as `nu2 -> inf` it tends to
+    /// `floor >= delta`, or the smallest `nu2` that meets it has its shortest interval
+    /// `h_min = h(R)` below the delay (packets would overtake the next sample).
+    DelayInfeasible {
+        /// The rule's limit as `nu2 -> inf` (or its value at the smallest `nu2`).
+        floor: f64,
+        /// `delta`.
+        delta: f64,
+        /// `D`.
+        delay: f64,
+        /// `h(R)` of the smallest `nu2` (`NaN` when no `nu2` meets the rule).
+        h_min: f64,
+    },
 }
 
 impl fmt::Display for TuneError {
@@ -39,6 +53,18 @@ impl fmt::Display for TuneError {
                 "no nu meets the request: with the disturbance, the tuning rule at r = 0 is \
                  M2 wbar L (e^(L h_max) - 1) = {floor} >= delta = {delta} for every nu2; \
                  h_max must be below {h_max_limit} s"
+            ),
+            TuneError::DelayInfeasible { floor, delta, delay, h_min } if floor < delta => write!(
+                f,
+                "no nu meets the request under delay {delay} s: the shortest interval h(R) = \
+                 {h_min} s of the smallest nu2 is below the delay, so packets would arrive \
+                 after the next sample"
+            ),
+            TuneError::DelayInfeasible { floor, delta, delay, .. } => write!(
+                f,
+                "no nu meets the request under delay {delay} s: as nu2 -> inf the \
+                 delay-aware rule tends to {floor} >= delta = {delta}; shorten h_max, the \
+                 delay or the radius"
             ),
         }
     }
@@ -96,10 +122,19 @@ pub fn tune(rule: &TuningRule, nu0: f64, h_max: f64) -> Result<Tuned, TuneError>
 /// finite `nu2` does. The tuning rule decreases in `nu2`, so this is a bisection in
 /// `log nu2`, to `1e-12` relative.
 pub fn min_nu2(rule: &TuningRule, nu0: f64, nu1: f64, nu3: f64) -> Option<(Universal, TuningCheck)> {
-    let holds = |nu2: f64| -> Option<(Universal, TuningCheck)> {
+    min_nu2_by(|s| {
+        let c = rule.check(s);
+        (c.upper <= rule.delta()).then_some(c)
+    }, nu0, nu1, nu3)
+}
+
+/// The smallest `nu2` whose sampler passes `passes` (which must be monotone: passing at
+/// `nu2` implies passing at every larger one), by bisection in `log nu2` to `1e-12`
+/// relative.
+fn min_nu2_by<C>(passes: impl Fn(&Universal) -> Option<C>, nu0: f64, nu1: f64, nu3: f64) -> Option<(Universal, C)> {
+    let holds = |nu2: f64| -> Option<(Universal, C)> {
         let s = Universal::new([nu0, nu1, nu2, nu3]).ok()?;
-        let c = rule.check(&s);
-        (c.upper <= rule.delta()).then_some((s, c))
+        passes(&s).map(|c| (s, c))
     };
     // Bracket: hi satisfies the rule, lo does not (or is tiny).
     let mut hi = 1.0f64;
@@ -126,6 +161,50 @@ pub fn min_nu2(rule: &TuningRule, nu0: f64, nu1: f64, nu3: f64) -> Option<(Unive
         }
     }
     holds(hi)
+}
+
+/// Choose `nu = (nu0, L, nu2, nu3)` as [`tune`] does, for the delay-aware rule of
+/// [`crate::delay`] under `net` (the smallest `nu2` whose certified supremum over
+/// `[0, R]` is at most `delta`). The rule decreases in `nu2` for every `r` (it increases in
+/// `E(r)`), so the bisection applies. As `nu2 -> inf` it tends to the larger of its value at
+/// `r = 0` and `L (M1 R + M2 wbar)(k - 1) + delta (k - q)` at `r = R`
+/// (`k = e^{L (m h_max + D)}`, `q = e^{L m h_max}`): the request is feasible only when
+/// both are below `delta`.
+///
+/// # Errors
+///
+/// As [`tune`]; [`TuneError::DelayInfeasible`] when no `nu2` meets the rule or the
+/// shortest interval `h(R)` of the smallest `nu2` is below `D` (a larger `nu2` only
+/// shortens it).
+pub fn tune_delayed(rule: &TuningRule, nu0: f64, h_max: f64, net: &Network) -> Result<Tuned, TuneError> {
+    positive("nu0", nu0)?;
+    positive("h_max", h_max)?;
+    let l = rule.l();
+    let growth = libm::expm1(l * h_max);
+    non_negative("e^(L h_max) - 1", growth)?;
+    let nu3 = nu0 / growth;
+    positive("nu3", nu3)?;
+    let delta = rule.delta();
+    let held = f64::from(net.losses()) * h_max;
+    let (k, q) = (libm::exp(l * (held + net.delay())), libm::exp(l * held));
+    let e0 = q * (1.0 + growth);
+    let g = libm::exp(l * net.delay());
+    let at_zero = l * rule.m2() * rule.wbar() * (e0 * g - 1.0) + delta * e0 * (g - 1.0);
+    let at_radius = l * (rule.m1() * net.radius() + rule.m2() * rule.wbar()) * (k - 1.0) + delta * (k - q);
+    let floor = at_zero.max(at_radius);
+    let infeasible = |floor: f64, h_min: f64| TuneError::DelayInfeasible { floor, delta, delay: net.delay(), h_min };
+    if floor.is_nan() || floor >= delta {
+        return Err(infeasible(floor, h_max));
+    }
+    let passes = |s: &Universal| {
+        let c = crate::delay::check(rule, s, net);
+        (c.check.upper <= delta).then_some(c)
+    };
+    let (sampler, c) = min_nu2_by(passes, nu0, l, nu3).ok_or(infeasible(floor, f64::NAN))?;
+    if !c.arrives {
+        return Err(infeasible(c.check.upper, c.h_min));
+    }
+    Ok(Tuned { sampler, check: c.check })
 }
 
 #[cfg(test)]

@@ -173,21 +173,35 @@ impl TuningRule {
     /// # Ok::<(), selftrig_sampler::SamplerError>(())
     /// ```
     pub fn check(&self, s: &Universal) -> TuningCheck {
+        self.check_stretched(s, 1.0, 1.0, 0.0)
+    }
+
+    /// The supremum over `x in [x_lo, X]` (`x = nu0/(nu2 r + nu3)`, `x_lo = 0` for
+    /// `r` up to infinity) of the rule's left-hand side stretched by `k = e^{L (m h_sup + D)}`
+    /// and `q = e^{L m h_sup}` (see [`crate::delay`]):
+    /// `F = k A g1 + (k B + delta (k - q)) g2 + (k - 1) A/x + (k - 1) B + delta (k - q)`.
+    /// `k = q = 1` is (8) itself: then the last two terms vanish and this is
+    /// [`check`](Self::check).
+    pub(crate) fn check_stretched(&self, s: &Universal, k: f64, q: f64, x_lo: f64) -> TuningCheck {
         let [nu0, nu1, nu2, nu3] = s.nu();
         let l = self.l;
         let p = l / nu1;
         let a = l * self.m1 * nu0 / nu2;
         let b = l * (self.m2 * self.wbar - self.m1 * nu3 / nu2);
+        let forcing = self.delta * (k - q);
+        let (a1, a2) = (k * a, k * b + forcing);
         let terms = Terms {
             p,
-            a,
-            b,
+            a: a1,
+            b: a2,
+            c: (k - 1.0) * a,
+            c0: (k - 1.0) * b + forcing,
             convex1: (p - 1.0) * (p - 2.0) >= 0.0,
-            convex2: b * (p - 1.0) >= 0.0,
+            convex2: a2 * (p - 1.0) >= 0.0,
         };
         let x_max = nu0 / nu3;
 
-        let mut search = Search::new(terms, x_max);
+        let mut search = Search::new(terms, x_lo.min(x_max), x_max);
         search.run();
 
         let (x, value) = search.best;
@@ -213,39 +227,50 @@ impl TuningRule {
     }
 }
 
-/// `F = A g1 + B g2` in the variable `x`.
+/// `F = A g1 + B g2 + (C/x + C0)` in the variable `x` (`C = C0 = 0` for (8) itself).
 #[derive(Clone, Copy)]
 struct Terms {
     p: f64,
     a: f64,
     b: f64,
+    /// `C >= 0`: the third term `C/x + C0` is decreasing and convex.
+    c: f64,
+    c0: f64,
     /// `A g1` is convex (else concave).
     convex1: bool,
     /// `B g2` is convex (else concave).
     convex2: bool,
 }
 
-/// A point `x` with the two terms `A g1(x)` and `B g2(x)`.
+/// A point `x` with the three terms `A g1(x)`, `B g2(x)` and `C/x + C0`.
 #[derive(Clone, Copy)]
 struct Point {
     x: f64,
     t1: f64,
     t2: f64,
+    t3: f64,
 }
 
 impl Point {
     fn f(&self) -> f64 {
-        self.t1 + self.t2
+        self.t1 + self.t2 + self.t3
     }
 }
 
 impl Terms {
     fn at(&self, x: f64) -> Point {
         let (g1, g2) = g(self.p, x);
+        let t3 = if self.c == 0.0 {
+            self.c0
+        } else {
+            // C/0 = +inf: the stretched rule has no finite bound without a radius.
+            self.c / x + self.c0
+        };
         Point {
             x,
             t1: self.a * g1,
             t2: self.b * g2,
+            t3,
         }
     }
 }
@@ -325,12 +350,12 @@ impl Piece {
     }
 }
 
-/// Maximum over `t in [0, 1]` of the sum of two pieces: concave piecewise linear, so
+/// Maximum over `t in [0, 1]` of the sum of three pieces: concave piecewise linear, so
 /// attained at an end or a kink.
-fn max_sum(p: Piece, q: Piece) -> f64 {
-    let sum = |t: f64| p.at(t) + q.at(t);
+fn max_sum(p: Piece, q: Piece, o: Piece) -> f64 {
+    let sum = |t: f64| p.at(t) + q.at(t) + o.at(t);
     let mut best = sum(0.0).max(sum(1.0));
-    for t in [p.kink(), q.kink()].into_iter().flatten() {
+    for t in [p.kink(), q.kink(), o.kink()].into_iter().flatten() {
         best = best.max(sum(t));
     }
     best
@@ -361,9 +386,9 @@ struct Search {
 }
 
 impl Search {
-    fn new(terms: Terms, x_max: f64) -> Self {
+    fn new(terms: Terms, x_lo: f64, x_max: f64) -> Self {
         let top = terms.at(x_max);
-        let zero = terms.at(0.0);
+        let zero = terms.at(x_lo);
         let dummy = Cell {
             lo: zero,
             mid: zero,
@@ -394,7 +419,7 @@ impl Search {
 
     fn consider(&mut self, pt: Point) {
         let f = pt.f();
-        if !(pt.t1.is_finite() && pt.t2.is_finite() && f.is_finite()) {
+        if !(pt.t1.is_finite() && pt.t2.is_finite() && pt.t3.is_finite() && f.is_finite()) {
             self.overflow = true;
             self.best = (pt.x, f64::INFINITY);
         } else if f > self.best.1 + TIE * self.best.1.abs() {
@@ -414,7 +439,7 @@ impl Search {
                 lo,
                 mid: lo,
                 hi,
-                ub: lo.t1.max(hi.t1) + lo.t2.max(hi.t2),
+                ub: lo.t1.max(hi.t1) + lo.t2.max(hi.t2) + lo.t3.max(hi.t3),
                 atomic: true,
             };
         }
@@ -423,10 +448,12 @@ impl Search {
         let x = [lo.x, mid.x, hi.x];
         let y1 = [lo.t1, mid.t1, hi.t1];
         let y2 = [lo.t2, mid.t2, hi.t2];
+        let y3 = [lo.t3, mid.t3, hi.t3];
         let half = |left: bool| {
             max_sum(
                 Piece::new(self.terms.convex1, left, x, y1),
                 Piece::new(self.terms.convex2, left, x, y2),
+                Piece::new(true, left, x, y3),
             )
         };
         let ub = half(true).max(half(false));
