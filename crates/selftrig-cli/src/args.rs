@@ -144,6 +144,14 @@ pub enum Command {
         /// proven bound, in the tuning rule.
         #[arg(long, value_name = "FILE")]
         certificate: Option<PathBuf>,
+        /// Report, for each robust strategy, the largest transmission delay d_max [s] its
+        /// tuning tolerates on |x| <= R (the delay-aware rule); with a value D, also whether
+        /// the rule holds at D.
+        #[arg(long, value_name = "D", num_args = 0..=1, allow_negative_numbers = true)]
+        delay: Option<Option<f64>>,
+        /// With --delay: at most M consecutive packet losses.
+        #[arg(long, value_name = "M", default_value_t = 0)]
+        losses: u32,
     },
     /// Choose nu for the robust sampler: nu1 = L, nu3 from h_max, nu2 as small as the tuning
     /// rule allows.
@@ -177,6 +185,12 @@ pub enum Command {
         /// A Lyapunov certificate (`selftrig lyapunov --format json`) whose M1 to use.
         #[arg(long, value_name = "FILE")]
         certificate: Option<PathBuf>,
+        /// Tune for transmission delays up to D [s] (the delay-aware rule on |x| <= --radius).
+        #[arg(long, value_name = "D", allow_negative_numbers = true)]
+        delay: Option<f64>,
+        /// Tune for at most M consecutive packet losses (needs --radius).
+        #[arg(long, value_name = "M", default_value_t = 0)]
+        losses: u32,
         /// Output format.
         #[arg(long, value_enum, default_value_t = Format::Table)]
         format: Format,

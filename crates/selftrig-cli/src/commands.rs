@@ -27,10 +27,11 @@ pub fn dispatch(cmd: Command) -> Result<(), CliError> {
         Command::Merge { shards, out, format, force } => merge(&shards, &out, format, force),
         Command::Plot { dir, out, figure_runs } => crate::plot_cmd::plot(&dir, out.as_deref(), figure_runs as usize),
         Command::Example { name } => example_cmd(name),
-        Command::Design { scenario, radius, format, seed, certificate } => {
-            crate::design_cmds::design(&scenario, radius, format, seed, certificate.as_deref())
+        Command::Design { scenario, radius, format, seed, certificate, delay, losses } => {
+            let network = crate::design_cmds::DelayArgs { asked: delay.is_some() || losses > 0, at: delay.flatten(), losses };
+            crate::design_cmds::design(&scenario, radius, format, seed, certificate.as_deref(), &network)
         }
-        Command::Tune { scenario, delta, h_max, nu0, l, m1, m2, radius, strategy, certificate, format } => {
+        Command::Tune { scenario, delta, h_max, nu0, l, m1, m2, radius, strategy, certificate, format, delay, losses } => {
             let req = TuneRequest {
                 delta,
                 h_max,
@@ -39,6 +40,8 @@ pub fn dispatch(cmd: Command) -> Result<(), CliError> {
                 radius,
                 strategy: strategy.as_deref(),
                 certificate: certificate.as_deref(),
+                delay,
+                losses,
             };
             crate::design_cmds::tune(&scenario, &req, format)
         }

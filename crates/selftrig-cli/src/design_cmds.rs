@@ -105,6 +105,35 @@ fn robust_text(d: &RobustDesign) -> String {
         d.h_mid.map_or("- (give the ultimate bound `b`)".to_string(), ms),
         ms(d.h_max)
     );
+    if let Some(n) = &d.delay {
+        o += &delay_text(n);
+    }
+    o
+}
+
+/// The delay-aware rule's lines of one robust strategy (`design --delay`).
+fn delay_text(n: &selftrig::design::DelayDesign) -> String {
+    let losses = if n.losses > 0 { format!(", at most {} consecutive losses", n.losses) } else { String::new() };
+    let mut o = match (n.d_max, n.d_max_by_rule) {
+        (Some(d), Some(by_rule)) => format!(
+            "  delay-aware rule{losses}: d_max = {} ({}; the rule alone allows {}, h(R) = {})\n",
+            ms(d),
+            if n.capped { "capped by h(R): each packet must arrive before the next sample" } else { "by the rule, certified" },
+            ms(by_rule),
+            ms(n.cap)
+        ),
+        _ => format!("  delay-aware rule{losses}: NOT satisfied on |x| <= R even without delay: no delay is tolerated\n"),
+    };
+    if let Some(a) = &n.at {
+        o += &format!(
+            "  at delay D = {}: sup = {:.6} (certified upper bound {:.6}), D <= h(R): {} => {}\n",
+            ms(a.delay),
+            a.value,
+            a.upper,
+            if a.arrives { "yes" } else { "no" },
+            if a.satisfied { "satisfied" } else { "NOT satisfied" }
+        );
+    }
     o
 }
 
@@ -113,11 +142,27 @@ fn design_err(path: &Path) -> impl Fn(selftrig::design::DesignError) -> CliError
     move |source| CliError::Design { path: path.to_path_buf(), source: Box::new(source) }
 }
 
+/// `design --delay [D] --losses M`.
+pub struct DelayArgs {
+    /// `--delay` or `--losses` was given.
+    pub asked: bool,
+    /// The `D` of `--delay D`.
+    pub at: Option<f64>,
+    /// `--losses`.
+    pub losses: u32,
+}
+
 /// `selftrig design`.
-pub fn design(path: &Path, radius: f64, format: Format, seed: u64, certificate: Option<&Path>) -> Result<(), CliError> {
+pub fn design(path: &Path, radius: f64, format: Format, seed: u64, certificate: Option<&Path>, network: &DelayArgs) -> Result<(), CliError> {
+    if network.asked {
+        selftrig::design::check_network(network.at, network.losses).map_err(design_err(path))?;
+    }
     let p = crate::commands::load(path)?;
     let proven = certificate.map(|c| certificate_m1(c, radius)).transpose().map_err(design_err(path))?;
-    let r = report(&p, radius, seed, proven).map_err(design_err(path))?;
+    let mut r = report(&p, radius, seed, proven).map_err(design_err(path))?;
+    if network.asked {
+        r = r.with_delays(network.at, network.losses).map_err(design_err(path))?;
+    }
     match format {
         Format::Table => crate::stdout::print(&design_text(&r, &p))?,
         Format::Json => crate::stdout::println(&serde_json::to_string_pretty(&r.json())?)?,
@@ -144,7 +189,21 @@ fn tune_text(t: &TuneReport) -> String {
         "nu = [{:?}, {:?}, {:?}, {:?}] (nu1 = L, nu3 from h_max, nu2 the smallest the tuning rule allows)\n",
         nu[0], nu[1], nu[2], nu[3]
     );
-    o += &format!("tuning rule: {:.6} <= delta = {} (certified upper bound {:.6})\n", check.value, t.delta, check.upper);
+    match &t.network {
+        Some(n) => {
+            o += &format!(
+                "delay-aware rule (delay D = {}, at most {} consecutive losses, |x| <= {}): {:.6} <= delta = {} (certified upper bound {:.6}); h(R) = {} >= D\n",
+                ms(n.delay),
+                n.losses,
+                n.radius,
+                check.value,
+                t.delta,
+                check.upper,
+                ms(n.h_at_radius)
+            )
+        }
+        None => o += &format!("tuning rule: {:.6} <= delta = {} (certified upper bound {:.6})\n", check.value, t.delta, check.upper),
+    }
     o += &format!(
         "h_min = {}, h_mid = {}, h_max = {}\n",
         ms(t.h_min),

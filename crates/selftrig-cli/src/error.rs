@@ -196,6 +196,11 @@ fn design_message(path: &std::path::Path, e: &DesignError) -> String {
         DesignError::ConstantNeeded { name } => {
             format!("{name} is neither given (--{name}) nor in the robust strategy: give --radius to compute it")
         }
+        DesignError::Delay { delay } => format!("--delay must be a non-negative finite number of seconds, got {delay}"),
+        DesignError::Losses { losses, limit } => format!("--losses {losses} is more than the limit of {limit}"),
+        DesignError::DelayRadius => {
+            "--delay and --losses need --radius: the delay-aware rule holds on |x| <= R only (it fails as r -> inf for every delay > 0)".to_string()
+        }
         DesignError::UnstableLoop { name, .. } => {
             format!("{e}; not tuning on it: give --{name} (a value you can justify) or a smaller --radius")
         }

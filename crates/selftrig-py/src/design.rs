@@ -62,6 +62,8 @@ fn tune(
             radius,
             strategy: strategy.as_deref(),
             certificate: certificate.as_deref().map(Path::new),
+            delay: None,
+            losses: 0,
         };
         let t = py.detach(|| run_tune(&p, &req)).map_err(selftrig_error)?;
         json(&t.json())

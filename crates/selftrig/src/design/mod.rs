@@ -13,7 +13,7 @@ pub mod tune;
 pub use constants::{Constant, ConstantName, Constants, Source};
 pub use estimates::{disturbance_gain, iss_constants, overshoot, range_corners, DisturbanceGain, Instability, IssConstants, Overshoot, UnstableRun};
 pub use tau_star::{tau_star, TauStar, TauStarDesign, TauStarError};
-pub use tune::{tune, TuneJson, TuneReport, TuneRequest};
+pub use tune::{tune, TuneJson, TuneNetwork, TuneReport, TuneRequest};
 
 use crate::model::Model;
 use crate::sampling::{ball_points, sphere_points, SplitMix64};
@@ -152,6 +152,23 @@ pub enum DesignError {
         /// `h_max`.
         h_max: f64,
     },
+    /// A delay bound (`--delay`) is negative or not finite.
+    #[error("the delay must be a non-negative finite number of seconds, got {delay}")]
+    Delay {
+        /// The value given.
+        delay: f64,
+    },
+    /// The number of consecutive losses is above `selftrig_sampler::delay::MAX_LOSSES`.
+    #[error("at most {limit} consecutive losses are accepted, got {losses}")]
+    Losses {
+        /// The value given.
+        losses: u32,
+        /// `selftrig_sampler::delay::MAX_LOSSES`.
+        limit: u32,
+    },
+    /// A delay-aware tuning needs the region's radius (where `L` holds).
+    #[error("a delay-aware tuning needs the radius of the region (|x| <= R, where L holds): the rule fails as r -> inf for every delay > 0")]
+    DelayRadius,
     /// A Lyapunov certificate that cannot be used.
     #[error("{}: {reason}", path.display())]
     Certificate {
@@ -242,6 +259,84 @@ pub struct RobustDesign {
     /// The smallest `nu2` that satisfies the tuning rule with this strategy's `nu0`, `nu1`,
     /// `nu3` and the constants used (`None` without `delta`, or when none does).
     pub nu2_required: Option<f64>,
+    /// The delay-aware rule on `|x| <= radius` (`design --delay`, [`DesignReport::with_delays`]);
+    /// `None` unless asked for, or without `delta`.
+    pub delay: Option<DelayDesign>,
+}
+
+/// The delay-aware tuning rule of one robust strategy on the design region
+/// (`selftrig_sampler::delay`: delays up to `D`, at most `losses` consecutive losses).
+/// Fields alphabetical, as in the JSON.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct DelayDesign {
+    /// The rule at the requested delay, when one was given.
+    pub at: Option<DelayAt>,
+    /// `h(R)`: the shortest interval on the region, which caps the delay (each packet must
+    /// arrive before the next sample).
+    pub cap: f64,
+    /// The cap, not the rule, limits `d_max`.
+    pub capped: bool,
+    /// The largest tolerated delay `min(d_max_by_rule, cap)` [s]; `None` when the rule fails
+    /// on the region already at `D = 0`.
+    pub d_max: Option<f64>,
+    /// The largest delay the rule alone tolerates (certified) [s].
+    pub d_max_by_rule: Option<f64>,
+    /// At most this many consecutive losses.
+    pub losses: u32,
+}
+
+/// The delay-aware rule at one requested delay (alphabetical).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct DelayAt {
+    /// `D <= h(R)`.
+    pub arrives: bool,
+    /// `D` [s].
+    pub delay: f64,
+    /// The rule holds (certified upper bound `<= delta`, and `arrives`).
+    pub satisfied: bool,
+    /// Certified upper bound of the rule's supremum over `[0, R]`.
+    pub upper: f64,
+    /// The supremum found.
+    pub value: f64,
+}
+
+/// The delay-aware rule of one robust strategy on `|x| <= radius`; `None` without `delta`.
+fn delay_design(d: &RobustDesign, radius: f64, at: Option<f64>, losses: u32) -> Result<Option<DelayDesign>, DesignError> {
+    let c = &d.constants;
+    let Some(delta) = c.delta else { return Ok(None) };
+    let rule = TuningRule::new(c.l.value, c.m1.value, c.m2.value, delta.value, c.wbar.value)
+        .map_err(|source| DesignError::StrategyRule { strategy: d.name.clone(), source })?;
+    let u = Universal::new(d.nu).map_err(|source| DesignError::StrategyRule { strategy: d.name.clone(), source })?;
+    let m = selftrig_sampler::max_delay(&rule, &u, losses, radius)?;
+    let cap = u.interval(radius);
+    let at = match at {
+        Some(delay) => {
+            let net = selftrig_sampler::Network::new(delay, losses, radius)?;
+            let k = selftrig_sampler::delay::check(&rule, &u, &net);
+            Some(DelayAt { arrives: k.arrives, delay, satisfied: k.satisfied, upper: k.check.upper, value: k.check.value })
+        }
+        None => None,
+    };
+    Ok(Some(DelayDesign {
+        at,
+        cap,
+        capped: m.is_some_and(|m| m.capped),
+        d_max: m.map(|m| m.d_max),
+        d_max_by_rule: m.map(|m| m.by_rule),
+        losses,
+    }))
+}
+
+/// A delay bound given on the command line: finite and `>= 0`; losses within the limit.
+pub fn check_network(delay: Option<f64>, losses: u32) -> Result<(), DesignError> {
+    if let Some(d) = delay.filter(|d| !(d.is_finite() && *d >= 0.0)) {
+        return Err(DesignError::Delay { delay: d });
+    }
+    let limit = selftrig_sampler::delay::MAX_LOSSES;
+    if losses > limit {
+        return Err(DesignError::Losses { losses, limit });
+    }
+    Ok(())
 }
 
 /// The report of `selftrig design`.
@@ -319,6 +414,7 @@ fn robust_design(s: &NamedStrategy, u: &Universal, constants: Constants, x0max: 
         h_mid: s.ultimate_bound.map(|b| u.h_mid(b)),
         h_max: u.h_max(),
         nu2_required,
+        delay: None,
     })
 }
 
@@ -484,6 +580,9 @@ pub struct RobustJson {
     h_min: f64,
     nu: [f64; 4],
     nu2_required: Option<f64>,
+    /// The delay-aware rule (only with `design --delay`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    network: Option<DelayDesign>,
     satisfied: Option<bool>,
     tuning_argmax_r: Option<f64>,
     tuning_value: Option<f64>,
@@ -509,6 +608,7 @@ impl RobustDesign {
             h_min: self.h_min,
             nu: self.nu,
             nu2_required: self.nu2_required,
+            network: self.delay,
             satisfied: self.satisfied,
             tuning_argmax_r: self.tuning_argmax,
             tuning_value: self.tuning_value,
@@ -519,6 +619,22 @@ impl RobustDesign {
 }
 
 impl DesignReport {
+    /// The report with the delay-aware rule of each robust strategy that has `delta`
+    /// (`design --delay [D] --losses M`): the largest tolerated delay on `|x| <= radius`, and
+    /// with `at = Some(D)` the rule at `D`.
+    ///
+    /// # Errors
+    ///
+    /// [`DesignError::Delay`], [`DesignError::Losses`] for bad bounds;
+    /// [`DesignError::StrategyRule`] when a strategy's constants make no rule.
+    pub fn with_delays(mut self, at: Option<f64>, losses: u32) -> Result<Self, DesignError> {
+        check_network(at, losses)?;
+        for d in &mut self.robust {
+            d.delay = delay_design(d, self.radius, at, losses)?;
+        }
+        Ok(self)
+    }
+
     /// The JSON of `selftrig design`.
     pub fn json(&self) -> DesignJson<'_> {
         let l = &self.lipschitz;

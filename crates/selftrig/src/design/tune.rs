@@ -24,6 +24,11 @@ pub struct TuneRequest<'a> {
     pub strategy: Option<&'a str>,
     /// A Lyapunov certificate whose `M1` is used when neither given nor in the strategy.
     pub certificate: Option<&'a Path>,
+    /// The largest transmission delay `D` [s] to tune for (`tune --delay`): the
+    /// delay-aware rule of `selftrig_sampler::delay` on `|x| <= radius`.
+    pub delay: Option<f64>,
+    /// At most this many consecutive packet losses (`tune --losses`; with `delay`, default 0).
+    pub losses: u32,
 }
 
 /// The result of `selftrig tune`.
@@ -43,8 +48,22 @@ pub struct TuneReport {
     pub h_mid: Option<f64>,
     /// The `[[strategy]]` table of the tuned sampler.
     pub strategy_block: String,
+    /// The network bounds tuned for (`None`: the plain rule (8)).
+    pub network: Option<TuneNetwork>,
 }
 
+/// The network bounds of a delay-aware tuning (alphabetical, as in the JSON).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct TuneNetwork {
+    /// `D` [s].
+    pub delay: f64,
+    /// `h(R)` of the tuned sampler: at least `D`.
+    pub h_at_radius: f64,
+    /// At most this many consecutive losses.
+    pub losses: u32,
+    /// `R`: the rule holds on `|x| <= R`.
+    pub radius: f64,
+}
 /// The JSON of `selftrig tune` (fields in the order written: alphabetical).
 #[derive(Debug, Serialize)]
 pub struct TuneJson {
@@ -58,6 +77,9 @@ pub struct TuneJson {
     h_max: f64,
     h_mid: Option<f64>,
     h_min: f64,
+    /// The network bounds tuned for (only with `tune --delay` or `--losses`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    network: Option<TuneNetwork>,
     nu: [f64; 4],
     nu0: f64,
     satisfied: bool,
@@ -88,6 +110,7 @@ impl TuneReport {
             h_max: self.tuned.sampler.h_max(),
             h_mid: self.h_mid,
             h_min: self.h_min,
+            network: self.network,
             nu: self.tuned.sampler.nu(),
             nu0: self.nu0,
             satisfied: check.satisfied,
@@ -149,9 +172,13 @@ pub fn tune(problem: &Problem, req: &TuneRequest<'_>) -> Result<TuneReport, Desi
         return Err(overflow);
     }
     let rule = TuningRule::new(l, m1, m2, req.delta, wbar)?;
-    let tuned = match selftrig_sampler::tune(&rule, nu0, req.h_max) {
-        Err(selftrig_sampler::TuneError::Infeasible { h_max_limit, .. }) if !h_max_limit.is_finite() => return Err(overflow),
-        r => r?,
+    let network = network(req)?;
+    let tuned = match network {
+        Some(net) => selftrig_sampler::tune_delayed(&rule, nu0, req.h_max, &net)?,
+        None => match selftrig_sampler::tune(&rule, nu0, req.h_max) {
+            Err(selftrig_sampler::TuneError::Infeasible { h_max_limit, .. }) if !h_max_limit.is_finite() => return Err(overflow),
+            r => r?,
+        },
     };
     if !(tuned.sampler.nu().iter().all(|v| v.is_finite()) && tuned.check.value.is_finite() && tuned.check.upper.is_finite()) {
         return Err(overflow);
@@ -164,5 +191,25 @@ pub fn tune(problem: &Problem, req: &TuneRequest<'_>) -> Result<TuneReport, Desi
         "[[strategy]]\nname = \"{name}\"\nkind = \"robust\"\nnu = [{:?}, {:?}, {:?}, {:?}]\nL = {l:?}\nM1 = {m1:?}\nM2 = {m2:?}\ndelta = {:?}\n",
         nu[0], nu[1], nu[2], nu[3], req.delta
     );
-    Ok(TuneReport { constants, delta: req.delta, nu0, tuned, h_min, h_mid, strategy_block })
+    let network = network.map(|n| TuneNetwork {
+        delay: n.delay(),
+        h_at_radius: tuned.sampler.interval(n.radius()),
+        losses: n.losses(),
+        radius: n.radius(),
+    });
+    Ok(TuneReport { constants, delta: req.delta, nu0, tuned, h_min, h_mid, strategy_block, network })
+}
+
+/// The network bounds of a delay-aware request (`None` without `delay` and losses): the
+/// rule then needs the region's radius.
+fn network(req: &TuneRequest<'_>) -> Result<Option<selftrig_sampler::Network>, DesignError> {
+    super::check_network(req.delay, req.losses)?;
+    if req.delay.is_none() && req.losses == 0 {
+        return Ok(None);
+    }
+    let radius = req.radius.ok_or(DesignError::DelayRadius)?;
+    if !(radius.is_finite() && radius > 0.0) {
+        return Err(DesignError::Radius { radius });
+    }
+    Ok(Some(selftrig_sampler::Network::new(req.delay.unwrap_or(0.0), req.losses, radius)?))
 }
