@@ -28,6 +28,12 @@ fn text(r: &CertifyReport) -> String {
         "certify `{}`: every x_k with |x_k| <= {}, every parameter in its range, every disturbance in its bounds\n",
         r.scenario, r.radius
     );
+    if let Some(n) = &r.network {
+        out += &format!(
+            "network: transmission delays up to D = {} s and at most {} consecutive losses: holds up to h(x_k) + {} h_sup + D, the previous sample's input (within the claim of x_k) in force for the first D seconds\n",
+            n.delay, n.losses, n.losses
+        );
+    }
     for s in &r.strategies {
         out += &strategy_text(s);
     }

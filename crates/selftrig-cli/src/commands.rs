@@ -50,8 +50,9 @@ pub fn dispatch(cmd: Command) -> Result<(), CliError> {
             let o = selftrig::verify::VerifyOptions { samples, paths, seed, threads: threads.map(usize::from) };
             crate::design_cmds::verify(&scenario, &o, format, quiet)
         }
-        Command::Certify { scenario, radius, strategy, max_boxes, seed, order, format, threads, timing, rule, depth, cap, out } => {
-            let o = selftrig::certify::CertifyOptions { radius, strategy, max_boxes, threads: threads.map(usize::from), seed, order: order as usize };
+        Command::Certify { scenario, radius, strategy, max_boxes, seed, order, format, threads, timing, rule, depth, cap, out, delay, losses } => {
+            let threads = threads.map(usize::from);
+            let o = selftrig::certify::CertifyOptions { radius, strategy, max_boxes, threads, seed, order: order as usize, delay, losses };
             if timing {
                 let t = crate::certify_cmd::TimingArgs { rule, depth, cap, out };
                 crate::certify_cmd::timing(&scenario, &o, &t, format)

@@ -128,6 +128,9 @@ impl CliError {
             CliError::Design { path, source } => design_message(path, source),
             CliError::Verify(e) => verify_message(e),
             CliError::VerifyFailed => "verification failed: some checks did not hold (see above)".to_string(),
+            CliError::Certify(selftrig::certify::CertifyError::Delay(d)) => {
+                format!("--delay must be a non-negative finite number of seconds, got {d}")
+            }
             CliError::Certify(e) => e.to_string(),
             CliError::Timing(m) => m.clone(),
             CliError::NotProved => "not every claim was proved (see above)".to_string(),

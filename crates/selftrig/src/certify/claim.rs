@@ -3,7 +3,10 @@
 
 use selftrig_expr::Interval;
 
+use serde::Serialize;
+
 use super::field::{norm, Field};
+use super::{CertifyError, CertifyOptions};
 use crate::scenario::NamedStrategy;
 use crate::strategy::{EventRule, SelfTrigger, Strategy};
 use crate::verify::{check_of, Check};
@@ -125,4 +128,60 @@ fn self_triggered(t: &SelfTrigger, field: &Field, x: &[Interval], r: Interval) -
             return Err("a region table's intervals are certified where they are made (`certify --timing`)".into())
         }
     })
+}
+
+/// Largest number of consecutive losses `certify --losses` accepts (as the sampler crate's
+/// `delay::MAX_LOSSES`).
+pub const MAX_LOSSES: u32 = selftrig_sampler::delay::MAX_LOSSES;
+
+/// The network bounds a certificate is proved against (fields alphabetical, as in the JSON).
+///
+/// With transmission delays up to `D` and at most `M` consecutive losses, the sample `x_k`
+/// taken at `t_k` is in force from `t_k + d_k` (`d_k <= D`) until the next packet that
+/// arrives: at most `h(x_k) + M h_sup + D` after `t_k`, `h_sup` the hold's upper bound over
+/// the whole region. Until `t_k + d_k` the input is that of the sample in force before, and
+/// since the claim held for it at `t_k`, that sample lies within the claim's limit of `x_k`
+/// (deviation claim: `|x_{k-1} - x_k| <= limit`; relative claim: `|x_{k-1} - x_k| <= c |x_k|`).
+/// The claim `|x_k - x(t)|` is then proved over `[0, h + M h_sup + D]` with the input box the
+/// hull of both inputs over the whole hold (a first-order enclosure, valid for any input
+/// signal with values in the box). The derivation is that of `selftrig_sampler::delay`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Network {
+    /// `D` \[s\].
+    pub delay: f64,
+    /// `M`.
+    pub losses: u32,
+}
+
+impl Network {
+    /// The bounds of `o`, checked; `None` when both are 0 (today's single hold).
+    pub(crate) fn of(o: &CertifyOptions) -> Result<Option<Network>, CertifyError> {
+        if !(o.delay.is_finite() && o.delay >= 0.0) {
+            return Err(CertifyError::Delay(o.delay));
+        }
+        if o.losses > MAX_LOSSES {
+            return Err(CertifyError::Losses { losses: o.losses, limit: MAX_LOSSES });
+        }
+        Ok((o.delay > 0.0 || o.losses > 0).then_some(Network { delay: o.delay, losses: o.losses }))
+    }
+}
+
+/// `t + M h_sup + D`, rounded up (the hold a sample may stay in force under `o`'s network).
+pub(crate) fn stretched_hold(t: f64, h_sup: f64, o: &CertifyOptions) -> f64 {
+    if o.delay == 0.0 && o.losses == 0 {
+        return t;
+    }
+    let extra = Interval::point(f64::from(o.losses)) * Interval::point(h_sup) + Interval::point(o.delay);
+    (Interval::point(t) + extra).hi
+}
+
+/// The hull of `u = kappa(X)` and the stale input `kappa(X + [-rho, rho]^n)`, `rho` the
+/// claim's bound of `|x_{k-1} - x_k|` over the box (`limit`, or `c max |x_k|`).
+pub(crate) fn delayed_input(field: &Field, claim: Claim, x: &[Interval], u: &[Interval]) -> Vec<Interval> {
+    let rho = match claim {
+        Claim::Deviation { limit } => Interval::point(limit),
+        Claim::Relative { c } => Interval::point(c) * Interval::point(norm(x).hi),
+    };
+    let stale: Vec<Interval> = x.iter().map(|v| *v + Interval::new(-rho.hi, rho.hi)).collect();
+    field.control(&stale).iter().zip(u).map(|(a, b)| a.hull(*b)).collect()
 }

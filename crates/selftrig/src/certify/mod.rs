@@ -64,12 +64,19 @@ pub struct CertifyOptions {
     pub seed: u64,
     /// Order of the Taylor tightening of the enclosures (1: first order only; default 4).
     pub order: usize,
+    /// The largest transmission delay `D` \[s\] (default 0): each sample's input is applied
+    /// up to `D` after it, the previous sample's input staying until then (see
+    /// [`claim::Network`]).
+    pub delay: f64,
+    /// At most this many consecutive lost packets (default 0): a sample's input may stay for
+    /// that many further intervals.
+    pub losses: u32,
 }
 
 impl CertifyOptions {
     /// Defaults on the ball of radius `radius`.
     pub fn new(radius: f64) -> Self {
-        CertifyOptions { radius, strategy: None, max_boxes: 200_000, threads: None, seed: 1, order: 4 }
+        CertifyOptions { radius, strategy: None, max_boxes: 200_000, threads: None, seed: 1, order: 4, delay: 0.0, losses: 0 }
     }
 }
 
@@ -146,6 +153,9 @@ pub struct CertifyReport {
     pub scenario: String,
     /// `R`.
     pub radius: f64,
+    /// The delay bound `D` and losses `M` proved against (absent when both are 0).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub network: Option<claim::Network>,
     /// One per strategy with a claim.
     pub strategies: Vec<StrategyCertificate>,
     /// The others.
@@ -165,6 +175,17 @@ pub enum CertifyError {
     /// The radius is not positive and finite.
     #[error("the radius must be positive and finite, got {0}")]
     Radius(f64),
+    /// The delay bound is negative or not finite.
+    #[error("the delay must be a non-negative finite number of seconds, got {0}")]
+    Delay(f64),
+    /// More consecutive losses than [`claim::MAX_LOSSES`].
+    #[error("at most {limit} consecutive losses are accepted, got {losses}")]
+    Losses {
+        /// The value given.
+        losses: u32,
+        /// [`claim::MAX_LOSSES`].
+        limit: u32,
+    },
     /// `--strategy` names no strategy of the scenario.
     #[error("no strategy named `{name}`; the scenario has: {known}")]
     UnknownStrategy {
@@ -183,10 +204,11 @@ pub fn certify(problem: &Problem, o: &CertifyOptions) -> Result<CertifyReport, C
     if !(o.radius.is_finite() && o.radius > 0.0) {
         return Err(CertifyError::Radius(o.radius));
     }
+    let network = claim::Network::of(o)?;
     let chosen = chosen(problem, o)?;
     let field = Field::new(&problem.model);
     let pool = crate::batch::thread_pool(o.threads).map_err(|e: BatchError| CertifyError::Pool(e.to_string()))?;
-    let mut report = CertifyReport { scenario: problem.name.clone(), radius: o.radius, strategies: Vec::new(), skipped: Vec::new() };
+    let mut report = CertifyReport { scenario: problem.name.clone(), radius: o.radius, network, strategies: Vec::new(), skipped: Vec::new() };
     for s in chosen {
         let claim = Claim::of(s).and_then(|(c, text)| {
             hold_upper_at_origin(s, &field).map(|_| (c, text))
@@ -227,7 +249,12 @@ fn certify_one(problem: &Problem, s: &NamedStrategy, field: &Field, claim: Claim
     let n = field.n;
     let w: Vec<Interval> = problem.disturbances.channels.iter().map(|c| Interval::new(-c.bound, c.bound)).collect();
     let p: Vec<Interval> = problem.model.parameters.iter().map(|q| Interval::new(q.range[0], q.range[1])).collect();
-    let judge = |b: &[Interval]| judge_box(s, field, claim, b, o, &w, &p);
+    // The longest hold over the whole region (for losses), by the sampler's formula.
+    let h_sup = match o.losses {
+        0 => 0.0,
+        _ => claim::hold_upper(&s.strategy, field, &vec![Interval::new(-o.radius, o.radius); n]).unwrap_or(f64::INFINITY),
+    };
+    let judge = |b: &[Interval]| judge_box(s, field, claim, b, o, &w, &p, h_sup);
     let found = bnb::search(bnb::orthants(n, o.radius), 2.0 * o.radius, o.max_boxes, judge);
     let witness = if found.open.is_empty() { None } else { find_witness(problem, s, claim, &found, o) };
     let open_volume: f64 = found.open.iter().map(|b| bnb::volume(&b.bounds)).sum();
@@ -252,17 +279,27 @@ fn certify_one(problem: &Problem, s: &NamedStrategy, field: &Field, claim: Claim
     }
 }
 
-/// The outcome of one box.
-fn judge_box(s: &NamedStrategy, field: &Field, claim: Claim, b: &[Interval], o: &CertifyOptions, w: &[Interval], p: &[Interval]) -> Outcome {
+/// The outcome of one box. With a delay or losses (`h_sup` the longest hold over the region)
+/// the hold is stretched to `h + M h_sup + D` and, under a delay, the input box is the hull
+/// of `kappa(X)` and the stale input (first order only: the input switches inside the hold).
+#[allow(clippy::too_many_arguments)]
+fn judge_box(s: &NamedStrategy, field: &Field, claim: Claim, b: &[Interval], o: &CertifyOptions, w: &[Interval], p: &[Interval], h_sup: f64) -> Outcome {
     if norm(b).lo > o.radius {
         return Outcome::Outside;
     }
     let t = match claim::hold_upper(&s.strategy, field, b) {
-        Ok(t) if t.is_finite() => t,
+        Ok(t) if t.is_finite() => claim::stretched_hold(t, h_sup, o),
         _ => return Outcome::Open(f64::INFINITY),
     };
+    if !t.is_finite() {
+        return Outcome::Open(f64::INFINITY);
+    }
     let at_origin = b.iter().all(|v| v.contains(0.0));
     if let (Claim::Relative { .. }, true) = (claim, at_origin) {
+        if o.delay > 0.0 {
+            // The scaled enclosure at the origin holds the input kappa(x_k) fixed.
+            return Outcome::Open(f64::INFINITY);
+        }
         let still = w.iter().all(|v| v.lo == 0.0 && v.hi == 0.0);
         return match origin::ratio_at_origin(field, claim, b, t, p).filter(|_| still) {
             Some(r) if r <= 1.0 => Outcome::Proved(r),
@@ -270,7 +307,11 @@ fn judge_box(s: &NamedStrategy, field: &Field, claim: Claim, b: &[Interval], o: 
             None => Outcome::Open(f64::INFINITY),
         };
     }
-    let hold = Hold::new(field, b.to_vec(), w, p, o.order);
+    let delayed = o.delay > 0.0;
+    let mut hold = Hold::new(field, b.to_vec(), w, p, if delayed { 1 } else { o.order });
+    if delayed {
+        hold.u = claim::delayed_input(field, claim, b, &hold.u);
+    }
     // One step over the hold; when that is too wide to prove the claim, steps of a quarter
     // (the enclosure is then split in time: each step's range is taken from its own start).
     let mut best = f64::INFINITY;
