@@ -116,18 +116,16 @@ fn delay_text(n: &selftrig::design::DelayDesign) -> String {
     let losses = if n.losses > 0 { format!(", at most {} consecutive losses", n.losses) } else { String::new() };
     let mut o = match (n.d_max, n.d_max_by_rule) {
         (Some(d), Some(by_rule)) => format!(
-            "  delay-aware rule{losses}: d_max = {} ({}; the rule alone allows {}, h(R) = {})\n",
-            ms(d),
+            "  delay-aware rule{losses}: d_max = {d:.6e} s ({}; the rule alone allows {by_rule:.6e} s, h(R) = {})\n",
             if n.capped { "capped by h(R): each packet must arrive before the next sample" } else { "by the rule, certified" },
-            ms(by_rule),
             ms(n.cap)
         ),
-        _ => format!("  delay-aware rule{losses}: NOT satisfied on |x| <= R even without delay: no delay is tolerated\n"),
+        _ => format!("  delay-aware rule{losses}: NOT satisfied on |x| <= R even without delay (no delay is tolerated)\n"),
     };
     if let Some(a) = &n.at {
         o += &format!(
-            "  at delay D = {}: sup = {:.6} (certified upper bound {:.6}), D <= h(R): {} => {}\n",
-            ms(a.delay),
+            "  at delay D = {:e} s: sup = {:.6} (certified upper bound {:.6}), D <= h(R): {} => {}\n",
+            a.delay,
             a.value,
             a.upper,
             if a.arrives { "yes" } else { "no" },
