@@ -11,7 +11,8 @@ use selftrig_sampler::Universal;
 
 const LAMBDA: f64 = 2.0;
 const DELTA: f64 = 1.0;
-const NU: [f64; 4] = [0.1, 2.0, 1.0, 1.0];
+/// `h(1) = 0.5 ln(1 + 0.443/2) = 0.100` s, `h(0) = 0.183` s.
+const NU: [f64; 4] = [0.443, 2.0, 1.0, 1.0];
 const RADIUS: f64 = 1.0;
 
 fn scalar_loop() -> selftrig::scenario::Problem {
@@ -41,12 +42,12 @@ delta = {DELTA:?}
 /// The largest delay for which the exact single-hold deviation keeps the claim on
 /// `|x_k| <= R` with at most `losses` losses (minimum over a fine grid of `|x_k|`, and the
 /// expression is smooth: the grid's minimum is within 1e-6 of the true one).
-fn exact_tolerance(losses: u32) -> f64 {
+fn exact_tolerance(losses: u32, radius: f64) -> f64 {
     let s = Universal::new(NU).unwrap();
     let limit = DELTA / LAMBDA;
     (0..=100_000)
         .map(|i| {
-            let r = RADIUS * f64::from(i) / 100_000.0;
+            let r = radius * f64::from(i) / 100_000.0;
             let held = s.interval(r) + f64::from(losses) * s.h_max();
             (limit - LAMBDA * r * held) / (LAMBDA * (r + limit))
         })
@@ -54,37 +55,53 @@ fn exact_tolerance(losses: u32) -> f64 {
 }
 
 fn options(delay: f64, losses: u32) -> CertifyOptions {
-    CertifyOptions { delay, losses, max_boxes: 4000, threads: Some(1), ..CertifyOptions::new(RADIUS) }
+    options_on(delay, losses, RADIUS)
+}
+
+fn options_on(delay: f64, losses: u32, radius: f64) -> CertifyOptions {
+    CertifyOptions { delay, losses, max_boxes: 4000, threads: Some(1), ..CertifyOptions::new(radius) }
 }
 
 #[test]
 fn a_delay_above_the_exact_tolerance_is_never_proved() {
     let p = scalar_loop();
-    for losses in [0, 1] {
-        let exact = exact_tolerance(losses);
+    for (losses, radius) in [(0, RADIUS), (1, 0.7)] {
+        let exact = exact_tolerance(losses, radius);
         assert!(exact > 0.0, "the claim holds without delay");
         for factor in [1.001, 1.2, 2.0] {
-            let r = certify(&p, &options(factor * exact, losses)).unwrap();
+            let r = certify(&p, &options_on(factor * exact, losses, radius)).unwrap();
             assert_ne!(r.strategies[0].verdict, Verdict::Proved, "proved at {factor} x the exact tolerance {exact} ({losses} losses)");
         }
     }
+    // One loss on |x_k| <= 1: the exact deviation exceeds the claim even without delay.
+    assert!(exact_tolerance(1, RADIUS) < 0.0);
+    let r = certify(&p, &options(0.0, 1)).unwrap();
+    assert_ne!(r.strategies[0].verdict, Verdict::Proved);
 }
 
 #[test]
 fn a_delay_within_the_tolerance_is_proved() {
     let p = scalar_loop();
-    let exact = exact_tolerance(0);
-    // The hull of the two inputs over the whole hold loses h(x_k) limit/(|x_k| + limit):
-    // measured, 0.85 of the exact tolerance is proved.
-    let r = certify(&p, &options(0.85 * exact, 0)).unwrap();
-    let s = &r.strategies[0];
-    assert_eq!(s.verdict, Verdict::Proved, "{s:?}");
-    assert!(s.worst_ratio.unwrap() <= 1.0);
+    let exact = exact_tolerance(0, RADIUS);
+    // Each packet must arrive before the next sample: exact is about h(R) = 0.1 s here.
+    let s = Universal::new(NU).unwrap();
+    assert!(0.6 * exact < s.interval(RADIUS));
+    // The hull of the two inputs over the whole hold loses h(x_k) limit/(|x_k| + limit) of
+    // the exact tolerance (a third at |x_k| = R): 0.6 of it is proved.
+    let r = certify(&p, &options(0.6 * exact, 0)).unwrap();
+    let c = &r.strategies[0];
+    assert_eq!(c.verdict, Verdict::Proved, "{c:?}");
+    assert!(c.worst_ratio.unwrap() <= 1.0);
     let n = r.network.unwrap();
-    assert_eq!((n.delay, n.losses), (0.85 * exact, 0));
-    // With one loss as well (its own exact tolerance).
-    let exact1 = exact_tolerance(1);
-    let r = certify(&p, &options(0.7 * exact1, 1)).unwrap();
+    assert_eq!((n.delay, n.losses), (0.6 * exact, 0));
+    // A delay above the shortest hold h(R) is not proved, even where the claim would hold.
+    let r = certify(&p, &options(1.05 * s.interval(RADIUS), 0)).unwrap();
+    assert_ne!(r.strategies[0].verdict, Verdict::Proved);
+    // One loss without delay on |x_k| <= 0.7, where the exact deviation keeps the claim
+    // (exact_tolerance > 0). (With a delay as well, the hull of the two inputs over the
+    // whole stretched hold, h + h_sup + D, is too coarse to prove it here.)
+    assert!(exact_tolerance(1, 0.7) > 0.0);
+    let r = certify(&p, &options_on(0.0, 1, 0.7)).unwrap();
     assert_eq!(r.strategies[0].verdict, Verdict::Proved, "{:?}", r.strategies[0]);
 }
 

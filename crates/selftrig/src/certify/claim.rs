@@ -83,16 +83,29 @@ const HOLD_SLACK: f64 = 1e-12;
 /// An upper bound of the hold `h(x_k)` the strategy gives every `x_k` in the box `x`
 /// (`inf` when none is finite), or why the strategy's holds cannot be bounded.
 pub(crate) fn hold_upper(s: &Strategy, field: &Field, x: &[Interval]) -> Result<f64, String> {
-    let r = norm(x);
-    let h = match s {
-        Strategy::Periodic { period } => Interval::point(*period),
-        Strategy::SelfTriggered(t) => self_triggered(t, field, x, r)?,
-        other => return Err(format!("certify cannot bound the intervals of `{}`", other.describe())),
-    };
+    let h = hold_range(s, field, x)?;
     if h.is_empty() || h.hi.is_nan() {
         return Ok(f64::INFINITY);
     }
     Ok(h.hi * (1.0 + HOLD_SLACK))
+}
+
+/// A lower bound of the hold `h(x_k)` over the box `x` (0 when none is known).
+pub(crate) fn hold_lower(s: &Strategy, field: &Field, x: &[Interval]) -> f64 {
+    match hold_range(s, field, x) {
+        Ok(h) if !h.is_empty() && h.lo.is_finite() => (h.lo * (1.0 - HOLD_SLACK)).max(0.0),
+        _ => 0.0,
+    }
+}
+
+/// The range of `h` over the box `x`, by the sampler's formula in interval arithmetic.
+fn hold_range(s: &Strategy, field: &Field, x: &[Interval]) -> Result<Interval, String> {
+    let r = norm(x);
+    match s {
+        Strategy::Periodic { period } => Ok(Interval::point(*period)),
+        Strategy::SelfTriggered(t) => self_triggered(t, field, x, r),
+        other => Err(format!("certify cannot bound the intervals of `{}`", other.describe())),
+    }
 }
 
 /// The interval of `h` over `|x_k|` in `r`, by the sampler's formula in interval arithmetic.
@@ -144,7 +157,9 @@ pub const MAX_LOSSES: u32 = selftrig_sampler::delay::MAX_LOSSES;
 /// (deviation claim: `|x_{k-1} - x_k| <= limit`; relative claim: `|x_{k-1} - x_k| <= c |x_k|`).
 /// The claim `|x_k - x(t)|` is then proved over `[0, h + M h_sup + D]` with the input box the
 /// hull of both inputs over the whole hold (a first-order enclosure, valid for any input
-/// signal with values in the box). The derivation is that of `selftrig_sampler::delay`.
+/// signal with values in the box). The derivation is that of `selftrig_sampler::delay`; it
+/// needs every packet to arrive before the next sample, so a box is proved only when
+/// `D <= h(x_k)` for every `x_k` in it (a lower bound of the hold by the same formula).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Network {
     /// `D` \[s\].

@@ -291,7 +291,8 @@ fn judge_box(s: &NamedStrategy, field: &Field, claim: Claim, b: &[Interval], o: 
         Ok(t) if t.is_finite() => claim::stretched_hold(t, h_sup, o),
         _ => return Outcome::Open(f64::INFINITY),
     };
-    if !t.is_finite() {
+    // Under a delay, each packet must arrive before the next sample (see claim::Network).
+    if !t.is_finite() || (o.delay > 0.0 && claim::hold_lower(&s.strategy, field, b) < o.delay) {
         return Outcome::Open(f64::INFINITY);
     }
     let at_origin = b.iter().all(|v| v.contains(0.0));
