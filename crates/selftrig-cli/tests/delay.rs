@@ -103,18 +103,19 @@ fn certify_delay_states_the_network_and_proves_a_small_delay() {
     let dir = tmpdir("delay-certify");
     let f = example_file(&dir, "rigid-body-robustness");
     let args = ["--radius", "1.5", "--strategy", "robust self-triggered", "--max-boxes", "20000", "--format", "json"];
-    let o = bin().arg("certify").arg(&f).args(args).args(["--delay", "1e-3", "--losses", "0"]).output().unwrap();
+    let o = bin().arg("certify").arg(&f).args(args).args(["--delay", "2e-4", "--losses", "0"]).output().unwrap();
     assert!(o.status.success(), "{}", stderr(&o));
     let doc: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
-    assert_eq!(doc["network"]["delay"], 1e-3);
+    assert_eq!(doc["network"]["delay"], 2e-4);
     assert_eq!(doc["network"]["losses"], 0);
     assert_eq!(doc["strategies"][0]["verdict"], "proved");
-    // Ten times the delay is not proved (measured: proved up to about 4.3e-3 s).
-    let o = bin().arg("certify").arg(&f).args(args).args(["--delay", "1e-2"]).output().unwrap();
+    // Above the shortest hold on the region (h(1.5) = 0.451 ms) nothing is proved (measured:
+    // proved up to 0.4256 ms, the hold's lower bound over the boxes at the boundary).
+    let o = bin().arg("certify").arg(&f).args(args).args(["--delay", "4.6e-4"]).output().unwrap();
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
-    let text = bin().arg("certify").arg(&f).args(&args[..6]).args(["--delay", "1e-3"]).output().unwrap();
+    let text = bin().arg("certify").arg(&f).args(&args[..6]).args(["--delay", "2e-4"]).output().unwrap();
     let out = String::from_utf8_lossy(&text.stdout);
-    assert!(out.contains("network: transmission delays up to D = 0.001 s and at most 0 consecutive losses"), "{out}");
+    assert!(out.contains("network: transmission delays up to D = 0.0002 s and at most 0 consecutive losses"), "{out}");
 }
 
 #[test]
