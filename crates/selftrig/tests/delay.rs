@@ -85,24 +85,25 @@ fn a_delay_within_the_tolerance_is_proved() {
     let exact = exact_tolerance(0, RADIUS);
     // Each packet must arrive before the next sample: exact is about h(R) = 0.1 s here.
     let s = Universal::new(NU).unwrap();
-    assert!(0.6 * exact < s.interval(RADIUS));
-    // The hull of the two inputs over the whole hold loses h(x_k) limit/(|x_k| + limit) of
-    // the exact tolerance (a third at |x_k| = R): 0.6 of it is proved.
-    let r = certify(&p, &options(0.6 * exact, 0)).unwrap();
+    assert!(0.95 * exact < s.interval(RADIUS));
+    // Two phases (the hull of both inputs on [0, D], then kappa(x_k) from e(D)): measured,
+    // bisection proves up to 0.9996 of the exact tolerance; 0.95 of it is proved here.
+    let r = certify(&p, &options(0.95 * exact, 0)).unwrap();
     let c = &r.strategies[0];
     assert_eq!(c.verdict, Verdict::Proved, "{c:?}");
     assert!(c.worst_ratio.unwrap() <= 1.0);
     let n = r.network.unwrap();
-    assert_eq!((n.delay, n.losses), (0.6 * exact, 0));
+    assert_eq!((n.delay, n.losses), (0.95 * exact, 0));
     // A delay above the shortest hold h(R) is not proved, even where the claim would hold.
     let r = certify(&p, &options(1.05 * s.interval(RADIUS), 0)).unwrap();
     assert_ne!(r.strategies[0].verdict, Verdict::Proved);
-    // One loss without delay on |x_k| <= 0.7, where the exact deviation keeps the claim
-    // (exact_tolerance > 0). (With a delay as well, the hull of the two inputs over the
-    // whole stretched hold, h + h_sup + D, is too coarse to prove it here.)
-    assert!(exact_tolerance(1, 0.7) > 0.0);
-    let r = certify(&p, &options_on(0.0, 1, 0.7)).unwrap();
-    assert_eq!(r.strategies[0].verdict, Verdict::Proved, "{:?}", r.strategies[0]);
+    // One loss and a delay on |x_k| <= 0.7, where the exact deviation keeps the claim up to
+    // exact_tolerance(1, 0.7) = 0.0338 s (measured: proved up to 0.9999 of it).
+    let exact1 = exact_tolerance(1, 0.7);
+    for d in [0.0, 0.95 * exact1] {
+        let r = certify(&p, &options_on(d, 1, 0.7)).unwrap();
+        assert_eq!(r.strategies[0].verdict, Verdict::Proved, "{d}: {:?}", r.strategies[0]);
+    }
 }
 
 #[test]

@@ -98,12 +98,17 @@ impl<'a> Hold<'a> {
     /// Steps enclosing `e` on `[0, t_end]`, each of at most `max_step`, while `accept` takes
     /// them (the first step it refuses is returned last, so that the caller sees where it
     /// stopped). `None` when a step cannot be enclosed.
-    pub(crate) fn steps(&self, t_end: f64, max_step: f64, mut accept: impl FnMut(&Step) -> bool) -> Option<Vec<Step>> {
-        let n = self.x.len();
+    pub(crate) fn steps(&self, t_end: f64, max_step: f64, accept: impl FnMut(&Step) -> bool) -> Option<Vec<Step>> {
+        self.steps_from(vec![Interval::point(0.0); self.x.len()], 0.0, t_end, max_step, accept)
+    }
+
+    /// As [`steps`](Self::steps), from `e(t0)` in the box `e0` to `t_end` (the second phase
+    /// of a hold whose input changes at `t0`).
+    pub(crate) fn steps_from(&self, e0: Vec<Interval>, t0: f64, t_end: f64, max_step: f64, mut accept: impl FnMut(&Step) -> bool) -> Option<Vec<Step>> {
         let min_step = t_end * MIN_STEP_FRACTION;
-        let mut e = vec![Interval::point(0.0); n];
-        let mut t = 0.0;
-        let mut h = max_step.min(t_end);
+        let mut e = e0;
+        let mut t = t0;
+        let mut h = max_step.min(t_end - t0);
         let mut out = Vec::new();
         while t < t_end {
             h = h.min(t_end - t);

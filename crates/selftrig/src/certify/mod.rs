@@ -46,7 +46,7 @@ use crate::batch::BatchError;
 use crate::scenario::{NamedStrategy, Problem};
 use crate::strategy::Strategy;
 use bnb::{Outcome, Search};
-use enclosure::Hold;
+use enclosure::{Hold, Step};
 use field::{norm, Field};
 
 /// Settings of [`certify`].
@@ -308,16 +308,22 @@ fn judge_box(s: &NamedStrategy, field: &Field, claim: Claim, b: &[Interval], o: 
             None => Outcome::Open(f64::INFINITY),
         };
     }
-    let delayed = o.delay > 0.0;
-    let mut hold = Hold::new(field, b.to_vec(), w, p, if delayed { 1 } else { o.order });
-    if delayed {
-        hold.u = claim::delayed_input(field, claim, b, &hold.u);
-    }
+    let hold = Hold::new(field, b.to_vec(), w, p, o.order);
+    // Under a delay, the first D seconds in two phases: the hull of the stale and the new
+    // input (first order: the input switches inside), then kappa(X) from e(D).
+    let stale = (o.delay > 0.0).then(|| {
+        let mut first = Hold::new(field, b.to_vec(), w, p, 1);
+        first.u = claim::delayed_input(field, claim, b, &hold.u);
+        first
+    });
     // One step over the hold; when that is too wide to prove the claim, steps of a quarter
     // (the enclosure is then split in time: each step's range is taken from its own start).
     let mut best = f64::INFINITY;
     for pieces in TIME_SPLITS {
-        let r = worst_ratio(&hold, claim, b, t, t / pieces);
+        let r = match &stale {
+            Some(first) => two_phase_ratio(first, &hold, claim, b, (o.delay, t), t / pieces),
+            None => worst_ratio(&hold, claim, b, t, t / pieces),
+        };
         if r <= 1.0 {
             return Outcome::Proved(r);
         }
@@ -339,6 +345,28 @@ fn worst_ratio(hold: &Hold<'_>, claim: Claim, b: &[Interval], t: f64, max_step: 
         worst <= 1.0
     });
     if steps.is_some() { worst } else { f64::INFINITY }
+}
+
+/// [`worst_ratio`] over a hold in two phases: `first` on `[0, d]`, then `then` from the
+/// enclosure of `e(d)` to `t` (`times = (d, t)`).
+fn two_phase_ratio(first: &Hold<'_>, then: &Hold<'_>, claim: Claim, b: &[Interval], times: (f64, f64), max_step: f64) -> f64 {
+    let (d, t) = times;
+    let worst = std::cell::Cell::new(0.0f64);
+    let judge = |step: &Step| {
+        let r = claim.ratio(b, &step.range);
+        worst.set(if r.is_nan() { f64::NAN } else { worst.get().max(r) });
+        worst.get() <= 1.0
+    };
+    let Some(phase1) = first.steps(d, max_step, judge) else { return f64::INFINITY };
+    match phase1.last() {
+        // Every step of the first phase is within the claim, up to d.
+        Some(last) if worst.get() <= 1.0 && last.t1 >= d => match then.steps_from(last.end.clone(), d, t, max_step, judge) {
+            Some(_) => worst.get(),
+            None => f64::INFINITY,
+        },
+        _ if worst.get().is_nan() => f64::NAN,
+        _ => worst.get().max(1.0 + f64::EPSILON),
+    }
 }
 
 /// Witness candidates: seeded points of the region and of the undecided boxes with the
