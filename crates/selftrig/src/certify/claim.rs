@@ -155,9 +155,10 @@ pub const MAX_LOSSES: u32 = selftrig_sampler::delay::MAX_LOSSES;
 /// the whole region. Until `t_k + d_k` the input is that of the sample in force before, and
 /// since the claim held for it at `t_k`, that sample lies within the claim's limit of `x_k`
 /// (deviation claim: `|x_{k-1} - x_k| <= limit`; relative claim: `|x_{k-1} - x_k| <= c |x_k|`).
-/// The claim `|x_k - x(t)|` is then proved over `[0, h + M h_sup + D]` with the input box the
-/// hull of both inputs over the whole hold (a first-order enclosure, valid for any input
-/// signal with values in the box). The derivation is that of `selftrig_sampler::delay`; it
+/// The claim `|x_k - x(t)|` is then proved over `[0, h + M h_sup + D]` in two phases: on
+/// `[0, D]` with the input box the hull of both inputs (a first-order enclosure, valid for any
+/// input signal with values in the box, so for any switch time `d_k <= D`), then with
+/// `kappa(x_k)` from the enclosure of `e(D)`. The derivation is that of `selftrig_sampler::delay`; it
 /// needs every packet to arrive before the next sample, so a box is proved only when
 /// `D <= h(x_k)` for every `x_k` in it (a lower bound of the hold by the same formula).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]

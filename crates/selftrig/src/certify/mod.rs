@@ -280,8 +280,8 @@ fn certify_one(problem: &Problem, s: &NamedStrategy, field: &Field, claim: Claim
 }
 
 /// The outcome of one box. With a delay or losses (`h_sup` the longest hold over the region)
-/// the hold is stretched to `h + M h_sup + D` and, under a delay, the input box is the hull
-/// of `kappa(X)` and the stale input (first order only: the input switches inside the hold).
+/// the hold is stretched to `h + M h_sup + D` and, under a delay, enclosed in two phases
+/// (the hull of `kappa(X)` and the stale input on `[0, D]`, then `kappa(X)`).
 #[allow(clippy::too_many_arguments)]
 fn judge_box(s: &NamedStrategy, field: &Field, claim: Claim, b: &[Interval], o: &CertifyOptions, w: &[Interval], p: &[Interval], h_sup: f64) -> Outcome {
     if norm(b).lo > o.radius {
