@@ -147,6 +147,14 @@ pub enum Command {
         /// Theorem 3's Lhat(r) on a grid of radii instead (see the grid flags).
         #[command(flatten)]
         global: DesignGlobal,
+        /// Report, for each robust strategy, the largest transmission delay d_max [s] its
+        /// tuning tolerates on |x| <= R (the delay-aware rule); with a value D, also whether
+        /// the rule holds at D.
+        #[arg(long, value_name = "D", num_args = 0..=1, allow_negative_numbers = true, conflicts_with = "global")]
+        delay: Option<Option<f64>>,
+        /// With --delay: at most M consecutive packet losses.
+        #[arg(long, value_name = "M", default_value_t = 0, conflicts_with = "global")]
+        losses: u32,
     },
     /// Choose nu for the robust sampler: nu1 = L, nu3 from h_max, nu2 as small as the tuning
     /// rule allows.
@@ -180,6 +188,12 @@ pub enum Command {
         /// A Lyapunov certificate (`selftrig lyapunov --format json`) whose M1 to use.
         #[arg(long, value_name = "FILE")]
         certificate: Option<PathBuf>,
+        /// Tune for transmission delays up to D [s] (the delay-aware rule on |x| <= --radius).
+        #[arg(long, value_name = "D", allow_negative_numbers = true, conflicts_with = "global")]
+        delay: Option<f64>,
+        /// Tune for at most M consecutive packet losses (needs --radius).
+        #[arg(long, value_name = "M", default_value_t = 0, conflicts_with = "global")]
+        losses: u32,
         /// Output format.
         #[arg(long, value_enum, default_value_t = Format::Table)]
         format: Format,
@@ -256,6 +270,14 @@ pub enum Command {
         /// Write the timing table (JSON) to this file.
         #[arg(long, value_name = "FILE", requires = "timing")]
         out: Option<PathBuf>,
+        /// Prove the claims under transmission delays up to D [s]: holds up to h(x_k) + D,
+        /// the previous sample's input in force for the first D seconds.
+        #[arg(long, value_name = "D", default_value_t = 0.0, allow_negative_numbers = true, conflicts_with = "timing")]
+        delay: f64,
+        /// Prove the claims with at most M consecutive lost packets: holds up to
+        /// h(x_k) + M h_sup + D, h_sup the longest hold over the region.
+        #[arg(long, value_name = "M", default_value_t = 0, conflicts_with = "timing")]
+        losses: u32,
     },
     /// Search a Lyapunov function V(eta, x) by sum-of-squares (needs the `sos` feature):
     /// c1|x|^2 <= V <= c2|x|^2, Vdot <= -c3|x|^m, |dV/dx| <= c4|x| on |x| <= R for every

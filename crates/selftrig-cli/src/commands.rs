@@ -27,15 +27,18 @@ pub fn dispatch(cmd: Command) -> Result<(), CliError> {
         Command::Merge { shards, out, format, force } => merge(&shards, &out, format, force),
         Command::Plot { dir, out, figure_runs } => crate::plot_cmd::plot(&dir, out.as_deref(), figure_runs as usize),
         Command::Example { name } => example_cmd(name),
-        Command::Design { scenario, radius, format, seed, certificate, global } => match radius {
+        Command::Design { scenario, radius, format, seed, certificate, global, delay, losses } => match radius {
             _ if global.global => crate::design_cmds::design_global(&scenario, &global, format, seed),
-            Some(radius) => crate::design_cmds::design(&scenario, radius, format, seed, certificate.as_deref()),
+            Some(radius) => {
+                let network = crate::design_cmds::DelayArgs { asked: delay.is_some() || losses > 0, at: delay.flatten(), losses };
+                crate::design_cmds::design(&scenario, radius, format, seed, certificate.as_deref(), &network)
+            }
             None => crate::design_cmds::design_global(&scenario, &global, format, seed),
         },
         Command::Tune { scenario, delta, h_max, nu0, strategy, format, global, .. } if global.global => {
             crate::design_cmds::tune_global(&scenario, &global, delta, h_max, nu0, strategy.as_deref(), format)
         }
-        Command::Tune { scenario, delta, h_max, nu0, l, m1, m2, radius, strategy, certificate, format, .. } => {
+        Command::Tune { scenario, delta, h_max, nu0, l, m1, m2, radius, strategy, certificate, format, delay, losses, .. } => {
             let req = TuneRequest {
                 delta,
                 h_max,
@@ -44,6 +47,8 @@ pub fn dispatch(cmd: Command) -> Result<(), CliError> {
                 radius,
                 strategy: strategy.as_deref(),
                 certificate: certificate.as_deref(),
+                delay,
+                losses,
             };
             crate::design_cmds::tune(&scenario, &req, format)
         }
@@ -52,8 +57,9 @@ pub fn dispatch(cmd: Command) -> Result<(), CliError> {
             let o = selftrig::verify::VerifyOptions { samples, paths, seed, threads: threads.map(usize::from) };
             crate::design_cmds::verify(&scenario, &o, format, quiet)
         }
-        Command::Certify { scenario, radius, strategy, max_boxes, seed, order, format, threads, timing, rule, depth, cap, out } => {
-            let o = selftrig::certify::CertifyOptions { radius, strategy, max_boxes, threads: threads.map(usize::from), seed, order: order as usize };
+        Command::Certify { scenario, radius, strategy, max_boxes, seed, order, format, threads, timing, rule, depth, cap, out, delay, losses } => {
+            let threads = threads.map(usize::from);
+            let o = selftrig::certify::CertifyOptions { radius, strategy, max_boxes, threads, seed, order: order as usize, delay, losses };
             if timing {
                 let t = crate::certify_cmd::TimingArgs { rule, depth, cap, out };
                 crate::certify_cmd::timing(&scenario, &o, &t, format)

@@ -128,6 +128,9 @@ impl CliError {
             CliError::Design { path, source } => design_message(path, source),
             CliError::Verify(e) => verify_message(e),
             CliError::VerifyFailed => "verification failed: some checks did not hold (see above)".to_string(),
+            CliError::Certify(selftrig::certify::CertifyError::Delay(d)) => {
+                format!("--delay must be a non-negative finite number of seconds, got {d}")
+            }
             CliError::Certify(e) => e.to_string(),
             CliError::Timing(m) => m.clone(),
             CliError::NotProved => "not every claim was proved (see above)".to_string(),
@@ -195,6 +198,11 @@ fn design_message(path: &std::path::Path, e: &DesignError) -> String {
         DesignError::NoRobustStrategy { name } => format!("no robust strategy named `{name}` in {}", path.display()),
         DesignError::ConstantNeeded { name } => {
             format!("{name} is neither given (--{name}) nor in the robust strategy: give --radius to compute it")
+        }
+        DesignError::Delay { delay } => format!("--delay must be a non-negative finite number of seconds, got {delay}"),
+        DesignError::Losses { losses, limit } => format!("--losses {losses} is more than the limit of {limit}"),
+        DesignError::DelayRadius => {
+            "--delay and --losses need --radius: the delay-aware rule holds on |x| <= R only (it fails as r -> inf for every delay > 0)".to_string()
         }
         DesignError::UnstableLoop { name, .. } => {
             format!("{e}; not tuning on it: give --{name} (a value you can justify) or a smaller --radius")

@@ -3,7 +3,10 @@
 
 use selftrig_expr::Interval;
 
+use serde::Serialize;
+
 use super::field::{norm, Field};
+use super::{CertifyError, CertifyOptions};
 use crate::scenario::NamedStrategy;
 use crate::strategy::{EventRule, SelfTrigger, Strategy};
 use crate::verify::{check_of, Check};
@@ -80,16 +83,29 @@ const HOLD_SLACK: f64 = 1e-12;
 /// An upper bound of the hold `h(x_k)` the strategy gives every `x_k` in the box `x`
 /// (`inf` when none is finite), or why the strategy's holds cannot be bounded.
 pub(crate) fn hold_upper(s: &Strategy, field: &Field, x: &[Interval]) -> Result<f64, String> {
-    let r = norm(x);
-    let h = match s {
-        Strategy::Periodic { period } => Interval::point(*period),
-        Strategy::SelfTriggered(t) => self_triggered(t, field, x, r)?,
-        other => return Err(format!("certify cannot bound the intervals of `{}`", other.describe())),
-    };
+    let h = hold_range(s, field, x)?;
     if h.is_empty() || h.hi.is_nan() {
         return Ok(f64::INFINITY);
     }
     Ok(h.hi * (1.0 + HOLD_SLACK))
+}
+
+/// A lower bound of the hold `h(x_k)` over the box `x` (0 when none is known).
+pub(crate) fn hold_lower(s: &Strategy, field: &Field, x: &[Interval]) -> f64 {
+    match hold_range(s, field, x) {
+        Ok(h) if !h.is_empty() && h.lo.is_finite() => (h.lo * (1.0 - HOLD_SLACK)).max(0.0),
+        _ => 0.0,
+    }
+}
+
+/// The range of `h` over the box `x`, by the sampler's formula in interval arithmetic.
+fn hold_range(s: &Strategy, field: &Field, x: &[Interval]) -> Result<Interval, String> {
+    let r = norm(x);
+    match s {
+        Strategy::Periodic { period } => Ok(Interval::point(*period)),
+        Strategy::SelfTriggered(t) => self_triggered(t, field, x, r),
+        other => Err(format!("certify cannot bound the intervals of `{}`", other.describe())),
+    }
 }
 
 /// The interval of `h` over `|x_k|` in `r`, by the sampler's formula in interval arithmetic.
@@ -125,4 +141,63 @@ fn self_triggered(t: &SelfTrigger, field: &Field, x: &[Interval], r: Interval) -
             return Err("a region table's intervals are certified where they are made (`certify --timing`)".into())
         }
     })
+}
+
+/// Largest number of consecutive losses `certify --losses` accepts (as the sampler crate's
+/// `delay::MAX_LOSSES`).
+pub const MAX_LOSSES: u32 = selftrig_sampler::delay::MAX_LOSSES;
+
+/// The network bounds a certificate is proved against (fields alphabetical, as in the JSON).
+///
+/// With transmission delays up to `D` and at most `M` consecutive losses, the sample `x_k`
+/// taken at `t_k` is in force from `t_k + d_k` (`d_k <= D`) until the next packet that
+/// arrives: at most `h(x_k) + M h_sup + D` after `t_k`, `h_sup` the hold's upper bound over
+/// the whole region. Until `t_k + d_k` the input is that of the sample in force before, and
+/// since the claim held for it at `t_k`, that sample lies within the claim's limit of `x_k`
+/// (deviation claim: `|x_{k-1} - x_k| <= limit`; relative claim: `|x_{k-1} - x_k| <= c |x_k|`).
+/// The claim `|x_k - x(t)|` is then proved over `[0, h + M h_sup + D]` in two phases: on
+/// `[0, D]` with the input box the hull of both inputs (a first-order enclosure, valid for any
+/// input signal with values in the box, so for any switch time `d_k <= D`), then with
+/// `kappa(x_k)` from the enclosure of `e(D)`. The derivation is that of `selftrig_sampler::delay`; it
+/// needs every packet to arrive before the next sample, so a box is proved only when
+/// `D <= h(x_k)` for every `x_k` in it (a lower bound of the hold by the same formula).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Network {
+    /// `D` \[s\].
+    pub delay: f64,
+    /// `M`.
+    pub losses: u32,
+}
+
+impl Network {
+    /// The bounds of `o`, checked; `None` when both are 0 (today's single hold).
+    pub(crate) fn of(o: &CertifyOptions) -> Result<Option<Network>, CertifyError> {
+        if !(o.delay.is_finite() && o.delay >= 0.0) {
+            return Err(CertifyError::Delay(o.delay));
+        }
+        if o.losses > MAX_LOSSES {
+            return Err(CertifyError::Losses { losses: o.losses, limit: MAX_LOSSES });
+        }
+        Ok((o.delay > 0.0 || o.losses > 0).then_some(Network { delay: o.delay, losses: o.losses }))
+    }
+}
+
+/// `t + M h_sup + D`, rounded up (the hold a sample may stay in force under `o`'s network).
+pub(crate) fn stretched_hold(t: f64, h_sup: f64, o: &CertifyOptions) -> f64 {
+    if o.delay == 0.0 && o.losses == 0 {
+        return t;
+    }
+    let extra = Interval::point(f64::from(o.losses)) * Interval::point(h_sup) + Interval::point(o.delay);
+    (Interval::point(t) + extra).hi
+}
+
+/// The hull of `u = kappa(X)` and the stale input `kappa(X + [-rho, rho]^n)`, `rho` the
+/// claim's bound of `|x_{k-1} - x_k|` over the box (`limit`, or `c max |x_k|`).
+pub(crate) fn delayed_input(field: &Field, claim: Claim, x: &[Interval], u: &[Interval]) -> Vec<Interval> {
+    let rho = match claim {
+        Claim::Deviation { limit } => Interval::point(limit),
+        Claim::Relative { c } => Interval::point(c) * Interval::point(norm(x).hi),
+    };
+    let stale: Vec<Interval> = x.iter().map(|v| *v + Interval::new(-rho.hi, rho.hi)).collect();
+    field.control(&stale).iter().zip(u).map(|(a, b)| a.hull(*b)).collect()
 }

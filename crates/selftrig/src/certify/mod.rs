@@ -46,7 +46,7 @@ use crate::batch::BatchError;
 use crate::scenario::{NamedStrategy, Problem};
 use crate::strategy::Strategy;
 use bnb::{Outcome, Search};
-use enclosure::Hold;
+use enclosure::{Hold, Step};
 use field::{norm, Field};
 
 /// Settings of [`certify`].
@@ -64,12 +64,19 @@ pub struct CertifyOptions {
     pub seed: u64,
     /// Order of the Taylor tightening of the enclosures (1: first order only; default 4).
     pub order: usize,
+    /// The largest transmission delay `D` \[s\] (default 0): each sample's input is applied
+    /// up to `D` after it, the previous sample's input staying until then (see
+    /// [`claim::Network`]).
+    pub delay: f64,
+    /// At most this many consecutive lost packets (default 0): a sample's input may stay for
+    /// that many further intervals.
+    pub losses: u32,
 }
 
 impl CertifyOptions {
     /// Defaults on the ball of radius `radius`.
     pub fn new(radius: f64) -> Self {
-        CertifyOptions { radius, strategy: None, max_boxes: 200_000, threads: None, seed: 1, order: 4 }
+        CertifyOptions { radius, strategy: None, max_boxes: 200_000, threads: None, seed: 1, order: 4, delay: 0.0, losses: 0 }
     }
 }
 
@@ -146,6 +153,9 @@ pub struct CertifyReport {
     pub scenario: String,
     /// `R`.
     pub radius: f64,
+    /// The delay bound `D` and losses `M` proved against (absent when both are 0).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub network: Option<claim::Network>,
     /// One per strategy with a claim.
     pub strategies: Vec<StrategyCertificate>,
     /// The others.
@@ -165,6 +175,17 @@ pub enum CertifyError {
     /// The radius is not positive and finite.
     #[error("the radius must be positive and finite, got {0}")]
     Radius(f64),
+    /// The delay bound is negative or not finite.
+    #[error("the delay must be a non-negative finite number of seconds, got {0}")]
+    Delay(f64),
+    /// More consecutive losses than [`claim::MAX_LOSSES`].
+    #[error("at most {limit} consecutive losses are accepted, got {losses}")]
+    Losses {
+        /// The value given.
+        losses: u32,
+        /// [`claim::MAX_LOSSES`].
+        limit: u32,
+    },
     /// `--strategy` names no strategy of the scenario.
     #[error("no strategy named `{name}`; the scenario has: {known}")]
     UnknownStrategy {
@@ -183,10 +204,11 @@ pub fn certify(problem: &Problem, o: &CertifyOptions) -> Result<CertifyReport, C
     if !(o.radius.is_finite() && o.radius > 0.0) {
         return Err(CertifyError::Radius(o.radius));
     }
+    let network = claim::Network::of(o)?;
     let chosen = chosen(problem, o)?;
     let field = Field::new(&problem.model);
     let pool = crate::batch::thread_pool(o.threads).map_err(|e: BatchError| CertifyError::Pool(e.to_string()))?;
-    let mut report = CertifyReport { scenario: problem.name.clone(), radius: o.radius, strategies: Vec::new(), skipped: Vec::new() };
+    let mut report = CertifyReport { scenario: problem.name.clone(), radius: o.radius, network, strategies: Vec::new(), skipped: Vec::new() };
     for s in chosen {
         let claim = Claim::of(s).and_then(|(c, text)| {
             hold_upper_at_origin(s, &field).map(|_| (c, text))
@@ -227,7 +249,12 @@ fn certify_one(problem: &Problem, s: &NamedStrategy, field: &Field, claim: Claim
     let n = field.n;
     let w: Vec<Interval> = problem.disturbances.channels.iter().map(|c| Interval::new(-c.bound, c.bound)).collect();
     let p: Vec<Interval> = problem.model.parameters.iter().map(|q| Interval::new(q.range[0], q.range[1])).collect();
-    let judge = |b: &[Interval]| judge_box(s, field, claim, b, o, &w, &p);
+    // The longest hold over the whole region (for losses), by the sampler's formula.
+    let h_sup = match o.losses {
+        0 => 0.0,
+        _ => claim::hold_upper(&s.strategy, field, &vec![Interval::new(-o.radius, o.radius); n]).unwrap_or(f64::INFINITY),
+    };
+    let judge = |b: &[Interval]| judge_box(s, field, claim, b, o, &w, &p, h_sup);
     let found = bnb::search(bnb::orthants(n, o.radius), 2.0 * o.radius, o.max_boxes, judge);
     let witness = if found.open.is_empty() { None } else { find_witness(problem, s, claim, &found, o) };
     let open_volume: f64 = found.open.iter().map(|b| bnb::volume(&b.bounds)).sum();
@@ -252,17 +279,28 @@ fn certify_one(problem: &Problem, s: &NamedStrategy, field: &Field, claim: Claim
     }
 }
 
-/// The outcome of one box.
-fn judge_box(s: &NamedStrategy, field: &Field, claim: Claim, b: &[Interval], o: &CertifyOptions, w: &[Interval], p: &[Interval]) -> Outcome {
+/// The outcome of one box. With a delay or losses (`h_sup` the longest hold over the region)
+/// the hold is stretched to `h + M h_sup + D` and, under a delay, enclosed in two phases
+/// (the hull of `kappa(X)` and the stale input on `[0, D]`, then `kappa(X)`).
+#[allow(clippy::too_many_arguments)]
+fn judge_box(s: &NamedStrategy, field: &Field, claim: Claim, b: &[Interval], o: &CertifyOptions, w: &[Interval], p: &[Interval], h_sup: f64) -> Outcome {
     if norm(b).lo > o.radius {
         return Outcome::Outside;
     }
     let t = match claim::hold_upper(&s.strategy, field, b) {
-        Ok(t) if t.is_finite() => t,
+        Ok(t) if t.is_finite() => claim::stretched_hold(t, h_sup, o),
         _ => return Outcome::Open(f64::INFINITY),
     };
+    // Under a delay, each packet must arrive before the next sample (see claim::Network).
+    if !t.is_finite() || (o.delay > 0.0 && claim::hold_lower(&s.strategy, field, b) < o.delay) {
+        return Outcome::Open(f64::INFINITY);
+    }
     let at_origin = b.iter().all(|v| v.contains(0.0));
     if let (Claim::Relative { .. }, true) = (claim, at_origin) {
+        if o.delay > 0.0 {
+            // The scaled enclosure at the origin holds the input kappa(x_k) fixed.
+            return Outcome::Open(f64::INFINITY);
+        }
         let still = w.iter().all(|v| v.lo == 0.0 && v.hi == 0.0);
         return match origin::ratio_at_origin(field, claim, b, t, p).filter(|_| still) {
             Some(r) if r <= 1.0 => Outcome::Proved(r),
@@ -271,11 +309,21 @@ fn judge_box(s: &NamedStrategy, field: &Field, claim: Claim, b: &[Interval], o: 
         };
     }
     let hold = Hold::new(field, b.to_vec(), w, p, o.order);
+    // Under a delay, the first D seconds in two phases: the hull of the stale and the new
+    // input (first order: the input switches inside), then kappa(X) from e(D).
+    let stale = (o.delay > 0.0).then(|| {
+        let mut first = Hold::new(field, b.to_vec(), w, p, 1);
+        first.u = claim::delayed_input(field, claim, b, &hold.u);
+        first
+    });
     // One step over the hold; when that is too wide to prove the claim, steps of a quarter
     // (the enclosure is then split in time: each step's range is taken from its own start).
     let mut best = f64::INFINITY;
     for pieces in TIME_SPLITS {
-        let r = worst_ratio(&hold, claim, b, t, t / pieces);
+        let r = match &stale {
+            Some(first) => two_phase_ratio(first, &hold, claim, b, (o.delay, t), t / pieces),
+            None => worst_ratio(&hold, claim, b, t, t / pieces),
+        };
         if r <= 1.0 {
             return Outcome::Proved(r);
         }
@@ -297,6 +345,28 @@ fn worst_ratio(hold: &Hold<'_>, claim: Claim, b: &[Interval], t: f64, max_step: 
         worst <= 1.0
     });
     if steps.is_some() { worst } else { f64::INFINITY }
+}
+
+/// [`worst_ratio`] over a hold in two phases: `first` on `[0, d]`, then `then` from the
+/// enclosure of `e(d)` to `t` (`times = (d, t)`).
+fn two_phase_ratio(first: &Hold<'_>, then: &Hold<'_>, claim: Claim, b: &[Interval], times: (f64, f64), max_step: f64) -> f64 {
+    let (d, t) = times;
+    let worst = std::cell::Cell::new(0.0f64);
+    let judge = |step: &Step| {
+        let r = claim.ratio(b, &step.range);
+        worst.set(if r.is_nan() { f64::NAN } else { worst.get().max(r) });
+        worst.get() <= 1.0
+    };
+    let Some(phase1) = first.steps(d, max_step, judge) else { return f64::INFINITY };
+    match phase1.last() {
+        // Every step of the first phase is within the claim, up to d.
+        Some(last) if worst.get() <= 1.0 && last.t1 >= d => match then.steps_from(last.end.clone(), d, t, max_step, judge) {
+            Some(_) => worst.get(),
+            None => f64::INFINITY,
+        },
+        _ if worst.get().is_nan() => f64::NAN,
+        _ => worst.get().max(1.0 + f64::EPSILON),
+    }
 }
 
 /// Witness candidates: seeded points of the region and of the undecided boxes with the
