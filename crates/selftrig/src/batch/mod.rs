@@ -35,6 +35,9 @@ pub struct StrategyRuns {
     pub kind: StrategyKind,
     /// Whether intervals are meaningful (not `continuous`).
     pub sampled: bool,
+    /// Whether the scenario closes the loop over a network (`[network]`): the reports then
+    /// carry the packet counts.
+    pub networked: bool,
     /// One result per initial condition, in order.
     pub runs: Vec<RunResult>,
     /// Sampling instants and states per run, when recorded ([`run_all`] only).
@@ -244,7 +247,11 @@ fn one_job<K: RunSink>(problem: &Problem, job: Job, sink: &K, progress: &(dyn Fn
     let horizon = problem.settings.horizon;
     let inner = sink.start(job)?;
     let mut obs = Ticking { inner, job: job.index, reported: 0.0, every: horizon / REPORTS, progress };
-    let r = sim.run(&problem.strategies[job.strategy].strategy, &problem.initial_conditions[job.run], &mut obs);
+    let (strategy, x0) = (&problem.strategies[job.strategy].strategy, &problem.initial_conditions[job.run]);
+    // The network's generator of this run is seeded by the job number: the same delays and
+    // losses on any thread count, shard or resume.
+    let network = problem.network.as_ref().map(|n| (n, job.index as u64));
+    let r = sim.run_on_network(strategy, x0, &mut obs, &crate::sim::Monitor::default(), network);
     let (reported, inner) = (obs.reported, obs.inner);
     let finished = sink.finish(job, inner, &r);
     progress(Progress { job: job.index, simulated: (horizon - reported).max(0.0), done: Some(r.status.is_ok()) });
@@ -313,6 +320,7 @@ pub fn group(problem: &Problem, results: Vec<RunResult>) -> Vec<StrategyRuns> {
                 case: (case, problem.case_values(case)),
                 kind: s.kind,
                 sampled: s.strategy.is_sampled(),
+                networked: problem.network.is_some(),
                 runs: it.by_ref().take(per).collect(),
                 samples: Vec::new(),
                 grids: Vec::new(),

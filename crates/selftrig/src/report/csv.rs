@@ -84,12 +84,23 @@ fn with_fallback(results: &[StrategyRuns]) -> bool {
     results.iter().any(|s| s.kind == crate::scenario::StrategyKind::RegionTable)
 }
 
+/// Whether the scenario has a network: its CSV files then end with [`PACKET_COLUMNS`].
+fn with_packets(results: &[StrategyRuns]) -> bool {
+    results.iter().any(|s| s.networked)
+}
+
+/// The last columns of the CSV files of a scenario with a network.
+pub const PACKET_COLUMNS: [&str; 4] = ["packets_sent", "packets_lost", "packets_stale", "max_delay"];
+
 /// `summary.csv`: one row per strategy (and parameter case of a `[sweep]`, whose values are
 /// the columns after `kind`). Means (`cost_mean`, `updates_mean`, `mean_interval`) are over
 /// the `ok` runs (column `ok`), empty when none ended `ok`; extremes over all runs. With a
-/// `region-table` strategy, a last column `fallback_updates` (over all its runs).
+/// `region-table` strategy, a column `fallback_updates` (over all its runs); on a network,
+/// last columns `packets_sent`, `packets_lost`, `packets_stale` (over all runs) and
+/// `max_delay` [s].
 pub fn summary_csv(results: &[StrategyRuns]) -> String {
     let fallback = with_fallback(results);
+    let packets = with_packets(results);
     let mut header = vec!["strategy".to_string(), "kind".to_string()];
     header.extend(parameter_names(results));
     header.extend([
@@ -104,6 +115,9 @@ pub fn summary_csv(results: &[StrategyRuns]) -> String {
     ].map(String::from));
     if fallback {
         header.push("fallback_updates".to_string());
+    }
+    if packets {
+        header.extend(PACKET_COLUMNS.map(String::from));
     }
     let rows = results.iter().map(summarize).map(|m| {
         let mut row = vec![m.name, m.kind];
@@ -121,16 +135,22 @@ pub fn summary_csv(results: &[StrategyRuns]) -> String {
         if fallback {
             row.push(m.fallback_updates.map_or_else(String::new, |f| f.to_string()));
         }
+        if packets {
+            let p = m.packets.unwrap_or_default();
+            row.extend([p.sent.to_string(), p.lost.to_string(), p.stale.to_string(), sci(p.max_delay)]);
+        }
         row
     });
     write_records(std::iter::once(header).chain(rows))
 }
 
 /// `runs.csv`: one row per run; state columns named after the states; with a `[sweep]`, the
-/// swept parameters' values after `strategy`; with a `region-table` strategy, a last column
-/// `fallback_updates`.
+/// swept parameters' values after `strategy`; with a `region-table` strategy, a column
+/// `fallback_updates`; on a network, last columns `packets_sent`, `packets_lost`,
+/// `packets_stale` and `max_delay` [s].
 pub fn runs_csv(results: &[StrategyRuns], states: &[String]) -> String {
     let fallback = with_fallback(results);
+    let packets = with_packets(results);
     let mut header = vec!["strategy".to_string()];
     header.extend(parameter_names(results));
     header.push("run".to_string());
@@ -142,6 +162,9 @@ pub fn runs_csv(results: &[StrategyRuns], states: &[String]) -> String {
     header.extend(["status", "t_end"].map(String::from));
     if fallback {
         header.push("fallback_updates".to_string());
+    }
+    if packets {
+        header.extend(PACKET_COLUMNS.map(String::from));
     }
     let rows = results.iter().flat_map(|s| {
         s.runs.iter().enumerate().map(|(i, r)| {
@@ -162,6 +185,9 @@ pub fn runs_csv(results: &[StrategyRuns], states: &[String]) -> String {
             if fallback {
                 let region = s.kind == crate::scenario::StrategyKind::RegionTable;
                 row.push(if region { r.fallback_updates.to_string() } else { String::new() });
+            }
+            if packets {
+                row.extend([r.packets_sent.to_string(), r.packets_lost.to_string(), r.packets_stale.to_string(), sci(r.max_delay)]);
             }
             row
         })

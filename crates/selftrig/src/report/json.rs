@@ -36,6 +36,10 @@ pub struct StrategyEntry {
     pub fallback_updates: Option<u64>,
     /// The strategy's kind.
     pub kind: String,
+    /// On a network: the largest delay of an arrived packet over all runs, in seconds
+    /// (absent without `[network]`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_delay: Option<f64>,
     /// Largest deviation `|x_k - x(t)|` over all runs.
     pub max_deviation: f64,
     /// Largest interval over all runs, in seconds.
@@ -49,6 +53,15 @@ pub struct StrategyEntry {
     pub name: String,
     /// Runs that ended `ok`: the runs the means are over.
     pub ok: usize,
+    /// On a network: packets lost, over all runs (absent without `[network]`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub packets_lost: Option<u64>,
+    /// On a network: packets sent, over all runs.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub packets_sent: Option<u64>,
+    /// On a network: stale packets (discarded), over all runs.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub packets_stale: Option<u64>,
     /// The swept parameters' values in this entry's case (absent without `[sweep]`).
     #[serde(skip_serializing_if = "BTreeMap::is_empty")]
     pub parameters: BTreeMap<String, f64>,
@@ -69,7 +82,11 @@ pub struct RunEntry {
     pub fallback_updates: Option<u64>,
     /// The state at the end of the run.
     pub final_state: Vec<f64>,
-    /// Largest deviation `|x_k - x(t)|`.
+    /// On a network: the largest delay of an arrived packet, in seconds (absent without
+    /// `[network]`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_delay: Option<f64>,
+    /// Largest deviation `|x_k - x(t)|` (on a network, from the sample last applied).
     pub max_deviation: f64,
     /// Largest interval, in seconds.
     pub max_interval: Option<f64>,
@@ -77,6 +94,15 @@ pub struct RunEntry {
     pub mean_interval: Option<f64>,
     /// Smallest interval, in seconds.
     pub min_interval: Option<f64>,
+    /// On a network: packets lost (absent without `[network]`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub packets_lost: Option<u64>,
+    /// On a network: packets sent.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub packets_sent: Option<u64>,
+    /// On a network: stale packets (discarded).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub packets_stale: Option<u64>,
     /// `ok`, `diverged`, `zeno` or `failed`.
     pub status: String,
     /// When and why a run did not end `ok` (`null` if it did).
@@ -114,16 +140,20 @@ impl StatusDetail {
 
 impl RunEntry {
     /// The entry of one run; `region` when it is a `region-table` strategy's (its fallback
-    /// count is then given).
-    pub fn of(r: &RunResult, region: bool) -> RunEntry {
+    /// count is then given), `networked` when the scenario has a network (its packets are).
+    pub fn of(r: &RunResult, region: bool, networked: bool) -> RunEntry {
         RunEntry {
             cost: r.cost,
             fallback_updates: region.then_some(r.fallback_updates),
             final_state: r.final_state.clone(),
+            max_delay: networked.then_some(r.max_delay),
             max_deviation: r.max_deviation,
             max_interval: r.max_interval,
             mean_interval: r.mean_interval,
             min_interval: r.min_interval,
+            packets_lost: networked.then_some(r.packets_lost),
+            packets_sent: networked.then_some(r.packets_sent),
+            packets_stale: networked.then_some(r.packets_stale),
             status: r.status.word().to_string(),
             status_detail: StatusDetail::of(&r.status),
             t_end: r.t_end,
@@ -142,14 +172,18 @@ impl StrategyEntry {
             cost_mean: sum.cost_mean,
             fallback_updates: sum.fallback_updates,
             kind: sum.kind,
+            max_delay: sum.packets.map(|p| p.max_delay),
             max_deviation: sum.max_deviation,
             max_interval: sum.max_interval,
             mean_interval: sum.mean_interval,
             min_interval: sum.min_interval,
             name: sum.name,
             ok: sum.ok,
+            packets_lost: sum.packets.map(|p| p.lost),
+            packets_sent: sum.packets.map(|p| p.sent),
+            packets_stale: sum.packets.map(|p| p.stale),
             parameters: sum.parameters.into_iter().collect(),
-            runs: s.runs.iter().map(|r| RunEntry::of(r, region)).collect(),
+            runs: s.runs.iter().map(|r| RunEntry::of(r, region, s.networked)).collect(),
             updates_mean: sum.updates_mean,
         }
     }

@@ -57,6 +57,34 @@ pub struct Summary {
     /// For a `region-table` strategy, the updates over all runs whose interval came from the
     /// fallback formula (no box of the table held `x_k`); `None` for every other kind.
     pub fallback_updates: Option<u64>,
+    /// On a network (`[network]`), the packet counts over all runs; `None` without one.
+    pub packets: Option<Packets>,
+}
+
+/// The packets of a strategy's runs over a network: counts summed over all runs, the
+/// largest delay over all runs.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Packets {
+    /// Packets sent.
+    pub sent: u64,
+    /// Packets lost.
+    pub lost: u64,
+    /// Packets discarded as stale.
+    pub stale: u64,
+    /// The largest delay of an arrived packet [s].
+    pub max_delay: f64,
+}
+
+impl Packets {
+    /// The counts of `runs`.
+    pub fn of(runs: &[RunResult]) -> Packets {
+        runs.iter().fold(Packets::default(), |p, r| Packets {
+            sent: p.sent + r.packets_sent,
+            lost: p.lost + r.packets_lost,
+            stale: p.stale + r.packets_stale,
+            max_delay: p.max_delay.max(r.max_delay),
+        })
+    }
 }
 
 impl Summary {
@@ -90,6 +118,7 @@ pub fn summarize(s: &StrategyRuns) -> Summary {
         ok: ok().count(),
         runs: s.runs.len(),
         fallback_updates: (s.kind == StrategyKind::RegionTable).then(|| s.runs.iter().map(|r| r.fallback_updates).sum()),
+        packets: s.networked.then(|| Packets::of(&s.runs)),
     }
 }
 

@@ -167,6 +167,18 @@ pub struct Record {
     /// Updates from a region table's fallback (absent when 0, as for every other kind).
     #[serde(default, skip_serializing_if = "is_zero")]
     fallback_updates: u64,
+    /// Packets sent on a network (absent when 0: without `[network]`).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    packets_sent: u64,
+    /// Packets lost (absent when 0).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    packets_lost: u64,
+    /// Stale packets (absent when 0).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    packets_stale: u64,
+    /// The largest delay of an arrived packet (absent when no packet was sent).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    max_delay: Option<Num>,
 }
 
 fn is_zero(v: &u64) -> bool {
@@ -199,6 +211,10 @@ impl Record {
             rule_check: r.rule_check.as_ref().map(|c| RuleRecord { ratio: Num(c.ratio), excess: Num(c.excess), t: Num(c.t) }),
             evaluations: r.evaluations,
             fallback_updates: r.fallback_updates,
+            packets_sent: r.packets_sent,
+            packets_lost: r.packets_lost,
+            packets_stale: r.packets_stale,
+            max_delay: (r.packets_sent > 0).then_some(Num(r.max_delay)),
         }
     }
 
@@ -233,6 +249,10 @@ impl Record {
             rule_check: self.rule_check.as_ref().map(|c| RuleCheck { ratio: c.ratio.0, excess: c.excess.0, t: c.t.0 }),
             evaluations: self.evaluations,
             fallback_updates: self.fallback_updates,
+            packets_sent: self.packets_sent,
+            packets_lost: self.packets_lost,
+            packets_stale: self.packets_stale,
+            max_delay: self.max_delay.map_or(0.0, |n| n.0),
         })
     }
 }
@@ -442,6 +462,10 @@ mod tests {
             rule_check: Some(RuleCheck { ratio: values[6], excess: values[7], t: values[0] }),
             evaluations: u64::MAX,
             fallback_updates: values[0].to_bits() % 3,
+            packets_sent: values[1].to_bits() % 5,
+            packets_lost: values[1].to_bits() % 2,
+            packets_stale: values[2].to_bits() % 2,
+            max_delay: if values[1].to_bits() % 5 > 0 { values[3] } else { 0.0 },
         }
     }
 
@@ -464,6 +488,9 @@ mod tests {
             assert_eq!((b.evaluations, b.mean_interval.map(f64::to_bits), b.min_interval), (u64::MAX, r.mean_interval.map(f64::to_bits), None));
             assert_eq!(b.fallback_updates, r.fallback_updates);
             assert_eq!(line.contains("fallback_updates"), r.fallback_updates > 0, "written only when not 0: {line}");
+            assert_eq!((b.packets_sent, b.packets_lost, b.packets_stale), (r.packets_sent, r.packets_lost, r.packets_stale));
+            assert_eq!(b.max_delay.to_bits(), r.max_delay.to_bits(), "{line}");
+            assert_eq!(line.contains("max_delay"), r.packets_sent > 0, "written only on a network: {line}");
         }
         let odd = result(&[f64::INFINITY, f64::NEG_INFINITY, f64::NAN, 1.0, 2.0, 3.0, 4.0, 5.0], Status::Diverged { t: 1.5, reason: None });
         let back: Record = serde_json::from_str(&record_line(0, &odd)).unwrap();

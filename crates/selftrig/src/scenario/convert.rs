@@ -118,8 +118,10 @@ pub(super) fn convert(ctx: &Ctx, raw: RawScenario, dir: &Path) -> Result<Problem
     let sweep = sweep(ctx, raw.sweep.as_ref(), &sweep_env, &mut warnings)?;
     let env = StrategyEnv::new(&model, disturbances.wbar(), settings.horizon, dir);
     let strategies = strategies(ctx, &raw.strategy, &env)?;
+    let network = super::network::network(ctx, raw.network.as_ref(), model.inputs.len(), settings.horizon)?;
     let (nominal, actual) = (model.nominal(), model.actual());
-    Ok(Problem { name, model, disturbances, settings, initial_conditions, strategies, nominal, actual, warnings, sweep, source: ctx.src.to_string() })
+    let source = ctx.src.to_string();
+    Ok(Problem { name, model, disturbances, settings, initial_conditions, strategies, nominal, actual, warnings, sweep, source, network })
 }
 
 /// `[model]` and `[controller]`: names, parameters, dynamics and the control law.

@@ -8,6 +8,7 @@
 mod convert;
 mod error;
 mod kinds;
+mod network;
 mod raw;
 mod sweep;
 mod warning;
@@ -117,6 +118,9 @@ pub struct Problem {
     /// The text of the file, as read: what a shard's `runs.jsonl` carries, so that `merge`
     /// needs no other input ([`fingerprint`]).
     pub source: String,
+    /// The network the loop is closed over (`[network]`; `None`: none, the input switches
+    /// at the sampling instants). It applies to every sampled strategy.
+    pub network: Option<crate::sim::network::Network>,
 }
 
 impl Problem {

@@ -19,6 +19,76 @@ pub(super) struct RawScenario {
     pub(super) sweep: Option<Spanned<RawSweep>>,
     #[serde(default)]
     pub(super) strategy: Vec<Spanned<RawStrategy>>,
+    pub(super) network: Option<Spanned<RawNetwork>>,
+}
+
+/// `[network]` as written.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawNetwork {
+    pub(super) delay: Option<Spanned<RawDelay>>,
+    pub(super) dropout: Option<Spanned<RawDropout>>,
+    pub(super) quantization: Option<Spanned<RawQuantization>>,
+    pub(super) sampler: Option<Spanned<String>>,
+    pub(super) timeout: Option<Spanned<f64>>,
+    pub(super) initial_input: Option<Spanned<Vec<f64>>>,
+    pub(super) seed: Option<Spanned<i64>>,
+}
+
+/// `network.dropout = { p, max_consecutive }`.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawDropout {
+    pub(super) p: Option<Spanned<f64>>,
+    pub(super) max_consecutive: Option<Spanned<i64>>,
+}
+
+/// `network.quantization = { step }` or `{ ratio }`.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawQuantization {
+    pub(super) step: Option<Spanned<f64>>,
+    pub(super) ratio: Option<Spanned<f64>>,
+}
+
+/// `network.delay`: a number, an expression of `t`, or a table (`{ min, max }`, its keys
+/// kept with their spans, checked by [`super::network`]).
+pub(super) enum RawDelay {
+    Num(f64),
+    Expr(String),
+    Table(Vec<(Spanned<String>, Spanned<f64>)>),
+}
+
+impl<'de> Deserialize<'de> for RawDelay {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> serde::de::Visitor<'de> for V {
+            type Value = RawDelay;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a number of seconds, an expression of `t`, or a table `{ min, max }`")
+            }
+            fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<RawDelay, E> {
+                Ok(RawDelay::Num(v as f64))
+            }
+            fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<RawDelay, E> {
+                Ok(RawDelay::Num(v as f64))
+            }
+            fn visit_f64<E: serde::de::Error>(self, v: f64) -> Result<RawDelay, E> {
+                Ok(RawDelay::Num(v))
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<RawDelay, E> {
+                Ok(RawDelay::Expr(v.to_string()))
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(self, mut map: A) -> Result<RawDelay, A::Error> {
+                let mut out = Vec::new();
+                while let Some(k) = map.next_key::<Spanned<String>>()? {
+                    out.push((k, map.next_value::<Spanned<f64>>()?));
+                }
+                Ok(RawDelay::Table(out))
+            }
+        }
+        d.deserialize_any(V)
+    }
 }
 
 #[derive(Deserialize)]

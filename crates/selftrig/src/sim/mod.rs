@@ -16,6 +16,7 @@ pub mod bernstein;
 pub mod error;
 mod events;
 mod integration;
+pub mod network;
 pub mod observe;
 pub mod ode;
 mod prediction;
@@ -27,7 +28,8 @@ use crate::sim::error::{DivergenceReason, IntervalError, PredictionError, ZenoRe
 use crate::sim::events::{norm, EventWatch};
 use crate::sim::integration::{Integration, Rhs, Stop, Switches};
 pub use crate::sim::observe::{DenseStep, Grid, GridRecorder, Monitor, Observer, Quiet, RuleCheck, SampleRecorder, TrajectoryRecorder};
-use crate::sim::observe::Deviation;
+use crate::sim::network::{Link, Network, Packet, SamplerSite};
+use crate::sim::observe::{Deviation, Reference};
 use crate::sim::ode::Tolerances;
 use crate::sim::prediction::Prediction;
 use crate::strategy::{EventRule, SelfTrigger, Strategy};
@@ -154,6 +156,16 @@ pub struct RunResult {
     /// Updates whose interval a `region-table` strategy took from its fallback formula (no
     /// box of its table held `x_k`); 0 for every other strategy.
     pub fallback_updates: u64,
+    /// On a network ([`Simulator::run_on_network`]): packets sent (one per update); 0
+    /// without one.
+    pub packets_sent: u64,
+    /// Packets lost.
+    pub packets_lost: u64,
+    /// Packets that arrived after a newer one had been applied (discarded).
+    pub packets_stale: u64,
+    /// The largest delay of a packet that arrived within the horizon (applied or stale)
+    /// [s]; 0 without a network.
+    pub max_delay: f64,
 }
 
 /// A plant, its disturbances and its parameter values, ready to simulate.
@@ -186,7 +198,25 @@ impl<S: System> Simulator<'_, S> {
         obs: &mut O,
         monitor: &Monitor<'_>,
     ) -> RunResult {
+        self.run_on_network(strategy, x0, obs, monitor, None)
+    }
+
+    /// [`Simulator::run_monitored`] with the loop closed over `network` (`Some((network,
+    /// job))`, `job` the run's number, which seeds its delays and losses,
+    /// [`Network::rng`]); `None`: no network, the input switches at the sampling instants.
+    /// A `continuous` strategy ignores the network.
+    pub fn run_on_network<O: Observer + ?Sized>(
+        &self,
+        strategy: &Strategy,
+        x0: &[f64],
+        obs: &mut O,
+        monitor: &Monitor<'_>,
+        network: Option<(&Network, u64)>,
+    ) -> RunResult {
         let mut run = Run::new(self, strategy, x0, monitor);
+        if let Some((net, job)) = network.filter(|_| strategy.is_sampled()) {
+            run.connect(net, job);
+        }
         let status = loop {
             if let ControlFlow::Break(status) = run.interval(obs) {
                 break status;
@@ -247,6 +277,11 @@ struct Run<'r, S: System> {
     pace: (u64, f64, f64, bool),
     /// `|x_0|`.
     x0_norm: f64,
+    /// The network, when the loop is closed over one.
+    link: Option<Link<'r>>,
+    /// On a network: the input of the sample just sent, `kappa(q(x_k))`, and the arrival of
+    /// its packet (`None`: lost).
+    sent: (Vec<f64>, Option<f64>),
 }
 
 impl<'r, S: System> Run<'r, S> {
@@ -281,7 +316,21 @@ impl<'r, S: System> Run<'r, S> {
             t_k: 0.0,
             pace: (0, norm(x0), 0.0, false),
             x0_norm: norm(x0),
+            link: None,
+            sent: (Vec::new(), None),
         }
+    }
+
+    /// Close the loop over `net` for run `job`: the input before the first arrival is the
+    /// network's initial input (zero when not given), and no deviation is measured until
+    /// then.
+    fn connect(&mut self, net: &'r Network, job: u64) {
+        let m = self.go.rhs.input().len();
+        let u0 = net.initial_input.clone().unwrap_or_else(|| vec![0.0; m]);
+        self.go.rhs.set_input(&u0);
+        self.go.integ.invalidate();
+        self.deviation.reference = Reference::Pending;
+        self.link = Some(Link::new(net, job));
     }
 
     /// One sampling interval `[t_k, t_{k+1})`.
@@ -306,11 +355,42 @@ impl<'r, S: System> Run<'r, S> {
         if self.updates > max {
             return zeno(self.t_k, ZenoReason::TooManyUpdates { max });
         }
+        if self.link.is_some() {
+            self.transmit();
+            return ControlFlow::Continue(());
+        }
         if self.strategy.is_sampled() {
             self.go.rhs.hold(&self.go.xk);
             self.go.integ.invalidate();
         }
         ControlFlow::Continue(())
+    }
+
+    /// On a network: quantize `x_k` (what the sampler, the controller and the event rule
+    /// see), send it with `kappa(q(x_k))`, and apply what arrives at `t_k` (a packet without
+    /// delay, or an older one arriving now).
+    fn transmit(&mut self) {
+        let Some(link) = self.link.as_mut() else { return };
+        let y = self.go.xk.clone();
+        link.net.quantize(&y, &mut self.go.xk);
+        // kappa(q(x_k)) without touching the held input.
+        let held = self.go.rhs.input().to_vec();
+        self.go.rhs.hold(&self.go.xk);
+        self.sent.0.clear();
+        self.sent.0.extend_from_slice(self.go.rhs.input());
+        self.go.rhs.set_input(&held);
+        self.sent.1 = link.send(self.t_k, &self.go.xk, &self.sent.0, self.sim.settings.horizon);
+        self.deliver(self.t_k);
+    }
+
+    /// Apply the newest packet arriving at or before `t` (see [`Link::deliver`]).
+    fn deliver(&mut self, t: f64) {
+        let Some(link) = self.link.as_mut() else { return };
+        if let Some(Packet { x, u, .. }) = link.deliver(t) {
+            self.go.rhs.set_input(&u);
+            self.go.integ.invalidate();
+            self.deviation.reference = Reference::Applied(x);
+        }
     }
 
     /// When the next sample is due: `t_k + h_k` for computed intervals (self-triggered and
@@ -327,7 +407,8 @@ impl<'r, S: System> Run<'r, S> {
             Strategy::ModelPrediction { max_interval, .. } => {
                 let budget = self.step_budget();
                 let pr = self.prediction.as_mut().expect("prediction state");
-                pr.set_input(self.go.rhs.input());
+                // On a network the held input may be an older one: the prediction is of u_k.
+                pr.set_input(if self.link.is_some() { &self.sent.0 } else { self.go.rhs.input() });
                 match pr.first_event(&self.go.xk, max_interval.min(horizon - t_k), budget) {
                     Ok(h) => t_k + self.above_floor(h, "predicted interval")?,
                     Err(e @ PredictionError::Step(_)) => return ControlFlow::Break(Status::Failed { t: t_k, reason: e.to_string() }),
@@ -335,6 +416,10 @@ impl<'r, S: System> Run<'r, S> {
                 }
             }
             _ => f64::INFINITY,
+        };
+        let t_next = match self.link.as_mut() {
+            Some(link) if link.net.sampler == SamplerSite::Controller && t_next.is_finite() => link.controller_next(t_k, t_next - t_k, self.sent.1),
+            _ => t_next,
         };
         // Event rules: g(t_k) < 0 is required (the rule fires when g rises through zero).
         if let Some(Err(e)) = self.events.as_mut().map(|ev| ev.start(&self.go.xk)) {
@@ -377,9 +462,23 @@ impl<'r, S: System> Run<'r, S> {
         ControlFlow::Continue(h)
     }
 
-    /// Integrate to `t_stop` (or to the event), watching the deviation; whether an event
-    /// ended the interval.
+    /// Integrate to `t_stop` (or to the event), watching the deviation, landing on every
+    /// packet arrival before `t_stop` to apply it; whether an event ended the interval.
     fn integrate_to<O: Observer + ?Sized>(&mut self, t_stop: f64, obs: &mut O) -> ControlFlow<Status, bool> {
+        loop {
+            let arrival = self.link.as_ref().map_or(f64::INFINITY, Link::next_arrival);
+            if !(arrival < t_stop) {
+                return self.integrate_piece(t_stop, obs);
+            }
+            if self.integrate_piece(arrival, obs)? {
+                return ControlFlow::Continue(true);
+            }
+            self.deliver(arrival);
+        }
+    }
+
+    /// [`Run::integrate_to`] without arrivals.
+    fn integrate_piece<O: Observer + ?Sized>(&mut self, t_stop: f64, obs: &mut O) -> ControlFlow<Status, bool> {
         let horizon = self.sim.settings.horizon;
         self.go.max_steps = self.go.steps.saturating_add(self.step_budget());
         let stop = self.go.integrate_to(t_stop, self.events.as_mut(), horizon, &mut self.deviation, obs);
@@ -478,6 +577,10 @@ impl<'r, S: System> Run<'r, S> {
             status,
             evaluations: integ.evaluations,
             fallback_updates: self.fallback_updates,
+            packets_sent: self.link.as_ref().map_or(0, |l| l.sent),
+            packets_lost: self.link.as_ref().map_or(0, |l| l.lost),
+            packets_stale: self.link.as_ref().map_or(0, |l| l.stale),
+            max_delay: self.link.as_ref().map_or(0.0, |l| l.max_delay),
         }
     }
 }

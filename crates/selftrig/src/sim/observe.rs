@@ -174,11 +174,25 @@ impl Observer for TrajectoryRecorder {
     }
 }
 
+/// What the deviation of a run is measured against.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) enum Reference {
+    /// The sample `x_k` the integration holds (without a network).
+    Sample,
+    /// Nothing yet: on a network, before the first packet arrived.
+    Pending,
+    /// On a network, the (quantized) sample of the packet last applied.
+    Applied(Vec<f64>),
+}
+
 /// The largest deviation `|x_k - x(t)|` of a sampled run, on the dense output, and the worst
-/// instant of a monitored rule.
+/// instant of a monitored rule; on a network `x_k` is the sample last applied
+/// ([`Reference`]).
 pub(crate) struct Deviation<'a> {
     /// Whether the run is sampled (a continuous run has no `x_k`).
     sampled: bool,
+    /// What `x_k` is.
+    pub(crate) reference: Reference,
     /// The largest `|x_k - x(t)|^2` so far, and its time.
     pub(crate) max2: f64,
     pub(crate) t: f64,
@@ -190,7 +204,7 @@ pub(crate) struct Deviation<'a> {
 impl<'a> Deviation<'a> {
     /// Nothing seen yet.
     pub(crate) fn new(sampled: bool, rule: Option<&'a EventRule>) -> Self {
-        Deviation { sampled, max2: 0.0, t: 0.0, rule, worst: None }
+        Deviation { sampled, reference: Reference::Sample, max2: 0.0, t: 0.0, rule, worst: None }
     }
 }
 
@@ -200,6 +214,11 @@ impl StepWatch for Deviation<'_> {
         if !self.sampled {
             return;
         }
+        let xk = match &self.reference {
+            Reference::Sample => xk,
+            Reference::Pending => return,
+            Reference::Applied(x) => &x[..],
+        };
         // A cheap bound first: the exact maximum only when it can beat the running one.
         let below = deviation_bound(integ, xk, theta_end) < self.max2;
         if below && self.rule.is_none() {
