@@ -17,6 +17,11 @@ pub const EXAMPLES: &[(&str, &str, &str)] = &[
         "the paper's robustness claims, for `selftrig verify` (nominal prediction, event-triggered, robust)",
         include_str!("../../../examples/rigid-body-robustness.toml"),
     ),
+    (
+        "rigid-body-network",
+        "the rigid body of Table 1 over a network (delays up to 0.2 ms, 10% packet loss, at most 2 in a row)",
+        include_str!("../../../examples/rigid-body-network.toml"),
+    ),
 ];
 
 /// The text of a built-in scenario.

@@ -238,6 +238,9 @@ impl<O: Observer> Observer for Ticking<'_, O> {
     fn on_dense(&mut self, step: &DenseStep<'_>) {
         self.inner.on_dense(step);
     }
+    fn on_packet(&mut self, event: &crate::sim::PacketEvent) {
+        self.inner.on_packet(event);
+    }
 }
 
 /// One job: the sink's observer, the run, the sink's finish, the last progress report.

@@ -27,7 +27,7 @@ use crate::model::{Disturbances, System};
 use crate::sim::error::{DivergenceReason, IntervalError, PredictionError, ZenoReason};
 use crate::sim::events::{norm, EventWatch};
 use crate::sim::integration::{Integration, Rhs, Stop, Switches};
-pub use crate::sim::observe::{DenseStep, Grid, GridRecorder, Monitor, Observer, Quiet, RuleCheck, SampleRecorder, TrajectoryRecorder};
+pub use crate::sim::observe::{DenseStep, Grid, GridRecorder, Monitor, Observer, PacketEvent, Quiet, RuleCheck, SampleRecorder, TrajectoryRecorder};
 use crate::sim::network::{Link, Network, Packet, SamplerSite};
 use crate::sim::observe::{Deviation, Reference};
 use crate::sim::ode::Tolerances;
@@ -356,7 +356,7 @@ impl<'r, S: System> Run<'r, S> {
             return zeno(self.t_k, ZenoReason::TooManyUpdates { max });
         }
         if self.link.is_some() {
-            self.transmit();
+            self.transmit(obs);
             return ControlFlow::Continue(());
         }
         if self.strategy.is_sampled() {
@@ -369,7 +369,7 @@ impl<'r, S: System> Run<'r, S> {
     /// On a network: quantize `x_k` (what the sampler, the controller and the event rule
     /// see), send it with `kappa(q(x_k))`, and apply what arrives at `t_k` (a packet without
     /// delay, or an older one arriving now).
-    fn transmit(&mut self) {
+    fn transmit<O: Observer + ?Sized>(&mut self, obs: &mut O) {
         let Some(link) = self.link.as_mut() else { return };
         let y = self.go.xk.clone();
         link.net.quantize(&y, &mut self.go.xk);
@@ -379,14 +379,20 @@ impl<'r, S: System> Run<'r, S> {
         self.sent.0.clear();
         self.sent.0.extend_from_slice(self.go.rhs.input());
         self.go.rhs.set_input(&held);
+        let seq = link.next_seq();
         self.sent.1 = link.send(self.t_k, &self.go.xk, &self.sent.0, self.sim.settings.horizon);
-        self.deliver(self.t_k);
+        obs.on_packet(&PacketEvent::Sent { seq, t: self.t_k, arrival: self.sent.1 });
+        self.deliver(self.t_k, obs);
     }
 
     /// Apply the newest packet arriving at or before `t` (see [`Link::deliver`]).
-    fn deliver(&mut self, t: f64) {
+    fn deliver<O: Observer + ?Sized>(&mut self, t: f64, obs: &mut O) {
         let Some(link) = self.link.as_mut() else { return };
-        if let Some(Packet { x, u, .. }) = link.deliver(t) {
+        let mut seen = |p: &Packet, stale: bool| {
+            let event = if stale { PacketEvent::Stale { seq: p.seq, t: p.arrival } } else { PacketEvent::Applied { seq: p.seq, t: p.arrival, u: p.u.clone() } };
+            obs.on_packet(&event);
+        };
+        if let Some(Packet { x, u, .. }) = link.deliver(t, &mut seen) {
             self.go.rhs.set_input(&u);
             self.go.integ.invalidate();
             self.deviation.reference = Reference::Applied(x);
@@ -473,7 +479,7 @@ impl<'r, S: System> Run<'r, S> {
             if self.integrate_piece(arrival, obs)? {
                 return ControlFlow::Continue(true);
             }
-            self.deliver(arrival);
+            self.deliver(arrival, obs);
         }
     }
 

@@ -318,14 +318,17 @@ impl<'a> Link<'a> {
         self.queue.front().map_or(f64::INFINITY, |p| p.arrival)
     }
 
-    /// Deliver every packet arriving at or before `t`, in order: the newest that is not
-    /// stale is returned (to apply); a packet older than one applied before is counted stale.
-    pub(crate) fn deliver(&mut self, t: f64) -> Option<Packet> {
+    /// Deliver every packet arriving at or before `t`, in order, each told to `seen` (with
+    /// whether it is stale): the newest that is not stale is returned (to apply); a packet
+    /// older than one applied before is counted stale.
+    pub(crate) fn deliver(&mut self, t: f64, seen: &mut dyn FnMut(&Packet, bool)) -> Option<Packet> {
         let mut newest = None;
         while self.queue.front().is_some_and(|p| p.arrival <= t) {
             let Some(p) = self.queue.pop_front() else { break };
             self.max_delay = self.max_delay.max(p.delay);
-            if self.applied.is_some_and(|a| p.seq < a) {
+            let stale = self.applied.is_some_and(|a| p.seq < a);
+            seen(&p, stale);
+            if stale {
                 self.stale += 1;
                 continue;
             }
@@ -333,6 +336,11 @@ impl<'a> Link<'a> {
             newest = Some(p);
         }
         newest
+    }
+
+    /// The number the next packet sent will have.
+    pub(crate) fn next_seq(&self) -> u64 {
+        self.next_seq
     }
 
     /// The controller-side sampler's next instant after the sample at `t_k` (its packet

@@ -39,6 +39,40 @@ pub trait Observer {
     fn on_step(&mut self, _t: f64, _x: &[f64]) {}
     /// The dense output of that step (called just before [`Observer::on_step`]).
     fn on_dense(&mut self, _step: &DenseStep<'_>) {}
+    /// On a network: a packet was sent, applied or discarded.
+    fn on_packet(&mut self, _event: &PacketEvent) {}
+}
+
+/// What happened to a packet of a run over a network ([`Observer::on_packet`]); packets are
+/// numbered from 0, one per sampling instant.
+#[derive(Debug, Clone, PartialEq)]
+pub enum PacketEvent {
+    /// Packet `seq` was sent at `t` (the sampling instant); `arrival` is `None` when it is
+    /// lost.
+    Sent {
+        /// Its number.
+        seq: u64,
+        /// The sampling instant [s].
+        t: f64,
+        /// When it arrives [s], `None` when lost.
+        arrival: Option<f64>,
+    },
+    /// Packet `seq` arrived at `t` and its input `u` was applied.
+    Applied {
+        /// Its number.
+        seq: u64,
+        /// The arrival [s].
+        t: f64,
+        /// The input applied from `t` on.
+        u: Vec<f64>,
+    },
+    /// Packet `seq` arrived at `t` after a newer one had been applied: discarded.
+    Stale {
+        /// Its number.
+        seq: u64,
+        /// The arrival [s].
+        t: f64,
+    },
 }
 
 /// One accepted step as an observer sees it: the state `x(t)` for `t` in `[t0, t1]` from the
