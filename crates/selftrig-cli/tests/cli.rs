@@ -307,3 +307,36 @@ fn dt_is_checked() {
     let o = bin().arg("run").arg(&kinds).args(["--dt", "0.1"]).output().unwrap();
     assert_eq!(o.status.code(), Some(2), "--dt needs --trajectories");
 }
+
+/// `selftrig run` on a scenario with `[network]`: the table ends with the packet columns,
+/// the JSON has the packet fields (per strategy and per run), and a bad network key is
+/// refused naming the key and its line.
+#[test]
+fn network_scenario_reports_packets() {
+    let text = example("rigid-body-network").replace("count = 25", "count = 3").replace("horizon = 15.0", "horizon = 2.0");
+    let dir = tmpdir("network");
+    let o = run_file(&dir, &text, &["--quiet"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let table = String::from_utf8(o.stdout).unwrap();
+    let header = table.lines().nth(1).unwrap();
+    assert!(header.split_whitespace().rev().take(7).eq(["[ms]", "delay", "max", "stale", "lost", "sent", "ok"]), "{table}");
+    let robust = table.lines().find(|l| l.starts_with("robust")).unwrap();
+    let cells: Vec<&str> = robust.split_whitespace().collect();
+    let (sent, lost): (u64, u64) = (cells[cells.len() - 4].parse().unwrap(), cells[cells.len() - 3].parse().unwrap());
+    assert!(lost > 0 && lost < sent / 5, "{robust}");
+    let o = run_file(&dir, &text, &["--quiet", "--format", "json"]);
+    let json: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let s = &json["strategies"][2];
+    assert_eq!(s["packets_sent"].as_u64(), Some(sent));
+    assert_eq!(s["packets_lost"].as_u64(), Some(lost));
+    let runs = s["runs"].as_array().unwrap();
+    assert_eq!(runs.iter().map(|r| r["packets_sent"].as_u64().unwrap()).sum::<u64>(), sent);
+    assert!(runs.iter().all(|r| r["packets_sent"] == r["updates"] && r["max_delay"].as_f64().unwrap() <= 2e-4));
+    assert!(json["strategies"][0]["runs"][0]["packets_sent"] == 0);
+    // Without the network section: none of it.
+    let o = run_file(&dir, &base(), &["--quiet", "--format", "json"]);
+    assert!(!String::from_utf8_lossy(&o.stdout).contains("packets"));
+    let bad = text.replace("p = 0.1,", "p = 1.5,");
+    let line = bad.lines().position(|l| l.contains("p = 1.5")).unwrap() + 1;
+    rejected("network-p", &bad, &["network.dropout.p", &format!("scenario.toml:{line}:"), "[0, 1)"]);
+}

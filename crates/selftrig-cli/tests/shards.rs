@@ -277,3 +277,25 @@ fn strict_counts_the_runs_of_the_shard() {
         }
     }
 }
+
+/// A scenario over a network (random delays and losses, seeded by job number): its shards
+/// merged are the full run to the byte, the packet columns included.
+#[test]
+fn network_shards_merged_are_the_full_run_to_the_byte() {
+    let root = tmpdir("equal-network");
+    let f = root.join("scenario.toml");
+    let text = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/rigid-body-network.toml")).unwrap();
+    std::fs::write(&f, text.replace("count = 25", "count = 5").replace("horizon = 15.0", "horizon = 2.0")).unwrap();
+    let full = root.join("full");
+    let table = ok(&["run".as_ref(), f.as_ref(), "--out".as_ref(), full.as_ref(), "--quiet".as_ref()]).stdout;
+    let runs_csv = String::from_utf8(bytes(&full, "runs.csv")).unwrap();
+    assert!(runs_csv.lines().next().unwrap().ends_with(",packets_sent,packets_lost,packets_stale,max_delay"), "{runs_csv}");
+    for n in [2, 3] {
+        let dirs = run_shards(&f, &root, n);
+        let merged = root.join(format!("merged-{n}"));
+        let o = merge(&dirs, &merged, &[]);
+        assert!(o.status.success(), "N = {n}: {}", stderr(&o));
+        assert!(o.stdout == table, "N = {n}: merge's table differs:\n{}", String::from_utf8_lossy(&o.stdout));
+        same_results(&merged, &full, &format!("network N = {n}"));
+    }
+}

@@ -133,3 +133,21 @@ def test_results_with_several_cases_of_each_strategy():
             res.run(robust, 0, case=bad)
     with pytest.raises(IndexError, match="case"):
         res.trajectory(robust, 0, case=2)
+
+
+def test_network_packets_pass_through(cli_json):
+    """A scenario with `[network]`: the packet counts are in the document (as the command
+    line's), in the run dicts and in the frames' last columns."""
+    sc = selftrig.Scenario.example("rigid-body-network")
+    res = sc.run(threads=2)
+    assert res.to_dict() == cli_json("run", "examples/rigid-body-network.toml", "--format", "json", "--quiet")
+    robust = res.run("robust self-triggered", 0)
+    assert robust["packets_sent"] == robust["updates"]
+    assert 0 < robust["packets_lost"] < robust["packets_sent"]
+    assert 0 <= robust["max_delay"] <= 2e-4
+    pd = pytest.importorskip("pandas")
+    runs = res.runs_frame()
+    assert list(runs.columns[-4:]) == ["packets_sent", "packets_lost", "packets_stale", "max_delay"]
+    assert runs["packets_sent"].sum() == res.summary_frame()["packets_sent"].sum()
+    # Without [network], no such column.
+    assert "packets_sent" not in selftrig.Scenario.example("rigid-body").run().runs_frame().columns
