@@ -548,3 +548,24 @@ fn a_scenario_without_network_runs_as_before_and_reports_no_packets() {
     let csv = selftrig::report::runs_csv(&r, &p.model.states);
     assert!(csv.lines().next().unwrap().ends_with(",packets_sent,packets_lost,packets_stale,max_delay"), "{csv}");
 }
+
+#[test]
+fn the_sensor_side_interval_uses_the_input_of_the_sample_it_sent() {
+    // iss-gronwall needs |f_n(x_k, kappa(x_k))|: under a delay the input applied at t_k is an
+    // older one, but the sensor's interval is computed with kappa(x_k). Each interval
+    // against the strategy's formula with that field (nominal eta = 1), to 1e-12 relative.
+    let p = rigid_body("kind = \"iss-gronwall\"\nL = 4.0\nc = 0.1\nW = 1.0", "[network]\ndelay = 0.004", 0.5);
+    let selftrig::strategy::Strategy::SelfTriggered(s) = &p.strategies[0].strategy else { panic!("self-triggered") };
+    let mut rec = SampleRecorder::default();
+    let r = run_net(&p, &mut rec, 0);
+    assert_eq!(r.status, Status::Ok);
+    assert!(rec.samples.len() > 5);
+    for w in rec.samples.windows(2) {
+        let x = &w[0].1;
+        let u = control(&[x[0], x[1], x[2]]);
+        let f = [u[0], u[1], x[0] * x[1]];
+        let fn_norm = (f[0] * f[0] + f[1] * f[1] + f[2] * f[2]).sqrt();
+        let h = s.interval(x, &mut [0.0, 1.0], fn_norm).unwrap();
+        assert!(rel(w[1].0 - w[0].0, h) < 1e-12, "interval {} vs {h}", w[1].0 - w[0].0);
+    }
+}

@@ -107,8 +107,10 @@ fn convert_and_run(text: String) -> Result<(), TestCaseError> {
                 p.initial_conditions.truncate(1);
                 let actual = p.actual_of(p.cases() - 1);
                 let sim = p.simulator_with(&actual);
+                let network = p.network.as_ref().map(|n| (n, 0));
                 for s in &p.strategies {
-                    let _ = sim.run(&s.strategy, &p.initial_conditions[0], &mut selftrig::sim::Quiet);
+                    let monitor = selftrig::sim::Monitor::default();
+                    let _ = sim.run_on_network(&s.strategy, &p.initial_conditions[0], &mut selftrig::sim::Quiet, &monitor, network);
                 }
                 Ok(())
             }
@@ -127,8 +129,8 @@ fn convert_and_run(text: String) -> Result<(), TestCaseError> {
     }
 }
 
-/// The seeds: the built-in scenarios, and three of them with a `[sweep]` (a list, a grid,
-/// seeded samples).
+/// The seeds: the built-in scenarios (the fourth, `rigid-body-network`, with `[network]`), and
+/// three of them with a `[sweep]` (a list, a grid, seeded samples).
 fn seed(which: usize) -> String {
     let examples = selftrig::examples::EXAMPLES;
     let text = |i: usize| examples[i % examples.len()].2.to_string();
@@ -136,6 +138,7 @@ fn seed(which: usize) -> String {
         3 => text(0) + "\n[sweep]\neta = [1.0, 4.0, 8.0]\n",
         4 => text(1) + "\n[sweep]\neta = { from = 1.0, to = 8.0, count = 3 }\n",
         5 => text(2) + "\n[sweep]\nsamples = 3\nseed = 7\neta = { from = 1.0, to = 8.2 }\n",
+        6 => text(3),
         _ => text(which),
     }
 }
@@ -144,7 +147,7 @@ proptest! {
     #![proptest_config(ProptestConfig { cases: 2000, failure_persistence: None, ..ProptestConfig::default() })]
 
     #[test]
-    fn mutated_examples_never_panic(which in 0usize..6, ms in prop::collection::vec(mutation(), 1..4)) {
+    fn mutated_examples_never_panic(which in 0usize..7, ms in prop::collection::vec(mutation(), 1..4)) {
         let mut t = seed(which);
         for m in &ms {
             t = apply(&t, m);
@@ -156,8 +159,9 @@ proptest! {
 /// The seeds themselves are valid, and those with a `[sweep]` have its cases.
 #[test]
 fn seeds_convert() {
-    for which in 0..6 {
+    for which in 0..7 {
         let p = selftrig::scenario::from_str(&seed(which), "seed.toml").unwrap_or_else(|e| panic!("seed {which}: {e}"));
-        assert_eq!(p.cases(), if which < 3 { 1 } else { 3 }, "seed {which}");
+        assert_eq!(p.cases(), if which < 3 || which == 6 { 1 } else { 3 }, "seed {which}");
+        assert_eq!(p.network.is_some(), which == 6, "seed {which}");
     }
 }

@@ -465,7 +465,10 @@ mod tests {
             packets_sent: values[1].to_bits() % 5,
             packets_lost: values[1].to_bits() % 2,
             packets_stale: values[2].to_bits() % 2,
-            max_delay: if values[1].to_bits() % 5 > 0 { values[3] } else { 0.0 },
+            max_delay: match values[1].to_bits() % 5 {
+                0 => 0.0,
+                _ => values[3].abs(),
+            },
         }
     }
 

@@ -234,14 +234,16 @@ impl<S: System> Simulator<'_, S> {
         pr.first_event(xk, cap, self.settings.max_steps)
     }
 
-    /// `|f_n(x_k, kappa(x_k))|`: the nominal field (nominal parameters, `w = 0`) with the held
-    /// input of `rhs`. `scratch` holds `[x | u | w | eta]` and then `n` entries for the field;
-    /// it is allocated once per run.
-    fn nominal_field_norm(&self, rhs: &Rhs<'_, S>, xk: &[f64], scratch: &mut [f64]) -> f64 {
+    /// `|f_n(x_k, u_k)|`: the nominal field (nominal parameters, `w = 0`) with the input
+    /// `u_k = kappa(x_k)` (the held input of `rhs`, or on a network the input of the sample
+    /// just sent). `scratch` holds `[x | u | w | eta]` and then `n` entries for the field; it
+    /// is allocated once per run.
+    fn nominal_field_norm(&self, rhs: &Rhs<'_, S>, xk: &[f64], uk: &[f64], scratch: &mut [f64]) -> f64 {
         let d = self.system.dims();
         let (z, out) = scratch.split_at_mut(rhs.zp.len());
         z.copy_from_slice(&rhs.zp);
         z[..d.n].copy_from_slice(xk);
+        z[d.n..d.n + d.m].copy_from_slice(uk);
         z[d.n + d.m..d.n + d.m + d.nw].fill(0.0);
         z[d.n + d.m + d.nw..].copy_from_slice(self.nominal);
         self.system.field(z, out);
@@ -437,7 +439,8 @@ impl<'r, S: System> Run<'r, S> {
     /// A self-triggered interval `h(x_k)`.
     fn self_triggered(&mut self, s: &SelfTrigger) -> Result<f64, IntervalError> {
         let fn_norm = if s.needs_nominal_field() {
-            self.sim.nominal_field_norm(&self.go.rhs, &self.go.xk, &mut self.fn_scratch)
+            let uk = if self.link.is_some() { &self.sent.0[..] } else { self.go.rhs.input() };
+            self.sim.nominal_field_norm(&self.go.rhs, &self.go.xk, uk, &mut self.fn_scratch)
         } else {
             0.0
         };
