@@ -33,7 +33,9 @@ pub struct Monitor<'a> {
 
 /// Watches a run. Every method defaults to doing nothing.
 pub trait Observer {
-    /// A sample `x_k` taken at `t_k` (the input is updated here).
+    /// A sample `x_k` taken at `t_k` (the input is updated here; on a network, `x_k` is the
+    /// state measured, before quantization, and the input is updated when its packet arrives,
+    /// [`PacketEvent::Applied`]).
     fn on_sample(&mut self, _t: f64, _x: &[f64]) {}
     /// An accepted integration step ending at `t` with state `x`.
     fn on_step(&mut self, _t: f64, _x: &[f64]) {}
