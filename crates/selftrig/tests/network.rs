@@ -569,3 +569,22 @@ fn the_sensor_side_interval_uses_the_input_of_the_sample_it_sent() {
         assert!(rel(w[1].0 - w[0].0, h) < 1e-12, "interval {} vs {h}", w[1].0 - w[0].0);
     }
 }
+
+#[test]
+fn event_rules_fire_against_the_sample_sent() {
+    // A Lebesgue rule |x(t) - x_k| = delta under a delay longer than some intervals: every
+    // event is at distance delta from the sample sent before it (not from the one applied),
+    // to 1e-9; and the deviation, from the sample applied, exceeds delta.
+    let p = rigid_body("kind = \"event\"\nrule = \"lebesgue\"\ndelta = 0.05", "[network]\ndelay = 0.03", 1.5);
+    let mut rec = SampleRecorder::default();
+    let r = run_net(&p, &mut rec, 0);
+    assert_eq!(r.status, Status::Ok);
+    assert!(rec.samples.len() > 5, "{} events", rec.samples.len());
+    let short = rec.samples.windows(2).filter(|w| w[1].0 - w[0].0 < 0.03).count();
+    assert!(short > 0, "no interval shorter than the delay");
+    for w in rec.samples.windows(2) {
+        let d = (0..3).map(|i| (w[1].1[i] - w[0].1[i]).powi(2)).sum::<f64>().sqrt();
+        assert!((d - 0.05).abs() < 1e-9, "event at {} is {d} from the sample sent", w[1].0);
+    }
+    assert!(r.max_deviation > 0.05, "{}", r.max_deviation);
+}
