@@ -33,12 +33,48 @@ pub struct Monitor<'a> {
 
 /// Watches a run. Every method defaults to doing nothing.
 pub trait Observer {
-    /// A sample `x_k` taken at `t_k` (the input is updated here).
+    /// A sample `x_k` taken at `t_k` (the input is updated here; on a network, `x_k` is the
+    /// state measured, before quantization, and the input is updated when its packet arrives,
+    /// [`PacketEvent::Applied`]).
     fn on_sample(&mut self, _t: f64, _x: &[f64]) {}
     /// An accepted integration step ending at `t` with state `x`.
     fn on_step(&mut self, _t: f64, _x: &[f64]) {}
     /// The dense output of that step (called just before [`Observer::on_step`]).
     fn on_dense(&mut self, _step: &DenseStep<'_>) {}
+    /// On a network: a packet was sent, applied or discarded.
+    fn on_packet(&mut self, _event: &PacketEvent) {}
+}
+
+/// What happened to a packet of a run over a network ([`Observer::on_packet`]); packets are
+/// numbered from 0, one per sampling instant.
+#[derive(Debug, Clone, PartialEq)]
+pub enum PacketEvent {
+    /// Packet `seq` was sent at `t` (the sampling instant); `arrival` is `None` when it is
+    /// lost.
+    Sent {
+        /// Its number.
+        seq: u64,
+        /// The sampling instant [s].
+        t: f64,
+        /// When it arrives [s], `None` when lost.
+        arrival: Option<f64>,
+    },
+    /// Packet `seq` arrived at `t` and its input `u` was applied.
+    Applied {
+        /// Its number.
+        seq: u64,
+        /// The arrival [s].
+        t: f64,
+        /// The input applied from `t` on.
+        u: Vec<f64>,
+    },
+    /// Packet `seq` arrived at `t` after a newer one had been applied: discarded.
+    Stale {
+        /// Its number.
+        seq: u64,
+        /// The arrival [s].
+        t: f64,
+    },
 }
 
 /// One accepted step as an observer sees it: the state `x(t)` for `t` in `[t0, t1]` from the
@@ -174,11 +210,25 @@ impl Observer for TrajectoryRecorder {
     }
 }
 
+/// What the deviation of a run is measured against.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) enum Reference {
+    /// The sample `x_k` the integration holds (without a network).
+    Sample,
+    /// Nothing yet: on a network, before the first packet arrived.
+    Pending,
+    /// On a network, the (quantized) sample of the packet last applied.
+    Applied(Vec<f64>),
+}
+
 /// The largest deviation `|x_k - x(t)|` of a sampled run, on the dense output, and the worst
-/// instant of a monitored rule.
+/// instant of a monitored rule; on a network `x_k` is the sample last applied
+/// ([`Reference`]).
 pub(crate) struct Deviation<'a> {
     /// Whether the run is sampled (a continuous run has no `x_k`).
     sampled: bool,
+    /// What `x_k` is.
+    pub(crate) reference: Reference,
     /// The largest `|x_k - x(t)|^2` so far, and its time.
     pub(crate) max2: f64,
     pub(crate) t: f64,
@@ -190,7 +240,7 @@ pub(crate) struct Deviation<'a> {
 impl<'a> Deviation<'a> {
     /// Nothing seen yet.
     pub(crate) fn new(sampled: bool, rule: Option<&'a EventRule>) -> Self {
-        Deviation { sampled, max2: 0.0, t: 0.0, rule, worst: None }
+        Deviation { sampled, reference: Reference::Sample, max2: 0.0, t: 0.0, rule, worst: None }
     }
 }
 
@@ -200,6 +250,11 @@ impl StepWatch for Deviation<'_> {
         if !self.sampled {
             return;
         }
+        let xk = match &self.reference {
+            Reference::Sample => xk,
+            Reference::Pending => return,
+            Reference::Applied(x) => &x[..],
+        };
         // A cheap bound first: the exact maximum only when it can beat the running one.
         let below = deviation_bound(integ, xk, theta_end) < self.max2;
         if below && self.rule.is_none() {
