@@ -271,13 +271,15 @@ pub enum Command {
         #[arg(long, value_name = "FILE", requires = "timing")]
         out: Option<PathBuf>,
         /// Prove the claims under transmission delays up to D [s]: holds up to h(x_k) + D,
-        /// the previous sample's input in force for the first D seconds.
-        #[arg(long, value_name = "D", default_value_t = 0.0, allow_negative_numbers = true, conflicts_with = "timing")]
-        delay: f64,
+        /// the previous sample's input in force for the first D seconds (default: the bound
+        /// of the scenario's [network], else 0).
+        #[arg(long, value_name = "D", allow_negative_numbers = true, conflicts_with = "timing")]
+        delay: Option<f64>,
         /// Prove the claims with at most M consecutive lost packets: holds up to
-        /// h(x_k) + M h_sup + D, h_sup the longest hold over the region.
-        #[arg(long, value_name = "M", default_value_t = 0, conflicts_with = "timing")]
-        losses: u32,
+        /// h(x_k) + M h_sup + D, h_sup the longest hold over the region (default: the
+        /// [network]'s max_consecutive, else 0).
+        #[arg(long, value_name = "M", conflicts_with = "timing")]
+        losses: Option<u32>,
     },
     /// Search a Lyapunov function V(eta, x) by sum-of-squares (needs the `sos` feature):
     /// c1|x|^2 <= V <= c2|x|^2, Vdot <= -c3|x|^m, |dV/dx| <= c4|x| on |x| <= R for every

@@ -7,10 +7,12 @@ use selftrig::certify::{certify as run, CertifyOptions, CertifyReport, Claim, St
 use crate::args::Format;
 use crate::error::CliError;
 
-/// Certify and print; [`CliError::NotProved`] unless every claim is proved.
-pub fn certify(path: &Path, o: &CertifyOptions, format: Format) -> Result<(), CliError> {
+/// Certify and print; [`CliError::NotProved`] unless every claim is proved. The delay and
+/// loss bounds are `--delay` and `--losses`, each defaulting to the scenario's `[network]`.
+pub fn certify(path: &Path, mut o: CertifyOptions, network: (Option<f64>, Option<u32>), format: Format) -> Result<(), CliError> {
     let p = crate::commands::load(path)?;
-    let report = run(&p, o).map_err(CliError::Certify)?;
+    (o.delay, o.losses) = network_bounds(path, &p, network)?;
+    let report = run(&p, &o).map_err(CliError::Certify)?;
     match format {
         Format::Table => crate::stdout::print(&text(&report))?,
         Format::Json => crate::stdout::println(&serde_json::to_string_pretty(&report)?)?,
@@ -20,6 +22,24 @@ pub fn certify(path: &Path, o: &CertifyOptions, format: Format) -> Result<(), Cl
     } else {
         Err(CliError::NotProved)
     }
+}
+
+/// `--delay` and `--losses`, or the bounds of the scenario's `[network]` (none: 0 and 0).
+fn network_bounds(path: &Path, p: &selftrig::scenario::Problem, (delay, losses): (Option<f64>, Option<u32>)) -> Result<(f64, u32), CliError> {
+    let net = p.network.as_ref();
+    let losses = match (losses, net.map(|n| n.max_consecutive())) {
+        (Some(m), _) => m,
+        (None, None) => 0,
+        (None, Some(Some(m))) => m,
+        (None, Some(None)) => {
+            return Err(CliError::Network(format!(
+                "{}: the [network]'s losses are random without `max_consecutive`, so no number of losses in a row bounds them: \
+                 give `dropout.max_consecutive` in the file, or --losses M to certify for at most M",
+                path.display()
+            )))
+        }
+    };
+    Ok((delay.unwrap_or_else(|| net.map_or(0.0, |n| n.delay_bound())), losses))
 }
 
 /// The report as text.

@@ -141,6 +141,7 @@ fn design_err(path: &Path) -> impl Fn(selftrig::design::DesignError) -> CliError
 }
 
 /// `design --delay [D] --losses M`.
+#[derive(Clone, Copy)]
 pub struct DelayArgs {
     /// `--delay` or `--losses` was given.
     pub asked: bool,
@@ -150,12 +151,29 @@ pub struct DelayArgs {
     pub losses: u32,
 }
 
+impl DelayArgs {
+    /// With a `[network]` in the scenario, the delays are always reported, checked at its
+    /// delay bound unless `--delay D` is given, with its `max_consecutive` losses unless
+    /// `--losses` is given (random losses without a cap: `--losses`, 0 by default).
+    fn or_scenario(&self, p: &selftrig::scenario::Problem) -> DelayArgs {
+        match &p.network {
+            None => *self,
+            Some(n) => DelayArgs {
+                asked: true,
+                at: self.at.or(Some(n.delay_bound())),
+                losses: if self.losses > 0 { self.losses } else { n.max_consecutive().unwrap_or(0) },
+            },
+        }
+    }
+}
+
 /// `selftrig design`.
 pub fn design(path: &Path, radius: f64, format: Format, seed: u64, certificate: Option<&Path>, network: &DelayArgs) -> Result<(), CliError> {
     if network.asked {
         selftrig::design::check_network(network.at, network.losses).map_err(design_err(path))?;
     }
     let p = crate::commands::load(path)?;
+    let network = &network.or_scenario(&p);
     let proven = certificate.map(|c| certificate_m1(c, radius)).transpose().map_err(design_err(path))?;
     let mut r = report(&p, radius, seed, proven).map_err(design_err(path))?;
     if network.asked {
@@ -239,6 +257,17 @@ fn verify_text(p: &scenario::Problem, o: &VerifyOptions, cases: usize, verdicts:
         p.initial_conditions.len(),
         o.samples,
     );
+    if let Some(n) = &p.network {
+        let at_bounds = match n.at_bounds() {
+            Some(b) => format!(
+                ", and at its bounds (every delay {} s{})",
+                b.delay_bound(),
+                b.max_consecutive().filter(|m| *m > 0).map_or(String::new(), |m| format!(", {m} lost in a row then one delivered"))
+            ),
+            None => String::new(),
+        };
+        out += &format!("over the scenario's [network] as written{at_bounds}; the deviation is measured from the sample last applied\n");
+    }
     for v in verdicts {
         out += &format!("{} [{}]: {}: {} {}/{} runs\n", v.name, v.kind, v.check, if v.ok() { "held in" } else { "FAILED:" }, v.held, v.runs);
         if let Some(n) = &v.note {

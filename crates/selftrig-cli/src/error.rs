@@ -38,6 +38,8 @@ pub enum CliError {
     Certify(selftrig::certify::CertifyError),
     /// `certify --timing` was given what it cannot use.
     Timing(String),
+    /// The scenario's `[network]` has no bound a command needs (named in the message).
+    Network(String),
     /// `certify` ran and some claim was not proved (its report is already printed).
     NotProved,
     /// `run` could not run.
@@ -132,7 +134,7 @@ impl CliError {
                 format!("--delay must be a non-negative finite number of seconds, got {d}")
             }
             CliError::Certify(e) => e.to_string(),
-            CliError::Timing(m) => m.clone(),
+            CliError::Timing(m) | CliError::Network(m) => m.clone(),
             CliError::NotProved => "not every claim was proved (see above)".to_string(),
             CliError::Batch(e) => e.to_string(),
             CliError::Reproduce(e) => e.to_string(),

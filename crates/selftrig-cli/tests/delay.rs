@@ -132,3 +132,31 @@ fn bad_delays_are_refused() {
     let o = bin().arg("certify").arg(&f).args(["--radius", "1.5", "--timing", "--delay", "1e-3"]).output().unwrap();
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
 }
+
+#[test]
+fn certify_takes_the_scenarios_network_bounds_unless_given() {
+    let dir = tmpdir("delay-certify-network");
+    let f = example_file(&dir, "rigid-body-network");
+    let json = |extra: &[&str]| {
+        let o = bin().arg("certify").arg(&f).args(["--radius", "1.5", "--format", "json"]).args(extra).output().unwrap();
+        let doc: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap_or_else(|e| panic!("{e}: {}", stderr(&o)));
+        (o.status.code(), doc)
+    };
+    // The file's bounds: delays up to 0.2 ms, at most 2 losses in a row. Two losses keep the
+    // input for two more h_max = 211.6 ms: nothing is proved.
+    let (code, doc) = json(&[]);
+    assert_eq!(code, Some(1));
+    assert_eq!(doc["network"]["delay"].as_f64(), Some(0.0002));
+    assert_eq!(doc["network"]["losses"].as_u64(), Some(2));
+    // The command line wins: without losses the 0.2 ms delay is proved (below h(R) = 0.45 ms).
+    let (code, doc) = json(&["--losses", "0"]);
+    assert_eq!(code, Some(0), "{doc}");
+    assert_eq!(doc["network"]["delay"].as_f64(), Some(0.0002));
+    // Random losses without a cap have no bound to certify for: refused, naming the key.
+    let text = std::fs::read_to_string(&f).unwrap().replace("dropout = { p = 0.1, max_consecutive = 2 }", "dropout = { p = 0.1 }");
+    std::fs::write(&f, text).unwrap();
+    let o = bin().arg("certify").arg(&f).args(["--radius", "1.5"]).output().unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("max_consecutive") && stderr(&o).contains("--losses"), "{}", stderr(&o));
+    assert!(o.stdout.is_empty());
+}

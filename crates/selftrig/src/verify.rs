@@ -20,6 +20,7 @@ use crate::model::Model;
 use crate::sampling::SplitMix64;
 use crate::scenario::{NamedStrategy, Problem, StrategyKind};
 use crate::sim::{Monitor, Quiet, RunResult, Simulator};
+use crate::sim::network::Network;
 use crate::strategy::{EventRule, SelfTrigger, Strategy};
 use rayon::prelude::*;
 use serde::Serialize;
@@ -88,7 +89,7 @@ pub fn check_options(problem: &Problem, o: &VerifyOptions) -> Result<(), VerifyE
     let paths = if model.parameters.iter().any(|p| p.time_varying) { o.paths } else { 0 };
     let cases = if np == 0 { corners } else { corners + (o.samples + paths) as u128 };
     let initial = problem.initial_conditions.len();
-    let runs = cases.saturating_mul(initial as u128);
+    let runs = cases.saturating_mul(initial as u128).saturating_mul(networks(problem).len() as u128);
     if runs > u128::from(MAX_RUNS) {
         return Err(VerifyError::Runs { cases, initial, runs, limit: MAX_RUNS });
     }
@@ -324,16 +325,38 @@ pub fn verify(problem: &Problem, o: &VerifyOptions, progress: &(dyn Fn() + Sync)
     check_options(problem, o)?;
     let cases = parameter_cases(&problem.model, problem.settings.horizon, o);
     let pool = crate::batch::thread_pool(o.threads)?;
-    // One job per (parameter case, initial condition), initial conditions fastest.
-    let jobs: Vec<(usize, usize)> =
-        (0..cases.len()).flat_map(|c| (0..problem.initial_conditions.len()).map(move |i| (c, i))).collect();
+    let networks = networks(problem);
+    // One job per (network, parameter case, initial condition), initial conditions fastest.
+    let per_net = cases.len() * problem.initial_conditions.len();
+    let jobs: Vec<Job> = (0..networks.len() * per_net)
+        .map(|j| Job { net: j / per_net, case: (j % per_net) / problem.initial_conditions.len(), x0: j % problem.initial_conditions.len() })
+        .collect();
     let mut out = Vec::new();
     for s in &problem.strategies {
         let (check, note) = check_of(s);
-        let results = pool.install(|| run_jobs(problem, s, &check, &cases, &jobs, progress));
+        let results = pool.install(|| run_jobs(problem, s, &check, &cases, &networks, &jobs, progress));
         out.push(judge(problem, s, &check, note, &cases, &jobs, &results));
     }
     Ok(out)
+}
+
+/// One monitored run of `verify`: indices into its networks, parameter cases and initial
+/// conditions.
+#[derive(Clone, Copy)]
+struct Job {
+    net: usize,
+    case: usize,
+    x0: usize,
+}
+
+/// The networks `verify` runs over: none; or the scenario's `[network]` as written (seeded)
+/// and, when it has random delays or capped random losses, the same network at its bounds
+/// ([`Network::at_bounds`]: every delay at its bound, the most losses in a row).
+pub fn networks(problem: &Problem) -> Vec<Option<Network>> {
+    match &problem.network {
+        None => vec![None],
+        Some(n) => std::iter::once(Some(n.clone())).chain(n.at_bounds().map(Some)).collect(),
+    }
 }
 
 /// The monitored runs of one strategy, one per job, in job order.
@@ -342,7 +365,8 @@ fn run_jobs(
     s: &NamedStrategy,
     check: &Check,
     cases: &[ParameterCase],
-    jobs: &[(usize, usize)],
+    networks: &[Option<Network>],
+    jobs: &[Job],
     progress: &(dyn Fn() + Sync),
 ) -> Vec<RunResult> {
     let nominal = problem.model.nominal();
@@ -351,8 +375,9 @@ fn run_jobs(
         _ => None,
     };
     jobs.par_iter()
-        .map(|&(c, i)| {
-            let case = &cases[c];
+        .enumerate()
+        .map(|(number, job)| {
+            let case = &cases[job.case];
             let sim = Simulator {
                 system: &problem.model,
                 disturbances: &problem.disturbances,
@@ -361,7 +386,8 @@ fn run_jobs(
                 settings: &problem.settings,
             };
             let monitor = Monitor { rule, parameter_path: if case.path.len() > 1 { &case.path } else { &[] } };
-            let r = sim.run_monitored(&s.strategy, &problem.initial_conditions[i], &mut Quiet, &monitor);
+            let network = networks[job.net].as_ref().map(|n| (n, number as u64));
+            let r = sim.run_on_network(&s.strategy, &problem.initial_conditions[job.x0], &mut Quiet, &monitor, network);
             progress();
             r
         })
@@ -389,12 +415,12 @@ fn judge(
     check: &Check,
     note: Option<String>,
     cases: &[ParameterCase],
-    jobs: &[(usize, usize)],
+    jobs: &[Job],
     results: &[RunResult],
 ) -> Verdict {
     let mut held = 0;
     let mut worst: Option<Worst> = None;
-    for (&(c, _), r) in jobs.iter().zip(results) {
+    for (job, r) in jobs.iter().zip(results) {
         let (ratio, excess, t) = match check {
             Check::Deviation { limit, .. } => (r.max_deviation / limit, r.max_deviation - limit, r.max_deviation_t),
             Check::Rule(_) => r.rule_check.map_or((0.0, 0.0, 0.0), |k| (k.ratio, k.excess, k.t)),
@@ -409,7 +435,11 @@ fn judge(
             Some(w) => (failure.is_some() && w.failure.is_none()) || (failure.is_some() == w.failure.is_some() && ratio > w.ratio),
         };
         if worse {
-            worst = Some(Worst { x0: r.x0.clone(), parameters: cases[c].describe(&problem.model), t, ratio, excess, failure });
+            let mut parameters = cases[job.case].describe(&problem.model);
+            if job.net == 1 {
+                parameters += "; the network at its bounds";
+            }
+            worst = Some(Worst { x0: r.x0.clone(), parameters, t, ratio, excess, failure });
         }
     }
     let mut text = match check {

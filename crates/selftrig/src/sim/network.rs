@@ -243,6 +243,21 @@ impl Network {
         SplitMix64(a ^ b.rotate_left(17))
     }
 
+    /// The network at its bounds, for `verify`: every packet delayed by
+    /// [`Network::delay_bound`] and, with a cap `m` on the losses in a row, the pattern of
+    /// `m` lost then one delivered (random losses without a cap stay random: they have no
+    /// bound; the other keys as they are). `None` when nothing changes (a constant delay, no
+    /// capped random losses).
+    pub fn at_bounds(&self) -> Option<Network> {
+        let random_delay = !matches!(self.delay, Delay::Constant(_));
+        let capped_random_loss = self.dropout.p.is_some_and(|p| p > 0.0) && self.dropout.max_consecutive.is_some();
+        if !random_delay && !capped_random_loss {
+            return None;
+        }
+        let dropout = if capped_random_loss { Dropout { p: None, ..self.dropout } } else { self.dropout };
+        Some(Network { delay: Delay::Constant(self.delay_bound()), dropout, ..self.clone() })
+    }
+
     /// `q(x)` into `out` (a copy of `x` without a quantizer).
     pub fn quantize(&self, x: &[f64], out: &mut [f64]) {
         match &self.quantizer {
