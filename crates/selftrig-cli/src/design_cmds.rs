@@ -141,7 +141,6 @@ fn design_err(path: &Path) -> impl Fn(selftrig::design::DesignError) -> CliError
 }
 
 /// `design --delay [D] --losses M`.
-#[derive(Clone, Copy)]
 pub struct DelayArgs {
     /// `--delay` or `--losses` was given.
     pub asked: bool,
@@ -151,33 +150,17 @@ pub struct DelayArgs {
     pub losses: u32,
 }
 
-impl DelayArgs {
-    /// With a `[network]` in the scenario, the delays are always reported, checked at its
-    /// delay bound unless `--delay D` is given, with its `max_consecutive` losses unless
-    /// `--losses` is given (random losses without a cap: `--losses`, 0 by default).
-    fn or_scenario(&self, p: &selftrig::scenario::Problem) -> DelayArgs {
-        match &p.network {
-            None => *self,
-            Some(n) => DelayArgs {
-                asked: true,
-                at: self.at.or(Some(n.delay_bound())),
-                losses: if self.losses > 0 { self.losses } else { n.max_consecutive().unwrap_or(0) },
-            },
-        }
-    }
-}
-
 /// `selftrig design`.
 pub fn design(path: &Path, radius: f64, format: Format, seed: u64, certificate: Option<&Path>, network: &DelayArgs) -> Result<(), CliError> {
     if network.asked {
         selftrig::design::check_network(network.at, network.losses).map_err(design_err(path))?;
     }
     let p = crate::commands::load(path)?;
-    let network = &network.or_scenario(&p);
+    let delays = selftrig::design::delays_of(&p, network.asked, network.at, network.losses);
     let proven = certificate.map(|c| certificate_m1(c, radius)).transpose().map_err(design_err(path))?;
     let mut r = report(&p, radius, seed, proven).map_err(design_err(path))?;
-    if network.asked {
-        r = r.with_delays(network.at, network.losses).map_err(design_err(path))?;
+    if let Some((at, losses)) = delays {
+        r = r.with_delays(at, losses).map_err(design_err(path))?;
     }
     match format {
         Format::Table => crate::stdout::print(&design_text(&r, &p))?,

@@ -21,13 +21,32 @@ fn json(v: &impl serde::Serialize) -> PyResult<String> {
 
 /// The document of `selftrig design FILE --radius R --format json`.
 #[pyfunction]
-#[pyo3(signature = (text, file, radius, seed=1, certificate=None))]
-fn design(py: Python<'_>, text: &str, file: &str, radius: f64, seed: u64, certificate: Option<PathBuf>) -> PyResult<String> {
+#[pyo3(signature = (text, file, radius, seed=1, certificate=None, delays=false, delay=None, losses=0))]
+#[allow(clippy::too_many_arguments)]
+fn design(
+    py: Python<'_>,
+    text: &str,
+    file: &str,
+    radius: f64,
+    seed: u64,
+    certificate: Option<PathBuf>,
+    delays: bool,
+    delay: Option<f64>,
+    losses: u32,
+) -> PyResult<String> {
     guard(|| {
         let p = parse(py, text, file)?;
+        let asked = delays || delay.is_some() || losses > 0;
         py.detach(|| {
+            if asked {
+                selftrig::design::check_network(delay, losses)?;
+            }
             let proven = certificate.map(|c| certificate_m1(&c, radius)).transpose()?;
-            report(&p, radius, seed, proven)
+            let r = report(&p, radius, seed, proven)?;
+            match selftrig::design::delays_of(&p, asked, delay, losses) {
+                Some((at, m)) => r.with_delays(at, m),
+                None => Ok(r),
+            }
         })
         .map_err(selftrig_error)
         .and_then(|r| json(&r.json()))
@@ -36,7 +55,7 @@ fn design(py: Python<'_>, text: &str, file: &str, radius: f64, seed: u64, certif
 
 /// The document of `selftrig tune FILE --delta D --h-max H ... --format json`.
 #[pyfunction]
-#[pyo3(signature = (text, file, delta, h_max, nu0=None, l=None, m1=None, m2=None, radius=None, strategy=None, certificate=None))]
+#[pyo3(signature = (text, file, delta, h_max, nu0=None, l=None, m1=None, m2=None, radius=None, strategy=None, certificate=None, delay=None, losses=0))]
 #[allow(clippy::too_many_arguments)]
 fn tune(
     py: Python<'_>,
@@ -51,6 +70,8 @@ fn tune(
     radius: Option<f64>,
     strategy: Option<String>,
     certificate: Option<PathBuf>,
+    delay: Option<f64>,
+    losses: u32,
 ) -> PyResult<String> {
     guard(|| {
         let p = parse(py, text, file)?;
@@ -62,8 +83,8 @@ fn tune(
             radius,
             strategy: strategy.as_deref(),
             certificate: certificate.as_deref().map(Path::new),
-            delay: None,
-            losses: 0,
+            delay,
+            losses,
         };
         let t = py.detach(|| run_tune(&p, &req)).map_err(selftrig_error)?;
         json(&t.json())

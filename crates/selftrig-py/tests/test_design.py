@@ -1,6 +1,7 @@
 """design, tune, verify, check and reproduce: the same documents as the command line's JSON."""
 
 import io
+import math
 
 import pytest
 
@@ -25,6 +26,31 @@ def test_tune_equals_cli(cli_json):
     got = k.tune(delta=1.0, h_max=0.1, radius=1.0, strategy="robust")
     want = cli_json("tune", KINDS, "--delta", "1.0", "--h-max", "0.1", "--radius", "1", "--strategy", "robust", "--format", "json")
     assert got == want
+
+
+def test_design_delays_equal_cli(cli_json, tmp_path):
+    # Table 1's tuning with M1 = 1 given, so that the delay-aware rule holds at D = 0.
+    f = tmp_path / "table1.toml"
+    f.write_text(open(RB).read().replace("delta = 2.8\n", "delta = 2.8\nM1 = 1.0\n"))
+    sc = selftrig.Scenario.load(f)
+    got = sc.design(radius=1.5, delay=True)
+    assert got == cli_json("design", str(f), "--radius", "1.5", "--delay", "--format", "json")
+    d_max = got["strategies"]["robust self-triggered"]["network"]["d_max"]
+    # Set at r = 0: D = ln(1 + 1/E(0))/L with E(0) = 1 + nu0/nu3 (1e-9 relative).
+    assert d_max == pytest.approx(math.log1p(1.0 / (1.0 + 0.42e6)) / 61.1945, rel=1e-9)
+    at = sc.design(radius=1.5, delay=1e-7, losses=0)
+    assert at == cli_json("design", str(f), "--radius", "1.5", "--delay", "1e-7", "--format", "json")
+    got = sc.tune(delta=2.8, h_max=0.01, nu0=0.42, M1=1.0, radius=1.5, delay=1e-4)
+    want = cli_json("tune", str(f), "--delta", "2.8", "--h-max", "0.01", "--nu0", "0.42", "--M1", "1", "--radius", "1.5", "--delay", "1e-4", "--format", "json")
+    assert got == want
+    # A scenario with a [network] is reported at its bounds without asking.
+    net = selftrig.Scenario.load("examples/rigid-body-network.toml").design(radius=1.5)
+    assert "network" in net["strategies"]["robust self-triggered"]
+
+
+def test_design_delay_errors_are_selftrig_errors():
+    with pytest.raises(selftrig.SelftrigError, match="delay"):
+        selftrig.Scenario.load(RB).design(radius=1.5, delay=-1.0)
 
 
 def test_tune_errors_are_selftrig_errors():

@@ -157,14 +157,31 @@ class Scenario:
         }
 
     # ---------------------------------------------------------------- design tools
-    def design(self, radius: float, certificate: "Optional[os.PathLike[str] | str]" = None, seed: int = 1) -> Dict[str, Any]:
+    def design(
+        self,
+        radius: float,
+        certificate: "Optional[os.PathLike[str] | str]" = None,
+        seed: int = 1,
+        delay: "Optional[float | bool]" = None,
+        losses: int = 0,
+    ) -> Dict[str, Any]:
         """The document of ``selftrig design --radius R --format json``: ``L`` of Lemma 1
         (sampled lower estimate and rigorous upper bound over ``|x| <= radius``), ``M1`` and
         ``M2`` (simulation estimates, or ``M1`` proven by a Lyapunov ``certificate`` file of
         ``selftrig lyapunov --format json``), ``tau_star`` and each robust strategy's tuning
-        rule (8)."""
+        rule (8).
+
+        ``delay=True`` (``--delay``) adds each robust strategy's ``network``: ``d_max``, the
+        largest transmission delay its tuning tolerates on ``|x| <= radius`` by the
+        delay-aware rule; ``delay=D`` (``--delay D``) also checks the rule at ``D``;
+        ``losses=M`` (``--losses M``) allows ``M`` consecutive lost packets. A scenario with a
+        ``[network]`` gets the report at its bounds without asking."""
         cert = os.fspath(certificate) if certificate is not None else None
-        return json.loads(_selftrig.design(self._text, self._file, float(radius), int(seed), cert))
+        if isinstance(delay, bool):
+            asked, at = delay, None
+        else:
+            asked, at = False, (float(delay) if delay is not None else None)
+        return json.loads(_selftrig.design(self._text, self._file, float(radius), int(seed), cert, asked, at, int(losses)))
 
     def tune(
         self,
@@ -177,15 +194,19 @@ class Scenario:
         radius: Optional[float] = None,
         strategy: Optional[str] = None,
         certificate: "Optional[os.PathLike[str] | str]" = None,
+        delay: Optional[float] = None,
+        losses: int = 0,
     ) -> Dict[str, Any]:
         """The document of ``selftrig tune --format json``: ``nu`` for Theorem 1 with
         ``nu1 = L``, ``nu3`` from ``h_max`` and the smallest ``nu2`` the tuning rule (8)
         allows for ``delta``; constants not given are read from the robust ``strategy`` (the
         first by default), a ``certificate``, or computed over ``|x| <= radius``, each with
-        its source in the document."""
+        its source in the document. ``delay=D`` and ``losses=M`` (``--delay``, ``--losses``,
+        with ``radius``): ``nu`` for the delay-aware rule."""
         cert = os.fspath(certificate) if certificate is not None else None
+        d = float(delay) if delay is not None else None
         return json.loads(
-            _selftrig.tune(self._text, self._file, float(delta), float(h_max), nu0, L, M1, M2, radius, strategy, cert)
+            _selftrig.tune(self._text, self._file, float(delta), float(h_max), nu0, L, M1, M2, radius, strategy, cert, d, int(losses))
         )
 
     def verify(self, samples: int = 8, paths: int = 4, seed: int = 1, threads: Optional[int] = None) -> Dict[str, Any]:

@@ -30,7 +30,16 @@ def lebesgue_interval(r: bytes, l: float, m1: float, m2: float, delta: float, wb
 def tuning_rule_values(r: bytes, nu: List[float], l: float, m1: float, m2: float = 0.0, wbar: float = 0.0) -> bytes: ...
 def tuning_rule_max(nu: List[float], l: float, m1: float, m2: float = 0.0, wbar: float = 0.0, delta: float = ...) -> Tuple[float, float, float, bool]: ...
 def _panic_for_test() -> None: ...
-def design(text: str, file: str, radius: float, seed: int = 1, certificate: Optional[str] = None) -> str: ...
+def design(
+    text: str,
+    file: str,
+    radius: float,
+    seed: int = 1,
+    certificate: Optional[str] = None,
+    delays: bool = False,
+    delay: Optional[float] = None,
+    losses: int = 0,
+) -> str: ...
 def tune(
     text: str,
     file: str,
@@ -43,6 +52,8 @@ def tune(
     radius: Optional[float] = None,
     strategy: Optional[str] = None,
     certificate: Optional[str] = None,
+    delay: Optional[float] = None,
+    losses: int = 0,
 ) -> str: ...
 def verify_doc(text: str, file: str, samples: int = 8, paths: int = 4, seed: int = 1, threads: Optional[int] = None) -> Tuple[str, bool]: ...
 def check_text(text: str, file: str) -> str: ...

@@ -331,6 +331,18 @@ fn delay_design(d: &RobustDesign, radius: f64, at: Option<f64>, losses: u32) -> 
     }))
 }
 
+/// What `design` reports on delays for `p`: `(D, M)` for [`DesignReport::with_delays`], or
+/// `None` for no delay report. Asked for (`--delay [D]`, `--losses M`), or the scenario has a
+/// `[network]`: then its delay bound unless `D` is given, and its `max_consecutive` unless
+/// `M > 0` is given (random losses without a cap: `M`, 0 by default).
+pub fn delays_of(p: &Problem, asked: bool, at: Option<f64>, losses: u32) -> Option<(Option<f64>, u32)> {
+    match &p.network {
+        None if !asked => None,
+        None => Some((at, losses)),
+        Some(n) => Some((at.or(Some(n.delay_bound())), if losses > 0 { losses } else { n.max_consecutive().unwrap_or(0) })),
+    }
+}
+
 /// A delay bound given on the command line: finite and `>= 0`; losses within the limit.
 pub fn check_network(delay: Option<f64>, losses: u32) -> Result<(), DesignError> {
     if let Some(d) = delay.filter(|d| !(d.is_finite() && *d >= 0.0)) {
