@@ -152,9 +152,10 @@ pub enum Command {
         /// the rule holds at D.
         #[arg(long, value_name = "D", num_args = 0..=1, allow_negative_numbers = true, conflicts_with = "global")]
         delay: Option<Option<f64>>,
-        /// With --delay: at most M consecutive packet losses.
-        #[arg(long, value_name = "M", default_value_t = 0, conflicts_with = "global")]
-        losses: u32,
+        /// With --delay: at most M consecutive packet losses (default: the scenario's
+        /// [network] max_consecutive, else 0).
+        #[arg(long, value_name = "M", conflicts_with = "global")]
+        losses: Option<u32>,
     },
     /// Choose nu for the robust sampler: nu1 = L, nu3 from h_max, nu2 as small as the tuning
     /// rule allows.

@@ -30,7 +30,7 @@ pub fn dispatch(cmd: Command) -> Result<(), CliError> {
         Command::Design { scenario, radius, format, seed, certificate, global, delay, losses } => match radius {
             _ if global.global => crate::design_cmds::design_global(&scenario, &global, format, seed),
             Some(radius) => {
-                let network = crate::design_cmds::DelayArgs { asked: delay.is_some() || losses > 0, at: delay.flatten(), losses };
+                let network = crate::design_cmds::DelayArgs { asked: delay.is_some() || losses.is_some(), at: delay.flatten(), losses };
                 crate::design_cmds::design(&scenario, radius, format, seed, certificate.as_deref(), &network)
             }
             None => crate::design_cmds::design_global(&scenario, &global, format, seed),

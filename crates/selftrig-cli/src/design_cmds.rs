@@ -147,16 +147,16 @@ pub struct DelayArgs {
     /// The `D` of `--delay D`.
     pub at: Option<f64>,
     /// `--losses`.
-    pub losses: u32,
+    pub losses: Option<u32>,
 }
 
 /// `selftrig design`.
 pub fn design(path: &Path, radius: f64, format: Format, seed: u64, certificate: Option<&Path>, network: &DelayArgs) -> Result<(), CliError> {
     if network.asked {
-        selftrig::design::check_network(network.at, network.losses).map_err(design_err(path))?;
+        selftrig::design::check_network(network.at, network.losses.unwrap_or(0)).map_err(design_err(path))?;
     }
     let p = crate::commands::load(path)?;
-    let delays = selftrig::design::delays_of(&p, network.asked, network.at, network.losses);
+    let delays = selftrig::design::delays_of(&p, network.asked, network.at, network.losses).map_err(design_err(path))?;
     let proven = certificate.map(|c| certificate_m1(c, radius)).transpose().map_err(design_err(path))?;
     let mut r = report(&p, radius, seed, proven).map_err(design_err(path))?;
     if let Some((at, losses)) = delays {

@@ -201,6 +201,10 @@ fn design_message(path: &std::path::Path, e: &DesignError) -> String {
         DesignError::ConstantNeeded { name } => {
             format!("{name} is neither given (--{name}) nor in the robust strategy: give --radius to compute it")
         }
+        DesignError::UnboundedLosses => format!(
+            "{}: the [network]'s losses are random without `max_consecutive`, so no number of losses in a row bounds them: give `dropout.max_consecutive` in the file, or --losses M to design for at most M",
+            path.display()
+        ),
         DesignError::Delay { delay } => format!("--delay must be a non-negative finite number of seconds, got {delay}"),
         DesignError::Losses { losses, limit } => format!("--losses {losses} is more than the limit of {limit}"),
         DesignError::DelayRadius => {

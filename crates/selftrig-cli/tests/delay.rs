@@ -160,3 +160,26 @@ fn certify_takes_the_scenarios_network_bounds_unless_given() {
     assert!(stderr(&o).contains("max_consecutive") && stderr(&o).contains("--losses"), "{}", stderr(&o));
     assert!(o.stdout.is_empty());
 }
+
+#[test]
+fn design_takes_the_networks_losses_unless_given_and_refuses_uncapped_ones() {
+    let dir = tmpdir("delay-design-network");
+    let f = example_file(&dir, "rigid-body-network");
+    let losses_of = |extra: &[&str]| {
+        let o = bin().arg("design").arg(&f).args(["--radius", "1.5", "--format", "json"]).args(extra).output().unwrap();
+        assert!(o.status.success(), "{}", stderr(&o));
+        let doc: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        doc["strategies"]["robust self-triggered"]["network"]["losses"].as_u64()
+    };
+    // The file's max_consecutive = 2 without flags; --losses 0 overrides it.
+    assert_eq!(losses_of(&[]), Some(2));
+    assert_eq!(losses_of(&["--losses", "0"]), Some(0));
+    // Random losses without a cap: refused, naming the key and the flag, nothing printed.
+    let text = std::fs::read_to_string(&f).unwrap().replace("dropout = { p = 0.1, max_consecutive = 2 }", "dropout = { p = 0.1 }");
+    std::fs::write(&f, text).unwrap();
+    let o = bin().arg("design").arg(&f).args(["--radius", "1.5"]).output().unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("max_consecutive") && stderr(&o).contains("--losses"), "{}", stderr(&o));
+    assert!(o.stdout.is_empty());
+    assert_eq!(losses_of(&["--losses", "1"]), Some(1));
+}

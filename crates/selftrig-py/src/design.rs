@@ -21,7 +21,7 @@ fn json(v: &impl serde::Serialize) -> PyResult<String> {
 
 /// The document of `selftrig design FILE --radius R --format json`.
 #[pyfunction]
-#[pyo3(signature = (text, file, radius, seed=1, certificate=None, delays=false, delay=None, losses=0))]
+#[pyo3(signature = (text, file, radius, seed=1, certificate=None, delays=false, delay=None, losses=None))]
 #[allow(clippy::too_many_arguments)]
 fn design(
     py: Python<'_>,
@@ -32,18 +32,18 @@ fn design(
     certificate: Option<PathBuf>,
     delays: bool,
     delay: Option<f64>,
-    losses: u32,
+    losses: Option<u32>,
 ) -> PyResult<String> {
     guard(|| {
         let p = parse(py, text, file)?;
-        let asked = delays || delay.is_some() || losses > 0;
+        let asked = delays || delay.is_some() || losses.is_some();
         py.detach(|| {
             if asked {
-                selftrig::design::check_network(delay, losses)?;
+                selftrig::design::check_network(delay, losses.unwrap_or(0))?;
             }
             let proven = certificate.map(|c| certificate_m1(&c, radius)).transpose()?;
             let r = report(&p, radius, seed, proven)?;
-            match selftrig::design::delays_of(&p, asked, delay, losses) {
+            match selftrig::design::delays_of(&p, asked, delay, losses)? {
                 Some((at, m)) => r.with_delays(at, m),
                 None => Ok(r),
             }

@@ -59,17 +59,16 @@
 //!
 //! # The supremum
 //!
-//! With `x = nu0/(nu2 r + nu3)`, `k = e^{L (m h_sup + D)}`, `q = e^{L m h_sup}` and the
-//! notation of [`crate::tuning`] (`L (M1 r + M2 wbar) = A/x + B`, `E = 1 + g2`,
-//! `E - 1 = x g1`), the left-hand side is
-//!
-//! ```text
-//! F = k A g1 + (k B + delta (k - q)) g2 + (k - 1) A / x + (k - 1) B + delta (k - q),
-//! ```
-//!
-//! three terms each monotone and of fixed convexity (`1/x` is decreasing and convex), over
-//! `x in [nu0/(nu2 R + nu3), nu0/nu3]`: the same certified branch and bound as
-//! [`TuningRule::check`] (one search, one place), which it is at `k = q = 1`.
+//! On the bounded region `[0, R]` the supremum is searched in `r` itself (`sup_on_ball`: a
+//! branch and bound whose bound on a cell `[a, b]` takes `C` at `b` and `E` at `a`, both
+//! monotone). The variable `x = nu0/(nu2 r + nu3)` of [`TuningRule::check`] is not used
+//! there: for a tiny `nu2` (which `tune --delay` can choose when the region, not the rule's
+//! behaviour at infinity, binds) its coefficients `L M1 nu0/nu2` and `-L M1 nu3/nu2` cancel
+//! catastrophically. On the unbounded region (only `D = 0`, `m = 0` can hold) it is
+//! [`TuningRule::check`]'s search, written for (8) in the notation of [`crate::tuning`]
+//! (`L (M1 r + M2 wbar) = A/x + B`, `E = 1 + g2`, `E - 1 = x g1`, stretched by
+//! `k = e^{L (m h_sup + D)}` and `q = e^{L m h_sup}`:
+//! `F = k A g1 + (k B + delta (k - q)) g2 + (k - 1) A / x + (k - 1) B + delta (k - q)`).
 //!
 //! # The largest delay
 //!
@@ -169,13 +168,88 @@ pub fn value_at(rule: &TuningRule, s: &Universal, net: &Network, r: f64) -> f64 
     cl * (e * g - 1.0) + rule.delta() * e * (g - 1.0)
 }
 
-/// Certified check of the delay-aware rule for the sampler `s` under `net`.
+/// Certified check of the delay-aware rule for the sampler `s` under `net`: on a bounded
+/// region by [`sup_on_ball`] (in `r`, no cancellation), on the unbounded one (only `D = 0`,
+/// `m = 0` can hold there) by [`TuningRule::check`]'s search in `x = nu0/(nu2 r + nu3)`.
 pub fn check(rule: &TuningRule, s: &Universal, net: &Network) -> DelayCheck {
-    let (k, q, x_lo) = stretch(rule, s, net);
-    let check = rule.check_stretched(s, k, q, x_lo);
+    let check = if net.radius.is_finite() {
+        sup_on_ball(rule, s, net)
+    } else {
+        let (k, q, x_lo) = stretch(rule, s, net);
+        rule.check_stretched(s, k, q, x_lo)
+    };
     let h_min = s.interval(net.radius);
     let arrives = net.delay <= h_min;
     DelayCheck { check, h_min, arrives, satisfied: check.upper <= rule.delta() && arrives }
+}
+
+/// Most evaluations of [`sup_on_ball`]'s branch and bound (the cells left then count with
+/// their bounds, so the result stays certified, only less tight).
+const MAX_EVALUATIONS: usize = 200_000;
+
+/// The supremum of the delay-aware rule over `r in [0, R]` by branch and bound in `r`.
+///
+/// On a cell `[a, b]` the left-hand side `C(r) L [E'(r) g - 1] + delta E'(r) (g - 1)` is at
+/// most `C(b) L [E'(a) g - 1] + delta E'(a) (g - 1)`: `C(r) = M1 r + M2 wbar` increases,
+/// `E'(r) = e^{L (h(r) + m h_sup)}` decreases (`h` decreases in `r`), and `g = e^{L D} >= 1`.
+/// The bound is widened by `1e-12` relative for rounding. Searching in `r` itself keeps
+/// tunings with a tiny `nu2` exact, where the variable `x = nu0/(nu2 r + nu3)` of
+/// [`TuningRule::check`] cancels catastrophically. Depth-first with a fixed stack (no
+/// allocation); a cell is retired when its bound cannot beat the best value by more than
+/// `1e-10` relative, when its bound is at most `delta` (it cannot break the rule: `upper`
+/// then bounds the supremum without being tight), or when it is `2^-64 R` wide.
+fn sup_on_ball(rule: &TuningRule, s: &Universal, net: &Network) -> TuningCheck {
+    let l = rule.l();
+    let g = libm::exp(l * net.delay);
+    let held = f64::from(net.losses) * s.h_max();
+    let e = |r: f64| libm::exp(l * (s.interval(r) + held));
+    let c = |r: f64| l * (rule.m1() * r + rule.m2() * rule.wbar());
+    let bound = |a: f64, b: f64| {
+        let ea = e(a);
+        let ub = (c(b) * (ea * g - 1.0) + rule.delta() * ea * (g - 1.0)) * (1.0 + 1e-12);
+        if ub.is_nan() {
+            f64::INFINITY
+        } else {
+            ub
+        }
+    };
+    let radius = net.radius;
+    let mut best = (0.0, value_at(rule, s, net, 0.0));
+    let at_r = value_at(rule, s, net, radius);
+    if at_r > best.1 || at_r.is_nan() {
+        best = (radius, at_r);
+    }
+    let mut retired = f64::NEG_INFINITY;
+    let mut stack = [(0.0f64, 0.0f64); 72];
+    stack[0] = (0.0, radius);
+    let (mut n, mut evaluations) = (1usize, 2usize);
+    while n > 0 && best.1.is_finite() {
+        n -= 1;
+        let (a, b) = stack[n];
+        let ub = bound(a, b);
+        let m = 0.5 * (a + b);
+        let fm = value_at(rule, s, net, m);
+        evaluations += 1;
+        if fm > best.1 || fm.is_nan() {
+            best = (m, fm);
+        }
+        let tol = 1e-10 * best.1.abs().max(rule.delta());
+        // Settled: the cell cannot beat the best value found, or cannot break the rule.
+        let settled = ub <= best.1 + tol || ub <= rule.delta() || b - a <= radius * 5.42e-20;
+        if settled || n + 2 > stack.len() || evaluations >= MAX_EVALUATIONS {
+            retired = retired.max(ub);
+            continue;
+        }
+        stack[n] = (m, b);
+        stack[n + 1] = (a, m);
+        n += 2;
+    }
+    for &(a, b) in &stack[..n] {
+        retired = retired.max(bound(a, b));
+    }
+    let value = if best.1.is_nan() { f64::INFINITY } else { best.1 };
+    let upper = if value.is_finite() { value.max(retired) } else { f64::INFINITY };
+    TuningCheck { value, upper, argmax: crate::Argmax::At(best.0), satisfied: value <= rule.delta() }
 }
 
 /// The largest delay at one `r` (closed form; `None` when even `D = 0` fails there).

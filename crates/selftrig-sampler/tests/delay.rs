@@ -109,9 +109,16 @@ fn the_rule_at_zero_delay_is_the_tuning_rule() {
         let plain = rule.check(&s);
         let net = Network::new(0.0, 0, f64::INFINITY).unwrap();
         assert_eq!(delay::check(&rule, &s, &net).check, plain);
-        // On a bounded region the supremum can only be smaller (1e-12 relative).
+        // On a bounded region the supremum can only be smaller (1e-12 relative): the value
+        // found is below the unbounded one's upper bound, and the verdict agrees where the
+        // unbounded rule holds (the bounded upper bound is certified, not tight: below delta
+        // is all it needs to show).
         let on_ball = delay::check(&rule, &s, &Network::new(0.0, 0, 1.0).unwrap()).check;
-        assert!(on_ball.upper <= plain.upper * (1.0 + 1e-12));
+        assert!(on_ball.value <= plain.upper * (1.0 + 1e-12));
+        assert!(on_ball.upper >= on_ball.value);
+        if plain.upper <= rule.delta() {
+            assert!(on_ball.upper <= rule.delta(), "{} > delta although the unbounded rule holds", on_ball.upper);
+        }
         assert!(on_ball.value >= rule.value_at(&s, 1.0) * (1.0 - 1e-12));
     }
     // With a disturbance too (M2 wbar > 0, nu1 != L).
@@ -233,4 +240,30 @@ fn bad_networks_are_refused() {
     assert_eq!(Network::new(0.1, 0, 0.0).unwrap_err().name(), "radius");
     assert_eq!(Network::new(0.1, 0, f64::NAN).unwrap_err().name(), "radius");
     assert_eq!(Network::new(0.1, u32::MAX, 1.0).unwrap_err().name(), "losses");
+}
+
+#[test]
+fn a_tiny_nu2_does_not_break_the_certified_supremum() {
+    // tune --delay chose nu2 = 7.5e-17 for this request (the region binds, not r -> inf);
+    // in the variable x = nu0/(nu2 r + nu3) the rule's coefficients (~4e15) cancel. The
+    // certified upper bound must stay above the rule's value at every r of a fine grid
+    // (1e-12 relative) and the verdict follow it: at D = 0.0125 the value at r = R is
+    // 1.0008 > delta (the closed form below), so the rule does not hold.
+    let rule = TuningRule::new(2.0, 1.0, 0.0, 1.0, 0.0).unwrap();
+    let s = Universal::new([0.15, 2.0, 7.462413136496368e-17, 0.10004847175301528]).unwrap();
+    for d in [0.0, 0.01, 0.0124, 0.0125, 0.013, 0.02] {
+        let net = Network::new(d, 0, 0.3).unwrap();
+        let c = delay::check(&rule, &s, &net).check;
+        let grid_max = (0..=3000).map(|i| delay::value_at(&rule, &s, &net, 0.3 * i as f64 / 3000.0)).fold(0.0f64, f64::max);
+        assert!(c.upper >= grid_max * (1.0 - 1e-12), "D = {d}: upper {} below the grid's {grid_max}", c.upper);
+        assert!(c.value <= c.upper && c.value >= grid_max * (1.0 - 1e-9), "D = {d}: value {} vs {grid_max}", c.value);
+        // By hand at r = R: h = ln(1 + nu0/(nu2 R + nu3))/nu1, E = e^{L h}, g = e^{L D}.
+        let e = (2.0 * (0.15f64 / (7.462413136496368e-17 * 0.3 + 0.10004847175301528)).ln_1p() / 2.0).exp();
+        let g = (2.0 * d).exp();
+        let by_hand = 0.3 * 2.0 * (e * g - 1.0) + e * (g - 1.0);
+        assert!((delay::value_at(&rule, &s, &net, 0.3) - by_hand).abs() <= 1e-12 * by_hand.max(1.0));
+        if by_hand > 1.0 {
+            assert!(c.upper > 1.0 && !delay::check(&rule, &s, &net).satisfied, "D = {d}: {by_hand} > delta but satisfied");
+        }
+    }
 }

@@ -6,6 +6,8 @@
 //!   so that the ratio of the two is measured in one run;
 //! - the event-triggered runs of Table 1 (`rigid-body`, strategy `event-triggered`, all 25
 //!   initial conditions);
+//! - the robust sampler of Table 1 over the built-in `rigid-body-network` (delays up to
+//!   0.2 ms, 10% losses, at most 2 in a row) beside the same run without the network;
 //! - the sampler formula itself.
 //!
 //! Run with `cargo bench -p selftrig`; criterion prints `thrpt` in hold intervals per second.
@@ -14,7 +16,7 @@ use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use ode_solvers::{OutputType, Vector4};
 use selftrig::examples::example;
 use selftrig::scenario::{from_str, Problem, StrategyKind};
-use selftrig::sim::Quiet;
+use selftrig::sim::{Monitor, Quiet};
 use selftrig::strategy::{SelfTrigger, Strategy};
 use selftrig_sampler::Universal;
 use std::hint::black_box;
@@ -61,6 +63,26 @@ fn rigid_body_table1_events(c: &mut Criterion) {
     g.bench_function("event-triggered, 25 initial conditions, 15 s (elements = hold intervals)", |b| {
         b.iter(|| black_box(run_all()))
     });
+    g.finish();
+}
+
+fn rigid_body_network(c: &mut Criterion) {
+    let p = problem("rigid-body-network");
+    let robust = p.strategies.iter().find(|s| s.kind == StrategyKind::Robust).expect("a robust strategy");
+    let net = p.network.as_ref().expect("a [network]");
+    let sim = p.simulator();
+    let x0 = p.initial_conditions[0].clone();
+    let run = |network| sim.run_on_network(&robust.strategy, &x0, &mut Quiet, &Monitor::default(), network);
+    let over = run(Some((net, 0)));
+    assert!(over.status.is_ok() && over.packets_lost > 0);
+    let mut g = c.benchmark_group("rigid-body-network");
+    g.sample_size(10).measurement_time(Duration::from_secs(8));
+    g.throughput(Throughput::Elements(over.updates));
+    g.bench_function("robust sampler over the network, 15 s (elements = hold intervals)", |b| {
+        b.iter(|| black_box(run(Some((net, 0)))))
+    });
+    g.throughput(Throughput::Elements(run(None).updates));
+    g.bench_function("the same run without the network (elements = hold intervals)", |b| b.iter(|| black_box(run(None))));
     g.finish();
 }
 
@@ -145,5 +167,5 @@ mod hand_written {
     }
 }
 
-criterion_group!(benches, rigid_body_table2, rigid_body_table1_events, sampler_formula);
+criterion_group!(benches, rigid_body_table2, rigid_body_table1_events, rigid_body_network, sampler_formula);
 criterion_main!(benches);

@@ -588,3 +588,21 @@ fn event_rules_fire_against_the_sample_sent() {
     }
     assert!(r.max_deviation > 0.05, "{}", r.max_deviation);
 }
+
+#[test]
+fn a_uniform_step_finer_than_the_state_is_the_state_itself() {
+    // step * round(x / step) overflows when x / step does (1e-310 is subnormal): such a step
+    // is below the state's own resolution, and the state is its own level. Exactly
+    // representable cases are kept exact (1e-12 relative elsewhere).
+    let q = Quantizer::Uniform { step: 1e-310 };
+    for v in [1.0, -3.5, 1e8] {
+        assert_eq!(q.apply(v), v, "{v}");
+    }
+    // A value within reach of the (subnormal, inexact) step is rounded to a multiple of it.
+    assert!((q.apply(2.0e-300) - 2.0e-300).abs() <= 1e-12 * 2.0e-300);
+    let q = Quantizer::Uniform { step: 1e-300 };
+    assert_eq!(q.apply(2e8), 2e8);
+    let q = Quantizer::Uniform { step: 0.25 };
+    assert_eq!(q.apply(1.3), 1.25);
+    assert_eq!(q.apply(-0.9), -1.0);
+}

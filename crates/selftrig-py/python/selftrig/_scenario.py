@@ -163,7 +163,7 @@ class Scenario:
         certificate: "Optional[os.PathLike[str] | str]" = None,
         seed: int = 1,
         delay: "Optional[float | bool]" = None,
-        losses: int = 0,
+        losses: Optional[int] = None,
     ) -> Dict[str, Any]:
         """The document of ``selftrig design --radius R --format json``: ``L`` of Lemma 1
         (sampled lower estimate and rigorous upper bound over ``|x| <= radius``), ``M1`` and
@@ -181,7 +181,8 @@ class Scenario:
             asked, at = delay, None
         else:
             asked, at = False, (float(delay) if delay is not None else None)
-        return json.loads(_selftrig.design(self._text, self._file, float(radius), int(seed), cert, asked, at, int(losses)))
+        m = int(losses) if losses is not None else None
+        return json.loads(_selftrig.design(self._text, self._file, float(radius), int(seed), cert, asked, at, m))
 
     def tune(
         self,

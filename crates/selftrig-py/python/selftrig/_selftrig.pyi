@@ -38,7 +38,7 @@ def design(
     certificate: Optional[str] = None,
     delays: bool = False,
     delay: Optional[float] = None,
-    losses: int = 0,
+    losses: Optional[int] = None,
 ) -> str: ...
 def tune(
     text: str,

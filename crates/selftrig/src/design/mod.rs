@@ -162,6 +162,10 @@ pub enum DesignError {
         /// The value given.
         delay: f64,
     },
+    /// The scenario's `[network]` loses packets at random without `max_consecutive`, and no
+    /// number of losses was given: no bound to design for.
+    #[error("the [network]'s losses are random without `max_consecutive`: no number of losses in a row bounds them; give `dropout.max_consecutive` in the file, or the losses to design for")]
+    UnboundedLosses,
     /// The number of consecutive losses is above `selftrig_sampler::delay::MAX_LOSSES`.
     #[error("at most {limit} consecutive losses are accepted, got {losses}")]
     Losses {
@@ -334,13 +338,19 @@ fn delay_design(d: &RobustDesign, radius: f64, at: Option<f64>, losses: u32) -> 
 /// What `design` reports on delays for `p`: `(D, M)` for [`DesignReport::with_delays`], or
 /// `None` for no delay report. Asked for (`--delay [D]`, `--losses M`), or the scenario has a
 /// `[network]`: then its delay bound unless `D` is given, and its `max_consecutive` unless
-/// `M > 0` is given (random losses without a cap: `M`, 0 by default).
-pub fn delays_of(p: &Problem, asked: bool, at: Option<f64>, losses: u32) -> Option<(Option<f64>, u32)> {
-    match &p.network {
+/// `M` is given (random losses without a cap and no `M`: [`DesignError::UnboundedLosses`]).
+pub fn delays_of(p: &Problem, asked: bool, at: Option<f64>, losses: Option<u32>) -> Result<Option<(Option<f64>, u32)>, DesignError> {
+    Ok(match &p.network {
         None if !asked => None,
-        None => Some((at, losses)),
-        Some(n) => Some((at.or(Some(n.delay_bound())), if losses > 0 { losses } else { n.max_consecutive().unwrap_or(0) })),
-    }
+        None => Some((at, losses.unwrap_or(0))),
+        Some(n) => {
+            let m = match losses.or(n.max_consecutive()) {
+                Some(m) => m,
+                None => return Err(DesignError::UnboundedLosses),
+            };
+            Some((at.or(Some(n.delay_bound())), m))
+        }
+    })
 }
 
 /// A delay bound given on the command line: finite and `>= 0`; losses within the limit.

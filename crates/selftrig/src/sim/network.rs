@@ -164,7 +164,16 @@ impl Quantizer {
             return v;
         }
         match *self {
-            Quantizer::Uniform { step } => step * (v / step).round(),
+            Quantizer::Uniform { step } => {
+                // A step finer than v's own resolution (v / step overflows, or is beyond
+                // 2^52 where every double is an integer): v is its own level.
+                let n = v / step;
+                if n.abs() < 4.5e15 {
+                    step * n.round()
+                } else {
+                    v
+                }
+            }
             Quantizer::Logarithmic { ratio } => {
                 if v == 0.0 {
                     return 0.0;
