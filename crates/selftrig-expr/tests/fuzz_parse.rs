@@ -8,6 +8,9 @@ use selftrig_expr::{parse, Interval, Poly, EXCERPT};
 
 const VARS: [&str; 3] = ["x", "y", "θ"];
 
+/// The longest source the expression generator builds (characters, about).
+const MAX_SOURCE: usize = 1_000_000;
+
 /// Pieces a source is made of: every token kind, Unicode letters and symbols, malformed
 /// numbers and huge literals.
 fn token() -> impl Strategy<Value = &'static str> {
@@ -31,9 +34,11 @@ fn expression() -> impl Strategy<Value = String> {
                 .prop_map(|(f, a)| format!("{f}({a})")),
             (prop::sample::select(vec!["min", "max", "atan2", "pow"]), inner.clone(), inner.clone()).prop_map(|(f, a, b)| format!("{f}({a}, {b})")),
             inner.clone().prop_map(|a| format!("-{a}")),
-            // Flat chains, up to past the depth limit.
+            // Flat chains, up to past the depth limit. Chains nest, so the copies are capped
+            // to keep a source below about 10^6 characters (three nested chains of 2,100
+            // would be 10^10: the generator, not the parser, would run out of memory).
             (inner, prop::sample::select(vec![10usize, 200, 2100]), prop::sample::select(vec![" + ", "*", " - "]))
-                .prop_map(|(a, n, op)| vec![format!("({a})"); n].join(op)),
+                .prop_map(|(a, n, op)| vec![format!("({a})"); n.min(MAX_SOURCE / (a.len() + 5)).max(1)].join(op)),
         ]
     })
 }
@@ -85,8 +90,18 @@ proptest! {
         check(&src)?;
     }
 
-    #[test]
-    fn random_expressions_pass_every_algorithm(src in expression()) {
-        check(&src)?;
+}
+
+/// Well-formed random expressions, from a fixed seed: the cases are the same on every run
+/// (with proptest's random seed, one CI run drew nested chains whose text alone outgrew the
+/// machine's memory before the generator capped them; this seed drew them too).
+#[test]
+fn random_expressions_pass_every_algorithm() {
+    use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};
+    let config = Config { cases: 300, failure_persistence: None, ..Config::default() };
+    let rng = TestRng::from_seed(RngAlgorithm::ChaCha, &[7; 32]);
+    let mut runner = TestRunner::new_with_rng(config, rng);
+    if let Err(e) = runner.run(&expression(), |src| check(&src)) {
+        panic!("{e}");
     }
 }
