@@ -13,6 +13,18 @@ use crate::delay::Network;
 use crate::{TuningCheck, TuningRule, Universal};
 use core::fmt;
 
+/// `nu0` and `h_max` checked, and `(e^{L h_max} - 1, nu3)` with `nu3 = nu0 / (e^{L h_max} - 1)`,
+/// the `nu3` that makes `h(0) = h_max` for `nu1 = L` ((12)).
+fn nu3_for(rule: &TuningRule, nu0: f64, h_max: f64) -> Result<(f64, f64), TuneError> {
+    positive("nu0", nu0)?;
+    positive("h_max", h_max)?;
+    let growth = libm::expm1(rule.l() * h_max);
+    non_negative("e^(L h_max) - 1", growth)?;
+    let nu3 = nu0 / growth;
+    positive("nu3", nu3)?;
+    Ok((growth, nu3))
+}
+
 /// Why no `nu` meets a request.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum TuneError {
@@ -95,13 +107,8 @@ pub struct Tuned {
 /// [`TuneError::Invalid`] for `nu0 <= 0`, `h_max <= 0` (or not finite),
 /// [`TuneError::Infeasible`] when no `nu2` satisfies the rule.
 pub fn tune(rule: &TuningRule, nu0: f64, h_max: f64) -> Result<Tuned, TuneError> {
-    positive("nu0", nu0)?;
-    positive("h_max", h_max)?;
+    let (growth, nu3) = nu3_for(rule, nu0, h_max)?;
     let l = rule.l();
-    let growth = libm::expm1(l * h_max);
-    non_negative("e^(L h_max) - 1", growth)?;
-    let nu3 = nu0 / growth;
-    positive("nu3", nu3)?;
     let floor = rule.m2() * rule.wbar() * l * growth;
     if floor >= rule.delta() {
         let h_max_limit = if rule.m2() * rule.wbar() > 0.0 {
@@ -177,13 +184,8 @@ fn min_nu2_by<C>(passes: impl Fn(&Universal) -> Option<C>, nu0: f64, nu1: f64, n
 /// shortest interval `h(R)` of the smallest `nu2` is below `D` (a larger `nu2` only
 /// shortens it).
 pub fn tune_delayed(rule: &TuningRule, nu0: f64, h_max: f64, net: &Network) -> Result<Tuned, TuneError> {
-    positive("nu0", nu0)?;
-    positive("h_max", h_max)?;
+    let (growth, nu3) = nu3_for(rule, nu0, h_max)?;
     let l = rule.l();
-    let growth = libm::expm1(l * h_max);
-    non_negative("e^(L h_max) - 1", growth)?;
-    let nu3 = nu0 / growth;
-    positive("nu3", nu3)?;
     let delta = rule.delta();
     let held = f64::from(net.losses()) * h_max;
     let (k, q) = (libm::exp(l * (held + net.delay())), libm::exp(l * held));
