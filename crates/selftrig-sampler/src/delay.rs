@@ -44,7 +44,7 @@
 //! ```
 //!
 //! At `D = 0` it is (8). The second term is the stale input's forcing; the rule without it
-//! (the first term alone) is not enough. For `D > 0` the first term grows like
+//! (the first term alone) does not follow from Lemma 1. For `D > 0` the first term grows like
 //! `L M1 r (e^{L D} - 1)` as `r -> inf`, so the supremum must be over a bounded region
 //! `[0, R]`, `R` the radius where `L` holds.
 //!
