@@ -13,52 +13,19 @@ use selftrig::batch::{run_all, BatchOptions};
 use selftrig::scenario::Problem;
 use selftrig::sim::network::{Quantizer, SamplerSite};
 use selftrig::sim::{GridRecorder, Monitor, Observer, PacketEvent, RunResult, SampleRecorder, Status};
+use support::rigid_body::Exact;
 use support::{problem, refusal};
-
-/// Polynomial in the elapsed time `s`, `c[j] s^j`.
-#[derive(Clone, Debug)]
-struct P(Vec<f64>);
-
-impl P {
-    fn eval(&self, s: f64) -> f64 {
-        self.0.iter().rev().fold(0.0, |acc, c| acc * s + c)
-    }
-    fn mul(&self, o: &P) -> P {
-        let mut c = vec![0.0; self.0.len() + o.0.len() - 1];
-        for (i, a) in self.0.iter().enumerate() {
-            for (j, b) in o.0.iter().enumerate() {
-                c[i + j] += a * b;
-            }
-        }
-        P(c)
-    }
-    fn add(&self, o: &P, k: f64) -> P {
-        let n = self.0.len().max(o.0.len());
-        P((0..n).map(|i| self.0.get(i).copied().unwrap_or(0.0) + k * o.0.get(i).copied().unwrap_or(0.0)).collect())
-    }
-    fn integral(&self) -> P {
-        let mut c = vec![0.0];
-        c.extend(self.0.iter().enumerate().map(|(j, a)| a / (j as f64 + 1.0)));
-        P(c)
-    }
-}
 
 const ETA: f64 = 8.0;
 const X0: [f64; 3] = [0.6, -0.5, 0.4];
 
 fn control(x: &[f64; 3]) -> [f64; 2] {
-    let [x1, x2, x3] = *x;
-    [-x1 * x2 - 2.0 * x2 * x3 - x1 - x3, 2.0 * x1 * x2 * x3 + 3.0 * x3 * x3 - x2]
+    Exact::control(x)
 }
 
 /// The rigid body from `x` under `u` held for `d`: the new state and the cost (q = r = 1).
 fn advance(x: [f64; 3], u: [f64; 2], d: f64) -> ([f64; 3], f64) {
-    let p1 = P(vec![x[0], u[0]]);
-    let p2 = P(vec![x[1], u[1]]);
-    let p3 = P(vec![x[2]]).add(&p1.mul(&p2).integral(), ETA);
-    let x2 = p1.mul(&p1).add(&p2.mul(&p2), 1.0).add(&p3.mul(&p3), 1.0);
-    let cost = x2.integral().eval(d) + (u[0] * u[0] + u[1] * u[1]) * d;
-    ([p1.eval(d), p2.eval(d), p3.eval(d)], cost)
+    Exact { eta: ETA, w: None, q: 1.0, r: 1.0 }.advance(0.0, x, u, d)
 }
 
 /// The exact run under a constant delay `d`: samples at the instants `next(t_k, x_k, a_k)`

@@ -5,6 +5,8 @@
 //! uses a part of it; the rest would be dead code there.
 #![allow(dead_code)]
 
+pub mod rigid_body;
+
 use selftrig::scenario::{from_str, Problem, ScenarioError};
 
 /// The file name the scenario texts of these tests are read as (messages start with it).
