@@ -357,8 +357,21 @@ impl Ast {
     /// `x^c` with `c` independent of `var` gives `c*x^(c-1)*x'`; `abs(u)`
     /// gives `sign(u)*u'`; `sign(u)` gives 0; `min`/`max` use
     /// `min(u,v) = (u+v)/2 - |u-v|/2`, so their derivative is the mean of
-    /// the two branches where `u = v`. Derivatives are meant for points
-    /// where the expression is differentiable.
+    /// the two branches where `u = v`; `atan2(u, v)` gives
+    /// `(v u' - u v')/(u^2 + v^2)` on both sides of its branch cut.
+    ///
+    /// This is the classical derivative, for points where the expression is
+    /// differentiable. Over a box, a mean-value form or a Lipschitz bound
+    /// built from its interval enclosure holds only where the expression
+    /// cannot jump: where [`Jumps::on`](crate::Jumps::on) reports no jump
+    /// (the argument of every `sign` call is not 0, no `atan2` call meets its
+    /// branch cut) and where the expression is defined
+    /// ([`Program::undefined_on`](crate::Program::undefined_on)). The kinks
+    /// of `abs`, `min` and `max` need no such care: their derivatives hold
+    /// `sign(u)` as a value, whose enclosure over a box where `u` can be 0
+    /// is `[-1, 1]`, so the derivative's enclosure contains Clarke's
+    /// generalized gradient there, which is what the mean value inequality
+    /// of a Lipschitz function needs.
     ///
     /// ```
     /// let d = selftrig_expr::parse("x^3").unwrap().derivative("x");

@@ -48,7 +48,9 @@ fn up_n(mut x: f64, n: u32) -> f64 {
     x
 }
 
-/// Lower bound of `a + b` (exact when an operand is zero).
+/// Lower bound of `a + b` (exact when an operand is zero, and when the sum
+/// is: with gradual underflow a rounded sum is 0 only if the exact one is, so
+/// that `[1, 2] - 1` starts at 0, inside the domain of `sqrt`).
 #[inline]
 fn add_down(a: f64, b: f64) -> f64 {
     if a == 0.0 {
@@ -56,7 +58,12 @@ fn add_down(a: f64, b: f64) -> f64 {
     } else if b == 0.0 {
         a
     } else {
-        next_down(a + b)
+        let s = a + b;
+        if s == 0.0 {
+            0.0
+        } else {
+            next_down(s)
+        }
     }
 }
 
@@ -67,7 +74,12 @@ fn add_up(a: f64, b: f64) -> f64 {
     } else if b == 0.0 {
         a
     } else {
-        next_up(a + b)
+        let s = a + b;
+        if s == 0.0 {
+            0.0
+        } else {
+            next_up(s)
+        }
     }
 }
 
@@ -195,7 +207,11 @@ fn may_contain_periodic(lo: f64, hi: f64, offset: f64, period: f64) -> bool {
 ///   `ln([0, 1]) = [-inf, 0]`). An interval **entirely outside** the domain
 ///   gives the empty interval [`Interval::EMPTY`], whose bounds are both
 ///   NaN; test for it with [`is_empty`](Interval::is_empty). Empty
-///   intervals propagate through every operation.
+///   intervals propagate through every operation. An enclosure over a box
+///   that reaches outside a domain therefore says nothing of the points
+///   where the expression is undefined:
+///   [`Program::undefined_on`](crate::Program::undefined_on) tells whether
+///   a box stays inside every domain.
 /// * **Division** by an interval containing zero gives
 ///   [`Interval::ENTIRE`].
 ///
@@ -536,11 +552,17 @@ impl Interval {
         if self.is_empty() {
             return self;
         }
-        let width = self.hi - self.lo;
-        if width.is_nan() || width >= PI || may_contain_periodic(self.lo, self.hi, FRAC_PI_2, PI) {
+        if self.may_contain_tan_pole() {
             return Interval::ENTIRE;
         }
         self.increasing(f64::tan)
+    }
+
+    /// Whether the (non-empty) interval may contain a pole `pi/2 + k pi` of `tan`
+    /// (conservative, like [`tan`](Interval::tan), which is `ENTIRE` exactly then).
+    pub(crate) fn may_contain_tan_pole(self) -> bool {
+        let width = self.hi - self.lo;
+        width.is_nan() || width >= PI || may_contain_periodic(self.lo, self.hi, FRAC_PI_2, PI)
     }
 
     /// `asin(x)` on the part of the interval inside `[-1, 1]`.

@@ -15,6 +15,14 @@
 //! [`ode_taylor`] / [`OdeTaylor`] the Taylor coefficients of the solutions
 //! of `x' = F(x, c)` on boxes, the building block of validated integration.
 //!
+//! Proofs over boxes need two more answers, which enclosures alone do not
+//! give: whether the expression is defined on the whole box
+//! ([`Program::undefined_on`], [`Undefined`]: interval evaluation clips
+//! arguments to their functions' domains, `sqrt([-1, 4]) = [0, 2]`, where
+//! point evaluation gives NaN), and whether it may jump there ([`Jumps`]:
+//! `sign` and `atan2`, whose derivatives by [`Ast::derivative`] ignore the
+//! jump).
+//!
 //! # Why our own code instead of an expression crate
 //!
 //! * **Speed**: the simulator evaluates vector fields tens of millions of
@@ -73,6 +81,7 @@
 mod ast;
 mod error;
 mod interval;
+mod jumps;
 mod parser;
 mod poly;
 mod program;
@@ -81,7 +90,8 @@ mod taylor;
 pub use ast::{Ast, BinOp, Func};
 pub use error::{excerpt, ErrorKind, ExprError, EXCERPT};
 pub use interval::{Interval, TRANSCENDENTAL_ULPS};
+pub use jumps::{Jump, JumpKind, JumpSite, Jumps};
 pub use parser::{is_identifier, parse, MAX_DEPTH, MAX_NESTING};
 pub use poly::{Exponents, Poly, PolyError, CANCEL, MAX_DEGREE, MAX_EXPONENT, MAX_PRODUCTS};
-pub use program::{compile, Program, ProgramSet};
+pub use program::{compile, first_undefined, Program, ProgramSet, Undefined, UndefinedKind};
 pub use taylor::{ode_taylor, OdeTaylor, Taylor, TaylorError, TaylorProgram, MAX_ORDER};

@@ -1,5 +1,6 @@
 //! Compilation of an [`Ast`] to a flat tape, and its evaluation.
 
+mod domain;
 mod point;
 
 use std::f64::consts::PI;
@@ -10,6 +11,8 @@ use crate::error::{ErrorKind, ExprError};
 use crate::interval::{next_up, powi_f64, Interval};
 use crate::taylor::{Taylor, TaylorProgram};
 use point::PointOp;
+
+pub use domain::{first_undefined, Undefined, UndefinedKind};
 
 /// Unary functions on the top of the stack.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -172,6 +175,44 @@ pub(crate) fn unary_interval(op: Op, x: Interval, c: Interval) -> Interval {
     }
 }
 
+/// What the interval tape walk ([`Program::eval_interval`],
+/// [`Program::undefined_on`]) calls around its instructions: before each
+/// instruction that may leave a domain (`unary` with the top of the stack and
+/// the instruction's constant, `binary` with the operands in the order of
+/// the operation: `a / b`, `f(a, b)`), and after every instruction with its
+/// result. An `Err` stops the walk. The walk is monomorphised per `Watch`,
+/// so [`Unwatched`] (whose `Stop` cannot be built) costs nothing.
+pub(crate) trait Watch {
+    /// Why the walk stopped.
+    type Stop;
+    /// Before the unary instruction `op` at tape index `at` on `x`; `c` is
+    /// the constant of `PowConst` (else empty).
+    fn unary(&mut self, at: usize, op: Op, x: Interval, c: Interval) -> Result<(), Self::Stop>;
+    /// Before the binary instruction `op` at `at` on `a` and `b`.
+    fn binary(&mut self, at: usize, op: Op, a: Interval, b: Interval) -> Result<(), Self::Stop>;
+    /// After the instruction `op` at `at`, whose result is `r`.
+    fn result(&mut self, at: usize, op: Op, r: Interval) -> Result<(), Self::Stop>;
+}
+
+/// The walk of [`Program::eval_interval`]: no checks.
+pub(crate) struct Unwatched;
+
+impl Watch for Unwatched {
+    type Stop = std::convert::Infallible;
+    #[inline(always)]
+    fn unary(&mut self, _: usize, _: Op, _: Interval, _: Interval) -> Result<(), Self::Stop> {
+        Ok(())
+    }
+    #[inline(always)]
+    fn binary(&mut self, _: usize, _: Op, _: Interval, _: Interval) -> Result<(), Self::Stop> {
+        Ok(())
+    }
+    #[inline(always)]
+    fn result(&mut self, _: usize, _: Op, _: Interval) -> Result<(), Self::Stop> {
+        Ok(())
+    }
+}
+
 /// Stack sizes of the fixed-size buffers used by the evaluators; deeper
 /// programs use a heap-allocated stack.
 const SMALL_STACK: usize = 8;
@@ -248,22 +289,21 @@ impl Program {
             x.len(),
             self.n_inputs
         );
-        let zero = Interval::point(0.0);
-        if self.depth <= SMALL_STACK {
-            self.run_interval(x, &mut [zero; SMALL_STACK])
-        } else if self.depth <= LARGE_STACK {
-            self.run_interval(x, &mut [zero; LARGE_STACK])
-        } else {
-            self.run_interval(x, &mut vec![zero; self.depth])
+        match self.walk_interval(x, &mut Unwatched) {
+            Ok(v) => v,
+            Err(never) => match never {},
         }
     }
 
-    fn run_interval(&self, x: &[Interval], stack: &mut [Interval]) -> Interval {
+    /// The interval tape walk, with `watch` called around the instructions (see [`Watch`]);
+    /// monomorphised, so that [`Unwatched`] costs nothing.
+    #[inline(always)]
+    fn run_interval<W: Watch>(&self, x: &[Interval], stack: &mut [Interval], watch: &mut W) -> Result<Interval, W::Stop> {
         let mut top = Interval::point(0.0);
         let mut sp = 0;
         let mut consts = self.iconsts.iter().copied();
         let mut next_const = || consts.next().expect("interval constant table out of sync");
-        for &op in &self.ops {
+        for (at, &op) in self.ops.iter().enumerate() {
             match op {
                 Op::LoadVar(i) => top = x[i as usize],
                 Op::PushVar(i) => {
@@ -279,33 +319,70 @@ impl Program {
                 }
                 Op::Add | Op::Sub | Op::Mul | Op::Div => {
                     sp -= 1;
+                    watch.binary(at, op, stack[sp], top)?;
                     top = arith_interval(op, stack[sp], top);
                 }
                 Op::AddVar(i) => top = top + x[i as usize],
                 Op::SubVar(i) => top = top - x[i as usize],
                 Op::RSubVar(i) => top = x[i as usize] - top,
                 Op::MulVar(i) => top = top * x[i as usize],
-                Op::DivVar(i) => top = top / x[i as usize],
-                Op::RDivVar(i) => top = x[i as usize] / top,
+                Op::DivVar(i) => {
+                    watch.binary(at, op, top, x[i as usize])?;
+                    top = top / x[i as usize];
+                }
+                Op::RDivVar(i) => {
+                    watch.binary(at, op, x[i as usize], top)?;
+                    top = x[i as usize] / top;
+                }
                 Op::AddConst(_) => top = top + next_const(),
                 Op::SubConst(_) => top = top - next_const(),
                 Op::RSubConst(_) => top = next_const() - top,
                 Op::MulConst(_) => top = top * next_const(),
-                Op::DivConst(_) => top = top / next_const(),
-                Op::RDivConst(_) => top = next_const() / top,
-                Op::PowConst(_) => top = top.pow(next_const()),
+                Op::DivConst(_) => {
+                    let c = next_const();
+                    watch.binary(at, op, top, c)?;
+                    top = top / c;
+                }
+                Op::RDivConst(_) => {
+                    let c = next_const();
+                    watch.binary(at, op, c, top)?;
+                    top = c / top;
+                }
+                Op::PowConst(_) => {
+                    let c = next_const();
+                    watch.unary(at, op, top, c)?;
+                    top = top.pow(c);
+                }
                 Op::Fun2(f) => {
                     sp -= 1;
+                    watch.binary(at, op, stack[sp], top)?;
                     top = ifn2(f, stack[sp], top);
                 }
                 Op::Fun2Rev(f) => {
                     sp -= 1;
+                    watch.binary(at, op, top, stack[sp])?;
                     top = ifn2(f, top, stack[sp]);
                 }
-                _ => top = unary_interval(op, top, Interval::EMPTY),
+                _ => {
+                    watch.unary(at, op, top, Interval::EMPTY)?;
+                    top = unary_interval(op, top, Interval::EMPTY);
+                }
             }
+            watch.result(at, op, top)?;
         }
-        top
+        Ok(top)
+    }
+
+    /// Runs the interval tape with `watch`, on a stack of the right size.
+    fn walk_interval<W: Watch>(&self, x: &[Interval], watch: &mut W) -> Result<Interval, W::Stop> {
+        let zero = Interval::point(0.0);
+        if self.depth <= SMALL_STACK {
+            self.run_interval(x, &mut [zero; SMALL_STACK], watch)
+        } else if self.depth <= LARGE_STACK {
+            self.run_interval(x, &mut [zero; LARGE_STACK], watch)
+        } else {
+            self.run_interval(x, &mut vec![zero; self.depth], watch)
+        }
     }
 
     /// The Taylor series of the expression when the inputs are the series
