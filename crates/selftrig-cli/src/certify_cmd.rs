@@ -2,17 +2,19 @@
 
 use std::path::Path;
 
-use selftrig::certify::{certify as run, CertifyOptions, CertifyReport, Claim, StrategyCertificate, Verdict};
+use selftrig::certify::{certify as run, CertifyError, CertifyOptions, CertifyReport, Claim, StrategyCertificate, Verdict};
 
 use crate::args::Format;
 use crate::error::CliError;
 
 /// Certify and print; [`CliError::NotProved`] unless every claim is proved. The delay and
 /// loss bounds are `--delay` and `--losses`, each defaulting to the scenario's `[network]`.
-pub fn certify(path: &Path, mut o: CertifyOptions, network: (Option<f64>, Option<u32>), format: Format) -> Result<(), CliError> {
+pub fn certify(path: &Path, o: CertifyOptions, format: Format) -> Result<(), CliError> {
     let p = crate::commands::load(path)?;
-    (o.delay, o.losses) = network_bounds(path, &p, network)?;
-    let report = run(&p, &o).map_err(CliError::Certify)?;
+    let report = run(&p, &o).map_err(|e| match e {
+        e @ (CertifyError::UnboundedLosses | CertifyError::Timeout(_)) => CliError::Network(format!("{}: {e}", path.display())),
+        e => CliError::Certify(e),
+    })?;
     match format {
         Format::Table => crate::stdout::print(&text(&report))?,
         Format::Json => crate::stdout::println(&serde_json::to_string_pretty(&report)?)?,
@@ -24,24 +26,6 @@ pub fn certify(path: &Path, mut o: CertifyOptions, network: (Option<f64>, Option
     }
 }
 
-/// `--delay` and `--losses`, or the bounds of the scenario's `[network]` (none: 0 and 0).
-fn network_bounds(path: &Path, p: &selftrig::scenario::Problem, (delay, losses): (Option<f64>, Option<u32>)) -> Result<(f64, u32), CliError> {
-    let net = p.network.as_ref();
-    let losses = match (losses, net.map(|n| n.max_consecutive())) {
-        (Some(m), _) => m,
-        (None, None) => 0,
-        (None, Some(Some(m))) => m,
-        (None, Some(None)) => {
-            return Err(CliError::Network(format!(
-                "{}: the [network]'s losses are random without `max_consecutive`, so no number of losses in a row bounds them: \
-                 give `dropout.max_consecutive` in the file, or --losses M to certify for at most M",
-                path.display()
-            )))
-        }
-    };
-    Ok((delay.unwrap_or_else(|| net.map_or(0.0, |n| n.delay_bound())), losses))
-}
-
 /// The report as text.
 fn text(r: &CertifyReport) -> String {
     let mut out = format!(
@@ -49,9 +33,11 @@ fn text(r: &CertifyReport) -> String {
         r.scenario, r.radius
     );
     if let Some(n) = &r.network {
+        let stretch = if n.at_controller() { "max(h(x_k), 2 D)" } else { "h(x_k)" };
+        let then = if n.losses == 0 { String::new() } else if n.at_controller() { format!(" + {} timeout", n.losses) } else { format!(" + {} h_sup", n.losses) };
         out += &format!(
-            "network: transmission delays up to D = {} s and at most {} consecutive losses: holds up to h(x_k) + {} h_sup + D, the previous sample's input (within the claim of x_k) in force for the first D seconds\n",
-            n.delay, n.losses, n.losses
+            "{}: holds up to {stretch}{then} + D, the previous sample's input (within the claim of x_k) or the initial input in force for the first D seconds\n",
+            n.describe()
         );
     }
     for s in &r.strategies {
@@ -76,7 +62,7 @@ fn strategy_text(s: &StrategyCertificate) -> String {
             s.undecided_volume
         ),
     };
-    let mut out = format!("{} [{}]: {}: {verdict}\n", s.name, s.kind, s.claim);
+    let mut out = format!("{} [{}]: {}: {verdict}\n    model: {}\n", s.name, s.kind, s.claim, s.model);
     out += &format!("    {} boxes in {:.2} s", s.boxes, s.seconds);
     if let Some(w) = s.worst_ratio {
         out += &format!(", measured/allowed <= {w:.6} on the proved boxes");
@@ -98,6 +84,9 @@ fn strategy_text(s: &StrategyCertificate) -> String {
         for b in s.undecided.iter().take(3) {
             out += &format!("    undecided box: {:?} .. {:?}\n", b.lower, b.upper);
         }
+        for why in &s.reasons {
+            out += &format!("    why undecided: {why}\n");
+        }
     }
     out
 }
@@ -110,36 +99,31 @@ pub struct TimingArgs {
     pub out: Option<std::path::PathBuf>,
 }
 
-/// Build, print and write a timing table.
+/// Build, print and write a timing table; refused, before anything is written, when the
+/// options or the scenario do not give a table a `region-table` strategy reads.
 pub fn timing(path: &Path, o: &CertifyOptions, t: &TimingArgs, format: Format) -> Result<(), CliError> {
-    use selftrig::certify::timing::{timing as build, TimingOptions, MAX_TIMING_BOXES};
+    use selftrig::certify::timing::{check, timing_table, TimingError, TimingOptions};
     let p = crate::commands::load(path)?;
-    if !(o.radius.is_finite() && o.radius > 0.0) {
-        return Err(CliError::Certify(selftrig::certify::CertifyError::Radius(o.radius)));
-    }
-    if !(t.cap.is_finite() && t.cap > 0.0) {
-        return Err(CliError::Timing(format!("--cap must be a positive finite number of seconds, got {}", t.cap)));
-    }
-    let n = p.model.states.len() as u32;
-    if n + t.depth > MAX_TIMING_BOXES.trailing_zeros() {
-        return Err(CliError::Timing(format!(
-            "--depth {} gives 2^{} boxes for {n} states, more than the limit of {MAX_TIMING_BOXES}: give a smaller --depth",
-            t.depth,
-            n + t.depth
-        )));
-    }
+    let opts = TimingOptions { radius: o.radius, depth: t.depth, cap: t.cap, order: o.order };
+    let refused = |source: TimingError| CliError::TimingTable { path: path.to_path_buf(), source };
+    check(&p, &opts).map_err(refused)?;
     let claim = timing_claim(&p, o, t)?;
     let pool = selftrig::batch::thread_pool(o.threads).map_err(CliError::Batch)?;
     let start = std::time::Instant::now();
-    let table = pool.install(|| build(&p, claim, &TimingOptions { radius: o.radius, depth: t.depth, cap: t.cap, order: o.order }));
+    let timing = pool.install(|| timing_table(&p, claim, &opts)).map_err(refused)?;
     let seconds = start.elapsed().as_secs_f64();
-    let doc = serde_json::json!({ "scenario": p.name, "radius": o.radius, "seconds": seconds, "timing": table });
     if let Some(out) = &t.out {
-        write_atomic(out, &serde_json::to_string_pretty(&table)?)?;
+        write_atomic(out, &timing.file_json()?)?;
     }
     match format {
-        Format::Json => crate::stdout::println(&serde_json::to_string_pretty(&doc)?)?,
-        Format::Table => crate::stdout::print(&timing_text(&p.name, o.radius, &table, t.cap, seconds))?,
+        Format::Json => {
+            let doc = serde_json::json!({
+                "scenario": p.name, "radius": o.radius, "seconds": seconds, "timing": timing.table,
+                "floor": timing.floor, "origin": timing.origin, "left_out": timing.left_out,
+            });
+            crate::stdout::println(&serde_json::to_string_pretty(&doc)?)?
+        }
+        Format::Table => crate::stdout::print(&timing_text(&p.name, o.radius, &timing, t.cap, seconds))?,
     }
     Ok(())
 }
@@ -178,18 +162,65 @@ fn parse_rule(r: &str) -> Option<Claim> {
     }
 }
 
-fn timing_text(name: &str, radius: f64, t: &selftrig::strategy::region::RegionTable, cap: f64, seconds: f64) -> String {
+fn timing_text(name: &str, radius: f64, timing: &selftrig::certify::timing::Timing, cap: f64, seconds: f64) -> String {
+    let t = &timing.table;
     let n = t.regions.len();
     let lo: Vec<f64> = t.regions.iter().map(|r| r.tau_lo).collect();
     let min = lo.iter().copied().fold(f64::INFINITY, f64::min);
     let mean = lo.iter().sum::<f64>() / n.max(1) as f64;
     let capped = lo.iter().filter(|v| **v >= cap).count();
     let hi = t.regions.iter().filter(|r| r.tau_hi.is_some()).count();
+    let out = timing.left_out.len();
+    let besides = if out > 0 { format!(" ({out} more left out, below)") } else { String::new() };
+    let longest = lo.iter().copied().fold(0.0, f64::max);
+    // tau_hi is searched in steps of cap/256: longer than every tau_lo, they prove none.
+    let steps = if hi == 0 && cap / 256.0 > longest {
+        format!(" (its steps, cap/256 = {:e} s, are longer than every tau_lo: a smaller --cap may prove it)", cap / 256.0)
+    } else {
+        String::new()
+    };
+    let mut text = format!(
+        "certify --timing `{name}`: rule {}, {n} boxes covering |x_k| <= {}{besides}, in {seconds:.2} s\n\
+         tau_lo: min {min:.6e} s, mean {mean:.6e} s ({capped} boxes at the cap of {} s)\n\
+         tau_hi proved on {hi} of {n} boxes{steps}\n",
+        t.rule,
+        number_text(radius),
+        number_text(cap)
+    );
+    if matches!(t.claim(), Ok(Some(selftrig::strategy::EventRule::Relative { .. }))) {
+        text += &format!("origin: {}\n", timing.origin);
+    }
+    if out > 0 {
+        text += &left_out_text(timing);
+    }
+    text
+}
+
+/// A number as the user would type it: plain between 1e-4 and 1e15, else with an exponent.
+fn number_text(t: f64) -> String {
+    if (1e-4..1e15).contains(&t) {
+        format!("{t}")
+    } else {
+        format!("{t:e}")
+    }
+}
+
+/// The boxes left out of the table, counted by why.
+fn left_out_text(timing: &selftrig::certify::timing::Timing) -> String {
+    let mut whys: Vec<(selftrig::certify::timing::Why, usize)> = Vec::new();
+    for l in &timing.left_out {
+        match whys.iter_mut().find(|(w, _)| *w == l.why) {
+            Some((_, k)) => *k += 1,
+            None => whys.push((l.why, 1)),
+        }
+    }
+    let parts: Vec<String> = whys.iter().map(|(w, k)| format!("{k}: {}", w.describe())).collect();
     format!(
-        "certify --timing `{name}`: rule {}, {n} boxes covering |x_k| <= {radius}, in {seconds:.2} s\n\
-         tau_lo: min {min:.6e} s, mean {mean:.6e} s ({capped} boxes at the cap of {cap} s)\n\
-         tau_hi proved on {hi} of {n} boxes\n",
-        t.rule
+        "left out: {} boxes are not in the table (nothing proved of at least the floor, {} s); a region-table strategy's \
+         fallback covers them: {}\n",
+        timing.left_out.len(),
+        timing.floor,
+        parts.join("; ")
     )
 }
 

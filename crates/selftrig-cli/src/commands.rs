@@ -59,12 +59,12 @@ pub fn dispatch(cmd: Command) -> Result<(), CliError> {
         }
         Command::Certify { scenario, radius, strategy, max_boxes, seed, order, format, threads, timing, rule, depth, cap, out, delay, losses } => {
             let threads = threads.map(usize::from);
-            let o = selftrig::certify::CertifyOptions { radius, strategy, max_boxes, threads, seed, order: order as usize, delay: 0.0, losses: 0 };
+            let o = selftrig::certify::CertifyOptions { radius, strategy, max_boxes, threads, seed, order: order as usize, delay, losses };
             if timing {
                 let t = crate::certify_cmd::TimingArgs { rule, depth, cap, out };
                 crate::certify_cmd::timing(&scenario, &o, &t, format)
             } else {
-                crate::certify_cmd::certify(&scenario, o, (delay, losses), format)
+                crate::certify_cmd::certify(&scenario, o, format)
             }
         }
         Command::Reproduce { out, threads, quiet } => reproduce(&out, threads.map(usize::from), quiet),

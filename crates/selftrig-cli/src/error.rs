@@ -8,6 +8,9 @@
 //! A reader that closes the pipe early is not a failure ([`crate::stdout`]).
 
 use selftrig::batch::{BatchError, StreamError};
+use selftrig::certify::timing::TimingError;
+use selftrig::certify::CertifyError;
+use selftrig::design::lipschitz::LipschitzError;
 use selftrig::design::DesignError;
 use selftrig::report::files::WriteError;
 use selftrig::report::merge::MergeError;
@@ -38,6 +41,13 @@ pub enum CliError {
     Certify(selftrig::certify::CertifyError),
     /// `certify --timing` was given what it cannot use.
     Timing(String),
+    /// `certify --timing` makes no table of the scenario `path` (nothing is written).
+    TimingTable {
+        /// The scenario file.
+        path: PathBuf,
+        /// Why.
+        source: TimingError,
+    },
     /// The scenario's `[network]` has no bound a command needs (named in the message).
     Network(String),
     /// `certify` ran and some claim was not proved (its report is already printed).
@@ -130,10 +140,12 @@ impl CliError {
             CliError::Design { path, source } => design_message(path, source),
             CliError::Verify(e) => verify_message(e),
             CliError::VerifyFailed => "verification failed: some checks did not hold (see above)".to_string(),
-            CliError::Certify(selftrig::certify::CertifyError::Delay(d)) => {
+            CliError::Certify(CertifyError::Delay(d)) => {
                 format!("--delay must be a non-negative finite number of seconds, got {d}")
             }
+            CliError::Certify(e @ CertifyError::RadiusRange { .. }) => radius_message(e),
             CliError::Certify(e) => e.to_string(),
+            CliError::TimingTable { path, source } => timing_message(path, source),
             CliError::Timing(m) | CliError::Network(m) => m.clone(),
             CliError::NotProved => "not every claim was proved (see above)".to_string(),
             CliError::Batch(e) => e.to_string(),
@@ -213,7 +225,54 @@ fn design_message(path: &std::path::Path, e: &DesignError) -> String {
         DesignError::UnstableLoop { name, .. } => {
             format!("{e}; not tuning on it: give --{name} (a value you can justify) or a smaller --radius")
         }
+        DesignError::Lipschitz(LipschitzError::Undefined { .. }) => format!(
+            "{}: {e}; L is bounded only where the model is defined: give a --radius whose ball (with the inputs the law gives on it) lies in every function's domain",
+            path.display()
+        ),
+        DesignError::Lipschitz(LipschitzError::Discontinuous { .. }) => format!(
+            "{}: {e}; Lemma 1's L needs the dynamics Lipschitz in the states and inputs and the control law Lipschitz in the states on the ball",
+            path.display()
+        ),
         other => other.to_string(),
+    }
+}
+
+/// A radius whose boxes cannot be enclosed, naming `--radius`.
+fn radius_message(e: &CertifyError) -> String {
+    match e {
+        CertifyError::RadiusRange { radius, states, quantity, value, advice } => format!(
+            "--radius {radius:?}: with {states} states {quantity} is {value:e}, not a finite positive normal number, so the boxes \
+             of |x_k| <= R cannot be enclosed: give a {advice} --radius"
+        ),
+        other => other.to_string(),
+    }
+}
+
+/// Why `certify --timing` made no table of the scenario `path`, in the command line's words.
+fn timing_message(path: &std::path::Path, e: &TimingError) -> String {
+    use selftrig::certify::timing::{boxes_exponent, MAX_TIMING_BOXES};
+    let file = path.display();
+    match e {
+        TimingError::Radius(e) => radius_message(e),
+        TimingError::Cap { cap } => format!("--cap must be a positive finite number of seconds, got {cap:?}"),
+        TimingError::CapBelowFloor { cap, floor } => format!(
+            "--cap {cap:?} s is below the zeno_floor of {file} ({floor:?} s): every tau_lo would be below it and stop a run `zeno`: \
+             give a larger --cap"
+        ),
+        TimingError::Depth { depth, states } => format!(
+            "--depth {depth} gives 2^{} boxes for {states} states, more than the limit of {MAX_TIMING_BOXES}: give a smaller --depth",
+            boxes_exponent(depth, states)
+        ),
+        TimingError::Network => format!(
+            "{file}: certify --timing tabulates the plant without a network, and the scenario has a [network] section (its delays, \
+             losses and quantizer change when the rule fires): remove [network] from a copy of the file to tabulate the plant \
+             alone, or run certify without --timing to prove the claims over the network"
+        ),
+        TimingError::NothingProved { boxes, floor } => format!(
+            "no table: none of the {boxes} boxes has a certified tau_lo of at least {floor:?} s (the zeno_floor of {file}); \
+             a larger --depth (smaller boxes) or a smaller --radius gives tighter enclosures"
+        ),
+        other => format!("{file}: {other}"),
     }
 }
 
@@ -324,5 +383,22 @@ mod tests {
         assert_eq!(m, "--h-max 1e-300 s is below the zeno_floor of s.toml (1e-12 s): every run would end `zeno`");
         let m = CliError::Verify(VerifyError::Samples { samples: 10_000_000, limit: 100_000 }).message();
         assert_eq!(m, "--samples 10000000 is more than the limit of 100000");
+    }
+
+    /// A model undefined or discontinuous on the ball: the file, the library's reason, and what
+    /// L needs.
+    #[test]
+    fn lipschitz_refusals_say_what_l_needs() {
+        use selftrig::expr::{compile, parse, Interval, Jumps};
+        let p = std::path::Path::new("s.toml");
+        let x = [Interval::new(-1.0, 0.0)];
+        let undefined = compile("sqrt(x)", &["x"]).unwrap().undefined_on(&x).unwrap();
+        let e = LipschitzError::Undefined { what: "f".into(), undefined, at: "at x = -0.5".into() };
+        let m = design_message(p, &DesignError::Lipschitz(e));
+        assert!(m.starts_with("s.toml: f may be undefined on the region: sqrt of [-1, 0]") && m.contains("--radius"), "{m}");
+        let jump = Jumps::new(&parse("sign(x)").unwrap(), &["x"]).unwrap().on(&x).unwrap();
+        let e = LipschitzError::Discontinuous { what: "f".into(), jump, at: "on the box x in [-1, 0]".into() };
+        let m = design_message(p, &DesignError::Lipschitz(e));
+        assert!(m.starts_with("s.toml: f may be discontinuous on the region: sign(x) may jump") && m.contains("Lipschitz in the states"), "{m}");
     }
 }

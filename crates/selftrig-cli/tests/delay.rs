@@ -115,7 +115,8 @@ fn certify_delay_states_the_network_and_proves_a_small_delay() {
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
     let text = bin().arg("certify").arg(&f).args(&args[..6]).args(["--delay", "2e-4"]).output().unwrap();
     let out = String::from_utf8_lossy(&text.stdout);
-    assert!(out.contains("network: transmission delays up to D = 0.0002 s and at most 0 consecutive losses"), "{out}");
+    assert!(out.contains("network: delays up to 0.0002 s, the sampler at the sensor, the initial input zero until the first packet"), "{out}");
+    assert!(out.contains("model: network: delays up to 0.0002 s"), "every verdict names its model: {out}");
 }
 
 #[test]

@@ -59,7 +59,7 @@ fn options(delay: f64, losses: u32) -> CertifyOptions {
 }
 
 fn options_on(delay: f64, losses: u32, radius: f64) -> CertifyOptions {
-    CertifyOptions { delay, losses, max_boxes: 4000, threads: Some(1), ..CertifyOptions::new(radius) }
+    CertifyOptions { delay: Some(delay), losses: Some(losses), max_boxes: 4000, threads: Some(1), ..CertifyOptions::new(radius) }
 }
 
 #[test]
@@ -112,7 +112,7 @@ fn no_network_is_todays_report() {
     let plain = certify(&p, &CertifyOptions { threads: Some(1), max_boxes: 4000, ..CertifyOptions::new(RADIUS) }).unwrap();
     assert_eq!(plain.network, None);
     let json = serde_json::to_string(&plain).unwrap();
-    assert!(!json.contains("network"));
+    assert!(!json.contains("\"network\""), "{json}");
 }
 
 #[test]

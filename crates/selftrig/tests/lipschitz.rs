@@ -1,7 +1,7 @@
 //! The Lipschitz constant `L = max_eta L_{f,u} L_{kappa,x}` of Lemma 1 against closed forms,
 //! against dense sampling with hand-written Jacobians, on the rigid body, and its errors.
 
-use selftrig::expr::compile;
+use selftrig::expr::{compile, parse, Interval, Jumps};
 use selftrig::design::lipschitz::{disturbance_bounds, lipschitz, LipschitzError, LipschitzReport, LipschitzSettings};
 use selftrig::model::Model;
 use selftrig::sampling::SplitMix64;
@@ -274,7 +274,8 @@ fn errors() {
     assert_eq!(e, LipschitzError::NoInputs);
     assert!(e.to_string().contains("no inputs"));
 
-    // A Jacobian entry that is NaN on part of the ball: the message names the entry and the point.
+    // Dynamics undefined on part of the ball: the message names the expression, the function,
+    // its argument's interval and the box (before any Jacobian entry is evaluated).
     let p = scenario(
         "states = [\"x1\", \"x2\"]\ninputs = [\"u\"]\ndynamics = [\"x2\", \"sqrt(x1 - 0.5)*u\"]",
         "[\"-x1 - x2\"]",
@@ -282,8 +283,8 @@ fn errors() {
     );
     let e = lipschitz(&p.model, &[], &LipschitzSettings::new(1.0)).unwrap_err();
     let msg = e.to_string();
-    assert!(matches!(e, LipschitzError::NotEvaluable { .. }), "{msg}");
-    assert!(msg.contains("d(x2')/d(u)") && msg.contains("sqrt(x1 - 0.5)") && msg.contains("x1 = "), "{msg}");
+    assert!(matches!(e, LipschitzError::Undefined { .. }), "{msg}");
+    assert!(msg.contains("dynamics of `x2` = `sqrt(x1 - 0.5)*u`") && msg.contains("sqrt of [-0.5, -0.5]") && msg.contains("at x1 = 0, x2 = 0, u = "), "{msg}");
 
     // A controller derivative that blows up at the origin.
     let p = scenario(
@@ -357,6 +358,23 @@ fn error_messages() {
             LipschitzError::NotEvaluable { what: "entry".into(), at: "at x = 1".into() },
             "entry cannot be evaluated at x = 1",
         ),
+        (
+            LipschitzError::Undefined {
+                what: "f".into(),
+                undefined: compile("sqrt(x)", &["x"]).unwrap().undefined_on(&[Interval::new(-1.0, 0.0)]).unwrap(),
+                at: "on the box x in [-1, 0]".into(),
+            },
+            "f may be undefined on the region: sqrt of [-1, 0]: the argument can be negative, on the box x in [-1, 0]",
+        ),
+        (
+            LipschitzError::Discontinuous {
+                what: "f".into(),
+                jump: Jumps::new(&parse("sign(x)").unwrap(), &["x"]).unwrap().on(&[Interval::new(-1.0, 0.0)]).unwrap(),
+                at: "on the box x in [-1, 0]".into(),
+            },
+            "f may be discontinuous on the region: sign(x) may jump: its argument can be 0 (it lies in [-1, 0]), \
+             on the box x in [-1, 0]; a jump has no finite Lipschitz constant",
+        ),
     ];
     for (e, msg) in cases {
         assert_eq!(e.to_string(), msg);
@@ -368,4 +386,122 @@ fn error_messages() {
     let LipschitzError::Expression { error, .. } = &e else { panic!("{e}") };
     assert_eq!(e.to_string(), format!("control law `u` `-x1^3 - `: {error}\n{}", error.caret("-x1^3 - ")));
     assert_eq!(e.source().map(|s| s.to_string()), Some(error.to_string()));
+}
+
+/// A one-state plant with the given dynamics and law.
+fn scalar(dynamics: &str, law: &str, extra: &str) -> selftrig::scenario::Problem {
+    scenario(&format!("states = [\"x\"]\ninputs = [\"u\"]\ndynamics = [\"{dynamics}\"]{extra}"), &format!("[\"{law}\"]"), "")
+}
+
+#[test]
+fn a_field_that_may_jump_gets_no_finite_l() {
+    // sign(x) jumps at x = 0, inside every ball: Lemma 1 needs f Lipschitz in x and u.
+    let p = scalar("u + 0.5*sign(x)", "-x", "");
+    let e = lipschitz(&p.model, &[], &LipschitzSettings::new(1.0)).unwrap_err();
+    let msg = e.to_string();
+    let LipschitzError::Discontinuous { what, jump, at } = &e else { panic!("{msg}") };
+    assert_eq!(what, "dynamics of `x` = `u + 0.5*sign(x)`");
+    assert_eq!(jump.call, "sign(x)");
+    // The box is a small one around the jump, not the whole ball.
+    assert!(at.starts_with("on the box x in [") && !at.contains("x in [-1, 1]"), "{msg}");
+    assert!(msg.contains("sign(x) may jump: its argument can be 0") && msg.contains("no finite Lipschitz constant"), "{msg}");
+    // In the input, and in the control law, alike.
+    let e = lipschitz(&scalar("x + sign(u)", "-x", "").model, &[], &LipschitzSettings::new(1.0)).unwrap_err();
+    assert!(matches!(&e, LipschitzError::Discontinuous { jump, .. } if jump.call == "sign(u)"), "{e}");
+    let e = lipschitz(&scalar("u", "-x - 0.2*sign(x)", "").model, &[], &LipschitzSettings::new(1.0)).unwrap_err();
+    assert!(matches!(&e, LipschitzError::Discontinuous { what, .. } if what.starts_with("control law `u`")), "{e}");
+    let e = lipschitz(&scalar("u*atan2(x, -1)", "-x", "").model, &[], &LipschitzSettings::new(1.0)).unwrap_err();
+    assert!(e.to_string().contains("atan2(x, -1) may jump: it can cross its branch cut"), "{e}");
+}
+
+#[test]
+fn jumps_away_from_the_region_or_in_a_parameter_are_no_obstacle() {
+    // The line x1 + x2 = 1.6 misses the unit ball (distance 1.13), though the bounding box
+    // [-1, 1]^2 meets it: the bisection clears it. L is that of the smooth part.
+    let p = scenario(
+        "states = [\"x1\", \"x2\"]\ninputs = [\"u\"]\ndynamics = [\"x2\", \"u + sign(x1 + x2 - 1.6)\"]",
+        "[\"-x1 - x2\"]",
+        "",
+    );
+    let rep = lipschitz(&p.model, &[], &LipschitzSettings::new(1.0)).unwrap();
+    check_bracket("L", &rep.l, 2f64.sqrt(), 1e-12);
+    // A jump in a parameter is constant along the loop: f is Lipschitz in x and u.
+    let p = scalar("u*(1 + 0.5*sign(eta - 1)) - x", "-x", "\n[model.parameters.eta]\nnominal = 1.5\nrange = [0.5, 2.0]");
+    let rep = lipschitz(&p.model, &[], &LipschitzSettings::new(1.0)).unwrap();
+    check_bracket("L", &rep.l, 1.5, 1e-12);
+    // abs, min and max have kinks, not jumps.
+    let rep = lipschitz(&scalar("u + abs(x) - max(u, 0)", "-x - 0.5*min(x, 0)", "").model, &[], &LipschitzSettings::new(1.0)).unwrap();
+    check_bracket("L", &rep.l, 1.5, 1e-12);
+}
+
+#[test]
+fn a_field_undefined_on_the_region_is_refused_naming_the_function() {
+    let p = scalar("u + 2*x^1.5", "-x", "");
+    let e = lipschitz(&p.model, &[], &LipschitzSettings::new(1.0)).unwrap_err();
+    let msg = e.to_string();
+    let LipschitzError::Undefined { what, undefined, at } = &e else { panic!("{msg}") };
+    assert_eq!(what, "dynamics of `x` = `u + 2*x^1.5`");
+    assert_eq!(undefined.function, "x^1.5");
+    // A witness: a point of the region where the simulator's evaluation is NaN.
+    assert_eq!((undefined.argument, at.as_str()), (Interval::point(-0.5), "at x = -0.5, u = 0"));
+    assert!(p.model.dynamics[0].eval(&[-0.5, 0.0]).is_nan());
+    assert!(msg.ends_with("x^1.5 of [-0.5, -0.5]: the base can be negative, at x = -0.5, u = 0"), "{msg}");
+    // The control law is checked on the ball too, and a pole counts.
+    let e = lipschitz(&scalar("u", "-x/(x + 0.5)", "").model, &[], &LipschitzSettings::new(1.0)).unwrap_err();
+    assert!(matches!(&e, LipschitzError::Undefined { undefined, .. } if undefined.function == "division"), "{e}");
+    // Defined on a smaller ball: x^1.5 of x + 1 > 0.
+    let rep = lipschitz(&scalar("u + 2*(x + 1)^1.5", "-x", "").model, &[], &LipschitzSettings::new(0.5)).unwrap();
+    check_bracket("L", &rep.l, 1.0, 1e-12);
+}
+
+/// A smooth plant and law with functions, not polynomials.
+fn smooth() -> selftrig::scenario::Problem {
+    scenario(
+        "states = [\"x1\", \"x2\"]\ninputs = [\"u\"]\n\
+         dynamics = [\"x2 + 0.3*sin(u)*x1\", \"-x1 + exp(0.2*u)*(1 + 0.1*x2^2) + atan(u*x2)\"]",
+        "[\"-tanh(x1 + 2*x2) - 0.5*sin(x1)\"]",
+        "",
+    )
+}
+
+#[test]
+fn rigorous_l_bounds_every_sampled_difference_quotient() {
+    // The independent check: |g(a) - g(b)| / |a - b| for sampled pairs of points (the mean value
+    // inequality on the convex region), computed in floating point from the scenario's own
+    // expressions; pairs at least 1e-6 apart, so that the rounding error of a quotient is below
+    // 1e-9 of it (the tolerance).
+    const TOL: f64 = 1e-9;
+    let r = 1.5;
+    let p = smooth();
+    let rep = lipschitz(&p.model, &[], &LipschitzSettings::new(r)).unwrap();
+    assert!(rep.l.converged, "{rep}");
+    let f = |x: &[f64], u: f64| {
+        let z = [x[0], x[1], u];
+        [p.model.dynamics[0].eval(&z), p.model.dynamics[1].eval(&z)]
+    };
+    let kappa = |x: &[f64]| p.model.controller[0].eval(x);
+    let dist = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(p, q)| (p - q) * (p - q)).sum::<f64>().sqrt();
+    let mut rng = SplitMix64(77);
+    let (mut q_kx, mut q_fu, mut q_l): (f64, f64, f64) = (0.0, 0.0, 0.0);
+    for k in 0..20_000 {
+        let a = uniform_in_ball(&mut rng, 2, r);
+        let scale = [1.0, 1e-2, 1e-4, 1e-6][k % 4];
+        let mut b: Vec<f64> = a.iter().map(|v| v + scale * (2.0 * rng.uniform() - 1.0)).collect();
+        if dist(&b, &[0.0, 0.0]) > r || dist(&a, &b) < 1e-6 {
+            b = uniform_in_ball(&mut rng, 2, r);
+        }
+        let x = uniform_in_ball(&mut rng, 2, r);
+        let (ka, kb) = (kappa(&a), kappa(&b));
+        q_kx = q_kx.max((ka - kb).abs() / dist(&a, &b));
+        // The two inputs kappa(a), kappa(b) lie in U; f at the same state x.
+        if (ka - kb).abs() >= 1e-6 {
+            q_fu = q_fu.max(dist(&f(&x, ka), &f(&x, kb)) / (ka - kb).abs());
+        }
+        q_l = q_l.max(dist(&f(&x, ka), &f(&x, kb)) / dist(&a, &b));
+    }
+    assert!(q_kx <= rep.l_kx.upper * (1.0 + TOL), "{q_kx} > {}", rep.l_kx.upper);
+    assert!(q_fu <= rep.l_fu.upper * (1.0 + TOL), "{q_fu} > {}", rep.l_fu.upper);
+    assert!(q_l <= rep.l.upper * (1.0 + TOL), "{q_l} > {}", rep.l.upper);
+    // And the sampling comes near the bounds (it is not a vacuous check).
+    assert!(q_kx >= 0.9 * rep.l_kx.lower && q_fu >= 0.5 * rep.l_fu.lower, "{q_kx}, {q_fu}: {rep}");
 }

@@ -6,14 +6,22 @@ use rayon::prelude::*;
 use selftrig_expr::Interval;
 
 /// What a box came to.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub(crate) enum Outcome {
     /// The box misses the region `|x_k| <= R`.
     Outside,
     /// The claim holds on the whole box, with this certified upper bound of the ratio.
     Proved(f64),
-    /// Not proved: the best bound found (`inf` or NaN when there is none).
-    Open(f64),
+    /// Not proved: the best bound found (`inf` or NaN when there is none), and why no bound
+    /// could be found when that is known (the plant undefined on the box, a jump, ...).
+    Open(f64, Option<String>),
+}
+
+impl Outcome {
+    /// Not proved, for the reason `why`.
+    pub(crate) fn open_because(why: impl Into<String>) -> Outcome {
+        Outcome::Open(f64::INFINITY, Some(why.into()))
+    }
 }
 
 /// A box left undecided, with its bound.
@@ -21,6 +29,8 @@ pub(crate) enum Outcome {
 pub(crate) struct OpenBox {
     pub(crate) bounds: Vec<Interval>,
     pub(crate) ratio: f64,
+    /// Why it could not be proved, when known.
+    pub(crate) why: Option<String>,
 }
 
 /// The result of a search.
@@ -40,33 +50,36 @@ pub(crate) struct Search {
 const MIN_WIDTH_FRACTION: f64 = 1.0 / 65536.0;
 
 /// Branch and bound from `start` (boxes covering the region), judging at most `budget` boxes,
-/// in parallel and deterministically (a generation of boxes at a time, results in order).
+/// in parallel and deterministically (a generation of boxes at a time, results in order). A
+/// box left unjudged when the budget runs out keeps its parent's reason.
 pub(crate) fn search(start: Vec<Vec<Interval>>, side: f64, budget: usize, judge: impl Fn(&[Interval]) -> Outcome + Sync) -> Search {
     let mut out = Search::default();
-    let mut frontier = start;
+    let mut frontier: Vec<OpenBox> = start.into_iter().map(|bounds| OpenBox { bounds, ratio: f64::NAN, why: None }).collect();
     let min_width = side * MIN_WIDTH_FRACTION;
     while !frontier.is_empty() {
         let room = budget.saturating_sub(out.boxes);
         if room == 0 {
-            out.open.extend(frontier.drain(..).map(|bounds| OpenBox { bounds, ratio: f64::NAN }));
+            out.open.append(&mut frontier);
             break;
         }
         let rest = if frontier.len() > room { frontier.split_off(room) } else { Vec::new() };
-        let outcomes: Vec<Outcome> = frontier.par_iter().map(|b| judge(b)).collect();
+        let outcomes: Vec<Outcome> = frontier.par_iter().map(|b| judge(&b.bounds)).collect();
         out.boxes += frontier.len();
         let mut next = Vec::new();
         for (b, o) in frontier.into_iter().zip(outcomes) {
             match o {
                 Outcome::Outside => {}
                 Outcome::Proved(r) => {
-                    out.proved_volume += volume(&b);
+                    out.proved_volume += volume(&b.bounds);
                     out.worst_ratio = out.worst_ratio.max(r);
                 }
-                Outcome::Open(ratio) if widest(&b).1 <= min_width => out.open.push(OpenBox { bounds: b, ratio }),
-                Outcome::Open(_) => next.extend(bisect(&b)),
+                Outcome::Open(ratio, why) if widest(&b.bounds).1 <= min_width => out.open.push(OpenBox { bounds: b.bounds, ratio, why }),
+                Outcome::Open(_, why) => {
+                    next.extend(bisect(&b.bounds).map(|bounds| OpenBox { bounds, ratio: f64::NAN, why: why.clone() }));
+                }
             }
         }
-        out.open.extend(rest.into_iter().map(|bounds| OpenBox { bounds, ratio: f64::NAN }));
+        out.open.extend(rest);
         frontier = next;
     }
     out
@@ -129,7 +142,7 @@ mod tests {
     #[test]
     fn search_proves_what_judge_proves_and_counts_volume() {
         // Prove boxes entirely in x >= 0.25 of [-1, 1]^2; the rest is open down to the width.
-        let judge = |b: &[Interval]| if b[0].lo >= 0.25 { Outcome::Proved(0.5) } else { Outcome::Open(2.0) };
+        let judge = |b: &[Interval]| if b[0].lo >= 0.25 { Outcome::Proved(0.5) } else { Outcome::Open(2.0, None) };
         let s = search(orthants(2, 1.0), 2.0, 2000, judge);
         // proved: the strip [0.25, 1] x [-1, 1] of area 1.5, exactly (dyadic boundaries)
         assert_eq!(s.proved_volume, 1.5);

@@ -3,12 +3,9 @@
 
 use selftrig_expr::Interval;
 
-use serde::Serialize;
-
 use super::field::{norm, Field};
-use super::{CertifyError, CertifyOptions};
 use crate::scenario::NamedStrategy;
-use crate::strategy::{EventRule, SelfTrigger, Strategy};
+use crate::strategy::{EventRule, NuFn, SelfTrigger, Strategy};
 use crate::verify::{check_of, Check};
 
 /// A claim over one hold interval `[0, h(x_k)]`.
@@ -53,13 +50,23 @@ impl Claim {
     /// `e(t) = x(t) - x_k` (NaN when there is none). For the relative rule, `|x(t)|` is bounded
     /// below by the larger of `min |x_k + e|` over the boxes and `min |x_k| - max |e|`.
     pub fn ratio(self, x: &[Interval], e: &[Interval]) -> f64 {
-        let dev = norm(e).hi;
+        self.ratio_from(x, e, None)
+    }
+
+    /// [`ratio`](Self::ratio) for a deviation measured from the sample `x_k + q` the plant
+    /// holds (`q` the box of the quantizer's error `q(x_k) - x_k`): `|e - q|` against the
+    /// allowed `limit` or `c |x_k + e|`.
+    pub fn ratio_from(self, x: &[Interval], e: &[Interval], q: Option<&[Interval]>) -> f64 {
+        let dev = match q {
+            Some(q) => norm(&e.iter().zip(q).map(|(a, b)| *a - *b).collect::<Vec<_>>()).hi,
+            None => norm(e).hi,
+        };
         let r = match self {
             Claim::Deviation { limit } => Interval::point(dev) / Interval::point(limit),
             Claim::Relative { c } => {
                 let xe: Vec<Interval> = x.iter().zip(e).map(|(a, b)| *a + *b).collect();
                 let by_box = norm(&xe).lo;
-                let by_triangle = (Interval::point(norm(x).lo) - Interval::point(dev)).lo;
+                let by_triangle = (Interval::point(norm(x).lo) - Interval::point(norm(e).hi)).lo;
                 let lower = by_box.max(by_triangle);
                 if lower <= 0.0 {
                     return f64::INFINITY;
@@ -127,12 +134,23 @@ fn self_triggered(t: &SelfTrigger, field: &Field, x: &[Interval], r: Interval) -
             let (l, c, w) = g.constants();
             let u = field.control(x);
             let zero = vec![Interval::point(0.0); field.nw];
-            let fnorm = norm(&field.eval(&field.args(x, &u, &zero, &field.nominal)));
+            let args = field.args(x, &u, &zero, &field.nominal);
+            if let Some(why) = field.control_undefined(x).or_else(|| field.undefined(&args)) {
+                return Err(format!("the sampler's |f(x_k, kappa(x_k), 0, eta)| cannot be bounded: {why}"));
+            }
+            let fnorm = norm(&field.eval(&args));
             (one + pt(l) * pt(c) * r / ((one + pt(c)) * (fnorm + pt(w)))).ln() / pt(l)
         }
         SelfTrigger::Functional { nu, .. } => {
             let mut z = vec![r];
             z.extend_from_slice(&field.nominal);
+            let undefined = nu.iter().enumerate().find_map(|(i, f)| match f {
+                NuFn::Expr(p) => p.undefined_on(&z).map(|u| (i, u)),
+                NuFn::Table(_) => None,
+            });
+            if let Some((i, u)) = undefined {
+                return Err(format!("nu{i}(r) is not defined for |x_k| in {r}: {u}"));
+            }
             let v: Vec<Interval> = nu.iter().map(|p| p.eval_interval(&z)).collect();
             (one + v[0] / (v[2] + v[3])).ln() / v[1]
         }
@@ -141,63 +159,4 @@ fn self_triggered(t: &SelfTrigger, field: &Field, x: &[Interval], r: Interval) -
             return Err("a region table's intervals are certified where they are made (`certify --timing`)".into())
         }
     })
-}
-
-/// Largest number of consecutive losses `certify --losses` accepts (as the sampler crate's
-/// `delay::MAX_LOSSES`).
-pub const MAX_LOSSES: u32 = selftrig_sampler::delay::MAX_LOSSES;
-
-/// The network bounds a certificate is proved against (fields alphabetical, as in the JSON).
-///
-/// With transmission delays up to `D` and at most `M` consecutive losses, the sample `x_k`
-/// taken at `t_k` is in force from `t_k + d_k` (`d_k <= D`) until the next packet that
-/// arrives: at most `h(x_k) + M h_sup + D` after `t_k`, `h_sup` the hold's upper bound over
-/// the whole region. Until `t_k + d_k` the input is that of the sample in force before, and
-/// since the claim held for it at `t_k`, that sample lies within the claim's limit of `x_k`
-/// (deviation claim: `|x_{k-1} - x_k| <= limit`; relative claim: `|x_{k-1} - x_k| <= c |x_k|`).
-/// The claim `|x_k - x(t)|` is then proved over `[0, h + M h_sup + D]` in two phases: on
-/// `[0, D]` with the input box the hull of both inputs (a first-order enclosure, valid for any
-/// input signal with values in the box, so for any switch time `d_k <= D`), then with
-/// `kappa(x_k)` from the enclosure of `e(D)`. The derivation is that of `selftrig_sampler::delay`; it
-/// needs every packet to arrive before the next sample, so a box is proved only when
-/// `D <= h(x_k)` for every `x_k` in it (a lower bound of the hold by the same formula).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct Network {
-    /// `D` \[s\].
-    pub delay: f64,
-    /// `M`.
-    pub losses: u32,
-}
-
-impl Network {
-    /// The bounds of `o`, checked; `None` when both are 0 (today's single hold).
-    pub(crate) fn of(o: &CertifyOptions) -> Result<Option<Network>, CertifyError> {
-        if !(o.delay.is_finite() && o.delay >= 0.0) {
-            return Err(CertifyError::Delay(o.delay));
-        }
-        if o.losses > MAX_LOSSES {
-            return Err(CertifyError::Losses { losses: o.losses, limit: MAX_LOSSES });
-        }
-        Ok((o.delay > 0.0 || o.losses > 0).then_some(Network { delay: o.delay, losses: o.losses }))
-    }
-}
-
-/// `t + M h_sup + D`, rounded up (the hold a sample may stay in force under `o`'s network).
-pub(crate) fn stretched_hold(t: f64, h_sup: f64, o: &CertifyOptions) -> f64 {
-    if o.delay == 0.0 && o.losses == 0 {
-        return t;
-    }
-    let extra = Interval::point(f64::from(o.losses)) * Interval::point(h_sup) + Interval::point(o.delay);
-    (Interval::point(t) + extra).hi
-}
-
-/// The hull of `u = kappa(X)` and the stale input `kappa(X + [-rho, rho]^n)`, `rho` the
-/// claim's bound of `|x_{k-1} - x_k|` over the box (`limit`, or `c max |x_k|`).
-pub(crate) fn delayed_input(field: &Field, claim: Claim, x: &[Interval], u: &[Interval]) -> Vec<Interval> {
-    let rho = match claim {
-        Claim::Deviation { limit } => Interval::point(limit),
-        Claim::Relative { c } => Interval::point(c) * Interval::point(norm(x).hi),
-    };
-    let stale: Vec<Interval> = x.iter().map(|v| *v + Interval::new(-rho.hi, rho.hi)).collect();
-    field.control(&stale).iter().zip(u).map(|(a, b)| a.hull(*b)).collect()
 }

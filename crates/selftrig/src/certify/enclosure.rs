@@ -66,6 +66,17 @@ pub(crate) struct Hold<'a> {
     pub(crate) p: &'a [Interval],
     /// The Taylor workspace and order (step 3), when it applies.
     taylor: Option<(RefCell<OdeTaylor>, usize)>,
+    /// Why the last enclosure failed, when the plant is not defined on its boxes.
+    undefined: RefCell<Option<String>>,
+}
+
+/// Why a step failed.
+enum Failed {
+    /// The a-priori box was not found, or the field is undefined on it but not at the start:
+    /// a shorter step may do.
+    Retry(Option<String>),
+    /// The field is not defined at the step's start: no step can be enclosed.
+    Undefined(String),
 }
 
 /// One step of an enclosure.
@@ -86,13 +97,24 @@ impl<'a> Hold<'a> {
     /// Taylor tightening of `order` (1: none).
     pub(crate) fn new(field: &'a Field, x: Vec<Interval>, w: &'a [Interval], p: &'a [Interval], order: usize) -> Self {
         let u = field.control(&x);
+        Self::with_input(field, x, u, w, p, order)
+    }
+
+    /// The hold of `x_k` in `x` under an input with values in the box `u`.
+    pub(crate) fn with_input(field: &'a Field, x: Vec<Interval>, u: Vec<Interval>, w: &'a [Interval], p: &'a [Interval], order: usize) -> Self {
         let still = w.iter().all(|v| v.lo == 0.0 && v.hi == 0.0) && !field.time_varying;
         let consts = u.len() + w.len() + p.len();
         let taylor = (order >= 2 && still)
             .then(|| OdeTaylor::new(&field.f, field.n, consts).ok())
             .flatten()
             .map(|t| (RefCell::new(t), order.min(selftrig_expr::MAX_ORDER)));
-        Hold { field, x, u, w, p, taylor }
+        Hold { field, x, u, w, p, taylor, undefined: RefCell::new(None) }
+    }
+
+    /// Why the last call of [`steps_from`](Self::steps_from) gave `None`, when the field is
+    /// not defined on the boxes it met (the domain of a function left, a pole reached).
+    pub(crate) fn undefined(&self) -> Option<String> {
+        self.undefined.borrow().clone()
     }
 
     /// Steps enclosing `e` on `[0, t_end]`, each of at most `max_step`, while `accept` takes
@@ -110,14 +132,23 @@ impl<'a> Hold<'a> {
         let mut t = t0;
         let mut h = max_step.min(t_end - t0);
         let mut out = Vec::new();
+        self.undefined.replace(None);
         while t < t_end {
             h = h.min(t_end - t);
-            let Some(step) = self.step(&e, t, h) else {
-                if h <= min_step {
+            let step = match self.step(&e, t, h) {
+                Ok(step) => step,
+                Err(Failed::Undefined(why)) => {
+                    self.undefined.replace(Some(why));
                     return None;
                 }
-                h *= 0.5;
-                continue;
+                Err(Failed::Retry(why)) => {
+                    if h <= min_step {
+                        self.undefined.replace(why);
+                        return None;
+                    }
+                    h *= 0.5;
+                    continue;
+                }
             };
             let go_on = accept(&step);
             e.clone_from(&step.end);
@@ -132,25 +163,34 @@ impl<'a> Hold<'a> {
     }
 
     /// One step of length `h` from `t0`, with `e(t0)` in `e0`.
-    fn step(&self, e0: &[Interval], t0: f64, h: f64) -> Option<Step> {
+    /// The field is checked to be defined on the a-priori box (interval evaluation clips a
+    /// function to its domain, so an enclosure there would be of a plant that does not exist).
+    fn step(&self, e0: &[Interval], t0: f64, h: f64) -> Result<Step, Failed> {
         let s: Vec<Interval> = self.x.iter().zip(e0).map(|(x, e)| *x + *e).collect();
-        let b = self.apriori(&s, h)?;
+        if let Some(why) = self.field.undefined(&self.field.args(&s, &self.u, self.w, self.p)) {
+            return Err(Failed::Undefined(why));
+        }
+        let b = self.apriori(&s, h).ok_or(Failed::Retry(None))?;
         let sb: Vec<Interval> = s.iter().zip(&b).map(|(s, b)| *s + *b).collect();
-        let fb = self.field.eval(&self.field.args(&sb, &self.u, self.w, self.p));
+        let args = self.field.args(&sb, &self.u, self.w, self.p);
+        if let Some(why) = self.field.undefined(&args) {
+            return Err(Failed::Retry(Some(why)));
+        }
+        let fb = self.field.eval(&args);
         let span = Interval::new(0.0, h);
         let mut range: Vec<Interval> = fb.iter().map(|f| span * *f).collect();
         let mut end: Vec<Interval> = fb.iter().map(|f| Interval::point(h) * *f).collect();
         if let Some((tay, order)) = &self.taylor {
-            let (r, e) = self.taylor_increment(&mut tay.borrow_mut(), *order, &s, &sb, h)?;
+            let (r, e) = self.taylor_increment(&mut tay.borrow_mut(), *order, &s, &sb, h).ok_or(Failed::Retry(None))?;
             range = range.iter().zip(&r).map(|(a, b)| a.intersect(*b)).collect();
             end = end.iter().zip(&e).map(|(a, b)| a.intersect(*b)).collect();
         }
         if range.iter().chain(&end).any(|v| v.is_empty()) {
-            return None;
+            return Err(Failed::Retry(None));
         }
         let range = e0.iter().zip(&range).map(|(e, r)| *e + *r).collect();
         let end = e0.iter().zip(&end).map(|(e, r)| *e + *r).collect();
-        Some(Step { t0, t1: t0 + h, range, end })
+        Ok(Step { t0, t1: t0 + h, range, end })
     }
 
     /// The increment of step 3 over `[0, h]` and at `h`: coefficients `1..p-1` on the state

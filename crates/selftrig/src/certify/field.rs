@@ -1,7 +1,7 @@
 //! The model's vector field and its Jacobians, compiled once and evaluated over boxes with
 //! outward-rounded interval arithmetic ([`selftrig_expr::Interval`]).
 
-use selftrig_expr::{parse, Interval, Program};
+use selftrig_expr::{first_undefined, parse, Interval, Jumps, Program};
 
 use crate::model::Model;
 
@@ -21,6 +21,12 @@ pub(crate) struct Field {
     /// derivatives of the source text), for the scaled enclosures at the origin; `None` when
     /// an expression cannot be differentiated.
     pub(crate) jacobians: Option<Jacobians>,
+    /// Where `f` and `kappa` may jump (their `sign` and `atan2` calls), for the
+    /// derivative-based enclosures; `None` when they cannot be compiled.
+    jumps: Option<(Vec<Jumps>, Vec<Jumps>)>,
+    /// The states' and inputs' names and the sources of `f` and `kappa`, for the messages.
+    names: (Vec<String>, Vec<String>),
+    sources: (Vec<String>, Vec<String>),
 }
 
 /// The Jacobians of [`Field::jacobians`], row `i`, column `j`.
@@ -41,7 +47,34 @@ impl Field {
             nominal: model.nominal().into_iter().map(Interval::point).collect(),
             time_varying: model.parameters.iter().any(|p| p.time_varying),
             jacobians: jacobians(model),
+            jumps: jumps(model),
+            names: (model.states.clone(), model.inputs.clone()),
+            sources: (model.dynamics_src.clone(), model.controller_src.clone()),
         }
+    }
+
+    /// Why `f` is not defined at every point of the arguments `z = [X | U | W | P]`, if it is
+    /// not (a function's domain left or a pole reached: see
+    /// [`selftrig_expr::Program::undefined_on`]).
+    pub(crate) fn undefined(&self, z: &[Interval]) -> Option<String> {
+        let (i, u) = first_undefined(&self.f, z)?;
+        Some(format!("the plant is not defined on the box: {}' = '{}': {u}", self.names.0[i], selftrig_expr::excerpt(&self.sources.0[i])))
+    }
+
+    /// Why `kappa` is not defined at every point of the box `x`, if it is not.
+    pub(crate) fn control_undefined(&self, x: &[Interval]) -> Option<String> {
+        let (i, u) = first_undefined(&self.kappa, &self.control_args(x))?;
+        Some(format!("the controller is not defined on the box: {} = '{}': {u}", self.names.1[i], selftrig_expr::excerpt(&self.sources.1[i])))
+    }
+
+    /// Why the classical derivatives of `f` (on the arguments `z`) or of `kappa` (on the box
+    /// `x`) may not bound their differences there: a jump of `sign` or `atan2`.
+    pub(crate) fn jump(&self, z: &[Interval], x: &[Interval]) -> Option<String> {
+        let Some((fj, kj)) = &self.jumps else { return Some("the field's jumps cannot be located".into()) };
+        let kz = self.control_args(x);
+        let in_f = fj.iter().zip(&self.names.0).find_map(|(j, name)| j.on(z).map(|j| format!("{j}, in the dynamics of {name}")));
+        let in_k = || kj.iter().zip(&self.names.1).find_map(|(j, name)| j.on(&kz).map(|j| format!("{j}, in the law of {name}")));
+        in_f.or_else(in_k).map(|why| format!("the field is not continuous on the box: {why}"))
     }
 
     /// `kappa(X)` with the nominal parameters.
@@ -93,6 +126,15 @@ fn jacobians(model: &Model) -> Option<Jacobians> {
         fu: jacobian(&model.dynamics_src, &model.inputs, &fvars)?,
         kx: jacobian(&model.controller_src, &model.states, &kvars)?,
     })
+}
+
+/// The jumps of `f` over `[x | u | w | eta]` and of `kappa` over `[x | eta]`.
+fn jumps(model: &Model) -> Option<(Vec<Jumps>, Vec<Jumps>)> {
+    let of = |src: &[String], vars: &[String]| -> Option<Vec<Jumps>> {
+        let names: Vec<&str> = vars.iter().map(String::as_str).collect();
+        src.iter().map(|s| Jumps::new(&parse(s).ok()?, &names).ok()).collect()
+    };
+    Some((of(&model.dynamics_src, &model.field_variables())?, of(&model.controller_src, &model.control_variables())?))
 }
 
 /// `d src_i / d wrt_j`, compiled over `vars`.

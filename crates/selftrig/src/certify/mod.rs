@@ -30,6 +30,8 @@ pub mod bnb;
 pub mod claim;
 pub mod enclosure;
 pub mod field;
+mod judge;
+pub mod network;
 pub mod origin;
 pub mod timing;
 pub mod witness;
@@ -45,9 +47,8 @@ pub use witness::Witness;
 use crate::batch::BatchError;
 use crate::scenario::{NamedStrategy, Problem};
 use crate::strategy::Strategy;
-use bnb::{Outcome, Search};
-use enclosure::{Hold, Step};
-use field::{norm, Field};
+use bnb::Search;
+use field::Field;
 
 /// Settings of [`certify`].
 #[derive(Debug, Clone, PartialEq)]
@@ -64,19 +65,20 @@ pub struct CertifyOptions {
     pub seed: u64,
     /// Order of the Taylor tightening of the enclosures (1: first order only; default 4).
     pub order: usize,
-    /// The largest transmission delay `D` \[s\] (default 0): each sample's input is applied
-    /// up to `D` after it, the previous sample's input staying until then (see
-    /// [`claim::Network`]).
-    pub delay: f64,
-    /// At most this many consecutive lost packets (default 0): a sample's input may stay for
-    /// that many further intervals.
-    pub losses: u32,
+    /// The largest transmission delay `D` \[s\] (`None`: the bound of the scenario's
+    /// `[network]`, 0 without one): each sample's input is applied up to `D` after it, the
+    /// previous sample's input staying until then (see [`network`]).
+    pub delay: Option<f64>,
+    /// At most this many consecutive lost packets (`None`: the scenario's
+    /// `dropout.max_consecutive`, 0 without losses): a sample's input may stay for that many
+    /// further intervals.
+    pub losses: Option<u32>,
 }
 
 impl CertifyOptions {
     /// Defaults on the ball of radius `radius`.
     pub fn new(radius: f64) -> Self {
-        CertifyOptions { radius, strategy: None, max_boxes: 200_000, threads: None, seed: 1, order: 4, delay: 0.0, losses: 0 }
+        CertifyOptions { radius, strategy: None, max_boxes: 200_000, threads: None, seed: 1, order: 4, delay: None, losses: None }
     }
 }
 
@@ -101,6 +103,8 @@ pub struct BoxReport {
     pub upper: Vec<f64>,
     /// The best ratio bound found on it (`null` when none).
     pub ratio: Option<f64>,
+    /// Why it could not be proved, when known.
+    pub reason: Option<String>,
 }
 
 /// The certificate of one strategy (fields in the order of its JSON).
@@ -112,6 +116,9 @@ pub struct StrategyCertificate {
     pub kind: &'static str,
     /// The claim, as text.
     pub claim: String,
+    /// What the proof models: the loop without a network, or the network's delays, losses,
+    /// quantizer and sampler site.
+    pub model: String,
     /// The verdict.
     pub verdict: Verdict,
     /// A certified lower bound of the proved fraction of the region's volume:
@@ -132,6 +139,9 @@ pub struct StrategyCertificate {
     pub origin: String,
     /// The largest undecided boxes (at most [`MAX_REPORTED_BOXES`]).
     pub undecided: Vec<BoxReport>,
+    /// The distinct reasons known for undecided boxes (the plant undefined on a box, a jump
+    /// of the field, a hold without bound, ...), at most [`MAX_REPORTED_BOXES`].
+    pub reasons: Vec<String>,
 }
 
 /// Undecided boxes listed in a report.
@@ -153,9 +163,9 @@ pub struct CertifyReport {
     pub scenario: String,
     /// `R`.
     pub radius: f64,
-    /// The delay bound `D` and losses `M` proved against (absent when both are 0).
+    /// The network proved against (absent without delay, losses or quantizer).
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub network: Option<claim::Network>,
+    pub network: Option<network::Network>,
     /// One per strategy with a claim.
     pub strategies: Vec<StrategyCertificate>,
     /// The others.
@@ -178,14 +188,23 @@ pub enum CertifyError {
     /// The delay bound is negative or not finite.
     #[error("the delay must be a non-negative finite number of seconds, got {0}")]
     Delay(f64),
-    /// More consecutive losses than [`claim::MAX_LOSSES`].
+    /// More consecutive losses than [`network::MAX_LOSSES`].
     #[error("at most {limit} consecutive losses are accepted, got {losses}")]
     Losses {
         /// The value given.
         losses: u32,
-        /// [`claim::MAX_LOSSES`].
+        /// [`network::MAX_LOSSES`].
         limit: u32,
     },
+    /// The `[network]`'s losses are random without a cap.
+    #[error(
+        "the [network]'s losses are random without `max_consecutive`, so no number of losses in a row bounds them: \
+         give `dropout.max_consecutive` in the file, or --losses M to certify for at most M"
+    )]
+    UnboundedLosses,
+    /// The controller-side sampler's timeout does not fit the proof's model.
+    #[error("{0}")]
+    Timeout(String),
     /// `--strategy` names no strategy of the scenario.
     #[error("no strategy named `{name}`; the scenario has: {known}")]
     UnknownStrategy {
@@ -197,14 +216,54 @@ pub enum CertifyError {
     /// The worker pool could not start.
     #[error("{0}")]
     Pool(String),
+    /// A radius whose boxes cannot be enclosed: `quantity` ([`check_radius`]) overflows or
+    /// underflows the range of floating-point numbers.
+    #[error(
+        "the radius {radius:?} is out of range for {states} states: {quantity} is {value:e}, not a finite positive normal \
+         number, so the boxes of |x_k| <= R cannot be enclosed; give a {advice} radius"
+    )]
+    RadiusRange {
+        /// The radius given.
+        radius: f64,
+        /// The model's states.
+        states: usize,
+        /// What is out of range.
+        quantity: &'static str,
+        /// Its value.
+        value: f64,
+        /// `smaller` or `larger`.
+        advice: &'static str,
+    },
+}
+
+/// Checks that the boxes of `|x_k| <= radius` in `states` dimensions can be enclosed: the
+/// radius is positive and finite, and `2R`, the squared norm `n R^2` of the cube's corners and
+/// the volumes of the cube `[-R, R]^n` and of the ball are finite positive normal numbers (a
+/// volume that overflows or underflows makes the proved fraction NaN).
+pub fn check_radius(radius: f64, states: usize) -> Result<(), CertifyError> {
+    if !(radius.is_finite() && radius > 0.0) {
+        return Err(CertifyError::Radius(radius));
+    }
+    let n = states as f64;
+    let quantities = [
+        ("2R", 2.0 * radius),
+        ("n R^2 (the squared norm of the cube's corners)", n * radius * radius),
+        ("(2R)^n (the volume of the cube [-R, R]^n)", (2.0 * radius).powi(states as i32)),
+        ("the volume of the ball |x| <= R", bnb::ball_volume(states, radius)),
+    ];
+    match quantities.into_iter().find(|(_, v)| !(v.is_finite() && *v >= f64::MIN_POSITIVE)) {
+        None => Ok(()),
+        Some((quantity, value)) => {
+            let advice = if value.is_finite() { "larger" } else { "smaller" };
+            Err(CertifyError::RadiusRange { radius, states, quantity, value, advice })
+        }
+    }
 }
 
 /// Certify the claims of `problem`'s strategies on `|x_k| <= o.radius`.
 pub fn certify(problem: &Problem, o: &CertifyOptions) -> Result<CertifyReport, CertifyError> {
-    if !(o.radius.is_finite() && o.radius > 0.0) {
-        return Err(CertifyError::Radius(o.radius));
-    }
-    let network = claim::Network::of(o)?;
+    check_radius(o.radius, problem.model.states.len())?;
+    let network = network::Network::of(problem, o)?;
     let chosen = chosen(problem, o)?;
     let field = Field::new(&problem.model);
     let pool = crate::batch::thread_pool(o.threads).map_err(|e: BatchError| CertifyError::Pool(e.to_string()))?;
@@ -215,7 +274,7 @@ pub fn certify(problem: &Problem, o: &CertifyOptions) -> Result<CertifyReport, C
         });
         match claim {
             Ok((claim, text)) => {
-                let cert = pool.install(|| certify_one(problem, s, &field, claim, text, o));
+                let cert = pool.install(|| certify_one(problem, s, &field, (claim, text), report.network.as_ref(), o));
                 report.strategies.push(cert);
             }
             Err(reason) => report.skipped.push(Skipped { name: s.name.clone(), reason }),
@@ -243,20 +302,28 @@ fn hold_upper_at_origin(s: &NamedStrategy, field: &Field) -> Result<f64, String>
     claim::hold_upper(&s.strategy, field, &vec![Interval::new(-1.0, 1.0); field.n])
 }
 
+/// The longest hold over the whole region (for losses), by the sampler's formula, at the
+/// samples the quantizer may make of it.
+fn hold_sup(s: &NamedStrategy, field: &Field, net: Option<&network::Network>, radius: f64) -> f64 {
+    let Some(net) = net.filter(|n| n.losses > 0) else { return 0.0 };
+    let region = vec![Interval::new(-radius, radius); field.n];
+    let sample: Vec<Interval> = match net.cell(&region) {
+        Some(c) => region.iter().zip(&c).map(|(x, q)| *x + *q).collect(),
+        None => region,
+    };
+    claim::hold_upper(&s.strategy, field, &sample).unwrap_or(f64::INFINITY)
+}
+
 /// The search and the witness search for one strategy.
-fn certify_one(problem: &Problem, s: &NamedStrategy, field: &Field, claim: Claim, text: String, o: &CertifyOptions) -> StrategyCertificate {
+fn certify_one(problem: &Problem, s: &NamedStrategy, field: &Field, (claim, text): (Claim, String), net: Option<&network::Network>, o: &CertifyOptions) -> StrategyCertificate {
     let start = Instant::now();
     let n = field.n;
     let w: Vec<Interval> = problem.disturbances.channels.iter().map(|c| Interval::new(-c.bound, c.bound)).collect();
-    let p: Vec<Interval> = problem.model.parameters.iter().map(|q| Interval::new(q.range[0], q.range[1])).collect();
-    // The longest hold over the whole region (for losses), by the sampler's formula.
-    let h_sup = match o.losses {
-        0 => 0.0,
-        _ => claim::hold_upper(&s.strategy, field, &vec![Interval::new(-o.radius, o.radius); n]).unwrap_or(f64::INFINITY),
-    };
-    let judge = |b: &[Interval]| judge_box(s, field, claim, b, o, &w, &p, h_sup);
-    let found = bnb::search(bnb::orthants(n, o.radius), 2.0 * o.radius, o.max_boxes, judge);
-    let witness = if found.open.is_empty() { None } else { find_witness(problem, s, claim, &found, o) };
+    let p = parameter_box(problem);
+    let h_sup = hold_sup(s, field, net, o.radius);
+    let judge = judge::Judge { strategy: s, field, claim, radius: o.radius, order: o.order, w: &w, p: &p, net, h_sup };
+    let found = bnb::search(bnb::orthants(n, o.radius), 2.0 * o.radius, o.max_boxes, |b| judge.judge(b));
+    let witness = if found.open.is_empty() { None } else { find_witness(problem, s, claim, &found, net, o) };
     let open_volume: f64 = found.open.iter().map(|b| bnb::volume(&b.bounds)).sum();
     let verdict = match (&witness, found.open.is_empty()) {
         (Some(_), _) => Verdict::Refuted,
@@ -267,6 +334,7 @@ fn certify_one(problem: &Problem, s: &NamedStrategy, field: &Field, claim: Claim
         name: s.name.clone(),
         kind: s.kind.name(),
         claim: text,
+        model: net.map_or_else(|| "the loop without a network: the sample and its input held from t_k".into(), network::Network::describe),
         verdict,
         proved_fraction: (1.0 - open_volume / bnb::ball_volume(n, o.radius)).clamp(0.0, 1.0),
         undecided_volume: open_volume,
@@ -276,102 +344,37 @@ fn certify_one(problem: &Problem, s: &NamedStrategy, field: &Field, claim: Claim
         witness,
         origin: origin_note(s, field, claim),
         undecided: largest_open(&found),
+        reasons: reasons(&found),
     }
 }
 
-/// The outcome of one box. With a delay or losses (`h_sup` the longest hold over the region)
-/// the hold is stretched to `h + M h_sup + D` and, under a delay, enclosed in two phases
-/// (the hull of `kappa(X)` and the stale input on `[0, D]`, then `kappa(X)`).
-#[allow(clippy::too_many_arguments)]
-fn judge_box(s: &NamedStrategy, field: &Field, claim: Claim, b: &[Interval], o: &CertifyOptions, w: &[Interval], p: &[Interval], h_sup: f64) -> Outcome {
-    if norm(b).lo > o.radius {
-        return Outcome::Outside;
-    }
-    let t = match claim::hold_upper(&s.strategy, field, b) {
-        Ok(t) if t.is_finite() => claim::stretched_hold(t, h_sup, o),
-        _ => return Outcome::Open(f64::INFINITY),
-    };
-    // Under a delay, each packet must arrive before the next sample (see claim::Network).
-    if !t.is_finite() || (o.delay > 0.0 && claim::hold_lower(&s.strategy, field, b) < o.delay) {
-        return Outcome::Open(f64::INFINITY);
-    }
-    let at_origin = b.iter().all(|v| v.contains(0.0));
-    if let (Claim::Relative { .. }, true) = (claim, at_origin) {
-        if o.delay > 0.0 {
-            // The scaled enclosure at the origin holds the input kappa(x_k) fixed.
-            return Outcome::Open(f64::INFINITY);
+/// The box of the plant's parameters a proof covers: each parameter's range, widened to the
+/// values `[sweep]` gives it (the simulator runs every case, inside the range or not).
+pub(crate) fn parameter_box(problem: &Problem) -> Vec<Interval> {
+    let mut p: Vec<Interval> = problem.model.parameters.iter().map(|q| Interval::new(q.range[0], q.range[1])).collect();
+    for case in 0..problem.sweep.cases.len() {
+        for (b, v) in p.iter_mut().zip(problem.actual_of(case)) {
+            *b = b.hull(Interval::point(v));
         }
-        let still = w.iter().all(|v| v.lo == 0.0 && v.hi == 0.0);
-        return match origin::ratio_at_origin(field, claim, b, t, p).filter(|_| still) {
-            Some(r) if r <= 1.0 => Outcome::Proved(r),
-            Some(r) => Outcome::Open(r),
-            None => Outcome::Open(f64::INFINITY),
-        };
     }
-    let hold = Hold::new(field, b.to_vec(), w, p, o.order);
-    // Under a delay, the first D seconds in two phases: the hull of the stale and the new
-    // input (first order: the input switches inside), then kappa(X) from e(D).
-    let stale = (o.delay > 0.0).then(|| {
-        let mut first = Hold::new(field, b.to_vec(), w, p, 1);
-        first.u = claim::delayed_input(field, claim, b, &hold.u);
-        first
-    });
-    // One step over the hold; when that is too wide to prove the claim, steps of a quarter
-    // (the enclosure is then split in time: each step's range is taken from its own start).
-    let mut best = f64::INFINITY;
-    for pieces in TIME_SPLITS {
-        let r = match &stale {
-            Some(first) => two_phase_ratio(first, &hold, claim, b, (o.delay, t), t / pieces),
-            None => worst_ratio(&hold, claim, b, t, t / pieces),
-        };
-        if r <= 1.0 {
-            return Outcome::Proved(r);
+    p
+}
+
+/// The distinct reasons of the undecided boxes, in order of first appearance.
+fn reasons(found: &Search) -> Vec<String> {
+    let mut out: Vec<String> = Vec::new();
+    for why in found.open.iter().filter_map(|b| b.why.as_ref()) {
+        if out.len() < MAX_REPORTED_BOXES && !out.contains(why) {
+            out.push(why.clone());
         }
-        best = best.min(r);
     }
-    Outcome::Open(best)
-}
-
-/// The time splits `judge_box` tries, in order.
-const TIME_SPLITS: [f64; 2] = [1.0, 4.0];
-
-/// The largest ratio bound over the steps of an enclosure on `[0, t]` (NaN or `inf` when
-/// there is none), stopping at the first step above 1.
-fn worst_ratio(hold: &Hold<'_>, claim: Claim, b: &[Interval], t: f64, max_step: f64) -> f64 {
-    let mut worst: f64 = 0.0;
-    let steps = hold.steps(t, max_step, |step| {
-        let r = claim.ratio(b, &step.range);
-        worst = if r.is_nan() { f64::NAN } else { worst.max(r) };
-        worst <= 1.0
-    });
-    if steps.is_some() { worst } else { f64::INFINITY }
-}
-
-/// [`worst_ratio`] over a hold in two phases: `first` on `[0, d]`, then `then` from the
-/// enclosure of `e(d)` to `t` (`times = (d, t)`).
-fn two_phase_ratio(first: &Hold<'_>, then: &Hold<'_>, claim: Claim, b: &[Interval], times: (f64, f64), max_step: f64) -> f64 {
-    let (d, t) = times;
-    let worst = std::cell::Cell::new(0.0f64);
-    let judge = |step: &Step| {
-        let r = claim.ratio(b, &step.range);
-        worst.set(if r.is_nan() { f64::NAN } else { worst.get().max(r) });
-        worst.get() <= 1.0
-    };
-    let Some(phase1) = first.steps(d, max_step, judge) else { return f64::INFINITY };
-    match phase1.last() {
-        // Every step of the first phase is within the claim, up to d.
-        Some(last) if worst.get() <= 1.0 && last.t1 >= d => match then.steps_from(last.end.clone(), d, t, max_step, judge) {
-            Some(_) => worst.get(),
-            None => f64::INFINITY,
-        },
-        _ if worst.get().is_nan() => f64::NAN,
-        _ => worst.get().max(1.0 + f64::EPSILON),
-    }
+    out
 }
 
 /// Witness candidates: seeded points of the region and of the undecided boxes with the
-/// largest bounds, every parameter corner and disturbance corner.
-fn find_witness(problem: &Problem, s: &NamedStrategy, claim: Claim, found: &Search, o: &CertifyOptions) -> Option<Witness> {
+/// largest bounds, every parameter corner and disturbance corner; simulated on the network
+/// of the proof (its delay bound on every packet, no loss) when there is one.
+fn find_witness(problem: &Problem, s: &NamedStrategy, claim: Claim, found: &Search, net: Option<&network::Network>, o: &CertifyOptions) -> Option<Witness> {
     let mut rng = crate::sampling::SplitMix64(o.seed);
     let n = problem.model.states.len();
     let mut states: Vec<Vec<f64>> = crate::sampling::ball_points(n, 32, o.radius, o.seed);
@@ -387,7 +390,7 @@ fn find_witness(problem: &Problem, s: &NamedStrategy, claim: Claim, found: &Sear
         parameters: witness::parameter_points(problem),
         disturbances: witness::disturbance_points(problem),
     };
-    witness::search(problem, s, claim, &c)
+    witness::search(problem, s, claim, &c, net)
 }
 
 fn l2(x: &[f64]) -> f64 {
@@ -404,6 +407,7 @@ fn largest_open(found: &Search) -> Vec<BoxReport> {
             lower: b.bounds.iter().map(|v| v.lo).collect(),
             upper: b.bounds.iter().map(|v| v.hi).collect(),
             ratio: b.ratio.is_finite().then_some(b.ratio),
+            reason: b.why.clone(),
         })
         .collect()
 }

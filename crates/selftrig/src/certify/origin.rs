@@ -30,21 +30,25 @@ use super::field::{times, Field};
 pub const FACE_CUTS: usize = 4;
 
 /// The largest ratio bound over the cones covering the box `b` (which contains the origin as
-/// a corner or inside), or `None` when the scaling does not apply or an enclosure fails.
-pub(crate) fn ratio_at_origin(field: &Field, claim: Claim, b: &[Interval], t: f64, p: &[Interval]) -> Option<f64> {
+/// a corner or inside); `Err` with the reason when the scaling does not apply, or without one
+/// when an enclosure fails.
+pub(crate) fn ratio_at_origin(field: &Field, claim: Claim, b: &[Interval], t: f64, p: &[Interval]) -> Result<f64, Option<String>> {
     if !equilibrium(field, p) {
-        return None;
+        return Err(Some("the origin is not an equilibrium of the loop (f(0, kappa(0), 0, eta) = 0 and kappa(0) = 0 are needed)".into()));
+    }
+    if field.jacobians.is_none() {
+        return Err(Some("the field's derivatives cannot be formed for the scaled enclosure at the origin".into()));
     }
     let mut worst: f64 = 0.0;
     for z in faces(b) {
         let e = scaled_enclosure(field, &z, t, p)?;
         let r = claim.ratio(&z, &e);
         if r.is_nan() {
-            return None;
+            return Err(None);
         }
         worst = worst.max(r);
     }
-    Some(worst)
+    Ok(worst)
 }
 
 /// Whether `kappa(0) = 0` and `f(0, 0, 0, P) = 0` exactly.
@@ -88,22 +92,35 @@ fn faces(b: &[Interval]) -> Vec<Vec<Interval>> {
 }
 
 /// An enclosure of `e~` on `[0, t]` for `z` in the box `z` and every `s` in `[0, 1]`.
-fn scaled_enclosure(field: &Field, z: &[Interval], t: f64, p: &[Interval]) -> Option<Vec<Interval>> {
-    let j = field.jacobians.as_ref()?;
+fn scaled_enclosure(field: &Field, z: &[Interval], t: f64, p: &[Interval]) -> Result<Vec<Interval>, Option<String>> {
+    let j = field.jacobians.as_ref().ok_or(None)?;
     let unit = Interval::new(0.0, 1.0);
     let span = Interval::new(0.0, t);
     let seg: Vec<Interval> = z.iter().map(|v| unit * *v).collect();
+    if let Some(why) = field.control_undefined(&seg) {
+        return Err(Some(why));
+    }
     let v = times(&j.kx, &field.control_args(&seg), z);
     let vseg: Vec<Interval> = v.iter().map(|a| unit * *a).collect();
     let w = vec![Interval::point(0.0); field.nw];
-    let field_at = |e: &[Interval]| -> Vec<Interval> {
+    // [Y | V | 0 | P]: the points of the segments from the origin, and z + e~.
+    let args_at = |e: &[Interval]| -> (Vec<Interval>, Vec<Interval>) {
         let ze: Vec<Interval> = z.iter().zip(e).map(|(a, b)| *a + *b).collect();
         let y: Vec<Interval> = ze.iter().map(|a| unit * *a).collect();
-        let args = field.args(&y, &vseg, &w, p);
+        (field.args(&y, &vseg, &w, p), ze)
+    };
+    let field_at = |e: &[Interval]| -> Vec<Interval> {
+        let (args, ze) = args_at(e);
         let a = times(&j.fx, &args, &ze);
         let b = times(&j.fu, &args, &v);
         a.iter().zip(&b).map(|(a, b)| span * (*a + *b)).collect()
     };
-    let b = fixed_box(z.len(), field_at)?;
-    Some(field_at(&b))
+    let b = fixed_box(z.len(), field_at).ok_or(None)?;
+    // The mean-value form needs f defined, and without jumps, on the segments' hull (the
+    // classical derivatives do not bound the difference across a jump).
+    let (args, _) = args_at(&b);
+    if let Some(why) = field.undefined(&args).or_else(|| field.jump(&args, &seg)) {
+        return Err(Some(why));
+    }
+    Ok(field_at(&b))
 }

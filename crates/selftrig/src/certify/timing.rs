@@ -6,20 +6,51 @@
 //! enclosures of [`super::enclosure`].
 //!
 //! `tau_lo`: the largest `T` (bisection on `[0, cap]`, to 1/4096 of the cap) for which the
-//! enclosure of `e` on `[0, T]` proves the rule's ratio below 1. `tau_hi`: the end of the
-//! first step (steps of `cap / 256`) at whose end every enclosed deviation violates the rule:
-//! `min |e| >= delta` (Lebesgue), `min |e| >= c max |x_k + e|` (relative).
+//! enclosure of `e` on `[0, T]` proves the rule's ratio below 1. When nothing above
+//! `cap / 4096` is proved, the search goes on below it: the largest `cap / 4096 / 2^k` that is
+//! proved (a bisection on `k`), then a bisection between it and its double to 1/4096 of it,
+//! so that the resolution is relative to the time found and a long cap costs a few probes,
+//! never a zero. Times below the *floor*, the scenario's `zeno_floor` (an interval below it
+//! stops a run `zeno`), are not searched. `tau_hi`: the end of the first step (steps of
+//! `cap / 256`) at whose end every enclosed deviation violates the rule: `min |e| >= delta`
+//! (Lebesgue), `min |e| >= c max |x_k + e|` (relative).
+//!
+//! # The origin
+//!
+//! The relative rule `|x_k - x| <= c |x|` vanishes at `x_k = 0`, so no enclosure of `e`
+//! proves it on a box containing the origin. When the origin is an equilibrium of the loop
+//! and the plant has no disturbance, such a box gets the `tau_lo` proved in scaled
+//! coordinates over the cones from the origin ([`super::origin`]): the claim is scale-free
+//! there, so a `tau_lo` valid for the cone is valid for every point of the box. Otherwise (a
+//! disturbance moves `x` off the origin at once, or the origin is not an equilibrium) those
+//! boxes are left out.
+//!
+//! # What a table holds
+//!
+//! Every box of the table has `tau_lo >= floor > 0`, so a `region-table` strategy reads every
+//! table [`timing_table`] returns ([`RegionTable::check`] is run on it). A box with nothing
+//! proved above the floor is **left out** of the table ([`LeftOut`], with why): the strategy's
+//! fallback covers it, and the report and the file (`left_out`) say so. When no box is left,
+//! there is no table ([`TimingError::NothingProved`]).
+//!
+//! # Networks
+//!
+//! The table is of the plant without a network: the input switches at the sampling instant.
+//! Delays, losses and a quantizer change when the rule fires, so a scenario with a
+//! `[network]` section is refused ([`TimingError::Network`]).
 
 use rayon::prelude::*;
 use selftrig_expr::Interval;
+use serde::Serialize;
 
 use super::claim::Claim;
 use super::enclosure::Hold;
 use super::field::{norm, Field};
+use super::{check_radius, CertifyError};
 use crate::scenario::Problem;
-use crate::strategy::region::{rule_text, Region, RegionTable};
+use crate::strategy::region::{parse_rule, rule_text, Region, RegionTable, TableError};
 
-/// Settings of [`timing`].
+/// Settings of [`timing_table`] and [`timing`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TimingOptions {
     /// Radius of the region.
@@ -36,31 +67,259 @@ pub struct TimingOptions {
 /// The most boxes a timing table may have before those outside the ball are dropped.
 pub const MAX_TIMING_BOXES: u64 = 1 << 20;
 
+/// The bisections of `tau_lo` stop at this fraction of the interval they start from.
+const RESOLUTION: f64 = 4096.0;
+
+/// The floor when the scenario's `zeno_floor` is shorter (the enclosures' shortest steps, a
+/// 4096th of the time, stay normal numbers).
+pub const SHORTEST_TIME: f64 = 1e-300;
+
+/// Why no table is made.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum TimingError {
+    /// A radius [`check_radius`] refuses.
+    #[error(transparent)]
+    Radius(#[from] CertifyError),
+    /// The cap is not positive and finite.
+    #[error("the cap must be a positive finite number of seconds, got {cap}")]
+    Cap {
+        /// The cap given.
+        cap: f64,
+    },
+    /// The cap is below the floor: every `tau_lo` would be.
+    #[error("the cap of {cap} s is below the scenario's zeno_floor of {floor} s: every tau_lo would stop a run `zeno`; give a larger cap")]
+    CapBelowFloor {
+        /// The cap given.
+        cap: f64,
+        /// The floor.
+        floor: f64,
+    },
+    /// More boxes than [`MAX_TIMING_BOXES`].
+    #[error("depth {depth} gives 2^{} boxes for {states} states, more than the limit of {MAX_TIMING_BOXES}: give a smaller depth", boxes_exponent(.depth, .states))]
+    Depth {
+        /// The depth given.
+        depth: u32,
+        /// The model's states.
+        states: usize,
+    },
+    /// The scenario has a `[network]`, which the table does not model.
+    #[error(
+        "the timing table is of the plant without a network, and the scenario has a [network] section (its delays, losses \
+         and quantizer change when the rule fires): tabulate a copy of the scenario without [network]"
+    )]
+    Network,
+    /// The claim's rule is not one a table can state.
+    #[error("{0}")]
+    Rule(#[from] crate::strategy::region::RuleError),
+    /// No box has a `tau_lo` of at least the floor.
+    #[error(
+        "none of the {boxes} boxes has a certified tau_lo of at least {floor} s (the floor: the scenario's zeno_floor), \
+         so there is no table; smaller boxes (a larger depth) or a smaller radius give tighter enclosures"
+    )]
+    NothingProved {
+        /// The boxes of the partition in the ball.
+        boxes: usize,
+        /// The floor \[s\].
+        floor: f64,
+    },
+    /// The table fails the check a `region-table` strategy makes (never expected: every box
+    /// is built to pass it).
+    #[error("the table built fails the check of a region-table strategy: {0}")]
+    Table(TableError),
+}
+
+/// Why a box of the partition is left out of the table.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Why {
+    /// It holds the origin, the rule is relative and the plant has a disturbance (which moves
+    /// `x` off the origin at once: the rule may fire at once).
+    OriginDisturbed,
+    /// It holds the origin, the rule is relative, and the scaled enclosure does not apply (the
+    /// origin is not an equilibrium of the loop, or the field's derivatives cannot be formed).
+    OriginNotScaled,
+    /// No `tau_lo` of at least the floor is proved (the enclosure fails, or the rule may fire
+    /// sooner).
+    NotProved,
+}
+
+impl Why {
+    /// The reason in words.
+    pub fn describe(self) -> &'static str {
+        match self {
+            Why::OriginDisturbed => "it holds the origin, where the relative rule vanishes, and the disturbance moves x off it at once",
+            Why::OriginNotScaled => "it holds the origin, where the relative rule vanishes, and the scaled enclosure there does not apply",
+            Why::NotProved => "no tau_lo of at least the floor is proved on it",
+        }
+    }
+}
+
+/// A box of the partition that is not in the table.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct LeftOut {
+    /// Lower corner.
+    pub lower: Vec<f64>,
+    /// Upper corner.
+    pub upper: Vec<f64>,
+    /// Why.
+    pub why: Why,
+}
+
+/// A timing table and what it leaves out.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Timing {
+    /// The table (every box with `floor <= tau_lo`).
+    pub table: RegionTable,
+    /// The boxes of the partition (in the ball) that are not in it, in partition order.
+    pub left_out: Vec<LeftOut>,
+    /// How the boxes containing the origin were handled.
+    pub origin: String,
+    /// The shortest `tau_lo` searched \[s\]: the scenario's `zeno_floor` (at least
+    /// [`SHORTEST_TIME`]).
+    pub floor: f64,
+}
+
+/// The table as `certify --timing --out FILE` writes it: `{"rule", "regions"}`, and
+/// `"left_out"` (the boxes not in it, with why) when there are any.
+#[derive(Serialize)]
+struct TableFile<'a> {
+    rule: &'a str,
+    regions: &'a [Region],
+    #[serde(skip_serializing_if = "<[LeftOut]>::is_empty")]
+    left_out: &'a [LeftOut],
+}
+
+impl Timing {
+    /// The JSON of the table file (see [`RegionTable::from_json`], which reads it back).
+    pub fn file_json(&self) -> serde_json::Result<String> {
+        serde_json::to_string_pretty(&TableFile { rule: &self.table.rule, regions: &self.table.regions, left_out: &self.left_out })
+    }
+}
+
+/// Checks the options of [`timing_table`] on `problem`: the radius ([`check_radius`]), the
+/// cap (positive, finite, at least the floor), the depth (at most [`MAX_TIMING_BOXES`]
+/// boxes) and no `[network]`.
+pub fn check(problem: &Problem, o: &TimingOptions) -> Result<(), TimingError> {
+    let states = problem.model.states.len();
+    check_radius(o.radius, states)?;
+    if !(o.cap.is_finite() && o.cap > 0.0) {
+        return Err(TimingError::Cap { cap: o.cap });
+    }
+    let floor = floor_of(problem);
+    if o.cap < floor {
+        return Err(TimingError::CapBelowFloor { cap: o.cap, floor });
+    }
+    if boxes_exponent(&o.depth, &states) > u64::from(MAX_TIMING_BOXES.trailing_zeros()) {
+        return Err(TimingError::Depth { depth: o.depth, states });
+    }
+    if problem.network.is_some() {
+        return Err(TimingError::Network);
+    }
+    Ok(())
+}
+
 /// The timing table of `claim`'s rule on `problem`'s plant (parameters in their ranges,
-/// disturbances in their bounds): the table a `region-table` strategy reads
-/// ([`crate::strategy::region`]).
+/// disturbances in their bounds), checked: the options ([`check`]), and the table itself is
+/// one a `region-table` strategy reads ([`crate::strategy::region`]), with the boxes it
+/// leaves out.
+pub fn timing_table(problem: &Problem, claim: Claim, o: &TimingOptions) -> Result<Timing, TimingError> {
+    check(problem, o)?;
+    parse_rule(&rule_text(&claim.rule()).unwrap_or_default())?;
+    let t = build(problem, claim, o);
+    if t.table.regions.is_empty() {
+        return Err(TimingError::NothingProved { boxes: t.left_out.len(), floor: t.floor });
+    }
+    t.table.check(problem.model.states.len()).map_err(TimingError::Table)?;
+    t.table.claim().map_err(|e| TimingError::Table(e.into()))?;
+    Ok(t)
+}
+
+/// The table of [`timing_table`] without its checks (the boxes it leaves out dropped): for
+/// callers whose problem has no `[network]` and whose options [`check`] accepts.
 pub fn timing(problem: &Problem, claim: Claim, o: &TimingOptions) -> RegionTable {
+    build(problem, claim, o).table
+}
+
+/// `n + depth`: a table has `2^(n + depth)` boxes before those outside the ball are dropped.
+pub fn boxes_exponent(depth: &u32, states: &usize) -> u64 {
+    u64::from(*depth) + *states as u64
+}
+
+/// The floor of `problem` (see the [module docs](self)).
+fn floor_of(problem: &Problem) -> f64 {
+    problem.settings.zeno_floor.max(SHORTEST_TIME)
+}
+
+/// What every box's search needs.
+struct Context<'a> {
+    field: &'a Field,
+    claim: Claim,
+    w: Vec<Interval>,
+    p: Vec<Interval>,
+    order: usize,
+    cap: f64,
+    floor: f64,
+    /// No disturbance.
+    still: bool,
+}
+
+/// The table and the boxes left out.
+fn build(problem: &Problem, claim: Claim, o: &TimingOptions) -> Timing {
     let field = Field::new(&problem.model);
     let w: Vec<Interval> = problem.disturbances.channels.iter().map(|c| Interval::new(-c.bound, c.bound)).collect();
     let p: Vec<Interval> = problem.model.parameters.iter().map(|q| Interval::new(q.range[0], q.range[1])).collect();
-    let mut boxes = super::bnb::orthants(field.n, o.radius);
+    let still = w.iter().all(|v| v.lo == 0.0 && v.hi == 0.0);
+    let cx = Context { field: &field, claim, w, p, order: o.order, cap: o.cap, floor: floor_of(problem), still };
+    let boxes = partition(field.n, o);
+    let judged: Vec<Result<Region, LeftOut>> = boxes.par_iter().map(|b| region(&cx, b)).collect();
+    let (mut regions, mut left_out) = (Vec::new(), Vec::new());
+    for r in judged {
+        match r {
+            Ok(r) => regions.push(r),
+            Err(l) => left_out.push(l),
+        }
+    }
+    let origin = origin_note(&cx, &boxes, &left_out);
+    Timing { table: RegionTable { rule: rule_text(&claim.rule()).unwrap_or_default(), regions }, left_out, origin, floor: cx.floor }
+}
+
+/// The boxes of the partition that meet the ball.
+fn partition(n: usize, o: &TimingOptions) -> Vec<Vec<Interval>> {
+    let mut boxes = super::bnb::orthants(n, o.radius);
     for _ in 0..o.depth {
         boxes = boxes.iter().flat_map(|b| super::bnb::bisect(b)).collect();
     }
     boxes.retain(|b| norm(b).lo <= o.radius);
-    let regions = boxes
-        .par_iter()
-        .map(|b| {
-            let hold = Hold::new(&field, b.clone(), &w, &p, o.order);
-            Region {
-                lower: b.iter().map(|v| v.lo).collect(),
-                upper: b.iter().map(|v| v.hi).collect(),
-                tau_lo: tau_lo(&hold, claim, o.cap),
-                tau_hi: tau_hi(&hold, claim, o.cap),
-            }
-        })
-        .collect();
-    RegionTable { rule: rule_text(&claim.rule()).unwrap_or_default(), regions }
+    boxes
+}
+
+/// Whether the relative rule's box `b` holds the origin (where it is proved by scaling).
+fn at_origin(claim: Claim, b: &[Interval]) -> bool {
+    matches!(claim, Claim::Relative { .. }) && b.iter().all(|v| v.contains(0.0))
+}
+
+/// The box `b` with its intervals, or why it is left out.
+fn region(cx: &Context<'_>, b: &[Interval]) -> Result<Region, LeftOut> {
+    let out = |why| LeftOut { lower: b.iter().map(|v| v.lo).collect(), upper: b.iter().map(|v| v.hi).collect(), why };
+    let (tau_lo, tau_hi) = if at_origin(cx.claim, b) {
+        if !cx.still {
+            return Err(out(Why::OriginDisturbed));
+        }
+        if let Err(Some(_)) = super::origin::ratio_at_origin(cx.field, cx.claim, b, cx.floor, &cx.p) {
+            return Err(out(Why::OriginNotScaled));
+        }
+        // (The rule cannot be proved to fire at x_k = 0, where x stays: no tau_hi.)
+        let holds = |t: f64| matches!(super::origin::ratio_at_origin(cx.field, cx.claim, b, t, &cx.p), Ok(r) if r < 1.0);
+        (tau_lo(holds, cx.cap, cx.floor), None)
+    } else {
+        let hold = Hold::new(cx.field, b.to_vec(), &cx.w, &cx.p, cx.order);
+        let lo = tau_lo(|t| holds_until(&hold, cx.claim, t), cx.cap, cx.floor);
+        (lo, if lo >= cx.floor { tau_hi(&hold, cx.claim, cx.cap) } else { None })
+    };
+    if tau_lo.is_nan() || tau_lo < cx.floor {
+        return Err(out(Why::NotProved));
+    }
+    Ok(Region { lower: b.iter().map(|v| v.lo).collect(), upper: b.iter().map(|v| v.hi).collect(), tau_lo, tau_hi })
 }
 
 /// Whether the enclosure on `[0, t]` keeps the rule's ratio below 1.
@@ -76,21 +335,58 @@ fn holds_until(hold: &Hold<'_>, claim: Claim, t: f64) -> bool {
     steps.is_some() && ok
 }
 
-/// `tau_lo` by bisection (see the module documentation).
-fn tau_lo(hold: &Hold<'_>, claim: Claim, cap: f64) -> f64 {
-    if holds_until(hold, claim, cap) {
+/// `tau_lo`: the longest time `holds` is proved for (see the module documentation); 0 when
+/// none of at least `floor` is.
+fn tau_lo(holds: impl Fn(f64) -> bool, cap: f64, floor: f64) -> f64 {
+    if holds(cap) {
         return cap;
     }
-    let (mut lo, mut hi) = (0.0, cap);
-    while hi - lo > cap / 4096.0 {
+    let lo = bisect(&holds, 0.0, cap, cap / RESOLUTION);
+    if lo > 0.0 {
+        return lo;
+    }
+    match below_resolution(&holds, cap / RESOLUTION, floor) {
+        Some(t) => bisect(&holds, t, 2.0 * t, t / RESOLUTION),
+        None => 0.0,
+    }
+}
+
+/// The bisection of `[lo, hi]` (`holds(lo)` known or `lo = 0`, `holds(hi)` refused) down to
+/// `resolution`: the last time proved.
+fn bisect(holds: &impl Fn(f64) -> bool, mut lo: f64, mut hi: f64, resolution: f64) -> f64 {
+    while hi - lo > resolution {
         let mid = 0.5 * (lo + hi);
-        if holds_until(hold, claim, mid) {
+        if holds(mid) {
             lo = mid;
         } else {
             hi = mid;
         }
     }
     lo
+}
+
+/// The largest `top / 2^k` (`k >= 1`, at least `floor`) that `holds` proves, by a bisection on
+/// `k` (`holds(top)` refused); `None` when not even the smallest is proved.
+fn below_resolution(holds: &impl Fn(f64) -> bool, top: f64, floor: f64) -> Option<f64> {
+    // Two factors, each a normal power of two, so that every product is exact.
+    let at = |k: i32| top * 0.5f64.powi(k / 2) * 0.5f64.powi(k - k / 2);
+    let mut deepest = (top.log2() - floor.log2()).floor() as i32;
+    while deepest > 0 && at(deepest) < floor {
+        deepest -= 1;
+    }
+    if deepest < 1 || !holds(at(deepest)) {
+        return None;
+    }
+    let (mut refused, mut proved) = (0, deepest);
+    while proved - refused > 1 {
+        let mid = refused + (proved - refused) / 2;
+        if holds(at(mid)) {
+            proved = mid;
+        } else {
+            refused = mid;
+        }
+    }
+    Some(at(proved))
 }
 
 /// `tau_hi`: the end of the first step at whose end the rule has certainly fired.
@@ -111,4 +407,30 @@ fn tau_hi(hold: &Hold<'_>, claim: Claim, cap: f64) -> Option<f64> {
         !done
     })?;
     fired
+}
+
+/// How the boxes containing the origin were handled, for the report.
+fn origin_note(cx: &Context<'_>, boxes: &[Vec<Interval>], left_out: &[LeftOut]) -> String {
+    let Claim::Relative { .. } = cx.claim else {
+        return "the Lebesgue rule does not vanish at the origin: the boxes containing it are enclosed like any other".into();
+    };
+    let at: Vec<&Vec<Interval>> = boxes.iter().filter(|b| at_origin(cx.claim, b)).collect();
+    let out = left_out.iter().filter(|l| l.lower.iter().zip(&l.upper).all(|(a, b)| *a <= 0.0 && 0.0 <= *b)).count();
+    let head = "the relative rule vanishes at x_k = 0";
+    let why = if !cx.still {
+        "the plant has a disturbance, which moves x off the origin at once (the rule may fire at once)".to_string()
+    } else {
+        match at.first().map(|b| super::origin::ratio_at_origin(cx.field, cx.claim, b, cx.floor, &cx.p)) {
+            Some(Err(Some(reason))) => reason,
+            _ if out == 0 => {
+                return format!(
+                    "{head}: each of the {} boxes containing the origin has the tau_lo proved in scaled coordinates x_k = s z over the \
+                     cones from the origin (an equilibrium without disturbance), valid at every point of the box",
+                    at.len()
+                )
+            }
+            _ => format!("the scaled enclosure over the cones from the origin proves no tau_lo of at least {} s on some", cx.floor),
+        }
+    };
+    format!("{head}: {why}: {out} of the {} boxes containing the origin are left out of the table (a region-table strategy's fallback covers them)", at.len())
 }

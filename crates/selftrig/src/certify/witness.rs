@@ -7,10 +7,11 @@ use std::collections::BTreeMap;
 use serde::Serialize;
 
 use super::claim::Claim;
+use super::network::Network;
 use crate::model::{Channel, Disturbances, Segment};
 use crate::sampling::SplitMix64;
 use crate::scenario::{NamedStrategy, Problem};
-use crate::sim::{Monitor, Quiet, Simulator};
+use crate::sim::{self, Monitor, Quiet, Simulator};
 use crate::strategy::EventRule;
 
 /// A violation the simulator confirms (ratio measured / allowed above `1 + CONFIRM_TOL`).
@@ -39,9 +40,10 @@ pub(crate) struct Candidates {
     pub(crate) disturbances: Vec<Vec<f64>>,
 }
 
-/// The parameter vectors tried: the corners of the ranges (up to 16), nominal and actual.
+/// The parameter vectors tried: the corners of the box the proof covers (up to 16; the
+/// ranges widened to the `[sweep]` values), nominal and actual.
 pub(crate) fn parameter_points(problem: &Problem) -> Vec<Vec<f64>> {
-    let ranges: Vec<[f64; 2]> = problem.model.parameters.iter().map(|p| p.range).collect();
+    let ranges: Vec<[f64; 2]> = super::parameter_box(problem).iter().map(|p| [p.lo, p.hi]).collect();
     let mut out = corners(&ranges);
     out.push(problem.nominal.clone());
     out.push(problem.actual.clone());
@@ -83,12 +85,13 @@ pub(crate) fn box_points(lower: &[f64], upper: &[f64], count: usize, rng: &mut S
 }
 
 /// The worst simulated case over the candidates, when it violates the claim.
-pub(crate) fn search(problem: &Problem, s: &NamedStrategy, claim: Claim, c: &Candidates) -> Option<Witness> {
+pub(crate) fn search(problem: &Problem, s: &NamedStrategy, claim: Claim, c: &Candidates, net: Option<&Network>) -> Option<Witness> {
+    let link = net.map(|n| link_of(problem, n));
     let mut worst: Option<Witness> = None;
     for x in &c.states {
         for p in &c.parameters {
             for w in &c.disturbances {
-                if let Some(found) = simulate(problem, s, claim, x, p, w) {
+                if let Some(found) = simulate(problem, s, claim, (x, p, w), link.as_ref()) {
                     match &worst {
                         Some(b) if b.ratio >= found.ratio => {}
                         _ => worst = Some(found),
@@ -100,10 +103,36 @@ pub(crate) fn search(problem: &Problem, s: &NamedStrategy, claim: Claim, c: &Can
     worst.filter(|w| w.ratio > 1.0 + CONFIRM_TOL)
 }
 
-/// One hold interval from `x_k` on the plant with parameters `p` and constant disturbance `w`:
-/// the run's horizon is the strategy's own `h(x_k)`, so the run is that interval.
-pub(crate) fn simulate(problem: &Problem, s: &NamedStrategy, claim: Claim, x: &[f64], p: &[f64], w: &[f64]) -> Option<Witness> {
-    let h = super::hold_of(problem, s, x)?;
+/// The simulator's network for a witness of the model `n`: every packet delayed by the bound,
+/// none lost (a behaviour the model allows), the quantizer, sampler site, timeout and
+/// initial input of the scenario.
+fn link_of(problem: &Problem, n: &Network) -> sim::network::Network {
+    let base = problem.network.clone();
+    sim::network::Network {
+        delay: sim::network::Delay::Constant(n.delay),
+        dropout: sim::network::Dropout::default(),
+        quantizer: base.as_ref().and_then(|b| b.quantizer),
+        sampler: base.as_ref().map_or_else(Default::default, |b| b.sampler),
+        timeout: n.timeout,
+        initial_input: n.initial_input.clone(),
+        seed: 0,
+    }
+}
+
+/// One hold interval from `x_k` on the plant with parameters `p` and constant disturbance `w`
+/// (`(x, p, w)`): the run's horizon is the strategy's own `h(x_k)` (of `q(x_k)` on a network,
+/// then until that sample's input is replaced), so the run is that interval.
+pub(crate) fn simulate(problem: &Problem, s: &NamedStrategy, claim: Claim, (x, p, w): (&[f64], &[f64], &[f64]), link: Option<&sim::network::Network>) -> Option<Witness> {
+    let h = match link {
+        Some(l) => {
+            let mut q = x.to_vec();
+            l.quantize(x, &mut q);
+            let h = super::hold_of(problem, s, &q)?;
+            let d = l.delay_bound();
+            if l.sampler == sim::network::SamplerSite::Controller { h.max(2.0 * d) + d } else { h + d }
+        }
+        None => super::hold_of(problem, s, x)?,
+    };
     let mut settings = problem.settings.clone();
     settings.horizon = h;
     let channels = w
@@ -117,7 +146,8 @@ pub(crate) fn simulate(problem: &Problem, s: &NamedStrategy, claim: Claim, x: &[
         Claim::Relative { c } => Some(EventRule::Relative { c }),
         Claim::Deviation { .. } => None,
     };
-    let r = sim.run_monitored(&s.strategy, x, &mut Quiet, &Monitor { rule: rule.as_ref(), parameter_path: &[] });
+    let monitor = Monitor { rule: rule.as_ref(), parameter_path: &[] };
+    let r = sim.run_on_network(&s.strategy, x, &mut Quiet, &monitor, link.map(|l| (l, 0)));
     let (ratio, t) = match (claim, r.rule_check) {
         (Claim::Deviation { limit }, _) => (r.max_deviation / limit, r.max_deviation_t),
         (Claim::Relative { .. }, Some(k)) => (k.ratio, k.t),

@@ -5,7 +5,9 @@
 //! after a sample anywhere in the box (for every parameter in its range and every admissible
 //! disturbance), and optionally `tau_hi`, a time by which it has fired. It is the `"timing"`
 //! object of `selftrig certify --timing --format json` and the whole content of the file
-//! `certify --timing --out FILE` writes; [`RegionTable::from_json`] reads either.
+//! `certify --timing --out FILE` writes; [`RegionTable::from_json`] reads either. Beside
+//! `rule` and `regions` that file may hold `left_out`: the boxes of the partition that are not
+//! in the table, with why (read past: the fallback covers every point outside the boxes).
 //!
 //! A `region-table` strategy ([`RegionTrigger`]) holds, after a sample `x_k`, for the
 //! `tau_lo` of the box that holds `x_k`, and outside every box for its `fallback` formula
@@ -216,7 +218,8 @@ pub fn rule_text(rule: &EventRule) -> Option<String> {
 }
 
 impl RegionTable {
-    /// Reads a table from JSON text: the bare object `{"rule", "regions"}`, or a document
+    /// Reads a table from JSON text: the bare object `{"rule", "regions"}` (with, optionally,
+    /// `"left_out"`, not read: see the [module docs](self)), or a document
     /// with the object under a top-level key `"timing"` (its other keys ignored). Checks
     /// the form and the count of boxes, not their values ([`RegionTable::check`]).
     pub fn from_json(text: &str) -> Result<RegionTable, TableError> {
@@ -330,6 +333,7 @@ impl<'de> Visitor<'de> for DocumentVisitor {
     }
     fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<TimingDocument, A::Error> {
         let (mut timing, mut rule, mut regions, mut other) = (None::<RegionTable>, None::<String>, None::<Regions>, None::<String>);
+        let mut left_out = false;
         while let Some(key) = map.next_key::<String>()? {
             match key.as_str() {
                 "timing" if timing.is_some() => return Err(de::Error::duplicate_field("timing")),
@@ -338,6 +342,13 @@ impl<'de> Visitor<'de> for DocumentVisitor {
                 "rule" => rule = Some(map.next_value()?),
                 "regions" if regions.is_some() => return Err(de::Error::duplicate_field("regions")),
                 "regions" => regions = Some(map.next_value()?),
+                // The boxes `certify --timing` left out, with why: for the reader; the
+                // fallback covers every point outside the boxes anyway.
+                "left_out" if left_out => return Err(de::Error::duplicate_field("left_out")),
+                "left_out" => {
+                    left_out = true;
+                    map.next_value::<de::IgnoredAny>()?;
+                }
                 _ => {
                     other.get_or_insert(selftrig_expr::excerpt(&key));
                     map.next_value::<de::IgnoredAny>()?;

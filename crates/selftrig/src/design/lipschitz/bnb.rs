@@ -263,7 +263,7 @@ impl Search<'_> {
 /// The widest side of the box `b` (widths relative to `scale`, the initial box) among the
 /// `splittable` coordinates, with its midpoint; `None` if no side can be halved in floating
 /// point.
-fn widest_side(b: &[Interval], splittable: &[usize], scale: &[f64]) -> Option<(usize, f64)> {
+pub(super) fn widest_side(b: &[Interval], splittable: &[usize], scale: &[f64]) -> Option<(usize, f64)> {
     let mut pick = None;
     let mut widest = 0.0;
     for &i in splittable {

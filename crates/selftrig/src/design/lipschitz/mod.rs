@@ -66,6 +66,21 @@
 //!   The upper bound is the largest bound of all the boxes left, so it is a true bound of the
 //!   supremum whatever the stopping reason.
 //!
+//! # Before any bound: defined and continuous
+//!
+//! Interval enclosures clip to their functions' domains and the symbolic derivatives are the
+//! classical ones, so neither says anything of a field that is undefined or jumps. Before the
+//! searches, the control law is checked on the ball, and the dynamics on the plant's region
+//! (`x` in the ball, `u` in the hull of `U`, `w`, `eta` in their boxes), by a bisection of the
+//! region (`checks.rs`): a box on which an expression may be undefined
+//! ([`selftrig_expr::Program::undefined_on`]: `sqrt` of a negative, `x^1.5` of a negative base,
+//! a division by 0, ...) refuses the region with [`LipschitzError::Undefined`], one on which the
+//! control law, or the dynamics in a state or an input, may jump ([`selftrig_expr::Jumps`]:
+//! `sign` of an argument that can be 0, `atan2` on its branch cut) with
+//! [`LipschitzError::Discontinuous`]: no finite `L` is reported for them. (The kinks of `abs`,
+//! `min` and `max` are no obstacle: their derivatives' enclosures contain the generalized
+//! gradient.)
+//!
 //! The two factors are each driven to the tolerance `tol' = sqrt(1 + tol) - 1`, so that the
 //! product `L` reaches `(upper - lower) <= tol * lower` when both converge. The input set `U`
 //! is enclosed first: each end of the range of each `kappa_j` over the ball is a maximum found
@@ -93,14 +108,16 @@
 //! an interval matrix. The `f64` Jacobi and largest singular value are [`crate::linalg`]'s.
 
 mod bnb;
+mod checks;
 mod domain;
 mod norm_bound;
 
 use std::fmt;
 
-use selftrig_expr::{parse, Ast, ExprError, Interval, Program};
+use selftrig_expr::{parse, Ast, ExprError, Interval, Jump, Jumps, Program, Undefined};
 
 use self::bnb::{done, maximise, Optimum, Scalar};
+use self::checks::{continuous, defined, Checked, Jumpy};
 use self::domain::Domain;
 use self::norm_bound::MatrixNorm;
 use crate::model::{Disturbances, Model};
@@ -261,6 +278,29 @@ pub enum LipschitzError {
         /// Where: the point or the box.
         at: String,
     },
+    /// The dynamics or the control law may be undefined on part of the region (a function's
+    /// argument leaves its domain, or reaches a pole): a bound there, from enclosures that clip
+    /// to the domain, would be a bound over a plant that does not exist.
+    #[error("{what} may be undefined on the region: {undefined}, {at}")]
+    Undefined {
+        /// Which expression, with its text.
+        what: String,
+        /// The function and its argument's interval on the box.
+        undefined: Undefined,
+        /// The box (`on the box x in [..], ...`).
+        at: String,
+    },
+    /// The dynamics (in a state or an input) or the control law may jump on the region: a
+    /// discontinuous field has no finite Lipschitz constant, whatever its derivative says.
+    #[error("{what} may be discontinuous on the region: {jump}, {at}; a jump has no finite Lipschitz constant")]
+    Discontinuous {
+        /// Which expression, with its text.
+        what: String,
+        /// The call that may jump and its arguments' intervals on the box.
+        jump: Jump,
+        /// The box (`on the box x in [..], ...`).
+        at: String,
+    },
 }
 
 /// The declared bounds `|w_i| <= bound_i` of a disturbance set, in channel order (the second
@@ -291,7 +331,8 @@ pub fn disturbance_bounds(d: &Disturbances) -> Vec<f64> {
 /// # Errors
 ///
 /// See [`LipschitzError`]: invalid radius or tolerance, no inputs, bounds or ranges that are
-/// not usable, expressions that fail to differentiate, or that evaluate to NaN or infinity at
+/// not usable, expressions that fail to differentiate, a control law or dynamics that may be
+/// undefined or discontinuous on the region, or expressions that evaluate to NaN or infinity at
 /// a sample point or to an empty enclosure over a box (the message says where).
 pub fn lipschitz(
     model: &Model,
@@ -305,9 +346,12 @@ pub fn lipschitz(
     let budget = s.max_boxes.max(1);
     let (kappa, dk) = controller(model)?;
     let df = plant_jacobian(model)?;
+    let (field, field_jumps) = plant_field(model)?;
 
     // The ball alone: kappa's ranges and L_{kappa,x}.
     let ball = Domain { n, radius: r, outer: vec![(-r, r); n], inner: vec![(-r, r); n], names: model.states.clone() };
+    defined(&ball, &Checked { programs: &kappa.programs, labels: &kappa.labels })?;
+    continuous(&ball, &controller_jumps(model)?)?;
     let ball_seeds = ball.seeds(s.samples, s.seed);
     let u = input_set(&ball, &ball_seeds, &kappa, factor_tol, budget)?;
     let kx_obj = MatrixNorm { rows: m, cols: n, entries: &dk.programs, labels: &dk.labels };
@@ -315,6 +359,8 @@ pub fn lipschitz(
 
     // The plant: x in the ball, u in U, w in its box, eta in D_eta.
     let plant = plant_domain(model, r, &u, disturbance_bounds);
+    defined(&plant, &Checked { programs: &field.programs, labels: &field.labels })?;
+    continuous(&plant, &field_jumps)?;
     let plant_seeds = plant.seeds(s.samples, s.seed ^ 0x5EED_F00D);
     let fu_obj = MatrixNorm { rows: n, cols: m, entries: &df.programs, labels: &df.labels };
     let ofu = maximise(&plant, &fu_obj, &plant_seeds, factor_tol, 0.0, budget)?;
@@ -408,13 +454,8 @@ fn controller(model: &Model) -> Result<(Compiled, Compiled), LipschitzError> {
     let states: Vec<&str> = model.states.iter().map(String::as_str).collect();
     let mut kappa = Compiled { programs: Vec::with_capacity(m), labels: Vec::with_capacity(m) };
     let mut dk = Compiled { programs: Vec::with_capacity(m * n), labels: Vec::with_capacity(m * n) };
-    for (j, src) in model.controller_src.iter().enumerate() {
-        let what = format!("control law `{}`", model.inputs[j]);
-        let mut ast = parse(src).map_err(|error| expr_err(&what, src, error))?;
-        for p in &model.parameters {
-            ast = ast.substitute(&p.name, p.nominal);
-        }
-        let ast = ast.simplify();
+    for j in 0..m {
+        let (what, ast) = nominal_law(model, j)?;
         let text = ast.to_string();
         kappa.programs.push(ast.compile(&states).map_err(|error| expr_err(&what, &text, error))?);
         kappa.labels.push(format!("{what} = `{text}` (nominal parameters)"));
@@ -427,6 +468,54 @@ fn controller(model: &Model) -> Result<(Compiled, Compiled), LipschitzError> {
         }
     }
     Ok((kappa, dk))
+}
+
+/// The control law `kappa_j` with the nominal parameters substituted, simplified, and its
+/// description.
+fn nominal_law(model: &Model, j: usize) -> Result<(String, Ast), LipschitzError> {
+    let what = format!("control law `{}`", model.inputs[j]);
+    let src = &model.controller_src[j];
+    let mut ast = parse(src).map_err(|error| expr_err(&what, src, error))?;
+    for p in &model.parameters {
+        ast = ast.substitute(&p.name, p.nominal);
+    }
+    Ok((what, ast.simplify()))
+}
+
+/// The calls of the control law (nominal parameters) that may jump, over the states: `kappa`
+/// must be Lipschitz in `x`.
+fn controller_jumps(model: &Model) -> Result<Vec<Jumpy>, LipschitzError> {
+    let states: Vec<&str> = model.states.iter().map(String::as_str).collect();
+    let mut out = Vec::with_capacity(model.inputs.len());
+    for j in 0..model.inputs.len() {
+        let (what, ast) = nominal_law(model, j)?;
+        let text = ast.to_string();
+        let jumps = Jumps::new(&ast, &states).map_err(|error| expr_err(&what, &text, error))?;
+        out.push(Jumpy { jumps, label: format!("{what} = `{text}` (nominal parameters)") });
+    }
+    Ok(out)
+}
+
+/// The dynamics `f_i` over `[states | inputs | disturbances | parameters]`, and their calls that
+/// may jump in a state or an input (Lemma 1 needs `f` Lipschitz in `x` and `u`; see
+/// `checks.rs`).
+fn plant_field(model: &Model) -> Result<(Compiled, Vec<Jumpy>), LipschitzError> {
+    let xu = model.states.len() + model.inputs.len();
+    let field_vars = model.field_variables();
+    let field_vars: Vec<&str> = field_vars.iter().map(String::as_str).collect();
+    let mut field = Compiled { programs: Vec::new(), labels: Vec::new() };
+    let mut jumpy = Vec::new();
+    for (i, src) in model.dynamics_src.iter().enumerate() {
+        let what = format!("dynamics of `{}`", model.states[i]);
+        let ast = parse(src).map_err(|error| expr_err(&what, src, error))?;
+        field.programs.push(ast.compile(&field_vars).map_err(|error| expr_err(&what, src, error))?);
+        let mut jumps = Jumps::new(&ast, &field_vars).map_err(|error| expr_err(&what, src, error))?;
+        jumps.retain(|s| s.used_vars().iter().any(|&v| v < xu));
+        let label = format!("{what} = `{src}`");
+        field.labels.push(label.clone());
+        jumpy.push(Jumpy { jumps, label });
+    }
+    Ok((field, jumpy))
 }
 
 /// The plant's Jacobian `df/du` (`n x m`, row-major) over `[states | inputs | disturbances |
