@@ -35,10 +35,13 @@ fn text(r: &CertifyReport) -> String {
     if let Some(n) = &r.network {
         let stretch = if n.at_controller() { "max(h(x_k), 2 D)" } else { "h(x_k)" };
         let then = if n.losses == 0 { String::new() } else if n.at_controller() { format!(" + {} timeout", n.losses) } else { format!(" + {} h_sup", n.losses) };
-        out += &format!(
-            "{}: holds up to {stretch}{then} + D, the previous sample's input (within the claim of x_k) or the initial input in force for the first D seconds\n",
-            n.describe()
-        );
+        let phase = if n.delay > 0.0 {
+            " + D, the previous sample's input (within the claim of x_k) or the initial input in force for the first D seconds"
+        } else {
+            ""
+        };
+        let q = if n.quantizer.is_some() { "; the deviation from the quantized sample q(x_k), kappa and h of q(x_k)" } else { "" };
+        out += &format!("{}: holds up to {stretch}{then}{phase}{q}\n", n.describe());
     }
     for s in &r.strategies {
         out += &strategy_text(s);
@@ -71,14 +74,12 @@ fn strategy_text(s: &StrategyCertificate) -> String {
     if let Some(w) = &s.witness {
         let params: Vec<String> = w.parameters.iter().map(|(k, v)| format!("{k} = {v}")).collect();
         let dist: Vec<String> = w.disturbance.iter().map(|(k, v)| format!("{k} = {v}")).collect();
-        out += &format!(
-            "    witness (simulated): x_k = {:?}, {}{}, t = {:.6e} s after t_k, measured/allowed = {:.6}\n",
-            w.x_k,
-            params.join(", "),
-            if dist.is_empty() { String::new() } else { format!(", constant {}", dist.join(", ")) },
-            w.t,
-            w.ratio
-        );
+        let mut at = vec![format!("x_k = {:?}", w.x_k)];
+        at.extend(params);
+        if !dist.is_empty() {
+            at.push(format!("constant {}", dist.join(", ")));
+        }
+        out += &format!("    witness (simulated): {}, t = {:.6e} s after t_k, measured/allowed = {:.6}\n", at.join(", "), w.t, w.ratio);
     }
     if s.verdict != Verdict::Proved {
         for b in s.undecided.iter().take(3) {

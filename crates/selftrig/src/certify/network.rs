@@ -205,7 +205,7 @@ impl Network {
 
     /// The model, in words.
     pub fn describe(&self) -> String {
-        let mut parts = vec![format!("delays up to {} s", self.delay)];
+        let mut parts = vec![if self.delay > 0.0 { format!("delays up to {} s", self.delay) } else { "no delay".into() }];
         if self.losses > 0 {
             parts.push(format!("at most {} consecutive losses", self.losses));
         }

@@ -267,7 +267,7 @@ struct Context<'a> {
 fn build(problem: &Problem, claim: Claim, o: &TimingOptions) -> Timing {
     let field = Field::new(&problem.model);
     let w: Vec<Interval> = problem.disturbances.channels.iter().map(|c| Interval::new(-c.bound, c.bound)).collect();
-    let p: Vec<Interval> = problem.model.parameters.iter().map(|q| Interval::new(q.range[0], q.range[1])).collect();
+    let p = super::parameter_box(problem);
     let still = w.iter().all(|v| v.lo == 0.0 && v.hi == 0.0);
     let cx = Context { field: &field, claim, w, p, order: o.order, cap: o.cap, floor: floor_of(problem), still };
     let boxes = partition(field.n, o);
