@@ -128,3 +128,17 @@ fn a_plant_undefined_in_part_of_the_region_is_not_proved() {
         assert!(s.proved_fraction > 0.0, "{f}: the part where the plant is defined is still proved: {s:?}");
     }
 }
+
+#[test]
+fn a_sweep_beyond_the_range_is_covered() {
+    // x' = a x + u, u = -x, hold 0.1, delta = 0.15: for a in [0, 0.5] the deviation from
+    // x_k = 1 is at most 1 - e^-0.1 = 0.095; the sweep's a = 3 gives e^0.2 - 1 = 0.221.
+    assert!((0.2f64).exp() - 1.0 > 0.15 && 1.0 - (-0.1f64).exp() < 0.15);
+    let rule = "tau_star = 0.1\nrule = \"lebesgue\"\ndelta = 0.15";
+    let param = "[model.parameters.a]\nnominal = 0.0\nrange = [0.0, 0.5]";
+    let plain = only(&scalar("a*x + u", "-x", rule, param), 1.0);
+    assert_eq!(plain.verdict, Verdict::Proved, "{plain:?}");
+    let swept = only(&scalar("a*x + u", "-x", rule, &format!("{param}\n[sweep]\na = [0.2, 3.0]")), 1.0);
+    not_proved(&swept);
+    assert_eq!(swept.verdict, Verdict::Refuted, "the sweep's case is simulated as a witness: {swept:?}");
+}
