@@ -189,12 +189,14 @@ pub enum Command {
         /// A Lyapunov certificate (`selftrig lyapunov --format json`) whose M1 to use.
         #[arg(long, value_name = "FILE")]
         certificate: Option<PathBuf>,
-        /// Tune for transmission delays up to D [s] (the delay-aware rule on |x| <= --radius).
+        /// Tune for transmission delays up to D [s] (the delay-aware rule on |x| <= --radius;
+        /// default: the scenario's [network] delay bound, if any).
         #[arg(long, value_name = "D", allow_negative_numbers = true, conflicts_with = "global")]
         delay: Option<f64>,
-        /// Tune for at most M consecutive packet losses (needs --radius).
-        #[arg(long, value_name = "M", default_value_t = 0, conflicts_with = "global")]
-        losses: u32,
+        /// Tune for at most M consecutive packet losses (needs --radius; default: the
+        /// scenario's [network] max_consecutive, else 0).
+        #[arg(long, value_name = "M", conflicts_with = "global")]
+        losses: Option<u32>,
         /// Output format.
         #[arg(long, value_enum, default_value_t = Format::Table)]
         format: Format,

@@ -18,7 +18,15 @@ fn ms(v: f64) -> String {
 
 fn design_text(r: &DesignReport, p: &scenario::Problem) -> String {
     let l = &r.lipschitz;
-    let params: Vec<String> = p.model.parameters.iter().map(|q| format!("{} in [{}, {}]", q.name, q.range[0], q.range[1])).collect();
+    let widened = |name: &str, range: [f64; 2]| p.model.parameters.iter().any(|q| q.name == name && q.range != range);
+    let params: Vec<String> = r
+        .parameters
+        .iter()
+        .map(|(name, range)| {
+            let note = if widened(name, *range) { " (its range widened to the plant's `actual` and [sweep] values)" } else { "" };
+            format!("{name} in [{}, {}]{note}", range[0], range[1])
+        })
+        .collect();
     let mut o = format!(
         "design of `{}` over |x| <= {}{}{}\n",
         p.name,
@@ -67,8 +75,9 @@ fn design_text(r: &DesignReport, p: &scenario::Problem) -> String {
         }
         Err(e) => o += &format!("tau_star: not computed ({e})\n"),
     }
+    let u0 = selftrig::design::network::initial_input(p);
     for d in &r.robust {
-        o += &robust_text(d);
+        o += &robust_text(d, &u0);
     }
     for (n, why) in &r.skipped {
         o += &format!("robust `{n}`: {why}\n");
@@ -76,8 +85,9 @@ fn design_text(r: &DesignReport, p: &scenario::Problem) -> String {
     o
 }
 
-/// The lines of one robust strategy in `design`'s text.
-fn robust_text(d: &RobustDesign) -> String {
+/// The lines of one robust strategy in `design`'s text (`u0`: the input before the first
+/// packet).
+fn robust_text(d: &RobustDesign, u0: &[f64]) -> String {
     let mut o = String::new();
     o += &format!("robust `{}`: nu = {:?}\n", d.name, d.nu);
     o += &format!(
@@ -106,13 +116,22 @@ fn robust_text(d: &RobustDesign) -> String {
         ms(d.h_max)
     );
     if let Some(n) = &d.delay {
-        o += &delay_text(n);
+        o += &delay_text(n, u0, d.constants.delta.map_or(f64::NAN, |c| c.value));
     }
     o
 }
 
+/// The line, after `indent`, on what a delay-aware rule models and the input before the first
+/// packet.
+fn initial_text(indent: &str, u0: &[f64], sigma0: f64, delta: f64) -> String {
+    format!(
+        "{indent}model: the sampler at the sensor, the exact sample, packets in order; before the first packet the input u0 = {u0:?} (`network.initial_input`, zero when not given): its forcing L_fu |u0 - kappa(x_k)| <= sigma0 = {sigma0:.6}, the rule's stale forcing max(delta, sigma0) = {:.6}\n",
+        delta.max(sigma0)
+    )
+}
+
 /// The delay-aware rule's lines of one robust strategy (`design --delay`).
-fn delay_text(n: &selftrig::design::DelayDesign) -> String {
+fn delay_text(n: &selftrig::design::DelayDesign, u0: &[f64], delta: f64) -> String {
     let losses = if n.losses > 0 { format!(", at most {} consecutive losses", n.losses) } else { String::new() };
     let mut o = match (n.d_max, n.d_max_by_rule) {
         (Some(d), Some(by_rule)) => format!(
@@ -132,7 +151,7 @@ fn delay_text(n: &selftrig::design::DelayDesign) -> String {
             if a.satisfied { "satisfied" } else { "NOT satisfied" }
         );
     }
-    o
+    o + &initial_text("  ", u0, n.initial_forcing, delta)
 }
 
 /// The error of `design` or `tune` on the scenario `path`.
@@ -157,10 +176,10 @@ pub fn design(path: &Path, radius: f64, format: Format, seed: u64, certificate: 
     }
     let p = crate::commands::load(path)?;
     let delays = selftrig::design::delays_of(&p, network.asked, network.at, network.losses).map_err(design_err(path))?;
-    let proven = certificate.map(|c| certificate_m1(c, radius)).transpose().map_err(design_err(path))?;
+    let proven = certificate.map(|c| certificate_m1(&p, c, radius)).transpose().map_err(design_err(path))?;
     let mut r = report(&p, radius, seed, proven).map_err(design_err(path))?;
     if let Some((at, losses)) = delays {
-        r = r.with_delays(at, losses).map_err(design_err(path))?;
+        r = r.with_delays(&p, at, losses).map_err(design_err(path))?;
     }
     match format {
         Format::Table => crate::stdout::print(&design_text(&r, &p))?,
@@ -174,13 +193,13 @@ pub fn tune(path: &Path, req: &TuneRequest<'_>, format: Format) -> Result<(), Cl
     let p = crate::commands::load(path)?;
     let t = selftrig::design::tune(&p, req).map_err(design_err(path))?;
     match format {
-        Format::Table => crate::stdout::print(&tune_text(&t))?,
+        Format::Table => crate::stdout::print(&tune_text(&t, &selftrig::design::network::initial_input(&p)))?,
         Format::Json => crate::stdout::println(&serde_json::to_string_pretty(&t.json())?)?,
     }
     Ok(())
 }
 
-fn tune_text(t: &TuneReport) -> String {
+fn tune_text(t: &TuneReport, u0: &[f64]) -> String {
     let nu = t.tuned.sampler.nu();
     let check = &t.tuned.check;
     let mut o = format!("constants: {}, wbar = {}\n", t.sources().join(", "), t.constants.wbar);
@@ -199,7 +218,8 @@ fn tune_text(t: &TuneReport) -> String {
                 t.delta,
                 check.upper,
                 ms(n.h_at_radius)
-            )
+            );
+            o += &initial_text("", u0, n.initial_forcing, t.delta);
         }
         None => o += &format!("tuning rule: {:.6} <= delta = {} (certified upper bound {:.6})\n", check.value, t.delta, check.upper),
     }

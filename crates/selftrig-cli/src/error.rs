@@ -11,6 +11,7 @@ use selftrig::batch::{BatchError, StreamError};
 use selftrig::certify::timing::TimingError;
 use selftrig::certify::CertifyError;
 use selftrig::design::lipschitz::LipschitzError;
+use selftrig::design::global::GlobalError;
 use selftrig::design::DesignError;
 use selftrig::report::files::WriteError;
 use selftrig::report::merge::MergeError;
@@ -214,9 +215,12 @@ fn design_message(path: &std::path::Path, e: &DesignError) -> String {
             format!("{name} is neither given (--{name}) nor in the robust strategy: give --radius to compute it")
         }
         DesignError::UnboundedLosses => format!(
-            "{}: the [network]'s losses are random without `max_consecutive`, so no number of losses in a row bounds them: give `dropout.max_consecutive` in the file, or --losses M to design for at most M",
+            "{}: `network.dropout`: the losses are random without `max_consecutive`, so no number of losses in a row bounds them: give `network.dropout.max_consecutive` in the file, or --losses M to design for at most M",
             path.display()
         ),
+        DesignError::NetworkRadius { .. } => format!("{}: {e}: give --radius", path.display()),
+        DesignError::Unmodelled(_) => format!("{}: {e}", path.display()),
+        DesignError::Global(g) if matches!(**g, GlobalError::Design(DesignError::Unmodelled(_))) => format!("{}: {e}", path.display()),
         DesignError::Delay { delay } => format!("--delay must be a non-negative finite number of seconds, got {delay}"),
         DesignError::Losses { losses, limit } => format!("--losses {losses} is more than the limit of {limit}"),
         DesignError::DelayRadius => {
@@ -225,14 +229,15 @@ fn design_message(path: &std::path::Path, e: &DesignError) -> String {
         DesignError::UnstableLoop { name, .. } => {
             format!("{e}; not tuning on it: give --{name} (a value you can justify) or a smaller --radius")
         }
-        DesignError::Lipschitz(LipschitzError::Undefined { .. }) => format!(
+        DesignError::Lipschitz { source: LipschitzError::Undefined { .. }, .. } => format!(
             "{}: {e}; L is bounded only where the model is defined: give a --radius whose ball (with the inputs the law gives on it) lies in every function's domain",
             path.display()
         ),
-        DesignError::Lipschitz(LipschitzError::Discontinuous { .. }) => format!(
+        DesignError::Lipschitz { source: LipschitzError::Discontinuous { .. }, .. } => format!(
             "{}: {e}; Lemma 1's L needs the dynamics Lipschitz in the states and inputs and the control law Lipschitz in the states on the ball",
             path.display()
         ),
+        DesignError::Lipschitz { .. } => format!("{}: {e}", path.display()),
         other => other.to_string(),
     }
 }
@@ -393,12 +398,12 @@ mod tests {
         let p = std::path::Path::new("s.toml");
         let x = [Interval::new(-1.0, 0.0)];
         let undefined = compile("sqrt(x)", &["x"]).unwrap().undefined_on(&x).unwrap();
-        let e = LipschitzError::Undefined { what: "f".into(), undefined, at: "at x = -0.5".into() };
-        let m = design_message(p, &DesignError::Lipschitz(e));
+        let e = LipschitzError::Undefined { what: "f".into(), undefined: Box::new(undefined), at: "at x = -0.5".into() };
+        let m = design_message(p, &DesignError::Lipschitz { key: None, source: e });
         assert!(m.starts_with("s.toml: f may be undefined on the region: sqrt of [-1, 0]") && m.contains("--radius"), "{m}");
         let jump = Jumps::new(&parse("sign(x)").unwrap(), &["x"]).unwrap().on(&x).unwrap();
-        let e = LipschitzError::Discontinuous { what: "f".into(), jump, at: "on the box x in [-1, 0]".into() };
-        let m = design_message(p, &DesignError::Lipschitz(e));
+        let e = LipschitzError::Discontinuous { what: "f".into(), jump: Box::new(jump), at: "on the box x in [-1, 0]".into() };
+        let m = design_message(p, &DesignError::Lipschitz { key: None, source: e });
         assert!(m.starts_with("s.toml: f may be discontinuous on the region: sign(x) may jump") && m.contains("Lipschitz in the states"), "{m}");
     }
 }

@@ -4,8 +4,10 @@ use crate::args::Format;
 use crate::error::{CliError, LyapunovError};
 use std::path::Path;
 
-/// Search and print a certificate; an error when none is found (the message says why, with
-/// the solver status), or when the build has no `sos` feature.
+/// Search and print a certificate of the scenario's continuous-time closed loop over the
+/// parameter box its plant runs in (`selftrig_sos::lyapunov_for`; the report says which
+/// loop, `selftrig_sos::certified_loop`); an error when none is found (the message says why,
+/// with the solver status), or when the build has no `sos` feature.
 pub fn lyapunov(path: &Path, radius: f64, degree: u32, format: Format) -> Result<(), CliError> {
     let p = crate::commands::load(path)?;
     if !(radius.is_finite() && radius > 0.0) {
@@ -23,7 +25,7 @@ pub fn lyapunov(path: &Path, radius: f64, degree: u32, format: Format) -> Result
 #[cfg(feature = "sos")]
 fn search(p: &selftrig::scenario::Problem, radius: f64, degree: u32, format: Format) -> Result<(), CliError> {
     let opts = selftrig_sos::Options::default();
-    let cert = selftrig_sos::lyapunov(&p.model, radius, degree, &opts).map_err(LyapunovError::Search)?;
+    let cert = selftrig_sos::lyapunov_for(p, radius, degree, &opts).map_err(LyapunovError::Search)?;
     match format {
         Format::Table => crate::stdout::print(&selftrig_sos::to_text(&cert, 6))?,
         Format::Json => crate::stdout::println(&serde_json::to_string_pretty(&selftrig_sos::to_json(&cert))?)?,

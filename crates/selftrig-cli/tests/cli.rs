@@ -204,7 +204,9 @@ fn kinds_without_l_m1(dir: &Path) -> PathBuf {
 
 fn certificate(dir: &Path, radius: f64, m1: f64) -> PathBuf {
     let f = dir.join("cert.json");
-    std::fs::write(&f, format!("{{\"status\": \"certified\", \"proof\": {{\"proved\": true}}, \"radius\": {radius}, \"M1\": {m1}}}")).unwrap();
+    // The parameter box of the kinds scenario (`a` in [0.5, 2]), which design checks it covers.
+    let cover = "\"variables\": [\"a\", \"p\", \"v\"], \"parameter_ranges\": [[0.5, 2.0]]";
+    std::fs::write(&f, format!("{{\"status\": \"certified\", \"proof\": {{\"proved\": true}}, \"radius\": {radius}, \"M1\": {m1}, {cover}}}")).unwrap();
     f
 }
 

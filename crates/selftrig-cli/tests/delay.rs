@@ -17,12 +17,14 @@ fn table1_file(tag: &str) -> std::path::PathBuf {
 }
 
 /// The delay-aware rule's left-hand side at one `r` (no disturbance), written out here
-/// independently of the library: `M1 r L [E e^{LD} - 1] + delta E (e^{LD} - 1)`.
-fn rule_at(nu: [f64; 4], l: f64, m1: f64, delta: f64, d: f64, r: f64) -> f64 {
+/// independently of the library: `M1 r L [E e^{LD} - 1] + sigma E (e^{LD} - 1)`, with
+/// `sigma = max(delta, sigma0)` the stale input's forcing (`sigma0` that of the input before
+/// the first packet: zero here, so `max |kappa(x0)|` over the initial conditions).
+fn rule_at(nu: [f64; 4], l: f64, m1: f64, sigma: f64, d: f64, r: f64) -> f64 {
     let h = (nu[0] / (nu[2] * r + nu[3])).ln_1p() / nu[1];
     let e = (l * h).exp();
     let g = (l * d).exp();
-    m1 * r * l * (e * g - 1.0) + delta * e * (g - 1.0)
+    m1 * r * l * (e * g - 1.0) + sigma * e * (g - 1.0)
 }
 
 #[test]
@@ -33,21 +35,25 @@ fn design_delay_json_reports_d_max_for_the_table1_tuning() {
     let doc: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     let n = &doc["strategies"]["robust self-triggered"]["network"];
     let d_max = n["d_max"].as_f64().unwrap();
-    // At r = 0 (no disturbance) the rule is delta E(0) (e^{LD} - 1) <= delta, E(0) = 1 + nu0/nu3:
-    // D = ln(1 + 1/E(0))/L bounds d_max above; here it is the minimum (1e-9 relative).
-    let d0 = (1.0 / (1.0 + 0.42e6f64)).ln_1p() / 61.1945;
+    // The input before the first packet is zero (no [network]: the simulator's default): its
+    // forcing is |kappa(x0)| at worst over the initial conditions (L_fu = 1), above delta.
+    let sigma = n["initial_forcing"].as_f64().unwrap();
+    assert!(sigma > 2.8 && sigma < 4.0, "{sigma}");
+    // At r = 0 (no disturbance) the rule is sigma E(0) (e^{LD} - 1) <= delta, E(0) = 1 + nu0/nu3:
+    // D = ln(1 + delta/(sigma E(0)))/L bounds d_max above; here it is the minimum (1e-9 relative).
+    let d0 = (2.8 / (sigma * (1.0 + 0.42e6f64))).ln_1p() / 61.1945;
     assert!(d_max <= d0 * (1.0 + 1e-12) && d_max >= d0 * (1.0 - 1e-9), "{d_max} vs {d0}");
     // The rule holds at d_max on a grid of [0, R] (1e-12 relative).
     for i in 0..=1000 {
         let r = 1.5 * f64::from(i) / 1000.0;
-        assert!(rule_at([0.42, 61.1945, 10.0, 1e-6], 61.1945, 1.0, 2.8, d_max, r) <= 2.8 * (1.0 + 1e-12));
+        assert!(rule_at([0.42, 61.1945, 10.0, 1e-6], 61.1945, 1.0, sigma, d_max, r) <= 2.8 * (1.0 + 1e-12));
     }
     assert_eq!(n["capped"], false);
     assert_eq!(n["losses"], 0);
     // 1e-7 s is above d_max: the check at D says so, with a value the grid confirms.
     assert_eq!(n["at"]["delay"], 1e-7);
     assert_eq!(n["at"]["satisfied"], false);
-    let at0 = rule_at([0.42, 61.1945, 10.0, 1e-6], 61.1945, 1.0, 2.8, 1e-7, 0.0);
+    let at0 = rule_at([0.42, 61.1945, 10.0, 1e-6], 61.1945, 1.0, sigma, 1e-7, 0.0);
     assert!(n["at"]["value"].as_f64().unwrap() >= at0 * (1.0 - 1e-12));
     // Without --delay the document has no `network` key (today's bytes).
     let o = bin().arg("design").arg(&f).args(["--radius", "1.5", "--format", "json"]).output().unwrap();
@@ -60,7 +66,8 @@ fn design_delay_text_and_an_unsatisfied_rule() {
     let o = bin().arg("design").arg(&f).args(["--radius", "1.5", "--delay"]).output().unwrap();
     assert!(o.status.success(), "{}", stderr(&o));
     let out = String::from_utf8_lossy(&o.stdout);
-    assert!(out.contains("delay-aware rule: d_max = 3.890781e-8 s (by the rule, certified"), "{out}");
+    assert!(out.contains("delay-aware rule: d_max = 3.604408e-8 s (by the rule, certified"), "{out}");
+    assert!(out.contains("before the first packet the input u0 = [0.0, 0.0]"), "{out}");
     assert!(!out.contains("at delay D"));
     // With the estimated M1 (2.585) the Table 1 tuning fails the rule on |x| <= 5 already at D = 0.
     let dir = tmpdir("delay-design-fail");
@@ -83,13 +90,14 @@ fn tune_delay_meets_the_rule() {
     let doc: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     let nu: Vec<f64> = doc["nu"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
     let nu = [nu[0], nu[1], nu[2], nu[3]];
+    let sigma = doc["network"]["initial_forcing"].as_f64().unwrap().max(2.8);
     for i in 0..=3000 {
         let r = 1.5 * f64::from(i) / 3000.0;
-        assert!(rule_at(nu, 61.1945, 1.0, 2.8, 1e-4, r) <= 2.8 * (1.0 + 1e-12), "r = {r}");
+        assert!(rule_at(nu, 61.1945, 1.0, sigma, 1e-4, r) <= 2.8 * (1.0 + 1e-12), "r = {r}");
     }
     // The smallest nu2: 1e-6 less breaks the rule somewhere on the grid.
     let less = [nu[0], nu[1], nu[2] * (1.0 - 1e-6), nu[3]];
-    assert!((0..=3000).any(|i| rule_at(less, 61.1945, 1.0, 2.8, 1e-4, 1.5 * f64::from(i) / 3000.0) > 2.8));
+    assert!((0..=3000).any(|i| rule_at(less, 61.1945, 1.0, sigma, 1e-4, 1.5 * f64::from(i) / 3000.0) > 2.8));
     assert_eq!(doc["network"]["delay"], 1e-4);
     assert!(doc["network"]["h_at_radius"].as_f64().unwrap() >= 1e-4);
     // Without --radius the delay-aware tuning is refused.

@@ -17,6 +17,103 @@ fn non_polynomial_scenario_is_refused() {
     assert!(err.contains("sin") && err.contains("polynomial"), "{err}");
 }
 
+/// Every function the polynomial closed loop cannot hold is refused before any solver,
+/// naming the expression by its scenario key.
+#[test]
+fn non_polynomial_functions_are_refused_with_the_expressions_key() {
+    let dir = tmpdir("nonpoly-keys");
+    let f = example_file(&dir, "rigid-body");
+    let text = std::fs::read_to_string(&f).unwrap();
+    let dynamics = "\"eta*x1*x2\"";
+    let law = "\"2*x1*x2*x3 + 3*x3^2 - x2\"";
+    for (expr, in_law, what) in [
+        ("eta*sin(x1)*x2", false, "sin"),
+        ("eta*sqrt(x1)", false, "sqrt"),
+        ("eta*x1^1.5", false, "exponent"),
+        ("eta*x1/x2", false, "divides"),
+        ("eta*tan(x1)", false, "tan"),
+        ("eta*sign(x1)", false, "sign"),
+        ("atan2(x1, x2)", false, "atan2"),
+        ("abs(x3) - x2", true, "abs"),
+        ("max(x3, 0) - x2", true, "max"),
+    ] {
+        let (from, key) = if in_law { (law, "controller.law[1]") } else { (dynamics, "model.dynamics[2]") };
+        std::fs::write(&f, text.replace(from, &format!("\"{expr}\""))).unwrap();
+        let o = bin().arg("lyapunov").arg(&f).args(["--radius", "1"]).output().unwrap();
+        assert_eq!(o.status.code(), Some(1));
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.contains(&format!("`{key}`")) && err.contains(what) && err.contains("not polynomial"), "{expr}: {err}");
+    }
+}
+
+/// A linear loop with a parameter `a`, a disturbance and a `[network]` (`extra`: more
+/// TOML under `[model.parameters.a]`, e.g. `time_varying = true`, or a `[sweep]`).
+#[cfg(feature = "sos")]
+fn linear(dir: &std::path::Path, name: &str, extra: &str) -> std::path::PathBuf {
+    let f = dir.join(name);
+    let text = format!(
+        "name = \"linear\"\n[model]\nstates = [\"x1\", \"x2\"]\ninputs = [\"u\"]\ndisturbances = [\"w\"]\n\
+         dynamics = [\"x2\", \"-a*x1 - x2 + u + w\"]\n[model.parameters.a]\nnominal = 1.0\nrange = [0.5, 2.0]\n{extra}\
+         [controller]\nlaw = [\"-x1\"]\n[disturbances.w]\nbound = 0.1\n[simulation]\nhorizon = 5.0\n\
+         [initial_conditions]\npoints = [[1.0, 0.0]]\n[network]\ndelay = 1e-3\n\
+         [[strategy]]\nname = \"continuous\"\nkind = \"continuous\"\n"
+    );
+    std::fs::write(&f, text).unwrap();
+    f
+}
+
+/// `selftrig lyapunov FILE --radius 2 --degree 2 --format json`, which must succeed.
+#[cfg(feature = "sos")]
+fn certificate_of(f: &std::path::Path) -> serde_json::Value {
+    let o = bin().arg("lyapunov").arg(f).args(["--radius", "2", "--degree", "2", "--format", "json"]).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    serde_json::from_slice(&o.stdout).unwrap()
+}
+
+/// The report says which loop it certifies: continuous-time, without disturbance or network,
+/// the parameters constant; with a time-varying parameter, a `V` without it, valid along every
+/// path, which `design` accepts there, while a `V` that depends on it is refused.
+#[cfg(feature = "sos")]
+#[test]
+fn time_varying_parameters_get_a_common_v_and_the_report_names_its_loop() {
+    let dir = tmpdir("loop");
+    let constant = linear(&dir, "constant.toml", "");
+    let c = certificate_of(&constant);
+    assert_eq!(c["status"], "certified");
+    let loop_ = c["loop"].as_str().unwrap();
+    assert!(loop_.contains("continuous-time closed loop") && loop_.contains("no disturbance (w = 0)") && loop_.contains("no [network]"), "{loop_}");
+    assert!(loop_.contains("the parameters constant in their box (V depends on them)"), "{loop_}");
+    let depends = |c: &serde_json::Value| c["V"].as_array().unwrap().iter().any(|t| t["exponents"][0].as_u64() != Some(0));
+    assert!(depends(&c));
+    let with_a = dir.join("with-a.json");
+    std::fs::write(&with_a, c.to_string()).unwrap();
+
+    let varying = linear(&dir, "varying.toml", "time_varying = true\n");
+    let c = certificate_of(&varying);
+    assert_eq!(c["status"], "certified");
+    assert!(!depends(&c), "{}", c["V"]);
+    assert!(c["loop"].as_str().unwrap().contains("varying in time in their box (V does not depend on them)"));
+    let common = dir.join("common.json");
+    std::fs::write(&common, c.to_string()).unwrap();
+    let o = bin().arg("design").arg(&varying).args(["--radius", "2", "--format", "json", "--certificate"]).arg(&common).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = bin().arg("design").arg(&varying).args(["--radius", "2", "--certificate"]).arg(&with_a).output().unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("`model.parameters.a.time_varying`") && err.contains("depends on a"), "{err}");
+}
+
+/// A swept value outside the range widens the box the certificate covers.
+#[cfg(feature = "sos")]
+#[test]
+fn the_certificate_covers_the_swept_values() {
+    let dir = tmpdir("sweep");
+    let f = linear(&dir, "swept.toml", "[sweep]\na = [1.0, 2.5]\n");
+    let c = certificate_of(&f);
+    assert_eq!(c["status"], "certified");
+    assert_eq!(c["parameter_ranges"][0], serde_json::json!([0.5, 2.5]));
+}
+
 #[test]
 fn bad_requests_are_refused() {
     let dir = tmpdir("bad");

@@ -41,10 +41,10 @@ fn design(
             if asked {
                 selftrig::design::check_network(delay, losses.unwrap_or(0))?;
             }
-            let proven = certificate.map(|c| certificate_m1(&c, radius)).transpose()?;
+            let proven = certificate.map(|c| certificate_m1(&p, &c, radius)).transpose()?;
             let r = report(&p, radius, seed, proven)?;
             match selftrig::design::delays_of(&p, asked, delay, losses)? {
-                Some((at, m)) => r.with_delays(at, m),
+                Some((at, m)) => r.with_delays(&p, at, m),
                 None => Ok(r),
             }
         })
@@ -55,7 +55,7 @@ fn design(
 
 /// The document of `selftrig tune FILE --delta D --h-max H ... --format json`.
 #[pyfunction]
-#[pyo3(signature = (text, file, delta, h_max, nu0=None, l=None, m1=None, m2=None, radius=None, strategy=None, certificate=None, delay=None, losses=0))]
+#[pyo3(signature = (text, file, delta, h_max, nu0=None, l=None, m1=None, m2=None, radius=None, strategy=None, certificate=None, delay=None, losses=None))]
 #[allow(clippy::too_many_arguments)]
 fn tune(
     py: Python<'_>,
@@ -71,7 +71,7 @@ fn tune(
     strategy: Option<String>,
     certificate: Option<PathBuf>,
     delay: Option<f64>,
-    losses: u32,
+    losses: Option<u32>,
 ) -> PyResult<String> {
     guard(|| {
         let p = parse(py, text, file)?;

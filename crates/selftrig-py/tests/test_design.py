@@ -35,9 +35,11 @@ def test_design_delays_equal_cli(cli_json, tmp_path):
     sc = selftrig.Scenario.load(f)
     got = sc.design(radius=1.5, delay=True)
     assert got == cli_json("design", str(f), "--radius", "1.5", "--delay", "--format", "json")
-    d_max = got["strategies"]["robust self-triggered"]["network"]["d_max"]
-    # Set at r = 0: D = ln(1 + 1/E(0))/L with E(0) = 1 + nu0/nu3 (1e-9 relative).
-    assert d_max == pytest.approx(math.log1p(1.0 / (1.0 + 0.42e6)) / 61.1945, rel=1e-9)
+    network = got["strategies"]["robust self-triggered"]["network"]
+    # The stale forcing: delta, or that of the input before the first packet (zero here).
+    sigma = max(2.8, network["initial_forcing"])
+    # Set at r = 0: D = ln(1 + delta/(sigma E(0)))/L with E(0) = 1 + nu0/nu3 (1e-9 relative).
+    assert network["d_max"] == pytest.approx(math.log1p(2.8 / (sigma * (1.0 + 0.42e6))) / 61.1945, rel=1e-9)
     at = sc.design(radius=1.5, delay=1e-7, losses=0)
     assert at == cli_json("design", str(f), "--radius", "1.5", "--delay", "1e-7", "--format", "json")
     got = sc.tune(delta=2.8, h_max=0.01, nu0=0.42, M1=1.0, radius=1.5, delay=1e-4)

@@ -55,7 +55,24 @@
 //! `t_k + h(x_k) + m h_sup + D`. The stale input at `t_k` is that of some earlier sample in
 //! force at `t_k`, still within `delta/L` of `x_k`, so the forcing is the same. Evaluating
 //! `phi` at `tau = h + m h_sup + D` gives the rule with `E(r)` replaced by
-//! `E(r) e^{L m h_sup}` **in both terms** (the issue's version stretched only the first).
+//! `E(r) e^{L m h_sup}` **in both terms** (stretching only the first does not follow).
+//!
+//! # The input before the first packet
+//!
+//! Until the first packet arrives the plant runs with the network's initial input `u0`, not
+//! with the input of an earlier sample within the claim. For a sample `x_k` whose packet is
+//! the first to arrive, the stale input's forcing on `[0, d]` is
+//! `|f(x, u0, w) - f(x, kappa(x_k), w)| <= L_{f,u} |u0 - kappa(x_k)| =: sigma0` instead of
+//! `delta` (with `L_{f,u}` a bound along the segment from `u0` to `kappa(x_k)`). The rule
+//! takes the larger forcing, `sigma = max(delta, sigma0)`, in its second term:
+//!
+//! ```text
+//! (M1 r + M2 wbar) L [E'(r) e^{L D} - 1] + sigma E'(r) (e^{L D} - 1) <= delta,   r in [0, R].
+//! ```
+//!
+//! [`Network::with_initial_forcing`] sets `sigma0` (0 by default: an initial input within
+//! the claim, such as `kappa(x_0)`). At `D = 0` the term vanishes: every packet is applied at
+//! its sample and `u0` is never in force while a sample is.
 //!
 //! # The supremum
 //!
@@ -68,12 +85,14 @@
 //! [`TuningRule::check`]'s search, written for (8) in the notation of [`crate::tuning`]
 //! (`L (M1 r + M2 wbar) = A/x + B`, `E = 1 + g2`, `E - 1 = x g1`, stretched by
 //! `k = e^{L (m h_sup + D)}` and `q = e^{L m h_sup}`:
-//! `F = k A g1 + (k B + delta (k - q)) g2 + (k - 1) A / x + (k - 1) B + delta (k - q)`).
+//! `F = k A g1 + (k B + delta (k - q)) g2 + (k - 1) A / x + (k - 1) B + delta (k - q)`; the
+//! forcing `delta` there is not raised to `sigma`: with `D = 0` it is multiplied by
+//! `k - q = 0`, and with `D > 0` the supremum is infinite anyway).
 //!
 //! # The largest delay
 //!
 //! At one `r`, with `E' = E(r) e^{L m h_sup}` and `CL = L (M1 r + M2 wbar)`, the rule
-//! solves for the delay in closed form: `e^{L D} <= (delta (1 + E') + CL)/(E' (CL + delta))`.
+//! solves for the delay in closed form: `e^{L D} <= (delta + sigma E' + CL)/(E' (CL + sigma))`.
 //! [`max_delay`] bisects `D` with the certified check over `[0, R]` (each closed-form value
 //! at one `r` bounds it above), and caps the result at the shortest interval on the region,
 //! `h(R)`.
@@ -91,6 +110,7 @@ pub struct Network {
     delay: f64,
     losses: u32,
     radius: f64,
+    initial_forcing: f64,
 }
 
 impl Network {
@@ -110,7 +130,29 @@ impl Network {
         if losses > MAX_LOSSES {
             return Err(SamplerError::NotPositive { name: "losses", value: f64::from(losses) });
         }
-        Ok(Self { delay, losses, radius })
+        Ok(Self { delay, losses, radius, initial_forcing: 0.0 })
+    }
+
+    /// The network with `sigma0`, the forcing of the input in force before the first packet
+    /// (see the [module docs](self)): a bound of `L_{f,u} |u0 - kappa(x_k)|` over the samples
+    /// that can be taken before it arrives.
+    ///
+    /// # Errors
+    ///
+    /// [`SamplerError::NotFinite`] or [`SamplerError::Negative`] naming `"initial forcing"`.
+    pub fn with_initial_forcing(self, sigma0: f64) -> Result<Self, SamplerError> {
+        non_negative("initial forcing", sigma0)?;
+        Ok(Self { initial_forcing: sigma0, ..self })
+    }
+
+    /// `sigma0`.
+    pub fn initial_forcing(&self) -> f64 {
+        self.initial_forcing
+    }
+
+    /// `sigma = max(delta, sigma0)`: the stale input's forcing under `rule`.
+    pub fn forcing(&self, rule: &TuningRule) -> f64 {
+        rule.delta().max(self.initial_forcing)
     }
 
     /// `D`.
@@ -159,13 +201,13 @@ fn stretch(rule: &TuningRule, s: &Universal, net: &Network) -> (f64, f64, f64) {
 }
 
 /// The delay-aware rule's left-hand side at one `r` (see the [module docs](self)):
-/// `(M1 r + M2 wbar) L [E' e^{L D} - 1] + delta E' (e^{L D} - 1)`, `E' = E(r) e^{L m h_sup}`.
+/// `(M1 r + M2 wbar) L [E' e^{L D} - 1] + sigma E' (e^{L D} - 1)`, `E' = E(r) e^{L m h_sup}`.
 pub fn value_at(rule: &TuningRule, s: &Universal, net: &Network, r: f64) -> f64 {
     let l = rule.l();
     let cl = l * (rule.m1() * r.abs() + rule.m2() * rule.wbar());
     let e = libm::exp(l * (s.interval(r) + f64::from(net.losses) * s.h_max()));
     let g = libm::exp(l * net.delay);
-    cl * (e * g - 1.0) + rule.delta() * e * (g - 1.0)
+    cl * (e * g - 1.0) + net.forcing(rule) * e * (g - 1.0)
 }
 
 /// Certified check of the delay-aware rule for the sampler `s` under `net`: on a bounded
@@ -189,8 +231,8 @@ const MAX_EVALUATIONS: usize = 200_000;
 
 /// The supremum of the delay-aware rule over `r in [0, R]` by branch and bound in `r`.
 ///
-/// On a cell `[a, b]` the left-hand side `C(r) L [E'(r) g - 1] + delta E'(r) (g - 1)` is at
-/// most `C(b) L [E'(a) g - 1] + delta E'(a) (g - 1)`: `C(r) = M1 r + M2 wbar` increases,
+/// On a cell `[a, b]` the left-hand side `C(r) L [E'(r) g - 1] + sigma E'(r) (g - 1)` is at
+/// most `C(b) L [E'(a) g - 1] + sigma E'(a) (g - 1)`: `C(r) = M1 r + M2 wbar` increases,
 /// `E'(r) = e^{L (h(r) + m h_sup)}` decreases (`h` decreases in `r`), and `g = e^{L D} >= 1`.
 /// The bound is widened by `1e-12` relative for rounding. Searching in `r` itself keeps
 /// tunings with a tiny `nu2` exact, where the variable `x = nu0/(nu2 r + nu3)` of
@@ -204,9 +246,10 @@ fn sup_on_ball(rule: &TuningRule, s: &Universal, net: &Network) -> TuningCheck {
     let held = f64::from(net.losses) * s.h_max();
     let e = |r: f64| libm::exp(l * (s.interval(r) + held));
     let c = |r: f64| l * (rule.m1() * r + rule.m2() * rule.wbar());
+    let sigma = net.forcing(rule);
     let bound = |a: f64, b: f64| {
         let ea = e(a);
-        let ub = (c(b) * (ea * g - 1.0) + rule.delta() * ea * (g - 1.0)) * (1.0 + 1e-12);
+        let ub = (c(b) * (ea * g - 1.0) + sigma * ea * (g - 1.0)) * (1.0 + 1e-12);
         if ub.is_nan() {
             f64::INFINITY
         } else {
@@ -253,12 +296,12 @@ fn sup_on_ball(rule: &TuningRule, s: &Universal, net: &Network) -> TuningCheck {
 }
 
 /// The largest delay at one `r` (closed form; `None` when even `D = 0` fails there).
-fn delay_at(rule: &TuningRule, s: &Universal, losses: u32, r: f64) -> Option<f64> {
+fn delay_at(rule: &TuningRule, s: &Universal, net: &Network, r: f64) -> Option<f64> {
     let l = rule.l();
-    let delta = rule.delta();
+    let (delta, sigma) = (rule.delta(), net.forcing(rule));
     let cl = l * (rule.m1() * r + rule.m2() * rule.wbar());
-    let e = libm::exp(l * (s.interval(r) + f64::from(losses) * s.h_max()));
-    let ratio = (delta * (1.0 + e) + cl) / (e * (cl + delta));
+    let e = libm::exp(l * (s.interval(r) + f64::from(net.losses) * s.h_max()));
+    let ratio = (delta + sigma * e + cl) / (e * (cl + sigma));
     (ratio >= 1.0).then(|| libm::log(ratio) / l)
 }
 
@@ -278,19 +321,32 @@ pub struct MaxDelay {
 }
 
 /// The largest delay `D` that the tuning `s` tolerates on `|x| <= radius` with at most
-/// `losses` consecutive losses; `None` when the rule fails already at `D = 0` (or the
-/// radius is infinite).
+/// `losses` consecutive losses and an initial input within the claim; `None` when the rule
+/// fails already at `D = 0` (or the radius is infinite). [`max_delay_on`] with
+/// `Network::new(0.0, losses, radius)`.
 ///
 /// # Errors
 ///
 /// As [`Network::new`] (with `D = 0`).
 pub fn max_delay(rule: &TuningRule, s: &Universal, losses: u32, radius: f64) -> Result<Option<MaxDelay>, SamplerError> {
-    let net = Network::new(0.0, losses, radius)?;
+    max_delay_on(rule, s, &Network::new(0.0, losses, radius)?)
+}
+
+/// The largest delay `D` that the tuning `s` tolerates under `net` (its losses, radius and
+/// initial forcing; its own delay is not read); `None` when the rule fails already at
+/// `D = 0` (or the radius is infinite).
+///
+/// # Errors
+///
+/// [`SamplerError::NotPositive`] naming `"h(R)"` when the shortest interval is not positive.
+pub fn max_delay_on(rule: &TuningRule, s: &Universal, net: &Network) -> Result<Option<MaxDelay>, SamplerError> {
+    let net = net.with_delay(0.0);
+    let radius = net.radius;
     if !radius.is_finite() || check(rule, s, &net).check.upper > rule.delta() {
         return Ok(None);
     }
     // Upper bracket: the closed form at a few radii (each bounds the answer above).
-    let at = |r: f64| delay_at(rule, s, losses, r).unwrap_or(0.0);
+    let at = |r: f64| delay_at(rule, s, &net, r).unwrap_or(0.0);
     let mut hi = at(0.0).min(at(radius));
     if let crate::Argmax::At(r) = check(rule, s, &net).check.argmax {
         hi = hi.min(at(r.min(radius)));

@@ -42,8 +42,9 @@
 //!
 //! Under transmission delays up to `D` and up to `m` consecutive packet losses, (8) becomes
 //! the delay-aware rule of [`delay`] (derived there from Lemma 1's (6)):
-//! `(M1 r + M2 wbar) L [E' e^{L D} - 1] + delta E' (e^{L D} - 1) <= delta` on `[0, R]`,
-//! `E' = (1 + nu0/(nu2 r + nu3))^(L/nu1) e^{L m h_max}` ([`delay::check`],
+//! `(M1 r + M2 wbar) L [E' e^{L D} - 1] + sigma E' (e^{L D} - 1) <= delta` on `[0, R]`,
+//! `E' = (1 + nu0/(nu2 r + nu3))^(L/nu1) e^{L m h_max}`, `sigma = max(delta, sigma0)` with
+//! `sigma0` the forcing of the input before the first packet ([`delay::check`],
 //! [`max_delay`], [`tune_delayed`]).
 //!
 //! # Equation numbers
@@ -117,7 +118,7 @@ pub use error::SamplerError;
 pub use functional::{functional_interval, interval_of, NuFunctions};
 pub use lebesgue::Lebesgue;
 pub use tuning::{Argmax, TuningCheck, TuningRule};
-pub use delay::{max_delay, DelayCheck, MaxDelay, Network};
+pub use delay::{max_delay, max_delay_on, DelayCheck, MaxDelay, Network};
 pub use tune::{min_nu2, tune, tune_delayed, TuneError, Tuned};
 pub use universal::Universal;
 

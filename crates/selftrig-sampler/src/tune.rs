@@ -174,9 +174,9 @@ fn min_nu2_by<C>(passes: impl Fn(&Universal) -> Option<C>, nu0: f64, nu1: f64, n
 /// [`crate::delay`] under `net` (the smallest `nu2` whose certified supremum over
 /// `[0, R]` is at most `delta`). The rule decreases in `nu2` for every `r` (it increases in
 /// `E(r)`), so the bisection applies. As `nu2 -> inf` it tends to the larger of its value at
-/// `r = 0` and `L (M1 R + M2 wbar)(k - 1) + delta (k - q)` at `r = R`
-/// (`k = e^{L (m h_max + D)}`, `q = e^{L m h_max}`): the request is feasible only when
-/// both are below `delta`.
+/// `r = 0` and `L (M1 R + M2 wbar)(k - 1) + sigma (k - q)` at `r = R`
+/// (`k = e^{L (m h_max + D)}`, `q = e^{L m h_max}`, `sigma` the stale input's forcing,
+/// [`Network::forcing`]): the request is feasible only when both are below `delta`.
 ///
 /// # Errors
 ///
@@ -191,8 +191,9 @@ pub fn tune_delayed(rule: &TuningRule, nu0: f64, h_max: f64, net: &Network) -> R
     let (k, q) = (libm::exp(l * (held + net.delay())), libm::exp(l * held));
     let e0 = q * (1.0 + growth);
     let g = libm::exp(l * net.delay());
-    let at_zero = l * rule.m2() * rule.wbar() * (e0 * g - 1.0) + delta * e0 * (g - 1.0);
-    let at_radius = l * (rule.m1() * net.radius() + rule.m2() * rule.wbar()) * (k - 1.0) + delta * (k - q);
+    let sigma = net.forcing(rule);
+    let at_zero = l * rule.m2() * rule.wbar() * (e0 * g - 1.0) + sigma * e0 * (g - 1.0);
+    let at_radius = l * (rule.m1() * net.radius() + rule.m2() * rule.wbar()) * (k - 1.0) + sigma * (k - q);
     let floor = at_zero.max(at_radius);
     let infeasible = |floor: f64, h_min: f64| TuneError::DelayInfeasible { floor, delta, delay: net.delay(), h_min };
     if floor.is_nan() || floor >= delta {

@@ -198,6 +198,22 @@ pub fn check(cert: &Certificate, model: &Model, samples: usize, seed: u64) -> Ch
     CheckReport { samples, seed, lower: lo, upper: up, decay: de, gradient: gr, passed }
 }
 
+/// The closed loop `cert` is a certificate of, in words: the continuous-time loop with the
+/// control law applied at every instant, without disturbance, and the parameters constant in
+/// their box, or (when `V` does not depend on them) also varying in time in it.
+pub fn certified_loop(cert: &Certificate) -> String {
+    let depends = cert.v.terms().any(|(e, _)| e[..cert.np].iter().any(|&k| k > 0));
+    let parameters = match (cert.np, depends) {
+        (0, _) => "",
+        (_, true) => "; the parameters constant in their box (V depends on them)",
+        (_, false) => "; the parameters constant or varying in time in their box (V does not depend on them)",
+    };
+    format!(
+        "the continuous-time closed loop xdot = f(eta, x, kappa(x), 0): kappa at the nominal parameters applied at every \
+         instant (no sampling, no [network]), no disturbance (w = 0){parameters}"
+    )
+}
+
 fn solve_json(s: &SolveInfo) -> Value {
     json!({
         "status": s.status,
@@ -237,7 +253,7 @@ fn proof_json(p: &ProofReport) -> Value {
 }
 
 /// The certificate as one JSON document: `status`, `radius`, `degree`, `c1`..`c4`,
-/// `decay_power`, `M1`, `variables` (parameter names first, then state names), `V` (terms
+/// `decay_power`, `M1`, `loop` ([`certified_loop`]), `variables` (parameter names first, then state names), `V` (terms
 /// `{"coefficient", "exponents"}` over `variables`, full precision), `parameter_ranges`,
 /// `reduced_directions`, `solver`, `solver_backoff`, `solver_c4` and `solver_c4_backoff`
 /// (status, iterations, times, Gram eigenvalues), `proof` (`method`, `proved`, `seconds`,
@@ -261,6 +277,7 @@ pub fn to_json(cert: &Certificate) -> Value {
         "c4": cert.c4,
         "decay_power": cert.decay_power,
         "M1": cert.m1(),
+        "loop": certified_loop(cert),
         "variables": cert.variables,
         "parameter_ranges": cert.ranges,
         "V": terms,
@@ -304,6 +321,7 @@ pub fn to_text(cert: &Certificate, digits: usize) -> String {
         s.push('\n');
     };
     line(&mut s, format!("status: {}", cert.status.name()));
+    line(&mut s, format!("loop: {}", certified_loop(cert)));
     line(&mut s, format!("region: |x| <= {}{}", cert.radius, cert
         .ranges
         .iter()

@@ -26,8 +26,8 @@ pub mod sdp;
 pub mod search;
 pub mod system;
 
-pub use cert::{check, to_json, to_text, CertStatus, Certificate, CheckReport, SolveInfo};
+pub use cert::{certified_loop, check, to_json, to_text, CertStatus, Certificate, CheckReport, SolveInfo};
 pub use poly::{monomials, sum_squares, Poly, PolyError};
 #[cfg(feature = "sos")]
-pub use search::{is_sos, lyapunov, prove_certificate, Options};
+pub use search::{is_sos, lyapunov, lyapunov_for, prove_certificate, Options};
 pub use system::{PolySystem, SosError};

@@ -40,6 +40,7 @@ use crate::sdp::{status_name, LinExpr, LinPoly, SdpSolution, SosProgram};
 use crate::system::{PolySystem, SosError};
 use clarabel::solver::SolverStatus;
 use selftrig::model::Model;
+use selftrig::scenario::Problem;
 
 /// Options of [`lyapunov`].
 #[derive(Debug, Clone, PartialEq)]
@@ -322,6 +323,18 @@ pub fn lyapunov(model: &Model, radius: f64, degree: u32, opts: &Options) -> Resu
         check: None,
     };
     Ok(judge(cert, model, opts, accurate && grad.accurate))
+}
+
+/// [`lyapunov`] for a scenario, over what its simulator runs: the parameter box the plant runs
+/// in ([`selftrig::design::covered_model`]: each range widened to its `actual` and `[sweep]`
+/// values) and, when a parameter is `time_varying`, a `V` that does not depend on the
+/// parameters (`param_degree = 0`), so that its decrease holds along every path of the
+/// parameters in the box. The loop certified is [`crate::cert::certified_loop`]'s.
+pub fn lyapunov_for(problem: &Problem, radius: f64, degree: u32, opts: &Options) -> Result<Certificate, SosError> {
+    let model = selftrig::design::covered_model(problem);
+    let varying = model.parameters.iter().any(|p| p.time_varying);
+    let opts = Options { param_degree: if varying { 0 } else { opts.param_degree }, ..opts.clone() };
+    lyapunov(&model, radius, degree, &opts)
 }
 
 fn validate(radius: f64, degree: u32, opts: &Options) -> Result<(), SosError> {

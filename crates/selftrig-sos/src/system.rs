@@ -11,9 +11,9 @@ use selftrig_expr::ExprError;
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SosError {
     /// An expression of the scenario could not be parsed.
-    #[error("{what}: cannot parse `{src}`: {source}")]
+    #[error("`{what}`: cannot parse `{src}`: {source}")]
     Parse {
-        /// Which expression (`dynamics[2]`, `controller[0]`).
+        /// Which expression, by its scenario key (`model.dynamics[2]`, `controller.law[0]`).
         what: String,
         /// Its source text.
         src: String,
@@ -21,9 +21,9 @@ pub enum SosError {
         source: ExprError,
     },
     /// An expression of the scenario is not polynomial (the rule of [`Poly::from_ast`]).
-    #[error("{what} `{src}` is not polynomial ({source})")]
+    #[error("`{what}` = `{src}` is not polynomial ({source}): the sum-of-squares search takes polynomial dynamics and control laws only")]
     NotPolynomial {
-        /// Which expression (`dynamics[2]`, `controller[0]`).
+        /// Which expression, by its scenario key (`model.dynamics[2]`, `controller.law[0]`).
         what: String,
         /// Its source text.
         src: String,
@@ -113,7 +113,7 @@ impl PolySystem {
         let nominal = |name: &str| state(name).or_else(|| param(name).map(|j| Poly::constant(nv, model.parameters[j].nominal)));
         let mut kappa = Vec::new();
         for (j, src) in model.controller_src.iter().enumerate() {
-            kappa.push(parse_poly(src, nv, &nominal, format!("controller[{j}]"))?);
+            kappa.push(parse_poly(src, nv, &nominal, format!("controller.law[{j}]"))?);
         }
         // The plant with the parameters as variables, inputs kappa(x), disturbances 0.
         let plant = |name: &str| {
@@ -124,7 +124,7 @@ impl PolySystem {
         };
         let mut field = Vec::new();
         for (i, src) in model.dynamics_src.iter().enumerate() {
-            field.push(parse_poly(src, nv, &plant, format!("dynamics[{i}]"))?);
+            field.push(parse_poly(src, nv, &plant, format!("model.dynamics[{i}]"))?);
         }
         Ok(PolySystem {
             variables,

@@ -361,7 +361,7 @@ fn error_messages() {
         (
             LipschitzError::Undefined {
                 what: "f".into(),
-                undefined: compile("sqrt(x)", &["x"]).unwrap().undefined_on(&[Interval::new(-1.0, 0.0)]).unwrap(),
+                undefined: Box::new(compile("sqrt(x)", &["x"]).unwrap().undefined_on(&[Interval::new(-1.0, 0.0)]).unwrap()),
                 at: "on the box x in [-1, 0]".into(),
             },
             "f may be undefined on the region: sqrt of [-1, 0]: the argument can be negative, on the box x in [-1, 0]",
@@ -369,7 +369,7 @@ fn error_messages() {
         (
             LipschitzError::Discontinuous {
                 what: "f".into(),
-                jump: Jumps::new(&parse("sign(x)").unwrap(), &["x"]).unwrap().on(&[Interval::new(-1.0, 0.0)]).unwrap(),
+                jump: Box::new(Jumps::new(&parse("sign(x)").unwrap(), &["x"]).unwrap().on(&[Interval::new(-1.0, 0.0)]).unwrap()),
                 at: "on the box x in [-1, 0]".into(),
             },
             "f may be discontinuous on the region: sign(x) may jump: its argument can be 0 (it lies in [-1, 0]), \

@@ -196,18 +196,20 @@ class Scenario:
         strategy: Optional[str] = None,
         certificate: "Optional[os.PathLike[str] | str]" = None,
         delay: Optional[float] = None,
-        losses: int = 0,
+        losses: Optional[int] = None,
     ) -> Dict[str, Any]:
         """The document of ``selftrig tune --format json``: ``nu`` for Theorem 1 with
         ``nu1 = L``, ``nu3`` from ``h_max`` and the smallest ``nu2`` the tuning rule (8)
         allows for ``delta``; constants not given are read from the robust ``strategy`` (the
         first by default), a ``certificate``, or computed over ``|x| <= radius``, each with
         its source in the document. ``delay=D`` and ``losses=M`` (``--delay``, ``--losses``,
-        with ``radius``): ``nu`` for the delay-aware rule."""
+        with ``radius``): ``nu`` for the delay-aware rule; a scenario with a ``[network]`` is
+        tuned for its bounds unless these are given."""
         cert = os.fspath(certificate) if certificate is not None else None
         d = float(delay) if delay is not None else None
+        m = int(losses) if losses is not None else None
         return json.loads(
-            _selftrig.tune(self._text, self._file, float(delta), float(h_max), nu0, L, M1, M2, radius, strategy, cert, d, int(losses))
+            _selftrig.tune(self._text, self._file, float(delta), float(h_max), nu0, L, M1, M2, radius, strategy, cert, d, m)
         )
 
     def verify(self, samples: int = 8, paths: int = 4, seed: int = 1, threads: Optional[int] = None) -> Dict[str, Any]:

@@ -11,14 +11,14 @@ use std::fmt;
 
 use crate::model::{Disturbances, Model};
 use crate::sampling::{ball_points, sphere_points, SplitMix64};
-use crate::sim::{Simulator, Status};
+use crate::sim::{Monitor, Simulator, Status};
 
 /// A run of the continuous loop, made for an estimate, that did not end `ok`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct UnstableRun {
     /// Its initial state.
     pub x0: Vec<f64>,
-    /// Its parameters.
+    /// Its parameters (at `t = 0` for a path of time-varying parameters).
     pub eta: Vec<f64>,
     /// Its constant disturbance (empty for `M1`, which runs without disturbance).
     pub w: Vec<f64>,
@@ -122,28 +122,77 @@ pub fn range_corners(model: &Model) -> Vec<Vec<f64>> {
     (0..1usize << np).map(|c| (0..np).map(|j| model.parameters[j].range[(c >> j) & 1]).collect()).collect()
 }
 
+/// A parameter case of an estimate: `(from, eta)` pieces sorted by `from`, the first at 0;
+/// one piece for constant parameters, more for a path of time-varying ones.
+pub type ParameterPath = Vec<(f64, Vec<f64>)>;
+
+/// Each parameter vector as a constant [`ParameterPath`].
+pub fn constant_paths(etas: &[Vec<f64>]) -> Vec<ParameterPath> {
+    etas.iter().map(|eta| vec![(0.0, eta.clone())]).collect()
+}
+
+/// Seeded piecewise-constant paths of the parameters over `[0, horizon]`, as `verify` tries
+/// them: pieces of seeded length in `[T/20, T/5]`, each time-varying parameter drawn
+/// uniformly in its range at each piece, the others constant at a seeded value in their
+/// range. None when no parameter is `time_varying`.
+pub fn parameter_paths(model: &Model, horizon: f64, count: usize, seed: u64) -> Vec<ParameterPath> {
+    if !model.parameters.iter().any(|p| p.time_varying) {
+        return Vec::new();
+    }
+    let mut rng = SplitMix64(seed ^ 0x7a7b);
+    let draw = |rng: &mut SplitMix64, r: [f64; 2]| r[0] + rng.uniform() * (r[1] - r[0]);
+    (0..count)
+        .map(|_| {
+            let base: Vec<f64> = model.parameters.iter().map(|p| draw(&mut rng, p.range)).collect();
+            let mut path = Vec::new();
+            let mut t = 0.0;
+            while t < horizon {
+                let eta = model.parameters.iter().zip(&base).map(|(p, &b)| if p.time_varying { draw(&mut rng, p.range) } else { b }).collect();
+                path.push((t, eta));
+                t += horizon * (0.05 + 0.15 * rng.uniform());
+            }
+            path
+        })
+        .collect()
+}
+
+/// One run of the continuous loop under the parameter case `case`: its status and peak `|x|`
+/// (at least `peak0`).
+fn continuous_run(sim: &Simulator<'_, Model>, case: &[(f64, Vec<f64>)], x0: &[f64], peak0: f64) -> (Status, f64) {
+    let monitor = Monitor { rule: None, parameter_path: if case.len() > 1 { case } else { &[] } };
+    let mut peak = Peak(peak0);
+    let status = sim.run_monitored(&crate::strategy::Strategy::Continuous, x0, &mut peak, &monitor).status;
+    (status, peak.0)
+}
+
 /// Estimate `M1` by simulating the continuous loop (`u = kappa(x(t))`, no disturbance) from
 /// every `x0` for every parameter vector in `etas`; `|x(t)|` is read at every accepted step.
 /// Runs that do not end `ok` are listed in [`Overshoot::unstable`].
 pub fn overshoot(model: &Model, settings: &crate::sim::Settings, x0s: &[Vec<f64>], etas: &[Vec<f64>]) -> Overshoot {
+    overshoot_on(model, settings, x0s, &constant_paths(etas))
+}
+
+/// [`overshoot`] over parameter cases that may vary in time (the worst run's `eta` is its
+/// case's values at `t = 0`).
+pub fn overshoot_on(model: &Model, settings: &crate::sim::Settings, x0s: &[Vec<f64>], cases: &[ParameterPath]) -> Overshoot {
     let nominal = model.nominal();
     let none = Disturbances { channels: vec![crate::model::Channel { bound: 0.0, segments: Vec::new() }; model.disturbances.len()] };
     let mut best = Overshoot { m1: 1.0, x0: Vec::new(), eta: Vec::new(), runs: 0, unstable: Vec::new() };
-    for eta in etas {
+    for case in cases {
+        let eta = &case[0].1;
         let sim = Simulator { system: model, disturbances: &none, actual: eta, nominal: &nominal, settings };
         for x0 in x0s {
             let r0 = x0.iter().map(|v| v * v).sum::<f64>().sqrt();
             if r0 == 0.0 {
                 continue;
             }
-            let mut peak = Peak(r0);
-            let status = sim.run(&crate::strategy::Strategy::Continuous, x0, &mut peak).status;
+            let (status, peak) = continuous_run(&sim, case, x0, r0);
             best.runs += 1;
             if !status.is_ok() {
                 best.unstable.push(UnstableRun { x0: x0.clone(), eta: eta.clone(), w: Vec::new(), status });
             }
-            if peak.0 / r0 > best.m1 || best.x0.is_empty() {
-                best.m1 = best.m1.max(peak.0 / r0);
+            if peak / r0 > best.m1 || best.x0.is_empty() {
+                best.m1 = best.m1.max(peak / r0);
                 best.x0 = x0.clone();
                 best.eta = eta.clone();
             }
@@ -253,29 +302,40 @@ impl DisturbanceGain {
 /// disturbances (`wbar = 0`). Runs that do not end `ok` are listed in
 /// [`DisturbanceGain::unstable`].
 pub fn disturbance_gain(model: &Model, dist: &Disturbances, settings: &crate::sim::Settings, etas: &[Vec<f64>]) -> Option<DisturbanceGain> {
+    disturbance_gain_on(model, dist, settings, &constant_paths(etas))
+}
+
+/// The disturbance at the corner `signs` of the bound box, held constant.
+fn corner_disturbance(dist: &Disturbances, signs: usize) -> (Vec<f64>, Disturbances) {
+    let nw = dist.channels.len();
+    let w: Vec<f64> = (0..nw).map(|j| if (signs >> j) & 1 == 1 { dist.channels[j].bound } else { -dist.channels[j].bound }).collect();
+    let d = Disturbances {
+        channels: (0..nw)
+            .map(|j| {
+                let segment = crate::model::Segment { from: 0.0, to: f64::MAX, value: w[j] };
+                crate::model::Channel { bound: dist.channels[j].bound, segments: vec![segment] }
+            })
+            .collect(),
+    };
+    (w, d)
+}
+
+/// [`disturbance_gain`] over parameter cases that may vary in time.
+pub fn disturbance_gain_on(model: &Model, dist: &Disturbances, settings: &crate::sim::Settings, cases: &[ParameterPath]) -> Option<DisturbanceGain> {
     let wbar = dist.wbar();
     if wbar == 0.0 {
         return None;
     }
-    let nw = dist.channels.len();
     let nominal = model.nominal();
     let x0 = vec![0.0; model.states.len()];
     let mut gain = DisturbanceGain { m2: 0.0, runs: 0, unstable: Vec::new() };
-    for signs in 0..1usize << nw {
-        let w: Vec<f64> = (0..nw).map(|j| if (signs >> j) & 1 == 1 { dist.channels[j].bound } else { -dist.channels[j].bound }).collect();
-        let d = Disturbances {
-            channels: (0..nw)
-                .map(|j| {
-                    let segment = crate::model::Segment { from: 0.0, to: f64::MAX, value: w[j] };
-                    crate::model::Channel { bound: dist.channels[j].bound, segments: vec![segment] }
-                })
-                .collect(),
-        };
-        for eta in etas {
+    for signs in 0..1usize << dist.channels.len() {
+        let (w, d) = corner_disturbance(dist, signs);
+        for case in cases {
+            let eta = &case[0].1;
             let sim = Simulator { system: model, disturbances: &d, actual: eta, nominal: &nominal, settings };
-            let mut peak = Peak(0.0);
-            let status = sim.run(&crate::strategy::Strategy::Continuous, &x0, &mut peak).status;
-            gain.m2 = gain.m2.max(peak.0 / wbar);
+            let (status, peak) = continuous_run(&sim, case, &x0, 0.0);
+            gain.m2 = gain.m2.max(peak / wbar);
             gain.runs += 1;
             if !status.is_ok() {
                 gain.unstable.push(UnstableRun { x0: x0.clone(), eta: eta.clone(), w: w.clone(), status });

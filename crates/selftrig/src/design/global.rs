@@ -38,6 +38,14 @@
 //! `h(0) <= h_max`. Then `G(r) = delta (M1_i r + M2 wbar) / ((1 + 1e-9) M1_i r + delta nu3 /
 //! (Lhat_i nu0))`, at most `delta`; each cell's check is made in interval arithmetic at both
 //! ends ([`cell_rule`]).
+//!
+//! # What it covers
+//!
+//! The bounds are taken over the box the plant runs in ([`super::covered_model`]: each
+//! parameter's range widened to its `actual` and `[sweep]` values), and the estimates `M1_i`
+//! also run seeded paths of `time_varying` parameters. Rule (15) is derived for the exact sample
+//! applied at `t_k`: a `[network]` that delays, loses or quantizes packets is refused
+//! ([`super::Unmodelled::GlobalNetwork`]).
 
 use super::{estimates, DesignError};
 use crate::design::lipschitz::{self, LipschitzError, LipschitzSettings};
@@ -107,19 +115,27 @@ pub enum GlobalError {
         /// The lower estimate.
         lower: f64,
     },
-    /// A branch and bound failed on a radius.
-    #[error("radius {r} (reachable ball {rho}): {source}")]
+    /// A branch and bound failed on a radius (`key`: the scenario key of the expression the
+    /// error names, when it names one).
+    #[error("{}radius {r} (ball searched |x| <= {rho}): {source}", super::features::key_prefix(key))]
     Radius {
         /// The radius of the grid.
         r: f64,
-        /// The ball searched.
+        /// The ball searched: `r`, or the ball reachable from it.
         rho: f64,
+        /// The expression's key.
+        key: Option<String>,
         /// Why.
         source: LipschitzError,
     },
-    /// The constant at the origin could not be evaluated.
-    #[error("L at the origin: {0}")]
-    Origin(LipschitzError),
+    /// The constant at the origin could not be evaluated (`key` as for [`Self::Radius`]).
+    #[error("{}L at the origin: {source}", super::features::key_prefix(key))]
+    Origin {
+        /// The expression's key.
+        key: Option<String>,
+        /// Why.
+        source: LipschitzError,
+    },
     /// A design constant (`M1`, `M2`, `h_max`, `nu0`) of the tuning is not usable.
     #[error(transparent)]
     Design(#[from] DesignError),
@@ -196,21 +212,25 @@ pub fn global_lipschitz(problem: &Problem, s: &GlobalSettings) -> Result<GlobalL
     if !(s.delta.is_finite() && s.delta > 0.0) {
         return Err(GlobalError::Delta(s.delta));
     }
-    let model = &problem.model;
+    super::network::check_global(problem)?;
+    let covered = super::covered_model(problem);
+    let model = &covered;
     let bounds = lipschitz::disturbance_bounds(&problem.disturbances);
     let settings = |radius: f64| LipschitzSettings { radius, tol: s.tol, max_boxes: s.max_boxes, samples: 4_000, seed: s.seed };
-    let l_origin = lipschitz::at_origin(model).map_err(GlobalError::Origin)?;
+    let key = |e: &LipschitzError| super::features::expression_key(model, e);
+    let l_origin = lipschitz::at_origin(model).map_err(|source| GlobalError::Origin { key: key(&source), source })?;
     let mut inner = l_origin;
     let mut cells = Vec::with_capacity(s.radii.len());
     for (i, &r) in s.radii.iter().enumerate() {
+        let fail = |rho: f64| move |source| GlobalError::Radius { r, rho, key: key(&source), source };
+        // The cell's own ball first: a model its checks refuse is refused before its reach.
+        let at_r = lipschitz::lipschitz(model, &bounds, &settings(r)).map_err(fail(r))?;
         if inner.is_nan() || inner <= 0.0 {
             return Err(GlobalError::ZeroLower { cell: i + 1, r, lower: inner });
         }
         // Rounded up: the reachable ball may only grow.
         let rho = (Interval::point(r) + Interval::point(s.delta) / Interval::point(inner)).hi;
-        let fail = |source| GlobalError::Radius { r, rho, source };
-        let at_r = lipschitz::lipschitz(model, &bounds, &settings(r)).map_err(fail)?;
-        let at_rho = lipschitz::lipschitz(model, &bounds, &settings(rho)).map_err(fail)?;
+        let at_rho = lipschitz::lipschitz(model, &bounds, &settings(rho)).map_err(fail(rho))?;
         cells.push(Cell {
             r,
             rho,

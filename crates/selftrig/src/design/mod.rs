@@ -6,13 +6,17 @@
 
 pub mod constants;
 pub mod estimates;
+pub mod features;
 pub mod global;
 pub mod lipschitz;
+pub mod network;
 pub mod tau_star;
 pub mod tune;
 
 pub use constants::{Constant, ConstantName, Constants, Source};
 pub use estimates::{disturbance_gain, iss_constants, overshoot, range_corners, DisturbanceGain, Instability, IssConstants, Overshoot, UnstableRun};
+pub use features::{covered_model, Unmodelled};
+pub use network::{check_network, delays_of, DelayAt, DelayDesign};
 pub use tau_star::{tau_star, TauStar, TauStarDesign, TauStarError};
 pub use tune::{tune, TuneJson, TuneNetwork, TuneReport, TuneRequest};
 
@@ -109,9 +113,18 @@ pub enum DesignError {
     /// `design --global` or `tune --global` failed.
     #[error(transparent)]
     Global(Box<global::GlobalError>),
-    /// `L` of Lemma 1 could not be bounded.
+    /// `L` of Lemma 1 could not be bounded; `key` is the scenario key of the expression the
+    /// error names (`model.dynamics[i]`, `controller.law[j]`), when it names one.
+    #[error("{}{source}", features::key_prefix(key))]
+    Lipschitz {
+        /// The expression's key.
+        key: Option<String>,
+        /// Why.
+        source: lipschitz::LipschitzError,
+    },
+    /// A feature of the scenario the command does not model (its key in the message).
     #[error(transparent)]
-    Lipschitz(#[from] lipschitz::LipschitzError),
+    Unmodelled(#[from] Unmodelled),
     /// The constants of a robust strategy do not make a tuning rule.
     #[error("strategy `{strategy}`: {source}")]
     StrategyRule {
@@ -164,7 +177,7 @@ pub enum DesignError {
     },
     /// The scenario's `[network]` loses packets at random without `max_consecutive`, and no
     /// number of losses was given: no bound to design for.
-    #[error("the [network]'s losses are random without `max_consecutive`: no number of losses in a row bounds them; give `dropout.max_consecutive` in the file, or the losses to design for")]
+    #[error("`network.dropout`: the losses are random without `max_consecutive`, so no number of losses in a row bounds them; give `network.dropout.max_consecutive` in the file, or the losses to design for")]
     UnboundedLosses,
     /// The number of consecutive losses is above `selftrig_sampler::delay::MAX_LOSSES`.
     #[error("at most {limit} consecutive losses are accepted, got {losses}")]
@@ -177,6 +190,15 @@ pub enum DesignError {
     /// A delay-aware tuning needs the region's radius (where `L` holds).
     #[error("a delay-aware tuning needs the radius of the region (|x| <= R, where L holds): the rule fails as r -> inf for every delay > 0")]
     DelayRadius,
+    /// A tuning of a scenario whose `[network]` delays or loses packets is delay-aware, and
+    /// needs the region's radius.
+    #[error("`network`: the scenario's [network] (delays up to {delay} s, at most {losses} losses in a row) is tuned for by the delay-aware rule, which needs the radius of the region (|x| <= R, where L holds)")]
+    NetworkRadius {
+        /// The network's delay bound [s].
+        delay: f64,
+        /// Its losses in a row.
+        losses: u32,
+    },
     /// A Lyapunov certificate that cannot be used.
     #[error("{}: {reason}", path.display())]
     Certificate {
@@ -220,12 +242,38 @@ pub enum CertificateProblem {
     /// It has no finite `M1 >= 1`.
     #[error("no valid `M1`")]
     NoM1,
+    /// It does not cover the box of a parameter the simulator runs the plant in (the range
+    /// widened to `actual` and the `[sweep]` values).
+    #[error("`model.parameters.{name}`: the certificate covers {name} in {certified:?}, not the box {needed:?} the plant runs in (its range, `actual` and [sweep] values); run `selftrig lyapunov` on this scenario")]
+    Parameter {
+        /// The parameter.
+        name: String,
+        /// The range the certificate covers.
+        certified: [f64; 2],
+        /// The box needed.
+        needed: [f64; 2],
+    },
+    /// It has no range for a parameter of the scenario (`variables`, `parameter_ranges`).
+    #[error("`model.parameters.{name}`: the certificate has no range of {name} (its `variables` and `parameter_ranges`); run `selftrig lyapunov` on this scenario")]
+    NoParameter {
+        /// The parameter.
+        name: String,
+    },
+    /// Its `V` depends on a parameter that varies in time: its decrease holds for constant
+    /// values only.
+    #[error("`model.parameters.{name}.time_varying`: the certificate's V depends on {name}, so it decreases along trajectories with {name} constant only; run `selftrig lyapunov` on this scenario (V then does not depend on time-varying parameters)")]
+    TimeVarying {
+        /// The parameter.
+        name: String,
+    },
 }
 
 /// `M1` of a certificate file written by `selftrig lyapunov --format json`, checked to be a
 /// proved certificate (`status` `certified` and `proof.proved` true) that covers the ball of
-/// radius `radius`.
-pub fn certificate_m1(path: &Path, radius: f64) -> Result<f64, DesignError> {
+/// radius `radius` and the box of every parameter of `problem` (its range widened to the
+/// values the plant runs at, [`covered_model`]), with a `V` that does not depend on a
+/// `time_varying` parameter.
+pub fn certificate_m1(problem: &Problem, path: &Path, radius: f64) -> Result<f64, DesignError> {
     let fail = |reason| DesignError::Certificate { path: path.to_path_buf(), reason };
     let text = std::fs::read_to_string(path).map_err(|e| fail(CertificateProblem::Unreadable(Arc::new(e))))?;
     let v: serde_json::Value = serde_json::from_str(&text).map_err(|e| fail(CertificateProblem::NotJson(Arc::new(e))))?;
@@ -240,7 +288,31 @@ pub fn certificate_m1(path: &Path, radius: f64) -> Result<f64, DesignError> {
     if certified < radius {
         return Err(fail(CertificateProblem::TooSmall { certified, radius }));
     }
+    certificate_covers(problem, &v).map_err(fail)?;
     v["M1"].as_f64().filter(|m| m.is_finite() && *m >= 1.0).ok_or_else(|| fail(CertificateProblem::NoM1))
+}
+
+/// The certificate `v` covers every parameter's box of `problem`, and its `V` has no term in
+/// a time-varying parameter.
+fn certificate_covers(problem: &Problem, v: &serde_json::Value) -> Result<(), CertificateProblem> {
+    let names: Vec<&str> = v["variables"].as_array().map_or_else(Vec::new, |a| a.iter().filter_map(|n| n.as_str()).collect());
+    let ranges: Vec<[f64; 2]> = v["parameter_ranges"]
+        .as_array()
+        .map_or_else(Vec::new, |a| a.iter().filter_map(|r| Some([r[0].as_f64()?, r[1].as_f64()?])).collect());
+    for p in &covered_model(problem).parameters {
+        let Some(j) = names.iter().position(|n| *n == p.name).filter(|&j| j < ranges.len()) else {
+            return Err(CertificateProblem::NoParameter { name: p.name.clone() });
+        };
+        let certified = ranges[j];
+        if !(certified[0] <= p.range[0] && p.range[1] <= certified[1]) {
+            return Err(CertificateProblem::Parameter { name: p.name.clone(), certified, needed: p.range });
+        }
+        let depends = v["V"].as_array().is_some_and(|t| t.iter().any(|t| t["exponents"][j].as_u64().is_some_and(|e| e > 0)));
+        if p.time_varying && depends {
+            return Err(CertificateProblem::TimeVarying { name: p.name.clone() });
+        }
+    }
+    Ok(())
 }
 
 /// Design values for one robust strategy of Theorem 1.
@@ -272,104 +344,14 @@ pub struct RobustDesign {
     pub delay: Option<DelayDesign>,
 }
 
-/// The delay-aware tuning rule of one robust strategy on the design region
-/// (`selftrig_sampler::delay`: delays up to `D`, at most `losses` consecutive losses).
-/// Fields alphabetical, as in the JSON.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct DelayDesign {
-    /// The rule at the requested delay, when one was given.
-    pub at: Option<DelayAt>,
-    /// `h(R)`: the shortest interval on the region, which caps the delay (each packet must
-    /// arrive before the next sample).
-    pub cap: f64,
-    /// The cap, not the rule, limits `d_max`.
-    pub capped: bool,
-    /// The largest tolerated delay `min(d_max_by_rule, cap)` [s]; `None` when the rule fails
-    /// on the region already at `D = 0`.
-    pub d_max: Option<f64>,
-    /// The largest delay the rule alone tolerates (certified) [s].
-    pub d_max_by_rule: Option<f64>,
-    /// At most this many consecutive losses.
-    pub losses: u32,
-}
-
-/// The delay-aware rule at one requested delay (alphabetical).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct DelayAt {
-    /// `D <= h(R)`.
-    pub arrives: bool,
-    /// `D` [s].
-    pub delay: f64,
-    /// The rule holds (certified upper bound `<= delta`, and `arrives`).
-    pub satisfied: bool,
-    /// Certified upper bound of the rule's supremum over `[0, R]`.
-    pub upper: f64,
-    /// The supremum found.
-    pub value: f64,
-}
-
-/// The delay-aware rule of one robust strategy on `|x| <= radius`; `None` without `delta`.
-fn delay_design(d: &RobustDesign, radius: f64, at: Option<f64>, losses: u32) -> Result<Option<DelayDesign>, DesignError> {
-    let c = &d.constants;
-    let Some(delta) = c.delta else { return Ok(None) };
-    let rule = TuningRule::new(c.l.value, c.m1.value, c.m2.value, delta.value, c.wbar.value)
-        .map_err(|source| DesignError::StrategyRule { strategy: d.name.clone(), source })?;
-    let u = Universal::new(d.nu).map_err(|source| DesignError::StrategyRule { strategy: d.name.clone(), source })?;
-    let m = selftrig_sampler::max_delay(&rule, &u, losses, radius)?;
-    let cap = u.interval(radius);
-    let at = match at {
-        Some(delay) => {
-            let net = selftrig_sampler::Network::new(delay, losses, radius)?;
-            let k = selftrig_sampler::delay::check(&rule, &u, &net);
-            Some(DelayAt { arrives: k.arrives, delay, satisfied: k.satisfied, upper: k.check.upper, value: k.check.value })
-        }
-        None => None,
-    };
-    Ok(Some(DelayDesign {
-        at,
-        cap,
-        capped: m.is_some_and(|m| m.capped),
-        d_max: m.map(|m| m.d_max),
-        d_max_by_rule: m.map(|m| m.by_rule),
-        losses,
-    }))
-}
-
-/// What `design` reports on delays for `p`: `(D, M)` for [`DesignReport::with_delays`], or
-/// `None` for no delay report. Asked for (`--delay [D]`, `--losses M`), or the scenario has a
-/// `[network]`: then its delay bound unless `D` is given, and its `max_consecutive` unless
-/// `M` is given (random losses without a cap and no `M`: [`DesignError::UnboundedLosses`]).
-pub fn delays_of(p: &Problem, asked: bool, at: Option<f64>, losses: Option<u32>) -> Result<Option<(Option<f64>, u32)>, DesignError> {
-    Ok(match &p.network {
-        None if !asked => None,
-        None => Some((at, losses.unwrap_or(0))),
-        Some(n) => {
-            let m = match losses.or(n.max_consecutive()) {
-                Some(m) => m,
-                None => return Err(DesignError::UnboundedLosses),
-            };
-            Some((at.or(Some(n.delay_bound())), m))
-        }
-    })
-}
-
-/// A delay bound given on the command line: finite and `>= 0`; losses within the limit.
-pub fn check_network(delay: Option<f64>, losses: u32) -> Result<(), DesignError> {
-    if let Some(d) = delay.filter(|d| !(d.is_finite() && *d >= 0.0)) {
-        return Err(DesignError::Delay { delay: d });
-    }
-    let limit = selftrig_sampler::delay::MAX_LOSSES;
-    if losses > limit {
-        return Err(DesignError::Losses { losses, limit });
-    }
-    Ok(())
-}
-
 /// The report of `selftrig design`.
 #[derive(Debug, Clone)]
 pub struct DesignReport {
     /// Region radius.
     pub radius: f64,
+    /// The box of each parameter the bounds and estimates cover: its range, widened to the
+    /// values the plant runs at (`actual`, `[sweep]`; [`covered_model`]).
+    pub parameters: Vec<(String, [f64; 2])>,
     /// `L` of Lemma 1, lower estimate and rigorous upper bound.
     pub lipschitz: lipschitz::LipschitzReport,
     /// `M1` estimate.
@@ -393,21 +375,36 @@ pub(crate) fn largest_x0(problem: &Problem) -> f64 {
     problem.initial_conditions.iter().map(|x| x.iter().map(|v| v * v).sum::<f64>().sqrt()).fold(0.0, f64::max)
 }
 
+/// Seeded parameter paths the estimates run when a parameter is `time_varying`.
+const ESTIMATE_PATHS: usize = 4;
+
 /// `M1` and `M2` estimates of the region: seeded states (uniform in the ball and on its
-/// sphere), parameters at the corners of the range and seeded interior points.
+/// sphere), parameters at the corners of the box the plant runs in ([`covered_model`]) and
+/// seeded interior points, and seeded paths of the `time_varying` parameters.
 fn estimates(problem: &Problem, radius: f64, seed: u64) -> (Overshoot, Option<DisturbanceGain>) {
-    let model = &problem.model;
+    let model = covered_model(problem);
     let n = model.states.len();
     let mut x0s = ball_points(n, 48, radius, seed);
     x0s.extend(sphere_points(n, 16, radius));
-    let mut etas = range_corners(model);
+    let mut etas = range_corners(&model);
     let mut rng = SplitMix64(seed ^ 0xe7a);
     for _ in 0..4 {
         etas.push(model.parameters.iter().map(|p| p.range[0] + rng.uniform() * (p.range[1] - p.range[0])).collect());
     }
-    let m1 = overshoot(model, &problem.settings, &x0s, &etas);
-    let m2 = disturbance_gain(model, &problem.disturbances, &problem.settings, &etas);
+    let mut cases = estimates::constant_paths(&etas);
+    cases.extend(estimates::parameter_paths(&model, problem.settings.horizon, ESTIMATE_PATHS, seed));
+    let m1 = estimates::overshoot_on(&model, &problem.settings, &x0s, &cases);
+    let m2 = estimates::disturbance_gain_on(&model, &problem.disturbances, &problem.settings, &cases);
     (m1, m2)
+}
+
+/// `L` of Lemma 1 over `|x| <= radius` for the box the plant runs in ([`covered_model`]),
+/// its errors given the key of the expression they name.
+pub fn lipschitz_of(problem: &Problem, radius: f64) -> Result<lipschitz::LipschitzReport, DesignError> {
+    let model = covered_model(problem);
+    let bounds = lipschitz::disturbance_bounds(&problem.disturbances);
+    lipschitz::lipschitz(&model, &bounds, &lipschitz::LipschitzSettings::new(radius))
+        .map_err(|source| DesignError::Lipschitz { key: features::expression_key(&model, &source), source })
 }
 
 /// The tuning rule of Theorem 1 checked for one robust strategy `u` with its constants.
@@ -451,8 +448,7 @@ pub fn report(problem: &Problem, radius: f64, seed: u64, m1_proven: Option<f64>)
     if !(radius.is_finite() && radius > 0.0) {
         return Err(DesignError::Radius { radius });
     }
-    let bounds = lipschitz::disturbance_bounds(&problem.disturbances);
-    let lip = lipschitz::lipschitz(&problem.model, &bounds, &lipschitz::LipschitzSettings::new(radius))?;
+    let lip = lipschitz_of(problem, radius)?;
     let (m1, m2) = estimates(problem, radius, seed);
     let wbar = problem.disturbances.wbar();
     let tau = tau_star::design_tau_star(problem, radius);
@@ -479,7 +475,8 @@ pub fn report(problem: &Problem, radius: f64, seed: u64, m1_proven: Option<f64>)
             _ => {}
         }
     }
-    Ok(DesignReport { radius, lipschitz: lip, m1, m1_proven, m2, wbar, tau_star: tau, robust, skipped })
+    let parameters = covered_model(problem).parameters.iter().map(|p| (p.name.clone(), p.range)).collect();
+    Ok(DesignReport { radius, parameters, lipschitz: lip, m1, m1_proven, m2, wbar, tau_star: tau, robust, skipped })
 }
 
 /// The JSON of `selftrig design` (fields in the order written: alphabetical).
@@ -646,17 +643,22 @@ impl RobustDesign {
 
 impl DesignReport {
     /// The report with the delay-aware rule of each robust strategy that has `delta`
-    /// (`design --delay [D] --losses M`): the largest tolerated delay on `|x| <= radius`, and
-    /// with `at = Some(D)` the rule at `D`.
+    /// (`design --delay [D] --losses M`) for `problem`'s network (the features of its
+    /// `[network]` the rule does not model are refused; the input before the first packet is
+    /// modelled by its forcing, [`network::initial_forcing`]): the largest tolerated delay on
+    /// `|x| <= radius`, and with `at = Some(D)` the rule at `D`.
     ///
     /// # Errors
     ///
     /// [`DesignError::Delay`], [`DesignError::Losses`] for bad bounds;
+    /// [`DesignError::Unmodelled`] for a feature the rule does not model;
     /// [`DesignError::StrategyRule`] when a strategy's constants make no rule.
-    pub fn with_delays(mut self, at: Option<f64>, losses: u32) -> Result<Self, DesignError> {
+    pub fn with_delays(mut self, problem: &Problem, at: Option<f64>, losses: u32) -> Result<Self, DesignError> {
         check_network(at, losses)?;
+        network::check_modelled(problem, at, losses)?;
+        let sigma0 = network::initial_forcing(problem, &self.lipschitz, losses, self.radius)?;
         for d in &mut self.robust {
-            d.delay = delay_design(d, self.radius, at, losses)?;
+            d.delay = network::delay_design(d, self.radius, at, losses, sigma0)?;
         }
         Ok(self)
     }

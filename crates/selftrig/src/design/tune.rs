@@ -25,10 +25,12 @@ pub struct TuneRequest<'a> {
     /// A Lyapunov certificate whose `M1` is used when neither given nor in the strategy.
     pub certificate: Option<&'a Path>,
     /// The largest transmission delay `D` [s] to tune for (`tune --delay`): the
-    /// delay-aware rule of `selftrig_sampler::delay` on `|x| <= radius`.
+    /// delay-aware rule of `selftrig_sampler::delay` on `|x| <= radius` (`None`: the
+    /// scenario's `[network]` delay bound, none without one).
     pub delay: Option<f64>,
-    /// At most this many consecutive packet losses (`tune --losses`; with `delay`, default 0).
-    pub losses: u32,
+    /// At most this many consecutive packet losses (`tune --losses`; `None`: the scenario's
+    /// `dropout.max_consecutive`, 0 without a `[network]`).
+    pub losses: Option<u32>,
 }
 
 /// The result of `selftrig tune`.
@@ -59,6 +61,9 @@ pub struct TuneNetwork {
     pub delay: f64,
     /// `h(R)` of the tuned sampler: at least `D`.
     pub h_at_radius: f64,
+    /// `sigma0`: the forcing of the input before the first packet (the rule's stale forcing
+    /// is `max(delta, sigma0)`, [`super::network`]).
+    pub initial_forcing: f64,
     /// At most this many consecutive losses.
     pub losses: u32,
     /// `R`: the rule holds on `|x| <= R`.
@@ -162,7 +167,7 @@ pub fn tune(problem: &Problem, req: &TuneRequest<'_>) -> Result<TuneReport, Desi
     }
     check_given(req)?;
     let chosen = tuned_strategy(problem, req.strategy)?;
-    let proven = req.certificate.map(|c| certificate_m1(c, req.radius.unwrap_or(0.0))).transpose()?;
+    let proven = req.certificate.map(|c| certificate_m1(problem, c, req.radius.unwrap_or(0.0))).transpose()?;
     let constants = constants::tune_constants(problem, chosen, &req.given, req.radius, proven)?;
     let (l, m1, m2, wbar) = (constants.l.value, constants.m1.value, constants.m2.value, constants.wbar);
     let nu0 = req.nu0.unwrap_or(0.15 * req.delta);
@@ -172,7 +177,7 @@ pub fn tune(problem: &Problem, req: &TuneRequest<'_>) -> Result<TuneReport, Desi
         return Err(overflow);
     }
     let rule = TuningRule::new(l, m1, m2, req.delta, wbar)?;
-    let network = network(req)?;
+    let network = network(problem, req)?;
     let tuned = match network {
         Some(net) => selftrig_sampler::tune_delayed(&rule, nu0, req.h_max, &net)?,
         None => match selftrig_sampler::tune(&rule, nu0, req.h_max) {
@@ -194,22 +199,33 @@ pub fn tune(problem: &Problem, req: &TuneRequest<'_>) -> Result<TuneReport, Desi
     let network = network.map(|n| TuneNetwork {
         delay: n.delay(),
         h_at_radius: tuned.sampler.interval(n.radius()),
+        initial_forcing: n.initial_forcing(),
         losses: n.losses(),
         radius: n.radius(),
     });
     Ok(TuneReport { constants, delta: req.delta, nu0, tuned, h_min, h_mid, strategy_block, network })
 }
 
-/// The network bounds of a delay-aware request (`None` without `delay` and losses): the
-/// rule then needs the region's radius.
-fn network(req: &TuneRequest<'_>) -> Result<Option<selftrig_sampler::Network>, DesignError> {
-    super::check_network(req.delay, req.losses)?;
-    if req.delay.is_none() && req.losses == 0 {
+/// The network of a tuning (`None`: the plain rule (8)): the bounds asked for, else those
+/// of the scenario's `[network]` ([`super::delays_of`]), with the forcing of the input before
+/// the first packet; the plain rule without `--delay` when nothing is delayed or lost. The
+/// features the delay-aware rule does not model are refused, and it needs the radius.
+fn network(problem: &Problem, req: &TuneRequest<'_>) -> Result<Option<selftrig_sampler::Network>, DesignError> {
+    super::check_network(req.delay, req.losses.unwrap_or(0))?;
+    let asked = req.delay.is_some() || req.losses.is_some();
+    let Some((at, losses)) = super::delays_of(problem, asked, req.delay, req.losses)? else { return Ok(None) };
+    let delay = at.unwrap_or(0.0);
+    let plain = req.delay.is_none() && delay == 0.0 && losses == 0;
+    super::network::check_modelled(problem, Some(delay), losses)?;
+    if plain {
         return Ok(None);
     }
-    let radius = req.radius.ok_or(DesignError::DelayRadius)?;
-    if !(radius.is_finite() && radius > 0.0) {
-        return Err(DesignError::Radius { radius });
-    }
-    Ok(Some(selftrig_sampler::Network::new(req.delay.unwrap_or(0.0), req.losses, radius)?))
+    let radius = match req.radius {
+        Some(r) if r.is_finite() && r > 0.0 => r,
+        Some(radius) => return Err(DesignError::Radius { radius }),
+        None if asked => return Err(DesignError::DelayRadius),
+        None => return Err(DesignError::NetworkRadius { delay, losses }),
+    };
+    let sigma0 = super::network::initial_forcing(problem, &super::lipschitz_of(problem, radius)?, losses, radius)?;
+    Ok(Some(selftrig_sampler::Network::new(delay, losses, radius)?.with_initial_forcing(sigma0)?))
 }

@@ -20,8 +20,8 @@ pub enum Warning {
         /// The value given.
         value: f64,
     },
-    /// A value of `[sweep]` outside the parameter's declared `range`: valid, but the design
-    /// and verification tools (`design`, `verify`) cover only the range.
+    /// A value of `[sweep]` outside the parameter's declared `range`: valid, but `verify`
+    /// covers only the range (the proofs and designs widen it to the swept values).
     SweepOutsideRange {
         /// The file.
         file: String,
@@ -80,8 +80,9 @@ impl fmt::Display for Warning {
                 };
                 write!(
                     f,
-                    ": `{key}` = {} is outside the range [{}, {}] of the parameter `{parameter}`{more}: `design` and \
-                     `verify` cover only the range; widen `range` in [model.parameters.{parameter}] if the value is meant",
+                    ": `{key}` = {} is outside the range [{}, {}] of the parameter `{parameter}`{more}: `verify` covers \
+                     only the range (`design`, `tune`, `certify` and `lyapunov` widen it to the swept values); widen \
+                     `range` in [model.parameters.{parameter}] if the value is meant",
                     short(*value),
                     short(range[0]),
                     short(range[1])

@@ -71,7 +71,7 @@ pub(super) fn defined(dom: &Domain, c: &Checked<'_>) -> Result<(), LipschitzErro
         Ok(witness) => witness,
         Err(undefined) => (undefined, dom.describe_box(&b)),
     };
-    Err(LipschitzError::Undefined { what: c.labels[k].clone(), undefined, at })
+    Err(LipschitzError::Undefined { what: c.labels[k].clone(), undefined: Box::new(undefined), at })
 }
 
 /// `Err` if an expression of `exprs` may jump on the region of `dom`: the first call that may,
@@ -83,7 +83,7 @@ pub(super) fn continuous(dom: &Domain, exprs: &[Jumpy]) -> Result<(), LipschitzE
     match bisect(dom, &reads, first, |_| false) {
         None => Ok(()),
         Some(((k, jump), b)) => {
-            Err(LipschitzError::Discontinuous { what: exprs[k].label.clone(), jump, at: dom.describe_box(&b) })
+            Err(LipschitzError::Discontinuous { what: exprs[k].label.clone(), jump: Box::new(jump), at: dom.describe_box(&b) })
         }
     }
 }

@@ -265,9 +265,9 @@ pub enum LipschitzError {
         what: String,
         /// Its text.
         src: String,
-        /// The parser's or compiler's error.
+        /// The parser's or compiler's error (boxed: errors stay small).
         #[source]
-        error: ExprError,
+        error: Box<ExprError>,
     },
     /// An expression is not finite at a point, or its interval enclosure over a box is empty
     /// (the box lies outside its domain).
@@ -285,8 +285,8 @@ pub enum LipschitzError {
     Undefined {
         /// Which expression, with its text.
         what: String,
-        /// The function and its argument's interval on the box.
-        undefined: Undefined,
+        /// The function and its argument's interval on the box (boxed: errors stay small).
+        undefined: Box<Undefined>,
         /// The box (`on the box x in [..], ...`).
         at: String,
     },
@@ -296,8 +296,8 @@ pub enum LipschitzError {
     Discontinuous {
         /// Which expression, with its text.
         what: String,
-        /// The call that may jump and its arguments' intervals on the box.
-        jump: Jump,
+        /// The call that may jump and its arguments' intervals on the box (boxed).
+        jump: Box<Jump>,
         /// The box (`on the box x in [..], ...`).
         at: String,
     },
@@ -653,7 +653,7 @@ fn factor_tolerance(tol: f64) -> f64 {
 }
 
 fn expr_err(what: &str, src: &str, error: ExprError) -> LipschitzError {
-    LipschitzError::Expression { what: what.to_string(), src: src.to_string(), error }
+    LipschitzError::Expression { what: what.to_string(), src: src.to_string(), error: Box::new(error) }
 }
 
 fn compile_derivative(d: &Ast, what: &str, vars: &[&str]) -> Result<Program, LipschitzError> {
