@@ -16,21 +16,32 @@ struct Row {
     cells: BTreeMap<String, String>,
 }
 
-fn table() -> Vec<Row> {
+/// The tables of `docs/proofs.md`, each a list of rows.
+fn tables() -> Vec<Vec<Row>> {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../docs/proofs.md");
     let text = std::fs::read_to_string(path).unwrap();
-    let lines: Vec<&str> = text.lines().filter(|l| l.starts_with('|')).collect();
     let split = |l: &str| -> Vec<String> { l.trim().trim_matches('|').split(" | ").map(|c| c.trim().to_string()).collect() };
-    let header = split(lines[0]);
-    assert_eq!(&header[..2], ["feature", "key"], "the table's first columns");
-    lines[2..]
-        .iter()
-        .map(|l| {
-            let cells = split(l);
-            assert_eq!(cells.len(), header.len(), "a row with {} cells: {l}", cells.len());
-            Row { key: cells[1].clone(), cells: header.iter().cloned().zip(cells).skip(2).collect() }
-        })
-        .collect()
+    let mut out = Vec::new();
+    let lines: Vec<&str> = text.lines().collect();
+    for block in lines.split(|l| !l.starts_with('|')).filter(|b| !b.is_empty()) {
+        let header = split(block[0]);
+        assert_eq!(&header[..2], ["feature", "key"], "a table's first columns");
+        let rows = block[2..]
+            .iter()
+            .map(|l| {
+                let cells = split(l);
+                assert_eq!(cells.len(), header.len(), "a row with {} cells: {l}", cells.len());
+                Row { key: cells[1].clone(), cells: header.iter().cloned().zip(cells).skip(2).collect() }
+            })
+            .collect();
+        out.push(rows);
+    }
+    out
+}
+
+/// The table of `certify` and `certify --timing`.
+fn table() -> Vec<Row> {
+    tables().into_iter().find(|t| t[0].cells.contains_key("certify")).expect("the certify table")
 }
 
 /// The names in backticks of a cell.
@@ -40,7 +51,15 @@ fn ticked(cell: &str) -> Vec<String> {
 
 #[test]
 fn every_feature_has_its_row() {
-    let keys: Vec<String> = table().iter().flat_map(|r| ticked(&r.key)).collect();
+    let all = tables();
+    assert_eq!(all.len(), 2, "the certify table and the design table");
+    for t in all {
+        every_key_in(&t);
+    }
+}
+
+fn every_key_in(table: &[Row]) {
+    let keys: Vec<String> = table.iter().flat_map(|r| ticked(&r.key)).flat_map(|k| k.split(", ").map(str::to_string).collect::<Vec<_>>()).collect();
     let has = |k: &str| keys.iter().any(|x| x == k);
     let source = |file: &str| std::fs::read_to_string(format!("{}/src/scenario/{file}", env!("CARGO_MANIFEST_DIR"))).unwrap();
     let raw = source("raw.rs");
@@ -54,7 +73,7 @@ fn every_feature_has_its_row() {
         assert!(has(&format!("kind = \"{}\"", kind.name())), "no row for the strategy kind {}", kind.name());
     }
     for f in Func::ALL {
-        assert!(keys.iter().any(|k| k.split(", ").any(|n| n == f.name())), "no row for the function {}", f.name());
+        assert!(keys.iter().any(|k| k == f.name()), "no row for the function {}", f.name());
     }
 }
 
