@@ -142,3 +142,18 @@ fn a_sweep_beyond_the_range_is_covered() {
     not_proved(&swept);
     assert_eq!(swept.verdict, Verdict::Refuted, "the sweep's case is simulated as a witness: {swept:?}");
 }
+
+#[test]
+fn a_timing_table_leaves_out_boxes_where_the_controller_is_undefined() {
+    // kappa = 0.3 sqrt(x + 0.01) is NaN for x < -0.01: a run from there fails at t = 0, so
+    // no box reaching there may get a tau_lo (the soundness fuzzer's reproducer, in one state).
+    use selftrig::certify::timing::{timing_table, TimingOptions, Why};
+    let p = scalar("u", "0.3*sqrt(x + 0.01)", "tau_star = 0.01\nrule = \"lebesgue\"\ndelta = 0.05", "");
+    let o = TimingOptions { radius: 1.0, depth: 4, cap: 0.5, order: 4 };
+    let t = timing_table(&p, selftrig::certify::Claim::Deviation { limit: 0.05 }, &o).unwrap();
+    assert!(!t.table.regions.is_empty());
+    for r in &t.table.regions {
+        assert!(r.lower[0] >= -0.01, "a region reaching x < -0.01: {r:?}");
+    }
+    assert!(t.left_out.iter().any(|l| l.why == Why::Undefined), "{:?}", t.left_out);
+}

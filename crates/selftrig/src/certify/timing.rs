@@ -141,6 +141,8 @@ pub enum Why {
     /// No `tau_lo` of at least the floor is proved (the enclosure fails, or the rule may fire
     /// sooner).
     NotProved,
+    /// The controller is not defined at every point of it (a run from there fails at once).
+    Undefined,
 }
 
 impl Why {
@@ -150,6 +152,7 @@ impl Why {
             Why::OriginDisturbed => "it holds the origin, where the relative rule vanishes, and the disturbance moves x off it at once",
             Why::OriginNotScaled => "it holds the origin, where the relative rule vanishes, and the scaled enclosure there does not apply",
             Why::NotProved => "no tau_lo of at least the floor is proved on it",
+            Why::Undefined => "the controller is not defined at every point of it",
         }
     }
 }
@@ -301,6 +304,11 @@ fn at_origin(claim: Claim, b: &[Interval]) -> bool {
 /// The box `b` with its intervals, or why it is left out.
 fn region(cx: &Context<'_>, b: &[Interval]) -> Result<Region, LeftOut> {
     let out = |why| LeftOut { lower: b.iter().map(|v| v.lo).collect(), upper: b.iter().map(|v| v.hi).collect(), why };
+    // Interval evaluation clips kappa to its domain: a box where it is undefined is no box of
+    // a run (the plant's own domain is checked by every step of the enclosure).
+    if cx.field.control_undefined(b).is_some() {
+        return Err(out(Why::Undefined));
+    }
     let (tau_lo, tau_hi) = if at_origin(cx.claim, b) {
         if !cx.still {
             return Err(out(Why::OriginDisturbed));
