@@ -63,6 +63,12 @@ fn design_text(r: &DesignReport, p: &scenario::Problem) -> String {
         Some((Err(why), _)) => o += &format!("M2: unavailable, the continuous loop is not stable under the disturbance bound: {why}\n"),
         None => o += "M2: no disturbance (wbar = 0)\n",
     }
+    if !r.drift.is_empty() {
+        o += &format!(
+            "Lemma 1: the dynamics depend on {} directly, not only through u; its bound (6) then needs more than L = L_fu L_kappa,x and the overshoot M1 (see the README's notes on the paper): the tuning rule and d_max below are design figures for this plant, `certify` proves claims\n",
+            r.drift.join(", ")
+        );
+    }
     match &r.tau_star {
         Ok(selftrig::design::TauStarDesign { tau_star: t, alpha, rule }) => {
             o += &format!(
@@ -136,7 +142,7 @@ fn delay_text(n: &selftrig::design::DelayDesign, u0: &[f64], delta: f64) -> Stri
     let mut o = match (n.d_max, n.d_max_by_rule) {
         (Some(d), Some(by_rule)) => format!(
             "  delay-aware rule{losses}: d_max = {d:.6e} s ({}; the rule alone allows {by_rule:.6e} s, h(R) = {})\n",
-            if n.capped { "capped by h(R): each packet must arrive before the next sample" } else { "by the rule, certified" },
+            if n.capped { "capped by h(R): each packet must arrive before the next sample" } else { "by the rule with these constants: a design figure, not a proof; `certify --delay` proves" },
             ms(n.cap)
         ),
         _ => format!("  delay-aware rule{losses}: NOT satisfied on |x| <= R even without delay (no delay is tolerated)\n"),

@@ -66,7 +66,8 @@ fn design_delay_text_and_an_unsatisfied_rule() {
     let o = bin().arg("design").arg(&f).args(["--radius", "1.5", "--delay"]).output().unwrap();
     assert!(o.status.success(), "{}", stderr(&o));
     let out = String::from_utf8_lossy(&o.stdout);
-    assert!(out.contains("delay-aware rule: d_max = 3.604408e-8 s (by the rule, certified"), "{out}");
+    assert!(out.contains("delay-aware rule: d_max = 3.604408e-8 s (by the rule with these constants: a design figure, not a proof"), "{out}");
+    assert!(out.contains("Lemma 1: the dynamics depend on x1, x2 directly"), "{out}");
     assert!(out.contains("before the first packet the input u0 = [0.0, 0.0]"), "{out}");
     assert!(!out.contains("at delay D"));
     // With the estimated M1 (2.585) the Table 1 tuning fails the rule on |x| <= 5 already at D = 0.

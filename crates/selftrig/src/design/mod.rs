@@ -368,6 +368,19 @@ pub struct DesignReport {
     pub robust: Vec<RobustDesign>,
     /// Robust strategies skipped, with the reason.
     pub skipped: Vec<(String, String)>,
+    /// The states the dynamics depend on directly, not through the input ([`drift_states`]).
+    pub drift: Vec<String>,
+}
+
+/// The states that appear in the dynamics `f` themselves (a drift), in the model's order.
+/// Lemma 1's bound (6) rests on `|f(x, kappa(x_k), w)| <= L (|x_k - x| + M1 |x_k| + M2 wbar)`
+/// along each hold, and `L = L_{f,u} L_{kappa,x}` bounds only the change of `f` through `u`:
+/// with a drift, the estimated `M1` (the continuous loop's overshoot) does not imply it (on
+/// `x' = -x + u`, `u = -x`: `L = M1 = 1`, the deviation `2 |x_k| (1 - e^{-t})` exceeds
+/// `|x_k| (e^t - 1)` for `t < ln 2`), so the tuning rule and `d_max` are design figures there.
+pub fn drift_states(model: &Model) -> Vec<String> {
+    let asts: Vec<Ast> = model.dynamics_src.iter().filter_map(|s| selftrig_expr::parse(s).ok()).collect();
+    model.states.iter().filter(|x| asts.iter().any(|a| a.depends_on(x))).cloned().collect()
 }
 
 /// The largest `|x0|` of the scenario's initial conditions.
@@ -476,7 +489,8 @@ pub fn report(problem: &Problem, radius: f64, seed: u64, m1_proven: Option<f64>)
         }
     }
     let parameters = covered_model(problem).parameters.iter().map(|p| (p.name.clone(), p.range)).collect();
-    Ok(DesignReport { radius, parameters, lipschitz: lip, m1, m1_proven, m2, wbar, tau_star: tau, robust, skipped })
+    let drift = drift_states(&problem.model);
+    Ok(DesignReport { radius, parameters, lipschitz: lip, m1, m1_proven, m2, wbar, tau_star: tau, robust, skipped, drift })
 }
 
 /// The JSON of `selftrig design` (fields in the order written: alphabetical).
@@ -528,6 +542,9 @@ pub struct DesignJson<'a> {
     #[serde(rename = "M2_unstable")]
     m2_unstable: Vec<UnstableJson<'a>>,
     alpha: Option<f64>,
+    /// The states the dynamics depend on directly ([`drift_states`]): Lemma 1's bound is then
+    /// not implied by `L` and the estimated `M1`.
+    drift: &'a [String],
     radius: f64,
     strategies: std::collections::BTreeMap<&'a str, RobustJson>,
     tau_star: Option<f64>,
@@ -691,6 +708,7 @@ impl DesignReport {
             m2_runs: self.m2.as_ref().map(|m| m.runs),
             m2_unstable: self.m2.as_ref().map_or_else(Vec::new, |m| UnstableJson::list(&m.unstable)),
             alpha,
+            drift: &self.drift,
             radius: self.radius,
             strategies: self.robust.iter().map(|d| (d.name.as_str(), d.json())).collect(),
             tau_star,
