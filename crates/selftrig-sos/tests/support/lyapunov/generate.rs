@@ -1,5 +1,6 @@
-//! Random polynomial plants for the Lyapunov search: 1 to 3 states, a stabilising linear
-//! part (`x_i' = a x_i + .. + b u_j`, `u_j` feeding back `-(a + k)/b x_i`), quadratic and
+//! Random polynomial plants for the Lyapunov search: 1 to 3 states, each with a stabilising
+//! linear part (`x_i' = a x_i + .. + b u_j`, `u_j` feeding back `-(a + k)/b x_i`) or only a
+//! damping cube `-c x_i^3` (a linearisation that is not Hurwitz), quadratic and
 //! cubic terms, sometimes a cubic term in the law, parameters multiplying terms (some
 //! time-varying), on a ball of random radius, for `V` of degree 2 or 4.
 
@@ -52,13 +53,21 @@ pub fn generate(seed: u64) -> Case {
     let mut dynamics = vec![String::new(); n];
     let mut law = vec![String::new(); m];
     for i in 0..n {
-        linear(&mut r, i, n, m, &mut dynamics, &mut law);
+        if r.chance(0.25) {
+            // No linear feedback: the linearisation is not Hurwitz (decay power 4).
+            dynamics[i] = format!("-{}*x{}^3", num(r.range(0.2, 2.0)), i + 1);
+        } else {
+            linear(&mut r, i, n, m, &mut dynamics, &mut law);
+        }
         for _ in 0..r.int(3) {
             let t = TERMS[r.int(TERMS.len())].replace("{a}", &format!("x{}", 1 + r.int(n))).replace("{b}", &format!("x{}", 1 + r.int(n)));
             dynamics[i] += &format!(" + {}*{t}", num(r.range(-1.0, 1.0)));
         }
     }
     for (j, l) in law.iter_mut().enumerate() {
+        if l.is_empty() {
+            *l = "0".into();
+        }
         if r.chance(0.3) {
             *l += &format!(" - {}*x{}^3", num(r.range(0.0, 1.0)), 1 + (j % n));
         }

@@ -1,5 +1,6 @@
 //! Soundness of `selftrig lyapunov`'s certificates on generated polynomial plants: for every
-//! certificate `lyapunov_for` reports `certified`, its inequalities on `|x| <= R` and the
+//! certificate `lyapunov_for` reports `certified` (and every one whose proof says proved,
+//! whatever its sample check said), its inequalities on `|x| <= R` and the
 //! parameter box, `c1 |x|^2 <= V <= c2 |x|^2`, `Vdot = dV/dx . f(eta, x, kappa(x), 0) <=
 //! -c3 |x|^m` and `|dV/dx| <= c4 |x|` (hence `V > 0` and `Vdot < 0` away from the origin), are
 //! checked at sampled points: uniform in the ball, on its sphere, and scaled towards the
@@ -92,6 +93,8 @@ pub struct Outcome {
     /// `Err` of the search, or the certificate's status.
     pub status: String,
     pub certified: bool,
+    /// The proof of the inequalities says proved (whatever the status).
+    pub proved: bool,
     pub points: usize,
     pub worst: Margins,
     pub violations: Vec<Violation>,
@@ -102,7 +105,7 @@ pub struct Outcome {
 const REL: f64 = 1e-12;
 
 /// Searches a certificate for `case` (the command's defaults: `Options::default()`) and,
-/// when it is certified, checks it at `points` sampled points.
+/// when it is certified or its proof says proved, checks it at `points` sampled points.
 pub fn check(case: &Case, points: usize, seed: u64) -> Outcome {
     let p = match selftrig::scenario::from_str(&case.toml(), "case.toml") {
         Ok(p) => p,
@@ -110,10 +113,12 @@ pub fn check(case: &Case, points: usize, seed: u64) -> Outcome {
     };
     let cert = match lyapunov_for(&p, case.radius, case.degree, &Options::default()) {
         Ok(c) => c,
-        Err(e) => return Outcome { status: format!("no certificate: {}", gist(&e.to_string())), ..Outcome::default() },
+        Err(e) => return Outcome { status: format!("search: {}", gist(&e.to_string())), ..Outcome::default() },
     };
-    let mut o = Outcome { status: cert.status.name().to_string(), certified: cert.is_certified(), certificate: to_text(&cert, 17), ..Outcome::default() };
-    if o.certified {
+    let proved = cert.proof.as_ref().is_some_and(|r| r.proved());
+    let status = format!("{}{}", cert.status.name(), if proved { " (proof: proved)" } else { " (proof: not proved)" });
+    let mut o = Outcome { status, certified: cert.is_certified(), proved, certificate: to_text(&cert, 17), ..Outcome::default() };
+    if o.certified || o.proved {
         sample(&p, &cert, points, seed, &mut o);
     }
     o
@@ -235,9 +240,9 @@ impl Summary {
     fn add(&mut self, case: &Case, seed: u64, o: &Outcome) {
         self.cases += 1;
         *self.statuses.entry(o.status.clone()).or_default() += 1;
+        self.points += o.points;
         if o.certified {
             self.certified += 1;
-            self.points += o.points;
             let w = &mut self.worst;
             w.lower = w.lower.min(o.worst.lower);
             w.upper = w.upper.min(o.worst.upper);
@@ -252,7 +257,8 @@ impl Summary {
 
 /// The account of a case's violations, its certificate and its scenario.
 pub fn reproducer(case: &Case, seed: u64, o: &Outcome) -> String {
-    let mut s = format!("# selftrig lyapunov: a certified certificate fails its inequality at sampled points (case seed {seed})\n");
+    let what = if o.certified { "a certified certificate" } else { "a certificate whose proof says proved" };
+    let mut s = format!("# selftrig lyapunov: {what} fails its inequality at sampled points (case seed {seed}; status {})\n", o.status);
     for v in &o.violations {
         s += &format!("# {}: margin {:e} (allowance {:.1e}) at x = {:?}, eta = {:?}\n", v.inequality, v.margin, v.allowance, v.x, v.eta);
     }
