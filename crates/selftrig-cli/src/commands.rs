@@ -244,7 +244,7 @@ fn run_to_dir(a: &RunArgs, dir: &Path, problem: &scenario::Problem, opts: &Batch
     }
     let files = RunFiles { trajectories: a.trajectories, grid: a.dt, replace: a.force, resume: a.resume, shard: a.shard };
     let (o, torn) = RunOutput::prepare(dir, problem, files).map_err(|e| CliError::output(&a.scenario, e))?;
-    interrupt.guard_journal(o.journal().write_lock(), o.staging_dir());
+    interrupt.guard_journal(o.journal().write_lock(), o.staging_dir(), &dir.join(selftrig::report::lock::FILE));
     let journal = o.journal().path().to_path_buf();
     let made_here = o.resumed() == 0 && !torn;
     run_in_dir(a, dir, problem, opts, interrupt, o, torn).inspect_err(|e| {
@@ -289,7 +289,7 @@ fn run_in_dir(
     if let Some(shard) = a.shard {
         let ok = all.values().filter(|r| r.status.is_ok()).count();
         let range = o.range();
-        o.finish_shard();
+        o.finish_shard()?;
         println(&format!(
             "shard {shard}: jobs {}..{} of {}, {} runs ({ok} ok) in {}",
             range.start,
@@ -326,7 +326,11 @@ fn strict_if<'a>(on: bool, runs: impl IntoIterator<Item = &'a RunResult>) -> Res
 /// `selftrig merge SHARD... --out DIR`.
 fn merge(shards: &[PathBuf], out: &Path, format: Format, force: bool) -> Result<(), CliError> {
     let mut journals = Vec::with_capacity(shards.len());
+    // Held while the shards are read: a shard still being written is refused.
+    let mut locks = Vec::with_capacity(shards.len());
     for p in shards {
+        let dir = if p.is_dir() { p.clone() } else { p.parent().map(Path::to_path_buf).unwrap_or_default() };
+        locks.push(selftrig::report::lock::DirLock::shared(if dir.as_os_str().is_empty() { Path::new(".") } else { &dir }).map_err(MergeError::from)?);
         let file = if p.is_dir() { p.join(selftrig::report::records::FILE) } else { p.clone() };
         journals.push(selftrig::report::records::read_file(&file).map_err(MergeError::from)?);
     }

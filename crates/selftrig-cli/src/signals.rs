@@ -1,7 +1,8 @@
 //! SIGINT and SIGTERM during `run`: the first stops the batch from starting new runs (the
 //! runs in flight finish and are kept in `runs.jsonl`); a second ends the process at once,
 //! after the line being written to `runs.jsonl` is complete, removing the staging directory
-//! of the other files (which no destructor removes on that way out).
+//! of the other files and the directory's lock file (which no destructor removes on that way
+//! out; the lock itself ends with the process).
 
 use signal_hook::consts::{SIGINT, SIGTERM};
 use signal_hook::iterator::Signals;
@@ -19,8 +20,8 @@ pub struct Interrupt {
     signal: Arc<AtomicI32>,
     /// The lock of `runs.jsonl`'s lines, once it is open.
     journal: Arc<OnceLock<Arc<Mutex<File>>>>,
-    /// The staging directory of the output, once it is made.
-    staging: Arc<OnceLock<PathBuf>>,
+    /// The staging directory of the output, once it is made, and the output's lock file.
+    staging: Arc<OnceLock<(PathBuf, PathBuf)>>,
 }
 
 impl Interrupt {
@@ -34,8 +35,9 @@ impl Interrupt {
                 if shared.flag.swap(true, Ordering::SeqCst) {
                     // A second signal: end now, but not in the middle of a line.
                     let _held = shared.journal.get().map(|j| j.lock().unwrap_or_else(std::sync::PoisonError::into_inner));
-                    if let Some(d) = shared.staging.get() {
+                    if let Some((d, lock)) = shared.staging.get() {
                         let _ = std::fs::remove_dir_all(d);
+                        let _ = std::fs::remove_file(lock);
                     }
                     crate::stdout::note("stopped at once (second signal)");
                     std::process::exit(128 + sig);
@@ -48,9 +50,10 @@ impl Interrupt {
     }
 
     /// From now on, a second signal waits for `lock` (the journal's line lock) before exiting,
-    /// and removes `staging` (the output's staging directory).
-    pub fn guard_journal(&self, lock: Arc<Mutex<File>>, staging: &std::path::Path) {
-        let _ = self.staging.set(staging.to_path_buf());
+    /// and removes `staging` (the output's staging directory) and `lock_file` (the output's,
+    /// held by this process).
+    pub fn guard_journal(&self, lock: Arc<Mutex<File>>, staging: &std::path::Path, lock_file: &std::path::Path) {
+        let _ = self.staging.set((staging.to_path_buf(), lock_file.to_path_buf()));
         let _ = self.journal.set(lock);
     }
 

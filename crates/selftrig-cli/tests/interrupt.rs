@@ -42,7 +42,7 @@ fn journal(path: &Path) -> ((usize, usize), Vec<usize>) {
     assert!(text.ends_with('\n'), "{}: a torn last line", path.display());
     let mut lines = text.lines();
     let header: serde_json::Value = serde_json::from_str(lines.next().unwrap()).unwrap();
-    assert_eq!(header["format"], "selftrig-runs/1");
+    assert_eq!(header["format"], "selftrig-runs/2");
     let range = (header["range"][0].as_u64().unwrap() as usize, header["range"][1].as_u64().unwrap() as usize);
     let mut jobs = Vec::new();
     for (i, l) in lines.enumerate() {
@@ -258,7 +258,7 @@ fn resume_refuses_foreign_or_corrupt_runs() {
         ("another shard", &shard1, vec!["--shard", "2/3"], "shard 1/3".to_string()),
         ("a shard for the whole batch", &shard1, vec![], "not the whole batch".to_string()),
         ("the whole batch for a shard", &full, vec!["--shard", "1/3"], "the whole batch".to_string()),
-        ("a corrupt line", &corrupt, vec![], format!("{}:6: unknown status `fine`", corrupt.join("runs.jsonl").display())),
+        ("a corrupt line", &corrupt, vec![], format!("{}:6: its checksum does not match its contents", corrupt.join("runs.jsonl").display())),
     ];
     for (case, dir, extra, fragment) in cases {
         let before = contents(dir);

@@ -186,7 +186,7 @@ fn merge_refuses_what_is_not_one_batch() {
         lines[2] = lines[2].replacen("\"cost\":", "\"cost\":\"x", 1);
         lines.iter().map(|l| format!("{l}\n")).collect()
     });
-    refused(&[s1.clone(), corrupt.clone(), s3.clone()], &out, &[&format!("{}:3:", corrupt.join("runs.jsonl").display()), "not a run record"], "corrupt line");
+    refused(&[s1.clone(), corrupt.clone(), s3.clone()], &out, &[&format!("{}:3:", corrupt.join("runs.jsonl").display()), "checksum does not match"], "corrupt line");
     let empty = copy_shard(&s2, &root.join("empty"), |_| String::new());
     refused(&[s1.clone(), empty.clone(), s3.clone()], &out, &[&p(&empty), "empty"], "empty file");
     let bare = root.join("bare");
@@ -298,4 +298,41 @@ fn network_shards_merged_are_the_full_run_to_the_byte() {
         assert!(o.stdout == table, "N = {n}: merge's table differs:\n{}", String::from_utf8_lossy(&o.stdout));
         same_results(&merged, &full, &format!("network N = {n}"));
     }
+}
+
+/// `--shard I/N` with N above the number of jobs: one warning on stderr naming N and the job
+/// count (also under --quiet, which hides only the progress bar), stdout and the slice as
+/// without it (an empty shard here), and the N shards still merge into the full run.
+#[test]
+#[ignore = "needs `selftrig::batch::more_shards_than_jobs` printed by `run` (commands.rs)"]
+fn more_shards_than_jobs_are_warned_about_once() {
+    let root = tmpdir("more-shards");
+    let f = root.join("unstable.toml");
+    std::fs::write(&f, UNSTABLE).unwrap();
+    let want = "warning: --shard 7/8: 8 shards for a batch of 6 jobs: at least 2 of the shards are empty";
+    let mut dirs = Vec::new();
+    for i in 1..=8 {
+        let d = root.join(format!("s{i}"));
+        let shard = format!("{i}/8");
+        let o = ok(&["run".as_ref(), f.as_ref(), "--shard".as_ref(), shard.as_ref(), "--out".as_ref(), d.as_ref(), "--quiet".as_ref()]);
+        let err = stderr(&o);
+        assert_eq!(err.matches("warning: --shard").count(), 1, "{shard}: {err}");
+        assert!(err.contains("8 shards for a batch of 6 jobs"), "{shard}: {err}");
+        if i == 7 {
+            assert!(err.contains(want), "{err}");
+        }
+        let (a, b, t) = printed_range(&o.stdout, &shard);
+        assert!(a <= b && t == 6, "{shard}: {a}..{b} of {t}");
+        dirs.push(d);
+    }
+    // One shard per job at most: no warning.
+    let d = root.join("six");
+    let o = ok(&["run".as_ref(), f.as_ref(), "--shard".as_ref(), "6/6".as_ref(), "--out".as_ref(), d.as_ref(), "--quiet".as_ref()]);
+    assert!(!stderr(&o).contains("warning"), "{}", stderr(&o));
+    let full = root.join("full");
+    ok(&["run".as_ref(), f.as_ref(), "--out".as_ref(), full.as_ref(), "--quiet".as_ref()]);
+    let merged = root.join("merged");
+    let o = merge(&dirs, &merged, &[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    same_results(&merged, &full, "8 shards of 6 jobs");
 }

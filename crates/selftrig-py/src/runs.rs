@@ -6,7 +6,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict, PyList};
 use selftrig::batch::{run_all, BatchError, BatchOptions, Progress, StrategyRuns};
 use selftrig::report;
-use selftrig::scenario::{fingerprint, from_str, Problem};
+use selftrig::scenario::{from_str, Problem};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
@@ -37,7 +37,7 @@ fn describe<'py>(py: Python<'py>, text: &str, file: &str) -> PyResult<Bound<'py,
         d.set_item("horizon", p.settings.horizon)?;
         d.set_item("cases", p.cases())?;
         d.set_item("jobs", p.jobs())?;
-        d.set_item("fingerprint", fingerprint(&p.source))?;
+        d.set_item("fingerprint", p.fingerprint())?;
         Ok(d)
     })
 }

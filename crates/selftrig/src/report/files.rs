@@ -11,8 +11,19 @@
 //! ([`result_files`]). Each run is also appended, as it ends, to `runs.jsonl` in the output
 //! directory itself ([`super::records`]): what an interrupted run keeps, and what
 //! `--resume` and `selftrig merge` read.
+//!
+//! One process writes a directory at a time: [`RunOutput::prepare`] and [`write_results`]
+//! take its exclusive lock ([`super::lock`]) before they look at what it holds.
+//!
+//! `--force` destroys nothing before the new results are complete: when the directory holds
+//! results of an earlier run, the new runs are journaled to `runs.jsonl.new` ([`PENDING`]),
+//! and the old files (`runs.jsonl` included) stay until the commit point at the end, when the
+//! new result files are moved into place, the old ones removed, and `runs.jsonl.new` renamed
+//! to `runs.jsonl`. A run interrupted before that leaves the old results as they were, and
+//! `--resume` goes on with `runs.jsonl.new` (and commits as the `--force` run would have).
 
 use super::csv::{csv_io, csv_writer, grid_records, sample_record, samples_header, write_records_to};
+use super::lock::{DirLock, LockError};
 use super::records::{Header, Journal, Journaled, RecordError, FILE as RUNS_JSONL};
 use super::{json_document, runs_csv, summary_csv};
 use crate::batch::{shard_range, Job, RunSink, Shard, StrategyRuns};
@@ -83,6 +94,9 @@ pub enum WriteError {
     /// The `runs.jsonl` of the directory could not be used.
     #[error(transparent)]
     Runs(#[from] RecordError),
+    /// Another process writes the directory.
+    #[error(transparent)]
+    Lock(#[from] LockError),
     /// Two strategies whose names give the same file name.
     #[error("strategies `{first}` (strategy[{first_index}]) and `{second}` (strategy[{second_index}]) would write the same files trajectory-{slug}-III.csv: give them names that differ in ASCII letters or digits")]
     SameFileName {
@@ -152,12 +166,16 @@ pub fn file_names(strategies: &[NamedStrategy]) -> Result<Vec<String>, WriteErro
     Ok(names)
 }
 
+/// The journal of a `--force` run that replaces earlier results, renamed to `runs.jsonl` at
+/// its commit point (see the [module docs](self)).
+pub const PENDING: &str = "runs.jsonl.new";
+
 /// Whether `name` is a file `selftrig run --out` writes (`summary.csv`, `runs.csv`,
-/// `results.json`, `runs.jsonl`, `trajectory-*.csv`, `grid-*.csv`, `figure-*.svg`,
-/// `figure-*.png`), or a `.partial` left by an earlier version.
+/// `results.json`, `runs.jsonl`, `runs.jsonl.new`, `trajectory-*.csv`, `grid-*.csv`,
+/// `figure-*.svg`, `figure-*.png`), or a `.partial` left by an earlier version.
 pub fn is_run_output(name: &str) -> bool {
     let name = name.strip_suffix(".partial").unwrap_or(name);
-    matches!(name, "summary.csv" | "runs.csv" | "results.json" | RUNS_JSONL)
+    matches!(name, "summary.csv" | "runs.csv" | "results.json" | RUNS_JSONL | PENDING)
         || (name.ends_with(".csv") && (name.starts_with("trajectory-") || name.starts_with("grid-")))
         || (name.starts_with("figure-") && (name.ends_with(".svg") || name.ends_with(".png")))
 }
@@ -250,6 +268,19 @@ impl Staging {
         &self.dir
     }
 
+    /// Removes the staging directories of other processes in the output directory: left by
+    /// a writer that was killed. Called holding the directory's lock, so no writer can own
+    /// them (a process refused the lock removes its own).
+    pub fn remove_stale(&self) {
+        let Ok(entries) = std::fs::read_dir(&self.dir) else { return };
+        for e in entries.flatten() {
+            let stale = e.file_name().to_string_lossy().starts_with(".selftrig-partial-") && e.path() != self.tmp;
+            if stale && e.file_type().is_ok_and(|t| t.is_dir()) {
+                let _ = std::fs::remove_dir_all(e.path());
+            }
+        }
+    }
+
     /// The staging directory itself (what a process that must exit at once removes).
     pub fn tmp_dir(&self) -> &Path {
         &self.tmp
@@ -262,7 +293,7 @@ impl Staging {
 
     /// Writes the file `name` into the staging directory.
     pub fn write(&self, name: &str, bytes: &[u8]) -> Result<(), WriteError> {
-        std::fs::write(self.staged(name), bytes).map_err(|source| WriteError::Write { path: self.dir.join(name), source })
+        super::fault::write_file(&self.staged(name), bytes).map_err(|source| WriteError::Write { path: self.dir.join(name), source })
     }
 
     /// Moves every staged file into the output directory, replacing files of the same names;
@@ -332,6 +363,7 @@ pub const RESULT_FILES: [&str; 3] = ["summary.csv", "runs.csv", "results.json"];
 /// `replace`; the other files of `dir` are left alone. Returns the names replaced.
 pub fn write_results(dir: &Path, problem: &Problem, results: &[StrategyRuns], replace: bool) -> Result<Vec<String>, WriteError> {
     let staging = Staging::new(dir)?;
+    let _lock = DirLock::exclusive(dir)?;
     let earlier: Vec<String> = run_outputs_in(dir)?.into_iter().filter(|n| RESULT_FILES.contains(&n.as_str())).collect();
     if !earlier.is_empty() && !replace {
         return Err(WriteError::EarlierResults { dir: dir.to_path_buf(), files: earlier });
@@ -395,6 +427,33 @@ pub struct RunOutput<'a> {
     journal: Journal,
     header: Header,
     done: BTreeMap<usize, RunResult>,
+    /// The journal is [`PENDING`], renamed to `runs.jsonl` at the commit point.
+    pending: bool,
+    _lock: DirLock,
+}
+
+/// Where the journal of a run goes, and what it goes on from.
+struct Plan {
+    resumed: Option<Journaled>,
+    torn: bool,
+    pending: bool,
+}
+
+/// The journal of a run into `dir`: with `--resume`, an interrupted `--force`'s
+/// [`PENDING`] journal first, else `runs.jsonl`; afresh, [`PENDING`] when `--force`
+/// replaces earlier results (`earlier`, before `runs.jsonl` is taken out of it).
+fn plan(dir: &Path, header: &Header, files: &RunFiles, earlier: &[String]) -> Result<Plan, WriteError> {
+    let pending = dir.join(PENDING);
+    if files.resume && pending.exists() {
+        let (resumed, torn) = resumable(&pending, header)?;
+        return Ok(Plan { resumed, torn, pending: true });
+    }
+    if files.resume {
+        let (resumed, torn) = resumable(&dir.join(RUNS_JSONL), header)?;
+        return Ok(Plan { resumed, torn, pending: false });
+    }
+    let replacing = files.replace && earlier.iter().any(|n| n != PENDING);
+    Ok(Plan { resumed: None, torn: false, pending: replacing })
 }
 
 /// The `runs.jsonl` at `path` to go on from, checked against `header`; `None` when there is
@@ -428,28 +487,37 @@ impl<'a> RunOutput<'a> {
         files.check()?;
         let names = if files.trajectories { file_names(&problem.strategies)? } else { Vec::new() };
         let staging = Staging::new(dir)?;
+        let lock = DirLock::exclusive(dir)?;
+        staging.remove_stale();
         let mut earlier = run_outputs_in(dir)?;
         if !earlier.is_empty() && !files.replace && !files.resume {
             return Err(WriteError::EarlierResults { dir: dir.to_path_buf(), files: earlier });
         }
         let range = files.shard.map_or(0..problem.jobs(), |s| shard_range(problem, s));
         let header = Header::new(problem, files.shard, range);
-        let path = dir.join(RUNS_JSONL);
-        let (resumed, torn_header) = if files.resume { resumable(&path, &header)? } else { (None, false) };
-        earlier.retain(|n| n != RUNS_JSONL);
-        if files.resume && !files.replace {
+        let plan = plan(dir, &header, &files, &earlier)?;
+        if let Some(j) = &plan.resumed {
+            j.check_jobs(problem)?;
+        }
+        earlier.retain(|n| n != RUNS_JSONL && n != PENDING);
+        if files.resume && !files.replace && !plan.pending {
             // Starting afresh, the results there are another run's: refused as without --resume.
-            if resumed.is_none() && !earlier.is_empty() {
+            if plan.resumed.is_none() && !earlier.is_empty() {
                 return Err(WriteError::EarlierResults { dir: dir.to_path_buf(), files: earlier });
             }
             earlier.clear();
         }
+        let path = dir.join(if plan.pending { PENDING } else { RUNS_JSONL });
+        if !plan.pending {
+            // A pending journal not gone on from is an abandoned `--force`'s: this run replaces it.
+            let _ = std::fs::remove_file(dir.join(PENDING));
+        }
         let write_err = |source| WriteError::Write { path: path.clone(), source };
-        let (journal, done, torn) = match resumed {
+        let (journal, done, torn) = match plan.resumed {
             Some(j) => (Journal::reopen(&j).map_err(write_err)?, j.runs, j.torn),
-            None => (Journal::create(&path, &header).map_err(write_err)?, BTreeMap::new(), torn_header),
+            None => (Journal::create(&path, &header).map_err(write_err)?, BTreeMap::new(), plan.torn),
         };
-        Ok((RunOutput { staging, problem, names, files, earlier, journal, header, done }, torn))
+        Ok((RunOutput { staging, problem, names, files, earlier, journal, header, done, pending: plan.pending, _lock: lock }, torn))
     }
 
     /// The result files of an earlier run that [`RunOutput::finish`] replaces.
@@ -502,13 +570,25 @@ impl<'a> RunOutput<'a> {
         for (name, bytes) in result_files(self.problem, results).iter().chain(extra) {
             self.staging.write(name, bytes)?;
         }
-        self.staging.commit(&self.earlier)
+        self.commit()
     }
 
-    /// Ends a shard's run: `runs.jsonl` is complete; no other file is written (the staging
-    /// directory is removed).
-    pub fn finish_shard(self) {
-        drop(self.staging);
+    /// Ends a shard's run: its journal is complete; no other file is written (the staging
+    /// directory is removed), and with `--force` the earlier results are replaced.
+    pub fn finish_shard(self) -> Result<(), WriteError> {
+        self.commit()
+    }
+
+    /// The commit point: the staged files moved into place and the earlier results removed
+    /// ([`Staging::commit`]), then a [`PENDING`] journal renamed to `runs.jsonl`.
+    fn commit(self) -> Result<(), WriteError> {
+        let dir = self.staging.dir().to_path_buf();
+        self.staging.commit(&self.earlier)?;
+        if self.pending {
+            let to = dir.join(RUNS_JSONL);
+            std::fs::rename(dir.join(PENDING), &to).map_err(|source| WriteError::Move { path: to, source })?;
+        }
+        Ok(())
     }
 
     /// `trajectory-NAME-III.csv` or `grid-NAME-III.csv` of `job` (`NAME-cCCC-III` with a

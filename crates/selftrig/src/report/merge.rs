@@ -3,13 +3,15 @@
 //! bit (the runs are read back exactly and summarised in job order, as a full run does).
 //!
 //! Every shard must be of the same scenario and program version (the fingerprint in each
-//! header, checked against the scenario text it carries as well), cut into the same number
-//! of shards, each shard present once and complete, and the shards' job ranges must tile the
-//! batch.
+//! header, checked against the scenario text and the files it carries as well), cut into the
+//! same number of shards, each shard present once and complete, and the shards' job ranges
+//! must tile the batch. Every record's checksum is checked as it is read, and its `x0`
+//! against the job it claims to be ([`Journaled::check_jobs`]). The scenario is rebuilt from
+//! the text and files the header carries: no path is read again.
 
 use super::records::{Journaled, RecordError};
 use crate::batch::{group, Shard, StrategyRuns};
-use crate::scenario::{fingerprint, Problem, ScenarioError};
+use crate::scenario::{fingerprint_with, Problem, ScenarioError};
 use std::path::PathBuf;
 
 /// Why shards could not be merged.
@@ -18,6 +20,9 @@ pub enum MergeError {
     /// A shard could not be read.
     #[error(transparent)]
     Records(#[from] RecordError),
+    /// A shard is being written.
+    #[error(transparent)]
+    Lock(#[from] super::lock::LockError),
     /// Nothing to merge.
     #[error("no shard to merge")]
     NoShards,
@@ -109,8 +114,8 @@ fn check_shards(mut shards: Vec<Journaled>) -> Result<Vec<Journaled>, MergeError
             return Err(MergeError::Version { path: s.path.clone(), version: h.version.clone(), this: env!("CARGO_PKG_VERSION") });
         }
         // Every shard's text, not only the first's (the one merged): an edited one is refused.
-        if fingerprint(&h.source) != h.fingerprint {
-            let reason = "does not match the fingerprint of the header (the file was edited)".to_string();
+        if fingerprint_with(&h.source, &h.files) != h.fingerprint {
+            let reason = "or the files it reads do not match the fingerprint of the header (the file was edited)".to_string();
             return Err(MergeError::Scenario { path: s.path.clone(), reason });
         }
         let foreign = |what: String| MergeError::Foreign { path: s.path.clone(), first: first_path.clone(), what };
@@ -140,7 +145,7 @@ fn check_shards(mut shards: Vec<Journaled>) -> Result<Vec<Journaled>, MergeError
 fn scenario_of(s: &Journaled) -> Result<Problem, MergeError> {
     let bad = |reason: String| MergeError::Scenario { path: s.path.clone(), reason };
     let name = format!("{} (its scenario)", s.path.display());
-    let p = crate::scenario::from_str(&s.header.source, &name).map_err(|e: ScenarioError| bad(format!("does not load: {e}")))?;
+    let p = crate::scenario::from_str_with_files(&s.header.source, &name, &s.header.files).map_err(|e: ScenarioError| bad(format!("does not load: {e}")))?;
     if p.jobs() != s.header.jobs {
         return Err(bad(format!("has {} jobs, the header says {}", p.jobs(), s.header.jobs)));
     }
@@ -160,6 +165,9 @@ pub fn merge(shards: Vec<Journaled>) -> Result<(Problem, Vec<StrategyRuns>), Mer
     if !tiles {
         let ranges = shards.iter().map(|s| format!("{}: {}..{}", s.header.shard_or_whole(), s.header.range[0], s.header.range[1]));
         return Err(MergeError::Slices { jobs, ranges: ranges.collect::<Vec<_>>().join(", ") });
+    }
+    for s in &shards {
+        s.check_jobs(&problem)?;
     }
     let mut results = Vec::with_capacity(jobs);
     for s in shards {

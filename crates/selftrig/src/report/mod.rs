@@ -5,8 +5,10 @@
 
 pub mod csv;
 pub mod describe;
+pub mod fault;
 pub mod files;
 pub mod json;
+pub mod lock;
 pub mod markdown;
 pub mod merge;
 pub mod read;

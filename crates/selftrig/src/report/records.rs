@@ -1,9 +1,14 @@
 //! `runs.jsonl`: a batch's runs as they finish, one JSON object per line, read back exactly.
 //!
 //! The first line is a [`Header`]: the format, the program's version, the scenario's
-//! [`fingerprint`] and text, the number of jobs of the full batch, the shard and the range of
-//! job indices the file is for. Every other line is one run ([`Record`]: its global job index
-//! and its [`RunResult`], every field), in the order the runs finished. Numbers are written as
+//! fingerprint ([`Problem::fingerprint`]), text and the files it reads, the number of jobs of
+//! the full batch, the shard and the range of job indices the file is for. Every other line is
+//! one run ([`Record`]: its global job index and its [`RunResult`], every field), in the order
+//! the runs finished, ending with a checksum of the line's bytes (`"check"`: the first 16 hex
+//! digits of the SHA-256 of the line without it), so that an edited or damaged line is refused
+//! rather than merged; the run's `x0` is also checked against the job it claims to be
+//! ([`Journaled::check_jobs`]). Records are data the program wrote: to post-process them,
+//! write new files. Numbers are written as
 //! JSON numbers in the shortest form that reads back to the same `f64` (and read back with
 //! `serde_json`'s exact float parsing), so a result read from the file is bit for bit the one
 //! simulated; a non-finite number is written as the string `"inf"`, `"-inf"` or `"nan"`.
@@ -13,19 +18,18 @@
 //! one back, dropping an incomplete last line (a process killed while writing it) and refusing
 //! anything else that is not a header and records of the header's range.
 
-use crate::batch::Shard;
-use crate::scenario::{fingerprint, Problem};
+use crate::batch::{Job, Shard};
+use crate::scenario::Problem;
 use crate::sim::{RuleCheck, RunResult, Status};
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 use std::collections::BTreeMap;
-use std::io::Write;
 use std::ops::Range;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
 
 /// The `format` of a header.
-pub const FORMAT: &str = "selftrig-runs/1";
+pub const FORMAT: &str = "selftrig-runs/2";
 
 /// The name of the file in an output directory.
 pub const FILE: &str = "runs.jsonl";
@@ -54,6 +58,10 @@ pub struct Header {
     pub range: [usize; 2],
     /// The scenario's text ([`Problem::source`]), from which `merge` rebuilds the batch.
     pub source: String,
+    /// The files the scenario reads, by the name it gives them ([`Problem::files`]): `merge`
+    /// and `--resume` take them from here, never from a path again.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub files: BTreeMap<String, String>,
 }
 
 impl Header {
@@ -62,12 +70,13 @@ impl Header {
         Header {
             format: FORMAT.to_string(),
             version: env!("CARGO_PKG_VERSION").to_string(),
-            fingerprint: fingerprint(&problem.source),
+            fingerprint: problem.fingerprint(),
             scenario: problem.name.clone(),
             jobs: problem.jobs(),
             shard,
             range: [range.start, range.end],
             source: problem.source.clone(),
+            files: problem.files.clone(),
         }
     }
 
@@ -268,9 +277,36 @@ pub fn header_line(h: &Header) -> String {
     line(h)
 }
 
-/// The line of job `index`'s run (with its `\n`).
+/// The checksum of a record's JSON text: the first 16 hex digits of its SHA-256.
+fn checksum(json: &[u8]) -> String {
+    use sha2::{Digest, Sha256};
+    Sha256::digest(json).iter().take(8).map(|b| format!("{b:02x}")).collect()
+}
+
+/// The key that ends a record line, before its checksum's 16 digits and `"}`.
+const CHECK_KEY: &str = ",\"check\":\"";
+
+/// The line of job `index`'s run (with its `\n`): the record's JSON with its checksum as the
+/// last key.
 pub fn record_line(index: usize, r: &RunResult) -> String {
-    line(&Record::new(index, r))
+    let json = serde_json::to_string(&Record::new(index, r)).expect("a record serialises");
+    let sum = checksum(json.as_bytes());
+    format!("{}{CHECK_KEY}{sum}\"}}\n", &json[..json.len() - 1])
+}
+
+/// The record of one line (without its `\n`), its checksum verified.
+fn parse_record(l: &[u8]) -> Result<Record, String> {
+    let tail = CHECK_KEY.len() + 16 + 2;
+    let n = l.len();
+    let split = n.checked_sub(tail).filter(|&k| l[k..].starts_with(CHECK_KEY.as_bytes()) && l.ends_with(b"\"}"));
+    let Some(k) = split else { return Err("not a run record (no checksum at its end)".into()) };
+    let mut json = l[..k].to_vec();
+    json.push(b'}');
+    let sum = &l[k + CHECK_KEY.len()..n - 2];
+    if checksum(&json).as_bytes() != sum {
+        return Err("its checksum does not match its contents (the line was edited or damaged)".into());
+    }
+    serde_json::from_slice(&json).map_err(|e| format!("not a run record ({e})"))
 }
 
 /// Why `runs.jsonl` could not be read or used.
@@ -324,6 +360,8 @@ pub struct Journaled {
     pub complete_len: u64,
     /// Whether an incomplete last line was dropped.
     pub torn: bool,
+    /// The line (1-based) of each job's record.
+    pub lines: BTreeMap<usize, usize>,
 }
 
 /// Reads `runs.jsonl` from its text; `path` names it in errors.
@@ -339,9 +377,10 @@ pub fn read_text(text: &[u8], path: &Path) -> Result<Journaled, RecordError> {
     }
     let range = header.range();
     let mut runs = BTreeMap::new();
+    let mut at = BTreeMap::new();
     for (i, l) in lines.enumerate().filter(|(_, l)| !l.is_empty()) {
         let n = i + 2;
-        let rec: Record = serde_json::from_slice(l).map_err(|e| corrupt(n, format!("not a run record ({e})")))?;
+        let rec = parse_record(l).map_err(|e| corrupt(n, e))?;
         if !range.contains(&rec.index) {
             return Err(corrupt(n, format!("job {} is outside the file's range {}..{}", rec.index, range.start, range.end)));
         }
@@ -349,8 +388,9 @@ pub fn read_text(text: &[u8], path: &Path) -> Result<Journaled, RecordError> {
         if runs.insert(rec.index, r).is_some() {
             return Err(corrupt(n, format!("job {} is recorded twice", rec.index)));
         }
+        at.insert(rec.index, n);
     }
-    Ok(Journaled { path: path.to_path_buf(), header, runs, complete_len: complete as u64, torn: complete < text.len() })
+    Ok(Journaled { path: path.to_path_buf(), header, runs, complete_len: complete as u64, torn: complete < text.len(), lines: at })
 }
 
 /// Reads the `runs.jsonl` at `path` ([`read_text`]), refusing lines over [`MAX_LINE`].
@@ -371,12 +411,40 @@ impl Journaled {
         if h.version != expected.version {
             return foreign(format!("selftrig {} (this is {}): run them again with this version", h.version, expected.version));
         }
+        if h.fingerprint != expected.fingerprint && h.source == expected.source && h.files != expected.files {
+            let names: std::collections::BTreeSet<&str> = h.files.keys().chain(expected.files.keys()).filter(|n| h.files.get(*n) != expected.files.get(*n)).map(String::as_str).collect();
+            let names: Vec<&str> = names.into_iter().collect();
+            return foreign(format!("the same scenario text with other contents of the files it reads ({}): they were edited since", names.join(", ")));
+        }
         if h.fingerprint != expected.fingerprint {
             return foreign(format!("another scenario (`{}`, fingerprint {}, not {})", h.scenario, &h.fingerprint[..h.fingerprint.len().min(12)], &expected.fingerprint[..12]));
         }
         if h.shard != expected.shard || h.range != expected.range {
             let of = |s: Option<Shard>| s.map_or("the whole batch".to_string(), |s| format!("shard {s}"));
             return foreign(format!("{} (jobs {}..{}), not {}", of(h.shard), h.range[0], h.range[1], of(expected.shard)));
+        }
+        Ok(())
+    }
+}
+
+impl Journaled {
+    /// Checks that every run is the job it claims to be in `problem` (the batch the header
+    /// describes): its `x0` is, bit for bit, the initial condition of its job index (which
+    /// also fixes its strategy and sweep case).
+    pub fn check_jobs(&self, problem: &Problem) -> Result<(), RecordError> {
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        for (&index, r) in &self.runs {
+            let line = self.lines.get(&index).copied().unwrap_or(0);
+            if index >= problem.jobs() {
+                let reason = format!("job {index} is outside the scenario's batch of {} jobs", problem.jobs());
+                return Err(RecordError::Corrupt { path: self.path.clone(), line, reason });
+            }
+            let job = Job::of(problem, index);
+            let want = &problem.initial_conditions[job.run];
+            if bits(&r.x0) != bits(want) {
+                let reason = format!("job {index} (strategy `{}`, case {}, initial condition {}) has x0 = {:?}, not the scenario's {:?}", problem.strategies[job.strategy].name, job.case, job.run, r.x0, want);
+                return Err(RecordError::Corrupt { path: self.path.clone(), line, reason });
+            }
         }
         Ok(())
     }
@@ -394,7 +462,7 @@ impl Journal {
     /// Creates (or replaces) the file at `path` with the header line.
     pub fn create(path: &Path, header: &Header) -> std::io::Result<Journal> {
         let mut file = std::fs::File::create(path)?;
-        file.write_all(header_line(header).as_bytes())?;
+        super::fault::write(&mut file, header_line(header).as_bytes())?;
         Ok(Journal { path: path.to_path_buf(), file: Arc::new(Mutex::new(file)), written: AtomicUsize::new(0) })
     }
 
@@ -414,7 +482,7 @@ impl Journal {
     pub fn record(&self, index: usize, r: &RunResult) -> std::io::Result<()> {
         let line = record_line(index, r);
         let mut f = self.file.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
-        f.write_all(line.as_bytes())?;
+        super::fault::write(&mut *f, line.as_bytes())?;
         self.written.fetch_add(1, Ordering::Relaxed);
         Ok(())
     }
@@ -483,7 +551,7 @@ mod tests {
             let r = result(chunk, Status::Zeno { t: chunk[2], reason: "intervals below the floor, \"quoted\"\n".into() });
             let line = record_line(3, &r);
             assert!(line.ends_with('\n') && !line[..line.len() - 1].contains('\n'));
-            let back: Record = serde_json::from_str(&line).unwrap();
+            let back = parse_record(line.trim_end().as_bytes()).unwrap();
             let b = back.result().unwrap();
             let bits = |v: &RunResult| (v.x0.iter().chain(&v.final_state).map(|x| x.to_bits()).collect::<Vec<_>>(), v.cost.to_bits(), v.t_end.to_bits());
             assert_eq!(bits(&b), bits(&r), "{line}");
@@ -496,7 +564,7 @@ mod tests {
             assert_eq!(line.contains("max_delay"), r.packets_sent > 0, "written only on a network: {line}");
         }
         let odd = result(&[f64::INFINITY, f64::NEG_INFINITY, f64::NAN, 1.0, 2.0, 3.0, 4.0, 5.0], Status::Diverged { t: 1.5, reason: None });
-        let back: Record = serde_json::from_str(&record_line(0, &odd)).unwrap();
+        let back = parse_record(record_line(0, &odd).trim_end().as_bytes()).unwrap();
         let b = back.result().unwrap();
         assert_eq!((b.cost, b.mean_interval, b.max_interval.map(f64::is_nan)), (f64::INFINITY, Some(f64::NEG_INFINITY), Some(true)));
         assert_eq!(b.status, Status::Diverged { t: 1.5, reason: None });
@@ -512,6 +580,7 @@ mod tests {
             shard: None,
             range: [range.start, range.end],
             source: "name = \"s\"\n".into(),
+            files: BTreeMap::new(),
         }
     }
 
@@ -538,6 +607,29 @@ mod tests {
         assert_eq!(line_of(record_line(0, &r)).0, 1);
         assert!(matches!(read_text(b"", path), Err(RecordError::Empty { .. })));
         assert!(matches!(read_text(b"{\"format\"", path), Err(RecordError::Empty { .. })));
+    }
+
+    /// A record whose bytes were changed (a number edited, one bit flipped, the checksum
+    /// removed) is refused at its line; the line as written reads back.
+    #[test]
+    fn an_edited_record_is_refused_at_its_line() {
+        let path = Path::new("runs.jsonl");
+        let r = result(&[1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0], Status::Ok);
+        let head = header_line(&header(0..4));
+        let line = record_line(1, &r);
+        assert!(read_text((head.clone() + &line).as_bytes(), path).is_ok());
+        let edited = line.replacen("\"cost\":1.0", "\"cost\":100.0", 1);
+        assert_ne!(edited, line);
+        let mut flipped = line.clone().into_bytes();
+        flipped[20] ^= 1;
+        let bare = serde_json::to_string(&Record::new(1, &r)).unwrap() + "\n";
+        for bad in [edited.into_bytes(), flipped, bare.into_bytes()] {
+            let text = [head.as_bytes(), &bad].concat();
+            match read_text(&text, path) {
+                Err(RecordError::Corrupt { line: 2, .. }) => {}
+                other => panic!("{other:?}"),
+            }
+        }
     }
 
     #[test]

@@ -23,7 +23,7 @@ use selftrig_expr::Program;
 use selftrig_sampler::{Homogeneous, IssGronwall, Lebesgue, Universal};
 use std::collections::BTreeMap;
 use std::ops::Range;
-use std::path::Path;
+use super::files::Files;
 use std::sync::Arc;
 use toml::Spanned;
 
@@ -104,9 +104,9 @@ fn expressions(ctx: &Ctx, key: &str, list: &Spanned<Vec<Spanned<String>>>, per: 
 
 // ---------------------------------------------------------------- sections
 
-/// The whole file, section by section, in the order the checks run; `dir` is the directory
-/// that relative file names of the scenario (a region table's `table`) are resolved against.
-pub(super) fn convert(ctx: &Ctx, raw: RawScenario, dir: &Path) -> Result<Problem, ScenarioError> {
+/// The whole file, section by section, in the order the checks run; `files` reads the files
+/// the scenario names (a region table's `table`), and keeps them for [`Problem::files`].
+pub(super) fn convert(ctx: &Ctx, raw: RawScenario, files: Files) -> Result<Problem, ScenarioError> {
     let name = raw.name.as_ref().map_or_else(|| "scenario".to_string(), |n| n.get_ref().clone());
     let model = model(ctx, raw.model.get_ref(), raw.controller.get_ref())?;
     let disturbances = disturbances(ctx, &raw.disturbances, &model.disturbances)?;
@@ -116,12 +116,13 @@ pub(super) fn convert(ctx: &Ctx, raw: RawScenario, dir: &Path) -> Result<Problem
     let ic_limit = raw.initial_conditions.get_ref().max_count.as_ref().map_or(DEFAULT_MAX_INITIAL_CONDITIONS, |m| *m.get_ref() as u64);
     let sweep_env = SweepEnv { model: &model, initial_conditions: initial_conditions.len(), ic_limit };
     let sweep = sweep(ctx, raw.sweep.as_ref(), &sweep_env, &mut warnings)?;
-    let env = StrategyEnv::new(&model, disturbances.wbar(), settings.horizon, dir);
+    let env = StrategyEnv::new(&model, disturbances.wbar(), settings.horizon, &files);
     let strategies = strategies(ctx, &raw.strategy, &env)?;
+    let files = files.into_read();
     let network = super::network::network(ctx, raw.network.as_ref(), model.inputs.len(), settings.horizon)?;
     let (nominal, actual) = (model.nominal(), model.actual());
     let source = ctx.src.to_string();
-    Ok(Problem { name, model, disturbances, settings, initial_conditions, strategies, nominal, actual, warnings, sweep, source, network })
+    Ok(Problem { name, model, disturbances, settings, initial_conditions, strategies, nominal, actual, warnings, sweep, source, files, network })
 }
 
 /// `[model]` and `[controller]`: names, parameters, dynamics and the control law.
@@ -395,17 +396,17 @@ struct StrategyEnv<'a> {
     wbar: f64,
     model: &'a Model,
     horizon: f64,
-    /// Where relative file names are resolved.
-    dir: &'a Path,
+    /// The files the scenario names.
+    files: &'a Files<'a>,
 }
 
 impl<'a> StrategyEnv<'a> {
-    fn new(model: &'a Model, wbar: f64, horizon: f64, dir: &'a Path) -> Self {
+    fn new(model: &'a Model, wbar: f64, horizon: f64, files: &'a Files<'a>) -> Self {
         let pnames: Vec<String> = model.parameters.iter().map(|p| p.name.clone()).collect();
         let states = &model.states;
         let gamma_vars = states.iter().cloned().chain(states.iter().map(|s| format!("{s}_k"))).chain(pnames.iter().cloned()).collect();
         let nu_vars = std::iter::once("r".to_string()).chain(pnames).collect();
-        StrategyEnv { gamma_vars, nu_vars, wbar, model, horizon, dir }
+        StrategyEnv { gamma_vars, nu_vars, wbar, model, horizon, files }
     }
 }
 
@@ -771,13 +772,8 @@ fn region_table(e: &Entry) -> Result<Converted, ScenarioError> {
 /// [`MAX_TABLE_BYTES`], JSON of `certify --timing`, its boxes and rule checked. Errors are at
 /// the key `table` and name the file.
 fn table_file(e: &Entry, f: &Spanned<String>) -> Result<RegionTable, ScenarioError> {
-    let path = e.env.dir.join(f.get_ref());
-    let fail = |m: String| e.ctx.err(e.key("table"), Some(f.span()), format!("the table `{}`: {m}", path.display()));
-    let meta = std::fs::metadata(&path).map_err(|err| fail(format!("cannot be read: {err}")))?;
-    if meta.len() > MAX_TABLE_BYTES {
-        return Err(fail(format!("{} bytes, more than the limit of {MAX_TABLE_BYTES}", meta.len())));
-    }
-    let text = std::fs::read_to_string(&path).map_err(|err| fail(format!("cannot be read: {err}")))?;
+    let fail = |m: String| e.ctx.err(e.key("table"), Some(f.span()), format!("the table {}: {m}", e.env.files.describe(f.get_ref())));
+    let text = e.env.files.read(f.get_ref(), MAX_TABLE_BYTES).map_err(fail)?;
     let table = RegionTable::from_json(&text).map_err(|err| fail(err.to_string()))?;
     table.check(e.env.model.states.len()).map_err(|err| fail(err.to_string()))?;
     table.claim().map_err(|err| fail(err.to_string()))?;

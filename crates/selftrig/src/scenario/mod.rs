@@ -7,6 +7,7 @@
 
 mod convert;
 mod error;
+mod files;
 mod kinds;
 mod network;
 mod raw;
@@ -116,8 +117,12 @@ pub struct Problem {
     /// The parameter cases of `[sweep]` (none: one case, [`Problem::actual`]).
     pub sweep: Sweep,
     /// The text of the file, as read: what a shard's `runs.jsonl` carries, so that `merge`
-    /// needs no other input ([`fingerprint`]).
+    /// needs no other input ([`Problem::fingerprint`]).
     pub source: String,
+    /// The files the scenario reads (a region table's `table`), by the name it gives them:
+    /// carried with the text, in the fingerprint, never read from a path again by `merge`
+    /// or `--resume`.
+    pub files: std::collections::BTreeMap<String, String>,
     /// The network the loop is closed over (`[network]`; `None`: none, the input switches
     /// at the sampling instants). It applies to every sampled strategy.
     pub network: Option<crate::sim::network::Network>,
@@ -175,14 +180,21 @@ impl Problem {
 /// scenario names by relative paths (a region table's `table`) are read relative to the
 /// directory part of `file` (the current directory when it has none).
 pub fn from_str(src: &str, file: &str) -> Result<Problem, ScenarioError> {
-    parse(src, file, std::path::Path::new(file).parent().unwrap_or(std::path::Path::new("")))
+    let dir = std::path::Path::new(file).parent().unwrap_or(std::path::Path::new(""));
+    parse(src, file, files::Source::Disk(dir))
 }
 
-/// [`from_str`] with relative file names resolved against `dir`.
-fn parse(src: &str, file: &str, dir: &std::path::Path) -> Result<Problem, ScenarioError> {
+/// [`from_str`] with the files the scenario names taken from `files` (by the names it gives
+/// them, as in [`Problem::files`]), never from the disk: the batch a shard carries.
+pub fn from_str_with_files(src: &str, file: &str, files: &std::collections::BTreeMap<String, String>) -> Result<Problem, ScenarioError> {
+    parse(src, file, files::Source::Given(files))
+}
+
+/// [`from_str`] with the named files read from `source`.
+fn parse(src: &str, file: &str, source: files::Source) -> Result<Problem, ScenarioError> {
     let ctx = Ctx { file, src };
     let raw: raw::RawScenario = toml::from_str(src).map_err(|e| ctx.toml_err(&e))?;
-    convert::convert(&ctx, raw, dir)
+    convert::convert(&ctx, raw, files::Files::new(source))
 }
 
 /// Read, parse and validate a scenario file (relative file names it gives are read relative
@@ -190,7 +202,7 @@ fn parse(src: &str, file: &str, dir: &std::path::Path) -> Result<Problem, Scenar
 pub fn load(path: &std::path::Path) -> Result<Problem, ScenarioError> {
     let file = path.display().to_string();
     let src = std::fs::read_to_string(path).map_err(|e| ScenarioError::unreadable(&file, &e))?;
-    parse(&src, &file, path.parent().unwrap_or(std::path::Path::new("")))
+    parse(&src, &file, files::Source::Disk(path.parent().unwrap_or(std::path::Path::new(""))))
 }
 
 /// The fingerprint of a scenario's text and of this program's version: the SHA-256 (hex) of
@@ -199,6 +211,12 @@ pub fn load(path: &std::path::Path) -> Result<Problem, ScenarioError> {
 /// `runs.jsonl` carry it, so that runs of another scenario or of another version of the
 /// program are never mixed. Text that is not TOML is hashed as it is.
 pub fn fingerprint(src: &str) -> String {
+    fingerprint_with(src, &std::collections::BTreeMap::new())
+}
+
+/// [`fingerprint`] of a scenario's text and of the files it reads ([`Problem::files`]):
+/// after the text, each file's name and bytes, length-prefixed (none: [`fingerprint`]'s).
+pub fn fingerprint_with(src: &str, files: &std::collections::BTreeMap<String, String>) -> String {
     use sha2::{Digest, Sha256};
     let canonical = match toml::from_str::<toml::Table>(src) {
         Ok(t) => toml::to_string(&t).unwrap_or_else(|_| src.to_string()),
@@ -207,7 +225,20 @@ pub fn fingerprint(src: &str) -> String {
     let mut h = Sha256::new();
     h.update(concat!("selftrig ", env!("CARGO_PKG_VERSION"), "\n").as_bytes());
     h.update(canonical.as_bytes());
+    for (name, text) in files {
+        for part in [name.as_bytes(), text.as_bytes()] {
+            h.update((part.len() as u64).to_le_bytes());
+            h.update(part);
+        }
+    }
     h.finalize().iter().map(|b| format!("{b:02x}")).collect()
+}
+
+impl Problem {
+    /// The fingerprint of the batch: its text and the files it reads ([`fingerprint_with`]).
+    pub fn fingerprint(&self) -> String {
+        fingerprint_with(&self.source, &self.files)
+    }
 }
 
 #[cfg(test)]
@@ -223,5 +254,8 @@ mod fingerprint_tests {
         assert_ne!(fingerprint(a), fingerprint(c));
         assert_eq!(fingerprint(a).len(), 64);
         assert_ne!(fingerprint("not = [toml"), fingerprint("not = [toml "));
+        let files = |t: &str| [("tab.json".to_string(), t.to_string())].into_iter().collect();
+        assert_ne!(super::fingerprint_with(a, &files("{}")), fingerprint(a));
+        assert_ne!(super::fingerprint_with(a, &files("{}")), super::fingerprint_with(a, &files("{ }")));
     }
 }
