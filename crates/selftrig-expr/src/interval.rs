@@ -372,6 +372,23 @@ impl Interval {
         .widen(TRANSCENDENTAL_ULPS)
     }
 
+    /// `r`, an enclosure of `f` over `self` for an `f` that has the sign of its argument
+    /// where it is evaluated (`f(x) >= 0` for `x >= 0`, `f(x) <= 0` for `x <= 0`), with
+    /// that sign kept: the widening of `r` for the rounding of `std` could only have taken it
+    /// past 0 (`sin([0, 0.1])` starts at 0, not at a few ulps below).
+    fn keep_sign(self, mut r: Interval) -> Interval {
+        if self.is_empty() || r.is_empty() {
+            return r;
+        }
+        if self.lo >= 0.0 && r.lo < 0.0 {
+            r.lo = 0.0;
+        }
+        if self.hi <= 0.0 && r.hi > 0.0 {
+            r.hi = 0.0;
+        }
+        r
+    }
+
     /// Clamps the bounds to `[lo, hi]` (a known range of the function).
     fn clamp_to(self, lo: f64, hi: f64) -> Interval {
         if self.is_empty() {
@@ -538,7 +555,14 @@ impl Interval {
     /// `sin(x)`, including the extrema ±1 when the interval contains their
     /// positions; `[-1, 1]` for intervals of width `>= 2 pi`.
     pub fn sin(self) -> Interval {
-        self.periodic(f64::sin, FRAC_PI_2, -FRAC_PI_2)
+        let r = self.periodic(f64::sin, FRAC_PI_2, -FRAC_PI_2);
+        // sin has the sign of x on [-pi, pi], which holds [-PI, PI] (the double PI is below
+        // pi).
+        if !self.is_empty() && self.lo >= -PI && self.hi <= PI {
+            self.keep_sign(r)
+        } else {
+            r
+        }
     }
 
     /// `cos(x)`, like [`sin`](Interval::sin).
@@ -570,7 +594,8 @@ impl Interval {
         if self.is_empty() || self.hi < -1.0 || self.lo > 1.0 {
             return Interval::EMPTY;
         }
-        self.clamp_to(-1.0, 1.0).increasing(f64::asin)
+        let x = self.clamp_to(-1.0, 1.0);
+        x.keep_sign(x.increasing(f64::asin))
     }
 
     /// `acos(x)` on the part of the interval inside `[-1, 1]`.
@@ -589,12 +614,12 @@ impl Interval {
 
     /// `atan(x)`.
     pub fn atan(self) -> Interval {
-        self.increasing(f64::atan)
+        self.keep_sign(self.increasing(f64::atan))
     }
 
     /// `sinh(x)`.
     pub fn sinh(self) -> Interval {
-        self.increasing(f64::sinh)
+        self.keep_sign(self.increasing(f64::sinh))
     }
 
     /// `cosh(x)` (minimum 1 at 0).
@@ -623,7 +648,7 @@ impl Interval {
 
     /// `tanh(x)`.
     pub fn tanh(self) -> Interval {
-        self.increasing(f64::tanh).clamp_to(-1.0, 1.0)
+        self.keep_sign(self.increasing(f64::tanh).clamp_to(-1.0, 1.0))
     }
 
     /// `|x|` (exact).
@@ -826,6 +851,35 @@ mod tests {
         assert_eq!(next_down(f64::INFINITY), f64::MAX);
         assert_eq!(next_up(f64::INFINITY), f64::INFINITY);
         assert_eq!(next_up(-1.0), -1.0 + f64::EPSILON / 2.0);
+    }
+
+    /// The odd functions keep the sign of their argument at 0 instead of widening past it:
+    /// `sin([0, b]) >= 0` is proved (a delay profile `sin(t)` is non-negative), and the
+    /// enclosures still hold the values on the other side of 0 and past pi.
+    #[test]
+    fn odd_functions_keep_their_sign_at_zero() {
+        let (pos, neg) = (Interval::new(0.0, 0.1), Interval::new(-0.1, 0.0));
+        type Pair = (fn(Interval) -> Interval, fn(f64) -> f64);
+        let fs: [(&str, Pair); 5] = [
+            ("sin", (Interval::sin, f64::sin)),
+            ("atan", (Interval::atan, f64::atan)),
+            ("sinh", (Interval::sinh, f64::sinh)),
+            ("tanh", (Interval::tanh, f64::tanh)),
+            ("asin", (Interval::asin, f64::asin)),
+        ];
+        for (name, (f, g)) in fs {
+            let (p, n) = (f(pos), f(neg));
+            assert_eq!(p.lo, 0.0, "{name}: {p:?}");
+            assert_eq!(n.hi, 0.0, "{name}: {n:?}");
+            assert!(p.contains(g(0.1)) && n.contains(g(-0.1)), "{name}");
+            assert_eq!(f(Interval::point(0.0)), Interval::new(0.0, 0.0), "{name}");
+            let both = f(Interval::new(-0.1, 0.1));
+            assert!(both.lo < g(-0.1) && both.hi > g(0.1), "{name}: {both:?}");
+        }
+        // Past pi sin is negative: no sign kept there.
+        assert!(Interval::new(3.0, 3.2).sin().lo <= (3.2f64).sin());
+        assert!(Interval::new(0.0, 3.2).sin().lo < 0.0);
+        assert!(Interval::new(-PI, 0.0).sin().hi == 0.0 && Interval::new(-PI, 0.0).sin().lo == -1.0);
     }
 
     #[test]

@@ -48,3 +48,23 @@ def test_tuning_rule_values_and_supremum():
 def test_bad_parameters_raise():
     with pytest.raises(selftrig.SelftrigError, match="nu"):
         sampler.robust_interval([1.0], [0.0, 1.0, 1.0, 1.0])
+
+
+def test_a_negative_r_raises_naming_the_argument():
+    """r is |x_k|: a negative entry is refused, not read as |r| (h(-1) was h(1))."""
+    nu = NU1
+    calls = [
+        lambda r: sampler.robust_interval(r, nu),
+        lambda r: sampler.lebesgue_interval(r, 61.1945, 2.414, 1.0, 2.8, 0.6),
+        lambda r: sampler.tuning_rule_values(r, nu, 61.1945, 1.0),
+    ]
+    for f in calls:
+        with pytest.raises(ValueError, match=r"r is \|x_k\|, a norm, and must not be negative: r\[1\] = -0.5"):
+            f([0.1, -0.5, 1.0])
+        with pytest.raises(ValueError, match=r"must not be negative: r\[0, 1\] = -2.0"):
+            f(np.array([[1.0, -2.0], [-3.0, 0.0]]))
+        with pytest.raises(ValueError, match=r"must not be negative: r = -1.0"):
+            f(-1.0)
+        # Zero (also -0.0) and positive r are as before; NaN stays NaN.
+        out = f([0.0, -0.0, 0.5, float("nan")])
+        assert out[0] == out[1] and np.isnan(out[3]) and np.isfinite(out[2])

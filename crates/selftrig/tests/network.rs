@@ -441,7 +441,7 @@ fn network_errors_name_the_key() {
         ("delay = { min = 0.1 }", "network.delay.max", "missing"),
         ("delay = { min = 0.1, max = 0.2, mean = 0.1 }", "network.delay.mean", "unknown key"),
         ("delay = { min = -1.0, max = 0.2 }", "network.delay.min", "non-negative"),
-        ("delay = \"0.1 - t\"", "network.delay", "may be negative"),
+        ("delay = \"0.1 - t\"", "network.delay", "is negative at t = "),
         ("delay = \"1/(t - 0.5)\"", "network.delay", "not bounded"),
         ("delay = \"0.1 + y\"", "network.delay", "unknown variable"),
         ("dropout = { p = 1.0 }", "network.dropout.p", "[0, 1)"),
@@ -458,6 +458,10 @@ fn network_errors_name_the_key() {
         ("sampler = \"controller\"\ntimeout = 0.0", "network.timeout", "positive"),
         ("initial_input = [1.0]", "network.initial_input", "expected 2 values"),
         ("seed = -3", "network.seed", "non-negative"),
+        // Integers beyond the 64 bits the TOML layer reads: the key and the range.
+        ("seed = 18446744073709551615", "network.seed", "integer 18446744073709551615 is out of range: at most 9223372036854775807"),
+        ("seed = -99999999999999999999", "network.seed", "integer -99999999999999999999 is out of range: at least -9223372036854775808"),
+        ("dropout = { max_consecutive = 99999999999999999999 }", "network.dropout.max_consecutive", "out of range"),
     ];
     for (body, key, words) in cases {
         let text = rigid_body_text(&format!("[network]\n{body}"));
@@ -480,6 +484,52 @@ fn rigid_body_text(network: &str) -> String {
          law = [\"-x1*x2 - 2*x2*x3 - x1 - x3\", \"2*x1*x2*x3 + 3*x3^2 - x2\"]\n[simulation]\nhorizon = 1.0\n\
          [initial_conditions]\npoints = [[0.6, -0.5, 0.4]]\n[[strategy]]\nkind = \"periodic\"\nperiod = 0.1\n\n{network}\n"
     )
+}
+
+/// A delay profile is accepted when it is non-negative on `[0, T]`, also where it touches 0
+/// (`sin(t)` at `t = 0`) or where the equal pieces are too coarse to prove it (halved then);
+/// one negative somewhere is refused with a point where it is negative; one that interval
+/// evaluation cannot decide says so. Numbers in the messages have 6 significant digits.
+#[test]
+fn delay_profiles_non_negative_on_the_horizon_are_accepted() {
+    use selftrig::sim::network::Delay;
+    let bound = |body: &str| {
+        let p = problem(&rigid_body_text(&format!("[network]\n{body}")));
+        match &p.network.as_ref().expect("a network").delay {
+            Delay::Profile { bound, .. } => *bound,
+            other => panic!("{body}: {other:?}"),
+        }
+    };
+    // sin(t) >= 0 on [0, 1] (horizon 1): its bound is sin(1), up to rounding.
+    let b = bound("delay = \"sin(t)\"");
+    assert!(b >= 1f64.sin() && b <= 1f64.sin() + 1e-12, "{b}");
+    let b = bound("delay = \"1e-3*tanh(t) + 1e-3*atan(t)\"");
+    assert!(b >= 1e-3 * (1f64.tanh() + 1f64.atan()) && b <= 2e-3, "{b}");
+    // (t - 1/2)^2 + 1e-4 written out: the 256 equal pieces do not prove it non-negative near
+    // t = 1/2; halving them does.
+    let b = bound("delay = \"t^2 - t + 0.2501\"");
+    assert!((0.2501..0.2541).contains(&b), "{b}");
+    let short = |e: &selftrig::scenario::ScenarioError| {
+        let longest = e.message.split(|c: char| !(c.is_ascii_alphanumeric() || c == '.' || c == '-')).map(str::len).max().unwrap_or(0);
+        assert!(longest <= 13 && e.message.len() < 250, "numbers of 6 significant digits: {e}");
+    };
+    // Negative on (0.1, 1]: a point where it is.
+    let e = refusal(&rigid_body_text("[network]\ndelay = \"0.1 - t\""));
+    let rest = e.message.strip_prefix("the delay profile is negative at t = ").unwrap_or_else(|| panic!("{e}"));
+    let t: f64 = rest.split(' ').next().unwrap().parse().unwrap();
+    assert!(t > 0.1 && t <= 1.0 && rest.contains("(d = -") && rest.ends_with("within [0, 1]"), "{e}");
+    short(&e);
+    // Negative only around t = 0.5, by 1e-6: found by halving.
+    let e = refusal(&rigid_body_text("[network]\ndelay = \"t^2 - t + 0.249999\""));
+    let rest = e.message.strip_prefix("the delay profile is negative at t = ").unwrap_or_else(|| panic!("{e}"));
+    let t: f64 = rest.split(' ').next().unwrap().parse().unwrap();
+    assert!((t - 0.5).abs() < 1e-3, "{e}");
+    short(&e);
+    // Non-negative (sin t >= t - t^3/6), but no interval enclosure near t = 0 shows it.
+    let e = refusal(&rigid_body_text("[network]\ndelay = \"sin(t) - t + t^3/6\""));
+    assert_eq!(e.key, "network.delay");
+    assert!(e.message.starts_with("the delay profile may be negative on [0, 1]: interval evaluation on 256 pieces of it, halved up to 30 times where needed, encloses it in [-"), "{e}");
+    short(&e);
 }
 
 #[test]

@@ -10,7 +10,8 @@ The Rust engine of the ``selftrig`` command line, from Python::
     selftrig.sampler.robust_interval([0.1, 1.0], nu=[0.42, 61.1945, 10.0, 1e-6])
 
 On a Dask cluster: ``selftrig.distributed.run(sc, client)`` (the same results, from shards
-run on the workers); for other schedulers, ``sc.run_shard(i, n)`` on each worker and
+run on the workers; ``selftrig.distributed`` is imported when first used, and Dask only when
+it runs); for other schedulers, ``sc.run_shard(i, n)`` on each worker and
 ``selftrig.merge(texts)`` of what they return.
 
 Errors: :class:`ScenarioError` (a ``ValueError``) names the file, key, line and column of a
@@ -36,3 +37,17 @@ __all__ = [
     "SelftrigError",
     "__version__",
 ]
+
+
+def __getattr__(name: str):
+    """``selftrig.distributed``, imported when first used (PEP 562): ``import selftrig`` does
+    not import it, nor Dask, which it imports only when it runs."""
+    if name == "distributed":
+        import importlib
+
+        return importlib.import_module(".distributed", __name__)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(set(globals()) | {"distributed"})

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import copy
 import json
+import math
+import numbers
 import os
 import re
 from typing import Any, Dict, List, Optional, Sequence
@@ -34,21 +36,73 @@ def expression(e: Any) -> str:
     return text
 
 
-def _expressions(d: Dict[str, Any]) -> Dict[str, Any]:
+def _error(file: str, key: str, message: str, text: Optional[str] = None) -> "_selftrig.ScenarioError":
+    """A :class:`selftrig.ScenarioError` of a Python call or document, with no line or column
+    (there is no file the user wrote): ``str()`` is ``text``, by default ``file: `key`:
+    message`` as the command line writes an error without a position."""
+    if text is None:
+        text = f"{file}: `{key}`: {message}" if key else f"{file}: {message}"
+    e = _selftrig.ScenarioError(text)
+    e.file, e.key, e.line, e.column, e.message = file, key, None, None, message
+    return e
+
+
+def _non_finite(v: Any) -> Optional[str]:
+    """``"NaN"``, ``"inf"`` or ``"-inf"`` for a real number that is not finite (a float, a
+    numpy scalar, a sympy number), else ``None``."""
+    if isinstance(v, (str, bool)) or not isinstance(v, numbers.Number) and not hasattr(v, "__float__"):
+        return None
+    try:
+        f = float(v)
+    except (TypeError, ValueError):
+        return None
+    if math.isnan(f):
+        return "NaN"
+    if math.isinf(f):
+        return "inf" if f > 0 else "-inf"
+    return None
+
+
+def _expression_at(e: Any, file: str, key: str) -> str:
+    """:func:`expression` of the value at ``key`` of a document; a number that is not finite
+    is refused there, naming the key (its text, ``nan``, is not an expression)."""
+    bad = _non_finite(e)
+    if bad is not None:
+        raise _error(file, key, f"is {bad}: an expression must be finite")
+    return expression(e)
+
+
+def _expressions(d: Dict[str, Any], file: str = "<dict>") -> Dict[str, Any]:
     """A copy of a scenario document with every expression field made a string."""
     d = copy.deepcopy(d)
     model = d.get("model") or {}
     if "dynamics" in model:
-        model["dynamics"] = [expression(e) for e in model["dynamics"]]
+        model["dynamics"] = [_expression_at(e, file, f"model.dynamics[{i}]") for i, e in enumerate(model["dynamics"])]
     controller = d.get("controller") or {}
     if "law" in controller:
-        controller["law"] = [expression(e) for e in controller["law"]]
-    for s in d.get("strategy") or []:
+        controller["law"] = [_expression_at(e, file, f"controller.law[{i}]") for i, e in enumerate(controller["law"])]
+    for j, s in enumerate(d.get("strategy") or []):
         if "gamma" in s:
-            s["gamma"] = expression(s["gamma"])
+            s["gamma"] = _expression_at(s["gamma"], file, f"strategy[{j}].gamma")
         if "nu" in s and s["nu"] is not None:
-            s["nu"] = [v if isinstance(v, (int, float)) and not isinstance(v, bool) else expression(v) for v in s["nu"]]
+            s["nu"] = [
+                v if isinstance(v, (int, float)) and not isinstance(v, bool) else _expression_at(v, file, f"strategy[{j}].nu[{i}]")
+                for i, v in enumerate(s["nu"])
+            ]
     return d
+
+
+def _from_document(e: "_selftrig.ScenarioError", file: str, paths: List[str]) -> "_selftrig.ScenarioError":
+    """The error ``e`` of the TOML text generated from a document, about the document: its
+    key (for an error the TOML layer gives without one, the path of what the line of the
+    text holds), no line or column of the text the user never saw."""
+    key = e.key
+    if not key and e.line is not None and 1 <= e.line <= len(paths):
+        key = paths[e.line - 1]
+        top = ("missing field `model`", "missing field `controller`", "missing field `simulation`", "missing field `initial_conditions`")
+        if e.message.startswith(top) and e.line == 1 and e.column == 1:
+            key = ""  # a table missing from the top level (reported at its start)
+    return _error(file, key, e.message)
 
 
 class Scenario:
@@ -98,9 +152,15 @@ class Scenario:
         """A scenario from a dict that mirrors the TOML schema key for key. Expressions
         (``model.dynamics``, ``controller.law``, ``strategy[i].gamma``, ``strategy[i].nu``
         entries) may be strings or any object whose ``str()`` is an expression once ``**`` is
-        read as a power: sympy expressions work as they are."""
-        text = _toml.dumps(_expressions(d))
-        return cls(text, name)
+        read as a power: sympy expressions work as they are. A :class:`selftrig.ScenarioError`
+        names the key in ``d`` (``simulation.horizon``, ``strategy[1].nu[0]``), with no line
+        or column (``line`` and ``column`` are ``None``)."""
+        text, paths = _toml.dumps_with_paths(_expressions(d, name))
+        try:
+            return cls(text, name)
+        except _selftrig.ScenarioError as e:
+            # The TOML text is generated: an error names the key of the dict, not a line.
+            raise _from_document(e, name, paths) from None
 
     # ---------------------------------------------------------------- views
     def to_toml(self) -> str:
@@ -331,18 +391,29 @@ def linear(
     to its column (added to ``xdot``). The rest of the schema comes as keyword arguments
     (defaults: the unit sphere with 10 points, continuous control and a periodic sampler of
     10 ms, horizon 10 s).
+
+    An entry that is a number but not finite raises :class:`selftrig.ScenarioError` naming it
+    (``A[1][0] is NaN``; ``key`` is ``A[1][0]``).
     """
     if hasattr(A, "A") and hasattr(A, "B") and K is None:
         A, B, K = A.A, A.B, B
     elif hasattr(A, "A") and hasattr(A, "B"):
         raise TypeError("linear(sys, K): give the gain as the second argument")
     A, B, K = _matrix(A, "A"), _matrix(B, "B"), _matrix(K, "K")
+    dist = dict(disturbance_inputs or {})
+    entries = [("A", A), ("B", B), ("K", K)]
+    for what, M in entries:
+        for i, row in enumerate(M):
+            for j, v in enumerate(row):
+                _finite_entry(v, f"{what}[{i}][{j}]", what)
+    for w, col in dist.items():
+        for i, v in enumerate(col):
+            _finite_entry(v, f"disturbance_inputs[{w!r}][{i}]", f"disturbance_inputs[{w!r}]")
     n, m = len(A), len(B[0]) if B else 0
     if any(len(r) != n for r in A) or len(B) != n or len(K) != m or any(len(r) != n for r in K):
         raise ValueError(f"shapes: A must be {n}x{n}, B {n}xm and K mxn (got B {len(B)}x{m}, K {len(K)}x{len(K[0]) if K else 0})")
     xs = list(states) if states is not None else [f"x{i + 1}" for i in range(n)]
     us = list(inputs) if inputs is not None else [f"u{j + 1}" for j in range(m)]
-    dist = dict(disturbance_inputs or {})
     dynamics = []
     for i in range(n):
         terms = [_term(A[i][j], xs[j]) for j in range(n)] + [_term(B[i][j], us[j]) for j in range(m)]
@@ -366,6 +437,15 @@ def linear(
     if disturbances:
         doc["disturbances"] = disturbances
     return Scenario.from_dict(doc, name=f"{name}.toml")
+
+
+def _finite_entry(v: Any, key: str, what: str) -> None:
+    """Refuses an entry of an argument of :func:`linear` that is a number but not finite,
+    naming the argument and the index (``A[1][0] is NaN``)."""
+    bad = _non_finite(v)
+    if bad is not None:
+        message = f"{key} is {bad}: every entry of {what} must be a finite number or an expression"
+        raise _error("selftrig.linear", key, message, text=f"selftrig.linear: {message}")
 
 
 def _matrix(M: Any, what: str) -> List[List[Any]]:

@@ -51,27 +51,48 @@ def _is_table_array(v: Any) -> bool:
     return isinstance(v, (list, tuple)) and len(v) > 0 and all(isinstance(x, dict) for x in v)
 
 
-def _table(lines: List[str], path: List[str], d: dict, top: bool) -> None:
+def _table(lines: List[str], paths: List[str], path: List[str], d: dict, top: bool, at: str = "") -> None:
+    """Appends the lines of table ``d`` at ``path`` (``at``: its path as the dict is indexed,
+    ``strategy[1]``), and to ``paths`` the path of what each line holds."""
+    def under(k: str) -> str:
+        return f"{at}.{k}" if at else k
+
     for k, v in d.items():
         if v is None or _is_table(v) or (top and _is_table_array(v)):
             continue
-        lines.append(f"{_key(k)} = {_value(v, '.'.join(path + [k]))}")
+        lines.append(f"{_key(k)} = {_value(v, under(k))}")
+        paths.append(under(k))
     for k, v in d.items():
         if _is_table(v):
             lines.append("")
+            paths.append("")
             lines.append("[" + ".".join(_key(p) for p in path + [k]) + "]")
-            _table(lines, path + [k], v, top=False)
+            paths.append(under(k))
+            _table(lines, paths, path + [k], v, top=False, at=under(k))
     if top:
         for k, v in d.items():
             if _is_table_array(v):
-                for item in v:
+                for i, item in enumerate(v):
                     lines.append("")
+                    paths.append("")
                     lines.append(f"[[{_key(k)}]]")
-                    _table(lines, [k], item, top=False)
+                    paths.append(f"{k}[{i}]")
+                    _table(lines, paths, [k], item, top=False, at=f"{k}[{i}]")
+
+
+def dumps_with_paths(doc: dict) -> "tuple[str, List[str]]":
+    """The TOML text of a scenario document, and for each of its lines the path in ``doc``
+    of what the line holds (``simulation.horizon``, ``strategy[1]`` for a table's header, ``""``
+    for a blank line): what an error at a line of the text is about."""
+    lines: List[str] = []
+    paths: List[str] = []
+    _table(lines, paths, [], doc, top=True)
+    while lines and lines[0] == "":
+        lines.pop(0)
+        paths.pop(0)
+    return "\n".join(lines) + "\n", paths
 
 
 def dumps(doc: dict) -> str:
     """The TOML text of a scenario document."""
-    lines: List[str] = []
-    _table(lines, [], doc, top=True)
-    return "\n".join(lines).lstrip("\n") + "\n"
+    return dumps_with_paths(doc)[0]

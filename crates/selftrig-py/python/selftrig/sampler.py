@@ -15,8 +15,17 @@ import numpy as np
 from . import _selftrig
 
 
-def _r(r) -> "tuple[np.ndarray, tuple]":
+def _r(r, name: str = "r") -> "tuple[np.ndarray, tuple]":
+    """``r`` (``|x_k|``, a norm) as a contiguous float64 array and its shape; a negative
+    entry raises ``ValueError`` naming the argument (NaN passes through, as NaN)."""
     a = np.asarray(r, dtype=np.float64)
+    negative = a < 0
+    if np.any(negative):
+        if a.ndim == 0:
+            where = name
+        else:
+            where = f"{name}[{', '.join(str(int(i)) for i in np.argwhere(negative)[0])}]"
+        raise ValueError(f"{name} is |x_k|, a norm, and must not be negative: {where} = {float(a[negative].flat[0])!r}")
     return np.ascontiguousarray(a), a.shape
 
 
@@ -27,13 +36,15 @@ def _out(b: bytes, shape: tuple) -> np.ndarray:
 
 def robust_interval(r, nu: Sequence[float]):
     """Theorem 1's interval (9): ``h(r) = (1/nu1) ln(1 + nu0/(nu2 r + nu3))``, for every
-    ``r`` (a number or an array); ``nu = [nu0, nu1, nu2, nu3]``, each ``> 0``."""
+    ``r`` (a number or an array, ``r >= 0``: a negative ``r`` raises ``ValueError``);
+    ``nu = [nu0, nu1, nu2, nu3]``, each ``> 0``."""
     a, shape = _r(r)
     return _out(_selftrig.robust_interval(a.tobytes(), [float(v) for v in nu]), shape)
 
 
 def lebesgue_interval(r, L: float, M1: float, M2: float, delta: float, wbar: float = 0.0):
-    """Proposition 1's interval (7): ``h(r) = (1/L) ln(1 + delta/(M1 r + M2 wbar))``."""
+    """Proposition 1's interval (7): ``h(r) = (1/L) ln(1 + delta/(M1 r + M2 wbar))``
+    (``r >= 0``, as for :func:`robust_interval`)."""
     a, shape = _r(r)
     return _out(_selftrig.lebesgue_interval(a.tobytes(), L, M1, M2, delta, wbar), shape)
 
@@ -60,7 +71,8 @@ def tuning_rule(nu: Sequence[float], L: float, M1: float, M2: float = 0.0, wbar:
 
 
 def tuning_rule_values(r, nu: Sequence[float], L: float, M1: float, M2: float = 0.0, wbar: float = 0.0):
-    """The left-hand side of the tuning rule (8) at every ``r`` (before the maximum)."""
+    """The left-hand side of the tuning rule (8) at every ``r`` (before the maximum;
+    ``r >= 0``, as for :func:`robust_interval`)."""
     a, shape = _r(r)
     return _out(_selftrig.tuning_rule_values(a.tobytes(), [float(v) for v in nu], L, M1, M2, wbar), shape)
 

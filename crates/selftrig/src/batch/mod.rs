@@ -16,7 +16,7 @@ use crate::sim::{DenseStep, Grid, GridRecorder, Observer, Quiet, RunResult, Samp
 use rayon::prelude::*;
 
 pub mod shard;
-pub use shard::{shard_range, Shard, ShardError};
+pub use shard::{more_shards_than_jobs, shard_range, Shard, ShardError};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 

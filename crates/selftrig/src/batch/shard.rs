@@ -74,6 +74,23 @@ impl std::fmt::Display for Shard {
     }
 }
 
+/// The warning of `selftrig run --shard I/N` for a batch of `jobs` jobs cut into more shards
+/// than it has jobs (`None` otherwise): said once by each shard's run, whose slice is the
+/// same as without it ([`shard_range`]; it may be empty, and an empty shard still merges),
+/// since every shard, empty or not, still loads the scenario and runs the pilot runs of
+/// [`group_work`].
+pub fn more_shards_than_jobs(jobs: usize, shard: Shard) -> Option<String> {
+    (shard.count > jobs).then(|| {
+        let n = shard.count;
+        let useful = jobs.max(1);
+        format!(
+            "--shard {shard}: {n} shards for a batch of {jobs} job{s}: at least {empty} of the shards are empty, and each still costs a start and the pilot runs; cut it into at most {useful} shards (--shard I/{useful})",
+            s = if jobs == 1 { "" } else { "s" },
+            empty = n - jobs,
+        )
+    })
+}
+
 /// The most pilot runs of [`group_work`]: one per strategy and case up to this many pairs.
 pub const MAX_PILOTS: usize = 64;
 
@@ -181,6 +198,28 @@ mod tests {
         // not left to one shard with all the light runs in the other.
         let half = shard_range_with(&p, &work, Shard::new(1, 2).unwrap());
         assert!((5..10).contains(&half.end), "{half:?}");
+    }
+
+    /// More shards than jobs: a warning that names `N` and the job count, once per shard
+    /// (whatever `I`), and none up to one shard per job.
+    #[test]
+    fn more_shards_than_jobs_is_warned_about() {
+        let p = problem(5);
+        assert_eq!(p.jobs(), 15);
+        for n in [1, 7, 15] {
+            assert_eq!(more_shards_than_jobs(p.jobs(), Shard::new(1, n).unwrap()), None, "n = {n}");
+        }
+        let w = more_shards_than_jobs(p.jobs(), Shard::new(3, 40).unwrap()).expect("a warning");
+        assert_eq!(
+            w,
+            "--shard 3/40: 40 shards for a batch of 15 jobs: at least 25 of the shards are empty, and each still costs a start and the pilot runs; cut it into at most 15 shards (--shard I/15)"
+        );
+        assert!(more_shards_than_jobs(1, Shard::new(2, 2).unwrap()).is_some_and(|w| w.contains("a batch of 1 job:")));
+        // The slices are those without the warning: at least 25 of the 40 are empty (more
+        // here: a heavy job fills the share of several shards), all tile the batch.
+        let ranges: Vec<_> = (1..=40).map(|i| shard_range_with(&p, &[10, 1000, 1], Shard::new(i, 40).unwrap())).collect();
+        assert!(ranges.iter().filter(|r| r.is_empty()).count() >= 25, "{ranges:?}");
+        assert_eq!(ranges.iter().map(|r| r.len()).sum::<usize>(), 15);
     }
 
     #[test]

@@ -4,7 +4,7 @@
 use super::error::Ctx;
 use super::raw::{RawDelay, RawDropout, RawNetwork, RawQuantization};
 use super::ScenarioError;
-use crate::sim::network::{profile_range, Delay, Dropout, Network, Quantizer, SamplerSite};
+use crate::sim::network::{profile_enclosure, Delay, Dropout, Network, Quantizer, SamplerSite, PROFILE_HALVINGS, PROFILE_PIECES};
 use toml::Spanned;
 
 /// `[network]`, for a model of `inputs` inputs simulated over `[0, horizon]`; `None` without
@@ -117,14 +117,22 @@ fn delay(ctx: &Ctx, d: &Spanned<RawDelay>, horizon: f64) -> Result<Delay, Scenar
                 se.message = format!("{}\n    a delay profile may use: t", se.message);
                 se
             })?;
-            let (lo, hi) = profile_range(&program, horizon);
-            if !hi.is_finite() {
-                return Err(ctx.err("network.delay", Some(d.span()), format!("the delay profile is not bounded on [0, {horizon}] (its enclosure is [{lo}, {hi}])")));
+            let e = profile_enclosure(&program, horizon);
+            let (lo, hi, t_end) = (g6(e.lo), g6(e.hi), g6(horizon));
+            if !e.hi.is_finite() {
+                return Err(ctx.err("network.delay", Some(d.span()), format!("the delay profile is not bounded on [0, {t_end}] (its enclosure is [{lo}, {hi}])")));
             }
-            if lo < 0.0 {
-                return Err(ctx.err("network.delay", Some(d.span()), format!("the delay profile may be negative on [0, {horizon}] (its enclosure is [{lo}, {hi}])")));
+            if let Some((t, v)) = e.negative_at {
+                let msg = format!("the delay profile is negative at t = {} (d = {}), within [0, {t_end}]", g6(t), g6(v));
+                return Err(ctx.err("network.delay", Some(d.span()), msg));
             }
-            Ok(Delay::Profile { expression: src.clone(), program, bound: hi })
+            if e.lo < 0.0 {
+                let msg = format!(
+                    "the delay profile may be negative on [0, {t_end}]: interval evaluation on {PROFILE_PIECES} pieces of it, halved up to {PROFILE_HALVINGS} times where needed, encloses it in [{lo}, {hi}]"
+                );
+                return Err(ctx.err("network.delay", Some(d.span()), msg));
+            }
+            Ok(Delay::Profile { expression: src.clone(), program, bound: e.hi })
         }
     }
 }
@@ -176,5 +184,56 @@ fn quantization(ctx: &Ctx, q: &Spanned<RawQuantization>) -> Result<Quantizer, Sc
         }
         (Some(_), Some(r)) => Err(ctx.err("network.quantization.ratio", Some(r.span()), "give either `step` (uniform) or `ratio` (logarithmic), not both")),
         (None, None) => Err(ctx.err("network.quantization", Some(q.span()), "needs `step` (uniform) or `ratio` (logarithmic)")),
+    }
+}
+
+/// `x` to 6 significant digits, as `%g` prints it: `0.001`, `1.5e-7`, `-4.94066e-324`, `inf`.
+fn g6(x: f64) -> String {
+    if !x.is_finite() {
+        return x.to_string();
+    }
+    if x == 0.0 {
+        return "0".to_string();
+    }
+    fn trim(s: &str) -> &str {
+        match s.contains('.') {
+            true => s.trim_end_matches('0').trim_end_matches('.'),
+            false => s,
+        }
+    }
+    let sci = format!("{x:.5e}");
+    let (mantissa, exp) = sci.split_once('e').unwrap_or((&sci, "0"));
+    let exp: i32 = exp.parse().unwrap_or(0);
+    if (-5..6).contains(&exp) {
+        let decimals = (5 - exp).max(0) as usize;
+        trim(&format!("{x:.decimals$}")).to_string()
+    } else {
+        format!("{}e{exp}", trim(mantissa))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::g6;
+
+    #[test]
+    fn six_significant_digits() {
+        let cases = [
+            (0.0, "0"),
+            (1.0, "1"),
+            (15.0, "15"),
+            (0.001, "0.001"),
+            (-0.000123456789, "-0.000123457"),
+            (123456.7, "123457"),
+            (999999.5, "1e6"),
+            (1.5e-7, "1.5e-7"),
+            (-f64::from_bits(4), "-1.97626e-323"),
+            (f64::INFINITY, "inf"),
+            (f64::NEG_INFINITY, "-inf"),
+        ];
+        for (x, want) in cases {
+            assert_eq!(g6(x), want, "{x:e}");
+        }
+        assert_eq!(g6(f64::NAN), "NaN");
     }
 }

@@ -314,6 +314,16 @@ impl<'de> serde::de::Visitor<'de> for SweepVisitor {
     fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<SweepValue, E> {
         Ok(i64::try_from(v).map_or(SweepValue::Float(v as f64), SweepValue::Int))
     }
+    fn visit_i128<E: serde::de::Error>(self, v: i128) -> Result<SweepValue, E> {
+        // Beyond 64 bits (what the integers of [sweep] are read into): refused with the range.
+        match v < 0 {
+            true => Err(E::custom(format!("integer {v} is out of range: at least {}", i64::MIN))),
+            false => Err(E::custom(format!("integer {v} is out of range: at most {}", i64::MAX))),
+        }
+    }
+    fn visit_u128<E: serde::de::Error>(self, v: u128) -> Result<SweepValue, E> {
+        Err(E::custom(format!("integer {v} is out of range: at most {}", i64::MAX)))
+    }
     fn visit_f64<E: serde::de::Error>(self, v: f64) -> Result<SweepValue, E> {
         Ok(SweepValue::Float(v))
     }

@@ -73,23 +73,83 @@ impl Delay {
 /// Pieces of `[0, T]` a profile's range is enclosed on.
 pub const PROFILE_PIECES: usize = 256;
 
-/// An enclosure `[lo, hi]` of the values of `program` (a function of `t`) over `[0, horizon]`:
-/// the hull of its interval evaluations on [`PROFILE_PIECES`] equal pieces (the pieces tighten
-/// what one evaluation over the whole horizon would overestimate). `hi` is infinite or NaN
-/// when the expression is unbounded there.
-pub fn profile_range(program: &Program, horizon: f64) -> (f64, f64) {
+/// How many times a piece of [`PROFILE_PIECES`] whose enclosure reaches below 0 is halved, at
+/// most, to decide whether the profile is non-negative there.
+pub const PROFILE_HALVINGS: u32 = 30;
+
+/// The most interval evaluations spent halving pieces, over the whole horizon.
+pub const PROFILE_BUDGET: usize = 1 << 16;
+
+/// An enclosure of a delay profile over `[0, T]` ([`profile_enclosure`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ProfileEnclosure {
+    /// A lower bound of `d(t)` over `[0, T]`: `>= 0` proves the profile non-negative there.
+    pub lo: f64,
+    /// An upper bound of `d(t)` over `[0, T]`; infinite or NaN when the expression is
+    /// unbounded (or undefined) there.
+    pub hi: f64,
+    /// A point `(t, d(t))` of `[0, T]` where the profile is negative (proved by the interval
+    /// evaluation at the point; `d(t)` as the simulator computes it), when one was met.
+    pub negative_at: Option<(f64, f64)>,
+}
+
+/// An enclosure of the values of `program` (a function of `t`) over `[0, horizon]`: the hull
+/// of its interval evaluations on [`PROFILE_PIECES`] equal pieces (the pieces tighten what one
+/// evaluation over the whole horizon would overestimate). A piece whose enclosure reaches
+/// below 0 is halved ([`PROFILE_HALVINGS`] times at most, within [`PROFILE_BUDGET`]
+/// evaluations in all) until every part of it is proved non-negative, or a point of it is
+/// proved negative ([`ProfileEnclosure::negative_at`]), or the halvings run out (its
+/// enclosure then stays in the hull: `lo < 0`). The pieces of a profile proved non-negative
+/// at once are not halved, so its enclosure is that of the equal pieces.
+pub fn profile_enclosure(program: &Program, horizon: f64) -> ProfileEnclosure {
+    let unbounded = ProfileEnclosure { lo: f64::NAN, hi: f64::NAN, negative_at: None };
+    let eval = |a: f64, b: f64| program.eval_interval(&[Interval::new(a, b)]);
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    let mut budget = PROFILE_BUDGET;
+    let mut negative_at = None;
     for i in 0..PROFILE_PIECES {
         let a = horizon * i as f64 / PROFILE_PIECES as f64;
         let b = if i + 1 == PROFILE_PIECES { horizon } else { horizon * (i + 1) as f64 / PROFILE_PIECES as f64 };
-        let v = program.eval_interval(&[Interval::new(a, b)]);
+        let v = eval(a, b);
         if v.lo.is_nan() || v.hi.is_nan() {
-            return (f64::NAN, f64::NAN);
+            return unbounded;
         }
-        lo = lo.min(v.lo);
-        hi = hi.max(v.hi);
+        if v.lo >= 0.0 || negative_at.is_some() || !v.hi.is_finite() {
+            lo = lo.min(v.lo);
+            hi = hi.max(v.hi);
+            continue;
+        }
+        // Halve [a, b], depth first in the order of t: the parts proved non-negative, and
+        // those left undecided, enter the hull.
+        let mut stack = vec![(a, b, v, 0u32)];
+        while let Some((a, b, v, depth)) = stack.pop() {
+            let m = a + (b - a) / 2.0;
+            let split = v.lo < 0.0 && negative_at.is_none() && depth < PROFILE_HALVINGS && budget >= 3 && a < m && m < b;
+            if !split {
+                lo = lo.min(v.lo);
+                hi = hi.max(v.hi);
+                continue;
+            }
+            budget -= 3;
+            let at = eval(m, m);
+            if at.hi < 0.0 {
+                negative_at = Some((m, program.eval(&[m])));
+            }
+            let (left, right) = (eval(a, m), eval(m, b));
+            if left.lo.is_nan() || left.hi.is_nan() || right.lo.is_nan() || right.hi.is_nan() {
+                return unbounded;
+            }
+            stack.push((m, b, right, depth + 1));
+            stack.push((a, m, left, depth + 1));
+        }
     }
-    (lo, hi)
+    ProfileEnclosure { lo, hi, negative_at }
+}
+
+/// `(lo, hi)` of [`profile_enclosure`].
+pub fn profile_range(program: &Program, horizon: f64) -> (f64, f64) {
+    let e = profile_enclosure(program, horizon);
+    (e.lo, e.hi)
 }
 
 /// Packet dropout: a seeded Bernoulli loss with probability `p`, and at most
