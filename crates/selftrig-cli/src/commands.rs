@@ -242,7 +242,11 @@ fn run_to_dir(a: &RunArgs, dir: &Path, problem: &scenario::Problem, opts: &Batch
         let what = "--shard with --figures: a shard writes only runs.jsonl; draw the figures with a run without --shard";
         return Err(CliError::Write(selftrig::report::files::WriteError::Unsupported { what }));
     }
+    if let Some(w) = a.shard.and_then(|s| selftrig::batch::more_shards_than_jobs(problem.jobs(), s)) {
+        note(&format!("warning: {w}"));
+    }
     let files = RunFiles { trajectories: a.trajectories, grid: a.dt, replace: a.force, resume: a.resume, shard: a.shard };
+    interrupt.watch_dir(dir);
     let (o, torn) = RunOutput::prepare(dir, problem, files).map_err(|e| CliError::output(&a.scenario, e))?;
     interrupt.guard_journal(o.journal().write_lock(), o.staging_dir(), &dir.join(selftrig::report::lock::FILE));
     let journal = o.journal().path().to_path_buf();

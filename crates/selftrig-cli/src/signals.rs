@@ -22,22 +22,29 @@ pub struct Interrupt {
     journal: Arc<OnceLock<Arc<Mutex<File>>>>,
     /// The staging directory of the output, once it is made, and the output's lock file.
     staging: Arc<OnceLock<(PathBuf, PathBuf)>>,
+    /// The output directory, before its staging directory is made.
+    out: Arc<OnceLock<PathBuf>>,
 }
 
 impl Interrupt {
     /// Starts the thread that takes SIGINT and SIGTERM.
     pub fn install() -> std::io::Result<Interrupt> {
-        let i = Interrupt { flag: Arc::default(), signal: Arc::default(), journal: Arc::default(), staging: Arc::default() };
+        let i = Interrupt { flag: Arc::default(), signal: Arc::default(), journal: Arc::default(), staging: Arc::default(), out: Arc::default() };
         let mut signals = Signals::new([SIGINT, SIGTERM])?;
         let shared = i.clone();
         std::thread::spawn(move || {
             for sig in signals.forever() {
                 if shared.flag.swap(true, Ordering::SeqCst) {
-                    // A second signal: end now, but not in the middle of a line.
+                    // A second signal: end now, but not in the middle of a line or of a commit.
+                    let _commits = selftrig::report::files::hold_commits();
                     let _held = shared.journal.get().map(|j| j.lock().unwrap_or_else(std::sync::PoisonError::into_inner));
-                    if let Some((d, lock)) = shared.staging.get() {
-                        let _ = std::fs::remove_dir_all(d);
-                        let _ = std::fs::remove_file(lock);
+                    match (shared.staging.get(), shared.out.get()) {
+                        (Some((d, lock)), _) => {
+                            let _ = std::fs::remove_dir_all(d);
+                            let _ = std::fs::remove_file(lock);
+                        }
+                        (None, Some(out)) => remove_own_partials(out),
+                        (None, None) => {}
                     }
                     crate::stdout::note("stopped at once (second signal)");
                     std::process::exit(128 + sig);
@@ -47,6 +54,12 @@ impl Interrupt {
             }
         });
         Ok(i)
+    }
+
+    /// Before the output is prepared: a second signal removes what this process has begun
+    /// to make in `dir` (its `.selftrig-partial-PID-*`).
+    pub fn watch_dir(&self, dir: &std::path::Path) {
+        let _ = self.out.set(dir.to_path_buf());
     }
 
     /// From now on, a second signal waits for `lock` (the journal's line lock) before exiting,
@@ -64,5 +77,14 @@ impl Interrupt {
             SIGINT => Some(("SIGINT", 128 + SIGINT)),
             s => Some(("SIGTERM", 128 + s)),
         }
+    }
+}
+
+/// Removes this process's staging directory and half-made journal in `dir`.
+fn remove_own_partials(dir: &std::path::Path) {
+    let prefix = format!(".selftrig-partial-{}-", std::process::id());
+    let Ok(entries) = std::fs::read_dir(dir) else { return };
+    for e in entries.flatten().filter(|e| e.file_name().to_string_lossy().starts_with(&prefix)) {
+        let _ = std::fs::remove_dir_all(e.path()).or_else(|_| std::fs::remove_file(e.path()));
     }
 }

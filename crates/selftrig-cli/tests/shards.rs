@@ -304,7 +304,6 @@ fn network_shards_merged_are_the_full_run_to_the_byte() {
 /// count (also under --quiet, which hides only the progress bar), stdout and the slice as
 /// without it (an empty shard here), and the N shards still merge into the full run.
 #[test]
-#[ignore = "needs `selftrig::batch::more_shards_than_jobs` printed by `run` (commands.rs)"]
 fn more_shards_than_jobs_are_warned_about_once() {
     let root = tmpdir("more-shards");
     let f = root.join("unstable.toml");

@@ -6,7 +6,8 @@ use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict, PyList};
 use selftrig::batch::{run_all, BatchError, BatchOptions, Progress, StrategyRuns};
 use selftrig::report;
-use selftrig::scenario::{from_str, Problem};
+use selftrig::scenario::{from_str, from_str_with_files, Problem};
+use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
@@ -15,13 +16,25 @@ pub(crate) fn parse(py: Python<'_>, text: &str, file: &str) -> PyResult<Problem>
     from_str(text, file).map_err(|e| scenario_error(py, &e))
 }
 
+/// `parse`, with the files the scenario reads taken from `files` (by the name the scenario
+/// gives them) when given, not read from a path: a scenario merged from shards, or sent to a
+/// worker that cannot see them.
+pub(crate) fn parse_with(py: Python<'_>, text: &str, file: &str, files: Option<&BTreeMap<String, String>>) -> PyResult<Problem> {
+    match files {
+        Some(f) => from_str_with_files(text, file, f).map_err(|e| scenario_error(py, &e)),
+        None => parse(py, text, file),
+    }
+}
+
 /// Validates a scenario and describes it: name, states, inputs, disturbances, parameters
 /// `(name, nominal, actual, lo, hi)`, strategies `(name, kind)`, the initial conditions, the
-/// horizon, the number of parameter cases and of jobs, and the fingerprint of the scenario.
+/// horizon, the number of parameter cases and of jobs, the fingerprint of the scenario, and
+/// `files`, the files it reads (from `files` when given, see `parse_with`).
 #[pyfunction]
-fn describe<'py>(py: Python<'py>, text: &str, file: &str) -> PyResult<Bound<'py, PyDict>> {
+#[pyo3(signature = (text, file, files=None))]
+fn describe<'py>(py: Python<'py>, text: &str, file: &str, files: Option<BTreeMap<String, String>>) -> PyResult<Bound<'py, PyDict>> {
     guard(|| {
-        let p = parse(py, text, file)?;
+        let p = parse_with(py, text, file, files.as_ref())?;
         let d = PyDict::new(py);
         let m = &p.model;
         d.set_item("name", &p.name)?;
@@ -38,6 +51,7 @@ fn describe<'py>(py: Python<'py>, text: &str, file: &str) -> PyResult<Bound<'py,
         d.set_item("cases", p.cases())?;
         d.set_item("jobs", p.jobs())?;
         d.set_item("fingerprint", p.fingerprint())?;
+        d.set_item("files", &p.files)?;
         Ok(d)
     })
 }
@@ -160,7 +174,8 @@ pub(crate) fn results_dict<'py>(py: Python<'py>, problem: &Problem, results: &[S
 /// `runs_csv` (the files of `--out`), `states`, `inputs`, `samples` when `trajectories` (or
 /// `dt`), and `grids` (the state and input on the grid of step `dt`) when `dt` is given.
 #[pyfunction]
-#[pyo3(signature = (text, file, threads=None, trajectories=false, dt=None, progress=None))]
+#[pyo3(signature = (text, file, threads=None, trajectories=false, dt=None, progress=None, files=None))]
+#[allow(clippy::too_many_arguments)]
 fn run<'py>(
     py: Python<'py>,
     text: &str,
@@ -169,12 +184,13 @@ fn run<'py>(
     trajectories: bool,
     dt: Option<f64>,
     progress: Option<Bound<'py, PyAny>>,
+    files: Option<BTreeMap<String, String>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     guard(|| {
         if threads == Some(0) {
             return Err(selftrig_error("threads must be at least 1"));
         }
-        let problem = parse(py, text, file)?;
+        let problem = parse_with(py, text, file, files.as_ref())?;
         let opts = BatchOptions { threads, record_samples: trajectories || dt.is_some(), grid: dt, cancel: None };
         let results = run_batch(py, &problem, opts, progress.as_ref())?;
         let d = results_dict(py, &problem, &results)?;

@@ -5,7 +5,7 @@
 //! equal to one run of it to the last bit.
 
 use crate::errors::{guard, selftrig_error};
-use crate::runs::{detached, parse, results_dict};
+use crate::runs::{detached, parse_with, results_dict};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use selftrig::batch::{run_jobs, shard_range, BatchError, BatchOptions, Job, Progress, RunSink, Shard, StreamError};
@@ -32,10 +32,12 @@ impl RunSink for Results {
 }
 
 /// The text of `runs.jsonl` of shard `index` of `count` (1-based, as `selftrig run --shard
-/// I/N`): the header, then the shard's runs in job order. The GIL is released while it runs;
-/// Ctrl-C stops it between runs and raises `KeyboardInterrupt`.
+/// I/N`): the header, then the shard's runs in job order. With `files` (the `files` of
+/// `describe`), the files the scenario names are taken from there, not read from a
+/// path. The GIL is released while it runs; Ctrl-C stops it between runs and raises
+/// `KeyboardInterrupt`.
 #[pyfunction]
-#[pyo3(signature = (text, file, index, count, threads=None))]
+#[pyo3(signature = (text, file, index, count, threads=None, files=None))]
 fn run_shard(
     py: Python<'_>,
     text: &str,
@@ -43,6 +45,7 @@ fn run_shard(
     index: i64,
     count: i64,
     threads: Option<usize>,
+    files: Option<BTreeMap<String, String>>,
 ) -> PyResult<String> {
     guard(|| {
         if threads == Some(0) {
@@ -50,7 +53,7 @@ fn run_shard(
         }
         // Through the text of `--shard I/N`: a negative number gets the same message.
         let shard: Shard = format!("{index}/{count}").parse().map_err(selftrig_error)?;
-        let problem = parse(py, text, file)?;
+        let problem = parse_with(py, text, file, files.as_ref())?;
         let cancel = Arc::new(AtomicBool::new(false));
         let opts = BatchOptions { threads, record_samples: false, grid: None, cancel: Some(cancel.clone()) };
         let done = AtomicUsize::new(0);
@@ -76,7 +79,7 @@ fn run_shard(
 
 /// The results of the full batch from the `runs.jsonl` texts of all its shards (any order):
 /// the same dict as `run` without trajectories, and `source`, the scenario's text the shards
-/// carry. `names` name the texts in errors (default `shard text 1`, `shard text 2`, ...). A
+/// carry, and `files`, the files it reads that they carry. `names` name the texts in errors (default `shard text 1`, `shard text 2`, ...). A
 /// text that is not a `runs.jsonl`, a shard of another scenario, a missing, doubled or
 /// incomplete shard raise `SelftrigError` with the message of `selftrig merge`.
 #[pyfunction]
@@ -101,6 +104,7 @@ fn merge_shards<'py>(py: Python<'py>, texts: Vec<String>, names: Option<Vec<Stri
         let (problem, results) = merged.map_err(selftrig_error)?;
         let d = results_dict(py, &problem, &results)?;
         d.set_item("source", &problem.source)?;
+        d.set_item("files", &problem.files)?;
         Ok(d)
     })
 }

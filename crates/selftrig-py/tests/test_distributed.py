@@ -231,3 +231,102 @@ def test_shard_arguments_are_checked(kinds):
     assert sum(len(t.splitlines()) == 1 for t in texts) >= 10
     assert sum(len(t.splitlines()) - 1 for t in texts) == 60
     assert selftrig.merge(texts).to_json() == kinds[1].to_json()
+
+
+def test_more_shards_than_jobs_are_capped_with_a_warning(client, kinds, monkeypatch):
+    """shards=10000 on a batch of 60 jobs: 60 shards (one per job) run and merge, with a
+    UserWarning naming the cap, not 10000 tasks of which 9940 run nothing."""
+    sc, local = kinds
+    seen, submitted = [], []
+    merge = selftrig._selftrig.merge_shards
+    submit = client.submit
+
+    def spy(texts, names):
+        seen.append(names)
+        return merge(texts, names)
+
+    def counting_submit(*a, **k):
+        submitted.append(k.get("key"))
+        return submit(*a, **k)
+
+    monkeypatch.setattr(selftrig._selftrig, "merge_shards", spy)
+    monkeypatch.setattr(client, "submit", counting_submit)
+    with pytest.warns(UserWarning, match=r"shards=10000 is more than the 60 jobs of the batch; capped at 60 shards"):
+        res = selftrig.distributed.run(sc, client, shards=10000)
+    same(res, local)
+    assert seen == [[f"shard {i}/60" for i in range(1, 61)]]
+    assert len(submitted) == 60
+    # At most one shard per job: no warning.
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        same(selftrig.distributed.run(sc, client, shards=60), local)
+
+
+def test_import_selftrig_makes_distributed_available_without_dask():
+    """`import selftrig` gives `selftrig.distributed` on first use (PEP 562), and imports
+    Dask only when a run needs it (a clean interpreter)."""
+    code = (
+        "import sys, selftrig\n"
+        "assert 'selftrig.distributed' not in sys.modules\n"
+        "run = selftrig.distributed.run\n"
+        "assert callable(run) and run.__module__ == 'selftrig.distributed'\n"
+        "assert 'distributed' in dir(selftrig)\n"
+        "print(sorted(m for m in sys.modules if m.split('.')[0] in ('dask', 'distributed')))\n"
+        "try:\n"
+        "    selftrig.no_such_thing\n"
+        "except AttributeError as e:\n"
+        "    print(e)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    lines = out.stdout.splitlines()
+    assert lines[0] == "[]", out.stdout
+    assert lines[1] == "module 'selftrig' has no attribute 'no_such_thing'"
+
+
+TABLE = '{"rule": "", "regions": [{"lower": [-1.0], "upper": [0.0], "tau_lo": 0.1}, {"lower": [0.0], "upper": [1.0], "tau_lo": 0.3}]}'
+TABLE_SCENARIO = """name = "table"
+[model]
+states = ["x"]
+inputs = ["u"]
+dynamics = ["-x + u"]
+[controller]
+law = ["-2*x"]
+[simulation]
+horizon = 2.0
+[initial_conditions]
+points = [[-0.9], [-0.3], [0.4], [0.8]]
+[[strategy]]
+name = "table"
+kind = "region-table"
+table = "tab.json"
+fallback = 0.05
+[[strategy]]
+name = "p"
+kind = "periodic"
+period = 0.05
+"""
+
+
+def test_a_region_table_file_travels_with_the_shard_tasks(client, tmp_path):
+    """The files a scenario reads go with its shard tasks: a worker that cannot see the table
+    (here: a task told that the scenario is in another directory) runs its shard from the
+    copy the client read, and the shards merge into the local run; over Dask as well."""
+    (tmp_path / "tab.json").write_text(TABLE)
+    (tmp_path / "s.toml").write_text(TABLE_SCENARIO)
+    sc = selftrig.Scenario.load(tmp_path / "s.toml")
+    local = sc.run(threads=1)
+    files = sc._info["files"]
+    assert files == {"tab.json": TABLE}
+    elsewhere = str(tmp_path / "nowhere" / "s.toml")
+    with pytest.raises(selftrig.ScenarioError, match="tab.json"):
+        selftrig.distributed._run_shard(sc.to_toml(), elsewhere, 1, 2, None)
+    texts = [selftrig.distributed._run_shard(sc.to_toml(), elsewhere, i, 2, None, files) for i in (1, 2)]
+    merged = selftrig.merge(texts)
+    same(merged, local)
+    # The merged scenario carries the table: it runs again, and in shards, with no file.
+    same(merged.scenario.run(threads=1), local)
+    same(selftrig.merge([merged.scenario.run_shard(i, 2) for i in (1, 2)]), local)
+    same(selftrig.distributed.run(sc, client, shards=2), local)

@@ -7,8 +7,10 @@
 //! ```
 //!
 //! Options: `--minutes M` (default 10), `--seed S` (default 1), `--verbose` (a line per case;
-//! without it, a line per case with a violation). Every violation is printed with its shrunk
-//! scenario; the last lines are the summary per engine. Exits 1 when a violation was found.
+//! without it, a line per case with a violation), `--case SEED --engine timing|lipschitz|delay`
+//! (only that case, as a campaign prints it, with the reproducer of each violation). Every
+//! violation is printed with its shrunk scenario; the last lines are the summary per engine.
+//! Exits 1 when a violation was found.
 
 #[path = "../tests/support/soundness_other/mod.rs"]
 mod soundness_other;
@@ -28,6 +30,9 @@ fn main() {
         }
     };
     let verbose = args.iter().any(|a| a == "--verbose");
+    if let Some(case) = value("--case") {
+        std::process::exit(one_case(case, value("--engine").map_or("delay", String::as_str)));
+    }
     let cfg = soundness_other::Config::campaign();
     let summary = soundness_other::drive(seed, minutes * 60.0, &cfg, &|e, case, t| {
         if verbose || !t.findings.is_empty() {
@@ -38,4 +43,30 @@ fn main() {
     if summary.violations() > 0 {
         std::process::exit(1);
     }
+}
+
+/// `--case SEED --engine E`: that case alone, each violation with its scenario; the exit
+/// status.
+fn one_case(case: &str, engine: &str) -> i32 {
+    use soundness_other::Engine;
+    let e = match engine {
+        "timing" => Engine::Timing,
+        "lipschitz" => Engine::Lipschitz,
+        "delay" => Engine::Delay,
+        other => {
+            eprintln!("soundness_other_campaign: --engine `{other}`: expected timing, lipschitz or delay");
+            return 2;
+        }
+    };
+    let Ok(seed) = case.parse::<u64>() else {
+        eprintln!("soundness_other_campaign: --case `{case}`: expected a case seed");
+        return 2;
+    };
+    let stop = std::time::Instant::now() + std::time::Duration::from_secs(600);
+    let t = soundness_other::run_case(e, seed, &soundness_other::Config::campaign(), stop);
+    for f in &t.findings {
+        println!("{}\n", f.text());
+    }
+    println!("{} case {seed}: {} claims, {} checks, {} violation(s), {:.2} s", e.name(), t.claims, t.checks, t.findings.len(), t.seconds);
+    i32::from(!t.findings.is_empty())
 }

@@ -115,10 +115,13 @@ class Scenario:
     names the file, the key and the line and column of what is wrong.
     """
 
-    def __init__(self, text: str, file: str):
+    def __init__(self, text: str, file: str, files: Optional[Dict[str, str]] = None):
+        # ``files``: the files the scenario reads (a region table), by the name it gives
+        # them, when they are not to be read from disk (a scenario merged from shards).
         self._text = text
         self._file = file
-        self._info = _selftrig.describe(text, file)
+        self._info = _selftrig.describe(text, file, files)
+        self._files = files
 
     # ---------------------------------------------------------------- construction
     @classmethod
@@ -303,7 +306,9 @@ class Scenario:
         total = len(self.strategies) * len(self.initial_conditions)
         bar, callback = _progress(progress, total)
         try:
-            raw = _selftrig.run(self._text, self._file, threads, bool(trajectories), None if dt is None else float(dt), callback)
+            raw = _selftrig.run(
+                self._text, self._file, threads, bool(trajectories), None if dt is None else float(dt), callback, self._files
+            )
         finally:
             if bar is not None:
                 bar.close()
@@ -320,7 +325,7 @@ class Scenario:
         for what, v in (("index", index), ("count", count)):
             if isinstance(v, bool) or not isinstance(v, int):
                 raise TypeError(f"shard {what} must be an integer, got {v!r}")
-        return _selftrig.run_shard(self._text, self._file, index, count, threads)
+        return _selftrig.run_shard(self._text, self._file, index, count, threads, self._files)
 
 def merge(texts: Sequence[str], names: Optional[Sequence[str]] = None) -> Results:
     """The results of a full batch from the ``runs.jsonl`` texts of all its shards, in any
@@ -336,8 +341,8 @@ def merge(texts: Sequence[str], names: Optional[Sequence[str]] = None) -> Result
 
 
 def _merged_scenario(raw: Dict[str, Any]) -> Scenario:
-    """The scenario that merged shards carry."""
-    return Scenario(raw["source"], f"{json.loads(raw['document'])['scenario']}.toml")
+    """The scenario that merged shards carry, with the files they carry."""
+    return Scenario(raw["source"], f"{json.loads(raw['document'])['scenario']}.toml", raw["files"] or None)
 
 
 def reproduce(out: "Optional[os.PathLike[str] | str]" = None, threads: Optional[int] = None) -> Dict[str, Any]:

@@ -1,7 +1,7 @@
 """Sweeps on a Dask cluster: the batch cut into shards, one task per shard, merged locally.
 
     from dask.distributed import Client
-    import selftrig, selftrig.distributed
+    import selftrig                            # selftrig.distributed: imported on first use
 
     client = Client("scheduler:8786")          # or LocalCluster(...), or any running client
     sc = selftrig.Scenario.load("sweep.toml")
@@ -19,6 +19,7 @@ the merge).
 from __future__ import annotations
 
 import os
+import warnings
 from typing import Any, Dict, List, Optional, Union
 
 from . import _selftrig
@@ -31,10 +32,12 @@ MAX_SHARDS = 1_000_000
 """The most shards a batch may be cut into (``selftrig::batch::shard::MAX_SHARDS``)."""
 
 
-def _run_shard(text: str, file: str, index: int, count: int, threads: Optional[int]) -> str:
-    """The task: shard ``index`` of ``count`` of the scenario ``text``, as ``runs.jsonl`` text.
-    Module-level, so that Dask sends it by name and not by value."""
-    return _selftrig.run_shard(text, file, index, count, threads)
+def _run_shard(text: str, file: str, index: int, count: int, threads: Optional[int], files: Optional[Dict[str, str]] = None) -> str:
+    """The task: shard ``index`` of ``count`` of the scenario ``text``, as ``runs.jsonl`` text;
+    ``files``, the files the scenario reads (a region table), read on the client, so that a
+    worker needs no path to them. Module-level, so that Dask sends it by name and not by
+    value."""
+    return _selftrig.run_shard(text, file, index, count, threads, files)
 
 
 def default_shards(jobs: int, threads: int) -> int:
@@ -75,7 +78,8 @@ def run(
     ``client``: a ``dask.distributed.Client`` (default: the current one; ``SelftrigError``
     when there is none). ``shards``: how many tasks the batch is cut into (balanced by
     expected work, contiguous in job order; default :func:`default_shards` of the workers'
-    threads: coarse tasks, not one per run). ``progress``: a tqdm bar over the shards as they
+    threads: coarse tasks, not one per run; more shards than the batch has jobs are capped at
+    its number of jobs, with a ``UserWarning``). ``progress``: a tqdm bar over the shards as they
     complete. ``threads``: threads each shard uses on its worker (default 1: Dask's worker
     threads are the parallelism; ``None``: all of the worker machine's cores).
 
@@ -97,6 +101,16 @@ def run(
         raise ValueError(f"shards must be a positive integer, got {shards!r}")
     if shards > MAX_SHARDS:
         raise ValueError(f"{shards} shards, more than the limit of {MAX_SHARDS} (that of selftrig run --shard)")
+    if shards > max(jobs, 1):
+        # An empty shard would still cost a task and its pilot runs, for no run.
+        capped = max(jobs, 1)
+        warnings.warn(
+            f"selftrig.distributed.run: shards={shards} is more than the {jobs} jobs of the batch; "
+            f"capped at {capped} shards",
+            UserWarning,
+            stacklevel=2,
+        )
+        shards = capped
     if threads is not None and (isinstance(threads, bool) or not isinstance(threads, int) or threads < 1):
         raise ValueError(f"threads must be a positive integer or None, got {threads!r}")
     texts = _gather(client, scenario, shards, threads, progress)
@@ -109,12 +123,13 @@ def _gather(client: Any, scenario: Scenario, count: int, threads: Optional[int],
     from distributed import as_completed
 
     text, file, fp = scenario.to_toml(), scenario.file, scenario._info["fingerprint"]
+    files = scenario._info["files"]
     futures: Dict[Any, int] = {}
     for i in range(1, count + 1):
         # The same shard of the same scenario gives the same text: a key Dask can reuse (the
         # threads are in it so that a shard that failed for its threads is not reused).
         key = f"selftrig-shard-{fp}-{i}-of-{count}-threads-{threads}"
-        futures[client.submit(_run_shard, text, file, i, count, threads, key=key)] = i
+        futures[client.submit(_run_shard, text, file, i, count, threads, files, key=key)] = i
     bar = _bar(progress, count)
     texts: Dict[int, str] = {}
     try:

@@ -219,13 +219,56 @@ fn create_dirs(dir: &Path) -> Result<Vec<PathBuf>, WriteError> {
         }
     }
     missing.reverse();
-    for (i, d) in missing.iter().enumerate() {
-        if let Err(source) = std::fs::create_dir(d) {
-            missing[..i].iter().rev().for_each(|c| drop(std::fs::remove_dir(c)));
-            return Err(WriteError::CreateDir { dir: d.clone(), source });
+    let mut created = Vec::new();
+    for d in &missing {
+        match std::fs::create_dir(d) {
+            Ok(()) => created.push(d.clone()),
+            // Made at the same moment by another process: there, and not ours to remove.
+            Err(e) if e.kind() == ErrorKind::AlreadyExists && d.is_dir() => {}
+            Err(source) => {
+                created.iter().rev().for_each(|c| drop(std::fs::remove_dir(c)));
+                return Err(WriteError::CreateDir { dir: d.clone(), source });
+            }
         }
     }
-    Ok(missing)
+    Ok(created)
+}
+
+/// The lock every commit holds while it moves files: a process that must exit at once takes
+/// it first ([`hold_commits`]), so that it never stops in the middle of a commit.
+static COMMIT: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+thread_local! {
+    /// This thread holds [`COMMIT`].
+    static HOLDS_COMMIT: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
+/// [`COMMIT`] held by this thread (`None` inside: the run's commit holds it around the
+/// staging's).
+struct CommitGuard(Option<std::sync::MutexGuard<'static, ()>>);
+
+impl Drop for CommitGuard {
+    fn drop(&mut self) {
+        if self.0.take().is_some() {
+            HOLDS_COMMIT.with(|h| h.set(false));
+        }
+    }
+}
+
+/// Takes [`COMMIT`] unless this thread holds it already.
+fn commit_guard() -> CommitGuard {
+    if HOLDS_COMMIT.with(std::cell::Cell::get) {
+        return CommitGuard(None);
+    }
+    let g = COMMIT.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+    HOLDS_COMMIT.with(|h| h.set(true));
+    CommitGuard(Some(g))
+}
+
+/// Waits for a commit in progress to end and keeps any other from starting: for a process
+/// about to exit at once (a second signal). The guard is meant never to be released.
+pub fn hold_commits() -> std::sync::MutexGuard<'static, ()> {
+    COMMIT.lock().unwrap_or_else(std::sync::PoisonError::into_inner)
 }
 
 /// A staging directory inside an output directory: files are written there, then moved into
@@ -255,6 +298,11 @@ impl Staging {
                     break;
                 }
                 Err(e) if e.kind() == ErrorKind::AlreadyExists && k < 1000 => continue,
+                // Removed at the same moment by a process that made it and was refused.
+                Err(e) if e.kind() == ErrorKind::NotFound && k < 3 => {
+                    s.created.extend(create_dirs(dir)?);
+                    continue;
+                }
                 Err(e) => return Err(not_writable(e)),
             }
         }
@@ -268,15 +316,25 @@ impl Staging {
         &self.dir
     }
 
-    /// Removes the staging directories of other processes in the output directory: left by
-    /// a writer that was killed. Called holding the directory's lock, so no writer can own
+    /// Leaves the directories this created when dropped: another process writes there
+    /// (called when the directory's lock is refused).
+    pub fn keep_dirs(&mut self) {
+        self.created.clear();
+    }
+
+    /// Removes the staging directories (and half-made journals) of other processes in the
+    /// output directory: left by a writer that was killed. Called holding the directory's lock, so no writer can own
     /// them (a process refused the lock removes its own).
     pub fn remove_stale(&self) {
         let Ok(entries) = std::fs::read_dir(&self.dir) else { return };
         for e in entries.flatten() {
-            let stale = e.file_name().to_string_lossy().starts_with(".selftrig-partial-") && e.path() != self.tmp;
-            if stale && e.file_type().is_ok_and(|t| t.is_dir()) {
-                let _ = std::fs::remove_dir_all(e.path());
+            if !e.file_name().to_string_lossy().starts_with(".selftrig-partial-") || e.path() == self.tmp {
+                continue;
+            }
+            match e.file_type() {
+                Ok(t) if t.is_dir() => drop(std::fs::remove_dir_all(e.path())),
+                Ok(_) => drop(std::fs::remove_file(e.path())),
+                Err(_) => {}
             }
         }
     }
@@ -300,6 +358,7 @@ impl Staging {
     /// the files `replace` (names in the output directory) are removed. All or nothing: on a
     /// failure, every file moved is moved back.
     pub fn commit(mut self, replace: &[String]) -> Result<(), WriteError> {
+        let _commit = commit_guard();
         let earlier = self.tmp.join(".earlier");
         std::fs::create_dir(&earlier).map_err(|source| WriteError::NotWritable { dir: self.dir.clone(), source })?;
         let mut staged = Vec::new();
@@ -362,8 +421,8 @@ pub const RESULT_FILES: [&str; 3] = ["summary.csv", "runs.csv", "results.json"];
 /// nothing. Result files of an earlier run there ([`RESULT_FILES`]) are an error unless
 /// `replace`; the other files of `dir` are left alone. Returns the names replaced.
 pub fn write_results(dir: &Path, problem: &Problem, results: &[StrategyRuns], replace: bool) -> Result<Vec<String>, WriteError> {
-    let staging = Staging::new(dir)?;
-    let _lock = DirLock::exclusive(dir)?;
+    let mut staging = Staging::new(dir)?;
+    let _lock = DirLock::exclusive(dir).inspect_err(|_| staging.keep_dirs())?;
     let earlier: Vec<String> = run_outputs_in(dir)?.into_iter().filter(|n| RESULT_FILES.contains(&n.as_str())).collect();
     if !earlier.is_empty() && !replace {
         return Err(WriteError::EarlierResults { dir: dir.to_path_buf(), files: earlier });
@@ -486,8 +545,8 @@ impl<'a> RunOutput<'a> {
     pub fn prepare(dir: &Path, problem: &'a Problem, files: RunFiles) -> Result<(RunOutput<'a>, bool), WriteError> {
         files.check()?;
         let names = if files.trajectories { file_names(&problem.strategies)? } else { Vec::new() };
-        let staging = Staging::new(dir)?;
-        let lock = DirLock::exclusive(dir)?;
+        let mut staging = Staging::new(dir)?;
+        let lock = DirLock::exclusive(dir).inspect_err(|_| staging.keep_dirs())?;
         staging.remove_stale();
         let mut earlier = run_outputs_in(dir)?;
         if !earlier.is_empty() && !files.replace && !files.resume {
@@ -582,6 +641,7 @@ impl<'a> RunOutput<'a> {
     /// The commit point: the staged files moved into place and the earlier results removed
     /// ([`Staging::commit`]), then a [`PENDING`] journal renamed to `runs.jsonl`.
     fn commit(self) -> Result<(), WriteError> {
+        let _commit = commit_guard();
         let dir = self.staging.dir().to_path_buf();
         self.staging.commit(&self.earlier)?;
         if self.pending {

@@ -460,9 +460,17 @@ pub struct Journal {
 
 impl Journal {
     /// Creates (or replaces) the file at `path` with the header line.
+    ///
+    /// The header is written beside it (`.selftrig-partial-PID-journal`) and the file renamed
+    /// into place, so that `path` never holds a torn header.
     pub fn create(path: &Path, header: &Header) -> std::io::Result<Journal> {
-        let mut file = std::fs::File::create(path)?;
-        super::fault::write(&mut file, header_line(header).as_bytes())?;
+        let tmp = path.with_file_name(format!(".selftrig-partial-{}-journal", std::process::id()));
+        let made = std::fs::File::create(&tmp).and_then(|mut file| {
+            super::fault::write(&mut file, header_line(header).as_bytes())?;
+            std::fs::rename(&tmp, path)?;
+            Ok(file)
+        });
+        let file = made.inspect_err(|_| drop(std::fs::remove_file(&tmp)))?;
         Ok(Journal { path: path.to_path_buf(), file: Arc::new(Mutex::new(file)), written: AtomicUsize::new(0) })
     }
 

@@ -86,13 +86,14 @@ pub fn generate(seed: u64) -> DelayCase {
     DelayCase { plant, drift, x0s, delta_factor, h_factor, losses, tune_delay, horizon: r.range(0.3, 1.5) }
 }
 
-/// Keeps only the terms of the dynamics that hold an input or a disturbance (none in the
-/// states alone): loops without a drift, where the field along a hold changes only with the
-/// input's change, the setting of the scalar loops `design --delay` is validated on.
+/// Keeps only the terms of the dynamics that hold an input or a disturbance and no state:
+/// loops without a drift (`selftrig::design::drift_states` empty), where the field along a
+/// hold changes only with the input's change, the setting where Lemma 1's bound follows from
+/// `L` and `M1`.
 pub fn drop_drift(p: &mut Plant) {
     let driven = |body: &str| {
         let words = plant::words(body);
-        words.iter().any(|w| w.starts_with('u') || w.starts_with('w'))
+        words.iter().any(|w| w.starts_with('u') || w.starts_with('w')) && !words.iter().any(|w| w.starts_with('x'))
     };
     for row in p.dynamics.iter_mut() {
         row.retain(|t| driven(&t.body));
@@ -121,6 +122,9 @@ impl DelayCase {
     pub fn design(&self) -> Result<Designed, String> {
         let big_r = self.plant.radius;
         let p0 = self.problem("")?;
+        if !selftrig::design::drift_states(&p0.model).is_empty() {
+            return Err("the dynamics depend on the state directly (design names it: not a d_max to check)".into());
+        }
         let lip = lipschitz_of(&p0, big_r).map_err(|e| class("L", &e))?;
         let l = lip.l.upper;
         let req = TuneRequest {
