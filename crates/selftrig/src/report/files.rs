@@ -288,6 +288,30 @@ impl Staging {
     /// found here, before any work.
     pub fn new(dir: &Path) -> Result<Staging, WriteError> {
         let created = create_dirs(dir)?;
+        Staging::inside(dir, created)
+    }
+
+    /// [`Staging::new`] for a writer that holds the directory's lock: `dir` is created, then
+    /// locked, and only then is the staging directory made in it, so that every staging
+    /// directory there belongs to the lock's holder or to a process that died
+    /// ([`Staging::remove_stale`] may remove them). A refused lock leaves the directories
+    /// created here: the other writer is there.
+    pub fn locked(dir: &Path) -> Result<(Staging, DirLock), WriteError> {
+        let mut created = Vec::new();
+        for attempt in 0.. {
+            created.extend(create_dirs(dir)?);
+            match DirLock::exclusive(dir) {
+                Ok(lock) => return Ok((Staging::inside(dir, created)?, lock)),
+                // The directory removed at the same moment by a writer that failed: again.
+                Err(LockError::Create { source, .. }) if source.kind() == ErrorKind::NotFound && attempt < 3 => {}
+                Err(e) => return Err(e.into()),
+            }
+        }
+        unreachable!("the loop returns")
+    }
+
+    /// The staging directory in `dir`, which exists (`created`: the directories made for it).
+    fn inside(dir: &Path, created: Vec<PathBuf>) -> Result<Staging, WriteError> {
         let mut s = Staging { dir: dir.to_path_buf(), tmp: PathBuf::new(), created, committed: false };
         let not_writable = |source| WriteError::NotWritable { dir: dir.to_path_buf(), source };
         for k in 0.. {
@@ -298,11 +322,6 @@ impl Staging {
                     break;
                 }
                 Err(e) if e.kind() == ErrorKind::AlreadyExists && k < 1000 => continue,
-                // Removed at the same moment by a process that made it and was refused.
-                Err(e) if e.kind() == ErrorKind::NotFound && k < 3 => {
-                    s.created.extend(create_dirs(dir)?);
-                    continue;
-                }
                 Err(e) => return Err(not_writable(e)),
             }
         }
@@ -314,12 +333,6 @@ impl Staging {
     /// The output directory.
     pub fn dir(&self) -> &Path {
         &self.dir
-    }
-
-    /// Leaves the directories this created when dropped: another process writes there
-    /// (called when the directory's lock is refused).
-    pub fn keep_dirs(&mut self) {
-        self.created.clear();
     }
 
     /// Removes the staging directories (and half-made journals) of other processes in the
@@ -421,8 +434,7 @@ pub const RESULT_FILES: [&str; 3] = ["summary.csv", "runs.csv", "results.json"];
 /// nothing. Result files of an earlier run there ([`RESULT_FILES`]) are an error unless
 /// `replace`; the other files of `dir` are left alone. Returns the names replaced.
 pub fn write_results(dir: &Path, problem: &Problem, results: &[StrategyRuns], replace: bool) -> Result<Vec<String>, WriteError> {
-    let mut staging = Staging::new(dir)?;
-    let _lock = DirLock::exclusive(dir).inspect_err(|_| staging.keep_dirs())?;
+    let (staging, _lock) = Staging::locked(dir)?;
     let earlier: Vec<String> = run_outputs_in(dir)?.into_iter().filter(|n| RESULT_FILES.contains(&n.as_str())).collect();
     if !earlier.is_empty() && !replace {
         return Err(WriteError::EarlierResults { dir: dir.to_path_buf(), files: earlier });
@@ -478,6 +490,9 @@ pub fn result_files(problem: &Problem, results: &[StrategyRuns]) -> Vec<(String,
 /// `DIR/runs.jsonl`, then [`RunOutput::finish`].
 #[derive(Debug)]
 pub struct RunOutput<'a> {
+    /// First, so dropped first: a failed run releases the lock (its file removed), then the
+    /// staging removes itself and the directories it made.
+    _lock: DirLock,
     staging: Staging,
     problem: &'a Problem,
     names: Vec<String>,
@@ -488,7 +503,6 @@ pub struct RunOutput<'a> {
     done: BTreeMap<usize, RunResult>,
     /// The journal is [`PENDING`], renamed to `runs.jsonl` at the commit point.
     pending: bool,
-    _lock: DirLock,
 }
 
 /// Where the journal of a run goes, and what it goes on from.
@@ -545,8 +559,7 @@ impl<'a> RunOutput<'a> {
     pub fn prepare(dir: &Path, problem: &'a Problem, files: RunFiles) -> Result<(RunOutput<'a>, bool), WriteError> {
         files.check()?;
         let names = if files.trajectories { file_names(&problem.strategies)? } else { Vec::new() };
-        let mut staging = Staging::new(dir)?;
-        let lock = DirLock::exclusive(dir).inspect_err(|_| staging.keep_dirs())?;
+        let (staging, lock) = Staging::locked(dir)?;
         staging.remove_stale();
         let mut earlier = run_outputs_in(dir)?;
         if !earlier.is_empty() && !files.replace && !files.resume {
@@ -731,5 +744,35 @@ impl RunOutput<'_> {
                 .map_err(|source| WriteError::Write { path, source })?;
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn entries(dir: &Path) -> Vec<String> {
+        let mut v: Vec<String> = std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+        v.sort();
+        v
+    }
+
+    /// A writer refused the lock has made no staging directory, so the holder's
+    /// `remove_stale` can never remove one that a live process is about to write in.
+    #[test]
+    fn a_refused_writer_leaves_nothing_for_the_holder_to_remove() {
+        let root = std::env::temp_dir().join(format!("selftrig-staging-lock-{}", std::process::id()));
+        let dir = root.join("out");
+        let (holder, _lock) = Staging::locked(&dir).unwrap();
+        let before = entries(&dir);
+        assert_eq!(before.len(), 2, "the lock file and the holder's staging directory: {before:?}");
+        let refused = Staging::locked(&dir).unwrap_err().to_string();
+        assert!(refused.contains("is being written by another selftrig"), "{refused}");
+        assert_eq!(entries(&dir), before, "the refused writer made or removed nothing");
+        holder.remove_stale();
+        assert!(holder.tmp.is_dir(), "the holder's own staging directory stays");
+        drop(_lock);
+        drop(holder);
+        assert!(!root.exists(), "the directories this made (both) are removed with its staging");
     }
 }

@@ -32,6 +32,14 @@ pub enum LockError {
         /// Who holds it, as the holder wrote it (`PID N on host H`), or `holder unknown`.
         holder: String,
     },
+    /// The lock file could not be created: the directory takes no files.
+    #[error("cannot write in the directory {}: {source}", dir.display())]
+    Create {
+        /// The directory.
+        dir: PathBuf,
+        /// Why.
+        source: std::io::Error,
+    },
     /// The lock file could not be opened or locked.
     #[error("cannot lock {}: {source}", path.display())]
     Io {
@@ -109,7 +117,8 @@ impl DirLock {
         let path = dir.join(FILE);
         let io = |source| LockError::Io { path: path.clone(), source };
         for _ in 0..RETRIES {
-            let mut file = OpenOptions::new().read(true).write(true).create(true).truncate(false).open(&path).map_err(io)?;
+            let create = |source| LockError::Create { dir: dir.to_path_buf(), source };
+            let mut file = OpenOptions::new().read(true).write(true).create(true).truncate(false).open(&path).map_err(create)?;
             match file.try_lock() {
                 Ok(()) => {}
                 Err(TryLockError::WouldBlock) => return Err(LockError::Busy { dir: dir.to_path_buf(), holder: read_holder(&mut file) }),
