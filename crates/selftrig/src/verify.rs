@@ -312,9 +312,15 @@ pub fn check_of(s: &NamedStrategy) -> (Check, Option<String>) {
                 _ => (Check::None, Some("no `L` and `delta` keys: the deviation bound is not checked".into())),
             }
         }
+        // Its rule holds only at the checks t_k + i h: between them nothing is claimed.
+        Strategy::Petc { .. } => (
+            Check::None,
+            Some("kind `petc` checks its rule only at t_k + i h, so the rule is not claimed (nor monitored) between checks".into()),
+        ),
         _ => match &s.implements {
             Some(rule @ (EventRule::Relative { .. } | EventRule::Lebesgue { .. })) => (Check::Rule(rule.clone()), None),
             Some(EventRule::Custom { .. }) => (Check::None, Some("custom rules are not monitored".into())),
+            Some(EventRule::Quadratic(_)) => (Check::None, Some("quadratic rules (`rule = \"quadratic\"`) are not monitored".into())),
             None => (Check::None, None),
         },
     }

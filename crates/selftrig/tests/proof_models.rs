@@ -178,6 +178,8 @@ fn scenario_of(key: &str) -> Option<String> {
         "network.initial_input" => s.extra += "[network]\ndelay = 0.001\ninitial_input = [0.5]\n",
         "network.seed" => s.extra += "[network]\ndelay = { min = 0.0, max = 0.001 }\nseed = 3\n",
         kind if kind.starts_with("kind = ") => s.strategy = strategy_of(kind)?,
+        // The quadratic form of the relative rule |x_k - x|^2 - 0.01 |x|^2 over z = [x; x_k].
+        "rule = \"quadratic\"" => s.strategy = "kind = \"event\"\nrule = \"quadratic\"\nQ = [[0.99, -1.0], [-1.0, 1.0]]\n".into(),
         _ => s.f = function_term(&k)?,
     }
     Some(s.text())
@@ -232,6 +234,7 @@ fn strategy_of(kind: &str) -> Option<String> {
         "continuous" => "",
         "periodic" => "period = 0.01\n",
         "event" => "rule = \"lebesgue\"\ndelta = 0.2\n",
+        "petc" => "period = 0.01\nheartbeat = 10\nrule = \"lebesgue\"\ndelta = 0.2\n",
         "robust" => "nu = [0.3, 5.0, 4.0, 0.1]\nL = 3.0\ndelta = 0.5\n",
         "lebesgue-stc" => "L = 3.0\nM1 = 1.5\nM2 = 0.0\ndelta = 0.5\n",
         "model-prediction" => "rule = \"lebesgue\"\ndelta = 0.2\nmax_interval = 0.5\n",

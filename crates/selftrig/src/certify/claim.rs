@@ -27,6 +27,14 @@ impl Claim {
     /// The claim `verify` checks for `s`, with its text; `None` (and why) when there is none
     /// that certify can prove.
     pub fn of(s: &NamedStrategy) -> Result<(Claim, String), String> {
+        if let Strategy::Petc { .. } = s.strategy {
+            return Err("kind `petc` is not certified: its hold ends at the first check t_k + i h where the rule fires \
+                        (or after `heartbeat` periods), which no proof here models"
+                .into());
+        }
+        if let Some(EventRule::Quadratic(_)) = s.implements {
+            return Err("quadratic rules (`rule = \"quadratic\"`) are not certified".into());
+        }
         match check_of(s) {
             (Check::Deviation { limit, text }, _) => Ok((Claim::Deviation { limit }, text)),
             (Check::Rule(EventRule::Lebesgue { delta }), _) => {
@@ -34,6 +42,7 @@ impl Claim {
             }
             (Check::Rule(EventRule::Relative { c }), _) => Ok((Claim::Relative { c }, format!("|x_k - x| <= {c} |x|"))),
             (Check::Rule(EventRule::Custom { .. }), _) => Err("custom rules are not certified".into()),
+            (Check::Rule(EventRule::Quadratic(_)), _) => Err("quadratic rules (`rule = \"quadratic\"`) are not certified".into()),
             (Check::None, note) => Err(note.unwrap_or_else(|| "the strategy makes no claim over an interval".into())),
         }
     }

@@ -11,6 +11,11 @@
 //!   `dropout.max_consecutive` losses in a row, and the input before the first packet
 //!   ([`super::network`]); it does not model a quantizer or the controller-side sampler, which
 //!   are refused ([`Unmodelled`]), nor does Theorem 3's rule of `--global` model a network.
+//! - Strategy kinds: the tuning rule and the delay-aware rule are of `robust` strategies, and
+//!   `tau_star` of the first strategy standing for a relative or Lebesgue rule; `petc`
+//!   (periodic event-triggered control, which stands for no rule between its checks) and the
+//!   quadratic rule enter none of them, so the design commands pass them by (the proofs refuse
+//!   both, naming them: `docs/proofs.md`).
 //! - Expressions: `L` is bounded by [`super::lipschitz`], which refuses a field that may be
 //!   undefined (a restricted domain, a pole) or may jump on the region; its errors are given
 //!   the scenario key of the expression ([`expression_key`]).

@@ -18,7 +18,7 @@ use crate::sim::ode::Tolerances;
 use crate::sim::Settings;
 use crate::strategy::isochronous::{Isochronous, IsochronousSettings, Rule as IsoRule};
 use crate::strategy::region::{Region, RegionTable, RegionTrigger, MAX_REGIONS, MAX_TABLE_BYTES};
-use crate::strategy::{EventRule, NuFn, NuTable, SelfTrigger, Strategy};
+use crate::strategy::{EventRule, NuFn, NuTable, Quadratic, SelfTrigger, Strategy};
 use selftrig_expr::Program;
 use selftrig_sampler::{Homogeneous, IssGronwall, Lebesgue, Universal};
 use std::collections::BTreeMap;
@@ -502,6 +502,7 @@ fn strategy(ctx: &Ctx, i: usize, s: &Spanned<RawStrategy>, env: &StrategyEnv) ->
         StrategyKind::Continuous => Converted::plain(Strategy::Continuous),
         StrategyKind::Periodic => Converted::plain(Strategy::Periodic { period: e.positive("period", &r.period)? }),
         StrategyKind::Event => event(&e)?,
+        StrategyKind::Petc => petc(&e)?,
         StrategyKind::ModelPrediction => model_prediction(&e)?,
         StrategyKind::Isochronous => isochronous(&e)?,
         StrategyKind::Homogeneous => homogeneous(&e)?,
@@ -517,7 +518,8 @@ fn strategy(ctx: &Ctx, i: usize, s: &Spanned<RawStrategy>, env: &StrategyEnv) ->
     Ok(NamedStrategy { name, kind, strategy: c.strategy, constants: c.constants, implements: c.implements, ultimate_bound })
 }
 
-/// The event rule of a strategy (`rule` with its `c`, `delta` or `gamma`).
+/// The event rule of a strategy (`rule` with its `c`, `delta`, `gamma` or `Q`; `quadratic`
+/// only for the kinds that take `Q`, `event` and `petc`).
 fn event_rule(e: &Entry) -> Result<EventRule, ScenarioError> {
     let r = e.r();
     let rule = e.required("rule", &r.rule)?;
@@ -528,28 +530,61 @@ fn event_rule(e: &Entry) -> Result<EventRule, ScenarioError> {
         }
     };
     let (cs, ds, gs) = (r.c.as_ref().map(|v| v.span()), r.delta.as_ref().map(|v| v.span()), r.gamma.as_ref().map(|v| v.span()));
+    let qs = r.q.as_ref().map(|v| v.span());
+    let quadratic_ok = e.kind.keys().contains(&"Q");
     Ok(match rule.get_ref().as_str() {
         "relative" => {
             not_for("delta", ds)?;
             not_for("gamma", gs)?;
+            not_for("Q", qs)?;
             EventRule::Relative { c: e.positive("c", &r.c)? }
         }
         "lebesgue" => {
             not_for("c", cs)?;
             not_for("gamma", gs)?;
+            not_for("Q", qs)?;
             EventRule::Lebesgue { delta: e.positive("delta", &r.delta)? }
         }
         "custom" => {
             not_for("c", cs)?;
             not_for("delta", ds)?;
+            not_for("Q", qs)?;
             let g = e.required("gamma", &r.gamma)?;
             gamma_names(e, g)?;
             let gamma = compile(e.ctx, &e.key("gamma"), g, &e.env.gamma_vars, "gamma")?;
             EventRule::Custom { gamma, source: g.get_ref().clone() }
         }
-        other => {
-            return Err(e.ctx.err(e.key("rule"), Some(rule.span()), format!("unknown rule `{}`; expected relative, lebesgue or custom", selftrig_expr::excerpt(other))))
+        "quadratic" if quadratic_ok => {
+            not_for("c", cs)?;
+            not_for("delta", ds)?;
+            not_for("gamma", gs)?;
+            quadratic(e)?
         }
+        "quadratic" => {
+            let msg = format!("rule `quadratic` applies only to kinds `event` and `petc`, not to kind `{}`", e.kind);
+            return Err(e.ctx.err(e.key("rule"), Some(rule.span()), msg));
+        }
+        other => {
+            let expected = if quadratic_ok { "relative, lebesgue, custom or quadratic" } else { "relative, lebesgue or custom" };
+            return Err(e.ctx.err(e.key("rule"), Some(rule.span()), format!("unknown rule `{}`; expected {expected}", selftrig_expr::excerpt(other))));
+        }
+    })
+}
+
+/// `Q` of `rule = "quadratic"`: `2n` rows of `2n` finite numbers (`n` states), over
+/// `z = [x; x_k]`; not necessarily symmetric. A wrong number of rows is an error at `Q`, a
+/// row of the wrong length at `Q[i]`, an entry that is not finite at `Q[i][j]`.
+fn quadratic(e: &Entry) -> Result<EventRule, ScenarioError> {
+    let q = e.required("Q", &e.r().q)?;
+    let rows = q.get_ref();
+    let values: Vec<Vec<f64>> = rows.iter().map(|row| row.get_ref().iter().map(|v| *v.get_ref()).collect()).collect();
+    Quadratic::new(e.env.model.states.len(), &values).map(EventRule::Quadratic).map_err(|err| {
+        let (key, span) = match err.location() {
+            None => (e.key("Q"), q.span()),
+            Some((i, None)) => (format!("{}.Q[{i}]", e.base), rows[i].span()),
+            Some((i, Some(j))) => (format!("{}.Q[{i}][{j}]", e.base), rows[i].get_ref()[j].span()),
+        };
+        e.ctx.err(key, Some(span), err)
     })
 }
 
@@ -575,6 +610,23 @@ fn event(e: &Entry) -> Result<Converted, ScenarioError> {
     Ok(Converted { strategy: Strategy::Event(rule.clone()), implements: Some(rule), constants: StrategyConstants::default() })
 }
 
+/// `petc`: the checking `period` h, the `heartbeat` kbar (an integer >= 1) and the rule,
+/// checked at `t_k + i h` only. It claims no rule between checks (`implements` is `None`).
+fn petc(e: &Entry) -> Result<Converted, ScenarioError> {
+    let r = e.r();
+    let period = e.positive("period", &r.period)?;
+    let hb = e.required("heartbeat", &r.heartbeat)?;
+    let heartbeat = match *hb.get_ref() {
+        k if k >= 1 => k as u64,
+        k => {
+            let msg = format!("must be an integer of at least 1 (the checks after which an update is forced), got {k}");
+            return Err(e.ctx.err(e.key("heartbeat"), Some(hb.span()), msg));
+        }
+    };
+    let rule = event_rule(e)?;
+    Ok(Converted::plain(Strategy::Petc { period, heartbeat, rule }))
+}
+
 /// `model-prediction`: the rule predicted on the nominal model, capped by `max_interval`.
 fn model_prediction(e: &Entry) -> Result<Converted, ScenarioError> {
     let max_interval = e.optional_positive("max_interval", &e.r().max_interval)?.unwrap_or(f64::INFINITY);
@@ -591,7 +643,7 @@ fn isochronous(e: &Entry) -> Result<Converted, ScenarioError> {
     let iso_rule = match &rule {
         EventRule::Relative { c } => IsoRule::Relative { c: *c },
         EventRule::Lebesgue { delta } => IsoRule::Lebesgue { delta: *delta },
-        EventRule::Custom { .. } => {
+        EventRule::Custom { .. } | EventRule::Quadratic(_) => {
             return Err(e.ctx.err(e.key("rule"), r.rule.as_ref().map(|v| v.span()), "the isochronous bound needs rule = \"relative\" or \"lebesgue\""))
         }
     };

@@ -13,6 +13,8 @@ pub enum StrategyKind {
     Periodic,
     /// `event`: event-triggered by a rule.
     Event,
+    /// `petc`: periodic event-triggered control, the rule checked every `period`.
+    Petc,
     /// `robust`: the robust self-triggered sampler of Theorem 1 (or Theorems 2–3 with
     /// functional `nu`).
     Robust,
@@ -33,10 +35,11 @@ pub enum StrategyKind {
 
 impl StrategyKind {
     /// Every kind, in the order the documentation and error messages list them.
-    pub const ALL: [StrategyKind; 10] = [
+    pub const ALL: [StrategyKind; 11] = [
         StrategyKind::Continuous,
         StrategyKind::Periodic,
         StrategyKind::Event,
+        StrategyKind::Petc,
         StrategyKind::Robust,
         StrategyKind::LebesgueStc,
         StrategyKind::ModelPrediction,
@@ -52,6 +55,7 @@ impl StrategyKind {
             StrategyKind::Continuous => "continuous",
             StrategyKind::Periodic => "periodic",
             StrategyKind::Event => "event",
+            StrategyKind::Petc => "petc",
             StrategyKind::Robust => "robust",
             StrategyKind::LebesgueStc => "lebesgue-stc",
             StrategyKind::ModelPrediction => "model-prediction",
@@ -67,7 +71,8 @@ impl StrategyKind {
         match self {
             StrategyKind::Continuous => &[],
             StrategyKind::Periodic => &["period"],
-            StrategyKind::Event => &["rule", "c", "delta", "gamma"],
+            StrategyKind::Event => &["rule", "c", "delta", "gamma", "Q"],
+            StrategyKind::Petc => &["period", "heartbeat", "rule", "c", "delta", "gamma", "Q"],
             StrategyKind::Robust => &["nu", "L", "M1", "M2", "delta"],
             StrategyKind::LebesgueStc => &["L", "M1", "M2", "delta"],
             StrategyKind::ModelPrediction => &["rule", "c", "delta", "gamma", "max_interval"],
@@ -126,7 +131,7 @@ mod tests {
         let e = "robustt".parse::<StrategyKind>().unwrap_err();
         assert_eq!(
             e.to_string(),
-            "unknown kind `robustt`; expected one of continuous, periodic, event, robust, lebesgue-stc, \
+            "unknown kind `robustt`; expected one of continuous, periodic, event, petc, robust, lebesgue-stc, \
              model-prediction, homogeneous, iss-gronwall, isochronous, region-table"
         );
     }

@@ -201,6 +201,10 @@ pub(super) struct RawStrategy {
     pub(super) c: Option<Spanned<f64>>,
     pub(super) delta: Option<Spanned<f64>>,
     pub(super) gamma: Option<Spanned<String>>,
+    /// The matrix of `rule = "quadratic"`: rows of numbers, each row and entry with its span.
+    #[serde(rename = "Q")]
+    pub(super) q: Option<Spanned<Vec<Spanned<Vec<Spanned<f64>>>>>>,
+    pub(super) heartbeat: Option<Spanned<i64>>,
     pub(super) nu: Option<Spanned<Vec<Spanned<NumOrExpr>>>>,
     #[serde(rename = "L")]
     pub(super) l: Option<Spanned<f64>>,
@@ -233,7 +237,7 @@ pub(super) struct RawRegion {
 impl RawStrategy {
     /// Every optional key of a strategy table with its span when present, in the order they
     /// are checked against the keys a kind accepts.
-    pub(super) fn present_keys(&self) -> [(&'static str, Option<Range<usize>>); 18] {
+    pub(super) fn present_keys(&self) -> [(&'static str, Option<Range<usize>>); 20] {
         fn span<T>(v: &Option<Spanned<T>>) -> Option<Range<usize>> {
             v.as_ref().map(|v| v.span())
         }
@@ -244,6 +248,8 @@ impl RawStrategy {
             ("c", span(&self.c)),
             ("delta", span(&self.delta)),
             ("gamma", span(&self.gamma)),
+            ("Q", span(&self.q)),
+            ("heartbeat", span(&self.heartbeat)),
             ("nu", span(&self.nu)),
             ("L", span(&self.l)),
             ("M1", span(&self.m1)),

@@ -94,13 +94,24 @@ impl Poly8 {
         v
     }
 
-    /// Add `s * p(theta)^2` for a quartic `p`, and `s * q(theta) * p(theta)` style products.
+    /// Add `s * p(theta)^2` for a quartic `p`.
     #[inline]
     pub fn add_scaled_square(&mut self, p: &[f64; 5], s: f64) {
         for i in 0..5 {
             let pi = s * p[i];
             for j in 0..5 {
                 self.c[i + j] += pi * p[j];
+            }
+        }
+    }
+
+    /// Add `s * p(theta) * q(theta)` for quartics `p`, `q`.
+    #[inline]
+    pub fn add_scaled_product(&mut self, p: &[f64; 5], q: &[f64; 5], s: f64) {
+        for i in 0..5 {
+            let pi = s * p[i];
+            for j in 0..5 {
+                self.c[i + j] += pi * q[j];
             }
         }
     }

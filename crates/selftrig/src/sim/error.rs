@@ -15,6 +15,12 @@ pub enum EventStartError {
         /// `gamma(x_k, x_k, eta)`.
         gamma: f64,
     },
+    /// A quadratic rule with `z' Q z >= 0` at `t_k` (`z = [x_k; x_k]`).
+    #[error("z'Qz = {value} >= 0 at the sample instant (z = [x_k; x_k], Q scaled by 1/max |Q_ij|)")]
+    QuadraticNonNegative {
+        /// `z' Q z / max |Q_ij|` there.
+        value: f64,
+    },
 }
 
 /// Why the nominal prediction of a `model-prediction` strategy (and of

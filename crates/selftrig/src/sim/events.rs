@@ -1,12 +1,12 @@
 //! Event functions on the dense output of one step: the polynomial rules (`relative`,
-//! `lebesgue`) as degree-8 polynomials in `theta`, the custom rule's enclosure over the
-//! Bernstein box of the states, the check of a monitored rule, and the largest deviation
-//! `|x_k - x(t)|` of a step.
+//! `lebesgue`, `quadratic`) as degree-8 polynomials in `theta`, the custom rule's enclosure
+//! over the Bernstein box of the states, the point check of a periodic (PETC) rule, the check
+//! of a monitored rule, and the largest deviation `|x_k - x(t)|` of a step.
 
 use crate::sim::bernstein::{first_nonneg, first_nonneg_padded, max_on, quartic_range, Enclosure, Padded, Poly8};
 use crate::sim::error::EventStartError;
 use crate::sim::ode::Dopri5;
-use crate::strategy::EventRule;
+use crate::strategy::{EventRule, Quadratic};
 use selftrig_expr::{Interval, Program};
 
 /// The worst instant of a monitored event rule `|x_k - x| <= c |x|` (relative) or
@@ -44,8 +44,42 @@ impl<'a> EventWatch<'a> {
         match (self.rule, self.custom.as_mut()) {
             (EventRule::Relative { .. }, _) if norm(xk) == 0.0 => Err(EventStartError::RelativeAtOrigin),
             (EventRule::Custom { .. }, Some(ce)) => ce.start(xk),
+            (EventRule::Quadratic(q), _) => {
+                // At t_k, z = [x_k; x_k].
+                let value = q.value(xk, xk);
+                if value < 0.0 {
+                    Ok(())
+                } else {
+                    Err(EventStartError::QuadraticNonNegative { value })
+                }
+            }
             _ => Ok(()),
         }
+    }
+
+    /// At a check instant of a periodic rule (PETC): whether the rule fires at the state `x`
+    /// for the sample `xk`, `g(x, x_k) > 0` (NaN does not fire). The same scaled forms as the
+    /// event search: for `c > 1` and `delta > 1` divided by `c^2`, `delta^2`.
+    pub(crate) fn fires_at(&mut self, x: &[f64], xk: &[f64]) -> bool {
+        let e2: f64 = xk.iter().zip(x).map(|(a, b)| (a - b) * (a - b)).sum();
+        let g = match (self.rule, self.custom.as_mut()) {
+            // |x_k - x|^2 - c^2 |x|^2.
+            (EventRule::Relative { c }, _) => {
+                let x2: f64 = x.iter().map(|v| v * v).sum();
+                if *c > 1.0 {
+                    e2 * ((1.0 / c) * (1.0 / c)) - x2
+                } else {
+                    e2 - c * c * x2
+                }
+            }
+            // |x_k - x|^2 - delta^2.
+            (EventRule::Lebesgue { delta }, _) if *delta > 1.0 => e2 * ((1.0 / delta) * (1.0 / delta)) - 1.0,
+            (EventRule::Lebesgue { delta }, _) => e2 - delta * delta,
+            (EventRule::Custom { .. }, ce) => ce.expect("custom event state").value_at(x, xk),
+            // z' Q z / max |Q_ij|, z = [x; x_k].
+            (EventRule::Quadratic(q), _) => q.value(x, xk),
+        };
+        g > 0.0
     }
 
     /// The first `theta` in `(0, 1]` of the last accepted step of `integ` at which the rule
@@ -77,8 +111,42 @@ impl<'a> EventWatch<'a> {
                 }
                 first_nonneg(ce, 1.0)
             }
+            (EventRule::Quadratic(q), _) => first_nonneg_padded(&mut Padded::new(quadratic_poly(q, integ, xk)), 1.0),
         }
     }
+}
+
+/// `g(theta) = z' S z` of a quadratic rule on the last accepted step, `z = [x(theta); x_k]`,
+/// `S = [A B; B' C]` the scaled symmetric part of `Q` ([`Quadratic::scaled`]), degree 8:
+/// `g = x' (A x) + (2 B x_k)' x + x_k' C x_k`, each `x_i(theta)` the quartic of the dense
+/// output.
+fn quadratic_poly(q: &Quadratic, integ: &Dopri5, xk: &[f64]) -> Poly8 {
+    let n = xk.len();
+    let mut g = Poly8::ZERO;
+    for i in 0..n {
+        let ci = integ.dense_coefficients(i);
+        // (A x)_i, a quartic, and the linear coefficient 2 (B x_k)_i.
+        let mut ax = [0.0; 5];
+        let mut lin = 0.0;
+        for j in 0..n {
+            let (a, cj) = (q.scaled(i, j), integ.dense_coefficients(j));
+            for (v, c) in ax.iter_mut().zip(cj) {
+                *v += a * c;
+            }
+            lin += 2.0 * q.scaled(i, n + j) * xk[j];
+        }
+        g.add_scaled_product(&ci, &ax, 1.0);
+        for (gd, c) in g.c.iter_mut().zip(ci) {
+            *gd += lin * c;
+        }
+    }
+    // x_k' C x_k.
+    for i in 0..n {
+        for j in 0..n {
+            g.c[0] += q.scaled(n + i, n + j) * xk[i] * xk[j];
+        }
+    }
+    g
 }
 
 /// A custom `gamma` on the dense output: states from their Bernstein boxes.
@@ -116,6 +184,14 @@ impl<'a> CustomEvent<'a> {
         } else {
             Err(EventStartError::GammaNonNegative { gamma })
         }
+    }
+
+    /// `gamma(x, x_k, eta)` at a point.
+    fn value_at(&mut self, x: &[f64], xk: &[f64]) -> f64 {
+        let n = self.n;
+        self.z[..n].copy_from_slice(x);
+        self.z[n..2 * n].copy_from_slice(xk);
+        self.gamma.eval(&self.z)
     }
 }
 
@@ -225,7 +301,7 @@ pub(crate) fn rule_check(rule: &EventRule, integ: &Dopri5, xk: &[f64], dev: Poly
             let e = v.max(0.0).sqrt();
             Some(RuleCheck { ratio: e / delta, excess: e - delta, t: t_of(at) })
         }
-        EventRule::Custom { .. } => None,
+        EventRule::Custom { .. } | EventRule::Quadratic(_) => None,
     }
 }
 

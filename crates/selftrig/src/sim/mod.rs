@@ -261,6 +261,8 @@ struct Run<'r, S: System> {
     go: Integration<'r, S>,
     /// The event rule of an `event` strategy.
     events: Option<EventWatch<'r>>,
+    /// The rule of a `petc` strategy, checked at `t_k + i h` only (never searched between).
+    checks: Option<EventWatch<'r>>,
     /// The nominal prediction of a `model-prediction` strategy.
     prediction: Option<Prediction<'r, S>>,
     deviation: Deviation<'r>,
@@ -304,6 +306,10 @@ impl<'r, S: System> Run<'r, S> {
                 Strategy::Event(rule) => Some(EventWatch::new(rule, x0, sim.nominal)),
                 _ => None,
             },
+            checks: match strategy {
+                Strategy::Petc { rule, .. } => Some(EventWatch::new(rule, x0, sim.nominal)),
+                _ => None,
+            },
             prediction: match strategy {
                 Strategy::ModelPrediction { rule, .. } => Some(Prediction::new(sim, rule, x0)),
                 _ => None,
@@ -339,12 +345,46 @@ impl<'r, S: System> Run<'r, S> {
     fn interval<O: Observer + ?Sized>(&mut self, obs: &mut O) -> ControlFlow<Status> {
         let horizon = self.sim.settings.horizon;
         self.sample(obs)?;
+        if let Strategy::Petc { period, heartbeat, .. } = *self.strategy {
+            return self.petc_interval(period, heartbeat, obs);
+        }
         let t_next = self.next_due()?;
         let fired = self.integrate_to(t_next.min(horizon), obs)?;
         if !fired && self.go.integ.t >= horizon {
             return ControlFlow::Break(Status::Ok);
         }
         self.close_interval()
+    }
+
+    /// A PETC interval: integrate to each check instant `t_k + i h`, `i = 1, 2, ...` (landing
+    /// exactly on it; no event search between checks), and close the interval at the first
+    /// `i` where the rule fires, `g(x(t_k + i h), x_k) > 0`, or at `i = heartbeat`. The rule is
+    /// checked at the sensor against the sample it sent (on a network, quantized), like an
+    /// `event` rule. A check at or after the horizon ends the run.
+    fn petc_interval<O: Observer + ?Sized>(&mut self, period: f64, heartbeat: u64, obs: &mut O) -> ControlFlow<Status> {
+        let horizon = self.sim.settings.horizon;
+        let n = self.go.xk.len();
+        self.above_floor(period, "check period")?;
+        let (mut i, mut t_prev): (u64, f64) = (1, self.t_k);
+        loop {
+            // The i-th check instant: t_k + i h (one rounding, no accumulated sum).
+            let t_check = self.t_k + i as f64 * period;
+            if !(t_check > t_prev) {
+                // h below the resolution of the time at t_k: no check would advance it.
+                let floor = self.sim.settings.zeno_floor;
+                return zeno(t_prev, ZenoReason::BelowFloor { what: "check interval", h: t_check - t_prev, floor });
+            }
+            t_prev = t_check;
+            self.integrate_to(t_check.min(horizon), obs)?;
+            if !(t_check < horizon) {
+                return ControlFlow::Break(Status::Ok);
+            }
+            let fires = self.checks.as_mut().expect("petc rule").fires_at(&self.go.integ.y[..n], &self.go.xk);
+            if fires || i >= heartbeat {
+                return self.close_interval();
+            }
+            i += 1;
+        }
     }
 
     /// Sample at `t_k`: `x_k`, and `u_k = kappa(x_k)` held.

@@ -43,6 +43,17 @@ pub enum Strategy {
         /// Cap on `h_k` \[s\].
         max_interval: f64,
     },
+    /// Periodic event-triggered control (PETC, Heemels, Donkers & Teel 2013): the rule is
+    /// checked only at `t_k + i h`, `i = 1, 2, ...`; the next sample is at the first check
+    /// where it fires (`g > 0`), and at the latest at `t_k + heartbeat h`.
+    Petc {
+        /// The checking period `h` \[s\].
+        period: f64,
+        /// `kbar >= 1`: an update at `t_k + kbar h` whatever the rule says.
+        heartbeat: u64,
+        /// The rule checked.
+        rule: EventRule,
+    },
 }
 
 /// The event rules. Each defines `g(x, x_k)`; the event fires at the first `t > t_k` with
@@ -66,6 +77,119 @@ pub enum EventRule {
         /// Its source.
         source: String,
     },
+    /// A quadratic form over `z = [x; x_k]`: `g = z' Q z`.
+    Quadratic(Quadratic),
+}
+
+/// The matrix `Q` (`2n x 2n`) of a quadratic rule `g = z' Q z`, `z = [x; x_k]` (`n` states),
+/// as written (it need not be symmetric), with the symmetric part `S = (Q + Q')/2` scaled by
+/// `1 / max |Q_ij|` that the simulator evaluates: `z' S z = z' Q z / max |Q_ij|`, the same sign
+/// and zeros, without overflow for large entries.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Quadratic {
+    n: usize,
+    /// `Q`, row-major.
+    q: Vec<f64>,
+    /// `S`, row-major.
+    s: Vec<f64>,
+}
+
+/// Why a matrix is not the `Q` of a quadratic rule (indices 0-based).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum QuadraticError {
+    /// Not `2n` rows.
+    #[error("expected {want} rows (2n for z = [x; x_k], n = {n} states), got {got}")]
+    Rows {
+        /// `2n`.
+        want: usize,
+        /// `n`.
+        n: usize,
+        /// The rows given.
+        got: usize,
+    },
+    /// A row not `2n` long.
+    #[error("row {row} has {got} entries, expected {want} (2n for z = [x; x_k])")]
+    Row {
+        /// The row.
+        row: usize,
+        /// `2n`.
+        want: usize,
+        /// Its length.
+        got: usize,
+    },
+    /// An entry that is not finite.
+    #[error("Q[{row}][{col}] = {v} is not finite")]
+    NotFinite {
+        /// Its row.
+        row: usize,
+        /// Its column.
+        col: usize,
+        /// The entry.
+        v: f64,
+    },
+}
+
+impl QuadraticError {
+    /// The row of the entry the error is about, and its column for an entry.
+    pub fn location(&self) -> Option<(usize, Option<usize>)> {
+        match self {
+            QuadraticError::Rows { .. } => None,
+            QuadraticError::Row { row, .. } => Some((*row, None)),
+            QuadraticError::NotFinite { row, col, .. } => Some((*row, Some(*col))),
+        }
+    }
+}
+
+impl Quadratic {
+    /// The rule of the rows `q` for `n` states: `2n` rows of `2n` finite numbers.
+    pub fn new(n: usize, q: &[Vec<f64>]) -> Result<Self, QuadraticError> {
+        let d = 2 * n;
+        if q.len() != d {
+            return Err(QuadraticError::Rows { want: d, n, got: q.len() });
+        }
+        for (row, r) in q.iter().enumerate() {
+            if r.len() != d {
+                return Err(QuadraticError::Row { row, want: d, got: r.len() });
+            }
+            if let Some((col, &v)) = r.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+                return Err(QuadraticError::NotFinite { row, col, v });
+            }
+        }
+        let q: Vec<f64> = q.concat();
+        let m = q.iter().fold(0.0_f64, |a, v| a.max(v.abs()));
+        let scale = if m > 0.0 { 1.0 / m } else { 1.0 };
+        // S_ij = (Q_ij + Q_ji) / 2 / max |Q|, each term scaled first (no overflow).
+        let s = (0..d * d).map(|k| 0.5 * (q[k] * scale) + 0.5 * (q[(k % d) * d + k / d] * scale)).collect();
+        Ok(Quadratic { n, q, s })
+    }
+
+    /// The number of states `n`.
+    pub fn states(&self) -> usize {
+        self.n
+    }
+
+    /// The rows of `Q` as written.
+    pub fn rows(&self) -> Vec<Vec<f64>> {
+        self.q.chunks(2 * self.n).map(<[f64]>::to_vec).collect()
+    }
+
+    /// `S_ij` (`i`, `j` below `2n`): the scaled symmetric part.
+    #[inline]
+    pub fn scaled(&self, i: usize, j: usize) -> f64 {
+        self.s[i * 2 * self.n + j]
+    }
+
+    /// `z' S z` at `z = [x; x_k]`: `z' Q z / max |Q_ij|`, with its sign.
+    pub fn value(&self, x: &[f64], xk: &[f64]) -> f64 {
+        let n = self.n;
+        let z = |i: usize| if i < n { x[i] } else { xk[i - n] };
+        let mut g = 0.0;
+        for i in 0..2 * n {
+            let row: f64 = (0..2 * n).map(|j| self.scaled(i, j) * z(j)).sum();
+            g += z(i) * row;
+        }
+        g
+    }
 }
 
 /// Self-triggered samplers `h_k = h(x_k)`.
@@ -295,7 +419,30 @@ impl EventRule {
             EventRule::Relative { c } => format!("|x_k - x| = {c} |x|"),
             EventRule::Lebesgue { delta } => format!("|x_k - x| = {delta}"),
             EventRule::Custom { source, .. } => format!("`{source}` rises through 0"),
+            EventRule::Quadratic(q) => format!("z'Qz rises through 0, {}", q.describe()),
         }
+    }
+
+    /// The rule as a periodic check states it: when it fires at a check instant (`g > 0`).
+    pub fn describe_check(&self) -> String {
+        match self {
+            EventRule::Relative { c } => format!("|x_k - x| > {c} |x|"),
+            EventRule::Lebesgue { delta } => format!("|x_k - x| > {delta}"),
+            EventRule::Custom { source, .. } => format!("`{source}` > 0"),
+            EventRule::Quadratic(q) => format!("z'Qz > 0, {}", q.describe()),
+        }
+    }
+}
+
+impl Quadratic {
+    /// `z = [x; x_k], Q = [[..], ..]` (a `Q` larger than 6 x 6 by its size only).
+    pub fn describe(&self) -> String {
+        let d = 2 * self.n;
+        if d > 6 {
+            return format!("z = [x; x_k], Q of {d}x{d}");
+        }
+        let rows: Vec<String> = self.rows().iter().map(|r| format!("{r:?}")).collect();
+        format!("z = [x; x_k], Q = [{}]", rows.join(", "))
     }
 }
 
@@ -306,6 +453,10 @@ impl Strategy {
             Strategy::Continuous => "u = kappa(x(t))".to_string(),
             Strategy::Periodic { period } => format!("period {period} s"),
             Strategy::Event(rule) => format!("event when {}", rule.describe()),
+            Strategy::Petc { period, heartbeat, rule } => format!(
+                "periodic event-triggered, checked every {period} s: an update at the first check where {}, at the latest after {heartbeat} periods",
+                rule.describe_check()
+            ),
             Strategy::ModelPrediction { rule, max_interval } => format!(
                 "nominal-model prediction of the event {}{}",
                 rule.describe(),

@@ -213,7 +213,7 @@ pub fn rule_text(rule: &EventRule) -> Option<String> {
     match rule {
         EventRule::Lebesgue { delta } => Some(format!("|x_k - x| <= {delta}")),
         EventRule::Relative { c } => Some(format!("|x_k - x| <= {c} |x|")),
-        EventRule::Custom { .. } => None,
+        EventRule::Custom { .. } | EventRule::Quadratic(_) => None,
     }
 }
 
