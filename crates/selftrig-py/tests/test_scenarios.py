@@ -211,3 +211,38 @@ def test_to_control_reports_a_diverged_run():
     d = res.to_control("continuous", run)
     assert not d.success
     assert d.message.startswith("diverged")
+
+
+def petc_dict(q):
+    """A linear loop (A = [[0, 1], [-2, 3]], u = -2.5 x1 - 4 x2) with two PETC strategies:
+    the relative rule c = 0.3 and ``Q`` (a numpy array) for the rule ``z' Q z > 0``."""
+    return {
+        "name": "petc",
+        "model": {"states": ["x1", "x2"], "inputs": ["u"], "dynamics": ["x2", "-2*x1 + 3*x2 + u"]},
+        "controller": {"law": ["-2.5*x1 - 4*x2"]},
+        "simulation": {"horizon": 4.0},
+        "initial_conditions": {"points": np.array([[1.0, 0.0], [0.3, -0.5]])},
+        "strategy": [
+            {"name": "relative", "kind": "petc", "period": 0.05, "heartbeat": 20, "rule": "relative", "c": 0.3},
+            {"name": "quadratic", "kind": "petc", "period": 0.05, "heartbeat": 20, "rule": "quadratic", "Q": q},
+        ],
+    }
+
+
+def test_petc_from_python_with_a_numpy_q():
+    """A PETC strategy built from a dict with ``Q`` as a numpy array runs from Python: every
+    interval is a whole number of periods from 1 to the heartbeat, and the ``Q`` of the
+    relative rule, ``|x_k - x|^2 - c^2 |x|^2`` over ``z = [x; x_k]``, samples at the same
+    instants as the relative rule itself (to 1e-12 s)."""
+    c2 = 0.3**2
+    eye = np.eye(2)
+    q = np.block([[(1 - c2) * eye, -eye], [-eye, eye]])
+    res = selftrig.Scenario.from_dict(petc_dict(q)).run(trajectories=True, threads=1)
+    for run in range(2):
+        rel, quad = res.trajectory("relative", run), res.trajectory("quadratic", run)
+        gaps = np.diff(rel.t_k) / 0.05
+        assert len(gaps) > 3
+        np.testing.assert_allclose(gaps, np.round(gaps), atol=1e-9)
+        assert gaps.min() >= 1 - 1e-9 and gaps.max() <= 20 + 1e-9
+        assert len(set(np.round(gaps))) > 1, "the rule, not only the heartbeat, decides"
+        np.testing.assert_allclose(quad.t_k, rel.t_k, rtol=0, atol=1e-12)

@@ -40,6 +40,9 @@ def _value(v: Any, where: str) -> str:
         return "{ " + inner + " }" if inner else "{}"
     if isinstance(v, (list, tuple)):
         return "[" + ", ".join(_value(x, f"{where}[{i}]") for i, x in enumerate(v)) + "]"
+    if hasattr(v, "tolist") and hasattr(v, "shape"):
+        # A numpy array (a `Q` matrix, an initial condition): its nested lists.
+        return _value(v.tolist(), where)
     raise TypeError(f"`{where}`: cannot write a {type(v).__name__} to TOML")
 
 
