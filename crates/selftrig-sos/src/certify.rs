@@ -26,7 +26,7 @@ use crate::linalg::Matrix;
 use crate::poly::{sum_squares, Exponents, Poly};
 use crate::proof::{prove, to_monomials, ConstraintProof, Identity, ProofFailure, ProofReport};
 use crate::sdp::SosProgram;
-use crate::search::{Mult, Parts, Region};
+use crate::region::{Mult, Parts, Region};
 use crate::system::PolySystem;
 
 /// The constants to prove.

@@ -21,6 +21,8 @@ pub mod linalg;
 pub mod poly;
 pub mod proof;
 #[cfg(feature = "sos")]
+mod region;
+#[cfg(feature = "sos")]
 pub mod sdp;
 #[cfg(feature = "sos")]
 pub mod search;

@@ -461,3 +461,37 @@ impl TaylorProgram {
         order
     }
 }
+
+impl Program {
+    /// The Taylor series of the expression when the inputs are the series
+    /// `x` (`x[i]` for `vars[i]`), of order `min(order, MAX_ORDER)` and at
+    /// most the order of every input the expression reads (see
+    /// [`Taylor`] for the rules on domains and kinks).
+    ///
+    /// The same tape as [`eval_interval`](Program::eval_interval): every
+    /// instruction, with the same enclosures of the constants, so that
+    /// coefficient 0 is exactly `eval_interval` of the inputs' coefficients
+    /// 0, bit for bit. Builds a [`TaylorProgram`] per call; keep one for
+    /// repeated evaluations.
+    ///
+    /// ```
+    /// use selftrig_expr::{compile, Interval, Taylor};
+    ///
+    /// let f = compile("x*x + 1", &["x"]).unwrap();
+    /// // f(2 + t) = 5 + 4 t + t^2
+    /// let y = f.eval_taylor(&[Taylor::variable(Interval::point(2.0), 3)], 3);
+    /// assert_eq!(y[0], f.eval_interval(&[Interval::point(2.0)]));
+    /// assert!(y[0].contains(5.0) && y[1].contains(4.0) && y[2].contains(1.0));
+    /// assert_eq!(y[3], Interval::point(0.0));
+    /// ```
+    ///
+    /// # Panics
+    ///
+    /// If `x.len()` is smaller than [`n_inputs`](Program::n_inputs).
+    pub fn eval_taylor(&self, x: &[Taylor], order: usize) -> Taylor {
+        let mut out = [Taylor::constant(Interval::EMPTY, 0)];
+        TaylorProgram::new(std::slice::from_ref(self)).eval_into(x, order, &mut out);
+        let [y] = out;
+        y
+    }
+}
