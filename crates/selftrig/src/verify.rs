@@ -317,6 +317,11 @@ pub fn check_of(s: &NamedStrategy) -> (Check, Option<String>) {
             Check::None,
             Some("kind `petc` checks its rule only at t_k + i h, so the rule is not claimed (nor monitored) between checks".into()),
         ),
+        // Its static margin g may fall to -eta / theta between updates: no rule holds there.
+        Strategy::Dynamic(_) => (
+            Check::None,
+            Some("kind `dynamic` lets its margin g fall below 0 (to -eta/theta) between updates, so no rule is claimed (nor monitored)".into()),
+        ),
         _ => match &s.implements {
             Some(rule @ (EventRule::Relative { .. } | EventRule::Lebesgue { .. })) => (Check::Rule(rule.clone()), None),
             Some(EventRule::Custom { .. }) => (Check::None, Some("custom rules are not monitored".into())),

@@ -235,6 +235,7 @@ fn strategy_of(kind: &str) -> Option<String> {
         "periodic" => "period = 0.01\n",
         "event" => "rule = \"lebesgue\"\ndelta = 0.2\n",
         "petc" => "period = 0.01\nheartbeat = 10\nrule = \"lebesgue\"\ndelta = 0.2\n",
+        "dynamic" => "g = \"0.04*x^2 - (x_k - x)^2\"\nlambda = 1.0\ntheta = 2.0\n",
         "robust" => "nu = [0.3, 5.0, 4.0, 0.1]\nL = 3.0\ndelta = 0.5\n",
         "lebesgue-stc" => "L = 3.0\nM1 = 1.5\nM2 = 0.0\ndelta = 0.5\n",
         "model-prediction" => "rule = \"lebesgue\"\ndelta = 0.2\nmax_interval = 0.5\n",

@@ -228,6 +228,9 @@ impl<O: Observer> Observer for Ticking<'_, O> {
     fn on_sample(&mut self, t: f64, x: &[f64]) {
         self.inner.on_sample(t, x);
     }
+    fn on_eta(&mut self, t: f64, eta: f64) {
+        self.inner.on_eta(t, eta);
+    }
     fn on_step(&mut self, t: f64, x: &[f64]) {
         self.inner.on_step(t, x);
         if t - self.reported >= self.every {

@@ -32,6 +32,11 @@ impl Claim {
                         (or after `heartbeat` periods), which no proof here models"
                 .into());
         }
+        if let Strategy::Dynamic(_) = s.strategy {
+            return Err("kind `dynamic` is not certified: its hold ends when eta + theta g falls to 0, eta an internal \
+                        variable of the trigger, which no proof here models"
+                .into());
+        }
         if let Some(EventRule::Quadratic(_)) = s.implements {
             return Err("quadratic rules (`rule = \"quadratic\"`) are not certified".into());
         }

@@ -84,6 +84,12 @@ fn with_fallback(results: &[StrategyRuns]) -> bool {
     results.iter().any(|s| s.kind == crate::scenario::StrategyKind::RegionTable)
 }
 
+/// Whether some strategy is a `dynamic` one: `runs.csv` then has a column `eta` (each run's
+/// final `eta`, empty for the other strategies).
+fn with_eta(results: &[StrategyRuns]) -> bool {
+    results.iter().any(|s| s.kind == crate::scenario::StrategyKind::Dynamic)
+}
+
 /// Whether the scenario has a network: its CSV files then end with [`PACKET_COLUMNS`].
 fn with_packets(results: &[StrategyRuns]) -> bool {
     results.iter().any(|s| s.networked)
@@ -146,10 +152,12 @@ pub fn summary_csv(results: &[StrategyRuns]) -> String {
 
 /// `runs.csv`: one row per run; state columns named after the states; with a `[sweep]`, the
 /// swept parameters' values after `strategy`; with a `region-table` strategy, a column
-/// `fallback_updates`; on a network, last columns `packets_sent`, `packets_lost`,
+/// `fallback_updates`; with a `dynamic` strategy, a column `eta` (its final value, empty for
+/// the other strategies); on a network, last columns `packets_sent`, `packets_lost`,
 /// `packets_stale` and `max_delay` [s].
 pub fn runs_csv(results: &[StrategyRuns], states: &[String]) -> String {
     let fallback = with_fallback(results);
+    let eta = with_eta(results);
     let packets = with_packets(results);
     let mut header = vec!["strategy".to_string()];
     header.extend(parameter_names(results));
@@ -162,6 +170,9 @@ pub fn runs_csv(results: &[StrategyRuns], states: &[String]) -> String {
     header.extend(["status", "t_end"].map(String::from));
     if fallback {
         header.push("fallback_updates".to_string());
+    }
+    if eta {
+        header.push("eta".to_string());
     }
     if packets {
         header.extend(PACKET_COLUMNS.map(String::from));
@@ -186,6 +197,9 @@ pub fn runs_csv(results: &[StrategyRuns], states: &[String]) -> String {
                 let region = s.kind == crate::scenario::StrategyKind::RegionTable;
                 row.push(if region { r.fallback_updates.to_string() } else { String::new() });
             }
+            if eta {
+                row.push(sci_opt(r.eta));
+            }
             if packets {
                 row.extend([r.packets_sent.to_string(), r.packets_lost.to_string(), r.packets_stale.to_string(), sci(r.max_delay)]);
             }
@@ -195,20 +209,22 @@ pub fn runs_csv(results: &[StrategyRuns], states: &[String]) -> String {
     write_records(std::iter::once(header).chain(rows))
 }
 
-/// The header of a trajectory CSV: `t` and the states.
-pub fn samples_header(states: &[String]) -> Vec<String> {
-    std::iter::once("t".to_string()).chain(states.iter().cloned()).collect()
+/// The header of a trajectory CSV: `t` and the states (and `eta` last, for a `dynamic`
+/// strategy: [`sample_record`]'s `eta`).
+pub fn samples_header(states: &[String], eta: bool) -> Vec<String> {
+    let eta = eta.then(|| "eta".to_string());
+    std::iter::once("t".to_string()).chain(states.iter().cloned()).chain(eta).collect()
 }
 
-/// One record of a trajectory CSV: `t_k` and `x_k`.
-pub fn sample_record(t: f64, x: &[f64]) -> Vec<String> {
-    std::iter::once(sci(t)).chain(x.iter().copied().map(sci)).collect()
+/// One record of a trajectory CSV: `t_k` and `x_k` (and `eta(t_k)` of a `dynamic` strategy).
+pub fn sample_record(t: f64, x: &[f64], eta: Option<f64>) -> Vec<String> {
+    std::iter::once(sci(t)).chain(x.iter().copied().map(sci)).chain(eta.map(sci)).collect()
 }
 
 /// One trajectory CSV: `t` and the sampled states at every sampling instant.
 pub fn samples_csv(samples: &[(f64, Vec<f64>)], states: &[String]) -> String {
-    let rows = samples.iter().map(|(t, x)| sample_record(*t, x));
-    write_records(std::iter::once(samples_header(states)).chain(rows))
+    let rows = samples.iter().map(|(t, x)| sample_record(*t, x, None));
+    write_records(std::iter::once(samples_header(states, false)).chain(rows))
 }
 
 /// The records of one grid CSV, the header first: `t`, the states and the inputs at every

@@ -681,17 +681,24 @@ struct SampleFile {
     error: Option<std::io::Error>,
 }
 
-/// What a run of [`RunOutput`] records: its samples, straight to their file, and its grid.
+/// What a run of [`RunOutput`] records: its samples, straight to their file (with `eta` for
+/// a `dynamic` strategy), and its grid.
 pub struct RunRecorder {
     samples: Option<SampleFile>,
     grid: Option<GridRecorder>,
+    /// `eta` at the sampling instant being reported ([`Observer::on_eta`] comes first).
+    eta: Option<f64>,
 }
 
 impl Observer for RunRecorder {
+    fn on_eta(&mut self, _t: f64, eta: f64) {
+        self.eta = Some(eta);
+    }
     fn on_sample(&mut self, t: f64, x: &[f64]) {
+        let eta = self.eta.take();
         if let Some(f) = &mut self.samples {
             if f.error.is_none() {
-                f.error = f.out.write_record(sample_record(t, x)).map_err(csv_io).err();
+                f.error = f.out.write_record(sample_record(t, x, eta)).map_err(csv_io).err();
             }
         }
     }
@@ -708,16 +715,17 @@ impl RunSink for RunOutput<'_> {
 
     fn start(&self, job: Job) -> Result<RunRecorder, WriteError> {
         if !self.files.trajectories {
-            return Ok(RunRecorder { samples: None, grid: None });
+            return Ok(RunRecorder { samples: None, grid: None, eta: None });
         }
         let name = self.file("trajectory", job);
         let path = self.staging.dir().join(&name);
         let file = File::create(self.staging.staged(&name)).map_err(|source| WriteError::Write { path: path.clone(), source })?;
         let mut out = csv_writer(BufWriter::new(file));
-        let error = out.write_record(samples_header(&self.problem.model.states)).map_err(csv_io).err();
+        let dynamic = self.problem.strategies[job.strategy].kind == crate::scenario::StrategyKind::Dynamic;
+        let error = out.write_record(samples_header(&self.problem.model.states, dynamic)).map_err(csv_io).err();
         let d = crate::model::System::dims(&self.problem.model);
         let grid = self.files.grid.map(|dt| GridRecorder::new(dt, self.problem.settings.horizon, d.n, d.m));
-        Ok(RunRecorder { samples: Some(SampleFile { path, out, error }), grid })
+        Ok(RunRecorder { samples: Some(SampleFile { path, out, error }), grid, eta: None })
     }
 
     fn finish(&self, job: Job, observer: RunRecorder, result: &RunResult) -> Result<(), WriteError> {

@@ -76,6 +76,10 @@ pub struct StrategyEntry {
 pub struct RunEntry {
     /// The cost `J`.
     pub cost: f64,
+    /// For a `dynamic` strategy, the internal variable `eta` at the end of the run (absent
+    /// for other kinds).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub eta: Option<f64>,
     /// For a `region-table` strategy, the updates whose interval came from the fallback
     /// formula (absent for other kinds).
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -140,10 +144,12 @@ impl StatusDetail {
 
 impl RunEntry {
     /// The entry of one run; `region` when it is a `region-table` strategy's (its fallback
-    /// count is then given), `networked` when the scenario has a network (its packets are).
+    /// count is then given), `networked` when the scenario has a network (its packets are);
+    /// a `dynamic` strategy's run has its final `eta`.
     pub fn of(r: &RunResult, region: bool, networked: bool) -> RunEntry {
         RunEntry {
             cost: r.cost,
+            eta: r.eta,
             fallback_updates: region.then_some(r.fallback_updates),
             final_state: r.final_state.clone(),
             max_delay: networked.then_some(r.max_delay),

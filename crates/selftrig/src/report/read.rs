@@ -205,16 +205,25 @@ pub fn parse_summary(text: &str, path: &Path) -> Result<Vec<SummaryRow>, ReadErr
     Ok(out)
 }
 
-/// The samples of a trajectory file and its state names (the columns after `t`).
-fn read_samples(path: &Path) -> Result<(Vec<String>, Samples), ReadError> {
+/// The samples of a trajectory file and its state names (the columns after `t`; for a
+/// `dynamic` strategy's file, `dynamic`, but its last column `eta`, which must be there).
+fn read_samples(path: &Path, dynamic: bool) -> Result<(Vec<String>, Samples), ReadError> {
     let t = load(path, MAX_GRID_POINTS)?;
     if t.header.first().map(String::as_str) != Some("t") {
         return Err(csv_error(path, 1, None, "the first column is not `t`"));
     }
     let width = t.header.len();
+    let end = if dynamic {
+        if width < 2 || t.header[width - 1] != "eta" {
+            return Err(csv_error(path, 1, None, "the last column of a dynamic strategy's trajectory is not `eta`"));
+        }
+        width - 1
+    } else {
+        width
+    };
     let values = t.numbers()?;
-    let samples = values.chunks(width).map(|row| (row[0], row[1..].to_vec())).collect();
-    Ok((t.header[1..].to_vec(), samples))
+    let samples = values.chunks(width).map(|row| (row[0], row[1..end].to_vec())).collect();
+    Ok((t.header[1..end].to_vec(), samples))
 }
 
 /// A grid file whose columns are `t`, the `states`, then the inputs.
@@ -257,7 +266,7 @@ pub fn read_run_dir(dir: &Path, runs: usize) -> Result<RunData, ReadError> {
         let mut per = Vec::new();
         for i in 0..k {
             let path = dir.join(trajectory_file(&s.name, j, i));
-            let (names, samples) = read_samples(&path)?;
+            let (names, samples) = read_samples(&path, s.kind == "dynamic")?;
             let states = states.get_or_insert(names.clone());
             if names != *states {
                 return Err(csv_error(&path, 1, None, format!("the states are {}, not {} as in the other files", names.join(", "), states.join(", "))));

@@ -188,6 +188,9 @@ pub struct Record {
     /// The largest delay of an arrived packet (absent when no packet was sent).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     max_delay: Option<Num>,
+    /// A `dynamic` strategy's final `eta` (absent for every other kind).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    eta: Option<Num>,
 }
 
 fn is_zero(v: &u64) -> bool {
@@ -224,6 +227,7 @@ impl Record {
             packets_lost: r.packets_lost,
             packets_stale: r.packets_stale,
             max_delay: (r.packets_sent > 0).then_some(Num(r.max_delay)),
+            eta: r.eta.map(Num),
         }
     }
 
@@ -262,6 +266,7 @@ impl Record {
             packets_lost: self.packets_lost,
             packets_stale: self.packets_stale,
             max_delay: self.max_delay.map_or(0.0, |n| n.0),
+            eta: self.eta.map(|n| n.0),
         })
     }
 }
@@ -545,6 +550,7 @@ mod tests {
                 0 => 0.0,
                 _ => values[3].abs(),
             },
+            eta: (values[4].to_bits() % 2 == 0).then_some(values[5]),
         }
     }
 
@@ -570,6 +576,8 @@ mod tests {
             assert_eq!((b.packets_sent, b.packets_lost, b.packets_stale), (r.packets_sent, r.packets_lost, r.packets_stale));
             assert_eq!(b.max_delay.to_bits(), r.max_delay.to_bits(), "{line}");
             assert_eq!(line.contains("max_delay"), r.packets_sent > 0, "written only on a network: {line}");
+            assert_eq!(b.eta.map(f64::to_bits), r.eta.map(f64::to_bits), "{line}");
+            assert_eq!(line.contains("\"eta\""), r.eta.is_some(), "written only for a dynamic strategy: {line}");
         }
         let odd = result(&[f64::INFINITY, f64::NEG_INFINITY, f64::NAN, 1.0, 2.0, 3.0, 4.0, 5.0], Status::Diverged { t: 1.5, reason: None });
         let back = parse_record(record_line(0, &odd).trim_end().as_bytes()).unwrap();

@@ -18,7 +18,7 @@ use crate::sim::ode::Tolerances;
 use crate::sim::Settings;
 use crate::strategy::isochronous::{Isochronous, IsochronousSettings, Rule as IsoRule};
 use crate::strategy::region::{Region, RegionTable, RegionTrigger, MAX_REGIONS, MAX_TABLE_BYTES};
-use crate::strategy::{EventRule, NuFn, NuTable, Quadratic, SelfTrigger, Strategy};
+use crate::strategy::{DynamicRule, EventRule, NuFn, NuTable, Quadratic, SelfTrigger, Strategy};
 use selftrig_expr::Program;
 use selftrig_sampler::{Homogeneous, IssGronwall, Lebesgue, Universal};
 use std::collections::BTreeMap;
@@ -503,6 +503,7 @@ fn strategy(ctx: &Ctx, i: usize, s: &Spanned<RawStrategy>, env: &StrategyEnv) ->
         StrategyKind::Periodic => Converted::plain(Strategy::Periodic { period: e.positive("period", &r.period)? }),
         StrategyKind::Event => event(&e)?,
         StrategyKind::Petc => petc(&e)?,
+        StrategyKind::Dynamic => dynamic(&e)?,
         StrategyKind::ModelPrediction => model_prediction(&e)?,
         StrategyKind::Isochronous => isochronous(&e)?,
         StrategyKind::Homogeneous => homogeneous(&e)?,
@@ -550,7 +551,7 @@ fn event_rule(e: &Entry) -> Result<EventRule, ScenarioError> {
             not_for("delta", ds)?;
             not_for("Q", qs)?;
             let g = e.required("gamma", &r.gamma)?;
-            gamma_names(e, g)?;
+            gamma_names(e, "gamma", g)?;
             let gamma = compile(e.ctx, &e.key("gamma"), g, &e.env.gamma_vars, "gamma")?;
             EventRule::Custom { gamma, source: g.get_ref().clone() }
         }
@@ -588,17 +589,18 @@ fn quadratic(e: &Entry) -> Result<EventRule, ScenarioError> {
     })
 }
 
-/// The names of `gamma` are unambiguous: `<state>_k` means the state at the last sample, so
-/// no state or parameter may be named so (as no parameter may be named `r` in `nu`).
-fn gamma_names(e: &Entry, g: &Spanned<String>) -> Result<(), ScenarioError> {
+/// The names of `gamma` (or of a dynamic rule's `g`, `key`) are unambiguous: `<state>_k`
+/// means the state at the last sample, so no state or parameter may be named so (as no
+/// parameter may be named `r` in `nu`).
+fn gamma_names(e: &Entry, key: &str, g: &Spanned<String>) -> Result<(), ScenarioError> {
     let model = e.env.model;
     let declared = model.states.iter().map(|n| ("state", n)).chain(model.parameters.iter().map(|p| ("parameter", &p.name)));
     for (what, name) in declared {
         if let Some(s) = model.states.iter().find(|s| format!("{s}_k") == *name) {
             let msg = format!(
-                "a {what} is named `{name}`, which in `gamma` means the state `{s}` at the last sample: rename the {what}"
+                "a {what} is named `{name}`, which in `{key}` means the state `{s}` at the last sample: rename the {what}"
             );
-            return Err(e.ctx.err(e.key("gamma"), Some(g.span()), msg));
+            return Err(e.ctx.err(e.key(key), Some(g.span()), msg));
         }
     }
     Ok(())
@@ -625,6 +627,20 @@ fn petc(e: &Entry) -> Result<Converted, ScenarioError> {
     };
     let rule = event_rule(e)?;
     Ok(Converted::plain(Strategy::Petc { period, heartbeat, rule }))
+}
+
+/// `dynamic` (Girard 2015): the static margin `g` (an expression over the variables of a
+/// custom `gamma`), `lambda > 0`, `theta > 0` (finite) and `eta0 >= 0` (default 0). It claims
+/// no rule between updates (`implements` is `None`): `g` may fall to `-eta / theta` there.
+fn dynamic(e: &Entry) -> Result<Converted, ScenarioError> {
+    let r = e.r();
+    let src = e.required("g", &r.g)?;
+    gamma_names(e, "g", src)?;
+    let g = compile(e.ctx, &e.key("g"), src, &e.env.gamma_vars, "g")?;
+    let lambda = e.positive("lambda", &r.lambda)?;
+    let theta = e.positive("theta", &r.theta)?;
+    let eta0 = r.eta0.as_ref().map(|v| nonneg(e.ctx, &e.key("eta0"), v)).transpose()?.unwrap_or(0.0);
+    Ok(Converted::plain(Strategy::Dynamic(DynamicRule { g, source: src.get_ref().clone(), lambda, theta, eta0 })))
 }
 
 /// `model-prediction`: the rule predicted on the nominal model, capped by `max_interval`.

@@ -15,6 +15,8 @@ pub enum StrategyKind {
     Event,
     /// `petc`: periodic event-triggered control, the rule checked every `period`.
     Petc,
+    /// `dynamic`: Girard's dynamic event triggering, an internal variable `eta` with the rule.
+    Dynamic,
     /// `robust`: the robust self-triggered sampler of Theorem 1 (or Theorems 2–3 with
     /// functional `nu`).
     Robust,
@@ -35,11 +37,12 @@ pub enum StrategyKind {
 
 impl StrategyKind {
     /// Every kind, in the order the documentation and error messages list them.
-    pub const ALL: [StrategyKind; 11] = [
+    pub const ALL: [StrategyKind; 12] = [
         StrategyKind::Continuous,
         StrategyKind::Periodic,
         StrategyKind::Event,
         StrategyKind::Petc,
+        StrategyKind::Dynamic,
         StrategyKind::Robust,
         StrategyKind::LebesgueStc,
         StrategyKind::ModelPrediction,
@@ -56,6 +59,7 @@ impl StrategyKind {
             StrategyKind::Periodic => "periodic",
             StrategyKind::Event => "event",
             StrategyKind::Petc => "petc",
+            StrategyKind::Dynamic => "dynamic",
             StrategyKind::Robust => "robust",
             StrategyKind::LebesgueStc => "lebesgue-stc",
             StrategyKind::ModelPrediction => "model-prediction",
@@ -73,6 +77,7 @@ impl StrategyKind {
             StrategyKind::Periodic => &["period"],
             StrategyKind::Event => &["rule", "c", "delta", "gamma", "Q"],
             StrategyKind::Petc => &["period", "heartbeat", "rule", "c", "delta", "gamma", "Q"],
+            StrategyKind::Dynamic => &["g", "lambda", "theta", "eta0"],
             StrategyKind::Robust => &["nu", "L", "M1", "M2", "delta"],
             StrategyKind::LebesgueStc => &["L", "M1", "M2", "delta"],
             StrategyKind::ModelPrediction => &["rule", "c", "delta", "gamma", "max_interval"],
@@ -131,7 +136,7 @@ mod tests {
         let e = "robustt".parse::<StrategyKind>().unwrap_err();
         assert_eq!(
             e.to_string(),
-            "unknown kind `robustt`; expected one of continuous, periodic, event, petc, robust, lebesgue-stc, \
+            "unknown kind `robustt`; expected one of continuous, periodic, event, petc, dynamic, robust, lebesgue-stc, \
              model-prediction, homogeneous, iss-gronwall, isochronous, region-table"
         );
     }

@@ -205,6 +205,11 @@ pub(super) struct RawStrategy {
     #[serde(rename = "Q")]
     pub(super) q: Option<Spanned<Vec<Spanned<Vec<Spanned<f64>>>>>>,
     pub(super) heartbeat: Option<Spanned<i64>>,
+    /// The static margin of `kind = "dynamic"`, an expression as `gamma`.
+    pub(super) g: Option<Spanned<String>>,
+    pub(super) lambda: Option<Spanned<f64>>,
+    pub(super) theta: Option<Spanned<f64>>,
+    pub(super) eta0: Option<Spanned<f64>>,
     pub(super) nu: Option<Spanned<Vec<Spanned<NumOrExpr>>>>,
     #[serde(rename = "L")]
     pub(super) l: Option<Spanned<f64>>,
@@ -237,7 +242,7 @@ pub(super) struct RawRegion {
 impl RawStrategy {
     /// Every optional key of a strategy table with its span when present, in the order they
     /// are checked against the keys a kind accepts.
-    pub(super) fn present_keys(&self) -> [(&'static str, Option<Range<usize>>); 20] {
+    pub(super) fn present_keys(&self) -> [(&'static str, Option<Range<usize>>); 24] {
         fn span<T>(v: &Option<Spanned<T>>) -> Option<Range<usize>> {
             v.as_ref().map(|v| v.span())
         }
@@ -250,6 +255,10 @@ impl RawStrategy {
             ("gamma", span(&self.gamma)),
             ("Q", span(&self.q)),
             ("heartbeat", span(&self.heartbeat)),
+            ("g", span(&self.g)),
+            ("lambda", span(&self.lambda)),
+            ("theta", span(&self.theta)),
+            ("eta0", span(&self.eta0)),
             ("nu", span(&self.nu)),
             ("L", span(&self.l)),
             ("M1", span(&self.m1)),

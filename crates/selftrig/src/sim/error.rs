@@ -21,6 +21,19 @@ pub enum EventStartError {
         /// `z' Q z / max |Q_ij|` there.
         value: f64,
     },
+    /// A dynamic rule (Girard 2015) with `eta + theta g(x_k, x_k) <= 0` at `t_k`: it would
+    /// update at once.
+    #[error("eta + theta g = {value} <= 0 at the sample instant (eta = {eta}, g(x_k, x_k) = {g}, theta = {theta}): the dynamic rule fires at once")]
+    DynamicNonPositive {
+        /// `eta + theta g` there.
+        value: f64,
+        /// `eta(t_k)`.
+        eta: f64,
+        /// `g(x_k, x_k)`.
+        g: f64,
+        /// `theta`.
+        theta: f64,
+    },
 }
 
 /// Why the nominal prediction of a `model-prediction` strategy (and of

@@ -1,12 +1,13 @@
 //! Event functions on the dense output of one step: the polynomial rules (`relative`,
 //! `lebesgue`, `quadratic`) as degree-8 polynomials in `theta`, the custom rule's enclosure
-//! over the Bernstein box of the states, the point check of a periodic (PETC) rule, the check
-//! of a monitored rule, and the largest deviation `|x_k - x(t)|` of a step.
+//! over the Bernstein box of the states, the point check of a periodic (PETC) rule, the
+//! dynamic rule's `eta + theta g` (Girard 2015) by the same enclosures, the check of a
+//! monitored rule, and the largest deviation `|x_k - x(t)|` of a step.
 
 use crate::sim::bernstein::{first_nonneg, first_nonneg_padded, max_on, quartic_range, Enclosure, Padded, Poly8};
 use crate::sim::error::EventStartError;
 use crate::sim::ode::Dopri5;
-use crate::strategy::{EventRule, Quadratic};
+use crate::strategy::{DynamicRule, EventRule, Quadratic};
 use selftrig_expr::{Interval, Program};
 
 /// The worst instant of a monitored event rule `|x_k - x| <= c |x|` (relative) or
@@ -20,6 +21,21 @@ pub struct RuleCheck {
     pub excess: f64,
     /// The worst instant [s].
     pub t: f64,
+}
+
+/// What the integration searches on the dense output of every accepted step: the first
+/// `theta` in `(0, 1]` of the last step of `integ` at which the rule fires for the sample
+/// `xk`, `None` when it is proved not to fire on the step.
+pub(crate) trait EventSearch {
+    /// The first `theta` of the step at which the rule fires.
+    fn first_event(&mut self, integ: &Dopri5, xk: &[f64]) -> Option<f64>;
+}
+
+impl EventSearch for EventWatch<'_> {
+    #[inline]
+    fn first_event(&mut self, integ: &Dopri5, xk: &[f64]) -> Option<f64> {
+        EventWatch::first_event(self, integ, xk)
+    }
 }
 
 /// The event rule watched along an integration, with the working state of a custom rule.
@@ -215,6 +231,86 @@ impl Enclosure for CustomEvent<'_> {
             self.z[i] = c[0] + theta * (c[1] + theta * (c[2] + theta * (c[3] + theta * c[4])));
         }
         self.gamma.eval(&self.z)
+    }
+}
+
+/// The dynamic rule (Girard 2015) on the dense output: it fires at the first `t > t_k` with
+/// `eta(t) + theta g(x(t), x_k) <= 0`, searched as `h = -(eta / theta + g) >= 0` (the same sign
+/// for `theta > 0`, and no `theta g` to overflow: `theta -> infinity` is the static rule
+/// `g <= 0`) by [`first_nonneg`], which cannot miss a dip below zero inside a step. `h` is
+/// enclosed on `[a, b]` from the Bernstein boxes of the states (for `g`, in interval
+/// arithmetic, as a custom `gamma`) and of `eta`, the last component of `y = [x | J | eta]`.
+pub(crate) struct DynamicWatch<'a> {
+    rule: &'a DynamicRule,
+    /// The dense coefficients of the states, then of `eta`.
+    coeffs: Vec<[f64; 5]>,
+    /// `[x | x_k | eta_nominal]` as points and as intervals.
+    z: Vec<f64>,
+    zi: Vec<Interval>,
+    n: usize,
+}
+
+impl<'a> DynamicWatch<'a> {
+    /// Watch `rule` for a system whose states have the size of `x0`; `nominal` are the
+    /// parameters `g` reads.
+    pub(crate) fn new(rule: &'a DynamicRule, x0: &[f64], nominal: &[f64]) -> Self {
+        let z = [x0, x0, nominal].concat();
+        let zi = z.iter().copied().map(Interval::point).collect();
+        DynamicWatch { rule, coeffs: vec![[0.0; 5]; x0.len() + 1], z, zi, n: x0.len() }
+    }
+
+    /// At a sample `x_k` with `eta = eta(t_k)`: `eta + theta g(x_k, x_k) > 0` is required.
+    pub(crate) fn start(&mut self, xk: &[f64], eta: f64) -> Result<(), EventStartError> {
+        let n = self.n;
+        self.z[..n].copy_from_slice(xk);
+        self.z[n..2 * n].copy_from_slice(xk);
+        for i in 0..n {
+            self.zi[n + i] = Interval::point(xk[i]);
+        }
+        let (g, theta) = (self.rule.g.eval(&self.z), self.rule.theta);
+        if eta / theta + g > 0.0 {
+            Ok(())
+        } else {
+            Err(EventStartError::DynamicNonPositive { value: eta + theta * g, eta, g, theta })
+        }
+    }
+}
+
+impl EventSearch for DynamicWatch<'_> {
+    fn first_event(&mut self, integ: &Dopri5, _xk: &[f64]) -> Option<f64> {
+        let n = self.n;
+        for i in 0..n {
+            self.coeffs[i] = integ.dense_coefficients(i);
+        }
+        // y = [x | J | eta].
+        self.coeffs[n] = integ.dense_coefficients(n + 1);
+        first_nonneg(self, 1.0)
+    }
+}
+
+impl Enclosure for DynamicWatch<'_> {
+    fn upper(&mut self, a: f64, b: f64) -> f64 {
+        let n = self.n;
+        for i in 0..n {
+            let (lo, hi) = quartic_range(&self.coeffs[i], a, b);
+            self.zi[i] = Interval::new(lo, hi);
+        }
+        let g = self.rule.g.eval_interval(&self.zi);
+        let (eta_lo, _) = quartic_range(&self.coeffs[n], a, b);
+        let s = eta_lo / self.rule.theta + g.lo;
+        // An undefined enclosure proves nothing: keep searching.
+        if s.is_nan() {
+            return f64::INFINITY;
+        }
+        // -(eta_lo / theta + g_lo), rounded up: a pad of a few ulps of its terms.
+        -s + 4.0 * f64::EPSILON * ((eta_lo / self.rule.theta).abs() + g.lo.abs())
+    }
+    fn value(&mut self, theta: f64) -> f64 {
+        let p = |c: &[f64; 5]| c[0] + theta * (c[1] + theta * (c[2] + theta * (c[3] + theta * c[4])));
+        for i in 0..self.n {
+            self.z[i] = p(&self.coeffs[i]);
+        }
+        -(p(&self.coeffs[self.n]) / self.rule.theta + self.rule.g.eval(&self.z))
     }
 }
 

@@ -1,14 +1,14 @@
-//! One integration of `[x | J]` under a held input: the right-hand side, the integrator and
-//! its step size, the stops at disturbance switches and parameter changes, and the event and
+//! One integration of `[x | J]` (and, for a `dynamic` strategy, `[x | J | eta]`) under a held
+//! input: the right-hand side, the integrator and its step size, the stops at disturbance switches and parameter changes, and the event and
 //! deviation watches after every accepted step. Shared by the simulator loop ([`crate::sim`])
 //! and the nominal prediction ([`crate::sim::prediction`]).
 
 use crate::model::{Disturbances, System};
 use crate::sim::error::StepError;
-use crate::sim::events::{norm, EventWatch};
+use crate::sim::events::{norm, EventSearch};
 use crate::sim::ode::{Dopri5, StepOutcome, Tolerances};
 use crate::sim::observe::{DenseStep, Observer, StepWatch};
-use selftrig_expr::ProgramSet;
+use selftrig_expr::{Program, ProgramSet};
 
 /// The right-hand side of `[x | J]` under a held input (or continuous control).
 pub(crate) struct Rhs<'a, S: System> {
@@ -27,6 +27,17 @@ pub(crate) struct Rhs<'a, S: System> {
     /// `f` and `kappa` as one-pass program sets, for systems of expressions
     /// ([`System::programs`]).
     sets: Option<(ProgramSet, ProgramSet)>,
+    /// The internal variable of a `dynamic` strategy, `y[n + 1]`.
+    margin: Option<Margin<'a>>,
+}
+
+/// `eta' = -lambda eta + g(x, x_k)` of a `dynamic` strategy (Girard 2015), integrated as the
+/// last component of `y = [x | J | eta]`, with the plant's error control.
+struct Margin<'a> {
+    g: &'a Program,
+    lambda: f64,
+    /// `[x | x_k | eta_nominal]`, `x_k` the sample the trigger compares with.
+    z: Vec<f64>,
 }
 
 impl<'a, S: System> Rhs<'a, S> {
@@ -45,6 +56,22 @@ impl<'a, S: System> Rhs<'a, S> {
             r,
             ru2: 0.0,
             sets: system.programs().map(|(f, kappa)| (ProgramSet::new(f), ProgramSet::new(kappa))),
+            margin: None,
+        }
+    }
+
+    /// Integrate also `eta' = -lambda eta + g(x, x_k)` as `y[n + 1]` (`g` over
+    /// `[x | x_k | nominal]`); `x_k` is `x0` until [`Rhs::set_margin_sample`].
+    pub(crate) fn with_margin(mut self, g: &'a Program, lambda: f64, x0: &[f64], nominal: &[f64]) -> Self {
+        self.margin = Some(Margin { g, lambda, z: [x0, x0, nominal].concat() });
+        self
+    }
+
+    /// The sample `x_k` the margin `g` compares with (the integrator is to be invalidated).
+    pub(crate) fn set_margin_sample(&mut self, xk: &[f64]) {
+        let n = self.n;
+        if let Some(m) = self.margin.as_mut() {
+            m.z[n..2 * n].copy_from_slice(xk);
         }
     }
 
@@ -66,6 +93,10 @@ impl<'a, S: System> Rhs<'a, S> {
         }
         let x2: f64 = y[..n].iter().map(|v| v * v).sum();
         dy[n] = self.q * x2 + ru2;
+        if let Some(m) = self.margin.as_mut() {
+            copy_small(&mut m.z[..n], &y[..n]);
+            dy[n + 1] = -m.lambda * y[n + 1] + m.g.eval(&m.z);
+        }
     }
 
     /// `u = kappa(zc)` into `zp`.
@@ -104,7 +135,7 @@ impl<'a, S: System> Rhs<'a, S> {
     /// the field, the cost integrand; with its value. `None` when all are finite.
     fn first_non_finite(&mut self, y: &[f64]) -> Option<(String, f64, bool)> {
         let (n, m) = (self.n, self.m);
-        let mut dy = vec![0.0; n + 1];
+        let mut dy = vec![0.0; y.len()];
         self.eval(y, &mut dy);
         if dy.iter().all(|v| v.is_finite()) {
             return None;
@@ -119,6 +150,9 @@ impl<'a, S: System> Rhs<'a, S> {
         }
         if !dy[n].is_finite() {
             return Some(("the cost integrand q |x|^2 + r |u|^2".to_string(), dy[n], false));
+        }
+        if let Some(&v) = dy.get(n + 1).filter(|v| !v.is_finite()) {
+            return Some(("eta' = -lambda eta + g of the dynamic rule (its `g`)".to_string(), v, false));
         }
         None
     }
@@ -238,12 +272,13 @@ pub(crate) struct Integration<'a, S: System> {
 }
 
 impl<'a, S: System> Integration<'a, S> {
-    /// An integration of `[x | J]` for `rhs`, started at `(0, [x0 | 0])`; the step size is
-    /// to be set (`h = 0`).
-    pub(crate) fn new(rhs: Rhs<'a, S>, switches: Switches<'a>, x0: &[f64], tol: Tolerances, divergence_bound: f64) -> Self {
+    /// An integration of `[x | J | extra]` for `rhs`, started at `(0, [x0 | 0 | extra])`
+    /// (`extra`: `[eta0]` for a `dynamic` strategy's margin, else empty); the step size is to
+    /// be set (`h = 0`).
+    pub(crate) fn new(rhs: Rhs<'a, S>, switches: Switches<'a>, x0: &[f64], extra: &[f64], tol: Tolerances, divergence_bound: f64) -> Self {
         let n = x0.len();
-        let mut integ = Dopri5::new(n + 1, tol);
-        let y0: Vec<f64> = x0.iter().copied().chain([0.0]).collect();
+        let mut integ = Dopri5::new(n + 1 + extra.len(), tol);
+        let y0: Vec<f64> = x0.iter().copied().chain([0.0]).chain(extra.iter().copied()).collect();
         integ.reset(0.0, &y0);
         Integration { rhs, integ, h: 0.0, switches, xk: x0.to_vec(), divergence_bound, steps: 0, max_steps: u64::MAX }
     }
@@ -258,10 +293,10 @@ impl<'a, S: System> Integration<'a, S> {
     /// every accepted step `events` is searched on the dense output (an event at or after
     /// `event_limit` does not count), `watch` sees the step up to the event, and `obs` sees
     /// the step's end unless it is an event's.
-    pub(crate) fn integrate_to<W: StepWatch, O: Observer + ?Sized>(
+    pub(crate) fn integrate_to<E: EventSearch, W: StepWatch, O: Observer + ?Sized>(
         &mut self,
         t_stop: f64,
-        mut events: Option<&mut EventWatch<'_>>,
+        mut events: Option<&mut E>,
         event_limit: f64,
         watch: &mut W,
         obs: &mut O,

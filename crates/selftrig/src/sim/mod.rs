@@ -25,7 +25,7 @@ use std::ops::ControlFlow;
 
 use crate::model::{Disturbances, System};
 use crate::sim::error::{DivergenceReason, IntervalError, PredictionError, ZenoReason};
-use crate::sim::events::{norm, EventWatch};
+use crate::sim::events::{norm, DynamicWatch, EventWatch};
 use crate::sim::integration::{Integration, Rhs, Stop, Switches};
 pub use crate::sim::observe::{DenseStep, Grid, GridRecorder, Monitor, Observer, PacketEvent, Quiet, RuleCheck, SampleRecorder, TrajectoryRecorder};
 use crate::sim::network::{Link, Network, Packet, SamplerSite};
@@ -166,6 +166,9 @@ pub struct RunResult {
     /// The largest delay of a packet that arrived within the horizon (applied or stale)
     /// [s]; 0 without a network.
     pub max_delay: f64,
+    /// For a `dynamic` strategy, its internal variable `eta` at the end of the run (`None`
+    /// for every other kind).
+    pub eta: Option<f64>,
 }
 
 /// A plant, its disturbances and its parameter values, ready to simulate.
@@ -263,6 +266,8 @@ struct Run<'r, S: System> {
     events: Option<EventWatch<'r>>,
     /// The rule of a `petc` strategy, checked at `t_k + i h` only (never searched between).
     checks: Option<EventWatch<'r>>,
+    /// The rule of a `dynamic` strategy, whose `eta` is `y[n + 1]` of the integration.
+    dynamic: Option<DynamicWatch<'r>>,
     /// The nominal prediction of a `model-prediction` strategy.
     prediction: Option<Prediction<'r, S>>,
     deviation: Deviation<'r>,
@@ -292,9 +297,17 @@ impl<'r, S: System> Run<'r, S> {
     fn new(sim: &'r Simulator<'r, S>, strategy: &'r Strategy, x0: &[f64], monitor: &Monitor<'r>) -> Self {
         let set = sim.settings;
         let mut rhs = Rhs::new(sim.system, x0, sim.actual, sim.nominal, !strategy.is_sampled(), set.state_weight, set.input_weight);
+        // A dynamic rule's eta is integrated with the plant: y = [x | J | eta].
+        let eta0: &[f64] = match strategy {
+            Strategy::Dynamic(d) => {
+                rhs = rhs.with_margin(&d.g, d.lambda, x0, sim.nominal);
+                std::slice::from_ref(&d.eta0)
+            }
+            _ => &[],
+        };
         let switches = Switches::new(sim.disturbances, monitor.parameter_path, set.horizon);
         switches.apply(0.0, &mut rhs);
-        let mut go = Integration::new(rhs, switches, x0, set.tolerances, set.divergence_bound);
+        let mut go = Integration::new(rhs, switches, x0, eta0, set.tolerances, set.divergence_bound);
         go.rhs.hold(x0);
         go.h = go.initial_step(set.horizon);
         let fn_scratch = vec![0.0; go.rhs.zp.len() + x0.len()];
@@ -308,6 +321,10 @@ impl<'r, S: System> Run<'r, S> {
             },
             checks: match strategy {
                 Strategy::Petc { rule, .. } => Some(EventWatch::new(rule, x0, sim.nominal)),
+                _ => None,
+            },
+            dynamic: match strategy {
+                Strategy::Dynamic(d) => Some(DynamicWatch::new(d, x0, sim.nominal)),
                 _ => None,
             },
             prediction: match strategy {
@@ -392,6 +409,9 @@ impl<'r, S: System> Run<'r, S> {
         let n = self.go.xk.len();
         integration::copy_small(&mut self.go.xk, &self.go.integ.y[..n]);
         self.updates += 1;
+        if let Some(eta) = self.eta() {
+            obs.on_eta(self.t_k, eta);
+        }
         obs.on_sample(self.t_k, &self.go.xk);
         let max = self.sim.settings.max_updates;
         if self.updates > max {
@@ -399,13 +419,21 @@ impl<'r, S: System> Run<'r, S> {
         }
         if self.link.is_some() {
             self.transmit(obs);
-            return ControlFlow::Continue(());
-        }
-        if self.strategy.is_sampled() {
+        } else if self.strategy.is_sampled() {
             self.go.rhs.hold(&self.go.xk);
             self.go.integ.invalidate();
         }
+        if self.dynamic.is_some() {
+            // g compares with the sample the sensor took (on a network, quantized and sent).
+            self.go.rhs.set_margin_sample(&self.go.xk);
+            self.go.integ.invalidate();
+        }
         ControlFlow::Continue(())
+    }
+
+    /// `eta` of a `dynamic` strategy now, `y[n + 1]`; `None` for other kinds.
+    fn eta(&self) -> Option<f64> {
+        self.dynamic.as_ref().map(|_| self.go.integ.y[self.go.xk.len() + 1])
     }
 
     /// On a network: quantize `x_k` (what the sampler, the controller and the event rule
@@ -473,6 +501,11 @@ impl<'r, S: System> Run<'r, S> {
         if let Some(Err(e)) = self.events.as_mut().map(|ev| ev.start(&self.go.xk)) {
             return zeno(t_k, e.into());
         }
+        // The dynamic rule: eta + theta g(t_k) > 0 is required (it fires when it falls to zero).
+        let eta = self.eta();
+        if let Some(Err(e)) = self.dynamic.as_mut().zip(eta).map(|(d, eta)| d.start(&self.go.xk, eta)) {
+            return zeno(t_k, e.into());
+        }
         ControlFlow::Continue(t_next)
     }
 
@@ -530,7 +563,10 @@ impl<'r, S: System> Run<'r, S> {
     fn integrate_piece<O: Observer + ?Sized>(&mut self, t_stop: f64, obs: &mut O) -> ControlFlow<Status, bool> {
         let horizon = self.sim.settings.horizon;
         self.go.max_steps = self.go.steps.saturating_add(self.step_budget());
-        let stop = self.go.integrate_to(t_stop, self.events.as_mut(), horizon, &mut self.deviation, obs);
+        let stop = match self.dynamic.as_mut() {
+            Some(d) => self.go.integrate_to(t_stop, Some(d), horizon, &mut self.deviation, obs),
+            None => self.go.integrate_to(t_stop, self.events.as_mut(), horizon, &mut self.deviation, obs),
+        };
         match stop {
             Ok(Stop::Reached) => ControlFlow::Continue(false),
             Ok(Stop::Event { theta, t }) => {
@@ -630,6 +666,7 @@ impl<'r, S: System> Run<'r, S> {
             packets_lost: self.link.as_ref().map_or(0, |l| l.lost),
             packets_stale: self.link.as_ref().map_or(0, |l| l.stale),
             max_delay: self.link.as_ref().map_or(0.0, |l| l.max_delay),
+            eta: self.eta(),
         }
     }
 }

@@ -37,6 +37,9 @@ pub trait Observer {
     /// state measured, before quantization, and the input is updated when its packet arrives,
     /// [`PacketEvent::Applied`]).
     fn on_sample(&mut self, _t: f64, _x: &[f64]) {}
+    /// For a `dynamic` strategy: its internal variable `eta` at the sampling instant `t`,
+    /// reported just before [`Observer::on_sample`] of that instant.
+    fn on_eta(&mut self, _t: f64, _eta: f64) {}
     /// An accepted integration step ending at `t` with state `x`.
     fn on_step(&mut self, _t: f64, _x: &[f64]) {}
     /// The dense output of that step (called just before [`Observer::on_step`]).

@@ -25,7 +25,7 @@ impl<'a, S: System> Prediction<'a, S> {
         let rhs = Rhs::new(sim.system, x0, sim.nominal, sim.nominal, false, 0.0, 0.0);
         let set = sim.settings;
         Prediction {
-            go: Integration::new(rhs, Switches::none(sim.disturbances), x0, set.tolerances, set.divergence_bound),
+            go: Integration::new(rhs, Switches::none(sim.disturbances), x0, &[], set.tolerances, set.divergence_bound),
             events: EventWatch::new(rule, x0, sim.nominal),
             y0: vec![0.0; x0.len() + 1],
         }

@@ -54,6 +54,28 @@ pub enum Strategy {
         /// The rule checked.
         rule: EventRule,
     },
+    /// Girard's dynamic event triggering (A. Girard, "Dynamic triggering mechanisms for
+    /// event-triggered control", IEEE TAC 60(7), 2015): an internal variable `eta` with
+    /// `eta' = -lambda eta + g(x, x_k)`, integrated with the plant and never reset, and an
+    /// update at the first `t > t_k` with `eta(t) + theta g(x(t), x_k) <= 0`.
+    Dynamic(DynamicRule),
+}
+
+/// The data of a `dynamic` strategy ([`Strategy::Dynamic`]). `g` is the static margin: the
+/// static rule of which this is the dynamic version updates when `g` falls to zero (Girard's
+/// `sigma alpha(|x|) - gamma(|e|)`); it is the limit `theta -> infinity` of this rule.
+#[derive(Debug, Clone)]
+pub struct DynamicRule {
+    /// `g` over `[states | states_k | parameters]` (nominal values), as a custom `gamma`.
+    pub g: Program,
+    /// Its source.
+    pub source: String,
+    /// The decay rate `lambda > 0` of `eta` (Girard's `beta(eta) = lambda eta`).
+    pub lambda: f64,
+    /// The weight `theta > 0` (finite) of `g` in the trigger `eta + theta g <= 0`.
+    pub theta: f64,
+    /// `eta(0) >= 0`.
+    pub eta0: f64,
 }
 
 /// The event rules. Each defines `g(x, x_k)`; the event fires at the first `t > t_k` with
@@ -456,6 +478,10 @@ impl Strategy {
             Strategy::Petc { period, heartbeat, rule } => format!(
                 "periodic event-triggered, checked every {period} s: an update at the first check where {}, at the latest after {heartbeat} periods",
                 rule.describe_check()
+            ),
+            Strategy::Dynamic(d) => format!(
+                "dynamic event-triggered (Girard 2015): eta' = -{} eta + g, eta(0) = {}, an update when eta + {} g falls through 0, g = `{}`",
+                d.lambda, d.eta0, d.theta, d.source
             ),
             Strategy::ModelPrediction { rule, max_interval } => format!(
                 "nominal-model prediction of the event {}{}",
