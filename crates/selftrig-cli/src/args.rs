@@ -21,6 +21,17 @@ pub enum Format {
     Json,
 }
 
+/// Output format of `traffic`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum TrafficFormat {
+    /// The report as text.
+    Text,
+    /// One JSON document.
+    Json,
+    /// A Graphviz digraph of the regions and transitions.
+    Dot,
+}
+
 /// The options of `run`.
 #[derive(Debug, Args)]
 pub struct RunArgs {
@@ -299,6 +310,26 @@ pub enum Command {
         /// Output format.
         #[arg(long, value_enum, default_value_t = Format::Table)]
         format: Format,
+    },
+    /// Build the traffic model of a PETC strategy on a linear loop: the regions of x_k by
+    /// their next DEPTH inter-sample times (reachable with a simulated witness, unreachable
+    /// with an S-procedure certificate, or undecided), the transitions between them, and the
+    /// extreme cycle means of the inter-sample time. Exit status 0 when nothing is undecided.
+    Traffic {
+        /// The scenario file (TOML).
+        scenario: PathBuf,
+        /// The petc strategy.
+        #[arg(long, value_name = "NAME")]
+        strategy: String,
+        /// Length of the sequences of inter-sample times a region is named by (1 to 6).
+        #[arg(long, value_name = "L", default_value_t = 1)]
+        depth: usize,
+        /// Output format.
+        #[arg(long, value_enum, default_value_t = TrafficFormat::Text)]
+        format: TrafficFormat,
+        /// Write the output to this file instead of standard output.
+        #[arg(long, value_name = "FILE")]
+        out: Option<PathBuf>,
     },
     /// Validate a scenario file and say what it holds.
     Check {

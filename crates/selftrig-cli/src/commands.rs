@@ -68,6 +68,7 @@ pub fn dispatch(cmd: Command) -> Result<(), CliError> {
             }
         }
         Command::Reproduce { out, threads, quiet } => reproduce(&out, threads.map(usize::from), quiet),
+        Command::Traffic { scenario, strategy, depth, format, out } => crate::traffic_cmd::traffic(&scenario, &strategy, depth, format, out.as_deref()),
         Command::Check { scenario } => {
             let p = load(&scenario)?;
             print(&report::describe(&p, &scenario))

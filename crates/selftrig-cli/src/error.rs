@@ -53,6 +53,17 @@ pub enum CliError {
     Network(String),
     /// `certify` ran and some claim was not proved (its report is already printed).
     NotProved,
+    /// `traffic` could not build a model of the scenario `path`.
+    Traffic {
+        /// The scenario file.
+        path: PathBuf,
+        /// Why.
+        source: selftrig::traffic::TrafficError,
+    },
+    /// `traffic --out FILE` could not be written.
+    TrafficOut(String),
+    /// `traffic` built a model with undecided regions or transitions (already written).
+    Undecided(usize),
     /// `run` could not run.
     Batch(BatchError),
     /// `reproduce` could not run.
@@ -147,8 +158,13 @@ impl CliError {
             CliError::Certify(e @ CertifyError::RadiusRange { .. }) => radius_message(e),
             CliError::Certify(e) => e.to_string(),
             CliError::TimingTable { path, source } => timing_message(path, source),
-            CliError::Timing(m) | CliError::Network(m) => m.clone(),
+            CliError::Timing(m) | CliError::Network(m) | CliError::TrafficOut(m) => m.clone(),
             CliError::NotProved => "not every claim was proved (see above)".to_string(),
+            CliError::Traffic { path, source: selftrig::traffic::TrafficError::Depth(d) } => {
+                format!("{}: --depth must be 1 to {}, got {d}", path.display(), selftrig::traffic::MAX_DEPTH)
+            }
+            CliError::Traffic { path, source } => format!("{}: {source}", path.display()),
+            CliError::Undecided(n) => format!("{n} regions or transitions are undecided (listed in the model, kept in its graph)"),
             CliError::Batch(e) => e.to_string(),
             CliError::Reproduce(e) => e.to_string(),
             CliError::NoExample { name } => {

@@ -9,6 +9,7 @@ mod lyapunov;
 mod plot_cmd;
 mod signals;
 mod stdout;
+mod traffic_cmd;
 
 use clap::Parser;
 

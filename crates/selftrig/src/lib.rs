@@ -30,6 +30,7 @@ pub mod sampling;
 pub mod scenario;
 pub mod sim;
 pub mod strategy;
+pub mod traffic;
 pub mod verify;
 
 pub use selftrig_expr as expr;

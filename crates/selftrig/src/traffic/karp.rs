@@ -1,0 +1,99 @@
+//! Karp's minimum cycle mean (Karp 1978) on a graph with integer node weights (an edge from
+//! `u` costs the weight of `u`), exact in integer arithmetic, with a cycle that attains it.
+
+/// A cycle mean `num / den` and the cycle (nodes in order, the first not repeated).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct CycleMean {
+    /// Sum of the weights on the cycle.
+    pub num: i64,
+    /// Its length.
+    pub den: i64,
+    /// The nodes of the cycle.
+    pub cycle: Vec<usize>,
+}
+
+/// The minimum mean cycle of the graph `succ` (`succ[u]`: the successors of `u`) with node
+/// weights `w`, `None` without a cycle.
+///
+/// `D_k(v)`: the least weight of a walk of `k` edges ending at `v` (from any node, `D_0 = 0`);
+/// `lambda = min_v max_{k < n} (D_n(v) - D_k(v)) / (n - k)` (Karp's theorem). A cycle attaining
+/// it lies on the least walk of `n` edges to the minimising `v`: the walk is split into its
+/// simple cycles and the one of least mean is returned (its mean is `lambda`).
+pub fn min_cycle_mean(succ: &[Vec<usize>], w: &[i64]) -> Option<CycleMean> {
+    let n = succ.len();
+    if n == 0 {
+        return None;
+    }
+    const INF: i64 = i64::MAX / 4;
+    let mut d = vec![vec![INF; n]; n + 1];
+    let mut pred = vec![vec![usize::MAX; n]; n + 1];
+    d[0].iter_mut().for_each(|x| *x = 0);
+    for k in 1..=n {
+        for u in 0..n {
+            if d[k - 1][u] == INF {
+                continue;
+            }
+            for &v in &succ[u] {
+                let c = d[k - 1][u] + w[u];
+                if c < d[k][v] {
+                    d[k][v] = c;
+                    pred[k][v] = u;
+                }
+            }
+        }
+    }
+    // (num, den) of the best v, compared as fractions
+    let mut best: Option<(i64, i64, usize)> = None;
+    for v in 0..n {
+        if d[n][v] == INF {
+            continue;
+        }
+        let mut worst: Option<(i64, i64)> = None;
+        for k in 0..n {
+            if d[k][v] == INF {
+                continue;
+            }
+            let (num, den) = (d[n][v] - d[k][v], (n - k) as i64);
+            if worst.map_or(true, |(a, b)| num * b > a * den) {
+                worst = Some((num, den));
+            }
+        }
+        if let Some((num, den)) = worst {
+            if best.map_or(true, |(a, b, _)| num * b < a * den) {
+                best = Some((num, den, v));
+            }
+        }
+    }
+    let (_, _, v) = best?;
+    // the walk of n edges ending at v, backwards
+    let mut walk = vec![v];
+    let mut cur = v;
+    for k in (1..=n).rev() {
+        cur = pred[k][cur];
+        walk.push(cur);
+    }
+    walk.reverse();
+    least_cycle_on(&walk, w)
+}
+
+/// The simple cycle of least mean among those the walk `walk` closes.
+fn least_cycle_on(walk: &[usize], w: &[i64]) -> Option<CycleMean> {
+    let mut best: Option<CycleMean> = None;
+    for end in 0..walk.len() {
+        if let Some(start) = walk[..end].iter().rposition(|&x| x == walk[end]) {
+            let cycle = walk[start..end].to_vec();
+            let num: i64 = cycle.iter().map(|&u| w[u]).sum();
+            let den = cycle.len() as i64;
+            if best.as_ref().map_or(true, |b| num * b.den < b.num * den) {
+                best = Some(CycleMean { num, den, cycle });
+            }
+        }
+    }
+    best
+}
+
+/// The maximum mean cycle: the minimum of the negated weights.
+pub fn max_cycle_mean(succ: &[Vec<usize>], w: &[i64]) -> Option<CycleMean> {
+    let neg: Vec<i64> = w.iter().map(|x| -x).collect();
+    min_cycle_mean(succ, &neg).map(|c| CycleMean { num: -c.num, cycle: c.cycle, den: c.den })
+}
