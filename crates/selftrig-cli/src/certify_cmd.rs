@@ -114,7 +114,7 @@ pub fn timing(path: &Path, o: &CertifyOptions, t: &TimingArgs, format: Format) -
     let timing = pool.install(|| timing_table(&p, claim, &opts)).map_err(refused)?;
     let seconds = start.elapsed().as_secs_f64();
     if let Some(out) = &t.out {
-        write_atomic(out, &timing.file_json()?)?;
+        selftrig::report::files::write_file(out, timing.file_json()?.as_bytes()).map_err(|e| CliError::Timing(e.to_string()))?;
     }
     match format {
         Format::Json => {
@@ -225,13 +225,3 @@ fn left_out_text(timing: &selftrig::certify::timing::Timing) -> String {
     )
 }
 
-/// Write `text` to `path` whole or not at all (a temporary file beside it, renamed).
-fn write_atomic(path: &Path, text: &str) -> Result<(), CliError> {
-    let tmp = path.with_extension("partial");
-    let err = |e: std::io::Error| CliError::Timing(format!("cannot write {}: {e}", path.display()));
-    std::fs::write(&tmp, text).map_err(err)?;
-    std::fs::rename(&tmp, path).map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        err(e)
-    })
-}

@@ -19,7 +19,7 @@ pub fn traffic(path: &Path, strategy: &str, depth: usize, format: TrafficFormat,
         TrafficFormat::Dot => t.dot(),
     };
     match out {
-        Some(f) => std::fs::write(f, &text).map_err(|e| CliError::TrafficOut(format!("cannot write {}: {e}", f.display())))?,
+        Some(f) => selftrig::report::files::write_file(f, text.as_bytes()).map_err(|e| CliError::TrafficOut(e.to_string()))?,
         None => crate::stdout::print(&text)?,
     }
     if t.decided() {

@@ -89,3 +89,31 @@ fn bad_inputs_are_refused_with_their_messages() {
     let o = bin().arg("traffic").arg(&f).output().unwrap();
     assert_eq!(o.status.code(), Some(2), "a missing --strategy is a usage error");
 }
+
+/// `--out FILE` is all or nothing: on a full disk (the test hook fails writes after 100
+/// bytes) the command fails naming the file, an earlier file of that name is left as it was,
+/// and no partial file stays beside it.
+#[test]
+fn out_on_a_full_disk_leaves_the_earlier_file() {
+    let dir = tmpdir("traffic-full");
+    let f = file(&dir, SCENARIO);
+    let out = dir.join("model.json");
+    std::fs::write(&out, "earlier").unwrap();
+    let o = bin()
+        .arg("traffic")
+        .arg(&f)
+        .args(["--strategy", "petc", "--format", "json", "--out"])
+        .arg(&out)
+        .env("SELFTRIG_FAULT_FAIL_AFTER", "100")
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains(&format!("cannot write {}", out.display())), "{}", stderr(&o));
+    assert_eq!(std::fs::read_to_string(&out).unwrap(), "earlier");
+    let names: Vec<String> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    assert_eq!(names.len(), 2, "only the scenario and the earlier file: {names:?}");
+    let o = bin().arg("traffic").arg(&f).args(["--strategy", "petc", "--format", "json", "--out"]).arg(&out).output().unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let doc: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    assert_eq!(doc["kind"], "petc");
+}

@@ -4,7 +4,8 @@
 //! - `SELFTRIG_FAULT_SLOW_MS=N`: each line of `runs.jsonl` is written in two halves with an
 //!   `N` ms pause between them, so that a kill can land in the middle of a line;
 //! - `SELFTRIG_FAULT_FAIL_AFTER=B`: once the process has written `B` bytes into `runs.jsonl`
-//!   and the result files, every further write there fails as on a full disk (`ENOSPC`).
+//!   and the result files (also single files such as `certify --timing --out` and `traffic
+//!   --out`), every further write there fails as on a full disk (`ENOSPC`).
 //!
 //! Without them (as for every user) [`write`] is `write_all`.
 

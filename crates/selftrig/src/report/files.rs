@@ -417,6 +417,20 @@ impl Drop for Staging {
     }
 }
 
+/// Writes one file `path` with `bytes`, all or nothing: to a hidden file beside it
+/// (`.NAME.partial-PID`), then renamed over `path`; on any failure the hidden file is removed
+/// and `path` is as it was (a full disk leaves no half-written table or model).
+pub fn write_file(path: &Path, bytes: &[u8]) -> Result<(), WriteError> {
+    let err = |source| WriteError::Write { path: path.to_path_buf(), source };
+    let name = path.file_name().ok_or_else(|| err(std::io::Error::other("not a file name")))?;
+    let tmp = path.with_file_name(format!(".{}.partial-{}", name.to_string_lossy(), std::process::id()));
+    let done = super::fault::write_file(&tmp, bytes).and_then(|()| std::fs::rename(&tmp, path));
+    if done.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    done.map_err(err)
+}
+
 /// Writes `files` (names relative to `dir`) into `dir`, creating it, all or nothing
 /// ([`Staging`]); files of the same names are replaced.
 pub fn write_all(dir: &Path, files: &[(String, Vec<u8>)]) -> Result<(), WriteError> {
