@@ -11,6 +11,7 @@ mod errors;
 mod runs;
 mod sampler;
 mod shards;
+mod traffic;
 
 use pyo3::prelude::*;
 
@@ -27,5 +28,6 @@ fn _selftrig(m: &Bound<'_, PyModule>) -> PyResult<()> {
     design::register(m)?;
     sampler::register(m)?;
     shards::register(m)?;
+    traffic::register(m)?;
     Ok(())
 }

@@ -1,6 +1,7 @@
 """design, tune, verify, check and reproduce: the same documents as the command line's JSON."""
 
 import io
+import json
 import math
 
 import pytest
@@ -93,3 +94,51 @@ def test_reproduce_equals_cli(cli, tmp_path):
     pd = pytest.importorskip("pandas")
     t1 = pd.read_csv(io.StringIO(r["table1"]["csv"]))
     assert len(t1) == 8  # the paper's seven columns and the certified table
+
+
+PETC_LOOP = """
+name = "petc-loop"
+[model]
+states = ["x1", "x2"]
+inputs = ["u"]
+dynamics = ["x2", "-2*x1 + 3*x2 + u"]
+[controller]
+law = ["-2.5*x1 - 4*x2"]
+[simulation]
+horizon = 5.0
+[initial_conditions]
+points = [[1.0, 0.0]]
+[[strategy]]
+name = "petc"
+kind = "petc"
+period = 0.05
+heartbeat = 20
+rule = "relative"
+c = 0.3
+[[strategy]]
+name = "periodic"
+kind = "periodic"
+period = 0.05
+"""
+
+
+def test_traffic_equals_cli(cli, tmp_path):
+    """``Scenario.traffic`` is the document of ``selftrig traffic --format json``, and a
+    refusal raises ``SelftrigError`` with the command line's message."""
+    f = tmp_path / "loop.toml"
+    f.write_text(PETC_LOOP)
+    sc = selftrig.Scenario.load(f)
+    for depth in (1, 2):
+        code, out, err = cli("traffic", str(f), "--strategy", "petc", "--depth", str(depth), "--format", "json")
+        assert code in (0, 1), err
+        doc = sc.traffic("petc", depth=depth)
+        assert doc == json.loads(out)
+        assert (code == 0) == (doc["undecided"] == [])
+        assert {r["status"] for r in doc["regions"]} >= {"reachable", "unreachable"}
+    code, _, err = cli("traffic", str(f), "--strategy", "periodic")
+    assert code == 1
+    with pytest.raises(selftrig.SelftrigError) as e:
+        sc.traffic("periodic")
+    assert str(e.value).split(": ", 1)[1] in err
+    with pytest.raises(ValueError, match="depth must be at least 1"):
+        sc.traffic("petc", depth=0)

@@ -283,6 +283,22 @@ class Scenario:
         doc, _ = _selftrig.verify_doc(self._text, self._file, int(samples), int(paths), int(seed), threads)
         return json.loads(doc)
 
+    def traffic(self, strategy: str, depth: int = 1) -> Dict[str, Any]:
+        """The document of ``selftrig traffic --strategy NAME --depth L --format json``: the
+        traffic model of a ``petc`` strategy on a linear loop. ``regions`` (each ``k``, the
+        sequence of ``depth`` inter-sample times in periods, ``status``: ``reachable`` with a
+        simulated ``witness``, ``unreachable`` with its S-procedure ``certificate``, or
+        ``undecided``), ``transitions`` (``early``: the check at which a scheduler forces an
+        update, or ``None``), ``undecided``, ``average`` (the least and largest long-run
+        average interval over every edge not proved unreachable, with their cycles) and
+        ``model`` (what the abstraction covers). A strategy of another kind, a loop that is
+        not linear or a rule that is not quadratic raises ``SelftrigError`` naming it."""
+        if isinstance(depth, bool) or not isinstance(depth, int):
+            raise TypeError(f"depth must be an integer, got {depth!r}")
+        if depth < 1:
+            raise ValueError(f"depth must be at least 1, got {depth}")
+        return json.loads(_selftrig.traffic(self._text, self._file, str(strategy), depth, self._files))
+
     def __repr__(self) -> str:
         return f"Scenario({self.name!r}, {len(self.strategies)} strategies, {len(self.initial_conditions)} initial conditions)"
 
