@@ -22,6 +22,11 @@ pub const EXAMPLES: &[(&str, &str, &str)] = &[
         "the rigid body of Table 1 over a network (delays up to 0.2 ms, 10% packet loss, at most 2 in a row)",
         include_str!("../../../examples/rigid-body-network.toml"),
     ),
+    (
+        "batch-reactor-petc",
+        "ETCetera's batch reactor under periodic event-triggered control (h = 10 ms, heartbeat 20, its quadratic rule), for `selftrig traffic`",
+        include_str!("../../../examples/batch-reactor-petc.toml"),
+    ),
 ];
 
 /// The text of a built-in scenario.

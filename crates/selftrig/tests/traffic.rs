@@ -381,3 +381,49 @@ fn karp_matches_brute_force_on_small_graphs() {
         }
     }
 }
+
+#[path = "support/etcetera_batch_reactor.rs"]
+mod etcetera;
+
+/// The built-in `batch-reactor-petc` (ETCetera's linear PETC example) against ETCetera's own
+/// traffic model of it: the same regions (7 to 20 checks reachable, each with a simulated
+/// witness; 1 to 6 proved unreachable), and every transition witnessed here is one that
+/// ETCetera's conservative relaxation keeps (a witnessed transition it left out would mean that
+/// one of the two tools is wrong). Transitions that ETCetera keeps and this proves impossible
+/// are counted, as are those it excludes and this leaves undecided.
+#[test]
+fn the_batch_reactor_has_etceteras_regions_and_no_transition_it_excludes() {
+    let p = problem(selftrig::examples::example("batch-reactor-petc").unwrap());
+    let t = traffic(&p, "petc", &TrafficOptions::default()).unwrap();
+    let k_of = |id: usize| t.regions[id].k[0];
+    for r in &t.regions {
+        let want = if etcetera::REGIONS.contains(&r.k[0]) { RegionStatus::Reachable } else { RegionStatus::Unreachable };
+        assert_eq!(r.status, want, "region k = {:?}", r.k);
+    }
+    let undecided: Vec<(usize, usize, Option<u64>)> = t
+        .undecided
+        .iter()
+        .filter_map(|u| match u {
+            selftrig::traffic::Undecided::Transition { from, to, early } => Some((*from, *to, *early)),
+            _ => None,
+        })
+        .collect();
+    let (mut witnessed, mut tighter, mut looser) = (0, 0, 0);
+    for tr in &t.transitions {
+        let (k, i) = (k_of(tr.from), tr.early.unwrap_or(k_of(tr.from)));
+        let mask = etcetera::TRANSITIONS.iter().find(|e| (e.0, e.1) == (k, i)).map_or(0, |e| e.2);
+        for &to in &tr.to {
+            let kept = mask & (1 << k_of(to)) != 0;
+            if undecided.contains(&(tr.from, to, tr.early)) {
+                looser += usize::from(!kept);
+            } else {
+                witnessed += 1;
+                assert!(kept, "k = {k} sampled at check {i} -> k = {} is witnessed, yet ETCetera excludes it", k_of(to));
+            }
+        }
+        let ours: u32 = tr.to.iter().map(|&to| 1u32 << k_of(to)).sum();
+        tighter += (mask & !ours).count_ones();
+    }
+    eprintln!("batch reactor: {witnessed} transitions witnessed; {tighter} of ETCetera's proved impossible here; {looser} it excludes left undecided here");
+    assert!(witnessed > 100, "{witnessed} witnessed transitions");
+}
