@@ -101,6 +101,10 @@ fn convert_and_run(text: String) -> Result<(), TestCaseError> {
                 // honour (tolerance and step-size hangs are the integrator's own tests).
                 p.settings.horizon = p.settings.horizon.min(0.05);
                 p.settings.max_updates = p.settings.max_updates.min(2000);
+                // A plant made stiff by a huge parameter (`actual = 1e12`) takes the default
+                // 10^7 steps to its step cap: seconds, not a hang, but past the budget in a
+                // debug build on a loaded machine. The cap itself is the simulator's own test.
+                p.settings.max_steps = p.settings.max_steps.min(200_000);
                 p.settings.divergence_bound = p.settings.divergence_bound.min(1e6);
                 p.settings.tolerances.rtol = p.settings.tolerances.rtol.clamp(1e-10, 1e-3);
                 p.settings.tolerances.atol = p.settings.tolerances.atol.clamp(1e-12, 1e-3);
