@@ -136,6 +136,12 @@ fn timing_claim(p: &selftrig::scenario::Problem, o: &CertifyOptions, t: &TimingA
             CliError::Timing(format!("--rule `{r}`: expected `lebesgue:D` or `relative:C` with D, C positive numbers"))
         });
     }
+    if let Some(name) = o.strategy.as_deref() {
+        // A named strategy whose claim is refused says why (a `petc` or `dynamic` strategy).
+        if let Some(Err(why)) = p.strategies.iter().find(|s| s.name == name).map(Claim::of) {
+            return Err(CliError::Timing(format!("strategy `{name}`: {why}; give --rule")));
+        }
+    }
     let with: Vec<(String, Claim)> = p
         .strategies
         .iter()

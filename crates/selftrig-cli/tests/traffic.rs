@@ -117,3 +117,15 @@ fn out_on_a_full_disk_leaves_the_earlier_file() {
     let doc: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
     assert_eq!(doc["kind"], "petc");
 }
+
+/// `certify --timing --strategy NAME` for a `petc` strategy names why it has no claim to
+/// certify, instead of proving anything.
+#[test]
+fn certify_timing_of_a_petc_strategy_is_refused_by_name() {
+    let dir = tmpdir("traffic-certify");
+    let f = file(&dir, SCENARIO);
+    let o = bin().arg("certify").arg(&f).args(["--timing", "--radius", "1", "--strategy", "petc"]).output().unwrap();
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("strategy `petc`: kind `petc` is not certified"), "{}", stderr(&o));
+    assert!(stderr(&o).ends_with("; give --rule\n"), "{}", stderr(&o));
+}

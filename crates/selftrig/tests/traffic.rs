@@ -142,8 +142,8 @@ fn petc(name: &str, h: f64, kbar: u64, rule: &str) -> String {
 /// The petc test's loop: `A = [[0, 1], [-1.5, 3]]` (nominal `a`), `B = [0; 1]`, `K = [-2.5, -4]`.
 fn loop2(strategies: &str) -> (Problem, Mat, Mat) {
     let text = format!(
-        "name = \"l2\"\n[model]\nstates = [\"x1\", \"x2\"]\ninputs = [\"u\"]\ndisturbances = [\"w\"]\ndynamics = [\"x2\", \"-a*x1 + 3*x2 + u + w*x1\"]\n\
-         [model.parameters.a]\nnominal = 1.5\nactual = 2.0\n[disturbances.w]\nbound = 0.1\n\
+        "name = \"l2\"\n[model]\nstates = [\"x1\", \"x2\"]\ninputs = [\"u\"]\ndynamics = [\"x2\", \"-a*x1 + 3*x2 + u\"]\n\
+         [model.parameters.a]\nnominal = 1.5\nactual = 2.0\n\
          [controller]\nlaw = [\"-(1 + a)*x1 - 4*x2\"]\n[simulation]\nhorizon = 5.0\n[initial_conditions]\npoints = [[1.0, 0.0]]\n{strategies}"
     );
     (problem(&text), vec![vec![0.0, 1.0], vec![-1.5, 3.0]], vec![vec![0.0, 0.0], vec![-2.5, -4.0]])
@@ -257,7 +257,7 @@ fn two_state_loop_relative_and_quadratic_rules() {
     for name in ["rel", "quad"] {
         for depth in [1, 2] {
             let t = traffic(&p, name, &opts(depth)).unwrap();
-            assert!(t.model.contains("a = 1.5") && t.model.contains("disturbances (w) are 0"), "{}", t.model);
+            assert!(t.model.contains("a = 1.5") && t.model.contains("not the plant with the actual parameter values"), "{}", t.model);
             check_model(&p, &t, &known, 20_000);
             assert!(t.regions.iter().any(|r| r.status == RegionStatus::Unreachable), "{}", t.text());
             let avg = &t.average;
@@ -327,6 +327,17 @@ fn refusals_name_what_is_not_linear() {
     assert_eq!(
         traffic(&p, "per", &opts(1)).unwrap_err().to_string(),
         "strategy `per` is of kind `periodic`: traffic models are built for kind `petc` only (the rule checked every period, with a heartbeat)"
+    );
+    // What the simulator models and the traffic model does not: refused by name.
+    let with = |extra: &str| problem(&text("u", "-x1", "rule = \"relative\"\nc = 0.5").replacen("[simulation]", &format!("{extra}[simulation]"), 1));
+    assert_eq!(
+        traffic(&with("[network]\ndelay = 0.01\n"), "p", &opts(1)).unwrap_err().to_string(),
+        "a network (delay, loss, quantization, sampler site) (`network`) is not modelled by traffic models (they cover the undisturbed loop, sampled and applied at once): remove it to model the loop without it"
+    );
+    let disturbed = problem(&text("u + w", "-x1", "rule = \"relative\"\nc = 0.5").replacen("inputs = [\"u\"]\n", "inputs = [\"u\"]\ndisturbances = [\"w\"]\n", 1).replacen("[simulation]", "[disturbances.w]\nbound = 0.1\n[simulation]", 1));
+    assert_eq!(
+        traffic(&disturbed, "p", &opts(1)).unwrap_err().to_string(),
+        "a disturbance (`model.disturbances`) is not modelled by traffic models (they cover the undisturbed loop, sampled and applied at once): remove it to model the loop without it"
     );
     assert_eq!(traffic(&p, "p", &opts(0)).unwrap_err().to_string(), "the depth must be 1 to 6, got 0");
     assert_eq!(traffic(&p, "p", &opts(7)).unwrap_err().to_string(), "the depth must be 1 to 6, got 7");

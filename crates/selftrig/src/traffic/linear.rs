@@ -1,6 +1,6 @@
 //! The linear loop a traffic model is built on: `x' = A x + B u`, `u = K x_k`, read exactly
 //! from the model's expressions by the polynomial rule of [`Poly::from_ast`] (parameters at
-//! their nominal values, disturbances 0), and the rule as a quadratic form over `z = [x; x_k]`.
+//! their nominal values; a scenario with disturbances is refused before), and the rule as a quadratic form over `z = [x; x_k]`.
 
 use selftrig_expr::{parse, Interval, Poly};
 
@@ -55,9 +55,6 @@ pub fn extract(model: &Model, rule: &EventRule) -> Result<LinearLoop, TrafficErr
         let lookup = |s: &str| {
             if let Some(j) = names.iter().position(|v| v == s) {
                 return Some(Poly::var(nv, j));
-            }
-            if model.disturbances.iter().any(|d| d == s) {
-                return Some(Poly::zero(nv));
             }
             param(s, nv)
         };

@@ -4,8 +4,9 @@
 //! time.
 //!
 //! The model covers the *undisturbed nominal* loop `x' = A x + B u`, `u = K x_k` held, read
-//! exactly from the expressions ([`linear::extract`]: parameters at their nominal values,
-//! disturbances 0; anything not linear is refused, naming the expression and its term), with
+//! exactly from the expressions ([`linear::extract`]: parameters at their nominal values;
+//! anything not linear is refused, naming the expression and its term; a `[network]` or
+//! disturbances, which the simulator models, are refused by name), with
 //! a rule that is a quadratic form `z' S z` of `z = [x; x_k]` checked at `t_k + i h`,
 //! `i = 1..=kbar`. With `M_i` the map of `i` periods (`x(t_k + i h) = M_i x_k`) and
 //! `N_i = [M_i; I]' S [M_i; I]`, the inter-sample time of `x_k != 0` is the first `i < kbar`
@@ -76,6 +77,14 @@ pub enum TrafficError {
         name: String,
         /// Its kind.
         kind: String,
+    },
+    /// A feature of the scenario that the model does not cover (the simulator does).
+    #[error("{feature} (`{key}`) is not modelled by traffic models (they cover the undisturbed loop, sampled and applied at once): remove it to model the loop without it")]
+    NotModelled {
+        /// What.
+        feature: &'static str,
+        /// Its key.
+        key: &'static str,
     },
     /// A depth outside `1..=6`.
     #[error("the depth must be 1 to {MAX_DEPTH}, got {0}")]
@@ -256,6 +265,12 @@ pub fn traffic(p: &Problem, name: &str, o: &TrafficOptions) -> Result<Traffic, T
     if o.depth == 0 || o.depth > MAX_DEPTH {
         return Err(TrafficError::Depth(o.depth));
     }
+    if p.network.is_some() {
+        return Err(TrafficError::NotModelled { feature: "a network (delay, loss, quantization, sampler site)", key: "network" });
+    }
+    if !p.model.disturbances.is_empty() {
+        return Err(TrafficError::NotModelled { feature: "a disturbance", key: "model.disturbances" });
+    }
     let lp = linear::extract(&p.model, rule)?;
     let maps = maps::Maps::new(&lp, *period, *heartbeat);
     let levels = o.depth + 1;
@@ -294,12 +309,6 @@ fn model_text(p: &Problem, h: f64, kbar: u64, rule: &str) -> String {
         "the nominal linear loop x' = A x + B u, u = K x_k held, {}; the rule {rule} checked at t_k + i h exactly (h = {h} s, i = 1..{kbar}); states x_k != 0 (the regions are cones)",
         if params.is_empty() { "no parameters".to_string() } else { format!("parameters at their nominal values ({})", params.join(", ")) },
     );
-    if !p.model.disturbances.is_empty() {
-        out += &format!("; the disturbances ({}) are 0: the model does not cover a disturbed plant", p.model.disturbances.join(", "));
-    }
-    if p.network.is_some() {
-        out += "; without the scenario's [network] (no delay, loss or quantization)";
-    }
     if p.model.parameters.iter().any(|q| q.actual != q.nominal) {
         out += "; not the plant with the actual parameter values";
     }
