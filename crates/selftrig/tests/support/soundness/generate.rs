@@ -261,6 +261,10 @@ fn strategy(r: &mut Rng, spec: &Spec, est: &Estimates, mix: &Mix, i: usize) -> (
             let w = if wbar > 0.0 || r.chance(0.5) { r.log(1e-3, 1.0) * (wbar + 0.01 * est.f_max) } else { 0.0 };
             (Kind::IssGronwall { l: est.lip * r.log(0.3, 3.0), c, w }, h_rel)
         }
+        // Of index 2 mod 3, a `petc` strategy in place of the periodic one (one draw either
+        // way, so the random stream of the cases stays as it was): certify must refuse it.
+        _ if r.chance(0.5) && i % 3 == 2 => (Kind::Petc { period: h_dev / 4.0, heartbeat: 4, rule: Rule::Lebesgue(lim) }, h_dev),
+        _ if i % 3 == 2 => (Kind::Event { rule: Rule::Relative(c) }, h_rel),
         _ if r.chance(0.5) => (Kind::Periodic { period: h_dev }, h_dev),
         _ => (Kind::Event { rule: Rule::Relative(c) }, h_rel),
     };

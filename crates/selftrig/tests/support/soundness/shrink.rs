@@ -261,6 +261,10 @@ fn round_kind(k: &mut Kind, r: &dyn Fn(f64) -> f64) {
         Kind::IssGronwall { l, c, w } => (*l, *c, *w) = (r(*l), r(*c), r(*w)),
         Kind::Periodic { period } => *period = r(*period),
         Kind::Event { rule } => round_rule(rule, r),
+        Kind::Petc { period, rule, .. } => {
+            *period = r(*period);
+            round_rule(rule, r);
+        }
     }
 }
 

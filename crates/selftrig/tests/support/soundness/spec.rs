@@ -93,6 +93,8 @@ pub enum Kind {
     /// Kinds certify leaves alone (exercise its skip path).
     Periodic { period: f64 },
     Event { rule: Rule },
+    /// A kind certify refuses (`petc`): never proved.
+    Petc { period: f64, heartbeat: u64, rule: Rule },
 }
 
 /// A named strategy.
@@ -114,7 +116,7 @@ impl Strat {
             Kind::LebesgueStc { delta, .. } => Some(ClaimSpec::Deviation(*delta)),
             Kind::Homogeneous { rule: r, .. } => r.as_ref().map(rule),
             Kind::IssGronwall { c, .. } => Some(ClaimSpec::Relative(*c)),
-            Kind::Periodic { .. } | Kind::Event { .. } => None,
+            Kind::Periodic { .. } | Kind::Event { .. } | Kind::Petc { .. } => None,
         }
     }
 }
@@ -284,6 +286,7 @@ impl Strat {
             Kind::IssGronwall { l, c, w } => head("iss-gronwall") + &format!("L = {}\nc = {}\nW = {}\n", num(*l), num(*c), num(*w)),
             Kind::Periodic { period } => head("periodic") + &format!("period = {}\n", num(*period)),
             Kind::Event { rule } => head("event") + &rule_toml(rule),
+            Kind::Petc { period, heartbeat, rule } => head("petc") + &format!("period = {}\nheartbeat = {heartbeat}\n", num(*period)) + &rule_toml(rule),
         }
     }
 }
