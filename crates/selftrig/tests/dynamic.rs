@@ -18,7 +18,7 @@ use selftrig::batch::{group, run_all, run_jobs, BatchOptions};
 use selftrig::report::files::{RunFiles, RunOutput};
 use selftrig::scenario::{Problem, StrategyKind};
 use selftrig::sim::{Observer, SampleRecorder, Status};
-use support::{problem, refusal, FILE};
+use support::{problem, refused_in, FILE};
 
 // ---------------------------------------------------------------- the linear loop
 
@@ -410,22 +410,6 @@ fn check_describes_the_kind_and_the_proofs_pass_it_by() {
 }
 
 // ---------------------------------------------------------------- errors
-
-/// `strategy` (the body of one `[[strategy]]` table after a valid first one) is refused with
-/// exactly `FILE:line:col: `key`: message`, the position at `needle`'s `|` in the second table
-/// (`"|"`: the table's header).
-fn refused_in(text: &str, needle: &str, key: &str, message: &str) {
-    let e = refusal(text);
-    let header = text.match_indices("[[strategy]]").nth(1).unwrap().0;
-    let (before, after) = needle.split_once('|').expect("a needle with `|`");
-    let i = match needle {
-        "|" => header,
-        _ => header + text[header..].find(&format!("{before}{after}")).unwrap_or_else(|| panic!("`{needle}` not in the table")) + before.len(),
-    };
-    let line = text[..i].matches('\n').count() + 1;
-    let col = text[..i].rsplit('\n').next().unwrap().chars().count() + 1;
-    assert_eq!(e.to_string(), format!("{FILE}:{line}:{col}: `{key}`: {message}"), "{text}");
-}
 
 fn refused(strategy: &str, needle: &str, key: &str, message: &str) {
     refused_in(&linear(&format!("[[strategy]]\nname = \"ok\"\nkind = \"periodic\"\nperiod = 0.1\n[[strategy]]\n{strategy}\n")), needle, key, message);

@@ -13,7 +13,7 @@ mod support;
 
 use selftrig::scenario::{Problem, StrategyKind};
 use selftrig::sim::SampleRecorder;
-use support::{problem, refusal, FILE};
+use support::{problem, refused_in};
 
 // ---------------------------------------------------------------- the linear loop
 
@@ -359,17 +359,7 @@ fn a_quadratic_rule_that_holds_at_the_sample_ends_the_event_run_zeno() {
 /// the second table: `"period = |0.0"` points at the `0.0` after `period = `, `"|"` at the
 /// table's `[[strategy]]` header (an error of a missing key).
 fn refused(strategy: &str, needle: &str, key: &str, message: &str) {
-    let text = linear(&format!("[[strategy]]\nname = \"ok\"\nkind = \"periodic\"\nperiod = 0.1\n[[strategy]]\n{strategy}\n"));
-    let e = refusal(&text);
-    let header = text.match_indices("[[strategy]]").nth(1).unwrap().0;
-    let (before, after) = needle.split_once('|').expect("a needle with `|`");
-    let i = match needle {
-        "|" => header,
-        _ => header + text[header..].find(&format!("{before}{after}")).unwrap_or_else(|| panic!("`{needle}` not in the table")) + before.len(),
-    };
-    let line = text[..i].matches('\n').count() + 1;
-    let col = text[..i].rsplit('\n').next().unwrap().chars().count() + 1;
-    assert_eq!(e.to_string(), format!("{FILE}:{line}:{col}: `{key}`: {message}"), "{strategy}");
+    refused_in(&linear(&format!("[[strategy]]\nname = \"ok\"\nkind = \"periodic\"\nperiod = 0.1\n[[strategy]]\n{strategy}\n")), needle, key, message);
 }
 
 const GOOD_Q: &str = "[[0.91, 0.0, -1.0, 0.0], [0.0, 0.91, 0.0, -1.0], [-1.0, 0.0, 1.0, 0.0], [0.0, -1.0, 0.0, 1.0]]";

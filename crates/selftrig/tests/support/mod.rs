@@ -21,3 +21,19 @@ pub fn problem(text: &str) -> Problem {
 pub fn refusal(text: &str) -> ScenarioError {
     from_str(text, FILE).expect_err("refused")
 }
+
+/// The scenario `text` is refused with exactly `FILE:line:col: `key`: message`, an error of
+/// its second `[[strategy]]` table: the position at `needle`'s `|` in that table
+/// (`"period = |0.0"`: the `0.0`), or its header for `"|"` (a missing key).
+pub fn refused_in(text: &str, needle: &str, key: &str, message: &str) {
+    let e = refusal(text);
+    let header = text.match_indices("[[strategy]]").nth(1).unwrap().0;
+    let (before, after) = needle.split_once('|').expect("a needle with `|`");
+    let i = match needle {
+        "|" => header,
+        _ => header + text[header..].find(&format!("{before}{after}")).unwrap_or_else(|| panic!("`{needle}` not in the table")) + before.len(),
+    };
+    let line = text[..i].matches('\n').count() + 1;
+    let col = text[..i].rsplit('\n').next().unwrap().chars().count() + 1;
+    assert_eq!(e.to_string(), format!("{FILE}:{line}:{col}: `{key}`: {message}"), "{text}");
+}
