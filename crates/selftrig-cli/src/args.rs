@@ -30,6 +30,18 @@ pub enum TrafficFormat {
     Json,
     /// A Graphviz digraph of the regions and transitions.
     Dot,
+    /// UPPAAL's XML: one timed automaton, a clock guard per edge.
+    Uppaal,
+}
+
+/// The abstraction of `traffic`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum TrafficKind {
+    /// Regions of x_k by their inter-sample times (a petc strategy on a linear loop).
+    Petc,
+    /// Cells of |x_k| <= R with certified timing and validated transitions (an event or
+    /// petc strategy with a lebesgue or relative rule, on any plant).
+    Timing,
 }
 
 /// The options of `run`.
@@ -311,19 +323,34 @@ pub enum Command {
         #[arg(long, value_enum, default_value_t = Format::Table)]
         format: Format,
     },
-    /// Build the traffic model of a PETC strategy on a linear loop: the regions of x_k by
-    /// their next DEPTH inter-sample times (reachable with a simulated witness, unreachable
-    /// with an S-procedure certificate, or undecided), the transitions between them, and the
-    /// extreme cycle means of the inter-sample time. Exit status 0 when nothing is undecided.
+    /// Build the traffic model of a strategy: for a petc strategy on a linear loop, the
+    /// regions of x_k by their next DEPTH inter-sample times (reachable with a simulated
+    /// witness, unreachable with an S-procedure certificate, or undecided); for an event or
+    /// petc rule on any plant (--kind timing), the cells of |x_k| <= R with certified timing
+    /// and the cells the next sample can fall in. Also the transitions and the extreme cycle
+    /// means of the inter-sample time. Exit status 0 when nothing is undecided.
     Traffic {
         /// The scenario file (TOML).
         scenario: PathBuf,
-        /// The petc strategy.
+        /// The strategy (kind petc or event).
         #[arg(long, value_name = "NAME")]
         strategy: String,
-        /// Length of the sequences of inter-sample times a region is named by (1 to 6).
+        /// The abstraction (default: petc for a petc strategy, timing for an event one).
+        #[arg(long, value_enum)]
+        kind: Option<TrafficKind>,
+        /// Length of the sequences of inter-sample times a region is named by (1 to 6; petc).
         #[arg(long, value_name = "L", default_value_t = 1)]
         depth: usize,
+        /// Radius R of the region |x_k| <= R of the cells (timing).
+        #[arg(long, value_name = "R")]
+        radius: Option<f64>,
+        /// Bisections of each orthant of [-R, R]^n (timing: 2^n 2^D cells before those
+        /// outside the ball are dropped).
+        #[arg(long, value_name = "D", default_value_t = 4)]
+        bisections: u32,
+        /// The longest time the timing of an event rule is searched for, in seconds.
+        #[arg(long, value_name = "SECONDS", default_value_t = 1.0)]
+        cap: f64,
         /// Output format.
         #[arg(long, value_enum, default_value_t = TrafficFormat::Text)]
         format: TrafficFormat,

@@ -68,7 +68,10 @@ pub fn dispatch(cmd: Command) -> Result<(), CliError> {
             }
         }
         Command::Reproduce { out, threads, quiet } => reproduce(&out, threads.map(usize::from), quiet),
-        Command::Traffic { scenario, strategy, depth, format, out } => crate::traffic_cmd::traffic(&scenario, &strategy, depth, format, out.as_deref()),
+        Command::Traffic { scenario, strategy, kind, depth, radius, bisections, cap, format, out } => {
+            let o = crate::traffic_cmd::options(kind, depth, radius, bisections, cap);
+            crate::traffic_cmd::traffic(&scenario, &strategy, &o, format, out.as_deref())
+        }
         Command::Check { scenario } => {
             let p = load(&scenario)?;
             print(&report::describe(&p, &scenario))

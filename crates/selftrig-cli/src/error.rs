@@ -164,7 +164,7 @@ impl CliError {
                 format!("{}: --depth must be 1 to {}, got {d}", path.display(), selftrig::traffic::MAX_DEPTH)
             }
             CliError::Traffic { path, source } => format!("{}: {source}", path.display()),
-            CliError::Undecided(n) => format!("{n} regions or transitions are undecided (listed in the model, kept in its graph)"),
+            CliError::Undecided(n) => format!("{n} regions, cells or transitions are undecided (listed in the model)"),
             CliError::Batch(e) => e.to_string(),
             CliError::Reproduce(e) => e.to_string(),
             CliError::NoExample { name } => {

@@ -4,18 +4,37 @@
 use crate::errors::{guard, selftrig_error};
 use crate::runs::parse_with;
 use pyo3::prelude::*;
-use selftrig::traffic::{traffic as build, TrafficOptions};
+use selftrig::traffic::{build, Kind, TrafficOptions};
 use std::collections::BTreeMap;
 
-/// The traffic model of the `petc` strategy `strategy` at `depth` (the JSON document of the
-/// command line). A refusal (not a `petc` strategy, a loop or rule that is not linear or
-/// quadratic, a depth out of range) raises `SelftrigError` with the command line's message.
+/// The traffic model of the strategy `strategy` (the JSON document of the command line):
+/// `kind` `"petc"` (regions of a `petc` strategy on a linear loop, `depth`) or `"timing"`
+/// (cells of `|x_k| <= radius` with certified timing, `bisections`, `cap`); `None` chooses by
+/// the strategy's kind. A refusal raises `SelftrigError` with the command line's message.
 #[pyfunction]
-#[pyo3(signature = (text, file, strategy, depth=1, files=None))]
-fn traffic(py: Python<'_>, text: &str, file: &str, strategy: &str, depth: usize, files: Option<BTreeMap<String, String>>) -> PyResult<String> {
+#[pyo3(signature = (text, file, strategy, depth=1, kind=None, radius=None, bisections=4, cap=1.0, files=None))]
+#[allow(clippy::too_many_arguments)]
+fn traffic(
+    py: Python<'_>,
+    text: &str,
+    file: &str,
+    strategy: &str,
+    depth: usize,
+    kind: Option<&str>,
+    radius: Option<f64>,
+    bisections: u32,
+    cap: f64,
+    files: Option<BTreeMap<String, String>>,
+) -> PyResult<String> {
     guard(|| {
+        let kind = match kind {
+            None => None,
+            Some("petc") => Some(Kind::Petc),
+            Some("timing") => Some(Kind::Timing),
+            Some(other) => return Err(pyo3::exceptions::PyValueError::new_err(format!("kind must be \"petc\" or \"timing\", got {other:?}"))),
+        };
         let p = parse_with(py, text, file, files.as_ref())?;
-        let o = TrafficOptions { depth, ..TrafficOptions::default() };
+        let o = TrafficOptions { kind, depth, radius, bisections, cap, ..TrafficOptions::default() };
         let t = py.detach(|| build(&p, strategy, &o)).map_err(|e| selftrig_error(format!("{file}: {e}")))?;
         serde_json::to_string(&t).map_err(selftrig_error)
     })

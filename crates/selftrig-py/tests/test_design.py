@@ -142,3 +142,25 @@ def test_traffic_equals_cli(cli, tmp_path):
     assert str(e.value).split(": ", 1)[1] in err
     with pytest.raises(ValueError, match="depth must be at least 1"):
         sc.traffic("petc", depth=0)
+
+
+def test_timing_traffic_equals_cli(cli, tmp_path):
+    """``Scenario.traffic(kind="timing", radius=...)`` is the document of ``selftrig traffic
+    --kind timing --radius R --format json``: cells with certified windows that the
+    simulator's interval from each witness lies in; a missing radius and a bad kind are
+    refused."""
+    f = tmp_path / "loop.toml"
+    f.write_text(PETC_LOOP)
+    sc = selftrig.Scenario.load(f)
+    code, out, err = cli("traffic", str(f), "--strategy", "petc", "--kind", "timing", "--radius", "1", "--bisections", "2", "--format", "json")
+    assert code in (0, 1), err
+    doc = sc.traffic("petc", kind="timing", radius=1.0, bisections=2)
+    assert doc == json.loads(out)
+    assert doc["kind"] == "timing" and doc["time_unit"] == 0.05 and len(doc["regions"]) == 16
+    for c in doc["regions"]:
+        lo, hi = c["window"]
+        assert c["units"][1] == 20 and lo <= c["witness"]["tau"] <= hi + 1e-9, c
+    with pytest.raises(selftrig.SelftrigError, match="needs the radius"):
+        sc.traffic("petc", kind="timing")
+    with pytest.raises(ValueError, match="kind must be"):
+        sc.traffic("petc", kind="regions")

@@ -313,11 +313,11 @@ fn refusals_name_what_is_not_linear() {
     let err = |d: &str, l: &str, r: &str| traffic(&problem(&text(d, l, r)), "p", &opts(1)).unwrap_err().to_string();
     assert_eq!(
         err("x1*x2 + u", "-x1", "rule = \"relative\"\nc = 0.5"),
-        "dynamics[1] `x1*x2 + u` is not linear in the states and inputs: it has a term of degree 2, `x1*x2`; traffic models need a linear plant and a linear law"
+        "dynamics[1] `x1*x2 + u` is not linear in the states and inputs: it has a term of degree 2, `x1*x2`; the `petc` abstraction needs a linear plant and a linear law (a timing abstraction, kind `timing`, takes any plant and a lebesgue or relative rule)"
     );
     assert_eq!(
         err("u", "-sin(x1)", "rule = \"relative\"\nc = 0.5"),
-        "controller[0] `-sin(x1)` is not linear in the states: it is not polynomial: `sin(x1)` applies `sin` to `x1`, which is not a constant; traffic models need a linear plant and a linear law"
+        "controller[0] `-sin(x1)` is not linear in the states: it is not polynomial: `sin(x1)` applies `sin` to `x1`, which is not a constant; the `petc` abstraction needs a linear plant and a linear law (a timing abstraction, kind `timing`, takes any plant and a lebesgue or relative rule)"
     );
     assert!(err("u + 1", "-x1", "rule = \"relative\"\nc = 0.5").contains("it has a constant term, `1`"));
     assert!(err("u", "-x1", "rule = \"lebesgue\"\ndelta = 0.1").starts_with("the lebesgue rule |x_k - x|^2 - delta^2 is not homogeneous"));
@@ -326,7 +326,7 @@ fn refusals_name_what_is_not_linear() {
     assert_eq!(traffic(&p, "nope", &opts(1)).unwrap_err().to_string(), "no strategy named `nope`; the scenario has: p, per");
     assert_eq!(
         traffic(&p, "per", &opts(1)).unwrap_err().to_string(),
-        "strategy `per` is of kind `periodic`: traffic models are built for kind `petc` only (the rule checked every period, with a heartbeat)"
+        "strategy `per` is of kind `periodic`: the `petc` abstraction is built for kind `petc` (the rule checked every period, with a heartbeat); `--kind timing` builds a timing abstraction of an `event` or `petc` rule"
     );
     // What the simulator models and the traffic model does not: refused by name.
     let with = |extra: &str| problem(&text("u", "-x1", "rule = \"relative\"\nc = 0.5").replacen("[simulation]", &format!("{extra}[simulation]"), 1));
@@ -367,20 +367,22 @@ fn simple_cycles(succ: &[Vec<usize>]) -> Vec<Vec<usize>> {
 fn karp_matches_brute_force_on_small_graphs() {
     let mut rng = selftrig::sampling::SplitMix64(5);
     for case in 0..300 {
-        let n = 1 + (rng.next_u64() % 6) as usize;
+        let n = 1 + (rng.next_u64() % 8) as usize;
         let succ: Vec<Vec<usize>> = (0..n).map(|_| (0..n).filter(|_| rng.uniform() < 0.35).collect()).collect();
         let w: Vec<i64> = (0..n).map(|_| 1 + (rng.next_u64() % 9) as i64).collect();
         let cycles = simple_cycles(&succ);
         let mean = |c: &[usize]| c.iter().map(|&u| w[u]).sum::<i64>() as f64 / c.len() as f64;
-        let lo = karp::min_cycle_mean(&succ, &w);
-        let hi = karp::max_cycle_mean(&succ, &w);
+        let got = [
+            (karp::min_cycle_mean(&succ, &w), karp::max_cycle_mean(&succ, &w)),
+            (karp::min_cycle_mean_by_components(&succ, &w), karp::max_cycle_mean_by_components(&succ, &w)),
+        ];
         if cycles.is_empty() {
-            assert!(lo.is_none() && hi.is_none(), "case {case}");
+            assert!(got.iter().all(|(lo, hi)| lo.is_none() && hi.is_none()), "case {case}");
             continue;
         }
         let bl = cycles.iter().map(|c| mean(c)).fold(f64::INFINITY, f64::min);
         let bh = cycles.iter().map(|c| mean(c)).fold(f64::NEG_INFINITY, f64::max);
-        for (got, want) in [(lo.unwrap(), bl), (hi.unwrap(), bh)] {
+        for (got, want) in got.into_iter().flat_map(|(lo, hi)| [(lo.unwrap(), bl), (hi.unwrap(), bh)]) {
             assert!((got.num as f64 / got.den as f64 - want).abs() < 1e-12, "case {case}: {got:?} vs {want} {succ:?} {w:?}");
             // the cycle is one of the graph's and has that mean
             let c = &got.cycle;

@@ -283,21 +283,44 @@ class Scenario:
         doc, _ = _selftrig.verify_doc(self._text, self._file, int(samples), int(paths), int(seed), threads)
         return json.loads(doc)
 
-    def traffic(self, strategy: str, depth: int = 1) -> Dict[str, Any]:
-        """The document of ``selftrig traffic --strategy NAME --depth L --format json``: the
-        traffic model of a ``petc`` strategy on a linear loop. ``regions`` (each ``k``, the
-        sequence of ``depth`` inter-sample times in periods, ``status``: ``reachable`` with a
-        simulated ``witness``, ``unreachable`` with its S-procedure ``certificate``, or
-        ``undecided``), ``transitions`` (``early``: the check at which a scheduler forces an
-        update, or ``None``), ``undecided``, ``average`` (the least and largest long-run
-        average interval over every edge not proved unreachable, with their cycles) and
-        ``model`` (what the abstraction covers). A strategy of another kind, a loop that is
-        not linear or a rule that is not quadratic raises ``SelftrigError`` naming it."""
+    def traffic(
+        self,
+        strategy: str,
+        depth: int = 1,
+        kind: Optional[str] = None,
+        radius: Optional[float] = None,
+        bisections: int = 4,
+        cap: float = 1.0,
+    ) -> Dict[str, Any]:
+        """The document of ``selftrig traffic --strategy NAME --format json``.
+
+        ``kind="petc"`` (the default for a ``petc`` strategy): the regions of a ``petc``
+        strategy on a linear loop by their next ``depth`` inter-sample times, in periods.
+        ``regions`` (each ``k`` and ``status``: ``reachable`` with a simulated ``witness``,
+        ``unreachable`` with its S-procedure ``certificate``, or ``undecided``),
+        ``transitions`` (``early``: the check at which a scheduler forces an update, or
+        ``None``), ``undecided``, ``average`` (the least and largest long-run average
+        interval over every edge not proved unreachable, with their cycles) and ``model``.
+
+        ``kind="timing"`` (the default for an ``event`` strategy): the cells of
+        ``|x_k| <= radius`` (``bisections`` of each orthant), each with its certified
+        ``tau_lo``, ``tau_hi``, ``window`` (when the next sample can be) and simulated
+        ``witness``; ``transitions`` to the cells the next sample can fall in (a validated
+        enclosure); ``cap`` is the longest time an ``event`` rule's timing is searched for.
+
+        A strategy the abstraction does not cover, a loop that is not linear (``petc``), a
+        missing ``radius`` (``timing``) raise ``SelftrigError`` naming it."""
         if isinstance(depth, bool) or not isinstance(depth, int):
             raise TypeError(f"depth must be an integer, got {depth!r}")
         if depth < 1:
             raise ValueError(f"depth must be at least 1, got {depth}")
-        return json.loads(_selftrig.traffic(self._text, self._file, str(strategy), depth, self._files))
+        if isinstance(bisections, bool) or not isinstance(bisections, int) or bisections < 0:
+            raise ValueError(f"bisections must be a non-negative integer, got {bisections!r}")
+        doc = _selftrig.traffic(
+            self._text, self._file, str(strategy), depth, kind,
+            None if radius is None else float(radius), bisections, float(cap), self._files,
+        )
+        return json.loads(doc)
 
     def __repr__(self) -> str:
         return f"Scenario({self.name!r}, {len(self.strategies)} strategies, {len(self.initial_conditions)} initial conditions)"

@@ -33,6 +33,7 @@ pub mod field;
 mod judge;
 pub mod network;
 pub mod origin;
+pub mod reach;
 pub mod timing;
 pub mod witness;
 

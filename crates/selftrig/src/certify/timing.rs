@@ -288,11 +288,18 @@ fn build(problem: &Problem, claim: Claim, o: &TimingOptions) -> Timing {
 
 /// The boxes of the partition that meet the ball.
 fn partition(n: usize, o: &TimingOptions) -> Vec<Vec<Interval>> {
-    let mut boxes = super::bnb::orthants(n, o.radius);
-    for _ in 0..o.depth {
+    let mut boxes = cube_partition(n, o.radius, o.depth);
+    boxes.retain(|b| norm(b).lo <= o.radius);
+    boxes
+}
+
+/// The partition of the cube `[-radius, radius]^n`: each orthant bisected `depth` times (the
+/// widest side each time); a table's boxes are those of it that meet the ball.
+pub(crate) fn cube_partition(n: usize, radius: f64, depth: u32) -> Vec<Vec<Interval>> {
+    let mut boxes = super::bnb::orthants(n, radius);
+    for _ in 0..depth {
         boxes = boxes.iter().flat_map(|b| super::bnb::bisect(b)).collect();
     }
-    boxes.retain(|b| norm(b).lo <= o.radius);
     boxes
 }
 

@@ -97,3 +97,82 @@ pub fn max_cycle_mean(succ: &[Vec<usize>], w: &[i64]) -> Option<CycleMean> {
     let neg: Vec<i64> = w.iter().map(|x| -x).collect();
     min_cycle_mean(succ, &neg).map(|c| CycleMean { num: -c.num, cycle: c.cycle, den: c.den })
 }
+
+/// The strongly connected components of `succ` (Kosaraju's algorithm, iterative), each a list
+/// of nodes.
+pub fn components(succ: &[Vec<usize>]) -> Vec<Vec<usize>> {
+    let n = succ.len();
+    let mut seen = vec![false; n];
+    let mut order = Vec::with_capacity(n);
+    for s in 0..n {
+        if seen[s] {
+            continue;
+        }
+        seen[s] = true;
+        let mut stack = vec![(s, 0usize)];
+        while let Some(top) = stack.last_mut() {
+            let u = top.0;
+            if top.1 < succ[u].len() {
+                let v = succ[u][top.1];
+                top.1 += 1;
+                if !seen[v] {
+                    seen[v] = true;
+                    stack.push((v, 0));
+                }
+            } else {
+                order.push(u);
+                stack.pop();
+            }
+        }
+    }
+    let mut pred = vec![Vec::new(); n];
+    for (u, vs) in succ.iter().enumerate() {
+        vs.iter().for_each(|&v| pred[v].push(u));
+    }
+    let mut comp = vec![usize::MAX; n];
+    let mut out: Vec<Vec<usize>> = Vec::new();
+    for &s in order.iter().rev() {
+        if comp[s] != usize::MAX {
+            continue;
+        }
+        let id = out.len();
+        comp[s] = id;
+        let (mut members, mut stack) = (vec![s], vec![s]);
+        while let Some(u) = stack.pop() {
+            for &v in &pred[u] {
+                if comp[v] == usize::MAX {
+                    comp[v] = id;
+                    members.push(v);
+                    stack.push(v);
+                }
+            }
+        }
+        out.push(members);
+    }
+    out
+}
+
+/// [`min_cycle_mean`] computed on each strongly connected component (every cycle lies in
+/// one), so that its `n^2` table is of the largest component, not of the graph.
+pub fn min_cycle_mean_by_components(succ: &[Vec<usize>], w: &[i64]) -> Option<CycleMean> {
+    let mut best: Option<CycleMean> = None;
+    let mut local = vec![usize::MAX; succ.len()];
+    for members in components(succ) {
+        members.iter().enumerate().for_each(|(i, &u)| local[u] = i);
+        let sub: Vec<Vec<usize>> = members.iter().map(|&u| succ[u].iter().filter(|&&v| local[v] < members.len() && members[local[v]] == v).map(|&v| local[v]).collect()).collect();
+        let ws: Vec<i64> = members.iter().map(|&u| w[u]).collect();
+        if let Some(c) = min_cycle_mean(&sub, &ws) {
+            if best.as_ref().map_or(true, |b| (c.num as i128) * (b.den as i128) < (b.num as i128) * (c.den as i128)) {
+                best = Some(CycleMean { cycle: c.cycle.iter().map(|&i| members[i]).collect(), ..c });
+            }
+        }
+        members.iter().for_each(|&u| local[u] = usize::MAX);
+    }
+    best
+}
+
+/// [`max_cycle_mean`] on each strongly connected component.
+pub fn max_cycle_mean_by_components(succ: &[Vec<usize>], w: &[i64]) -> Option<CycleMean> {
+    let neg: Vec<i64> = w.iter().map(|x| -x).collect();
+    min_cycle_mean_by_components(succ, &neg).map(|c| CycleMean { num: -c.num, cycle: c.cycle, den: c.den })
+}

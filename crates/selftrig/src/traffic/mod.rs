@@ -27,6 +27,8 @@ pub mod maps;
 mod early;
 mod render;
 pub mod search;
+pub mod timing;
+mod uppaal;
 
 use serde::Serialize;
 
@@ -42,20 +44,41 @@ use crate::strategy::Strategy;
 /// The deepest sequences a model is built for.
 pub const MAX_DEPTH: usize = 6;
 
+/// The abstraction built.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Kind {
+    /// Regions of `x_k` by their sequences of inter-sample times (a `petc` strategy on a
+    /// linear loop).
+    Petc,
+    /// Cells of `x_k` with certified timing and validated transitions (an `event` or `petc`
+    /// strategy with a `lebesgue` or `relative` rule, on any plant): [`timing`].
+    Timing,
+}
+
 /// What to build.
 #[derive(Debug, Clone)]
 pub struct TrafficOptions {
-    /// Length `L` of the sequences of inter-sample times a region is named by (1..=6).
+    /// The abstraction; `None`: `petc` for a `petc` strategy, `timing` for an `event` one.
+    pub kind: Option<Kind>,
+    /// Length `L` of the sequences of inter-sample times a region is named by (1..=6;
+    /// `petc` only).
     pub depth: usize,
-    /// Directions sampled on the unit sphere.
+    /// Directions sampled on the unit sphere (`petc`).
     pub samples: usize,
-    /// Seed of the random half of the directions and of the refinement.
+    /// Seed of the random half of the directions and of the refinement (`petc`).
     pub seed: u64,
+    /// The partition of a `timing` abstraction; its radius is required there.
+    pub radius: Option<f64>,
+    /// Bisections of each orthant (`timing`).
+    pub bisections: u32,
+    /// The longest time searched for an `event` rule's timing \[s\].
+    pub cap: f64,
 }
 
 impl Default for TrafficOptions {
     fn default() -> Self {
-        TrafficOptions { depth: 1, samples: 4000, seed: 1 }
+        TrafficOptions { kind: None, depth: 1, samples: 4000, seed: 1, radius: None, bisections: 4, cap: 1.0 }
     }
 }
 
@@ -70,8 +93,8 @@ pub enum TrafficError {
         /// The scenario's strategies.
         names: Vec<String>,
     },
-    /// A strategy that is not PETC.
-    #[error("strategy `{name}` is of kind `{kind}`: traffic models are built for kind `petc` only (the rule checked every period, with a heartbeat)")]
+    /// A strategy that is not PETC, for a `petc` abstraction.
+    #[error("strategy `{name}` is of kind `{kind}`: the `petc` abstraction is built for kind `petc` (the rule checked every period, with a heartbeat); `--kind timing` builds a timing abstraction of an `event` or `petc` rule")]
     NotPetc {
         /// The strategy.
         name: String,
@@ -86,11 +109,39 @@ pub enum TrafficError {
         /// Its key.
         key: &'static str,
     },
+    /// A strategy without a rule, for a `timing` abstraction.
+    #[error("strategy `{name}` is of kind `{kind}`, which has no rule: traffic models are built for kinds `petc` and `event`")]
+    NoRule {
+        /// The strategy.
+        name: String,
+        /// Its kind.
+        kind: String,
+    },
+    /// A rule the timing search does not bound.
+    #[error("strategy `{name}`: a timing abstraction is built for the `lebesgue` and `relative` rules (the ones certify --timing bounds); its rule is `custom` or `quadratic`")]
+    TimingRule {
+        /// The strategy.
+        name: String,
+    },
+    /// No radius for a `timing` abstraction.
+    #[error("a timing abstraction needs the radius R of the region |x_k| <= R (--radius)")]
+    NoRadius,
+    /// Too many cells.
+    #[error("{cells} cells, more than the limit of {limit} for a timing abstraction: give fewer bisections")]
+    TooManyCells {
+        /// The partition's boxes.
+        cells: u64,
+        /// The limit.
+        limit: usize,
+    },
+    /// The timing table refused (radius, cap, network, nothing proved).
+    #[error("{0}")]
+    Timing(crate::certify::timing::TimingError),
     /// A depth outside `1..=6`.
     #[error("the depth must be 1 to {MAX_DEPTH}, got {0}")]
     Depth(usize),
     /// An expression that is not linear.
-    #[error("{what} `{expr}` is not linear in {over}: {why}; traffic models need a linear plant and a linear law")]
+    #[error("{what} `{expr}` is not linear in {over}: {why}; the `petc` abstraction needs a linear plant and a linear law (a timing abstraction, kind `timing`, takes any plant and a lebesgue or relative rule)")]
     NotLinear {
         /// `dynamics[i]` or `controller[j]`.
         what: String,
@@ -177,6 +228,23 @@ pub enum Undecided {
         /// The forced check, or `null`.
         early: Option<u64>,
     },
+    /// A cell of a timing abstraction without timing or with successors not all known.
+    Cell {
+        /// Its id.
+        id: usize,
+        /// Why.
+        why: String,
+    },
+}
+
+impl Undecided {
+    /// The region, the transition's source, or the cell.
+    pub fn id(&self) -> usize {
+        match self {
+            Undecided::Region { id, .. } | Undecided::Cell { id, .. } => *id,
+            Undecided::Transition { from, .. } => *from,
+        }
+    }
 }
 
 /// The extreme cycle means of the inter-sample time [s] over a transition graph.
@@ -251,13 +319,82 @@ impl Traffic {
     }
 }
 
-/// Builds the traffic model of the strategy `name` of `p`.
-pub fn traffic(p: &Problem, name: &str, o: &TrafficOptions) -> Result<Traffic, TrafficError> {
-    let s = p
-        .strategies
+/// A traffic model of either kind; its JSON is the model's (each has `"kind"`).
+#[derive(Debug, Clone, Serialize)]
+#[serde(untagged)]
+pub enum Model {
+    /// Regions of a `petc` strategy on a linear loop.
+    Petc(Traffic),
+    /// Cells with timing.
+    Timing(timing::TimingTraffic),
+}
+
+impl Model {
+    /// What is undecided.
+    pub fn undecided(&self) -> &[Undecided] {
+        match self {
+            Model::Petc(t) => &t.undecided,
+            Model::Timing(t) => &t.undecided,
+        }
+    }
+
+    /// Nothing undecided.
+    pub fn decided(&self) -> bool {
+        self.undecided().is_empty()
+    }
+
+    /// The report as text.
+    pub fn text(&self) -> String {
+        match self {
+            Model::Petc(t) => render::text(t),
+            Model::Timing(t) => render::timing_text(t),
+        }
+    }
+
+    /// The Graphviz digraph.
+    pub fn dot(&self) -> String {
+        match self {
+            Model::Petc(t) => render::dot(t),
+            Model::Timing(t) => render::timing_dot(t),
+        }
+    }
+
+    /// UPPAAL's XML: one timed automaton (see [`uppaal`]).
+    pub fn uppaal(&self) -> String {
+        match self {
+            Model::Petc(t) => uppaal::petc(t),
+            Model::Timing(t) => uppaal::timing(t),
+        }
+    }
+}
+
+/// Builds the traffic model of the strategy `name` of `p`: the abstraction `o.kind`, by
+/// default `petc` for a `petc` strategy and `timing` otherwise.
+pub fn build(p: &Problem, name: &str, o: &TrafficOptions) -> Result<Model, TrafficError> {
+    let s = strategy(p, name)?;
+    let kind = o.kind.unwrap_or(if s.kind == StrategyKind::Petc { Kind::Petc } else { Kind::Timing });
+    match kind {
+        Kind::Petc => traffic(p, name, o).map(Model::Petc),
+        Kind::Timing => {
+            timing::rule_of(s)?;
+            let radius = o.radius.ok_or(TrafficError::NoRadius)?;
+            let settings = timing::TimingSettings { radius, bisections: o.bisections, cap: o.cap, order: 4 };
+            timing::timing(p, name, &s.strategy, &settings).map(Model::Timing)
+        }
+    }
+}
+
+/// The strategy `name` of `p`.
+fn strategy<'a>(p: &'a Problem, name: &str) -> Result<&'a crate::scenario::NamedStrategy, TrafficError> {
+    p.strategies
         .iter()
         .find(|s| s.name == name)
-        .ok_or_else(|| TrafficError::NoStrategy { name: name.to_string(), names: p.strategies.iter().map(|s| s.name.clone()).collect() })?;
+        .ok_or_else(|| TrafficError::NoStrategy { name: name.to_string(), names: p.strategies.iter().map(|s| s.name.clone()).collect() })
+}
+
+/// Builds the `petc` traffic model (regions on a linear loop) of the strategy `name` of `p`.
+pub fn traffic(p: &Problem, name: &str, o: &TrafficOptions) -> Result<Traffic, TrafficError> {
+    let s = strategy(p, name)?;
     let Strategy::Petc { period, heartbeat, rule } = &s.strategy else {
         return Err(TrafficError::NotPetc { name: name.to_string(), kind: s.kind.to_string() });
     };
@@ -320,22 +457,33 @@ fn matrices(lp: &linear::LinearLoop) -> LoopMatrices {
     LoopMatrices { a: rows(&lp.a, lp.n), b: rows(&lp.b, lp.m), k: rows(&lp.k, lp.n), s: rows(&lp.s.mid(), 2 * lp.n) }
 }
 
-/// Whether the simulator, on the nominal undisturbed plant from `x`, updates after exactly
-/// `k[0], k[1], ...` checks.
-pub fn simulated(p: &Problem, strategy: &Strategy, h: f64, k: &[u64], x: &[f64]) -> bool {
-    let total: u64 = k.iter().sum();
+/// The sampling instants of the simulator on the nominal undisturbed plant from `x` up to
+/// `horizon` (tight tolerances); `None` when the run fails.
+fn sampled(p: &Problem, strategy: &Strategy, x: &[f64], horizon: f64) -> Option<Vec<f64>> {
     let mut settings = p.settings.clone();
-    settings.horizon = (total as f64 + 0.5) * h;
+    settings.horizon = horizon;
     settings.tolerances = Tolerances { rtol: 1e-12, atol: 1e-14 };
     let channels = p.disturbances.channels.iter().map(|c| Channel { bound: c.bound, segments: Vec::new() }).collect();
     let disturbances = Disturbances { channels };
     let sim = Simulator { system: &p.model, disturbances: &disturbances, actual: &p.nominal, nominal: &p.nominal, settings: &settings };
     let mut rec = SampleRecorder::default();
     let r = sim.run(strategy, x, &mut rec);
-    if r.status != Status::Ok || rec.samples.len() < k.len() + 1 {
-        return false;
-    }
-    rec.samples.windows(2).zip(k).all(|(w, &ki)| ((w[1].0 - w[0].0) - ki as f64 * h).abs() <= 1e-9 * h * ki as f64)
+    (r.status == Status::Ok).then(|| rec.samples.into_iter().map(|s| s.0).collect())
+}
+
+/// Whether the simulator, on the nominal undisturbed plant from `x`, updates after exactly
+/// `k[0], k[1], ...` checks.
+pub fn simulated(p: &Problem, strategy: &Strategy, h: f64, k: &[u64], x: &[f64]) -> bool {
+    let total: u64 = k.iter().sum();
+    let Some(t) = sampled(p, strategy, x, (total as f64 + 0.5) * h) else { return false };
+    t.len() >= k.len() + 1 && t.windows(2).zip(k).all(|(w, &ki)| ((w[1] - w[0]) - ki as f64 * h).abs() <= 1e-9 * h * ki as f64)
+}
+
+/// The first inter-sample time of the simulator from `x` (nominal, undisturbed), when there
+/// is one before `horizon`.
+pub fn first_interval(p: &Problem, strategy: &Strategy, x: &[f64], horizon: f64) -> Option<f64> {
+    let t = sampled(p, strategy, x, horizon)?;
+    (t.len() >= 2).then(|| t[1] - t[0])
 }
 
 /// The regions: the sequences of length `depth`, and the unreachable shorter prefixes, by `k`.
