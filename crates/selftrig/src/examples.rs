@@ -27,6 +27,11 @@ pub const EXAMPLES: &[(&str, &str, &str)] = &[
         "ETCetera's batch reactor under periodic event-triggered control (h = 10 ms, heartbeat 20, its quadratic rule), for `selftrig traffic`",
         include_str!("../../../examples/batch-reactor-petc.toml"),
     ),
+    (
+        "girard",
+        "Girard's static and dynamic event triggering side by side (and Tabuada's relative rule) on Tabuada's linear loop, 30 states on |x| = 10",
+        include_str!("../../../examples/girard.toml"),
+    ),
 ];
 
 /// The text of a built-in scenario.

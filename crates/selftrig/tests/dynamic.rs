@@ -58,18 +58,36 @@ fn g(x: &[f64], xk: &[f64]) -> f64 {
     SIGMA * x.iter().map(|v| v * v).sum::<f64>() - e2
 }
 
+/// A loop the reference integrates: `x' = A x + B K x_k` (`B = [0, 1]'`), the margin `g`, the
+/// horizon.
+struct Plant {
+    a: [[f64; 2]; 2],
+    k: [f64; 2],
+    g: fn(&[f64], &[f64]) -> f64,
+    horizon: f64,
+}
+
+/// The loop of these tests.
+const LOOP: Plant = Plant { a: A, k: K, g, horizon: HORIZON };
+
 /// The trigger the reference integrates: `lambda`, and `theta` (`None`: the static rule,
-/// an update when `g` falls to 0).
+/// an update when `g` falls to 0), on `plant`.
 #[derive(Clone, Copy)]
 struct Trigger {
     lambda: f64,
     theta: Option<f64>,
+    plant: &'static Plant,
 }
 
 impl Trigger {
+    /// The trigger of [`LOOP`].
+    fn new(lambda: f64, theta: Option<f64>) -> Trigger {
+        Trigger { lambda, theta, plant: &LOOP }
+    }
+
     /// The function whose fall to 0 or below is an update: `eta + theta g`, or `g`.
     fn value(&self, z: &[f64; 3], xk: &[f64; 2]) -> f64 {
-        let gv = g(&z[..2], xk);
+        let gv = (self.plant.g)(&z[..2], xk);
         match self.theta {
             Some(theta) => z[2] + theta * gv,
             None => gv,
@@ -78,18 +96,19 @@ impl Trigger {
 }
 
 /// `(x, eta)' ` of the loop with the sample `xk`.
-fn field(z: &[f64; 3], xk: &[f64; 2], lambda: f64) -> [f64; 3] {
-    let u = K[0] * xk[0] + K[1] * xk[1];
-    [A[0][0] * z[0] + A[0][1] * z[1], A[1][0] * z[0] + A[1][1] * z[1] + u, -lambda * z[2] + g(&z[..2], xk)]
+fn field(z: &[f64; 3], xk: &[f64; 2], tr: Trigger) -> [f64; 3] {
+    let (a, k) = (&tr.plant.a, &tr.plant.k);
+    let u = k[0] * xk[0] + k[1] * xk[1];
+    [a[0][0] * z[0] + a[0][1] * z[1], a[1][0] * z[0] + a[1][1] * z[1] + u, -tr.lambda * z[2] + (tr.plant.g)(&z[..2], xk)]
 }
 
 /// One classical RK4 step of size `h`.
-fn rk4(z: &[f64; 3], xk: &[f64; 2], lambda: f64, h: f64) -> [f64; 3] {
+fn rk4(z: &[f64; 3], xk: &[f64; 2], tr: Trigger, h: f64) -> [f64; 3] {
     let add = |a: &[f64; 3], k: &[f64; 3], s: f64| [a[0] + s * k[0], a[1] + s * k[1], a[2] + s * k[2]];
-    let k1 = field(z, xk, lambda);
-    let k2 = field(&add(z, &k1, h / 2.0), xk, lambda);
-    let k3 = field(&add(z, &k2, h / 2.0), xk, lambda);
-    let k4 = field(&add(z, &k3, h), xk, lambda);
+    let k1 = field(z, xk, tr);
+    let k2 = field(&add(z, &k1, h / 2.0), xk, tr);
+    let k3 = field(&add(z, &k2, h / 2.0), xk, tr);
+    let k4 = field(&add(z, &k3, h), xk, tr);
     let mut out = *z;
     for i in 0..3 {
         out[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
@@ -111,14 +130,14 @@ fn next_update(t_k: f64, z: [f64; 3], xk: [f64; 2], tr: Trigger, t_end: f64) -> 
         // The grid t_k + i DT (no accumulated sum), the last step cut at t_end.
         let t_next = (t_k + i as f64 * DT).min(t_end);
         let h = t_next - t;
-        let z1 = rk4(&z, &xk, tr.lambda, h);
+        let z1 = rk4(&z, &xk, tr, h);
         if tr.value(&z1, &xk) <= 0.0 {
             let (mut lo, mut hi) = (0.0, h);
             for _ in 0..70 {
                 let mid = 0.5 * (lo + hi);
-                if tr.value(&rk4(&z, &xk, tr.lambda, mid), &xk) <= 0.0 { hi = mid } else { lo = mid }
+                if tr.value(&rk4(&z, &xk, tr, mid), &xk) <= 0.0 { hi = mid } else { lo = mid }
             }
-            return Ok((t + hi, rk4(&z, &xk, tr.lambda, hi)));
+            return Ok((t + hi, rk4(&z, &xk, tr, hi)));
         }
         t = t_next;
         z = z1;
@@ -137,7 +156,7 @@ fn reference(x0: [f64; 2], eta0: f64, tr: Trigger, quantum: Option<f64>) -> (Vec
         let xk = [q(z[0]), q(z[1])];
         out.push((t, [z[0], z[1]], z[2]));
         assert!(tr.value(&z, &xk) > 0.0, "the reference cannot start at {t}");
-        match next_update(t, z, xk, tr, HORIZON) {
+        match next_update(t, z, xk, tr, tr.plant.horizon) {
             Ok((t1, z1)) => (t, z) = (t1, z1),
             Err(end) => return (out, end),
         }
@@ -186,6 +205,52 @@ fn assert_same(sim: &[(f64, Vec<f64>, f64)], exact: &[(f64, [f64; 2], f64)], wha
     }
 }
 
+// ---------------------------------------------------------------- Girard's example
+
+/// Girard's margin on Tabuada's loop (the built-in `girard`): `g = 0.1 x'Qx - 2 x'PBK e`,
+/// `e = x_k - x`, `P = [[1, 1/4], [1/4, 1]]`, `Q = [[1/2, 1/4], [1/4, 3/2]]`, `B = [0, 1]'`,
+/// `K = [1, -4]`.
+fn girard_g(x: &[f64], xk: &[f64]) -> f64 {
+    let (x1, x2, e1, e2) = (x[0], x[1], xk[0] - x[0], xk[1] - x[1]);
+    0.1 * (0.5 * x1 * x1 + 0.5 * x1 * x2 + 1.5 * x2 * x2) - 2.0 * (0.25 * x1 + x2) * (e1 - 4.0 * e2)
+}
+
+const GIRARD: Plant = Plant { a: [[0.0, 1.0], [-2.0, 3.0]], k: [1.0, -4.0], g: girard_g, horizon: 10.0 };
+
+/// The built-in `girard` from its 30 states on `|x| = 10`: the static rule's and the dynamic
+/// rule's updates (times to 1e-6 s, states to 1e-6 of their size) are the reference's, and
+/// the dynamic rule updates less often in every run. The update counts are the figures the
+/// README quotes.
+#[test]
+fn girards_example_static_and_dynamic_against_the_reference() {
+    let p = problem(selftrig::examples::example("girard").unwrap());
+    assert_eq!((p.initial_conditions.len(), p.strategies[0].name.as_str(), p.strategies[1].name.as_str()), (30, "static", "dynamic"));
+    let mut counts = [0usize; 2];
+    for x0 in &p.initial_conditions {
+        assert!((x0[0].hypot(x0[1]) - 10.0).abs() < 1e-12, "{x0:?}");
+        let mut per_run = [0usize; 2];
+        for (index, theta) in [(0, None), (1, Some(1.0))] {
+            let (exact, _) = reference([x0[0], x0[1]], 0.0, Trigger { lambda: 1.0, theta, plant: &GIRARD }, None);
+            let (sim, r) = simulate(&p, index, x0);
+            assert!(r.status.is_ok(), "{:?}", r.status);
+            let what = format!("{} from {x0:?}", p.strategies[index].name);
+            assert_eq!(sim.len(), exact.len(), "{what}: {} updates simulated, {} in the reference", sim.len(), exact.len());
+            for (k, ((ts, xs, _), (te, xe, _))) in sim.iter().zip(&exact).enumerate() {
+                let size = xe.iter().map(|v| v.abs()).fold(0.0, f64::max);
+                assert!((ts - te).abs() <= T_TOL, "{what}: update {k} at {ts} s, reference {te} s");
+                assert!(xs.iter().zip(xe).all(|(a, b)| close(*a, *b, size)), "{what}: x_{k} = {xs:?}, reference {xe:?}");
+            }
+            // `updates` as the run's report counts them: every sample, t = 0 included.
+            per_run[index] = sim.len();
+        }
+        assert!(per_run[1] < per_run[0], "from {x0:?}: dynamic {} updates, static {}", per_run[1], per_run[0]);
+        counts[0] += per_run[0];
+        counts[1] += per_run[1];
+    }
+    // 56.07 and 18.67 updates a run on average (README): the sums of the 30 runs.
+    assert_eq!(counts, [1682, 560], "updates of the static and the dynamic rule over the 30 runs");
+}
+
 /// The settings of the tests: `(lambda, theta, eta0)`.
 const CASES: [(f64, f64, f64); 3] = [(0.5, 1.0, 0.0), (2.0, 5.0, 0.0), (0.5, 1.0, 0.3)];
 
@@ -199,7 +264,7 @@ fn updates_states_and_eta_are_those_of_an_independent_integration() {
     assert!(p.strategies.iter().all(|s| s.kind == StrategyKind::Dynamic));
     for x0 in X0 {
         for (index, &(lambda, theta, eta0)) in CASES.iter().enumerate() {
-            let (exact, end) = reference(x0, eta0, Trigger { lambda, theta: Some(theta) }, None);
+            let (exact, end) = reference(x0, eta0, Trigger::new(lambda, Some(theta)), None);
             // Enough updates that the test means something, and eta not reset (it is not 0
             // at every update).
             assert!(exact.len() > 8, "{} updates", exact.len());
@@ -233,7 +298,7 @@ fn a_very_large_theta_is_the_static_rule() {
         for (k, (d, s)) in dynamic.iter().zip(&stat).enumerate() {
             assert!((d.0 - s.0).abs() < 1e-7, "update {k}: {} (theta = 1e9) vs {} (static)", d.0, s.0);
         }
-        let (exact, _) = reference(x0, 0.0, Trigger { lambda: 0.5, theta: None }, None);
+        let (exact, _) = reference(x0, 0.0, Trigger::new(0.5, None), None);
         let times: Vec<f64> = stat.iter().map(|s| s.0).collect();
         assert_eq!(times.len(), exact.len());
         assert!(times.iter().zip(&exact).all(|(a, b)| (a - b.0).abs() <= T_TOL), "{times:?}\n{exact:?}");
@@ -254,7 +319,7 @@ fn dynamic_intervals_are_no_shorter_than_the_static_ones_from_the_same_sample() 
             for w in samples.windows(2) {
                 let (t_k, xk, eta) = (&w[0].0, [w[0].1[0], w[0].1[1]], w[0].2);
                 assert!(eta >= -1e-12, "eta = {eta} < 0 at {t_k}");
-                let stat = Trigger { lambda, theta: None };
+                let stat = Trigger::new(lambda, None);
                 let (t_static, _) = next_update(*t_k, [xk[0], xk[1], 0.0], xk, stat, HORIZON + 10.0).expect("a static update");
                 let (h_dyn, h_static) = (w[1].0 - t_k, t_static - t_k);
                 assert!(h_dyn >= h_static - T_TOL, "case {index} from {x0:?} at {t_k}: dynamic {h_dyn} < static {h_static}");
@@ -262,7 +327,7 @@ fn dynamic_intervals_are_no_shorter_than_the_static_ones_from_the_same_sample() 
             }
             assert!(longer > 0, "case {index}: no interval is longer than the static one: the comparison is void");
             // Over the horizon, on this loop, fewer updates than the static rule from x0 too.
-            let (stat, _) = reference(x0, 0.0, Trigger { lambda, theta: None }, None);
+            let (stat, _) = reference(x0, 0.0, Trigger::new(lambda, None), None);
             assert!(samples.len() < stat.len(), "case {index}: {} dynamic updates, {} static", samples.len(), stat.len());
         }
     }
@@ -300,7 +365,7 @@ fn on_a_quantizing_network_the_trigger_compares_with_the_sample_sent() {
         let mut rec = EtaRecorder::default();
         let r = p.simulator().run_on_network(&p.strategies[0].strategy, &x0, &mut rec, &Default::default(), Some((network, 0)));
         assert!(r.status.is_ok(), "{:?}", r.status);
-        let tr = Trigger { lambda, theta: Some(theta) };
+        let tr = Trigger::new(lambda, Some(theta));
         let (exact, end) = reference(x0, 0.0, tr, Some(0.001));
         // The observer sees the state measured (before quantization), as the reference's x.
         assert_same(&rec.samples, &exact, &format!("quantized from {x0:?}"));
@@ -327,7 +392,7 @@ fn the_final_eta_is_in_runs_csv_the_json_and_the_journal_and_eta_in_the_trajecto
         dynamic_table("girard", lambda, theta, eta0)
     ));
     let p = problem(&text);
-    let exact: Vec<_> = X0.iter().map(|x0| reference(*x0, eta0, Trigger { lambda, theta: Some(theta) }, None)).collect();
+    let exact: Vec<_> = X0.iter().map(|x0| reference(*x0, eta0, Trigger::new(lambda, Some(theta)), None)).collect();
     let dir = std::env::temp_dir().join(format!("selftrig-dynamic-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     let files = RunFiles { trajectories: true, grid: Some(0.5), ..RunFiles::default() };
