@@ -353,7 +353,9 @@ fn certify_one(problem: &Problem, s: &NamedStrategy, field: &Field, (claim, text
 /// values `[sweep]` gives it (the simulator runs every case, inside the range or not).
 pub(crate) fn parameter_box(problem: &Problem) -> Vec<Interval> {
     let mut p: Vec<Interval> = problem.model.parameters.iter().map(|q| Interval::new(q.range[0], q.range[1])).collect();
-    for case in 0..problem.sweep.cases.len() {
+    // Every case the simulator runs (one without a [sweep]: the scenario's `actual`, which
+    // may lie outside `range`).
+    for case in 0..problem.cases() {
         for (b, v) in p.iter_mut().zip(problem.actual_of(case)) {
             *b = b.hull(Interval::point(v));
         }

@@ -49,7 +49,8 @@ impl Reach {
             let e = if lo >= s.t1 { &s.end } else { &s.range };
             boxes.push(b.iter().zip(e).map(|(x, e)| *x + *e).collect());
         }
-        Some(hulls(boxes, pieces.max(1)))
+        // (The last step ends at `hi >= lo`, so there is at least one box.)
+        (!boxes.is_empty()).then(|| hulls(boxes, pieces.max(1)))
     }
 }
 

@@ -134,6 +134,14 @@ pub enum TrafficError {
         /// The limit.
         limit: usize,
     },
+    /// A time too long for the model's time unit.
+    #[error("a time of {value} time units is more than the limit of {limit} (UPPAAL's clock bounds): give a shorter cap or heartbeat")]
+    Units {
+        /// The time in units.
+        value: f64,
+        /// The limit.
+        limit: u64,
+    },
     /// The timing table refused (radius, cap, network, nothing proved).
     #[error("{0}")]
     Timing(crate::certify::timing::TimingError),

@@ -40,9 +40,10 @@ pub const MAX_CELLS: usize = 1 << 12;
 /// Hulls of the enclosure of the next state per cell.
 const PIECES: usize = 16;
 
-/// The largest integer a time may be in the model's unit (UPPAAL's clock constants stay
-/// well inside its 32-bit bounds).
-const MAX_UNITS: f64 = (1u64 << 30) as f64;
+/// The largest integer a time may be in the model's unit: UPPAAL stores a clock bound `c` as
+/// `2c + strict` in 32 bits, and treats `2^30 - 1` as infinity, so constants stay below
+/// `2^28`.
+pub const MAX_UNITS: u64 = 1 << 28;
 
 /// What the partition is.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -147,15 +148,23 @@ pub fn timing(p: &Problem, name: &str, strategy: &Strategy, o: &TimingSettings) 
         Checking::Periodic { h, kbar } => h * kbar as f64,
     };
     let topt = TimingOptions { radius: o.radius, depth: o.bisections, cap, order: o.order };
-    let cells = 1u64.checked_shl(o.bisections + p.model.states.len() as u32).unwrap_or(u64::MAX);
+    let cells = o.bisections.checked_add(p.model.states.len() as u32).and_then(|e| 1u64.checked_shl(e)).unwrap_or(u64::MAX);
     if cells > MAX_CELLS as u64 {
         return Err(TrafficError::TooManyCells { cells, limit: MAX_CELLS });
+    }
+    if let Checking::Periodic { kbar, .. } = checking {
+        if kbar > MAX_UNITS {
+            return Err(TrafficError::Units { value: kbar as f64, limit: MAX_UNITS });
+        }
     }
     let t = timing_table(p, claim, &topt).map_err(TrafficError::Timing)?;
     let mut regions = cells_of(&t, checking);
     let unit = time_unit(&regions, checking, cap);
     for c in &mut regions {
-        c.units = c.window.map(|[lo, hi]| units(lo, hi, unit));
+        c.units = match c.window {
+            Some([lo, hi]) => Some(units(lo, hi, unit)?),
+            None => None,
+        };
         c.witness = c.window.and_then(|[_, hi]| witness(p, strategy, c, hi));
     }
     let reach = Reach::new(p, o.order);
@@ -224,7 +233,8 @@ fn cells_of(t: &crate::certify::timing::Timing, checking: Checking) -> Vec<Cell>
             id: 0,
             cell: Bounds { lower: r.lower.clone(), upper: r.upper.clone() },
             tau_lo: Some(r.tau_lo),
-            tau_hi: r.tau_hi,
+            // A petc sample is at a check, after the continuous rule has fired: not tau_hi.
+            tau_hi: if let Checking::Periodic { .. } = checking { None } else { r.tau_hi },
             window: window(r.tau_lo, r.tau_hi, checking),
             units: None,
             witness: None,
@@ -270,21 +280,25 @@ fn time_unit(cells: &[Cell], checking: Checking, cap: f64) -> f64 {
     }
     let shortest = cells.iter().filter_map(|c| c.window.map(|w| w[0])).fold(cap, f64::min);
     let by_shortest = 10f64.powi((shortest / 1000.0).log10().floor() as i32);
-    let by_cap = 10f64.powi((cap / MAX_UNITS).log10().ceil() as i32);
+    let by_cap = 10f64.powi((cap / MAX_UNITS as f64).log10().ceil() as i32);
     by_shortest.max(by_cap)
 }
 
-/// `[lo, hi]` in units: `lo` rounded down, `hi` up (so that the integers bound the window).
-fn units(lo: f64, hi: f64, unit: f64) -> [u64; 2] {
+/// `[lo, hi]` in units: `lo` rounded down, `hi` up (so that the integers bound the window);
+/// refused past [`MAX_UNITS`] (never clamped, which would cut the window).
+fn units(lo: f64, hi: f64, unit: f64) -> Result<[u64; 2], TrafficError> {
+    if !(hi / unit <= MAX_UNITS as f64 - 2.0) {
+        return Err(TrafficError::Units { value: hi / unit, limit: MAX_UNITS });
+    }
     let mut a = (lo / unit).floor().max(0.0) as u64;
     while a > 0 && a as f64 * unit > lo {
         a -= 1;
     }
-    let mut b = (hi / unit).ceil().min(MAX_UNITS) as u64;
-    while (b as f64) * unit < hi && (b as f64) < MAX_UNITS {
+    let mut b = (hi / unit).ceil() as u64;
+    while (b as f64) * unit < hi {
         b += 1;
     }
-    [a, b.max(a)]
+    Ok([a, b.max(a)])
 }
 
 /// The first inter-sample time of the cell's centre (nominal, undisturbed), simulated to a
@@ -331,7 +345,12 @@ fn transitions(reach: &Reach, cells: &[Cell], beyond: &Beyond) -> (Vec<Transitio
     let (mut out, mut undecided) = (Vec::new(), Vec::new());
     for (from, t) in next {
         match t {
-            None => undecided.push(Undecided::Cell { id: from, why: "the enclosure of the next state fails".into() }),
+            None => {
+                // Nothing is known of where it goes: every cell may follow (so that the cycle
+                // means still bound the runs that stay among the cells).
+                undecided.push(Undecided::Cell { id: from, why: "the enclosure of the next state fails: every cell is listed as next".into() });
+                out.push(Transition { from, to: (0..cells.len()).collect(), early: None });
+            }
             Some((to, leaves)) => {
                 if leaves {
                     undecided.push(Undecided::Cell { id: from, why: format!("the next state may leave the cells (the partition of |x| <= {})", beyond.radius) });
@@ -360,10 +379,11 @@ fn averages(cells: &[Cell], transitions: &[Transition], unit: f64) -> Average {
     let mean = |c: &karp::CycleMean| c.num as f64 / c.den as f64 * unit;
     let min = karp::min_cycle_mean_by_components(&succ, &lo);
     let max = karp::max_cycle_mean_by_components(&succ, &hi);
+    // Two roundings: the bounds moved outward by a few ulps.
     Average {
-        min: min.as_ref().map(mean),
+        min: min.as_ref().map(|c| mean(c) * (1.0 - 4.0 * f64::EPSILON)),
         min_cycle: min.map(|c| c.cycle).unwrap_or_default(),
-        max: max.as_ref().map(mean),
+        max: max.as_ref().map(|c| mean(c) * (1.0 + 4.0 * f64::EPSILON)),
         max_cycle: max.map(|c| c.cycle).unwrap_or_default(),
     }
 }

@@ -11,13 +11,16 @@
 //!   guarded by `c == i` that sets `forced = i` (0 on the rule's own edges), so that a query
 //!   can tell them apart.
 //!
-//! A cell without a window has no invariant and no edge out: the abstraction says nothing
-//! past it (the JSON's `undecided` says why).
+//! A timing abstraction's location `unknown` holds what it does not decide: every cell listed
+//! in `undecided` (no window, a next state that may leave the cells, an enclosure that fails)
+//! has an edge to it (guarded by its window's start, if any), and it has an edge to every
+//! cell, so that the automaton over-approximates every run (a cell without a window has no
+//! invariant).
 
 use std::fmt::Write;
 
 use super::timing::TimingTraffic;
-use super::{RegionStatus, Traffic};
+use super::{RegionStatus, Traffic, Undecided};
 
 /// An edge: target, guard, forced check.
 struct Edge {
@@ -66,23 +69,37 @@ pub fn petc(t: &Traffic) -> String {
 /// The XML of a timing abstraction.
 pub fn timing(t: &TimingTraffic) -> String {
     let name = |id: usize| format!("C{id}");
+    let lo = |id: usize| t.regions[id].units.map_or(0, |u| u[0]);
     let mut edges = Vec::new();
     for tr in &t.transitions {
-        let lo = t.regions[tr.from].units.map_or(0, |u| u[0]);
         for &to in &tr.to {
-            edges.push(Edge { from: name(tr.from), to: name(to), guard: format!("c >= {lo}"), forced: None });
+            edges.push(Edge { from: name(tr.from), to: name(to), guard: format!("c >= {}", lo(tr.from)), forced: None });
         }
     }
+    // What the abstraction does not know goes through `unknown`, which may go anywhere.
+    let mut unsure: Vec<usize> = t.undecided.iter().map(Undecided::id).collect();
+    unsure.dedup();
+    for id in unsure {
+        edges.push(Edge { from: name(id), to: UNKNOWN.into(), guard: format!("c >= {}", lo(id)), forced: None });
+    }
+    for c in &t.regions {
+        edges.push(Edge { from: UNKNOWN.into(), to: name(c.id), guard: String::new(), forced: None });
+    }
+    let mut locations: Vec<(String, Option<u64>)> = t.regions.iter().map(|c| (name(c.id), c.units.map(|u| u[1]))).collect();
+    locations.push((UNKNOWN.into(), None));
     write(&Automaton {
         comment: format!(
             "selftrig timing abstraction of strategy `{}` (rule {}): the clock c counts units of {} s; cell C<id> samples in its window",
             t.strategy, t.rule, t.time_unit
         ),
         forced_max: 0,
-        locations: t.regions.iter().map(|c| (name(c.id), c.units.map(|u| u[1]))).collect(),
+        locations,
         edges,
     })
 }
+
+/// The location of a timing abstraction's undecided behaviour.
+const UNKNOWN: &str = "unknown";
 
 /// `<`, `>` and `&` escaped.
 fn escape(s: &str) -> String {
@@ -104,11 +121,12 @@ fn write(a: &Automaton) -> String {
         x += "    </location>\n";
     }
     x += "    <init ref=\"start\"/>\n";
-    for (name, _) in &a.locations {
+    for (name, _) in a.locations.iter().filter(|(n, _)| n != UNKNOWN) {
         x += &transition("start", name, None, "c = 0, forced = 0");
     }
     for e in &a.edges {
-        x += &transition(&e.from, &e.to, Some(&e.guard), &format!("c = 0, forced = {}", e.forced.unwrap_or(0)));
+        let guard = (!e.guard.is_empty()).then_some(e.guard.as_str());
+        x += &transition(&e.from, &e.to, guard, &format!("c = 0, forced = {}", e.forced.unwrap_or(0)));
     }
     x += "  </template>\n  <system>loop = Traffic();\nsystem loop;</system>\n</nta>\n";
     x

@@ -1,0 +1,40 @@
+//! The integration tests of `selftrig`, one module a file, in one test binary (so that the
+//! library is linked once, not once a file).
+
+#[path = "../support/mod.rs"]
+mod support;
+
+mod baselines;
+mod certify;
+mod delay;
+mod design_unstable;
+mod dynamic;
+mod events_and_statuses;
+mod exact_rigid_body;
+mod global;
+mod integer_keys;
+mod isochronous;
+mod layering;
+mod lipschitz;
+mod network;
+mod network_design;
+mod ode;
+mod petc;
+mod proof_features_design;
+mod proof_models;
+mod props_scenarios;
+mod region_table;
+mod scenario_semantics;
+mod scenario_tools_limits;
+mod shards_merge;
+mod sim_hardening;
+mod soundness_classes;
+mod soundness_fuzz;
+mod soundness_other;
+mod streaming;
+mod summary_invariants;
+mod summary_means;
+mod sweep_scenario;
+mod timing_tables;
+mod traffic;
+mod traffic_timing;
