@@ -191,7 +191,7 @@ impl Func {
 /// nesting by [`MAX_NESTING`](crate::MAX_NESTING); a derivative is at most
 /// four times deeper than its tree. Every algorithm runs on such trees, and
 /// on the derivatives of such trees, on a 2 MiB thread stack (tested in
-/// `tests/fuzz_depth.rs`). Trees built by hand should stay within the same
+/// `tests/it/fuzz_depth.rs`). Trees built by hand should stay within the same
 /// depth.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Ast {

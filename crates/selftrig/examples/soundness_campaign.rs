@@ -1,5 +1,5 @@
 //! A soundness campaign for `selftrig certify`: the generator and checker of
-//! `tests/soundness_fuzz.rs` for a wall-clock budget.
+//! `tests/it/soundness_fuzz.rs` for a wall-clock budget.
 //!
 //! ```sh
 //! cargo run --release --example soundness_campaign -p selftrig -- --minutes 60 --seed 7 --out campaign

@@ -1,6 +1,6 @@
 //! A soundness campaign for the rigorous results other than `certify`'s claims (`certify
 //! --timing`'s bounds, `design`'s `L`, `design --delay`'s `d_max`): the generator and checker
-//! of `tests/soundness_other.rs` for a wall-clock budget, with the release budgets.
+//! of `tests/it/soundness_other.rs` for a wall-clock budget, with the release budgets.
 //!
 //! ```sh
 //! cargo run --release --example soundness_other_campaign -p selftrig -- --minutes 30 --seed 7

@@ -3,7 +3,7 @@
 //! sampling of nonlinear control systems").
 //!
 //! One concept per module, in layers (a module uses only those above it in this list;
-//! `tests/layering.rs` checks it):
+//! `tests/it/layering.rs` checks it):
 //! - [`sampling`]: seeded generator, Gaussian numbers, sphere and ball point sets (a leaf);
 //! - [`linalg`]: small dense linear algebra: Jacobi eigenvalues, Gram matrices, `sigma_max` (a
 //!   leaf);

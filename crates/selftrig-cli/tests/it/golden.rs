@@ -2,7 +2,7 @@
 //! with files captured from the binary before a refactoring (`tests/golden/`).
 //!
 //! A change that alters an output on purpose (a bug fixed) re-captures it with
-//! `SELFTRIG_BLESS=1 cargo test -p selftrig-cli --test golden` and says so in its commit.
+//! `SELFTRIG_BLESS=1 cargo test -p selftrig-cli --test it golden::` and says so in its commit.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;

@@ -2,8 +2,8 @@
 //! must succeed, the result files of a run and their comparison byte for byte, the golden
 //! scenario of every strategy kind, and a wait for a child process with a deadline.
 //!
-//! Every test file is a crate of its own that includes this module (`mod support;`) and
-//! uses a part of it; the rest would be dead code there.
+//! The test binary `tests/it/` includes this module once (`crate::support`); a part of it
+//! may be used by no test of a build (feature-gated ones), hence `dead_code` allowed.
 #![allow(dead_code)]
 
 use std::ffi::OsStr;

@@ -161,7 +161,7 @@ fn rigid_body_radius_5() {
     }
 }
 
-/// The loop of `selftrig/tests/isochronous.rs` with constant sub-expressions (`cos(0.1)*x1`,
+/// The loop of `selftrig/tests/it/isochronous.rs` with constant sub-expressions (`cos(0.1)*x1`,
 /// `2^3`): polynomial for the SOS search too. The full loop is linear, `x2' = -(1 + cos 0.1)
 /// x1 - 2 x2` (the cubic terms cancel), and Hurwitz: a quadratic `V` is certified.
 #[test]

@@ -1,4 +1,4 @@
-//! Test hooks for the fault-injection harness (`crates/selftrig-cli/tests/fault_injection.rs`),
+//! Test hooks for the fault-injection harness (`crates/selftrig-cli/tests/it/fault_injection.rs`),
 //! read once from the environment of the process:
 //!
 //! - `SELFTRIG_FAULT_SLOW_MS=N`: each line of `runs.jsonl` is written in two halves with an

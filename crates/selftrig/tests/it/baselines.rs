@@ -108,7 +108,7 @@ fn bad_baseline_parameters_are_rejected() {
 }
 
 /// The `isochronous` kind: built from the file, never later than the nominal prediction
-/// (its defining property; tested on 1,000 states in tests/isochronous.rs), and its bad
+/// (its defining property; tested on 1,000 states in tests/it/isochronous.rs), and its bad
 /// settings rejected.
 #[test]
 fn isochronous_kind_from_a_scenario() {

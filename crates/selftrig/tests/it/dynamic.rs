@@ -22,7 +22,7 @@ use support::{problem, refused_in, FILE};
 // ---------------------------------------------------------------- the linear loop
 
 /// The plant `x1' = x2`, `x2' = -a x1 + 3 x2 + u`, `a = 2` in the plant and `a = 1.5` for the
-/// controller, `u = K x_k = -(1 + a) x1 - 4 x2` with the nominal `a` (as in `tests/petc.rs`):
+/// controller, `u = K x_k = -(1 + a) x1 - 4 x2` with the nominal `a` (as in `tests/it/petc.rs`):
 /// `A = [[0, 1], [-2, 3]]`, `K = [-2.5, -4]`, `A + BK` stable.
 const A: [[f64; 2]; 2] = [[0.0, 1.0], [-2.0, 3.0]];
 const K: [f64; 2] = [-2.5, -4.0];

@@ -446,7 +446,7 @@ fn rigid_body_bound_holds_for_other_seeds() {
 
 /// A loop with constant sub-expressions (`cos(0.1)*x1`, `2^3`): polynomial for design and the
 /// isochronous bound alike, by the one rule of `selftrig_expr::Poly::from_ast`. The same model
-/// is certified by `lyapunov` in `selftrig-sos/tests/sos.rs`.
+/// is certified by `lyapunov` in `selftrig-sos/tests/it/sos.rs`.
 const FOLDED: &str = r#"
 [model]
 states = ["x1", "x2"]

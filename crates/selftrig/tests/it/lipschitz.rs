@@ -307,7 +307,7 @@ fn errors() {
 }
 
 /// Timings and gaps of the rigid body at several tolerances (run with
-/// `cargo test --release -p selftrig --test lipschitz -- --ignored --nocapture`).
+/// `cargo test --release -p selftrig --test it lipschitz:: -- --ignored --nocapture`).
 #[test]
 #[ignore]
 fn rigid_body_timings() {

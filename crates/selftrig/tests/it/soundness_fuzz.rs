@@ -8,7 +8,7 @@
 //! witness (see `tests/support/soundness/`; the campaign example runs the same for longer:
 //! `cargo run --release --example soundness_campaign -p selftrig -- --minutes 60 --seed S`).
 //!
-//! Print the figures with `cargo test -p selftrig --test soundness_fuzz -- --nocapture`.
+//! Print the figures with `cargo test -p selftrig --test it soundness_fuzz:: -- --nocapture`.
 
 #[path = "../support/soundness/mod.rs"]
 mod soundness;

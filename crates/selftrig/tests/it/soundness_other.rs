@@ -14,7 +14,7 @@
 //!   `L |x_applied - x| <= delta` (slack `1e-6`) while its samples stay in the region.
 //!
 //! Any violation fails the test with its (shrunk) scenario and witness. Print the figures
-//! with `cargo test -p selftrig --test soundness_other -- --nocapture`.
+//! with `cargo test -p selftrig --test it soundness_other:: -- --nocapture`.
 
 #[path = "../support/soundness_other/mod.rs"]
 mod soundness_other;

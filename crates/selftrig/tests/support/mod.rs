@@ -1,8 +1,8 @@
 //! What the library's tests of scenario files share: reading a scenario text that must be
 //! accepted, or must be refused, under one file name that messages start with.
 //!
-//! Every test file is a crate of its own that includes this module (`mod support;`) and
-//! uses a part of it; the rest would be dead code there.
+//! The test binary `tests/it/` includes this module once (`crate::support`); a part of it
+//! may be used by no test of a build (feature-gated ones), hence `dead_code` allowed.
 #![allow(dead_code)]
 
 pub mod rigid_body;

@@ -15,7 +15,7 @@
 //! `SELFTRIG_FAULT_SLOW_MS` and `SELFTRIG_FAULT_FAIL_AFTER`; without them the faults that
 //! need them are tallied as `(unavailable)`.
 //!
-//! Shared by `tests/fault_injection.rs` (a fixed-seed slice) and
+//! Shared by `tests/it/fault_injection.rs` (a fixed-seed slice) and
 //! `examples/fault_campaign.rs` (a campaign of a given length); each uses a part of it.
 #![allow(dead_code)]
 

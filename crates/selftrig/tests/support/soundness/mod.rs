@@ -2,7 +2,7 @@
 //! certify proves checked by the library's simulator, independently of certify's enclosures
 //! ([`check`]), violations shrunk to a minimal scenario ([`shrink`]) and classified
 //! ([`findings`]); [`fuzz`] runs the cases, [`tally`] counts them. Used by
-//! `tests/soundness_fuzz.rs` (a fixed seed, a time budget) and by the campaign example
+//! `tests/it/soundness_fuzz.rs` (a fixed seed, a time budget) and by the campaign example
 //! `examples/soundness_campaign.rs` (a wall-clock budget, reproducers written to a
 //! directory).
 #![allow(dead_code)]
