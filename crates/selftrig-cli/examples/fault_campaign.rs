@@ -59,7 +59,11 @@ fn args() -> Args {
 
 fn main() {
     let a = args();
-    let bin = a.bin.clone().or_else(faults::process::binary_beside_examples).unwrap_or_else(|| usage("no selftrig binary beside this example: build it (cargo build -p selftrig-cli) or give --bin PATH"));
+    let bin = a
+        .bin
+        .clone()
+        .or_else(faults::process::binary_beside_examples)
+        .unwrap_or_else(|| usage("no selftrig binary beside this example: build it (cargo build -p selftrig-cli) or give --bin PATH"));
     let c = Campaign { bin, root: faults::scratch("selftrig-fault-campaign"), seed: a.seed, keep_failed: a.keep };
     let hooks = c.hooks();
     println!("binary {}; hooks: {hooks:?}", c.bin.display());

@@ -28,13 +28,16 @@ pub fn certify(path: &Path, o: CertifyOptions, format: Format) -> Result<(), Cli
 
 /// The report as text.
 fn text(r: &CertifyReport) -> String {
-    let mut out = format!(
-        "certify `{}`: every x_k with |x_k| <= {}, every parameter in its range, every disturbance in its bounds\n",
-        r.scenario, r.radius
-    );
+    let mut out = format!("certify `{}`: every x_k with |x_k| <= {}, every parameter in its range, every disturbance in its bounds\n", r.scenario, r.radius);
     if let Some(n) = &r.network {
         let stretch = if n.at_controller() { "max(h(x_k), 2 D)" } else { "h(x_k)" };
-        let then = if n.losses == 0 { String::new() } else if n.at_controller() { format!(" + {} timeout", n.losses) } else { format!(" + {} h_sup", n.losses) };
+        let then = if n.losses == 0 {
+            String::new()
+        } else if n.at_controller() {
+            format!(" + {} timeout", n.losses)
+        } else {
+            format!(" + {} h_sup", n.losses)
+        };
         let phase = if n.delay > 0.0 {
             " + D, the previous sample's input (within the claim of x_k) or the initial input in force for the first D seconds"
         } else {
@@ -59,11 +62,9 @@ fn strategy_text(s: &StrategyCertificate) -> String {
     let verdict = match s.verdict {
         Verdict::Proved => "PROVED".to_string(),
         Verdict::Refuted => "REFUTED".to_string(),
-        Verdict::Undecided => format!(
-            "undecided (proved on at least {:.4}% of the ball; undecided boxes of total volume {:.3e})",
-            100.0 * s.proved_fraction,
-            s.undecided_volume
-        ),
+        Verdict::Undecided => {
+            format!("undecided (proved on at least {:.4}% of the ball; undecided boxes of total volume {:.3e})", 100.0 * s.proved_fraction, s.undecided_volume)
+        }
     };
     let mut out = format!("{} [{}]: {}: {verdict}\n    model: {}\n", s.name, s.kind, s.claim, s.model);
     out += &format!("    {} boxes in {:.2} s", s.boxes, s.seconds);
@@ -132,9 +133,7 @@ pub fn timing(path: &Path, o: &CertifyOptions, t: &TimingArgs, format: Format) -
 /// The rule of `--timing`.
 fn timing_claim(p: &selftrig::scenario::Problem, o: &CertifyOptions, t: &TimingArgs) -> Result<Claim, CliError> {
     if let Some(r) = &t.rule {
-        return parse_rule(r).ok_or_else(|| {
-            CliError::Timing(format!("--rule `{r}`: expected `lebesgue:D` or `relative:C` with D, C positive numbers"))
-        });
+        return parse_rule(r).ok_or_else(|| CliError::Timing(format!("--rule `{r}`: expected `lebesgue:D` or `relative:C` with D, C positive numbers")));
     }
     if let Some(name) = o.strategy.as_deref() {
         // A named strategy whose claim is refused says why (a `petc` or `dynamic` strategy).
@@ -230,4 +229,3 @@ fn left_out_text(timing: &selftrig::certify::timing::Timing) -> String {
         parts.join("; ")
     )
 }
-

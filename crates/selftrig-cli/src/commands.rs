@@ -3,16 +3,16 @@
 
 use crate::args::{Command, Format, RunArgs};
 use crate::error::CliError;
+use crate::signals::Interrupt;
 use crate::stdout::{note, print, println};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use crate::signals::Interrupt;
 use selftrig::batch::{group, run_all, run_jobs, BatchError, BatchOptions, Progress, StrategyRuns};
-use selftrig::report::merge::MergeError;
 use selftrig::design::constants::Given;
 use selftrig::design::TuneRequest;
 use selftrig::examples::{example, EXAMPLES};
 use selftrig::report;
 use selftrig::report::files::{RunFiles, RunOutput};
+use selftrig::report::merge::MergeError;
 use selftrig::scenario;
 use selftrig::sim::RunResult;
 use std::io::IsTerminal;
@@ -187,12 +187,7 @@ fn run_text(problem: &scenario::Problem, results: &[StrategyRuns], format: Forma
 fn run(a: &RunArgs) -> Result<(), CliError> {
     let problem = load(&a.scenario)?;
     let interrupt = Interrupt::install().map_err(CliError::Signals)?;
-    let opts = BatchOptions {
-        threads: a.threads.map(usize::from),
-        record_samples: false,
-        grid: a.dt,
-        cancel: Some(interrupt.flag.clone()),
-    };
+    let opts = BatchOptions { threads: a.threads.map(usize::from), record_samples: false, grid: a.dt, cancel: Some(interrupt.flag.clone()) };
     selftrig::batch::check(&problem, &opts)?;
     match &a.out {
         Some(dir) => run_to_dir(a, dir, &problem, &opts, &interrupt),
@@ -262,11 +257,9 @@ fn run_to_dir(a: &RunArgs, dir: &Path, problem: &scenario::Problem, opts: &Batch
         let kept = selftrig::report::records::read_file(&journal).map_or(0, |j| j.runs.len());
         match a.trajectories && made_here {
             true => drop(std::fs::remove_file(&journal)),
-            false if kept > 0 => note(&format!(
-                "the {kept} finished runs are kept in {}: once the cause is fixed, go on with `{}`",
-                journal.display(),
-                resume_command(a, dir)
-            )),
+            false if kept > 0 => {
+                note(&format!("the {kept} finished runs are kept in {}: once the cause is fixed, go on with `{}`", journal.display(), resume_command(a, dir)))
+            }
             false => {}
         }
     })

@@ -59,7 +59,9 @@ fn design_text(r: &DesignReport, p: &scenario::Problem) -> String {
         o += &format!("M1 = {v:.4} (proven: sqrt(c2/c1) of the Lyapunov certificate)\n");
     }
     match r.m2.as_ref().map(|m| (m.estimate(), m.runs)) {
-        Some((Ok(m2), runs)) => o += &format!("M2 = {m2:.4} (estimate: largest sup|x(t)|/wbar from x = 0 under constant disturbances at the bound corners, {runs} runs)\n"),
+        Some((Ok(m2), runs)) => {
+            o += &format!("M2 = {m2:.4} (estimate: largest sup|x(t)|/wbar from x = 0 under constant disturbances at the bound corners, {runs} runs)\n")
+        }
         Some((Err(why), _)) => o += &format!("M2: unavailable, the continuous loop is not stable under the disturbance bound: {why}\n"),
         None => o += "M2: no disturbance (wbar = 0)\n",
     }
@@ -142,7 +144,11 @@ fn delay_text(n: &selftrig::design::DelayDesign, u0: &[f64], delta: f64) -> Stri
     let mut o = match (n.d_max, n.d_max_by_rule) {
         (Some(d), Some(by_rule)) => format!(
             "  delay-aware rule{losses}: d_max = {d:.6e} s ({}; the rule alone allows {by_rule:.6e} s, h(R) = {})\n",
-            if n.capped { "capped by h(R): each packet must arrive before the next sample" } else { "by the rule with these constants: a design figure, not a proof; `certify --delay` proves" },
+            if n.capped {
+                "capped by h(R): each packet must arrive before the next sample"
+            } else {
+                "by the rule with these constants: a design figure, not a proof; `certify --delay` proves"
+            },
             ms(n.cap)
         ),
         _ => format!("  delay-aware rule{losses}: NOT satisfied on |x| <= R even without delay (no delay is tolerated)\n"),
@@ -209,10 +215,7 @@ fn tune_text(t: &TuneReport, u0: &[f64]) -> String {
     let nu = t.tuned.sampler.nu();
     let check = &t.tuned.check;
     let mut o = format!("constants: {}, wbar = {}\n", t.sources().join(", "), t.constants.wbar);
-    o += &format!(
-        "nu = [{:?}, {:?}, {:?}, {:?}] (nu1 = L, nu3 from h_max, nu2 the smallest the tuning rule allows)\n",
-        nu[0], nu[1], nu[2], nu[3]
-    );
+    o += &format!("nu = [{:?}, {:?}, {:?}, {:?}] (nu1 = L, nu3 from h_max, nu2 the smallest the tuning rule allows)\n", nu[0], nu[1], nu[2], nu[3]);
     match &t.network {
         Some(n) => {
             o += &format!(
@@ -300,7 +303,9 @@ fn verify_text(p: &scenario::Problem, o: &VerifyOptions, cases: usize, verdicts:
 
 // ---- `design --global` and `tune --global` (Theorem 3's Lhat(r)) ----
 
-use selftrig::design::global::{geometric_grid, global_lipschitz, tune_global as run_tune_global, GlobalLipschitz, GlobalError, GlobalSettings, GlobalTune, GlobalTuneRequest};
+use selftrig::design::global::{
+    geometric_grid, global_lipschitz, tune_global as run_tune_global, GlobalError, GlobalLipschitz, GlobalSettings, GlobalTune, GlobalTuneRequest,
+};
 
 /// The grid and search settings of `--global`, `delta` from the flag or else the robust
 /// strategy's (the named one, else the first that has `delta`).
@@ -317,11 +322,7 @@ fn global_settings(
         (None, Some(r_max)) => geometric_grid(r_max, usize::from(g.grid), g.radius_min),
         (None, None) => return Err(global_err(path)(GlobalError::NoGrid)),
     };
-    let from_file = p
-        .strategies
-        .iter()
-        .filter(|s| s.kind == scenario::StrategyKind::Robust && strategy.is_none_or_eq(&s.name))
-        .find_map(|s| s.constants.delta);
+    let from_file = p.strategies.iter().filter(|s| s.kind == scenario::StrategyKind::Robust && strategy.is_none_or_eq(&s.name)).find_map(|s| s.constants.delta);
     let Some(delta) = delta.or(from_file) else {
         return Err(global_err(path)(GlobalError::NoDelta));
     };
@@ -412,12 +413,12 @@ fn tune_global_text(t: &GlobalTune, name: &str) -> String {
     );
     o += &format!("{:>12} {:>12} {:>12} {:>10} {:>12} {:>24}\n", "r from", "r to", "Lhat", "M1", "c_i", "rule (15) at ends");
     for c in &t.cells {
-        o += &format!(
-            "{:>12.6} {:>12.6} {:>12.6} {:>10.4} {:>12.6} {:>11.6} {:>11.6}\n",
-            c.r_lo, c.r_hi, c.lhat, c.m1, c.nu2_slope, c.rule[0], c.rule[1]
-        );
+        o += &format!("{:>12.6} {:>12.6} {:>12.6} {:>10.4} {:>12.6} {:>11.6} {:>11.6}\n", c.r_lo, c.r_hi, c.lhat, c.m1, c.nu2_slope, c.rule[0], c.rule[1]);
     }
     let last = t.cells.last().map_or(0.0, |c| c.r_hi);
-    o += &format!("rule (15) <= delta = {} on every cell (checked in interval arithmetic at both ends; monotone on a cell); beyond |x_k| = {last}: no guarantee\n", t.lipschitz.delta);
+    o += &format!(
+        "rule (15) <= delta = {} on every cell (checked in interval arithmetic at both ends; monotone on a cell); beyond |x_k| = {last}: no guarantee\n",
+        t.lipschitz.delta
+    );
     o + &format!("\n{}\n", t.strategy_block(name))
 }

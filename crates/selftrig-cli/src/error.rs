@@ -10,8 +10,8 @@
 use selftrig::batch::{BatchError, StreamError};
 use selftrig::certify::timing::TimingError;
 use selftrig::certify::CertifyError;
-use selftrig::design::lipschitz::LipschitzError;
 use selftrig::design::global::GlobalError;
+use selftrig::design::lipschitz::LipschitzError;
 use selftrig::design::DesignError;
 use selftrig::report::files::WriteError;
 use selftrig::report::merge::MergeError;

@@ -17,8 +17,7 @@ pub fn lyapunov(path: &Path, radius: f64, degree: u32, format: Format) -> Result
         return Err(LyapunovError::Degree(degree).into());
     }
     // A non-polynomial model is refused before any solver is needed.
-    selftrig_sos::PolySystem::from_model(&p.model)
-        .map_err(|source| LyapunovError::NotPolynomial { path: path.to_path_buf(), source })?;
+    selftrig_sos::PolySystem::from_model(&p.model).map_err(|source| LyapunovError::NotPolynomial { path: path.to_path_buf(), source })?;
     search(&p, radius, degree, format)
 }
 

@@ -40,7 +40,11 @@ pub fn run_figure_files(
     let pb = crate::commands::progress_bar(total, quiet);
     let grid = Some(figure_dt(problem.settings.horizon, dt));
     let opts = BatchOptions { threads, record_samples: true, grid, ..BatchOptions::default() };
-    let recorded = run_all(&first, &opts, &|p: Progress| if p.done.is_some() { pb.inc(1) })?;
+    let recorded = run_all(&first, &opts, &|p: Progress| {
+        if p.done.is_some() {
+            pb.inc(1)
+        }
+    })?;
     pb.finish_and_clear();
     let data = RunData::from_runs(&problem.model.states, &results, recorded)?;
     Ok(files(&run_figures(&data))?)

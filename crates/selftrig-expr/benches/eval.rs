@@ -61,15 +61,11 @@ fn best_ns(evals: usize, mut f: impl FnMut(usize) -> f64) -> f64 {
 }
 
 fn time_point(p: &Program, xs: &[Vec<f64>]) -> f64 {
-    best_ns(EVALS_PER_ROUND, |k| {
-        black_box(p).eval(black_box(&xs[k % POINTS]))
-    })
+    best_ns(EVALS_PER_ROUND, |k| black_box(p).eval(black_box(&xs[k % POINTS])))
 }
 
 fn time_interval(p: &Program, xs: &[Vec<Interval>]) -> f64 {
-    best_ns(EVALS_PER_ROUND / 10, |k| {
-        black_box(p).eval_interval(black_box(&xs[k % POINTS])).hi
-    })
+    best_ns(EVALS_PER_ROUND / 10, |k| black_box(p).eval_interval(black_box(&xs[k % POINTS])).hi)
 }
 
 /// All programs of `ps` into one output slice, as the simulator's
@@ -88,10 +84,7 @@ fn time_all(ps: &[Program], xs: &[Vec<f64>]) -> f64 {
 /// Whether the case `name` is selected by the command line (substrings;
 /// none selects everything; cargo's `--bench` flag is ignored).
 fn selected(name: &str) -> bool {
-    let filters: Vec<String> = std::env::args()
-        .skip(1)
-        .filter(|a| !a.starts_with("--"))
-        .collect();
+    let filters: Vec<String> = std::env::args().skip(1).filter(|a| !a.starts_with("--")).collect();
     filters.is_empty() || filters.iter().any(|f| name.contains(f.as_str()))
 }
 
@@ -101,26 +94,17 @@ fn bench_one(src: &str, vars: &[&str]) {
     }
     let p = compile(src, vars).expect("benchmark expression compiles");
     let xs = inputs(vars.len());
-    let boxes: Vec<Vec<Interval>> = xs
-        .iter()
-        .map(|x| x.iter().map(|&v| Interval::new(v, v + 0.1)).collect())
-        .collect();
+    let boxes: Vec<Vec<Interval>> = xs.iter().map(|x| x.iter().map(|&v| Interval::new(v, v + 0.1)).collect()).collect();
     let point = time_point(&p, &xs);
     let interval = time_interval(&p, &boxes);
-    println!(
-        "{src:<36} eval: {point:6.2} ns/eval   eval_interval: {interval:6.2} ns/eval   ({} instructions)",
-        p.n_instructions()
-    );
+    println!("{src:<36} eval: {point:6.2} ns/eval   eval_interval: {interval:6.2} ns/eval   ({} instructions)", p.n_instructions());
 }
 
 fn bench_all(name: &str, srcs: &[&str], vars: &[&str]) {
     if !selected(name) {
         return;
     }
-    let ps: Vec<Program> = srcs
-        .iter()
-        .map(|s| compile(s, vars).expect("benchmark expression compiles"))
-        .collect();
+    let ps: Vec<Program> = srcs.iter().map(|s| compile(s, vars).expect("benchmark expression compiles")).collect();
     let xs = inputs(vars.len());
     let t = time_all(&ps, &xs);
     println!("{name:<36} eval: {t:6.2} ns/call ({} outputs)", ps.len());
@@ -137,10 +121,7 @@ fn main() {
     if selected("harness") {
         let xs = inputs(3);
         let t = best_ns(EVALS_PER_ROUND, |k| black_box(&xs[k % POINTS])[0]);
-        println!(
-            "{:<36} read:  {t:6.2} ns/call (the loop around every case)",
-            "harness: x[0]"
-        );
+        println!("{:<36} read:  {t:6.2} ns/call (the loop around every case)", "harness: x[0]");
     }
     for src in DYNAMICS {
         bench_one(src, FIELD_VARS);

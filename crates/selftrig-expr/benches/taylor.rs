@@ -61,12 +61,7 @@ fn bench(name: &str, srcs: &[&str], vars: &[&str], n: usize, consts: &[Interval]
         best = best.min(start.elapsed().as_secs_f64() / CALLS_PER_ROUND as f64);
     }
     let coefficients = (order * n) as f64;
-    println!(
-        "{name:<40} order {order:2}: {:8.0} ns/call  {:6.2} M coefficients/s  {:8.0} calls/s",
-        best * 1e9,
-        coefficients / best / 1e6,
-        1.0 / best
-    );
+    println!("{name:<40} order {order:2}: {:8.0} ns/call  {:6.2} M coefficients/s  {:8.0} calls/s", best * 1e9, coefficients / best / 1e6, 1.0 / best);
 }
 
 fn main() {

@@ -237,19 +237,12 @@ const PREC_ATOM: u8 = 5;
 impl Ast {
     /// A variable node with position 0.
     pub fn var(name: impl Into<String>) -> Ast {
-        Ast::Var {
-            name: name.into(),
-            pos: 0,
-        }
+        Ast::Var { name: name.into(), pos: 0 }
     }
 
     /// The binary node `lhs op rhs` (no simplification).
     pub fn binary(op: BinOp, lhs: Ast, rhs: Ast) -> Ast {
-        Ast::Binary {
-            op,
-            lhs: Box::new(lhs),
-            rhs: Box::new(rhs),
-        }
+        Ast::Binary { op, lhs: Box::new(lhs), rhs: Box::new(rhs) }
     }
 
     /// The value if this node is a number.
@@ -305,16 +298,8 @@ impl Ast {
             Ast::Var { name: n, .. } if n == name => Ast::Num(value),
             Ast::Num(_) | Ast::Var { .. } => self.clone(),
             Ast::Neg(x) => Ast::Neg(Box::new(x.substitute(name, value))),
-            Ast::Binary { op, lhs, rhs } => Ast::binary(
-                *op,
-                lhs.substitute(name, value),
-                rhs.substitute(name, value),
-            ),
-            Ast::Call { func, args, pos } => Ast::Call {
-                func: *func,
-                args: args.iter().map(|x| x.substitute(name, value)).collect(),
-                pos: *pos,
-            },
+            Ast::Binary { op, lhs, rhs } => Ast::binary(*op, lhs.substitute(name, value), rhs.substitute(name, value)),
+            Ast::Call { func, args, pos } => Ast::Call { func: *func, args: args.iter().map(|x| x.substitute(name, value)).collect(), pos: *pos },
         }
     }
 
@@ -344,9 +329,7 @@ impl Ast {
                     BinOp::Pow => pow(l, r),
                 }
             }
-            Ast::Call { func, args, pos } => {
-                call(*func, args.iter().map(Ast::simplify).collect(), *pos)
-            }
+            Ast::Call { func, args, pos } => call(*func, args.iter().map(Ast::simplify).collect(), *pos),
         }
     }
 
@@ -566,9 +549,7 @@ fn exact_call(func: Func, args: &[f64]) -> Option<f64> {
         Func::Min => Some(x.min(args[1])),
         Func::Max => Some(x.max(args[1])),
         Func::Sqrt => exact_sqrt(x),
-        Func::Sin | Func::Tan | Func::Asin | Func::Atan | Func::Sinh | Func::Tanh if x == 0.0 => {
-            Some(x)
-        }
+        Func::Sin | Func::Tan | Func::Asin | Func::Atan | Func::Sinh | Func::Tanh if x == 0.0 => Some(x),
         Func::Cos | Func::Cosh | Func::Exp if x == 0.0 => Some(1.0),
         Func::Ln | Func::Log10 if x == 1.0 => Some(0.0),
         Func::Acos if x == 1.0 => Some(0.0),
@@ -655,12 +636,7 @@ fn mul(a: Ast, b: Ast) -> Ast {
         // Numeric factors go to the left (multiplication commutes exactly).
         (None, Some(_)) => mul(b, a),
         (Some(x), None) => {
-            if let Ast::Binary {
-                op: BinOp::Mul,
-                lhs,
-                rhs,
-            } = &b
-            {
+            if let Ast::Binary { op: BinOp::Mul, lhs, rhs } = &b {
                 if let Some(p) = lhs.as_num().and_then(|y| exact_mul(x, y)) {
                     return mul(Ast::Num(p), (**rhs).clone());
                 }
@@ -754,10 +730,7 @@ fn pow_derivative(whole: &Ast, u: &Ast, v: &Ast, var: &str) -> Ast {
         return mul(mul(whole.clone(), ln_u), v.diff(var));
     }
     // d(u^v) = u^v * (v' ln u + v u'/u)
-    let inner = add(
-        mul(v.diff(var), ln_u),
-        div(mul(v.clone(), u.diff(var)), u.clone()),
-    );
+    let inner = add(mul(v.diff(var), ln_u), div(mul(v.clone(), u.diff(var)), u.clone()));
     mul(whole.clone(), inner)
 }
 
@@ -765,11 +738,7 @@ fn pow_derivative(whole: &Ast, u: &Ast, v: &Ast, var: &str) -> Ast {
 fn func_derivative(func: Func, args: &[Ast], pos: usize, var: &str) -> Ast {
     if args.len() != func.arity() {
         // Malformed hand-built tree: leave it to `compile` to report.
-        return Ast::Call {
-            func,
-            args: args.to_vec(),
-            pos,
-        };
+        return Ast::Call { func, args: args.to_vec(), pos };
     }
     let u = &args[0];
     // `du` is moved into the result, never cloned: it is as large as the derivative so far,

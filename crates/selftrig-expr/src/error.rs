@@ -120,14 +120,8 @@ impl ExprError {
     pub fn caret(&self, src: &str) -> String {
         let chars: Vec<char> = src.chars().collect();
         let pos = self.position.min(chars.len());
-        let mut start = chars[..pos]
-            .iter()
-            .rposition(|&c| c == '\n')
-            .map_or(0, |i| i + 1);
-        let mut end = chars[pos..]
-            .iter()
-            .position(|&c| c == '\n')
-            .map_or(chars.len(), |i| pos + i);
+        let mut start = chars[..pos].iter().rposition(|&c| c == '\n').map_or(0, |i| i + 1);
+        let mut end = chars[pos..].iter().position(|&c| c == '\n').map_or(chars.len(), |i| pos + i);
         let (mut head, mut tail) = ("", "");
         if end - start > EXCERPT {
             let lo = pos.saturating_sub(EXCERPT / 2).max(start);
@@ -141,11 +135,7 @@ impl ExprError {
             }
         }
         let line: String = chars[start..end].iter().collect();
-        let pad: String = head
-            .chars()
-            .chain(chars[start..pos].iter().copied())
-            .map(|c| if c == '\t' { '\t' } else { ' ' })
-            .collect();
+        let pad: String = head.chars().chain(chars[start..pos].iter().copied()).map(|c| if c == '\t' { '\t' } else { ' ' }).collect();
         format!("{head}{line}{tail}\n{pad}^")
     }
 }
@@ -169,5 +159,3 @@ pub fn excerpt(src: &str) -> String {
         Some((cut, _)) => format!("{}... ({} characters)", &src[..cut], src.chars().count()),
     }
 }
-
-

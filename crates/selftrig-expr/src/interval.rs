@@ -226,16 +226,10 @@ pub struct Interval {
 
 impl Interval {
     /// The whole extended real line `[-inf, inf]`.
-    pub const ENTIRE: Interval = Interval {
-        lo: f64::NEG_INFINITY,
-        hi: f64::INFINITY,
-    };
+    pub const ENTIRE: Interval = Interval { lo: f64::NEG_INFINITY, hi: f64::INFINITY };
 
     /// The empty interval (both bounds NaN).
-    pub const EMPTY: Interval = Interval {
-        lo: f64::NAN,
-        hi: f64::NAN,
-    };
+    pub const EMPTY: Interval = Interval { lo: f64::NAN, hi: f64::NAN };
 
     /// The interval `[lo, hi]`; a NaN bound gives an empty interval.
     ///
@@ -243,10 +237,7 @@ impl Interval {
     ///
     /// If `lo > hi`.
     pub fn new(lo: f64, hi: f64) -> Interval {
-        assert!(
-            lo <= hi || lo.is_nan() || hi.is_nan(),
-            "Interval::new: lo = {lo} > hi = {hi}"
-        );
+        assert!(lo <= hi || lo.is_nan() || hi.is_nan(), "Interval::new: lo = {lo} > hi = {hi}");
         if lo.is_nan() || hi.is_nan() {
             Interval::EMPTY
         } else {
@@ -333,10 +324,7 @@ impl Interval {
         } else if other.is_empty() {
             self
         } else {
-            Interval {
-                lo: self.lo.min(other.lo),
-                hi: self.hi.max(other.hi),
-            }
+            Interval { lo: self.lo.min(other.lo), hi: self.hi.max(other.hi) }
         }
     }
 
@@ -353,10 +341,7 @@ impl Interval {
 
     /// Widens by `n` ulps on each side.
     fn widen(self, n: u32) -> Interval {
-        Interval {
-            lo: down_n(self.lo, n),
-            hi: up_n(self.hi, n),
-        }
+        Interval { lo: down_n(self.lo, n), hi: up_n(self.hi, n) }
     }
 
     /// Image of a monotone non-decreasing `f`, widened by
@@ -365,11 +350,7 @@ impl Interval {
         if self.is_empty() {
             return self;
         }
-        Interval {
-            lo: f(self.lo),
-            hi: f(self.hi),
-        }
-        .widen(TRANSCENDENTAL_ULPS)
+        Interval { lo: f(self.lo), hi: f(self.hi) }.widen(TRANSCENDENTAL_ULPS)
     }
 
     /// `r`, an enclosure of `f` over `self` for an `f` that has the sign of its argument
@@ -394,10 +375,7 @@ impl Interval {
         if self.is_empty() {
             return self;
         }
-        Interval {
-            lo: self.lo.max(lo),
-            hi: self.hi.min(hi),
-        }
+        Interval { lo: self.lo.max(lo), hi: self.hi.min(hi) }
     }
 
     /// `x^2`; starts at exactly 0 when the interval contains 0.
@@ -422,10 +400,7 @@ impl Interval {
             return Interval::point(1.0);
         }
         if n % 2 == 0 {
-            Interval {
-                lo: pow_dir(self.mig(), n, false),
-                hi: pow_dir(self.mag(), n, true),
-            }
+            Interval { lo: pow_dir(self.mig(), n, false), hi: pow_dir(self.mag(), n, true) }
         } else {
             let odd = |x: f64, up: bool| {
                 if x >= 0.0 {
@@ -434,10 +409,7 @@ impl Interval {
                     -pow_dir(-x, n, !up)
                 }
             };
-            Interval {
-                lo: odd(self.lo, false),
-                hi: odd(self.hi, true),
-            }
+            Interval { lo: odd(self.lo, false), hi: odd(self.hi, true) }
         }
     }
 
@@ -470,9 +442,7 @@ impl Interval {
         let c = [a.powf(y.lo), a.powf(y.hi), b.powf(y.lo), b.powf(y.hi)];
         let lo = c.iter().copied().fold(f64::INFINITY, f64::min);
         let hi = c.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-        Interval { lo, hi }
-            .widen(TRANSCENDENTAL_ULPS)
-            .clamp_to(0.0, f64::INFINITY)
+        Interval { lo, hi }.widen(TRANSCENDENTAL_ULPS).clamp_to(0.0, f64::INFINITY)
     }
 
     /// `sqrt(x)` on the part of the interval with `x >= 0`.
@@ -480,16 +450,8 @@ impl Interval {
         if self.is_empty() || self.hi < 0.0 {
             return Interval::EMPTY;
         }
-        let lo = if self.lo <= 0.0 {
-            0.0
-        } else {
-            next_down(self.lo.sqrt()).max(0.0)
-        };
-        let hi = if self.hi == 0.0 {
-            0.0
-        } else {
-            next_up(self.hi.sqrt())
-        };
+        let lo = if self.lo <= 0.0 { 0.0 } else { next_down(self.lo.sqrt()).max(0.0) };
+        let hi = if self.hi == 0.0 { 0.0 } else { next_up(self.hi.sqrt()) };
         Interval { lo, hi }
     }
 
@@ -503,15 +465,8 @@ impl Interval {
         if self.is_empty() || self.hi < 0.0 {
             return Interval::EMPTY;
         }
-        let lo = if self.lo <= 0.0 {
-            f64::NEG_INFINITY
-        } else {
-            down_n(f(self.lo), TRANSCENDENTAL_ULPS)
-        };
-        Interval {
-            lo,
-            hi: up_n(f(self.hi), TRANSCENDENTAL_ULPS),
-        }
+        let lo = if self.lo <= 0.0 { f64::NEG_INFINITY } else { down_n(f(self.lo), TRANSCENDENTAL_ULPS) };
+        Interval { lo, hi: up_n(f(self.hi), TRANSCENDENTAL_ULPS) }
     }
 
     /// Natural logarithm on the part of the interval with `x >= 0`
@@ -538,11 +493,7 @@ impl Interval {
             return Interval::new(-1.0, 1.0);
         }
         let (a, b) = (f(self.lo), f(self.hi));
-        let mut r = Interval {
-            lo: a.min(b),
-            hi: a.max(b),
-        }
-        .widen(TRANSCENDENTAL_ULPS);
+        let mut r = Interval { lo: a.min(b), hi: a.max(b) }.widen(TRANSCENDENTAL_ULPS);
         if may_contain_periodic(self.lo, self.hi, max_at, TAU) {
             r.hi = 1.0;
         }
@@ -604,12 +555,7 @@ impl Interval {
             return Interval::EMPTY;
         }
         let x = self.clamp_to(-1.0, 1.0);
-        Interval {
-            lo: x.hi.acos(),
-            hi: x.lo.acos(),
-        }
-        .widen(TRANSCENDENTAL_ULPS)
-        .clamp_to(0.0, f64::INFINITY)
+        Interval { lo: x.hi.acos(), hi: x.lo.acos() }.widen(TRANSCENDENTAL_ULPS).clamp_to(0.0, f64::INFINITY)
     }
 
     /// `atan(x)`.
@@ -628,20 +574,11 @@ impl Interval {
             return self;
         }
         let r = if self.lo >= 0.0 {
-            Interval {
-                lo: self.lo.cosh(),
-                hi: self.hi.cosh(),
-            }
+            Interval { lo: self.lo.cosh(), hi: self.hi.cosh() }
         } else if self.hi <= 0.0 {
-            Interval {
-                lo: self.hi.cosh(),
-                hi: self.lo.cosh(),
-            }
+            Interval { lo: self.hi.cosh(), hi: self.lo.cosh() }
         } else {
-            Interval {
-                lo: 1.0,
-                hi: self.lo.cosh().max(self.hi.cosh()),
-            }
+            Interval { lo: 1.0, hi: self.lo.cosh().max(self.hi.cosh()) }
         };
         r.widen(TRANSCENDENTAL_ULPS).clamp_to(1.0, f64::INFINITY)
     }
@@ -658,19 +595,13 @@ impl Interval {
         } else if self.hi <= 0.0 {
             -self
         } else {
-            Interval {
-                lo: 0.0,
-                hi: self.mag(),
-            }
+            Interval { lo: 0.0, hi: self.mag() }
         }
     }
 
     /// `sign(x)` (-1, 0 or 1; exact).
     pub fn sign(self) -> Interval {
-        Interval {
-            lo: crate::ast::sign(self.lo),
-            hi: crate::ast::sign(self.hi),
-        }
+        Interval { lo: crate::ast::sign(self.lo), hi: crate::ast::sign(self.hi) }
     }
 
     /// Pointwise minimum (exact).
@@ -678,10 +609,7 @@ impl Interval {
         if self.is_empty() || other.is_empty() {
             return Interval::EMPTY;
         }
-        Interval {
-            lo: self.lo.min(other.lo),
-            hi: self.hi.min(other.hi),
-        }
+        Interval { lo: self.lo.min(other.lo), hi: self.hi.min(other.hi) }
     }
 
     /// Pointwise maximum (exact).
@@ -689,10 +617,7 @@ impl Interval {
         if self.is_empty() || other.is_empty() {
             return Interval::EMPTY;
         }
-        Interval {
-            lo: self.lo.max(other.lo),
-            hi: self.hi.max(other.hi),
-        }
+        Interval { lo: self.lo.max(other.lo), hi: self.hi.max(other.hi) }
     }
 
     /// `atan2(y, x)` with `self = y`. If the box may touch the branch cut
@@ -705,22 +630,12 @@ impl Interval {
         }
         let pi_up = next_up(PI);
         if x.lo <= 0.0 && y.lo <= 0.0 && y.hi >= 0.0 {
-            return Interval {
-                lo: -pi_up,
-                hi: pi_up,
-            };
+            return Interval { lo: -pi_up, hi: pi_up };
         }
-        let c = [
-            y.lo.atan2(x.lo),
-            y.lo.atan2(x.hi),
-            y.hi.atan2(x.lo),
-            y.hi.atan2(x.hi),
-        ];
+        let c = [y.lo.atan2(x.lo), y.lo.atan2(x.hi), y.hi.atan2(x.lo), y.hi.atan2(x.hi)];
         let lo = c.iter().copied().fold(f64::INFINITY, f64::min);
         let hi = c.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-        Interval { lo, hi }
-            .widen(TRANSCENDENTAL_ULPS)
-            .clamp_to(-pi_up, pi_up)
+        Interval { lo, hi }.widen(TRANSCENDENTAL_ULPS).clamp_to(-pi_up, pi_up)
     }
 }
 
@@ -747,10 +662,7 @@ impl Neg for Interval {
     type Output = Interval;
     /// `[-hi, -lo]` (exact).
     fn neg(self) -> Interval {
-        Interval {
-            lo: -self.hi,
-            hi: -self.lo,
-        }
+        Interval { lo: -self.hi, hi: -self.lo }
     }
 }
 
@@ -758,10 +670,7 @@ impl Add for Interval {
     type Output = Interval;
     /// `[lo1 + lo2, hi1 + hi2]`, rounded outward.
     fn add(self, rhs: Interval) -> Interval {
-        Interval {
-            lo: add_down(self.lo, rhs.lo),
-            hi: add_up(self.hi, rhs.hi),
-        }
+        Interval { lo: add_down(self.lo, rhs.lo), hi: add_up(self.hi, rhs.hi) }
     }
 }
 
@@ -769,10 +678,7 @@ impl Sub for Interval {
     type Output = Interval;
     /// `[lo1 - hi2, hi1 - lo2]`, rounded outward.
     fn sub(self, rhs: Interval) -> Interval {
-        Interval {
-            lo: add_down(self.lo, -rhs.hi),
-            hi: add_up(self.hi, -rhs.lo),
-        }
+        Interval { lo: add_down(self.lo, -rhs.hi), hi: add_up(self.hi, -rhs.lo) }
     }
 }
 
@@ -785,14 +691,8 @@ impl Mul for Interval {
         }
         let (a, b, c, d) = (self.lo, self.hi, rhs.lo, rhs.hi);
         Interval {
-            lo: mul_down(a, c)
-                .min(mul_down(a, d))
-                .min(mul_down(b, c))
-                .min(mul_down(b, d)),
-            hi: mul_up(a, c)
-                .max(mul_up(a, d))
-                .max(mul_up(b, c))
-                .max(mul_up(b, d)),
+            lo: mul_down(a, c).min(mul_down(a, d)).min(mul_down(b, c)).min(mul_down(b, d)),
+            hi: mul_up(a, c).max(mul_up(a, d)).max(mul_up(b, c)).max(mul_up(b, d)),
         }
     }
 }
@@ -810,14 +710,8 @@ impl Div for Interval {
         }
         let (a, b, c, d) = (self.lo, self.hi, rhs.lo, rhs.hi);
         Interval {
-            lo: div_down(a, c)
-                .min(div_down(a, d))
-                .min(div_down(b, c))
-                .min(div_down(b, d)),
-            hi: div_up(a, c)
-                .max(div_up(a, d))
-                .max(div_up(b, c))
-                .max(div_up(b, d)),
+            lo: div_down(a, c).min(div_down(a, d)).min(div_down(b, c)).min(div_down(b, d)),
+            hi: div_up(a, c).max(div_up(a, d)).max(div_up(b, c)).max(div_up(b, d)),
         }
     }
 }

@@ -81,11 +81,7 @@ impl fmt::Display for Jump {
             JumpKind::Sign { argument } => {
                 write!(f, "{} may jump: its argument can be 0 (it lies in {argument})", self.call)
             }
-            JumpKind::Atan2 { y, x } => write!(
-                f,
-                "{} may jump: it can cross its branch cut y = 0, x <= 0 (y in {y}, x in {x})",
-                self.call
-            ),
+            JumpKind::Atan2 { y, x } => write!(f, "{} may jump: it can cross its branch cut y = 0, x <= 0 (y in {y}, x in {x})", self.call),
         }
     }
 }

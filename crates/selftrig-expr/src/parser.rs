@@ -137,25 +137,12 @@ fn lex(chars: &[char]) -> Result<Vec<Token>, ExprError> {
                 '(' => Tok::LParen,
                 ')' => Tok::RParen,
                 ',' => Tok::Comma,
-                _ => {
-                    return Err(ExprError::new(
-                        ErrorKind::UnexpectedChar { found: c },
-                        start,
-                    ))
-                }
+                _ => return Err(ExprError::new(ErrorKind::UnexpectedChar { found: c }, start)),
             }
         };
-        toks.push(Token {
-            tok,
-            pos: start,
-            end: i,
-        });
+        toks.push(Token { tok, pos: start, end: i });
     }
-    toks.push(Token {
-        tok: Tok::End,
-        pos: n,
-        end: n,
-    });
+    toks.push(Token { tok: Tok::End, pos: n, end: n });
     Ok(toks)
 }
 
@@ -204,10 +191,7 @@ impl Parser<'_> {
         let kind = match t.tok {
             Tok::End => ErrorKind::UnexpectedEnd,
             Tok::RParen if self.open_parens == 0 => ErrorKind::UnbalancedParen,
-            _ => ErrorKind::UnexpectedToken {
-                found: self.text(t),
-                expected,
-            },
+            _ => ErrorKind::UnexpectedToken { found: self.text(t), expected },
         };
         ExprError::new(kind, t.pos)
     }
@@ -348,19 +332,11 @@ impl Parser<'_> {
                     Callee::Pow => 2,
                 };
                 if args.len() != expected {
-                    let kind = ErrorKind::WrongArity {
-                        name,
-                        expected,
-                        got: args.len(),
-                    };
+                    let kind = ErrorKind::WrongArity { name, expected, got: args.len() };
                     return Err(ExprError::new(kind, t.pos));
                 }
                 let ast = match callee {
-                    Callee::Func(func) => Ast::Call {
-                        func,
-                        args,
-                        pos: t.pos,
-                    },
+                    Callee::Func(func) => Ast::Call { func, args, pos: t.pos },
                     Callee::Pow => {
                         let mut it = args.into_iter();
                         let (a, b) = (it.next().unwrap(), it.next().unwrap());
@@ -389,13 +365,7 @@ impl Parser<'_> {
 pub fn parse(src: &str) -> Result<Ast, ExprError> {
     let chars: Vec<char> = src.chars().collect();
     let toks = lex(&chars)?;
-    let mut p = Parser {
-        chars: &chars,
-        toks,
-        i: 0,
-        depth: 0,
-        open_parens: 0,
-    };
+    let mut p = Parser { chars: &chars, toks, i: 0, depth: 0, open_parens: 0 };
     let (ast, _) = p.expr()?;
     if p.peek().tok != Tok::End {
         return Err(p.unexpected("an operator or the end of the expression"));

@@ -252,12 +252,7 @@ impl Program {
     /// If `x.len()` is smaller than [`n_inputs`](Program::n_inputs).
     #[inline]
     pub fn eval(&self, x: &[f64]) -> f64 {
-        assert!(
-            x.len() >= self.n_inputs,
-            "Program::eval: {} inputs given, {} expected",
-            x.len(),
-            self.n_inputs
-        );
+        assert!(x.len() >= self.n_inputs, "Program::eval: {} inputs given, {} expected", x.len(), self.n_inputs);
         if let [op] = *self.tape {
             if let Some(v) = point::eval_lone(op, x) {
                 return v;
@@ -282,12 +277,7 @@ impl Program {
     ///
     /// If `x.len()` is smaller than [`n_inputs`](Program::n_inputs).
     pub fn eval_interval(&self, x: &[Interval]) -> Interval {
-        assert!(
-            x.len() >= self.n_inputs,
-            "Program::eval_interval: {} inputs given, {} expected",
-            x.len(),
-            self.n_inputs
-        );
+        assert!(x.len() >= self.n_inputs, "Program::eval_interval: {} inputs given, {} expected", x.len(), self.n_inputs);
         match self.walk_interval(x, &mut Unwatched) {
             Ok(v) => v,
             Err(never) => match never {},
@@ -490,13 +480,7 @@ impl ProgramSet {
         }
         let n_inputs = programs.iter().map(Program::n_inputs).max().unwrap_or(0);
         let depth = point::checked_depth(&tape, n_inputs, programs.len());
-        ProgramSet {
-            lone,
-            tape,
-            depth,
-            n_inputs,
-            n_outputs: programs.len(),
-        }
+        ProgramSet { lone, tape, depth, n_inputs, n_outputs: programs.len() }
     }
 
     /// Evaluates every program at `x`: `out[k]` is `programs[k].eval(x)`,
@@ -603,14 +587,7 @@ impl Compiler<'_> {
         match v {
             Val::Top => return,
             Val::Var(i) => self.emit(if push { Op::PushVar(i) } else { Op::LoadVar(i) }),
-            Val::Const(c, e) => self.emit_const(
-                if push {
-                    Op::PushConst(c)
-                } else {
-                    Op::LoadConst(c)
-                },
-                e,
-            ),
+            Val::Const(c, e) => self.emit_const(if push { Op::PushConst(c) } else { Op::LoadConst(c) }, e),
         }
         self.live += 1;
         self.depth = self.depth.max(self.live - 1);
@@ -645,10 +622,7 @@ impl Compiler<'_> {
             BinOp::Pow => unreachable!("powers are compiled separately"),
         };
         match (l, r) {
-            (Val::Const(a, ea), Val::Const(b, eb)) => Val::Const(
-                arith_point(stack_op, a, b),
-                arith_interval(stack_op, ea, eb),
-            ),
+            (Val::Const(a, ea), Val::Const(b, eb)) => Val::Const(arith_point(stack_op, a, b), arith_interval(stack_op, ea, eb)),
             (l, Val::Var(j)) => {
                 self.materialize(l);
                 self.emit(match op {
@@ -773,9 +747,7 @@ impl Compiler<'_> {
             // f64 PI is below pi, its successor above.
             None if name == "pi" => Some(Val::Const(PI, Interval::new(PI, next_up(PI)))),
             None => {
-                let kind = ErrorKind::UnknownVariable {
-                    name: name.to_string(),
-                };
+                let kind = ErrorKind::UnknownVariable { name: name.to_string() };
                 self.fail(kind, pos)
             }
         }
@@ -784,11 +756,7 @@ impl Compiler<'_> {
     #[inline(never)]
     fn call(&mut self, func: Func, args: &[Ast], pos: usize) -> Option<Val> {
         if args.len() != func.arity() {
-            let kind = ErrorKind::WrongArity {
-                name: func.name().to_string(),
-                expected: func.arity(),
-                got: args.len(),
-            };
+            let kind = ErrorKind::WrongArity { name: func.name().to_string(), expected: func.arity(), got: args.len() };
             return self.fail(kind, pos);
         }
         let a = self.node(&args[0])?;
@@ -838,14 +806,7 @@ impl Ast {
     /// identifier (in source order) that is not in `vars`, and
     /// [`ErrorKind::WrongArity`] for malformed hand-built calls.
     pub fn compile(&self, vars: &[&str]) -> Result<Program, ExprError> {
-        let mut c = Compiler {
-            vars,
-            ops: Vec::new(),
-            iconsts: Vec::new(),
-            live: 0,
-            depth: 0,
-            error: None,
-        };
+        let mut c = Compiler { vars, ops: Vec::new(), iconsts: Vec::new(), live: 0, depth: 0, error: None };
         let Some(v) = c.node(self) else {
             return Err(c.error.take().expect("compile error recorded"));
         };
@@ -855,14 +816,9 @@ impl Ast {
             .ops
             .iter()
             .filter_map(|op| match *op {
-                Op::LoadVar(i)
-                | Op::PushVar(i)
-                | Op::AddVar(i)
-                | Op::SubVar(i)
-                | Op::RSubVar(i)
-                | Op::MulVar(i)
-                | Op::DivVar(i)
-                | Op::RDivVar(i) => Some(i as usize),
+                Op::LoadVar(i) | Op::PushVar(i) | Op::AddVar(i) | Op::SubVar(i) | Op::RSubVar(i) | Op::MulVar(i) | Op::DivVar(i) | Op::RDivVar(i) => {
+                    Some(i as usize)
+                }
                 _ => None,
             })
             .collect();
@@ -871,14 +827,7 @@ impl Ast {
         let tape = point::fuse(&c.ops);
         let depth = point::checked_depth(&tape, vars.len(), 0);
         debug_assert_eq!(depth, c.depth);
-        Ok(Program {
-            ops: c.ops,
-            iconsts: c.iconsts,
-            tape,
-            depth,
-            n_inputs: vars.len(),
-            used,
-        })
+        Ok(Program { ops: c.ops, iconsts: c.iconsts, tape, depth, n_inputs: vars.len(), used })
     }
 }
 
@@ -906,27 +855,11 @@ mod tests {
         assert_eq!(ops("u2 + w", &["u2", "w"]), [Op::LoadVar(0), Op::AddVar(1)]);
         assert_eq!(
             ops("-x1*x2 - 2*x2*x3 - x1 - x3", &["x1", "x2", "x3"]),
-            [
-                Op::LoadVar(0),
-                Op::Neg,
-                Op::MulVar(1),
-                Op::PushConst(2.0),
-                Op::MulVar(1),
-                Op::MulVar(2),
-                Op::Sub,
-                Op::SubVar(0),
-                Op::SubVar(2),
-            ]
+            [Op::LoadVar(0), Op::Neg, Op::MulVar(1), Op::PushConst(2.0), Op::MulVar(1), Op::MulVar(2), Op::Sub, Op::SubVar(0), Op::SubVar(2),]
         );
         assert_eq!(ops("1 - x", &["x"]), [Op::LoadConst(1.0), Op::SubVar(0)]);
-        assert_eq!(
-            ops("sin(x) - 1", &["x"]),
-            [Op::LoadVar(0), Op::Fun1(Fn1::Sin), Op::SubConst(1.0)]
-        );
-        assert_eq!(
-            ops("1 - sin(x)", &["x"]),
-            [Op::LoadVar(0), Op::Fun1(Fn1::Sin), Op::RSubConst(1.0)]
-        );
+        assert_eq!(ops("sin(x) - 1", &["x"]), [Op::LoadVar(0), Op::Fun1(Fn1::Sin), Op::SubConst(1.0)]);
+        assert_eq!(ops("1 - sin(x)", &["x"]), [Op::LoadVar(0), Op::Fun1(Fn1::Sin), Op::RSubConst(1.0)]);
         assert_eq!(ops("x^2", &["x"]), [Op::LoadVar(0), Op::Sqr]);
         assert_eq!(ops("x^0.5", &["x"]), [Op::LoadVar(0), Op::Sqrt]);
         assert_eq!(ops("x^5", &["x"]), [Op::LoadVar(0), Op::Powi(5)]);
@@ -975,18 +908,7 @@ mod tests {
         // as NaNs; every other result agrees bit for bit, signed zeros too.
         let same = |a: f64, b: f64| a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan());
         let nan = |payload: u64| f64::from_bits(0x7ff8_0000_0000_0000 | payload);
-        let specials = [
-            0.0,
-            -0.0,
-            1.0,
-            -2.5,
-            1e300,
-            5e-324,
-            f64::INFINITY,
-            nan(1),
-            nan(2),
-            -nan(3),
-        ];
+        let specials = [0.0, -0.0, 1.0, -2.5, 1e300, 5e-324, f64::INFINITY, nan(1), nan(2), -nan(3)];
         let vars = ["x1", "x2", "x3", "u1", "u2", "w", "eta"];
         let sources = [
             "u1",
@@ -1006,9 +928,7 @@ mod tests {
         for src in sources {
             let p = compile(src, &vars).unwrap();
             for k in 0..4000usize {
-                let x: Vec<f64> = (0..vars.len())
-                    .map(|v| specials[(k * 7 + v * 3 + k / 10 * v) % specials.len()])
-                    .collect();
+                let x: Vec<f64> = (0..vars.len()).map(|v| specials[(k * 7 + v * 3 + k / 10 * v) % specials.len()]).collect();
                 let (got, want) = (p.eval(&x), eval_canonical(&p, &x));
                 assert!(same(got, want), "{src} at {x:?}: {got:e} vs {want:e}");
             }
@@ -1022,33 +942,10 @@ mod tests {
         let field = ["x1", "x2", "x3", "u1", "u2", "w", "eta"];
         assert_eq!(tape("u2 + w", &field), [P::LoadAddVV(4, 5)]);
         assert_eq!(tape("eta*x1*x2", &field), [P::LoadMulVVV(6, 0, 1)]);
-        assert_eq!(
-            tape("-x1*x2 - 2*x2*x3 - x1 - x3", &field),
-            [
-                P::LoadNegMulVV(0, 1),
-                P::PushMulCV(2.0, 1),
-                P::MulVarSub(2),
-                P::SubVV(0, 2)
-            ]
-        );
-        assert_eq!(
-            tape("2*x1*x2*x3 + 3*x3^2 - x2", &field),
-            [
-                P::LoadMulCV(2.0, 0),
-                P::MulVV(1, 2),
-                P::PushSqrV(2),
-                P::MulConstAdd(3.0),
-                P::SubVar(1)
-            ]
-        );
-        assert_eq!(
-            tape("1 - x1/x2", &field),
-            [P::LoadDivVV(0, 1), P::RSubConst(1.0)]
-        );
-        assert_eq!(
-            tape("x1*x2 - x3/u1", &field),
-            [P::LoadMulVV(0, 1), P::PushDivVV(2, 3), P::Sub]
-        );
+        assert_eq!(tape("-x1*x2 - 2*x2*x3 - x1 - x3", &field), [P::LoadNegMulVV(0, 1), P::PushMulCV(2.0, 1), P::MulVarSub(2), P::SubVV(0, 2)]);
+        assert_eq!(tape("2*x1*x2*x3 + 3*x3^2 - x2", &field), [P::LoadMulCV(2.0, 0), P::MulVV(1, 2), P::PushSqrV(2), P::MulConstAdd(3.0), P::SubVar(1)]);
+        assert_eq!(tape("1 - x1/x2", &field), [P::LoadDivVV(0, 1), P::RSubConst(1.0)]);
+        assert_eq!(tape("x1*x2 - x3/u1", &field), [P::LoadMulVV(0, 1), P::PushDivVV(2, 3), P::Sub]);
     }
 
     #[test]

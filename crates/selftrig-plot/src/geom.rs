@@ -24,12 +24,7 @@ impl Rect {
         self.y + self.h
     }
     pub fn grow(&self, d: f64) -> Rect {
-        Rect {
-            x: self.x - d,
-            y: self.y - d,
-            w: self.w + 2.0 * d,
-            h: self.h + 2.0 * d,
-        }
+        Rect { x: self.x - d, y: self.y - d, w: self.w + 2.0 * d, h: self.h + 2.0 * d }
     }
     pub fn contains(&self, p: P) -> bool {
         p.0 >= self.x && p.0 <= self.right() && p.1 >= self.y && p.1 <= self.bottom()
@@ -80,12 +75,7 @@ pub(crate) fn clip_segment(p: P, q: P, r: &Rect) -> Option<(P, P)> {
     let (dx, dy) = (q.0 - p.0, q.1 - p.1);
     let mut t0 = 0.0f64;
     let mut t1 = 1.0f64;
-    for (den, num) in [
-        (-dx, p.0 - r.x),
-        (dx, r.right() - p.0),
-        (-dy, p.1 - r.y),
-        (dy, r.bottom() - p.1),
-    ] {
+    for (den, num) in [(-dx, p.0 - r.x), (dx, r.right() - p.0), (-dy, p.1 - r.y), (dy, r.bottom() - p.1)] {
         if den == 0.0 {
             if num < 0.0 {
                 return None;
@@ -106,10 +96,7 @@ pub(crate) fn clip_segment(p: P, q: P, r: &Rect) -> Option<(P, P)> {
         }
     }
     let at = |t: f64| (p.0 + t * dx, p.1 + t * dy);
-    Some((
-        if t0 > 0.0 { at(t0) } else { p },
-        if t1 < 1.0 { at(t1) } else { q },
-    ))
+    Some((if t0 > 0.0 { at(t0) } else { p }, if t1 < 1.0 { at(t1) } else { q }))
 }
 
 /// Clips a polyline to `r`, splitting it where it leaves the rectangle, and drops points
@@ -149,10 +136,7 @@ pub(crate) fn clip_polyline(pts: &[P], r: &Rect, min_dist: f64) -> Vec<Vec<P>> {
     }
     let d2 = min_dist * min_dist;
     let mut pieces = Vec::new();
-    let mut cur = Piece {
-        pts: Vec::new(),
-        pending: None,
-    };
+    let mut cur = Piece { pts: Vec::new(), pending: None };
     for w in pts.windows(2) {
         let Some((a, b)) = clip_segment(w[0], w[1], r) else {
             cur.flush(&mut pieces);
@@ -179,11 +163,7 @@ pub(crate) fn thin_markers(pts: &[P], r: &Rect, budget: usize) -> Vec<P> {
     let mut cell = 0.5;
     loop {
         let mut seen = HashSet::new();
-        let kept: Vec<P> = inside
-            .iter()
-            .copied()
-            .filter(|p| seen.insert(((p.0 / cell).floor() as i64, (p.1 / cell).floor() as i64)))
-            .collect();
+        let kept: Vec<P> = inside.iter().copied().filter(|p| seen.insert(((p.0 / cell).floor() as i64, (p.1 / cell).floor() as i64))).collect();
         if kept.len() <= budget || cell > 64.0 {
             return kept;
         }
@@ -240,9 +220,7 @@ mod tests {
 
     #[test]
     fn envelope_collapses_outside_columns() {
-        let pts: Vec<P> = (0..10_000)
-            .map(|i| (-1000.0 + i as f64 * 0.1, (i % 7) as f64))
-            .collect();
+        let pts: Vec<P> = (0..10_000).map(|i| (-1000.0 + i as f64 * 0.1, (i % 7) as f64)).collect();
         let out = min_max_per_column(&pts, 0.0, 10.0);
         // Everything is left of the plot: one column.
         assert!(out.len() <= 4);
@@ -250,45 +228,20 @@ mod tests {
 
     #[test]
     fn clipping() {
-        let r = Rect {
-            x: 0.0,
-            y: 0.0,
-            w: 10.0,
-            h: 10.0,
-        };
-        assert_eq!(
-            clip_segment((1.0, 1.0), (2.0, 2.0), &r),
-            Some(((1.0, 1.0), (2.0, 2.0)))
-        );
-        assert_eq!(
-            clip_segment((-5.0, 5.0), (15.0, 5.0), &r),
-            Some(((0.0, 5.0), (10.0, 5.0)))
-        );
+        let r = Rect { x: 0.0, y: 0.0, w: 10.0, h: 10.0 };
+        assert_eq!(clip_segment((1.0, 1.0), (2.0, 2.0), &r), Some(((1.0, 1.0), (2.0, 2.0))));
+        assert_eq!(clip_segment((-5.0, 5.0), (15.0, 5.0), &r), Some(((0.0, 5.0), (10.0, 5.0))));
         assert_eq!(clip_segment((-5.0, -5.0), (-1.0, 20.0), &r), None);
-        assert_eq!(
-            clip_segment((5.0, 5.0), (5.0, 1e300), &r),
-            Some(((5.0, 5.0), (5.0, 10.0)))
-        );
+        assert_eq!(clip_segment((5.0, 5.0), (5.0, 1e300), &r), Some(((5.0, 5.0), (5.0, 10.0))));
         // A polyline leaving and re-entering becomes two pieces.
         let pts = [(1.0, 1.0), (5.0, 1.0), (5.0, 50.0), (8.0, 50.0), (8.0, 2.0)];
         let pieces = clip_polyline(&pts, &r, 0.0);
-        assert_eq!(
-            pieces,
-            vec![
-                vec![(1.0, 1.0), (5.0, 1.0), (5.0, 10.0)],
-                vec![(8.0, 10.0), (8.0, 2.0)]
-            ]
-        );
+        assert_eq!(pieces, vec![vec![(1.0, 1.0), (5.0, 1.0), (5.0, 10.0)], vec![(8.0, 10.0), (8.0, 2.0)]]);
     }
 
     #[test]
     fn close_points_merged() {
-        let r = Rect {
-            x: 0.0,
-            y: 0.0,
-            w: 100.0,
-            h: 100.0,
-        };
+        let r = Rect { x: 0.0, y: 0.0, w: 100.0, h: 100.0 };
         let pts: Vec<P> = (0..1000).map(|i| (10.0 + i as f64 * 0.01, 10.0)).collect();
         let pieces = clip_polyline(&pts, &r, 0.25);
         assert_eq!(pieces.len(), 1);
@@ -299,20 +252,10 @@ mod tests {
 
     #[test]
     fn markers_thinned() {
-        let r = Rect {
-            x: 0.0,
-            y: 0.0,
-            w: 100.0,
-            h: 100.0,
-        };
-        let pts: Vec<P> = (0..100_000)
-            .map(|i| ((i % 1000) as f64 * 0.1, (i / 1000) as f64))
-            .collect();
+        let r = Rect { x: 0.0, y: 0.0, w: 100.0, h: 100.0 };
+        let pts: Vec<P> = (0..100_000).map(|i| ((i % 1000) as f64 * 0.1, (i / 1000) as f64)).collect();
         let kept = thin_markers(&pts, &r, 5000);
         assert!(kept.len() <= 5000 && kept.len() > 1000, "{}", kept.len());
-        assert_eq!(
-            thin_markers(&[(5.0, 5.0), (200.0, 5.0)], &r, 10),
-            vec![(5.0, 5.0)]
-        );
+        assert_eq!(thin_markers(&[(5.0, 5.0), (200.0, 5.0)], &r, 10), vec![(5.0, 5.0)]);
     }
 }

@@ -110,12 +110,7 @@ pub struct Series {
 impl Series {
     /// A series with the given style.
     pub fn new(label: impl Into<String>, x: Vec<f64>, y: Vec<f64>, style: Style) -> Self {
-        Series {
-            label: label.into(),
-            x,
-            y,
-            style,
-        }
+        Series { label: label.into(), x, y, style }
     }
 
     /// A series drawn as a line through the points ([`Style::Line`]).
@@ -172,20 +167,12 @@ pub struct Axis {
 impl Axis {
     /// A linear axis with an automatic range.
     pub fn linear(label: impl Into<String>) -> Self {
-        Axis {
-            label: label.into(),
-            scale: Scale::Linear,
-            range: None,
-        }
+        Axis { label: label.into(), scale: Scale::Linear, range: None }
     }
 
     /// A log10 axis with an automatic range.
     pub fn log10(label: impl Into<String>) -> Self {
-        Axis {
-            label: label.into(),
-            scale: Scale::Log10,
-            range: None,
-        }
+        Axis { label: label.into(), scale: Scale::Log10, range: None }
     }
 
     /// The same axis with the fixed range `lo..hi`.
@@ -227,14 +214,7 @@ impl Chart {
 
     /// A chart of the default size without series.
     pub fn new(title: impl Into<String>, x: Axis, y: Axis) -> Self {
-        Chart {
-            title: title.into(),
-            x,
-            y,
-            series: Vec::new(),
-            width: Self::DEFAULT_WIDTH,
-            height: Self::DEFAULT_HEIGHT,
-        }
+        Chart { title: title.into(), x, y, series: Vec::new(), width: Self::DEFAULT_WIDTH, height: Self::DEFAULT_HEIGHT }
     }
 
     /// The same chart with `series` added.
@@ -253,10 +233,7 @@ impl Chart {
     /// The size actually drawn: `width` and `height` clamped to
     /// [`MIN_WIDTH`](Self::MIN_WIDTH)/[`MIN_HEIGHT`](Self::MIN_HEIGHT)..=[`MAX_SIZE`](Self::MAX_SIZE).
     pub fn drawn_size(&self) -> (u32, u32) {
-        (
-            self.width.clamp(Self::MIN_WIDTH, Self::MAX_SIZE),
-            self.height.clamp(Self::MIN_HEIGHT, Self::MAX_SIZE),
-        )
+        (self.width.clamp(Self::MIN_WIDTH, Self::MAX_SIZE), self.height.clamp(Self::MIN_HEIGHT, Self::MAX_SIZE))
     }
 }
 
@@ -278,11 +255,7 @@ impl Figure {
 
     /// A figure of `panels` in `columns` columns, without title.
     pub fn new(panels: Vec<Chart>, columns: usize) -> Self {
-        Figure {
-            panels,
-            columns,
-            title: None,
-        }
+        Figure { panels, columns, title: None }
     }
 
     /// The same figure with a title.
@@ -413,8 +386,6 @@ pub enum PlotError {
     Encode(String),
 }
 
-
-
 /// The figure as a standalone SVG 1.1 document (UTF-8, sizes in px). Never fails: see the
 /// crate documentation for how bad data is drawn.
 pub fn svg(fig: &Figure) -> String {
@@ -427,7 +398,5 @@ pub fn svg(fig: &Figure) -> String {
 /// RGBA 8-bit.
 pub fn png(fig: &Figure, scale: f32) -> Result<Vec<u8>, PlotError> {
     let pixmap = raster::render(fig, scale)?;
-    pixmap
-        .encode_png()
-        .map_err(|e| PlotError::Encode(e.to_string()))
+    pixmap.encode_png().map_err(|e| PlotError::Encode(e.to_string()))
 }

@@ -39,10 +39,7 @@ pub(crate) fn pixel_size(fig: &Figure, scale: f32) -> Result<(u32, u32), PlotErr
     let px = |v: u32| (f64::from(v) * f64::from(scale)).round().max(1.0);
     let (pw, ph) = (px(w), px(h));
     if pw > MAX_SIDE as f64 || ph > MAX_SIDE as f64 || pw * ph > MAX_PIXELS as f64 {
-        return Err(PlotError::ImageTooLarge {
-            width: pw as u64,
-            height: ph as u64,
-        });
+        return Err(PlotError::ImageTooLarge { width: pw as u64, height: ph as u64 });
     }
     Ok((pw as u32, ph as u32))
 }
@@ -51,14 +48,9 @@ pub(crate) fn pixel_size(fig: &Figure, scale: f32) -> Result<(u32, u32), PlotErr
 pub(crate) fn render(fig: &Figure, scale: f32) -> Result<Pixmap, PlotError> {
     let (pw, ph) = pixel_size(fig, scale)?;
     let doc = crate::svg(fig);
-    let opt = usvg::Options {
-        font_family: FONT_FAMILY.to_owned(),
-        fontdb: font_db(),
-        ..usvg::Options::default()
-    };
+    let opt = usvg::Options { font_family: FONT_FAMILY.to_owned(), fontdb: font_db(), ..usvg::Options::default() };
     let tree = usvg::Tree::from_str(&doc, &opt).map_err(|e| PlotError::Render(e.to_string()))?;
-    let mut pixmap = Pixmap::new(pw, ph)
-        .ok_or_else(|| PlotError::Render(format!("cannot allocate {pw}x{ph} pixels")))?;
+    let mut pixmap = Pixmap::new(pw, ph).ok_or_else(|| PlotError::Render(format!("cannot allocate {pw}x{ph} pixels")))?;
     pixmap.fill(Color::WHITE);
     let (w, h) = fig.size();
     // Scale so the document exactly fills the rounded pixel size.

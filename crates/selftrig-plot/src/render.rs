@@ -9,9 +9,7 @@ use crate::{Axis, AxisKind, Chart, Figure, PlotError, Scale, Series, Style};
 
 /// Okabe–Ito palette, reordered so that the first colours are the most distinct on white
 /// (yellow last).
-pub(crate) const PALETTE: [&str; 8] = [
-    "#0072B2", "#D55E00", "#009E73", "#CC79A7", "#E69F00", "#56B4E9", "#000000", "#F0E442",
-];
+pub(crate) const PALETTE: [&str; 8] = ["#0072B2", "#D55E00", "#009E73", "#CC79A7", "#E69F00", "#56B4E9", "#000000", "#F0E442"];
 /// Dash patterns (stroke-dasharray, px), cycled independently of the colours.
 pub(crate) const DASHES: [&str; 6] = ["", "6 3", "1.5 2.5", "8 3 2 3", "12 4", "4 2 1.5 2 1.5 2"];
 /// Number of marker shapes.
@@ -67,10 +65,7 @@ impl Grid {
 }
 
 fn figure_title(fig: &Figure) -> Option<&str> {
-    fig.title
-        .as_deref()
-        .map(str::trim)
-        .filter(|t| !t.is_empty())
+    fig.title.as_deref().map(str::trim).filter(|t| !t.is_empty())
 }
 
 pub(crate) fn grid(fig: &Figure) -> Grid {
@@ -84,11 +79,7 @@ pub(crate) fn grid(fig: &Figure) -> Grid {
         col_w[i % cols] = col_w[i % cols].max(w);
         row_h[i / cols] = row_h[i / cols].max(h);
     }
-    let title_h = if figure_title(fig).is_some() {
-        Figure::TITLE_HEIGHT
-    } else {
-        0
-    };
+    let title_h = if figure_title(fig).is_some() { Figure::TITLE_HEIGHT } else { 0 };
     let mut col_x = Vec::with_capacity(cols);
     let mut x = 0;
     for w in &col_w {
@@ -105,15 +96,7 @@ pub(crate) fn grid(fig: &Figure) -> Grid {
         x = 320;
         y = title_h + 40;
     }
-    Grid {
-        width: x,
-        height: y,
-        cols,
-        col_w,
-        col_x,
-        row_y,
-        title_h,
-    }
+    Grid { width: x, height: y, cols, col_w, col_x, row_y, title_h }
 }
 
 /// The whole document.
@@ -268,11 +251,7 @@ fn resolve(axis: &Axis, ext: Option<(f64, f64)>, pad: f64) -> (f64, f64) {
 pub(crate) fn validate_chart(panel: usize, chart: &Chart) -> Result<(), PlotError> {
     let (w, h) = (chart.width, chart.height);
     if chart.drawn_size() != (w, h) {
-        return Err(PlotError::InvalidSize {
-            panel,
-            width: w,
-            height: h,
-        });
+        return Err(PlotError::InvalidSize { panel, width: w, height: h });
     }
     for (axis, a) in [(AxisKind::X, &chart.x), (AxisKind::Y, &chart.y)] {
         if let Some(range) = a.range {
@@ -283,21 +262,11 @@ pub(crate) fn validate_chart(panel: usize, chart: &Chart) -> Result<(), PlotErro
     }
     for (series, s) in chart.series.iter().enumerate() {
         if s.x.len() != s.y.len() {
-            return Err(PlotError::LengthMismatch {
-                panel,
-                series,
-                x_len: s.x.len(),
-                y_len: s.y.len(),
-            });
+            return Err(PlotError::LengthMismatch { panel, series, x_len: s.x.len(), y_len: s.y.len() });
         }
     }
     let finite = |s: &Series, i: usize| s.x[i].is_finite() && s.y[i].is_finite();
-    let points = || {
-        chart
-            .series
-            .iter()
-            .flat_map(|s| (0..n_points(s)).map(move |i| (s, i)))
-    };
+    let points = || chart.series.iter().flat_map(|s| (0..n_points(s)).map(move |i| (s, i)));
     if !points().any(|(s, i)| finite(s, i)) {
         return Err(PlotError::NoFiniteData { panel });
     }
@@ -326,13 +295,7 @@ impl Map {
     fn new(scale: Scale, (lo, hi): (f64, f64), p0: f64, p1: f64) -> Self {
         let log = scale == Scale::Log10;
         let t = |v: f64| if log { v.log10() } else { v };
-        Map {
-            log,
-            t0: t(lo),
-            t1: t(hi),
-            p0,
-            p1,
-        }
+        Map { log, t0: t(lo), t1: t(hi), p0, p1 }
     }
 
     /// The pixel position of `v`; not finite for values that cannot be drawn.
@@ -365,10 +328,7 @@ fn has_text(s: &str) -> bool {
 /// between neighbours; `size` gives a label's extent along the axis.
 fn labels_fit(t: &[Tick], map: &Map, gap: f64, size: impl Fn(&str) -> f64) -> bool {
     let mut prev: Option<(f64, f64)> = None;
-    let mut placed: Vec<(f64, f64)> = t
-        .iter()
-        .filter_map(|t| t.label.as_deref().map(|l| (map.px(t.value), size(l))))
-        .collect();
+    let mut placed: Vec<(f64, f64)> = t.iter().filter_map(|t| t.label.as_deref().map(|l| (map.px(t.value), size(l)))).collect();
     placed.sort_by(|a, b| a.0.total_cmp(&b.0));
     for (p, s) in placed {
         if let Some((pp, ps)) = prev {
@@ -390,29 +350,9 @@ struct Align {
     reserve: f64,
 }
 
-fn layout(
-    chart: &Chart,
-    w: f64,
-    h: f64,
-    xr: (f64, f64),
-    yr: (f64, f64),
-    left: Option<f64>,
-    reserve_right: f64,
-) -> Layout {
-    let top = if has_text(&chart.title) {
-        8.0 + FS_TITLE * 1.05 + 8.0
-    } else {
-        12.0
-    };
-    let bottom = TICK_LEN
-        + 3.0
-        + FS_TICK
-        + if has_text(&chart.x.label) {
-            7.0 + FS_LABEL
-        } else {
-            0.0
-        }
-        + 8.0;
+fn layout(chart: &Chart, w: f64, h: f64, xr: (f64, f64), yr: (f64, f64), left: Option<f64>, reserve_right: f64) -> Layout {
+    let top = if has_text(&chart.title) { 8.0 + FS_TITLE * 1.05 + 8.0 } else { 12.0 };
+    let bottom = TICK_LEN + 3.0 + FS_TICK + if has_text(&chart.x.label) { 7.0 + FS_LABEL } else { 0.0 } + 8.0;
     let plot_h = (h - top - bottom).max(20.0);
     let ym = Map::new(chart.y.scale, yr, top + plot_h, top);
     let max_y = ((plot_h / 30.0) as usize).clamp(2, 10);
@@ -421,25 +361,10 @@ fn layout(
         .map(|m| ticks::ticks(chart.y.scale, yr.0, yr.1, m))
         .find(|t| labels_fit(t, &ym, 4.0, |_| FS_TICK))
         .unwrap_or_else(|| ticks::ticks(chart.y.scale, yr.0, yr.1, 2));
-    let ytw = yticks
-        .iter()
-        .filter_map(|t| t.label.as_deref())
-        .map(|l| text::width(&minus(l), FS_TICK))
-        .fold(0.0, f64::max);
-    let natural_left =
-        6.0 + if has_text(&chart.y.label) {
-            FS_LABEL * 1.05 + 6.0
-        } else {
-            0.0
-        } + ytw
-            + 3.0
-            + TICK_LEN;
+    let ytw = yticks.iter().filter_map(|t| t.label.as_deref()).map(|l| text::width(&minus(l), FS_TICK)).fold(0.0, f64::max);
+    let natural_left = 6.0 + if has_text(&chart.y.label) { FS_LABEL * 1.05 + 6.0 } else { 0.0 } + ytw + 3.0 + TICK_LEN;
     let left = left.unwrap_or(natural_left).max(natural_left);
-    let right = if reserve_right > 0.0 {
-        reserve_right + 8.0
-    } else {
-        18.0
-    };
+    let right = if reserve_right > 0.0 { reserve_right + 8.0 } else { 18.0 };
     let plot_w = (w - left - right).max(20.0);
     let xm = Map::new(chart.x.scale, xr, left, left + plot_w);
     let max_x = ((plot_w / 60.0) as usize).clamp(2, 10);
@@ -448,18 +373,7 @@ fn layout(
         .map(|m| ticks::ticks(chart.x.scale, xr.0, xr.1, m))
         .find(|t| labels_fit(t, &xm, 10.0, |l| text::width(&minus(l), FS_TICK)))
         .unwrap_or_else(|| ticks::ticks(chart.x.scale, xr.0, xr.1, 2));
-    Layout {
-        plot: Rect {
-            x: left,
-            y: top,
-            w: plot_w,
-            h: plot_h,
-        },
-        xm,
-        ym,
-        xticks,
-        yticks,
-    }
+    Layout { plot: Rect { x: left, y: top, w: plot_w, h: plot_h }, xm, ym, xticks, yticks }
 }
 
 // ---------------------------------------------------------------------------------------
@@ -511,12 +425,7 @@ fn runs(s: &Series, xs: Scale, ys: Scale, lay: &Layout) -> Vec<Vec<P>> {
 fn geometry(chart: &Chart, lay: &Layout) -> Vec<Geom> {
     let (xs, ys) = (chart.x.scale, chart.y.scale);
     let clip = lay.plot.grow(LINE_WIDTH + 1.0);
-    let n_point_series = chart
-        .series
-        .iter()
-        .filter(|s| s.style == Style::Points)
-        .count()
-        .max(1);
+    let n_point_series = chart.series.iter().filter(|s| s.style == Style::Points).count().max(1);
     let budget = (MARKER_BUDGET / n_point_series).max(2000);
     chart
         .series
@@ -525,17 +434,10 @@ fn geometry(chart: &Chart, lay: &Layout) -> Vec<Geom> {
             Style::Line | Style::Steps => {
                 let mut lines = Vec::new();
                 for run in runs(s, xs, ys, lay) {
-                    let run = if run.len() > geom::DECIMATE_ABOVE {
-                        geom::min_max_per_column(&run, lay.plot.x, lay.plot.w)
-                    } else {
-                        run
-                    };
+                    let run = if run.len() > geom::DECIMATE_ABOVE { geom::min_max_per_column(&run, lay.plot.x, lay.plot.w) } else { run };
                     lines.extend(geom::clip_polyline(&run, &clip, 0.25));
                 }
-                Geom {
-                    lines,
-                    markers: Vec::new(),
-                }
+                Geom { lines, markers: Vec::new() }
             }
             Style::Points => {
                 let pts: Vec<P> = (0..n_points(s))
@@ -544,10 +446,7 @@ fn geometry(chart: &Chart, lay: &Layout) -> Vec<Geom> {
                     .filter(|p| p.0.is_finite() && p.1.is_finite())
                     .collect();
                 let markers = geom::thin_markers(&pts, &lay.plot.grow(0.01), budget);
-                Geom {
-                    lines: Vec::new(),
-                    markers,
-                }
+                Geom { lines: Vec::new(), markers }
             }
         })
         .collect()
@@ -569,21 +468,12 @@ struct Legend {
 }
 
 fn legend(chart: &Chart) -> Option<Legend> {
-    let entries: Vec<usize> = (0..chart.series.len())
-        .filter(|&i| has_text(&chart.series[i].label))
-        .collect();
+    let entries: Vec<usize> = (0..chart.series.len()).filter(|&i| has_text(&chart.series[i].label)).collect();
     if entries.is_empty() {
         return None;
     }
-    let tw = entries
-        .iter()
-        .map(|&i| text::width(chart.series[i].label.trim(), FS_LEGEND))
-        .fold(0.0, f64::max);
-    Some(Legend {
-        w: 2.0 * LEGEND_PAD + LEGEND_SAMPLE + 6.0 + tw,
-        h: 2.0 * LEGEND_PAD - 4.0 + entries.len() as f64 * LEGEND_ROW,
-        entries,
-    })
+    let tw = entries.iter().map(|&i| text::width(chart.series[i].label.trim(), FS_LEGEND)).fold(0.0, f64::max);
+    Some(Legend { w: 2.0 * LEGEND_PAD + LEGEND_SAMPLE + 6.0 + tw, h: 2.0 * LEGEND_PAD - 4.0 + entries.len() as f64 * LEGEND_ROW, entries })
 }
 
 /// How much of the data the rectangle covers: segments crossing it plus markers in it.
@@ -593,15 +483,7 @@ fn covered(r: &Rect, geoms: &[Geom]) -> usize {
     geoms
         .iter()
         .map(|g| {
-            let l: usize = g
-                .lines
-                .iter()
-                .map(|l| {
-                    l.windows(2)
-                        .filter(|w| geom::segment_hits(w[0], w[1], &r_lines))
-                        .count()
-                })
-                .sum();
+            let l: usize = g.lines.iter().map(|l| l.windows(2).filter(|w| geom::segment_hits(w[0], w[1], &r_lines)).count()).sum();
             l + g.markers.iter().filter(|&&p| r_markers.contains(p)).count()
         })
         .sum()
@@ -616,25 +498,8 @@ fn best_inside(plot: &Rect, lg: &Legend, geoms: &[Geom]) -> ((f64, f64), usize) 
     let cx = plot.x + (plot.w - lg.w) / 2.0;
     let cy = plot.y + (plot.h - lg.h) / 2.0;
     let mut best = ((r, t), usize::MAX);
-    for p in [
-        (r, t),
-        (l, t),
-        (r, b),
-        (l, b),
-        (cx, t),
-        (cx, b),
-        (r, cy),
-        (l, cy),
-    ] {
-        let c = covered(
-            &Rect {
-                x: p.0,
-                y: p.1,
-                w: lg.w,
-                h: lg.h,
-            },
-            geoms,
-        );
+    for p in [(r, t), (l, t), (r, b), (l, b), (cx, t), (cx, b), (r, cy), (l, cy)] {
+        let c = covered(&Rect { x: p.0, y: p.1, w: lg.w, h: lg.h }, geoms);
         if c < best.1 {
             best = (p, c);
             if c == 0 {
@@ -665,55 +530,22 @@ fn dash_attr(i: usize) -> String {
 fn marker(out: &mut String, shape: usize, cx: f64, cy: f64) {
     let r = MARKER_R;
     let _ = match shape % SHAPES {
-        0 => write!(
-            out,
-            "M{} {}a{r} {r} 0 1 0 {} 0a{r} {r} 0 1 0 -{} 0z",
-            F(cx - r),
-            F(cy),
-            2.0 * r,
-            2.0 * r
-        ),
+        0 => write!(out, "M{} {}a{r} {r} 0 1 0 {} 0a{r} {r} 0 1 0 -{} 0z", F(cx - r), F(cy), 2.0 * r, 2.0 * r),
         1 => {
             let d = F(r * 1.8);
-            write!(
-                out,
-                "M{} {}h{d}v{d}h-{d}z",
-                F(cx - r * 0.9),
-                F(cy - r * 0.9)
-            )
+            write!(out, "M{} {}h{d}v{d}h-{d}z", F(cx - r * 0.9), F(cy - r * 0.9))
         }
         2 => {
             let d = F(r * 1.25);
-            write!(
-                out,
-                "M{} {}l{d} {d}l-{d} {d}l-{d}-{d}z",
-                F(cx),
-                F(cy - r * 1.25)
-            )
+            write!(out, "M{} {}l{d} {d}l-{d} {d}l-{d}-{d}z", F(cx), F(cy - r * 1.25))
         }
         3 => {
             let t = r * 1.3;
-            write!(
-                out,
-                "M{} {}l{} {}h-{}z",
-                F(cx),
-                F(cy - t),
-                F(0.866 * t),
-                F(1.5 * t),
-                F(1.732 * t)
-            )
+            write!(out, "M{} {}l{} {}h-{}z", F(cx), F(cy - t), F(0.866 * t), F(1.5 * t), F(1.732 * t))
         }
         _ => {
             let t = r * 1.3;
-            write!(
-                out,
-                "M{} {}l{} -{}h-{}z",
-                F(cx),
-                F(cy + t),
-                F(0.866 * t),
-                F(1.5 * t),
-                F(1.732 * t)
-            )
+            write!(out, "M{} {}l{} -{}h-{}z", F(cx), F(cy + t), F(0.866 * t), F(1.5 * t), F(1.732 * t))
         }
     };
 }
@@ -737,16 +569,8 @@ fn draw_series(out: &mut String, panel: usize, i: usize, s: &Series, g: &Geom) {
             if g.lines.is_empty() {
                 return;
             }
-            let join = if s.style == Style::Steps {
-                "miter"
-            } else {
-                "round"
-            };
-            let _ = write!(
-                out,
-                "<path fill=\"none\" stroke=\"{c}\" stroke-width=\"{LINE_WIDTH}\" stroke-linejoin=\"{join}\"{} d=\"",
-                dash_attr(i)
-            );
+            let join = if s.style == Style::Steps { "miter" } else { "round" };
+            let _ = write!(out, "<path fill=\"none\" stroke=\"{c}\" stroke-width=\"{LINE_WIDTH}\" stroke-linejoin=\"{join}\"{} d=\"", dash_attr(i));
             write_polylines(out, &g.lines);
             out.push_str("\"/>\n");
         }
@@ -792,13 +616,8 @@ fn draw_series(out: &mut String, panel: usize, i: usize, s: &Series, g: &Geom) {
 }
 
 fn draw_text(out: &mut String, x: f64, y: f64, size: f64, anchor: &str, s: &str) {
-    let _ = writeln!(
-        out,
-        "<text x=\"{}\" y=\"{}\" font-size=\"{size}\" text-anchor=\"{anchor}\" fill=\"{AXIS_COLOUR}\">{}</text>",
-        F(x),
-        F(y),
-        escape(s.trim())
-    );
+    let _ =
+        writeln!(out, "<text x=\"{}\" y=\"{}\" font-size=\"{size}\" text-anchor=\"{anchor}\" fill=\"{AXIS_COLOUR}\">{}</text>", F(x), F(y), escape(s.trim()));
 }
 
 fn draw_legend(out: &mut String, chart: &Chart, lg: &Legend, (x, y): (f64, f64)) {
@@ -887,15 +706,7 @@ fn plan(chart: &Chart, align: Option<Align>) -> Plan {
             }
         }
     }
-    Plan {
-        w,
-        lay,
-        geoms,
-        legend,
-        legend_at,
-        reserve: reserve_used,
-        no_data: x_ext.is_none(),
-    }
+    Plan { w, lay, geoms, legend, legend_at, reserve: reserve_used, no_data: x_ext.is_none() }
 }
 
 /// Plans every panel, then aligns the panels of each grid column that have the column's
@@ -904,37 +715,17 @@ fn plan(chart: &Chart, align: Option<Align>) -> Plan {
 fn plan_figure(fig: &Figure, g: &Grid) -> Vec<Plan> {
     let mut plans: Vec<Plan> = fig.panels.iter().map(|c| plan(c, None)).collect();
     for col in 0..g.cols {
-        let members: Vec<usize> = (col..fig.panels.len())
-            .step_by(g.cols)
-            .filter(|&i| fig.panels[i].drawn_size().0 == g.col_w[col])
-            .collect();
+        let members: Vec<usize> = (col..fig.panels.len()).step_by(g.cols).filter(|&i| fig.panels[i].drawn_size().0 == g.col_w[col]).collect();
         if members.len() < 2 {
             continue;
         }
-        let left = members
-            .iter()
-            .map(|&i| plans[i].lay.plot.x)
-            .fold(0.0, f64::max);
+        let left = members.iter().map(|&i| plans[i].lay.plot.x).fold(0.0, f64::max);
         let any_beside = members.iter().any(|&i| plans[i].reserve > 0.0);
         // When one legend goes beside, make room for the widest legend of the column so that
         // all of them go beside.
-        let reserve = if any_beside {
-            members
-                .iter()
-                .filter_map(|&i| plans[i].legend.as_ref().map(|lg| lg.w + LEGEND_GAP))
-                .fold(0.0, f64::max)
-        } else {
-            0.0
-        };
+        let reserve = if any_beside { members.iter().filter_map(|&i| plans[i].legend.as_ref().map(|lg| lg.w + LEGEND_GAP)).fold(0.0, f64::max) } else { 0.0 };
         // Do not squeeze any member's plot below half its width.
-        let reserve = if members
-            .iter()
-            .all(|&i| plans[i].w - left - reserve - 8.0 >= 0.5 * plans[i].w)
-        {
-            reserve
-        } else {
-            0.0
-        };
+        let reserve = if members.iter().all(|&i| plans[i].w - left - reserve - 8.0 >= 0.5 * plans[i].w) { reserve } else { 0.0 };
         let align = Align { left, reserve };
         for &i in &members {
             if plans[i].lay.plot.x != left || plans[i].reserve != reserve {
@@ -946,15 +737,7 @@ fn plan_figure(fig: &Figure, g: &Grid) -> Vec<Plan> {
 }
 
 fn draw_chart(out: &mut String, chart: &Chart, id: usize, plan: &Plan) {
-    let Plan {
-        w,
-        lay,
-        geoms,
-        legend: lg,
-        legend_at,
-        no_data,
-        ..
-    } = plan;
+    let Plan { w, lay, geoms, legend: lg, legend_at, no_data, .. } = plan;
     let w = *w;
     let p = lay.plot;
 
@@ -979,10 +762,7 @@ fn draw_chart(out: &mut String, chart: &Chart, id: usize, plan: &Plan) {
         let _ = writeln!(out, "<path fill=\"none\" stroke=\"{MINOR_GRID_COLOUR}\" stroke-width=\"0.7\" d=\"{minor}\"/>");
     }
     if !major.is_empty() {
-        let _ = writeln!(
-            out,
-            "<path fill=\"none\" stroke=\"{GRID_COLOUR}\" stroke-width=\"0.8\" d=\"{major}\"/>"
-        );
+        let _ = writeln!(out, "<path fill=\"none\" stroke=\"{GRID_COLOUR}\" stroke-width=\"0.8\" d=\"{major}\"/>");
     }
 
     // Series, clipped to the plot area.
@@ -1020,27 +800,16 @@ fn draw_chart(out: &mut String, chart: &Chart, id: usize, plan: &Plan) {
     let mut marks = String::new();
     for t in &lay.xticks {
         let x = lay.xm.px(t.value);
-        let len = if t.is_major() {
-            TICK_LEN
-        } else {
-            MINOR_TICK_LEN
-        };
+        let len = if t.is_major() { TICK_LEN } else { MINOR_TICK_LEN };
         let _ = write!(marks, "M{} {}v{len}", F(x), F(p.bottom()));
     }
     for t in &lay.yticks {
         let y = lay.ym.px(t.value);
-        let len = if t.is_major() {
-            TICK_LEN
-        } else {
-            MINOR_TICK_LEN
-        };
+        let len = if t.is_major() { TICK_LEN } else { MINOR_TICK_LEN };
         let _ = write!(marks, "M{} {}h-{len}", F(p.x), F(y));
     }
     if !marks.is_empty() {
-        let _ = writeln!(
-            out,
-            "<path fill=\"none\" stroke=\"{AXIS_COLOUR}\" stroke-width=\"0.8\" d=\"{marks}\"/>"
-        );
+        let _ = writeln!(out, "<path fill=\"none\" stroke=\"{AXIS_COLOUR}\" stroke-width=\"0.8\" d=\"{marks}\"/>");
     }
 
     // Tick labels.
@@ -1049,10 +818,7 @@ fn draw_chart(out: &mut String, chart: &Chart, id: usize, plan: &Plan) {
         if let Some(l) = &t.label {
             let l = minus(l);
             let half = text::width(&l, FS_TICK) / 2.0;
-            let x = lay
-                .xm
-                .px(t.value)
-                .clamp(half + 2.0, (w - half - 2.0).max(half + 2.0));
+            let x = lay.xm.px(t.value).clamp(half + 2.0, (w - half - 2.0).max(half + 2.0));
             draw_text(out, x, label_y, FS_TICK, "middle", &l);
         }
     }
@@ -1078,14 +844,7 @@ fn draw_chart(out: &mut String, chart: &Chart, id: usize, plan: &Plan) {
         );
     }
     if has_text(&chart.title) {
-        draw_text(
-            out,
-            p.x + p.w / 2.0,
-            8.0 + FS_TITLE * 0.76,
-            FS_TITLE,
-            "middle",
-            &chart.title,
-        );
+        draw_text(out, p.x + p.w / 2.0, 8.0 + FS_TITLE * 0.76, FS_TITLE, "middle", &chart.title);
     }
     if *no_data {
         let _ = writeln!(

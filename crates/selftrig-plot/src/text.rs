@@ -30,11 +30,7 @@ fn metrics() -> Option<&'static Metrics> {
                 let c = char::from(b' ' + i as u8);
                 *a = advance(&face, c).unwrap_or(0);
             }
-            Some(Metrics {
-                units_per_em: f64::from(face.units_per_em()),
-                ascii,
-                face,
-            })
+            Some(Metrics { units_per_em: f64::from(face.units_per_em()), ascii, face })
         })
         .as_ref()
 }
@@ -53,11 +49,7 @@ pub(crate) fn width(s: &str, size: f64) -> f64 {
         .chars()
         .map(|c| {
             let code = c as u32;
-            let a = if (32..127).contains(&code) {
-                m.ascii[(code - 32) as usize]
-            } else {
-                advance(&m.face, c).unwrap_or((m.units_per_em * 0.6) as u16)
-            };
+            let a = if (32..127).contains(&code) { m.ascii[(code - 32) as usize] } else { advance(&m.face, c).unwrap_or((m.units_per_em * 0.6) as u16) };
             f64::from(a)
         })
         .sum();

@@ -68,16 +68,7 @@ pub fn linear(lo: f64, hi: f64, max_ticks: usize) -> Vec<Tick> {
     let span = hi - lo;
     if !span.is_finite() {
         // Range wider than f64::MAX: label the ends only.
-        return vec![
-            Tick {
-                value: lo,
-                label: Some(format!("{lo:.1e}")),
-            },
-            Tick {
-                value: hi,
-                label: Some(format!("{hi:.1e}")),
-            },
-        ];
+        return vec![Tick { value: lo, label: Some(format!("{lo:.1e}")) }, Tick { value: hi, label: Some(format!("{hi:.1e}")) }];
     }
     let Some((mut m, mut e)) = nice_step(span, max_ticks) else {
         return Vec::new();
@@ -97,15 +88,8 @@ pub fn linear(lo: f64, hi: f64, max_ticks: usize) -> Vec<Tick> {
     values
         .into_iter()
         .map(|v| {
-            let label = if sci {
-                sci_label(v, e)
-            } else {
-                fixed_label(v, e)
-            };
-            Tick {
-                value: v,
-                label: Some(label),
-            }
+            let label = if sci { sci_label(v, e) } else { fixed_label(v, e) };
+            Tick { value: v, label: Some(label) }
         })
         .collect()
 }
@@ -125,10 +109,7 @@ pub fn log10(lo: f64, hi: f64, max_major: usize) -> Vec<Tick> {
 
     if decades >= 2 {
         let one_two_five = decades <= 2 && {
-            let n = (d0 - 1..=d1)
-                .flat_map(|d| [1u32, 2, 5].map(move |m| (m, d)))
-                .filter(|&(m, d)| in_range(f64::from(m) * pow10(d)))
-                .count();
+            let n = (d0 - 1..=d1).flat_map(|d| [1u32, 2, 5].map(move |m| (m, d))).filter(|&(m, d)| in_range(f64::from(m) * pow10(d))).count();
             n <= max_major
         };
         // Decade step k: the smallest of 1, 2, 3, 5, 10, 20, ... leaving at most max_major.
@@ -147,19 +128,13 @@ pub fn log10(lo: f64, hi: f64, max_major: usize) -> Vec<Tick> {
                         continue;
                     }
                     let labelled = m == 1 || (one_two_five && (m == 2 || m == 5));
-                    out.push(Tick {
-                        value: v,
-                        label: labelled.then(|| log_label(m, d)),
-                    });
+                    out.push(Tick { value: v, label: labelled.then(|| log_label(m, d)) });
                 }
             }
         } else {
             for d in d0..=d1 {
                 let labelled = d.rem_euclid(k) == 0;
-                out.push(Tick {
-                    value: pow10(d),
-                    label: labelled.then(|| log_label(1, d)),
-                });
+                out.push(Tick { value: pow10(d), label: labelled.then(|| log_label(1, d)) });
             }
         }
         return out;
@@ -177,10 +152,7 @@ pub fn log10(lo: f64, hi: f64, max_major: usize) -> Vec<Tick> {
                 }
                 let major = mantissas.contains(&m);
                 labelled += usize::from(major);
-                out.push(Tick {
-                    value: v,
-                    label: major.then(|| log_label(m, d)),
-                });
+                out.push(Tick { value: v, label: major.then(|| log_label(m, d)) });
             }
         }
         if (2..=max_major).contains(&labelled) {
@@ -219,11 +191,7 @@ fn multiples(lo: f64, hi: f64, m: u32, e: i32) -> Vec<f64> {
     let mut i = i0;
     while i <= i1 {
         // Computing i * step (not an accumulated sum) keeps values like 0.3 as close as f64 can.
-        let v = if e < 0 {
-            i * f64::from(m) / pow10(-e)
-        } else {
-            i * step
-        };
+        let v = if e < 0 { i * f64::from(m) / pow10(-e) } else { i * step };
         out.push(if v == 0.0 { 0.0 } else { v });
         i += 1.0;
     }
@@ -280,29 +248,18 @@ mod tests {
     /// Checks the properties of linear ticks: nice step, within the range, covering it.
     fn check_linear(lo: f64, hi: f64, max: usize) -> Vec<Tick> {
         let t = linear(lo, hi, max);
-        assert!(
-            t.len() >= 2 && t.len() <= max.max(2),
-            "{lo}..{hi}: {} ticks",
-            t.len()
-        );
+        assert!(t.len() >= 2 && t.len() <= max.max(2), "{lo}..{hi}: {} ticks", t.len());
         let step = (t.last().unwrap().value - t[0].value) / (t.len() - 1) as f64;
         let e = step.log10().floor();
         let m = step / 10f64.powf(e);
-        assert!(
-            [1.0, 2.0, 5.0, 10.0].iter().any(|n| (m - n).abs() < 1e-6),
-            "{lo}..{hi}: step {step} is not 1-2-5"
-        );
+        assert!([1.0, 2.0, 5.0, 10.0].iter().any(|n| (m - n).abs() < 1e-6), "{lo}..{hi}: step {step} is not 1-2-5");
         for w in t.windows(2) {
             assert!(((w[1].value - w[0].value) - step).abs() < 1e-6 * step);
         }
         for tick in &t {
             assert!(tick.value >= lo - 1e-9 * step && tick.value <= hi + 1e-9 * step);
             let k = tick.value / step;
-            assert!(
-                (k - k.round()).abs() < 1e-6 * (1.0 + k.abs()),
-                "{} is not a multiple of {step}",
-                tick.value
-            );
+            assert!((k - k.round()).abs() < 1e-6 * (1.0 + k.abs()), "{} is not a multiple of {step}", tick.value);
         }
         // Covering: no gap of a full step at either end.
         assert!(t[0].value - lo < step * (1.0 + 1e-9));
@@ -311,37 +268,18 @@ mod tests {
         let mut dedup = l.clone();
         dedup.dedup();
         assert_eq!(l.len(), dedup.len(), "labels not distinct: {l:?}");
-        assert!(
-            l.iter()
-                .all(|s| !s.starts_with("-0") || s.starts_with("-0.")),
-            "{l:?}"
-        );
+        assert!(l.iter().all(|s| !s.starts_with("-0") || s.starts_with("-0.")), "{l:?}");
         t
     }
 
     #[test]
     fn linear_simple_ranges() {
-        assert_eq!(
-            labels(&check_linear(0.0, 1.0, 6)),
-            ["0.0", "0.2", "0.4", "0.6", "0.8", "1.0"]
-        );
-        assert_eq!(
-            labels(&check_linear(0.0, 10.0, 6)),
-            ["0", "2", "4", "6", "8", "10"]
-        );
-        assert_eq!(
-            labels(&check_linear(-0.89, 1.09, 6)),
-            ["-0.5", "0.0", "0.5", "1.0"]
-        );
+        assert_eq!(labels(&check_linear(0.0, 1.0, 6)), ["0.0", "0.2", "0.4", "0.6", "0.8", "1.0"]);
+        assert_eq!(labels(&check_linear(0.0, 10.0, 6)), ["0", "2", "4", "6", "8", "10"]);
+        assert_eq!(labels(&check_linear(-0.89, 1.09, 6)), ["-0.5", "0.0", "0.5", "1.0"]);
         assert_eq!(labels(&check_linear(0.0, 7.3, 8)), ["0", "2", "4", "6"]);
-        assert_eq!(
-            labels(&check_linear(0.0, 7.3, 9)),
-            ["0", "1", "2", "3", "4", "5", "6", "7"]
-        );
-        assert_eq!(
-            labels(&check_linear(-30.0, 30.0, 7)),
-            ["-30", "-20", "-10", "0", "10", "20", "30"]
-        );
+        assert_eq!(labels(&check_linear(0.0, 7.3, 9)), ["0", "1", "2", "3", "4", "5", "6", "7"]);
+        assert_eq!(labels(&check_linear(-30.0, 30.0, 7)), ["-30", "-20", "-10", "0", "10", "20", "30"]);
     }
 
     #[test]
@@ -362,18 +300,9 @@ mod tests {
 
     #[test]
     fn linear_labels_large_and_small() {
-        assert_eq!(
-            labels(&check_linear(1e6, 5e6, 5)),
-            ["1e6", "2e6", "3e6", "4e6", "5e6"]
-        );
-        assert_eq!(
-            labels(&check_linear(0.0, 2.5e-4, 6)),
-            ["0", "5e-5", "1.0e-4", "1.5e-4", "2.0e-4", "2.5e-4"]
-        );
-        assert_eq!(
-            labels(&check_linear(1.5e7, 1.8e7, 4)),
-            ["1.5e7", "1.6e7", "1.7e7", "1.8e7"]
-        );
+        assert_eq!(labels(&check_linear(1e6, 5e6, 5)), ["1e6", "2e6", "3e6", "4e6", "5e6"]);
+        assert_eq!(labels(&check_linear(0.0, 2.5e-4, 6)), ["0", "5e-5", "1.0e-4", "1.5e-4", "2.0e-4", "2.5e-4"]);
+        assert_eq!(labels(&check_linear(1.5e7, 1.8e7, 4)), ["1.5e7", "1.6e7", "1.7e7", "1.8e7"]);
     }
 
     #[test]
@@ -402,9 +331,7 @@ mod tests {
         // Minor ticks at 2..9 times each decade, none labelled.
         assert_eq!(t.iter().filter(|t| !t.is_major()).count(), 5 * 8);
         assert!(t.windows(2).all(|w| w[0].value < w[1].value));
-        assert!(t
-            .iter()
-            .all(|t| t.value >= 1e-4 * (1.0 - 1e-9) && t.value <= 10.0 * (1.0 + 1e-9)));
+        assert!(t.iter().all(|t| t.value >= 1e-4 * (1.0 - 1e-9) && t.value <= 10.0 * (1.0 + 1e-9)));
     }
 
     #[test]
@@ -414,10 +341,7 @@ mod tests {
         assert_eq!(labels(&log10(0.09, 1.1, 8)), ["0.1", "0.2", "0.5", "1"]);
         // Three decades or more: decades only.
         assert_eq!(labels(&log10(0.7, 1500.0, 8)), ["1", "10", "100", "1000"]);
-        assert_eq!(
-            labels(&log10(3e-6, 2e5, 12)),
-            ["1e-5", "1e-4", "0.001", "0.01", "0.1", "1", "10", "100", "1000", "1e4", "1e5"]
-        );
+        assert_eq!(labels(&log10(3e-6, 2e5, 12)), ["1e-5", "1e-4", "0.001", "0.01", "0.1", "1", "10", "100", "1000", "1e4", "1e5"]);
         // Less than a decade.
         assert_eq!(labels(&log10(1.5, 9.5, 8)), ["2", "5"]);
         assert_eq!(labels(&log10(2.1, 4.9, 8)), ["3", "4"]);

@@ -94,15 +94,7 @@ fn tune(
 /// The document of `selftrig verify FILE --format json`, and whether every check held.
 #[pyfunction]
 #[pyo3(signature = (text, file, samples=8, paths=4, seed=1, threads=None))]
-fn verify_doc(
-    py: Python<'_>,
-    text: &str,
-    file: &str,
-    samples: usize,
-    paths: usize,
-    seed: u64,
-    threads: Option<usize>,
-) -> PyResult<(String, bool)> {
+fn verify_doc(py: Python<'_>, text: &str, file: &str, samples: usize, paths: usize, seed: u64, threads: Option<usize>) -> PyResult<(String, bool)> {
     guard(|| {
         if threads == Some(0) {
             return Err(selftrig_error("threads must be at least 1"));

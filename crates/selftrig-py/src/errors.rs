@@ -15,12 +15,7 @@ pyo3::create_exception!(
      `None` where unknown), `message` (what is wrong); `str(err)` is the message the command \
      line prints."
 );
-pyo3::create_exception!(
-    selftrig,
-    SelftrigError,
-    PyException,
-    "Any other failure of selftrig (a computation that cannot be done, an internal error)."
-);
+pyo3::create_exception!(selftrig, SelftrigError, PyException, "Any other failure of selftrig (a computation that cannot be done, an internal error).");
 
 /// `selftrig.ScenarioError` with its attributes set.
 pub fn scenario_error(py: Python<'_>, e: &selftrig::scenario::ScenarioError) -> PyErr {

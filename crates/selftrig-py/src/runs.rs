@@ -41,8 +41,7 @@ fn describe<'py>(py: Python<'py>, text: &str, file: &str, files: Option<BTreeMap
         d.set_item("states", &m.states)?;
         d.set_item("inputs", &m.inputs)?;
         d.set_item("disturbances", &m.disturbances)?;
-        let params: Vec<(String, f64, f64, f64, f64)> =
-            m.parameters.iter().map(|q| (q.name.clone(), q.nominal, q.actual, q.range[0], q.range[1])).collect();
+        let params: Vec<(String, f64, f64, f64, f64)> = m.parameters.iter().map(|q| (q.name.clone(), q.nominal, q.actual, q.range[0], q.range[1])).collect();
         d.set_item("parameters", params)?;
         let strategies: Vec<(String, String)> = p.strategies.iter().map(|s| (s.name.clone(), s.kind.to_string())).collect();
         d.set_item("strategies", strategies)?;

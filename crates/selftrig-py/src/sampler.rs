@@ -32,15 +32,7 @@ fn robust_interval<'py>(py: Python<'py>, r: &[u8], nu: [f64; 4]) -> PyResult<Bou
 /// Proposition 1's interval, eq. (7), `h = (1/L) ln(1 + delta/(M1 r + M2 wbar))`.
 #[pyfunction]
 #[pyo3(signature = (r, l, m1, m2, delta, wbar=0.0))]
-fn lebesgue_interval<'py>(
-    py: Python<'py>,
-    r: &[u8],
-    l: f64,
-    m1: f64,
-    m2: f64,
-    delta: f64,
-    wbar: f64,
-) -> PyResult<Bound<'py, PyBytes>> {
+fn lebesgue_interval<'py>(py: Python<'py>, r: &[u8], l: f64, m1: f64, m2: f64, delta: f64, wbar: f64) -> PyResult<Bound<'py, PyBytes>> {
     guard(|| {
         let s = Lebesgue::new(l, m1, m2, delta, wbar).map_err(selftrig_error)?;
         Ok(to_bytes(py, floats(r)?.into_iter().map(|r| s.interval(r))))
@@ -50,15 +42,7 @@ fn lebesgue_interval<'py>(
 /// The left-hand side of Theorem 1's tuning rule, eq. (8), at every `r`.
 #[pyfunction]
 #[pyo3(signature = (r, nu, l, m1, m2=0.0, wbar=0.0))]
-fn tuning_rule_values<'py>(
-    py: Python<'py>,
-    r: &[u8],
-    nu: [f64; 4],
-    l: f64,
-    m1: f64,
-    m2: f64,
-    wbar: f64,
-) -> PyResult<Bound<'py, PyBytes>> {
+fn tuning_rule_values<'py>(py: Python<'py>, r: &[u8], nu: [f64; 4], l: f64, m1: f64, m2: f64, wbar: f64) -> PyResult<Bound<'py, PyBytes>> {
     guard(|| {
         let s = Universal::new(nu).map_err(selftrig_error)?;
         // `delta` does not enter the left-hand side; 1 only satisfies the constructor.

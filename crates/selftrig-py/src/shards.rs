@@ -94,11 +94,7 @@ fn merge_shards<'py>(py: Python<'py>, texts: Vec<String>, names: Option<Vec<Stri
             None => (1..=texts.len()).map(|i| format!("shard text {i}")).collect(),
         };
         let merged = py.detach(|| {
-            let journals = texts
-                .iter()
-                .zip(&names)
-                .map(|(t, n)| read_text(t.as_bytes(), Path::new(n)))
-                .collect::<Result<Vec<Journaled>, _>>()?;
+            let journals = texts.iter().zip(&names).map(|(t, n)| read_text(t.as_bytes(), Path::new(n))).collect::<Result<Vec<Journaled>, _>>()?;
             merge(journals)
         });
         let (problem, results) = merged.map_err(selftrig_error)?;

@@ -36,18 +36,14 @@ impl SamplerError {
     /// Name of the rejected parameter.
     pub fn name(&self) -> &'static str {
         match *self {
-            Self::NotPositive { name, .. }
-            | Self::Negative { name, .. }
-            | Self::NotFinite { name, .. } => name,
+            Self::NotPositive { name, .. } | Self::Negative { name, .. } | Self::NotFinite { name, .. } => name,
         }
     }
 
     /// The rejected value.
     pub fn value(&self) -> f64 {
         match *self {
-            Self::NotPositive { value, .. }
-            | Self::Negative { value, .. }
-            | Self::NotFinite { value, .. } => value,
+            Self::NotPositive { value, .. } | Self::Negative { value, .. } | Self::NotFinite { value, .. } => value,
         }
     }
 }

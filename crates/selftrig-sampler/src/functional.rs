@@ -37,10 +37,7 @@ pub fn functional_interval(nu: [f64; 4]) -> Result<f64, SamplerError> {
     non_negative("nu3", nu3)?;
     let den = nu2 + nu3;
     if den <= 0.0 {
-        return Err(SamplerError::NotPositive {
-            name: "nu2 + nu3",
-            value: den,
-        });
+        return Err(SamplerError::NotPositive { name: "nu2 + nu3", value: den });
     }
     // Same arithmetic as `Universal::interval`, so both forms agree bit for bit.
     Ok(libm::log1p(nu0 / den) * (1.0 / nu1))

@@ -37,15 +37,7 @@ impl Lebesgue {
         non_negative("m2", m2)?;
         positive("delta", delta)?;
         non_negative("wbar", wbar)?;
-        Ok(Self {
-            l,
-            m1,
-            m2,
-            delta,
-            wbar,
-            inv_l: 1.0 / l,
-            offset: m2 * wbar,
-        })
+        Ok(Self { l, m1, m2, delta, wbar, inv_l: 1.0 / l, offset: m2 * wbar })
     }
 
     /// The Lipschitz constant `L`.

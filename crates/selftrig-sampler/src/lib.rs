@@ -109,17 +109,17 @@ pub mod delay;
 mod error;
 mod functional;
 mod lebesgue;
-pub mod tuning;
 mod tune;
+pub mod tuning;
 mod universal;
 
 pub use baselines::{Homogeneous, IssGronwall};
+pub use delay::{max_delay, max_delay_on, DelayCheck, MaxDelay, Network};
 pub use error::SamplerError;
 pub use functional::{functional_interval, interval_of, NuFunctions};
 pub use lebesgue::Lebesgue;
-pub use tuning::{Argmax, TuningCheck, TuningRule};
-pub use delay::{max_delay, max_delay_on, DelayCheck, MaxDelay, Network};
 pub use tune::{min_nu2, tune, tune_delayed, TuneError, Tuned};
+pub use tuning::{Argmax, TuningCheck, TuningRule};
 pub use universal::Universal;
 
 /// `(1 + s)^p - 1`, accurate for tiny `s` and for `p s` near zero.

@@ -8,8 +8,8 @@
 //! tends to its value at `r = 0`, `M2 wbar L [(1 + nu0/nu3)^(L/nu1) - 1] =
 //! M2 wbar L (e^{L h_max} - 1)`: the request is feasible only when that is below `delta`.
 
-use crate::error::{non_negative, positive, SamplerError};
 use crate::delay::Network;
+use crate::error::{non_negative, positive, SamplerError};
 use crate::{TuningCheck, TuningRule, Universal};
 use core::fmt;
 
@@ -111,11 +111,7 @@ pub fn tune(rule: &TuningRule, nu0: f64, h_max: f64) -> Result<Tuned, TuneError>
     let l = rule.l();
     let floor = rule.m2() * rule.wbar() * l * growth;
     if floor >= rule.delta() {
-        let h_max_limit = if rule.m2() * rule.wbar() > 0.0 {
-            libm::log1p(rule.delta() / (rule.m2() * rule.wbar() * l)) / l
-        } else {
-            f64::INFINITY
-        };
+        let h_max_limit = if rule.m2() * rule.wbar() > 0.0 { libm::log1p(rule.delta() / (rule.m2() * rule.wbar() * l)) / l } else { f64::INFINITY };
         return Err(TuneError::Infeasible { floor, delta: rule.delta(), h_max_limit });
     }
     match min_nu2(rule, nu0, l, nu3) {
@@ -129,10 +125,15 @@ pub fn tune(rule: &TuningRule, nu0: f64, h_max: f64) -> Result<Tuned, TuneError>
 /// finite `nu2` does. The tuning rule decreases in `nu2`, so this is a bisection in
 /// `log nu2`, to `1e-12` relative.
 pub fn min_nu2(rule: &TuningRule, nu0: f64, nu1: f64, nu3: f64) -> Option<(Universal, TuningCheck)> {
-    min_nu2_by(|s| {
-        let c = rule.check(s);
-        (c.upper <= rule.delta()).then_some(c)
-    }, nu0, nu1, nu3)
+    min_nu2_by(
+        |s| {
+            let c = rule.check(s);
+            (c.upper <= rule.delta()).then_some(c)
+        },
+        nu0,
+        nu1,
+        nu3,
+    )
 }
 
 /// The smallest `nu2` whose sampler passes `passes` (which must be monotone: passing at

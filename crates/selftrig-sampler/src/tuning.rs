@@ -112,13 +112,7 @@ impl TuningRule {
         non_negative("m2", m2)?;
         positive("delta", delta)?;
         non_negative("wbar", wbar)?;
-        Ok(Self {
-            l,
-            m1,
-            m2,
-            wbar,
-            delta,
-        })
+        Ok(Self { l, m1, m2, wbar, delta })
     }
 
     /// The Lipschitz constant `L`.
@@ -190,26 +184,15 @@ impl TuningRule {
         let b = l * (self.m2 * self.wbar - self.m1 * nu3 / nu2);
         let forcing = self.delta * (k - q);
         let (a1, a2) = (k * a, k * b + forcing);
-        let terms = Terms {
-            p,
-            a: a1,
-            b: a2,
-            c: (k - 1.0) * a,
-            c0: (k - 1.0) * b + forcing,
-            convex1: (p - 1.0) * (p - 2.0) >= 0.0,
-            convex2: a2 * (p - 1.0) >= 0.0,
-        };
+        let terms =
+            Terms { p, a: a1, b: a2, c: (k - 1.0) * a, c0: (k - 1.0) * b + forcing, convex1: (p - 1.0) * (p - 2.0) >= 0.0, convex2: a2 * (p - 1.0) >= 0.0 };
         let x_max = nu0 / nu3;
 
         let mut search = Search::new(terms, x_lo.min(x_max), x_max);
         search.run();
 
         let (x, value) = search.best;
-        let upper = if search.overflow {
-            f64::INFINITY
-        } else {
-            search.upper()
-        };
+        let upper = if search.overflow { f64::INFINITY } else { search.upper() };
         let argmax = if x == 0.0 {
             Argmax::AtInfinity
         } else if x >= x_max {
@@ -218,12 +201,7 @@ impl TuningRule {
             // Invert x = nu0/(nu2 r + nu3).
             Argmax::At(((nu0 - nu3 * x) / (nu2 * x)).max(0.0))
         };
-        TuningCheck {
-            value,
-            upper,
-            argmax,
-            satisfied: value <= self.delta,
-        }
+        TuningCheck { value, upper, argmax, satisfied: value <= self.delta }
     }
 }
 
@@ -266,12 +244,7 @@ impl Terms {
             // C/0 = +inf: the stretched rule has no finite bound without a radius.
             self.c / x + self.c0
         };
-        Point {
-            x,
-            t1: self.a * g1,
-            t2: self.b * g2,
-            t3,
-        }
+        Point { x, t1: self.a * g1, t2: self.b * g2, t3 }
     }
 }
 
@@ -312,27 +285,15 @@ impl Piece {
             (true, true) => Self::capped(ya, ym),
             (false, true) => Self::capped(ym, yb),
             // Concave: below the extension of the other half's chord.
-            (true, false) => Self {
-                start: ym - (yb - ym) * ((xm - xa) / (xb - xm)),
-                end: ym,
-                cap: ya.max(ym),
-            },
-            (false, false) => Self {
-                start: ym,
-                end: ym + (ym - ya) * ((xb - xm) / (xm - xa)),
-                cap: ym.max(yb),
-            },
+            (true, false) => Self { start: ym - (yb - ym) * ((xm - xa) / (xb - xm)), end: ym, cap: ya.max(ym) },
+            (false, false) => Self { start: ym, end: ym + (ym - ya) * ((xb - xm) / (xm - xa)), cap: ym.max(yb) },
         }
     }
 
     /// The chord from `y0` to `y1`, capped by the monotone bound (redundant but robust
     /// to rounding).
     fn capped(y0: f64, y1: f64) -> Self {
-        Self {
-            start: y0,
-            end: y1,
-            cap: y0.max(y1),
-        }
+        Self { start: y0, end: y1, cap: y0.max(y1) }
     }
 
     fn at(&self, t: f64) -> f64 {
@@ -389,22 +350,9 @@ impl Search {
     fn new(terms: Terms, x_lo: f64, x_max: f64) -> Self {
         let top = terms.at(x_max);
         let zero = terms.at(x_lo);
-        let dummy = Cell {
-            lo: zero,
-            mid: zero,
-            hi: zero,
-            ub: f64::NEG_INFINITY,
-            atomic: true,
-        };
-        let mut search = Self {
-            terms,
-            cells: [dummy; CAPACITY],
-            len: 0,
-            best: (top.x, top.f()),
-            settled: f64::NEG_INFINITY,
-            frozen: f64::NEG_INFINITY,
-            overflow: false,
-        };
+        let dummy = Cell { lo: zero, mid: zero, hi: zero, ub: f64::NEG_INFINITY, atomic: true };
+        let mut search =
+            Self { terms, cells: [dummy; CAPACITY], len: 0, best: (top.x, top.f()), settled: f64::NEG_INFINITY, frozen: f64::NEG_INFINITY, overflow: false };
         // r = 0 first, so that it wins ties (e.g. a constant F).
         search.consider(top);
         search.consider(zero);
@@ -428,20 +376,10 @@ impl Search {
     }
 
     fn cell(&mut self, lo: Point, hi: Point) -> Cell {
-        let m = if lo.x == 0.0 {
-            hi.x / 16.0
-        } else {
-            libm::sqrt(lo.x) * libm::sqrt(hi.x)
-        };
+        let m = if lo.x == 0.0 { hi.x / 16.0 } else { libm::sqrt(lo.x) * libm::sqrt(hi.x) };
         if !(lo.x < m && m < hi.x) {
             // Monotone bound from the two ends.
-            return Cell {
-                lo,
-                mid: lo,
-                hi,
-                ub: lo.t1.max(hi.t1) + lo.t2.max(hi.t2) + lo.t3.max(hi.t3),
-                atomic: true,
-            };
+            return Cell { lo, mid: lo, hi, ub: lo.t1.max(hi.t1) + lo.t2.max(hi.t2) + lo.t3.max(hi.t3), atomic: true };
         }
         let mid = self.terms.at(m);
         self.consider(mid);
@@ -449,21 +387,10 @@ impl Search {
         let y1 = [lo.t1, mid.t1, hi.t1];
         let y2 = [lo.t2, mid.t2, hi.t2];
         let y3 = [lo.t3, mid.t3, hi.t3];
-        let half = |left: bool| {
-            max_sum(
-                Piece::new(self.terms.convex1, left, x, y1),
-                Piece::new(self.terms.convex2, left, x, y2),
-                Piece::new(true, left, x, y3),
-            )
-        };
+        let half =
+            |left: bool| max_sum(Piece::new(self.terms.convex1, left, x, y1), Piece::new(self.terms.convex2, left, x, y2), Piece::new(true, left, x, y3));
         let ub = half(true).max(half(false));
-        Cell {
-            lo,
-            mid,
-            hi,
-            ub: if ub.is_nan() { f64::INFINITY } else { ub },
-            atomic: false,
-        }
+        Cell { lo, mid, hi, ub: if ub.is_nan() { f64::INFINITY } else { ub }, atomic: false }
     }
 
     /// Keeps the cell if it may still improve on the incumbent; `false` if there is no
@@ -536,11 +463,7 @@ impl Search {
 
     /// Certified upper bound of `sup F`.
     fn upper(&self) -> f64 {
-        self.cells[..self.len]
-            .iter()
-            .fold(self.best.1.max(self.settled).max(self.frozen), |u, c| {
-                u.max(c.ub)
-            })
+        self.cells[..self.len].iter().fold(self.best.1.max(self.settled).max(self.frozen), |u, c| u.max(c.ub))
     }
 }
 

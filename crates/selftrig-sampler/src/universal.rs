@@ -49,10 +49,7 @@ impl Universal {
         for (name, &value) in NAMES.iter().zip(nu.iter()) {
             positive(name, value)?;
         }
-        Ok(Self {
-            nu,
-            inv_nu1: 1.0 / nu[1],
-        })
+        Ok(Self { nu, inv_nu1: 1.0 / nu[1] })
     }
 
     /// The coefficients `[nu0, nu1, nu2, nu3]`.

@@ -8,10 +8,7 @@ fn main() {
     let degree: u32 = nums.get(1).map_or(4, |s| s.parse().expect("degree"));
     let text = selftrig::examples::example("rigid-body").expect("built-in example");
     let model = selftrig::scenario::from_str(text, "rigid-body.toml").expect("scenario").model;
-    let opts = selftrig_sos::Options {
-        facial_reduction: !args.iter().any(|a| a == "--no-reduction"),
-        ..Default::default()
-    };
+    let opts = selftrig_sos::Options { facial_reduction: !args.iter().any(|a| a == "--no-reduction"), ..Default::default() };
     let t0 = std::time::Instant::now();
     match selftrig_sos::lyapunov(&model, radius, degree, &opts) {
         Ok(cert) => {

@@ -141,15 +141,7 @@ pub fn check(cert: &Certificate, model: &Model, samples: usize, seed: u64) -> Ch
     let grad: Vec<Poly> = (0..sys_n).map(|i| cert.v.derivative(np + i)).collect();
     let xs = ball_points(sys_n, samples, cert.radius, seed);
     let mut rng = SplitMix64(seed ^ 0x5EED_5EED);
-    let corners = PolySystem {
-        variables: Vec::new(),
-        np,
-        n: sys_n,
-        field: Vec::new(),
-        ranges: cert.ranges.clone(),
-        nominal: model.nominal(),
-    }
-    .corner_points();
+    let corners = PolySystem { variables: Vec::new(), np, n: sys_n, field: Vec::new(), ranges: cert.ranges.clone(), nominal: model.nominal() }.corner_points();
     let nominal = model.nominal();
     let (mut lo, mut up, mut de, mut gr) = (f64::INFINITY, f64::INFINITY, f64::INFINITY, f64::INFINITY);
     let mut zc = vec![0.0; sys_n + np];
@@ -262,11 +254,7 @@ fn proof_json(p: &ProofReport) -> Value {
 /// `multiplier_min_eigenvalue_lower_bound`, `failure`; non-finite numbers as strings) and
 /// `check` (worst margins, samples, seed, passed).
 pub fn to_json(cert: &Certificate) -> Value {
-    let terms: Vec<Value> = cert
-        .v
-        .terms()
-        .map(|(e, c)| json!({"coefficient": c, "exponents": e}))
-        .collect();
+    let terms: Vec<Value> = cert.v.terms().map(|(e, c)| json!({"coefficient": c, "exponents": e})).collect();
     json!({
         "status": cert.status.name(),
         "radius": cert.radius,
@@ -322,24 +310,31 @@ pub fn to_text(cert: &Certificate, digits: usize) -> String {
     };
     line(&mut s, format!("status: {}", cert.status.name()));
     line(&mut s, format!("loop: {}", certified_loop(cert)));
-    line(&mut s, format!("region: |x| <= {}{}", cert.radius, cert
-        .ranges
-        .iter()
-        .zip(&cert.variables)
-        .map(|(r, n)| format!(", {n} in [{}, {}]", r[0], r[1]))
-        .collect::<String>()));
+    line(
+        &mut s,
+        format!(
+            "region: |x| <= {}{}",
+            cert.radius,
+            cert.ranges.iter().zip(&cert.variables).map(|(r, n)| format!(", {n} in [{}, {}]", r[0], r[1])).collect::<String>()
+        ),
+    );
     let shown = cert.v.prune(cert.v.max_abs_coeff() * 1e-9);
     line(&mut s, format!("V = {}", crate::poly::text(&shown, &cert.variables, digits)));
-    line(&mut s, format!(
-        "c1 = {:.6}  c2 = {:.6}  c3 = {:.6e}  c4 = {:.6}  m = {}  M1 = sqrt(c2/c1) = {:.4}",
-        cert.c1, cert.c2, cert.c3, cert.c4, cert.decay_power, cert.m1()
-    ));
+    line(
+        &mut s,
+        format!(
+            "c1 = {:.6}  c2 = {:.6}  c3 = {:.6e}  c4 = {:.6}  m = {}  M1 = sqrt(c2/c1) = {:.4}",
+            cert.c1,
+            cert.c2,
+            cert.c3,
+            cert.c4,
+            cert.decay_power,
+            cert.m1()
+        ),
+    );
     if !cert.reduced_directions.is_empty() {
-        let d: Vec<String> = cert
-            .reduced_directions
-            .iter()
-            .map(|v| format!("({})", v.iter().map(|a| format!("{a:.4}")).collect::<Vec<_>>().join(", ")))
-            .collect();
+        let d: Vec<String> =
+            cert.reduced_directions.iter().map(|v| format!("({})", v.iter().map(|a| format!("{a:.4}")).collect::<Vec<_>>().join(", "))).collect();
         line(&mut s, format!("facial reduction along: {}", d.join(", ")));
     }
     let solve_line = |what: &str, x: &SolveInfo| {
@@ -359,10 +354,19 @@ pub fn to_text(cert: &Certificate, digits: usize) -> String {
         proof_text(&mut s, p);
     }
     if let Some(c) = &cert.check {
-        line(&mut s, format!(
-            "check ({} samples, seed {}): {}; worst normalised margins: lower {:.3e}, upper {:.3e}, decay {:.3e}, gradient {:.3e}",
-            c.samples, c.seed, if c.passed { "passed" } else { "FAILED" }, c.lower, c.upper, c.decay, c.gradient
-        ));
+        line(
+            &mut s,
+            format!(
+                "check ({} samples, seed {}): {}; worst normalised margins: lower {:.3e}, upper {:.3e}, decay {:.3e}, gradient {:.3e}",
+                c.samples,
+                c.seed,
+                if c.passed { "passed" } else { "FAILED" },
+                c.lower,
+                c.upper,
+                c.decay,
+                c.gradient
+            ),
+        );
     }
     s
 }

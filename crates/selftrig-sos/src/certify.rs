@@ -25,8 +25,8 @@ use crate::exact::{IPoly, Ival};
 use crate::linalg::Matrix;
 use crate::poly::{sum_squares, Exponents, Poly};
 use crate::proof::{prove, to_monomials, ConstraintProof, Identity, ProofFailure, ProofReport};
-use crate::sdp::SosProgram;
 use crate::region::{Mult, Parts, Region};
+use crate::sdp::SosProgram;
 use crate::system::PolySystem;
 
 /// The constants to prove.
@@ -95,16 +95,22 @@ pub(crate) fn project_face(sys: &PolySystem, v: &Poly, face: &(Matrix, Vec<usize
     let params: std::collections::BTreeSet<Vec<u32>> = v.terms().map(|(e, _)| e[..np].to_vec()).collect();
     let cols: Vec<Exponents> = params
         .iter()
-        .flat_map(|b| crate::poly::monomials_in(nv, &sys.state_idx(), 2, 2).into_iter().map(move |mut a| {
-            a[..np].copy_from_slice(b);
-            a
-        }))
+        .flat_map(|b| {
+            crate::poly::monomials_in(nv, &sys.state_idx(), 2, 2).into_iter().map(move |mut a| {
+                a[..np].copy_from_slice(b);
+                a
+            })
+        })
         .collect();
-    let lin: Vec<IPoly> = sys.field.iter().map(|f| {
-        let mut l = IPoly::zero(nv);
-        f.terms().filter(|(e, _)| xdeg(e) == 1).for_each(|(e, c)| l.add_term(e.clone(), Ival::point(c)));
-        l
-    }).collect();
+    let lin: Vec<IPoly> = sys
+        .field
+        .iter()
+        .map(|f| {
+            let mut l = IPoly::zero(nv);
+            f.terms().filter(|(e, _)| xdeg(e) == 1).for_each(|(e, c)| l.add_term(e.clone(), Ival::point(c)));
+            l
+        })
+        .collect();
     // column k: the pivot-coordinate quadratic coefficients of -dV_k/dx . f_lin (S y)
     let contrib = |e: &Exponents| {
         let mono = IPoly::from_poly(&Poly::monomial(e.clone(), 1.0));
@@ -115,10 +121,7 @@ pub(crate) fn project_face(sys: &PolySystem, v: &Poly, face: &(Matrix, Vec<usize
         q.substitute(s, np)
     };
     let colpolys: Vec<IPoly> = cols.iter().map(contrib).collect();
-    let mut conds: Vec<Exponents> = colpolys
-        .iter()
-        .flat_map(|q| q.terms.keys().filter(|e| pivots.iter().any(|&p| e[np + p] > 0)).cloned())
-        .collect();
+    let mut conds: Vec<Exponents> = colpolys.iter().flat_map(|q| q.terms.keys().filter(|e| pivots.iter().any(|&p| e[np + p] > 0)).cloned()).collect();
     conds.sort();
     conds.dedup();
     let mut a: Matrix = conds.iter().map(|e| colpolys.iter().map(|q| q.terms.get(e).map_or(0.0, |c| c.mid())).collect()).collect();
@@ -235,13 +238,7 @@ pub(crate) type ProgramParts<'a> = (&'a SosProgram, &'a Vec<f64>, &'a Vec<(Strin
 
 /// Proves every inequality of the programs' `parts` (see the module documentation); the
 /// decay inequality in the coordinates `y` of `face` when given.
-pub(crate) fn prove_all(
-    region: &Region,
-    v: &Poly,
-    k: &Targets,
-    programs: &[ProgramParts<'_>],
-    face: Option<&(Matrix, Vec<usize>)>,
-) -> ProofReport {
+pub(crate) fn prove_all(region: &Region, v: &Poly, k: &Targets, programs: &[ProgramParts<'_>], face: Option<&(Matrix, Vec<usize>)>) -> ProofReport {
     let np = region.sys.np;
     let mut constraints = Vec::new();
     for (prog, z, parts) in programs {

@@ -70,11 +70,15 @@ pub fn min_eigenvalue(a: &Matrix) -> f64 {
 /// numerically singular (pivot below `1e-12` times the largest entry).
 pub fn solve(a: &Matrix, b: &[f64]) -> Option<Vec<f64>> {
     let n = a.len();
-    let mut m: Matrix = a.iter().zip(b).map(|(r, &bi)| {
-        let mut r = r.clone();
-        r.push(bi);
-        r
-    }).collect();
+    let mut m: Matrix = a
+        .iter()
+        .zip(b)
+        .map(|(r, &bi)| {
+            let mut r = r.clone();
+            r.push(bi);
+            r
+        })
+        .collect();
     let scale = a.iter().flatten().fold(0.0f64, |s, v| s.max(v.abs())).max(1e-300);
     for col in 0..n {
         let piv = (col..n).max_by(|&i, &j| m[i][col].abs().total_cmp(&m[j][col].abs()))?;

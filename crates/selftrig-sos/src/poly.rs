@@ -22,12 +22,7 @@ pub fn sum_squares(nvars: usize, idx: &[usize]) -> Poly {
 pub fn text(p: &Poly, names: &[String], digits: usize) -> String {
     let mut s = String::new();
     for (e, c) in p.terms().rev() {
-        let mono: Vec<String> = e
-            .iter()
-            .zip(names)
-            .filter(|(k, _)| **k > 0)
-            .map(|(k, n)| if *k == 1 { n.clone() } else { format!("{n}^{k}") })
-            .collect();
+        let mono: Vec<String> = e.iter().zip(names).filter(|(k, _)| **k > 0).map(|(k, n)| if *k == 1 { n.clone() } else { format!("{n}^{k}") }).collect();
         let mag = format!("{:.*e}", digits.saturating_sub(1), c.abs());
         let mag = tidy_number(&mag);
         let sign = if c < 0.0 { "-" } else { "+" };

@@ -50,9 +50,7 @@ pub fn eig_lower_bound(q: &Matrix) -> f64 {
     let (_, v) = sym_eigen(&sym);
     // QV = Q V, then B = V^T (Q V), E = V^T V - I, all enclosed.
     let dot = |a: &dyn Fn(usize) -> Ival, b: &dyn Fn(usize) -> Ival| (0..n).fold(Ival::ZERO, |s, k| s + a(k) * b(k));
-    let qv: Vec<Vec<Ival>> = (0..n)
-        .map(|i| (0..n).map(|j| dot(&|k| Ival::point(sym[i][k]), &|k| Ival::point(v[k][j]))).collect())
-        .collect();
+    let qv: Vec<Vec<Ival>> = (0..n).map(|i| (0..n).map(|j| dot(&|k| Ival::point(sym[i][k]), &|k| Ival::point(v[k][j]))).collect()).collect();
     let mut beta = f64::INFINITY;
     let mut e2 = 0.0f64;
     for i in 0..n {
@@ -291,9 +289,7 @@ pub fn prove(id: &Identity) -> ConstraintProof {
         project(&mut q0, &r, &classes);
     }
     match residual_bound(&residual(&q0), &classes) {
-        Err(u) => {
-            out.failure = Some(ProofFailure::Unrepresentable { exponents: u.exponents, lo: u.coefficient.lo, hi: u.coefficient.hi })
-        }
+        Err(u) => out.failure = Some(ProofFailure::Unrepresentable { exponents: u.exponents, lo: u.coefficient.lo, hi: u.coefficient.hi }),
         Ok(rho) => {
             out.residual = rho;
             out.min_eigenvalue = eig_lower_bound(&q0);

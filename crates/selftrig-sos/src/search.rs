@@ -129,13 +129,7 @@ fn info(prog: &SosProgram, sol: &SdpSolution) -> SolveInfo {
 pub const GRAM_TOL: f64 = 1e-6;
 
 fn infeasible(s: SolverStatus) -> bool {
-    matches!(
-        s,
-        SolverStatus::PrimalInfeasible
-            | SolverStatus::DualInfeasible
-            | SolverStatus::AlmostPrimalInfeasible
-            | SolverStatus::AlmostDualInfeasible
-    )
+    matches!(s, SolverStatus::PrimalInfeasible | SolverStatus::DualInfeasible | SolverStatus::AlmostPrimalInfeasible | SolverStatus::AlmostDualInfeasible)
 }
 
 /// Whether an SOS feasibility problem `p = b^T Q b`, `Q` PSD, with `b` all monomials of
@@ -143,10 +137,7 @@ fn infeasible(s: SolverStatus) -> bool {
 /// (`Ok(false)`), or neither ([`SosError::Solver`] with the status).
 pub fn is_sos(p: &Poly) -> Result<bool, SosError> {
     let n = p.nvars();
-    let basis: Vec<Poly> = crate::poly::monomials(n, 0, p.degree().div_ceil(2))
-        .into_iter()
-        .map(|e| Poly::monomial(e, 1.0))
-        .collect();
+    let basis: Vec<Poly> = crate::poly::monomials(n, 0, p.degree().div_ceil(2)).into_iter().map(|e| Poly::monomial(e, 1.0)).collect();
     let mut prog = SosProgram::new(n);
     prog.add_sos_constraint("p", &LinPoly::from_poly(p), basis);
     let sol = prog.solve(200, false);
@@ -314,7 +305,15 @@ impl Region<'_> {
     }
 
     /// [`Self::search_v`], or with `V` given (`vfix`, then only the multipliers are searched).
-    fn search_v_with(&self, degree: u32, m: u32, opts: &Options, range: Option<&[Vec<f64>]>, fixed: Option<Constants>, vfix: Option<&Poly>) -> Result<MainSolution, SosError> {
+    fn search_v_with(
+        &self,
+        degree: u32,
+        m: u32,
+        opts: &Options,
+        range: Option<&[Vec<f64>]>,
+        fixed: Option<Constants>,
+        vfix: Option<&Poly>,
+    ) -> Result<MainSolution, SosError> {
         let sys = self.sys;
         let nv = self.nv();
         let (pidx, xidx) = (sys.param_idx(), sys.state_idx());
@@ -362,9 +361,7 @@ impl Region<'_> {
         let fx = sys.field.iter().map(|f| f.degree_in(&xidx)).max().unwrap_or(1);
         let fp = sys.field.iter().map(|f| f.degree_in(&pidx)).max().unwrap_or(0);
         let decay_x = (degree - 1 + fx).max(m);
-        let decay = LinPoly::zero(nv)
-            .add_scaled(&vdot, -1.0)
-            .add_scaled(&LinPoly::from_poly(&xx.pow(m / 2).scale(c3v)), -1.0);
+        let decay = LinPoly::zero(nv).add_scaled(&vdot, -1.0).add_scaled(&LinPoly::from_poly(&xx.pow(m / 2).scale(c3v)), -1.0);
         parts.push(("decay".to_string(), self.constrain(&mut prog, "decay", &decay, decay_x, opts.param_degree + fp, range)));
         if fixed.is_some() {
             add_backoff(&mut prog, &parts);

@@ -126,14 +126,7 @@ impl PolySystem {
         for (i, src) in model.dynamics_src.iter().enumerate() {
             field.push(parse_poly(src, nv, &plant, format!("model.dynamics[{i}]"))?);
         }
-        Ok(PolySystem {
-            variables,
-            np,
-            n,
-            field,
-            ranges: model.parameters.iter().map(|p| p.range).collect(),
-            nominal: model.nominal(),
-        })
+        Ok(PolySystem { variables, np, n, field, ranges: model.parameters.iter().map(|p| p.range).collect(), nominal: model.nominal() })
     }
 
     /// Indices of the parameter variables.
@@ -149,10 +142,7 @@ impl PolySystem {
     pub fn linearisation(&self, eta: &[f64]) -> Matrix {
         let mut z = eta.to_vec();
         z.extend(std::iter::repeat(0.0).take(self.n));
-        self.field
-            .iter()
-            .map(|f| (0..self.n).map(|j| f.derivative(self.np + j).eval(&z)).collect())
-            .collect()
+        self.field.iter().map(|f| (0..self.n).map(|j| f.derivative(self.np + j).eval(&z)).collect()).collect()
     }
 
     /// The corners of the parameter box (one empty point without parameters), then the

@@ -25,11 +25,8 @@ fn main() {
     if std::env::args().any(|a| a == "--list" || a == "--test") {
         return;
     }
-    let optimistic = from_str(
-        &example("rigid-body-robustness").expect("built-in").replace("nu = [0.42,", "nu = [42.0,"),
-        "certify-bench.toml",
-    )
-    .expect("valid scenario");
+    let optimistic =
+        from_str(&example("rigid-body-robustness").expect("built-in").replace("nu = [0.42,", "nu = [42.0,"), "certify-bench.toml").expect("valid scenario");
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     for threads in [1, cores] {
         let mut o = CertifyOptions::new(1.5);
@@ -57,6 +54,10 @@ fn main() {
         let t = pool.install(|| timing(&table1, claim, &TimingOptions { radius: 1.5, depth: 9, cap: 0.5, order: 4 }));
         let secs = start.elapsed().as_secs_f64();
         let n = t.regions.len();
-        println!("timing, R = 1.5, depth 9, {threads} thread(s): {n} boxes in {secs:.2} s = {:.0} boxes/s ({:.0} per core)", n as f64 / secs, n as f64 / secs / threads as f64);
+        println!(
+            "timing, R = 1.5, depth 9, {threads} thread(s): {n} boxes in {secs:.2} s = {:.0} boxes/s ({:.0} per core)",
+            n as f64 / secs,
+            n as f64 / secs / threads as f64
+        );
     }
 }

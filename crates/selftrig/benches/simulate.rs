@@ -60,9 +60,7 @@ fn rigid_body_table1_events(c: &mut Criterion) {
     let mut g = c.benchmark_group("rigid-body-table1");
     g.sample_size(10).measurement_time(Duration::from_secs(8));
     g.throughput(Throughput::Elements(updates));
-    g.bench_function("event-triggered, 25 initial conditions, 15 s (elements = hold intervals)", |b| {
-        b.iter(|| black_box(run_all()))
-    });
+    g.bench_function("event-triggered, 25 initial conditions, 15 s (elements = hold intervals)", |b| b.iter(|| black_box(run_all())));
     g.finish();
 }
 
@@ -78,9 +76,7 @@ fn rigid_body_network(c: &mut Criterion) {
     let mut g = c.benchmark_group("rigid-body-network");
     g.sample_size(10).measurement_time(Duration::from_secs(8));
     g.throughput(Throughput::Elements(over.updates));
-    g.bench_function("robust sampler over the network, 15 s (elements = hold intervals)", |b| {
-        b.iter(|| black_box(run(Some((net, 0)))))
-    });
+    g.bench_function("robust sampler over the network, 15 s (elements = hold intervals)", |b| b.iter(|| black_box(run(Some((net, 0))))));
     g.throughput(Throughput::Elements(run(None).updates));
     g.bench_function("the same run without the network (elements = hold intervals)", |b| b.iter(|| black_box(run(None))));
     g.finish();
@@ -91,9 +87,7 @@ fn sampler_formula(c: &mut Criterion) {
     let xs: Vec<f64> = (0..1024).map(|i| i as f64 * 1e-3).collect();
     let mut g = c.benchmark_group("sampler");
     g.throughput(Throughput::Elements(xs.len() as u64));
-    g.bench_function("Universal::interval (elements = calls)", |b| {
-        b.iter(|| xs.iter().map(|&r| s.interval(black_box(r))).sum::<f64>())
-    });
+    g.bench_function("Universal::interval (elements = calls)", |b| b.iter(|| xs.iter().map(|&r| s.interval(black_box(r))).sum::<f64>()));
     g.finish();
 }
 

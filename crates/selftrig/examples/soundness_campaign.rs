@@ -108,7 +108,11 @@ fn run_cases(args: &Args, cfg: &Config, start: Instant, seconds: f64) -> Tally {
             );
         }
         if !t.raw.is_empty() {
-            eprintln!("case seed {seed}: {} violation(s) ({})", t.raw.len(), t.raw.iter().map(|r| format!("{:?}", r.violation.what)).collect::<Vec<_>>().join(", "));
+            eprintln!(
+                "case seed {seed}: {} violation(s) ({})",
+                t.raw.len(),
+                t.raw.iter().map(|r| format!("{:?}", r.violation.what)).collect::<Vec<_>>().join(", ")
+            );
         }
         let minute = (since(start) / 60.0) as u64;
         let mut l = last.lock().expect("progress");

@@ -116,12 +116,7 @@ impl Model {
 
 impl System for Model {
     fn dims(&self) -> Dims {
-        Dims {
-            n: self.states.len(),
-            m: self.inputs.len(),
-            nw: self.disturbances.len(),
-            np: self.parameters.len(),
-        }
+        Dims { n: self.states.len(), m: self.inputs.len(), nw: self.disturbances.len(), np: self.parameters.len() }
     }
     #[inline]
     fn field(&self, z: &[f64], dx: &mut [f64]) {
@@ -191,18 +186,13 @@ impl Disturbances {
     /// `w(t)` into `out`.
     pub fn value_at(&self, t: f64, out: &mut [f64]) {
         for (o, ch) in out.iter_mut().zip(&self.channels) {
-            *o = ch
-                .segments
-                .iter()
-                .find(|s| s.from <= t && t < s.to)
-                .map_or(0.0, |s| s.value);
+            *o = ch.segments.iter().find(|s| s.from <= t && t < s.to).map_or(0.0, |s| s.value);
         }
     }
 
     /// All instants where some `w` may jump, sorted, without duplicates.
     pub fn switch_times(&self) -> Vec<f64> {
-        let mut v: Vec<f64> =
-            self.channels.iter().flat_map(|c| c.segments.iter().flat_map(|s| [s.from, s.to])).collect();
+        let mut v: Vec<f64> = self.channels.iter().flat_map(|c| c.segments.iter().flat_map(|s| [s.from, s.to])).collect();
         v.sort_by(f64::total_cmp);
         v.dedup();
         v

@@ -11,10 +11,7 @@ use std::sync::Arc;
 use crate::batch::{run_all, BatchError, BatchOptions, Progress, StrategyRuns};
 use crate::certify::timing::{timing, TimingOptions};
 use crate::certify::Claim;
-use crate::design::{
-    cause, homogeneity_alpha, iss_constants, overshoot, range_corners, tau_star, Cause, IssConstants, Overshoot, TauStar,
-    TauStarError,
-};
+use crate::design::{cause, homogeneity_alpha, iss_constants, overshoot, range_corners, tau_star, Cause, IssConstants, Overshoot, TauStar, TauStarError};
 use crate::examples::example;
 use crate::report::summarize;
 use crate::scenario::{from_str, NamedStrategy, Problem, ScenarioError, StrategyConstants, StrategyKind};
@@ -215,9 +212,7 @@ impl Table {
         let rows = self.rows();
         let head: Vec<String> = self.columns.iter().map(|c| c.name.clone()).collect();
         let w0 = rows.iter().map(|r| r.0.len()).max().unwrap_or(0);
-        let widths: Vec<usize> = (0..head.len())
-            .map(|i| rows.iter().map(|r| r.1[i].len()).chain([head[i].len()]).max().unwrap_or(0))
-            .collect();
+        let widths: Vec<usize> = (0..head.len()).map(|i| rows.iter().map(|r| r.1[i].len()).chain([head[i].len()]).max().unwrap_or(0)).collect();
         let mut out = format!("{}\n{:w0$}", self.title, "");
         for (h, w) in head.iter().zip(&widths) {
             out += &format!("  {h:>w$}");
@@ -464,13 +459,7 @@ pub fn reproduce(threads: Option<usize>, progress: &(dyn Fn() + Sync)) -> Result
     let dist2 = parse(&format!("{base2}[[strategy]]\nkind = \"continuous\"\n"), "rigid-body-disturbed")?;
     let alpha = homogeneity_alpha(&design.model).map_err(|e| ReproduceError::Alpha(cause(e)))?;
     let nominal = design.model.nominal();
-    let sim = Simulator {
-        system: &design.model,
-        disturbances: &design.disturbances,
-        actual: &nominal,
-        nominal: &nominal,
-        settings: &design.settings,
-    };
+    let sim = Simulator { system: &design.model, disturbances: &design.disturbances, actual: &nominal, nominal: &nominal, settings: &design.settings };
     let tau = tau_star(&sim, &EventRule::Relative { c: C_EVENT }, alpha, DESIGN_RADIUS, 4000, design.settings.horizon)?;
     let over = overshoot(&design.model, &design.settings, &design.initial_conditions, &range_corners(&design.model));
     let r0 = design.initial_conditions.iter().map(|x| x.iter().map(|v| v * v).sum::<f64>().sqrt()).fold(0.0, f64::max);
@@ -522,10 +511,7 @@ fn certified_fallback() -> String {
 
 /// The column's strategy block in `table1.toml` (its table is [`CERTIFIED_FILE`] beside it).
 fn certified_block() -> String {
-    format!(
-        "\n[[strategy]]\nname = \"{CERTIFIED}\"\nkind = \"region-table\"\ntable = \"{CERTIFIED_FILE}\"\nfallback = \"{}\"\n",
-        certified_fallback()
-    )
+    format!("\n[[strategy]]\nname = \"{CERTIFIED}\"\nkind = \"region-table\"\ntable = \"{CERTIFIED_FILE}\"\nfallback = \"{}\"\n", certified_fallback())
 }
 
 /// The certified table on the ball of radius `radius` and its strategy (as `table1.toml`'s

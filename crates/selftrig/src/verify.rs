@@ -19,8 +19,8 @@ use crate::batch::BatchError;
 use crate::model::Model;
 use crate::sampling::SplitMix64;
 use crate::scenario::{NamedStrategy, Problem, StrategyKind};
-use crate::sim::{Monitor, Quiet, RunResult, Simulator};
 use crate::sim::network::Network;
+use crate::sim::{Monitor, Quiet, RunResult, Simulator};
 use crate::strategy::{EventRule, SelfTrigger, Strategy};
 use rayon::prelude::*;
 use serde::Serialize;
@@ -145,11 +145,8 @@ impl ParameterCase {
         if self.path.len() == 1 {
             names.iter().zip(&self.path[0].1).map(|(n, v)| format!("{n} = {v:.6}")).collect::<Vec<_>>().join(", ")
         } else {
-            let pieces: Vec<String> = self
-                .path
-                .iter()
-                .map(|(t, eta)| format!("t >= {t:.3}: [{}]", eta.iter().map(|v| format!("{v:.4}")).collect::<Vec<_>>().join(", ")))
-                .collect();
+            let pieces: Vec<String> =
+                self.path.iter().map(|(t, eta)| format!("t >= {t:.3}: [{}]", eta.iter().map(|v| format!("{v:.4}")).collect::<Vec<_>>().join(", "))).collect();
             format!("time-varying ({}): {}", names.join(", "), pieces.join("; "))
         }
     }
@@ -261,10 +258,8 @@ pub fn json<'a>(problem: &'a Problem, verdicts: &'a [Verdict]) -> VerifyJson<'a>
 /// each piece, the others constant).
 pub fn parameter_cases(model: &Model, horizon: f64, o: &VerifyOptions) -> Vec<ParameterCase> {
     let np = model.parameters.len();
-    let mut cases: Vec<ParameterCase> = crate::design::range_corners(model)
-        .into_iter()
-        .map(|eta| ParameterCase { path: vec![(0.0, eta)], label: CaseKind::Corner })
-        .collect();
+    let mut cases: Vec<ParameterCase> =
+        crate::design::range_corners(model).into_iter().map(|eta| ParameterCase { path: vec![(0.0, eta)], label: CaseKind::Corner }).collect();
     cases.dedup();
     if np == 0 {
         return cases;
@@ -284,9 +279,7 @@ pub fn parameter_cases(model: &Model, horizon: f64, o: &VerifyOptions) -> Vec<Pa
             let mut path = Vec::new();
             let mut t = 0.0;
             while t < horizon {
-                let eta: Vec<f64> = (0..np)
-                    .map(|j| if model.parameters[j].time_varying { draw(&mut rng, j) } else { base[j] })
-                    .collect();
+                let eta: Vec<f64> = (0..np).map(|j| if model.parameters[j].time_varying { draw(&mut rng, j) } else { base[j] }).collect();
                 path.push((t, eta));
                 t += horizon * (0.05 + 0.15 * rng.uniform());
             }
@@ -299,29 +292,21 @@ pub fn parameter_cases(model: &Model, horizon: f64, o: &VerifyOptions) -> Vec<Pa
 /// What `verify` checks for a strategy, and a note when a check cannot be made.
 pub fn check_of(s: &NamedStrategy) -> (Check, Option<String>) {
     match &s.strategy {
-        Strategy::SelfTriggered(SelfTrigger::Lebesgue(l)) => (
-            Check::Deviation { limit: l.delta(), text: format!("|x_k - x| <= delta = {}", l.delta()) },
-            None,
-        ),
+        Strategy::SelfTriggered(SelfTrigger::Lebesgue(l)) => (Check::Deviation { limit: l.delta(), text: format!("|x_k - x| <= delta = {}", l.delta()) }, None),
         Strategy::SelfTriggered(SelfTrigger::Universal(_)) | Strategy::SelfTriggered(SelfTrigger::Functional { .. }) => {
             match (s.constants.l, s.constants.delta) {
-                (Some(l), Some(d)) => (
-                    Check::Deviation { limit: d / l, text: format!("L |x_k - x| <= delta (L = {l}, delta = {d})") },
-                    None,
-                ),
+                (Some(l), Some(d)) => (Check::Deviation { limit: d / l, text: format!("L |x_k - x| <= delta (L = {l}, delta = {d})") }, None),
                 _ => (Check::None, Some("no `L` and `delta` keys: the deviation bound is not checked".into())),
             }
         }
         // Its rule holds only at the checks t_k + i h: between them nothing is claimed.
-        Strategy::Petc { .. } => (
-            Check::None,
-            Some("kind `petc` checks its rule only at t_k + i h, so the rule is not claimed (nor monitored) between checks".into()),
-        ),
+        Strategy::Petc { .. } => {
+            (Check::None, Some("kind `petc` checks its rule only at t_k + i h, so the rule is not claimed (nor monitored) between checks".into()))
+        }
         // Its static margin g may fall to -eta / theta between updates: no rule holds there.
-        Strategy::Dynamic(_) => (
-            Check::None,
-            Some("kind `dynamic` lets its margin g fall below 0 (to -eta/theta) between updates, so no rule is claimed (nor monitored)".into()),
-        ),
+        Strategy::Dynamic(_) => {
+            (Check::None, Some("kind `dynamic` lets its margin g fall below 0 (to -eta/theta) between updates, so no rule is claimed (nor monitored)".into()))
+        }
         _ => match &s.implements {
             Some(rule @ (EventRule::Relative { .. } | EventRule::Lebesgue { .. })) => (Check::Rule(rule.clone()), None),
             Some(EventRule::Custom { .. }) => (Check::None, Some("custom rules are not monitored".into())),
@@ -420,15 +405,7 @@ fn failure(s: &NamedStrategy, r: &RunResult, ratio: f64) -> Option<String> {
 }
 
 /// The verdict on one strategy from its runs (in job order).
-fn judge(
-    problem: &Problem,
-    s: &NamedStrategy,
-    check: &Check,
-    note: Option<String>,
-    cases: &[ParameterCase],
-    jobs: &[Job],
-    results: &[RunResult],
-) -> Verdict {
+fn judge(problem: &Problem, s: &NamedStrategy, check: &Check, note: Option<String>, cases: &[ParameterCase], jobs: &[Job], results: &[RunResult]) -> Verdict {
     let mut held = 0;
     let mut worst: Option<Worst> = None;
     for (job, r) in jobs.iter().zip(results) {

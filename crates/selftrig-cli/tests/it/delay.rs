@@ -131,7 +131,8 @@ fn certify_delay_states_the_network_and_proves_a_small_delay() {
 fn bad_delays_are_refused() {
     let f = table1_file("delay-refusals");
     for d in ["-1e-3", "nan", "inf"] {
-        for cmd in [vec!["design", "--radius", "1.5"], vec!["certify", "--radius", "1.5"], vec!["tune", "--delta", "2.8", "--h-max", "0.01", "--radius", "1.5"]] {
+        for cmd in [vec!["design", "--radius", "1.5"], vec!["certify", "--radius", "1.5"], vec!["tune", "--delta", "2.8", "--h-max", "0.01", "--radius", "1.5"]]
+        {
             let o = bin().arg(cmd[0]).arg(&f).args(&cmd[1..]).arg(format!("--delay={d}")).output().unwrap();
             assert_eq!(o.status.code(), Some(1), "{cmd:?} {d}: {}", stderr(&o));
             assert!(stderr(&o).contains("--delay must be a non-negative finite number"), "{cmd:?} {d}: {}", stderr(&o));

@@ -20,11 +20,8 @@ fn ok(o: Output) -> Output {
 
 /// The figure files of a directory, sorted.
 fn figure_files(dir: &Path) -> Vec<String> {
-    let mut v: Vec<String> = std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .filter(|n| n.starts_with("figure-"))
-        .collect();
+    let mut v: Vec<String> =
+        std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).filter(|n| n.starts_with("figure-")).collect();
     v.sort();
     v
 }
@@ -121,10 +118,8 @@ fn the_summary_is_the_cost_ratio_and_mean_interval_of_summary_csv() {
     let rows: Vec<Vec<&str>> = text.lines().skip(1).map(|l| l.split(',').collect()).collect();
     assert_eq!((rows[0][0], rows[0][1]), ("continuous", "continuous"));
     let j_c: f64 = rows[0][2].parse().unwrap();
-    let want: Vec<(String, f64, f64)> = rows[1..]
-        .iter()
-        .map(|r| (r[0].to_string(), r[4].parse::<f64>().unwrap() * 1e3, r[2].parse::<f64>().unwrap() / j_c))
-        .collect();
+    let want: Vec<(String, f64, f64)> =
+        rows[1..].iter().map(|r| (r[0].to_string(), r[4].parse::<f64>().unwrap() * 1e3, r[2].parse::<f64>().unwrap() / j_c)).collect();
     let data = read_run_dir(dir, 0).unwrap();
     let (points, left_out) = summary_points(&data.summary);
     assert_eq!(points, want);

@@ -40,12 +40,7 @@ fn same(name: &str, bytes: &[u8]) {
         let (w, g) = (String::from_utf8_lossy(&want), String::from_utf8_lossy(bytes));
         let line = w.lines().zip(g.lines()).position(|(a, b)| a != b);
         match line {
-            Some(i) => panic!(
-                "{name} differs at line {}:\n  golden: {}\n  now:    {}",
-                i + 1,
-                w.lines().nth(i).unwrap_or(""),
-                g.lines().nth(i).unwrap_or("")
-            ),
+            Some(i) => panic!("{name} differs at line {}:\n  golden: {}\n  now:    {}", i + 1, w.lines().nth(i).unwrap_or(""), g.lines().nth(i).unwrap_or("")),
             None => panic!("{name} differs in length: golden {} bytes, now {} bytes", want.len(), bytes.len()),
         }
     }
@@ -85,11 +80,7 @@ const KINDS: &str = "crates/selftrig-cli/tests/golden/kinds.toml";
 
 #[test]
 fn run_outputs() {
-    for (name, file) in [
-        ("kinds", KINDS),
-        ("rigid-body", "examples/rigid-body.toml"),
-        ("rigid-body-disturbed", "examples/rigid-body-disturbed.toml"),
-    ] {
+    for (name, file) in [("kinds", KINDS), ("rigid-body", "examples/rigid-body.toml"), ("rigid-body-disturbed", "examples/rigid-body-disturbed.toml")] {
         stdout_case(&format!("run-{name}.json"), &["run", file, "--format", "json", "--quiet"]);
         stdout_case(&format!("run-{name}.txt"), &["run", file, "--quiet"]);
     }
@@ -112,10 +103,7 @@ fn design_tune_verify_outputs() {
     for fmt in ["json", "table"] {
         stdout_case(&format!("design-robustness.{fmt}"), &["design", rb, "--radius", "5", "--format", fmt]);
         stdout_case(&format!("design-kinds.{fmt}"), &["design", KINDS, "--radius", "1", "--format", fmt]);
-        stdout_case(
-            &format!("tune-robustness.{fmt}"),
-            &["tune", rb, "--delta", "2.8", "--h-max", "0.2116", "--nu0", "0.42", "--M1", "1", "--format", fmt],
-        );
+        stdout_case(&format!("tune-robustness.{fmt}"), &["tune", rb, "--delta", "2.8", "--h-max", "0.2116", "--nu0", "0.42", "--M1", "1", "--format", fmt]);
         stdout_case(
             &format!("tune-kinds.{fmt}"),
             &["tune", KINDS, "--delta", "1.0", "--h-max", "0.1", "--radius", "1", "--strategy", "robust", "--format", fmt],

@@ -113,7 +113,11 @@ fn check_interrupted(o: &Output, out: &Path, signal: &str, code: i32, of: usize,
 /// no quote).
 fn shell_word(p: &Path) -> String {
     let s = p.display().to_string();
-    if s.contains(' ') { format!("'{s}'") } else { s }
+    if s.contains(' ') {
+        format!("'{s}'")
+    } else {
+        s
+    }
 }
 
 /// `selftrig run FILE --out DIR --resume --quiet` (with `extra`), which must succeed.

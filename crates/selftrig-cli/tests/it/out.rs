@@ -59,7 +59,16 @@ fn non_ascii_names_get_their_own_files() {
     let names = listing(&out);
     assert_eq!(
         names,
-        ["results.json", "runs.csv", "runs.jsonl", "summary.csv", "trajectory-strategy-0-000.csv", "trajectory-strategy-0-001.csv", "trajectory-strategy-1-000.csv", "trajectory-strategy-1-001.csv"]
+        [
+            "results.json",
+            "runs.csv",
+            "runs.jsonl",
+            "summary.csv",
+            "trajectory-strategy-0-000.csv",
+            "trajectory-strategy-0-001.csv",
+            "trajectory-strategy-1-000.csv",
+            "trajectory-strategy-1-001.csv"
+        ]
     );
     // 2 s sampled every 0.1 s: 20 samples; every 0.25 s: 8 samples (plus the header line).
     let lines = |n: &str| std::fs::read_to_string(out.join(n)).unwrap().lines().count();
@@ -140,10 +149,7 @@ fn earlier_results_are_refused_unless_force() {
     let err = stderr(&o);
     assert!(o.status.success(), "{err}");
     assert!(err.contains("removed") && err.contains("7 files") && err.contains("summary.csv.partial"), "{err}");
-    assert_eq!(
-        listing(&out),
-        ["notes.txt", "results.json", "runs.csv", "runs.jsonl", "summary.csv", "trajectory-p-000.csv", "trajectory-p-001.csv"]
-    );
+    assert_eq!(listing(&out), ["notes.txt", "results.json", "runs.csv", "runs.jsonl", "summary.csv", "trajectory-p-000.csv", "trajectory-p-001.csv"]);
     assert_eq!(std::fs::read_to_string(out.join("notes.txt")).unwrap(), "mine");
     assert_eq!(std::fs::read_to_string(out.join("runs.csv")).unwrap().lines().count(), 3);
     // Without --out, --force is a usage error.

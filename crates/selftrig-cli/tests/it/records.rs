@@ -30,7 +30,18 @@ fn write(path: &Path, text: &str) -> PathBuf {
 /// `selftrig run FILE --out DIR ARGS` started with each `runs.jsonl` line written slowly
 /// (`SELFTRIG_FAULT_SLOW_MS`).
 fn slow_run(f: &Path, out: &Path, args: &[&str], slow_ms: u64) -> std::process::Child {
-    bin().arg("run").arg(f).arg("--out").arg(out).args(args).arg("--quiet").env("SELFTRIG_FAULT_SLOW_MS", slow_ms.to_string()).stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().unwrap()
+    bin()
+        .arg("run")
+        .arg(f)
+        .arg("--out")
+        .arg(out)
+        .args(args)
+        .arg("--quiet")
+        .env("SELFTRIG_FAULT_SLOW_MS", slow_ms.to_string())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap()
 }
 
 /// Waits until `path` exists (at most 20 s).

@@ -5,7 +5,7 @@
 
 use crate::support;
 use std::path::{Path, PathBuf};
-use support::{bin, listing, merge, ok, scalar_loop, same_results, stderr, tmpdir, KINDS};
+use support::{bin, listing, merge, ok, same_results, scalar_loop, stderr, tmpdir, KINDS};
 
 /// Runs that do not all end `ok`: `0*sqrt(x + 1e200)` is NaN from x0 = -1e201 (every
 /// strategy `failed` at t = 0); a period of 1 s does not stabilise `x' = x - 3 x_k` (the
@@ -53,15 +53,7 @@ fn run_shards(scenario: &Path, root: &Path, n: usize) -> Vec<PathBuf> {
     for i in 1..=n {
         let d = root.join(format!("{n}-{i}"));
         let shard = format!("{i}/{n}");
-        let o = ok(&[
-            "run".as_ref(),
-            scenario.as_ref(),
-            "--shard".as_ref(),
-            shard.as_ref(),
-            "--out".as_ref(),
-            d.as_ref(),
-            "--quiet".as_ref(),
-        ]);
+        let o = ok(&["run".as_ref(), scenario.as_ref(), "--shard".as_ref(), shard.as_ref(), "--out".as_ref(), d.as_ref(), "--quiet".as_ref()]);
         let (a, b, t) = printed_range(&o.stdout, &shard);
         assert_eq!(a, next, "shard {shard} starts where {} ended", i - 1);
         assert!(b >= a && total.is_none_or(|x| x == t), "shard {shard}: {a}..{b} of {t}");
@@ -185,7 +177,12 @@ fn merge_refuses_what_is_not_one_batch() {
         lines[2] = lines[2].replacen("\"cost\":", "\"cost\":\"x", 1);
         lines.iter().map(|l| format!("{l}\n")).collect()
     });
-    refused(&[s1.clone(), corrupt.clone(), s3.clone()], &out, &[&format!("{}:3:", corrupt.join("runs.jsonl").display()), "checksum does not match"], "corrupt line");
+    refused(
+        &[s1.clone(), corrupt.clone(), s3.clone()],
+        &out,
+        &[&format!("{}:3:", corrupt.join("runs.jsonl").display()), "checksum does not match"],
+        "corrupt line",
+    );
     let empty = copy_shard(&s2, &root.join("empty"), |_| String::new());
     refused(&[s1.clone(), empty.clone(), s3.clone()], &out, &[&p(&empty), "empty"], "empty file");
     let bare = root.join("bare");
@@ -199,7 +196,11 @@ fn merge_refuses_what_is_not_one_batch() {
     let lines: Vec<&str> = text.lines().collect();
     let mut crafted = Vec::new();
     for (i, (a, b)) in [(0, 40), (40, 20), (20, 60)].into_iter().enumerate() {
-        let header = lines[0].replacen("\"shard\":null", &format!("\"shard\":{{\"index\":{},\"count\":3}}", i + 1), 1).replacen("\"range\":[0,60]", &format!("\"range\":[{a},{b}]"), 1);
+        let header = lines[0].replacen("\"shard\":null", &format!("\"shard\":{{\"index\":{},\"count\":3}}", i + 1), 1).replacen(
+            "\"range\":[0,60]",
+            &format!("\"range\":[{a},{b}]"),
+            1,
+        );
         let runs: String = lines[1..].iter().filter(|l| (a..b).any(|j| l.starts_with(&format!("{{\"index\":{j},")))).map(|l| format!("{l}\n")).collect();
         crafted.push(copy_shard(&full, &root.join(format!("crafted{i}")), |_| format!("{header}\n{runs}")));
     }
@@ -244,7 +245,14 @@ fn bad_shard_arguments_are_usage_errors() {
     let f = root.join("kinds.toml");
     std::fs::write(&f, KINDS).unwrap();
     let out = root.join("out");
-    for (shard, fragment) in [("0/3", "shards count from 1"), ("4/3", "between 1 and N"), ("1/0", "between 1 and N"), ("2", "write I/N"), ("a/b", "write I/N"), ("1/2/3", "write I/N")] {
+    for (shard, fragment) in [
+        ("0/3", "shards count from 1"),
+        ("4/3", "between 1 and N"),
+        ("1/0", "between 1 and N"),
+        ("2", "write I/N"),
+        ("a/b", "write I/N"),
+        ("1/2/3", "write I/N"),
+    ] {
         let o = bin().arg("run").arg(&f).arg("--shard").arg(shard).arg("--out").arg(&out).output().unwrap();
         let err = stderr(&o);
         assert_eq!(o.status.code(), Some(2), "{shard}: {err}");

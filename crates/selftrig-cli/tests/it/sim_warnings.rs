@@ -42,7 +42,11 @@ fn design_tune_and_verify_warn_too() {
     let f = dir.join("loose.toml");
     std::fs::write(&f, with_rtol("0.1").replace("horizon = 15.0", "horizon = 0.5")).unwrap();
     let f = f.to_str().unwrap();
-    for args in [vec!["design", f, "--radius", "0.5"], vec!["tune", f, "--radius", "0.5", "--delta", "2.8", "--h-max", "0.05"], vec!["verify", f, "--samples", "4", "--quiet"]] {
+    for args in [
+        vec!["design", f, "--radius", "0.5"],
+        vec!["tune", f, "--radius", "0.5", "--delta", "2.8", "--h-max", "0.05"],
+        vec!["verify", f, "--samples", "4", "--quiet"],
+    ] {
         let o = Command::new(env!("CARGO_BIN_EXE_selftrig")).args(&args).output().unwrap();
         let err = String::from_utf8_lossy(&o.stderr);
         assert!(err.lines().any(|l| l.starts_with("warning: ") && l.contains("`simulation.rtol`")), "{}: {err}", args[0]);

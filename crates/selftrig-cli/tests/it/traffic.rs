@@ -24,7 +24,10 @@ fn json_document_and_exit_0() {
     let o = bin().arg("traffic").arg(&f).args(["--strategy", "petc", "--format", "json"]).output().unwrap();
     assert!(o.status.success(), "{}", stderr(&o));
     let doc: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
-    assert_eq!((doc["strategy"].as_str(), doc["kind"].as_str(), doc["period"].as_f64(), doc["depth"].as_u64()), (Some("petc"), Some("petc"), Some(0.1), Some(1)));
+    assert_eq!(
+        (doc["strategy"].as_str(), doc["kind"].as_str(), doc["period"].as_f64(), doc["depth"].as_u64()),
+        (Some("petc"), Some("petc"), Some(0.1), Some(1))
+    );
     let regions = doc["regions"].as_array().unwrap();
     assert_eq!(regions.len(), 6);
     for r in regions {
@@ -67,7 +70,10 @@ fn bad_inputs_are_refused_with_their_messages() {
     assert_eq!(stderr(&o).trim(), format!("error: {shown}: no strategy named `nope`; the scenario has: petc, per"));
     let o = run(&["--strategy", "per"]);
     assert_eq!(o.status.code(), Some(1));
-    assert_eq!(stderr(&o).trim(), format!("error: {shown}: strategy `per` is of kind `periodic`, which has no rule: traffic models are built for kinds `petc` and `event`"));
+    assert_eq!(
+        stderr(&o).trim(),
+        format!("error: {shown}: strategy `per` is of kind `periodic`, which has no rule: traffic models are built for kinds `petc` and `event`")
+    );
     let o = run(&["--strategy", "per", "--kind", "petc"]);
     assert_eq!(o.status.code(), Some(1));
     assert_eq!(
@@ -154,7 +160,12 @@ fn label(node: roxmltree::Node<'_, '_>, kind: &str) -> Option<String> {
 /// with one template, `clock c`, a committed `start` with an edge to every location, one
 /// location per region (invariant) and one edge per transition target (guard), as the JSON
 /// says.
-fn uppaal_matches_json(f: &std::path::Path, args: &[&str], location: impl Fn(&serde_json::Value) -> Option<u64>, guard: impl Fn(&serde_json::Value, &serde_json::Value) -> String) {
+fn uppaal_matches_json(
+    f: &std::path::Path,
+    args: &[&str],
+    location: impl Fn(&serde_json::Value) -> Option<u64>,
+    guard: impl Fn(&serde_json::Value, &serde_json::Value) -> String,
+) {
     let xml = bin().arg("traffic").arg(f).args(args).args(["--format", "uppaal"]).output().unwrap();
     let json = bin().arg("traffic").arg(f).args(args).args(["--format", "json"]).output().unwrap();
     assert_eq!(xml.status.code(), json.status.code());
@@ -189,7 +200,13 @@ fn uppaal_matches_json(f: &std::path::Path, args: &[&str], location: impl Fn(&se
     assert_eq!(got, want);
     let edges: Vec<(String, String, Option<String>)> = children(t, "transition")
         .iter()
-        .map(|e| (children(*e, "source")[0].attribute("ref").unwrap().to_string(), children(*e, "target")[0].attribute("ref").unwrap().to_string(), label(*e, "guard")))
+        .map(|e| {
+            (
+                children(*e, "source")[0].attribute("ref").unwrap().to_string(),
+                children(*e, "target")[0].attribute("ref").unwrap().to_string(),
+                label(*e, "guard"),
+            )
+        })
         .collect();
     let cells: Vec<String> = want.iter().map(|(n, _)| n.clone()).filter(|n| n != "unknown").collect();
     let mut expected: Vec<(String, String, Option<String>)> = cells.iter().map(|n| ("start".to_string(), n.clone(), None)).collect();
@@ -237,7 +254,10 @@ fn timing_abstraction_through_the_binary() {
     let run = |args: &[&str]| bin().arg("traffic").arg(&f).args(args).output().unwrap();
     let o = run(&["--strategy", "pe", "--kind", "timing", "--radius", "1", "--bisections", "2", "--format", "json"]);
     let doc: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
-    assert_eq!((doc["kind"].as_str(), doc["period"].as_f64(), doc["heartbeat"].as_u64(), doc["time_unit"].as_f64()), (Some("timing"), Some(0.01), Some(10), Some(0.01)));
+    assert_eq!(
+        (doc["kind"].as_str(), doc["period"].as_f64(), doc["heartbeat"].as_u64(), doc["time_unit"].as_f64()),
+        (Some("timing"), Some(0.01), Some(10), Some(0.01))
+    );
     let cells = doc["regions"].as_array().unwrap();
     assert_eq!(cells.len(), 8);
     for c in cells {
@@ -256,7 +276,10 @@ fn timing_abstraction_through_the_binary() {
     };
     refused(&["--strategy", "ev"], "a timing abstraction needs the radius R of the region |x_k| <= R (--radius)");
     refused(&["--strategy", "cu", "--radius", "1"], "strategy `cu`: a timing abstraction is built for the `lebesgue` and `relative` rules (the ones certify --timing bounds); its rule is `custom` or `quadratic`");
-    refused(&["--strategy", "ev", "--radius", "1", "--bisections", "12"], "8192 cells, more than the limit of 4096 for a timing abstraction: give fewer bisections");
+    refused(
+        &["--strategy", "ev", "--radius", "1", "--bisections", "12"],
+        "8192 cells, more than the limit of 4096 for a timing abstraction: give fewer bisections",
+    );
     let long = SCALAR.replace("heartbeat = 10", "heartbeat = 268435457");
     let f3 = dir.join("long.toml");
     std::fs::write(&f3, long).unwrap();
@@ -264,7 +287,10 @@ fn timing_abstraction_through_the_binary() {
     assert_eq!(o.status.code(), Some(1));
     assert_eq!(
         stderr(&o).trim(),
-        format!("error: {}: a time of 268435457 time units is more than the limit of 268435456 (UPPAAL's clock bounds): give a shorter cap or heartbeat", f3.display())
+        format!(
+            "error: {}: a time of 268435457 time units is more than the limit of 268435456 (UPPAAL's clock bounds): give a shorter cap or heartbeat",
+            f3.display()
+        )
     );
     refused(&["--strategy", "ev", "--kind", "petc"], "strategy `ev` is of kind `event`: the `petc` abstraction is built for kind `petc` (the rule checked every period, with a heartbeat); `--kind timing` builds a timing abstraction of an `event` or `petc` rule");
     let o = run(&["--strategy", "ev", "--radius=-1"]);

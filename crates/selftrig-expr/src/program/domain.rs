@@ -94,12 +94,8 @@ impl fmt::Display for Undefined {
         let noun = if name.starts_with("x^") { "base" } else { "argument" };
         match self.kind {
             UndefinedKind::Overflow => return write!(f, "{name} can overflow: its enclosure is {arg}"),
-            UndefinedKind::Constant => {
-                return write!(f, "a constant sub-expression is not a finite number (it is {arg})")
-            }
-            UndefinedKind::Zero if name == "division" => {
-                return write!(f, "division by {arg}: the divisor can be 0")
-            }
+            UndefinedKind::Constant => return write!(f, "a constant sub-expression is not a finite number (it is {arg})"),
+            UndefinedKind::Zero if name == "division" => return write!(f, "division by {arg}: the divisor can be 0"),
             _ => {}
         }
         match self.exponent {
@@ -155,12 +151,7 @@ impl Program {
     ///
     /// If `x.len()` is smaller than [`n_inputs`](Program::n_inputs).
     pub fn undefined_on(&self, x: &[Interval]) -> Option<Undefined> {
-        assert!(
-            x.len() >= self.n_inputs,
-            "Program::undefined_on: {} inputs given, {} expected",
-            x.len(),
-            self.n_inputs
-        );
+        assert!(x.len() >= self.n_inputs, "Program::undefined_on: {} inputs given, {} expected", x.len(), self.n_inputs);
         if let Some(u) = self.non_finite_constant() {
             return Some(u);
         }
@@ -232,13 +223,7 @@ struct Site {
 
 impl Site {
     fn into_undefined(self) -> Undefined {
-        Undefined {
-            function: op_name(self.op),
-            argument: self.argument,
-            exponent: self.exponent,
-            kind: self.kind,
-            instruction: self.at,
-        }
+        Undefined { function: op_name(self.op), argument: self.argument, exponent: self.exponent, kind: self.kind, instruction: self.at }
     }
 }
 
@@ -303,9 +288,7 @@ fn binary_kind(op: Op, a: Interval, b: Interval) -> Option<UndefinedKind> {
         return None;
     }
     match op {
-        Op::Div | Op::DivVar(_) | Op::RDivVar(_) | Op::DivConst(_) | Op::RDivConst(_) => {
-            b.contains(0.0).then_some(UndefinedKind::Zero)
-        }
+        Op::Div | Op::DivVar(_) | Op::RDivVar(_) | Op::DivConst(_) | Op::RDivConst(_) => b.contains(0.0).then_some(UndefinedKind::Zero),
         Op::Fun2(Fn2::Pow) | Op::Fun2Rev(Fn2::Pow) => pow_kind(a, b),
         _ => None,
     }

@@ -160,15 +160,7 @@ fn fused_pair(ops: &[Op]) -> Option<PointOp> {
 /// Whether `op` alone is a tape [`eval_lone`] evaluates.
 pub(super) fn is_lone(op: PointOp) -> bool {
     use PointOp as P;
-    matches!(
-        op,
-        P::LoadVar(_)
-            | P::LoadAddVV(..)
-            | P::LoadSubVV(..)
-            | P::LoadMulVV(..)
-            | P::LoadMulVVV(..)
-            | P::LoadMulCV(..)
-    )
+    matches!(op, P::LoadVar(_) | P::LoadAddVV(..) | P::LoadSubVV(..) | P::LoadMulVV(..) | P::LoadMulVVV(..) | P::LoadMulCV(..))
 }
 
 /// The value of a one-instruction tape that reads inputs only (`u1`,
@@ -270,24 +262,10 @@ impl PointOp {
     fn stack_effect(self) -> isize {
         use PointOp as P;
         match self {
-            P::PushVar(_)
-            | P::PushConst(_)
-            | P::PushAddVV(..)
-            | P::PushSubVV(..)
-            | P::PushMulVV(..)
-            | P::PushDivVV(..)
-            | P::PushMulCV(..)
-            | P::PushSqrV(_) => 1,
-            P::Add
-            | P::Sub
-            | P::Mul
-            | P::Div
-            | P::Fun2(_)
-            | P::Fun2Rev(_)
-            | P::MulVarAdd(_)
-            | P::MulVarSub(_)
-            | P::MulConstAdd(_)
-            | P::MulConstSub(_) => -1,
+            P::PushVar(_) | P::PushConst(_) | P::PushAddVV(..) | P::PushSubVV(..) | P::PushMulVV(..) | P::PushDivVV(..) | P::PushMulCV(..) | P::PushSqrV(_) => {
+                1
+            }
+            P::Add | P::Sub | P::Mul | P::Div | P::Fun2(_) | P::Fun2Rev(_) | P::MulVarAdd(_) | P::MulVarSub(_) | P::MulConstAdd(_) | P::MulConstSub(_) => -1,
             _ => 0,
         }
     }
@@ -304,15 +282,9 @@ impl PointOp {
 pub(super) fn checked_depth(tape: &[PointOp], n_inputs: usize, n_outputs: usize) -> usize {
     let (mut live, mut depth) = (0isize, 0isize);
     for &op in tape {
-        assert!(
-            op.inputs().all(|i| (i as usize) < n_inputs),
-            "point tape reads beyond {n_inputs} inputs: {op:?}"
-        );
+        assert!(op.inputs().all(|i| (i as usize) < n_inputs), "point tape reads beyond {n_inputs} inputs: {op:?}");
         if let PointOp::Store(k) = op {
-            assert!(
-                (k as usize) < n_outputs,
-                "point tape writes beyond {n_outputs} outputs: {op:?}"
-            );
+            assert!((k as usize) < n_outputs, "point tape writes beyond {n_outputs} outputs: {op:?}");
         }
         live += op.stack_effect();
         assert!(live >= 0, "point tape pops an empty stack: {op:?}");
@@ -380,18 +352,10 @@ impl Stack<'_> {
 /// `checked_depth` summed), and every popped slot was written by the push
 /// that raised the pointer to it: the conditions of [`Stack`]'s methods.
 #[inline]
-pub(super) unsafe fn run(
-    tape: &[PointOp],
-    x: &[f64],
-    stack: &mut [MaybeUninit<f64>],
-    out: &mut [f64],
-) -> f64 {
+pub(super) unsafe fn run(tape: &[PointOp], x: &[f64], stack: &mut [MaybeUninit<f64>], out: &mut [f64]) -> f64 {
     use PointOp as P;
     let mut top = 0.0;
-    let mut s = Stack {
-        slots: stack,
-        sp: 0,
-    };
+    let mut s = Stack { slots: stack, sp: 0 };
     // SAFETY: see the function's contract.
     let v = |i: u32| unsafe { *x.get_unchecked(i as usize) };
     for &op in tape {

@@ -129,10 +129,7 @@ pub struct Taylor {
 }
 
 fn check_order(order: usize) {
-    assert!(
-        order <= MAX_ORDER,
-        "Taylor order {order} is above the maximum {MAX_ORDER}"
-    );
+    assert!(order <= MAX_ORDER, "Taylor order {order} is above the maximum {MAX_ORDER}");
 }
 
 impl Taylor {
@@ -322,13 +319,7 @@ fn series_aux(zero: Zero, rest: Rest, a: &Taylor, b: &Taylor, m: &Taylor) -> (Ta
     y.push(zero.eval(a.c[0], b.c[0]));
     w.push(rest.aux0(a.c[0], b.c[0], y[0]));
     for k in 1..n {
-        let args = Args {
-            a: &a.c,
-            b: &b.c,
-            m: &m.c,
-            y: &y,
-            w: &w,
-        };
+        let args = Args { a: &a.c, b: &b.c, m: &m.c, y: &y, w: &w };
         let (yk, wk) = guarded(rest, &args, k);
         y.push(yk);
         w.push(wk);
@@ -409,12 +400,7 @@ impl TaylorProgram {
     /// The evaluator of `programs` (output `k` is `programs[k]`).
     pub fn new(programs: &[Program]) -> TaylorProgram {
         let n_inputs = programs.iter().map(Program::n_inputs).max().unwrap_or(0);
-        TaylorProgram {
-            tape: Tape::new(programs, n_inputs, &[]),
-            n_inputs,
-            n_outputs: programs.len(),
-            store: Vec::new(),
-        }
+        TaylorProgram { tape: Tape::new(programs, n_inputs, &[]), n_inputs, n_outputs: programs.len(), store: Vec::new() }
     }
 
     /// Minimum length of the input slices.

@@ -61,28 +61,14 @@ impl OdeTaylor {
     /// `n + n_consts` inputs.
     pub fn new(f: &[Program], n: usize, n_consts: usize) -> Result<OdeTaylor, TaylorError> {
         if f.len() != n {
-            return Err(TaylorError::FieldSize {
-                expected: n,
-                got: f.len(),
-            });
+            return Err(TaylorError::FieldSize { expected: n, got: f.len() });
         }
         let available = n + n_consts;
         if let Some((index, p)) = f.iter().enumerate().find(|(_, p)| p.n_inputs() > available) {
-            return Err(TaylorError::ProgramInputs {
-                index,
-                inputs: p.n_inputs(),
-                available,
-            });
+            return Err(TaylorError::ProgramInputs { index, inputs: p.n_inputs(), available });
         }
         let constant: Vec<bool> = (0..available).map(|i| i >= n).collect();
-        Ok(OdeTaylor {
-            tape: Tape::new(f, available, &constant),
-            n,
-            n_consts,
-            order: 0,
-            store: Vec::new(),
-            coeffs: Vec::new(),
-        })
+        Ok(OdeTaylor { tape: Tape::new(f, available, &constant), n, n_consts, order: 0, store: Vec::new(), coeffs: Vec::new() })
     }
 
     /// Number of states.

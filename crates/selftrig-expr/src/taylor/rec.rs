@@ -145,10 +145,7 @@ pub(crate) struct Args<'s> {
 
 /// `[1/ln 10]`: `LOG10_E` is the rounded value, within half an ulp.
 fn inv_ln10() -> Interval {
-    Interval {
-        lo: next_down(LOG10_E),
-        hi: next_up(LOG10_E),
-    }
+    Interval { lo: next_down(LOG10_E), hi: next_up(LOG10_E) }
 }
 
 /// Whether `x` is exactly `[0, 0]`: its products with bounded or
@@ -181,10 +178,7 @@ fn mul(a: Interval, b: Interval) -> Interval {
         return a * b;
     }
     let (p, q, r, t) = (a.lo * b.lo, a.lo * b.hi, a.hi * b.lo, a.hi * b.hi);
-    Interval {
-        lo: next_down(p.min(q).min(r.min(t))),
-        hi: next_up(p.max(q).max(r.max(t))),
-    }
+    Interval { lo: next_down(p.min(q).min(r.min(t))), hi: next_up(p.max(q).max(r.max(t))) }
 }
 
 /// `a * f` for a finite `f > 0` (an order `j`), rounded outward.
@@ -195,10 +189,7 @@ fn scale(a: Interval, f: f64) -> Interval {
         y if up => next_up(y),
         y => next_down(y),
     };
-    Interval {
-        lo: out(a.lo, false),
-        hi: out(a.hi, true),
-    }
+    Interval { lo: out(a.lo, false), hi: out(a.hi, true) }
 }
 
 /// `a / f` for a finite `f > 0` (an order `k`), rounded outward.
@@ -209,10 +200,7 @@ pub(crate) fn shrink(a: Interval, f: f64) -> Interval {
         y if up => next_up(y),
         y => next_down(y),
     };
-    Interval {
-        lo: out(a.lo, false),
-        hi: out(a.hi, true),
-    }
+    Interval { lo: out(a.lo, false), hi: out(a.hi, true) }
 }
 
 /// `sum_{j=lo}^{hi} a_j b_{k-j}`.
@@ -323,16 +311,8 @@ fn power(rest: Rest, s: &Args, k: usize) -> Interval {
 /// `y_k = (a_k L - (1/k) sum_{j=1}^{k-1} j y_j a_{k-j}) / a_0` with `L = 1`
 /// or `1 / ln 10`. A divisor containing 0 gives the entire line.
 fn log(rest: Rest, s: &Args, k: usize) -> Interval {
-    let ak = if rest == Rest::Log10 {
-        s.a[k] * inv_ln10()
-    } else {
-        s.a[k]
-    };
-    let sum = if k >= 2 {
-        shrink(weighted(s.y, s.a, 1, k - 1, k), k as f64)
-    } else {
-        ZERO
-    };
+    let ak = if rest == Rest::Log10 { s.a[k] * inv_ln10() } else { s.a[k] };
+    let sum = if k >= 2 { shrink(weighted(s.y, s.a, 1, k - 1, k), k as f64) } else { ZERO };
     (ak - sum) / s.a[0]
 }
 
@@ -358,11 +338,7 @@ fn elementary(rest: Rest, s: &Args, k: usize) -> (Interval, Interval) {
         Rest::Asin | Rest::Acos => inverse_sine(rest, s, k),
         // w y' = a' with w = 1 + a^2.
         Rest::Atan => {
-            let sum = if k >= 2 {
-                shrink(weighted(s.y, s.w, 1, k - 1, k), k as f64)
-            } else {
-                ZERO
-            };
+            let sum = if k >= 2 { shrink(weighted(s.y, s.w, 1, k - 1, k), k as f64) } else { ZERO };
             ((s.a[k] - sum) / s.w[0], sqr_coef(s.a, k))
         }
         Rest::Atan2 => atan2(s, k),
@@ -375,11 +351,7 @@ fn elementary(rest: Rest, s: &Args, k: usize) -> (Interval, Interval) {
 /// `w^2 = 1 - a^2` gives `w_k = (-(a^2)_k - sum_{j=1}^{k-1} w_j w_{k-j}) / (2 w_0)`.
 fn inverse_sine(rest: Rest, s: &Args, k: usize) -> (Interval, Interval) {
     let ak = if rest == Rest::Acos { -s.a[k] } else { s.a[k] };
-    let (sum, inner) = if k >= 2 {
-        (shrink(weighted(s.y, s.w, 1, k - 1, k), k as f64), inner_sqr(s.w, k))
-    } else {
-        (ZERO, ZERO)
-    };
+    let (sum, inner) = if k >= 2 { (shrink(weighted(s.y, s.w, 1, k - 1, k), k as f64), inner_sqr(s.w, k)) } else { (ZERO, ZERO) };
     let y = (ak - sum) / s.w[0];
     let w = (-sqr_coef(s.a, k) - inner) / scale(s.w[0], 2.0);
     (y, w)
@@ -437,20 +409,7 @@ mod tests {
     use super::*;
 
     /// Endpoints with zeros, signs, subnormals, huge and infinite values.
-    const ENDS: [f64; 12] = [
-        0.0,
-        -0.0,
-        1.0,
-        -1.5,
-        0.1,
-        -3.7e-5,
-        5e-324,
-        1e300,
-        -1e300,
-        2.5e-160,
-        f64::INFINITY,
-        f64::NEG_INFINITY,
-    ];
+    const ENDS: [f64; 12] = [0.0, -0.0, 1.0, -1.5, 0.1, -3.7e-5, 5e-324, 1e300, -1e300, 2.5e-160, f64::INFINITY, f64::NEG_INFINITY];
 
     fn intervals() -> Vec<Interval> {
         let mut v = vec![Interval::EMPTY, Interval::ENTIRE];

@@ -56,13 +56,7 @@ impl Tape {
     /// `constant_input[i]` are constant in `t`.
     pub(crate) fn new(programs: &[Program], n_inputs: usize, constant_input: &[bool]) -> Tape {
         let mut b = Builder {
-            tape: Tape {
-                nodes: Vec::new(),
-                consts: Vec::new(),
-                n_slots: n_inputs,
-                outputs: Vec::new(),
-                used: Vec::new(),
-            },
+            tape: Tape { nodes: Vec::new(), consts: Vec::new(), n_slots: n_inputs, outputs: Vec::new(), used: Vec::new() },
             constant: (0..n_inputs).map(|i| constant_input.get(i) == Some(&true)).collect(),
         };
         for p in programs {
@@ -104,13 +98,7 @@ impl Tape {
                     let s = if s == NONE { nd.a } else { s };
                     &st[s as usize * stride..][..len]
                 };
-                let args = Args {
-                    a: slot(nd.a, k + 1),
-                    b: slot(nd.b, k + 1),
-                    m: slot(nd.m, k + 1),
-                    y: slot(nd.out, k),
-                    w: slot(nd.aux, k),
-                };
+                let args = Args { a: slot(nd.a, k + 1), b: slot(nd.b, k + 1), m: slot(nd.m, k + 1), y: slot(nd.out, k), w: slot(nd.aux, k) };
                 if k == 0 {
                     let y = nd.zero.eval(args.a[0], args.b[0]);
                     (y, nd.rest.aux0(args.a[0], args.b[0], y))
@@ -147,15 +135,7 @@ impl Builder {
         let rest = if constant { Rest::Zero } else { rest };
         let out = self.slot(constant);
         let aux = if rest.has_aux() { self.slot(false) } else { NONE };
-        self.tape.nodes.push(Node {
-            zero,
-            rest,
-            a,
-            b: if b == NONE { a } else { b },
-            m,
-            out,
-            aux,
-        });
+        self.tape.nodes.push(Node { zero, rest, a, b: if b == NONE { a } else { b }, m, out, aux });
         out
     }
 
@@ -263,13 +243,7 @@ impl Builder {
         let (rest, m) = match f {
             Fn2::Pow => {
                 // a^b = exp(b ln a) where a > 0.
-                let ln = self.node(
-                    Zero::Unary(Op::Fun1(Fn1::Ln), Interval::EMPTY),
-                    Rest::Ln,
-                    a,
-                    NONE,
-                    NONE,
-                );
+                let ln = self.node(Zero::Unary(Op::Fun1(Fn1::Ln), Interval::EMPTY), Rest::Ln, a, NONE, NONE);
                 (Rest::Pow, self.arith(Op::Mul, b, ln))
             }
             Fn2::Min => (Rest::Min, NONE),

@@ -44,24 +44,17 @@ fn derivatives_match_central_differences() {
         let f = ast.compile(&vars).unwrap();
         for (i, v) in vars.iter().enumerate() {
             let d = ast.derivative(v);
-            let df = d
-                .compile(&vars)
-                .unwrap_or_else(|e| panic!("d/d{v} {src} = {d}: {e}"));
+            let df = d.compile(&vars).unwrap_or_else(|e| panic!("d/d{v} {src} = {d}: {e}"));
             let mut checked = 0;
             for _ in 0..300 {
                 let x: Vec<f64> = vars.iter().map(|_| rng.uniform(lo, hi)).collect();
                 // Skip points next to the kinks of min/max/abs/sign.
-                if src.contains("min")
-                    && ((x[0] - x[1] * x[1]).abs() < 1e-3 || (x[2] - 1.0 + x[0]).abs() < 1e-3)
-                {
+                if src.contains("min") && ((x[0] - x[1] * x[1]).abs() < 1e-3 || (x[2] - 1.0 + x[0]).abs() < 1e-3) {
                     continue;
                 }
                 let (got, fd) = (df.eval(&x), central_difference(&f, &x, i));
                 // Tolerance: 1e-6 relative, with an absolute floor of 1e-6.
-                assert!(
-                    (got - fd).abs() <= 1e-6 * fd.abs().max(1.0),
-                    "d/d{v} of {src} = {d} at {x:?}: {got} vs finite difference {fd}"
-                );
+                assert!((got - fd).abs() <= 1e-6 * fd.abs().max(1.0), "d/d{v} of {src} = {d} at {x:?}: {got} vs finite difference {fd}");
                 checked += 1;
             }
             assert!(checked > 250, "{src}: {checked}");
@@ -96,11 +89,7 @@ fn exact_symbolic_derivatives() {
     assert_eq!(d("sqrt(x)", "x"), "1/(2*sqrt(x))");
     assert_eq!(d("log10(x)", "x"), "1/(x*ln(10))");
     // The value of d/dx x^3 at 2 is 12.
-    let p = parse("x^3")
-        .unwrap()
-        .derivative("x")
-        .compile(&["x"])
-        .unwrap();
+    let p = parse("x^3").unwrap().derivative("x").compile(&["x"]).unwrap();
     assert_eq!(p.eval(&[2.0]), 12.0);
 }
 
@@ -163,10 +152,7 @@ fn display_round_trip_evaluates_identically() {
         for _ in 0..50 {
             let x: Vec<f64> = vars.iter().map(|_| rng.uniform(0.2, 2.0)).collect();
             let (a, b) = (p.eval(&x), q.eval(&x));
-            assert!(
-                a == b || (a.is_nan() && b.is_nan()),
-                "{src} -> {printed}: {a} vs {b}"
-            );
+            assert!(a == b || (a.is_nan() && b.is_nan()), "{src} -> {printed}: {a} vs {b}");
         }
     }
 }
@@ -177,18 +163,11 @@ fn simplify_preserves_values() {
     let mut rng = Rng::new(9);
     for src in round_trip_sources() {
         let ast = parse(&src).unwrap();
-        let (p, q) = (
-            ast.compile(&vars).unwrap(),
-            ast.simplify().compile(&vars).unwrap(),
-        );
+        let (p, q) = (ast.compile(&vars).unwrap(), ast.simplify().compile(&vars).unwrap());
         for _ in 0..50 {
             let x: Vec<f64> = vars.iter().map(|_| rng.uniform(0.2, 2.0)).collect();
             let (a, b) = (p.eval(&x), q.eval(&x));
-            assert!(
-                (a - b).abs() <= 1e-12 * a.abs().max(1.0),
-                "{src} vs {}: {a} vs {b}",
-                ast.simplify()
-            );
+            assert!((a - b).abs() <= 1e-12 * a.abs().max(1.0), "{src} vs {}: {a} vs {b}", ast.simplify());
         }
     }
 }

@@ -53,13 +53,31 @@ struct Case {
 }
 
 const CASES: &[Case] = &[
-    Case { src: "sqrt(x)", inside: &[&[(0.0, 4.0)], &[(1e-300, 1.0)], &[(0.0, 0.0)]], outside: &[&[(-1e-300, 1.0)], &[(-1.0, -0.5)]], function: "sqrt", kind: UndefinedKind::Negative },
+    Case {
+        src: "sqrt(x)",
+        inside: &[&[(0.0, 4.0)], &[(1e-300, 1.0)], &[(0.0, 0.0)]],
+        outside: &[&[(-1e-300, 1.0)], &[(-1.0, -0.5)]],
+        function: "sqrt",
+        kind: UndefinedKind::Negative,
+    },
     Case { src: "x^0.5", inside: &[&[(0.0, 4.0)]], outside: &[&[(-0.25, 4.0)]], function: "sqrt", kind: UndefinedKind::Negative },
-    Case { src: "ln(x)", inside: &[&[(1e-300, 1.0)], &[(0.5, 1e300)]], outside: &[&[(-0.5, 1.0)], &[(-2.0, -1.0)]], function: "ln", kind: UndefinedKind::Negative },
+    Case {
+        src: "ln(x)",
+        inside: &[&[(1e-300, 1.0)], &[(0.5, 1e300)]],
+        outside: &[&[(-0.5, 1.0)], &[(-2.0, -1.0)]],
+        function: "ln",
+        kind: UndefinedKind::Negative,
+    },
     Case { src: "log(x)", inside: &[&[(1e-3, 1.0)]], outside: &[&[(0.0, 1.0)]], function: "ln", kind: UndefinedKind::Zero },
     Case { src: "log10(x)", inside: &[&[(1e-300, 1.0)]], outside: &[&[(-1e-300, 1.0)]], function: "log10", kind: UndefinedKind::Negative },
     Case { src: "log10(x)", inside: &[], outside: &[&[(0.0, 2.0)]], function: "log10", kind: UndefinedKind::Zero },
-    Case { src: "asin(x)", inside: &[&[(-1.0, 1.0)], &[(0.5, 0.5)]], outside: &[&[(0.5, 1.0000000000000002)], &[(-1.5, -0.9)], &[(2.0, 3.0)]], function: "asin", kind: UndefinedKind::OutsideUnit },
+    Case {
+        src: "asin(x)",
+        inside: &[&[(-1.0, 1.0)], &[(0.5, 0.5)]],
+        outside: &[&[(0.5, 1.0000000000000002)], &[(-1.5, -0.9)], &[(2.0, 3.0)]],
+        function: "asin",
+        kind: UndefinedKind::OutsideUnit,
+    },
     Case { src: "acos(x)", inside: &[&[(-1.0, 1.0)]], outside: &[&[(-1.0000000000000002, 0.0)]], function: "acos", kind: UndefinedKind::OutsideUnit },
     Case { src: "x^1.5", inside: &[&[(0.0, 4.0)]], outside: &[&[(-1e-300, 1.0)], &[(-2.0, -1.0)]], function: "x^1.5", kind: UndefinedKind::Negative },
     Case { src: "x^(1/3)", inside: &[&[(0.0, 8.0)]], outside: &[&[(-8.0, 8.0)]], function: "x^0.3333333333333333", kind: UndefinedKind::Negative },
@@ -70,16 +88,40 @@ const CASES: &[Case] = &[
     Case { src: "1/x", inside: &[&[(0.5, 2.0)], &[(-3.0, -1e-3)]], outside: &[&[(-1.0, 1.0)], &[(0.0, 2.0)]], function: "division", kind: UndefinedKind::Zero },
     Case { src: "2/(x - 1)", inside: &[&[(1.5, 2.0)]], outside: &[&[(0.5, 1.5)]], function: "division", kind: UndefinedKind::Zero },
     Case { src: "sin(x)/x", inside: &[&[(0.1, 1.0)]], outside: &[&[(-1.0, 1.0)]], function: "division", kind: UndefinedKind::Zero },
-    Case { src: "(x + 1)/(y*y - 1)", inside: &[&[(0.0, 1.0), (1.5, 2.0)]], outside: &[&[(0.0, 1.0), (0.5, 1.5)]], function: "division", kind: UndefinedKind::Zero },
-    Case { src: "pow(x, y)", inside: &[&[(0.5, 2.0), (-1.0, 1.0)], &[(-2.0, 2.0), (3.0, 3.0)]], outside: &[&[(-1.0, 1.0), (0.5, 0.6)]], function: "x^y", kind: UndefinedKind::Negative },
+    Case {
+        src: "(x + 1)/(y*y - 1)",
+        inside: &[&[(0.0, 1.0), (1.5, 2.0)]],
+        outside: &[&[(0.0, 1.0), (0.5, 1.5)]],
+        function: "division",
+        kind: UndefinedKind::Zero,
+    },
+    Case {
+        src: "pow(x, y)",
+        inside: &[&[(0.5, 2.0), (-1.0, 1.0)], &[(-2.0, 2.0), (3.0, 3.0)]],
+        outside: &[&[(-1.0, 1.0), (0.5, 0.6)]],
+        function: "x^y",
+        kind: UndefinedKind::Negative,
+    },
     Case { src: "x^y", inside: &[&[(0.0, 1.0), (0.5, 1.0)]], outside: &[&[(0.0, 1.0), (-1.0, -0.5)]], function: "x^y", kind: UndefinedKind::Zero },
     Case { src: "tan(x)", inside: &[&[(-1.0, 1.0)], &[(2.0, 4.0)]], outside: &[&[(1.0, 2.0)], &[(-5.0, -4.0)]], function: "tan", kind: UndefinedKind::TanPole },
     Case { src: "exp(x)", inside: &[&[(0.0, 30.0)]], outside: &[&[(0.0, 800.0)]], function: "exp", kind: UndefinedKind::Overflow },
     Case { src: "x + sqrt(-1)", inside: &[], outside: &[&[(0.0, 1.0)]], function: "constant", kind: UndefinedKind::Constant },
     // Nested: the inner function's argument is the interval of a sub-expression.
-    Case { src: "exp(sqrt(x - 1)) + y", inside: &[&[(1.0, 2.0), (-1.0, 1.0)]], outside: &[&[(0.5, 2.0), (-1.0, 1.0)]], function: "sqrt", kind: UndefinedKind::Negative },
+    Case {
+        src: "exp(sqrt(x - 1)) + y",
+        inside: &[&[(1.0, 2.0), (-1.0, 1.0)]],
+        outside: &[&[(0.5, 2.0), (-1.0, 1.0)]],
+        function: "sqrt",
+        kind: UndefinedKind::Negative,
+    },
     Case { src: "sin(ln(x*y))", inside: &[&[(0.5, 2.0), (0.5, 2.0)]], outside: &[&[(0.5, 2.0), (-0.5, 2.0)]], function: "ln", kind: UndefinedKind::Negative },
-    Case { src: "1 + asin(x/2)*cos(y)", inside: &[&[(-1.5, 1.5), (0.0, 1.0)], &[(1.0, 1.0), (0.0, 1.0)]], outside: &[&[(-2.0, 2.5), (0.0, 1.0)]], function: "asin", kind: UndefinedKind::OutsideUnit },
+    Case {
+        src: "1 + asin(x/2)*cos(y)",
+        inside: &[&[(-1.5, 1.5), (0.0, 1.0)], &[(1.0, 1.0), (0.0, 1.0)]],
+        outside: &[&[(-2.0, 2.5), (0.0, 1.0)]],
+        function: "asin",
+        kind: UndefinedKind::OutsideUnit,
+    },
 ];
 
 /// Points where a case's poles lie, for the independent check.
@@ -125,10 +167,7 @@ fn messages_name_the_function_and_the_interval() {
     assert_eq!(one("ln(x)", &[iv(0.0, 1.0), y]), "ln of [0, 1]: the argument can be 0");
     assert_eq!(one("acos(x)", &[iv(0.0, 2.0), y]), "acos of [0, 2]: the argument can leave [-1, 1]");
     assert_eq!(one("tan(x)", &[iv(1.0, 2.0), y]), "tan of [1, 2]: the argument can reach a pole pi/2 + k*pi");
-    assert_eq!(
-        one("pow(x, y)", &[iv(-0.5, 1.0), iv(0.5, 1.0)]),
-        "x^y of base [-0.5, 1] and exponent [0.5, 1]: the base can be negative"
-    );
+    assert_eq!(one("pow(x, y)", &[iv(-0.5, 1.0), iv(0.5, 1.0)]), "x^y of base [-0.5, 1] and exponent [0.5, 1]: the base can be negative");
     let overflow = one("exp(x)", &[iv(0.0, 800.0), y]);
     assert!(overflow.starts_with("exp can overflow: its enclosure is [0.99") && overflow.ends_with(", inf]"), "{overflow}");
     // A finite box with a point enclosure at 700 is no overflow.
@@ -225,10 +264,22 @@ fn sign_and_atan2_jumps_are_found_nested_inside_other_functions() {
     // may jump, boxes where it may not)
     type JumpCase = (&'static str, &'static str, &'static str, [(f64, f64); 2], &'static [[(f64, f64); 2]]);
     let cases: [JumpCase; 4] = [
-        ("x2 + exp(sin(0.5*sign(x1 - 0.2)))", "sign(x1 - 0.2)", "x1 - 0.2", [(0.0, 0.5), (-1.0, 1.0)], &[[(0.25, 1.0), (-1.0, 1.0)], [(-1.0, 0.1), (-1.0, 1.0)]]),
+        (
+            "x2 + exp(sin(0.5*sign(x1 - 0.2)))",
+            "sign(x1 - 0.2)",
+            "x1 - 0.2",
+            [(0.0, 0.5), (-1.0, 1.0)],
+            &[[(0.25, 1.0), (-1.0, 1.0)], [(-1.0, 0.1), (-1.0, 1.0)]],
+        ),
         ("sqrt(1 + exp(atan2(x2, x1)))", "atan2(x2, x1)", "x2", [(-1.0, -0.5), (-0.1, 0.1)], &[[(0.5, 1.0), (-0.1, 0.1)], [(-1.0, 0.0), (0.1, 0.2)]]),
         ("cos(x1)*(1 + abs(x2))*(2 + sign(x1*x2))", "sign(x1*x2)", "x1*x2", [(-0.5, 0.5), (0.5, 1.0)], &[[(0.1, 0.5), (0.5, 1.0)]]),
-        ("min(x1, 2*atan2(x2 - 1, x1 + 1))", "atan2(x2 - 1, x1 + 1)", "x2 - 1", [(-3.0, -2.0), (0.5, 1.5)], &[[(-3.0, -2.0), (1.5, 2.0)], [(0.0, 1.0), (0.5, 1.5)]]),
+        (
+            "min(x1, 2*atan2(x2 - 1, x1 + 1))",
+            "atan2(x2 - 1, x1 + 1)",
+            "x2 - 1",
+            [(-3.0, -2.0), (0.5, 1.5)],
+            &[[(-3.0, -2.0), (1.5, 2.0)], [(0.0, 1.0), (0.5, 1.5)]],
+        ),
     ];
     let mut rng = Rng::new(5);
     for (src, call, side, jumpy, calm) in cases {
@@ -309,17 +360,13 @@ fn expression() -> impl Strategy<Value = String> {
         prop::sample::select(vec!["0", "1", "2", "0.5", "pi"]).prop_map(str::to_string),
     ];
     leaf.prop_recursive(5, 40, 2, |inner| {
-        let funcs = vec![
-            "sin", "cos", "tan", "asin", "acos", "atan", "sinh", "cosh", "tanh", "exp", "ln", "log10", "sqrt", "abs", "sign",
-        ];
+        let funcs = vec!["sin", "cos", "tan", "asin", "acos", "atan", "sinh", "cosh", "tanh", "exp", "ln", "log10", "sqrt", "abs", "sign"];
         let exps = vec!["2", "3", "-1", "-2", "0.5", "1.5", "-0.5", "(1/3)", "2.5"];
         prop_oneof![
-            (inner.clone(), prop::sample::select(vec!["+", "-", "*", "/"]), inner.clone())
-                .prop_map(|(a, op, b)| format!("({a}){op}({b})")),
+            (inner.clone(), prop::sample::select(vec!["+", "-", "*", "/"]), inner.clone()).prop_map(|(a, op, b)| format!("({a}){op}({b})")),
             (inner.clone(), prop::sample::select(exps)).prop_map(|(a, e)| format!("({a})^{e}")),
             (prop::sample::select(funcs), inner.clone()).prop_map(|(f, a)| format!("{f}({a})")),
-            (prop::sample::select(vec!["min", "max", "atan2", "pow"]), inner.clone(), inner)
-                .prop_map(|(f, a, b)| format!("{f}({a}, {b})")),
+            (prop::sample::select(vec!["min", "max", "atan2", "pow"]), inner.clone(), inner).prop_map(|(f, a, b)| format!("{f}({a}, {b})")),
         ]
     })
 }

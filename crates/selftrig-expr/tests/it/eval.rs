@@ -16,93 +16,34 @@ type Case = (&'static str, &'static [&'static str], (f64, f64), Direct);
 fn cases() -> Vec<Case> {
     vec![
         // The rigid-body model.
-        (
-            "-x1*x2 - 2*x2*x3 - x1 - x3",
-            &["x1", "x2", "x3"],
-            (-5.0, 5.0),
-            |v| -v[0] * v[1] - 2.0 * v[1] * v[2] - v[0] - v[2],
-        ),
-        (
-            "2*x1*x2*x3 + 3*x3^2 - x2",
-            &["x1", "x2", "x3"],
-            (-5.0, 5.0),
-            |v| 2.0 * v[0] * v[1] * v[2] + 3.0 * v[2] * v[2] - v[1],
-        ),
-        ("eta*x1*x2", &["x1", "x2", "eta"], (-5.0, 5.0), |v| {
-            v[2] * v[0] * v[1]
-        }),
+        ("-x1*x2 - 2*x2*x3 - x1 - x3", &["x1", "x2", "x3"], (-5.0, 5.0), |v| -v[0] * v[1] - 2.0 * v[1] * v[2] - v[0] - v[2]),
+        ("2*x1*x2*x3 + 3*x3^2 - x2", &["x1", "x2", "x3"], (-5.0, 5.0), |v| 2.0 * v[0] * v[1] * v[2] + 3.0 * v[2] * v[2] - v[1]),
+        ("eta*x1*x2", &["x1", "x2", "eta"], (-5.0, 5.0), |v| v[2] * v[0] * v[1]),
         ("u2 + w", &["u2", "w"], (-5.0, 5.0), |v| v[0] + v[1]),
         // Functions and powers.
-        ("sin(x)*cos(y) + exp(-x^2)", &["x", "y"], (-4.0, 4.0), |v| {
-            v[0].sin() * v[1].cos() + (-(v[0] * v[0])).exp()
+        ("sin(x)*cos(y) + exp(-x^2)", &["x", "y"], (-4.0, 4.0), |v| v[0].sin() * v[1].cos() + (-(v[0] * v[0])).exp()),
+        ("sqrt(x^2 + y^2)", &["x", "y"], (-4.0, 4.0), |v| (v[0] * v[0] + v[1] * v[1]).sqrt()),
+        ("atan2(y, x) + tanh(x*y)", &["x", "y"], (-4.0, 4.0), |v| v[1].atan2(v[0]) + (v[0] * v[1]).tanh()),
+        ("x/(1 + y^2) - ln(1 + x^2)", &["x", "y"], (-4.0, 4.0), |v| v[0] / (1.0 + v[1] * v[1]) - (1.0 + v[0] * v[0]).ln()),
+        ("min(x, y)*max(x, -y) + abs(x - y)", &["x", "y"], (-4.0, 4.0), |v| v[0].min(v[1]) * v[0].max(-v[1]) + (v[0] - v[1]).abs()),
+        ("x^3 - 2*x^-2 + y^0.5 + x^7 - x^-1", &["x", "y"], (0.1, 3.0), |v| v[0].powi(3) - 2.0 * v[0].powi(-2) + v[1].sqrt() + v[0].powi(7) - 1.0 / v[0]),
+        ("x^y + 2^x + pow(y, 1.5) + x**0", &["x", "y"], (0.1, 3.0), |v| v[0].powf(v[1]) + 2f64.powf(v[0]) + v[1].powf(1.5) + 1.0),
+        ("log(x) + log10(y) - ln(x*y)", &["x", "y"], (0.01, 10.0), |v| v[0].ln() + v[1].log10() - (v[0] * v[1]).ln()),
+        ("sinh(x) - cosh(y) + tan(x/4)", &["x", "y"], (-3.0, 3.0), |v| v[0].sinh() - v[1].cosh() + (v[0] / 4.0).tan()),
+        ("asin(x/3) + acos(y/3) + atan(x)", &["x", "y"], (-3.0, 3.0), |v| (v[0] / 3.0).asin() + (v[1] / 3.0).acos() + v[0].atan()),
+        ("sign(x)*x - -x^2 + 2^3^2*y", &["x", "y"], (-3.0, 3.0), |v| {
+            (if v[0] > 0.0 {
+                1.0
+            } else if v[0] < 0.0 {
+                -1.0
+            } else {
+                0.0
+            }) * v[0]
+                + v[0] * v[0]
+                + 512.0 * v[1]
         }),
-        ("sqrt(x^2 + y^2)", &["x", "y"], (-4.0, 4.0), |v| {
-            (v[0] * v[0] + v[1] * v[1]).sqrt()
-        }),
-        ("atan2(y, x) + tanh(x*y)", &["x", "y"], (-4.0, 4.0), |v| {
-            v[1].atan2(v[0]) + (v[0] * v[1]).tanh()
-        }),
-        ("x/(1 + y^2) - ln(1 + x^2)", &["x", "y"], (-4.0, 4.0), |v| {
-            v[0] / (1.0 + v[1] * v[1]) - (1.0 + v[0] * v[0]).ln()
-        }),
-        (
-            "min(x, y)*max(x, -y) + abs(x - y)",
-            &["x", "y"],
-            (-4.0, 4.0),
-            |v| v[0].min(v[1]) * v[0].max(-v[1]) + (v[0] - v[1]).abs(),
-        ),
-        (
-            "x^3 - 2*x^-2 + y^0.5 + x^7 - x^-1",
-            &["x", "y"],
-            (0.1, 3.0),
-            |v| v[0].powi(3) - 2.0 * v[0].powi(-2) + v[1].sqrt() + v[0].powi(7) - 1.0 / v[0],
-        ),
-        (
-            "x^y + 2^x + pow(y, 1.5) + x**0",
-            &["x", "y"],
-            (0.1, 3.0),
-            |v| v[0].powf(v[1]) + 2f64.powf(v[0]) + v[1].powf(1.5) + 1.0,
-        ),
-        (
-            "log(x) + log10(y) - ln(x*y)",
-            &["x", "y"],
-            (0.01, 10.0),
-            |v| v[0].ln() + v[1].log10() - (v[0] * v[1]).ln(),
-        ),
-        (
-            "sinh(x) - cosh(y) + tan(x/4)",
-            &["x", "y"],
-            (-3.0, 3.0),
-            |v| v[0].sinh() - v[1].cosh() + (v[0] / 4.0).tan(),
-        ),
-        (
-            "asin(x/3) + acos(y/3) + atan(x)",
-            &["x", "y"],
-            (-3.0, 3.0),
-            |v| (v[0] / 3.0).asin() + (v[1] / 3.0).acos() + v[0].atan(),
-        ),
-        (
-            "sign(x)*x - -x^2 + 2^3^2*y",
-            &["x", "y"],
-            (-3.0, 3.0),
-            |v| {
-                (if v[0] > 0.0 {
-                    1.0
-                } else if v[0] < 0.0 {
-                    -1.0
-                } else {
-                    0.0
-                }) * v[0]
-                    + v[0] * v[0]
-                    + 512.0 * v[1]
-            },
-        ),
-        ("pi*x - 1/3 + sin(1)*y", &["x", "y"], (-3.0, 3.0), |v| {
-            std::f64::consts::PI * v[0] - 1.0 / 3.0 + 1f64.sin() * v[1]
-        }),
-        ("1 - x/y - 2/x", &["x", "y"], (0.5, 3.0), |v| {
-            1.0 - v[0] / v[1] - 2.0 / v[0]
-        }),
+        ("pi*x - 1/3 + sin(1)*y", &["x", "y"], (-3.0, 3.0), |v| std::f64::consts::PI * v[0] - 1.0 / 3.0 + 1f64.sin() * v[1]),
+        ("1 - x/y - 2/x", &["x", "y"], (0.5, 3.0), |v| 1.0 - v[0] / v[1] - 2.0 / v[0]),
     ]
 }
 
@@ -114,10 +55,7 @@ fn eval_matches_direct_computation() {
         for _ in 0..2000 {
             let x: Vec<f64> = vars.iter().map(|_| rng.uniform(lo, hi)).collect();
             let (got, want) = (p.eval(&x), direct(&x));
-            assert!(
-                close(got, want, REL),
-                "{src} at {x:?}: got {got}, want {want}"
-            );
+            assert!(close(got, want, REL), "{src} at {x:?}: got {got}, want {want}");
         }
     }
 }
@@ -265,9 +203,7 @@ fn power_reference(base: f64, exp: &Ast, vars: &[&str], x: &[f64]) -> f64 {
         Some((3.0, true)) => base * base * base,
         Some((-1.0, true)) => 1.0 / base,
         Some((0.5, true)) => base.sqrt(),
-        Some((c, true)) if c.fract() == 0.0 && c.abs() <= f64::from(i32::MAX) => {
-            powi_reference(base, c as i32)
-        }
+        Some((c, true)) if c.fract() == 0.0 && c.abs() <= f64::from(i32::MAX) => powi_reference(base, c as i32),
         Some((c, _)) => base.powf(c),
         None => base.powf(reference(exp, vars, x)),
     }
@@ -334,16 +270,9 @@ fn reference(ast: &Ast, vars: &[&str], x: &[f64]) -> f64 {
 /// A random, fully parenthesised expression of `x`, `y`, `z` (and `pi`)
 /// with every node kind; `depth` bounds the nesting.
 fn random_source(rng: &mut Rng, depth: u32) -> String {
-    const LEAVES: [&str; 12] = [
-        "x", "y", "z", "x", "y", "z", "2", "3", "0.5", "0.1", "pi", "1",
-    ];
-    const EXPONENTS: [&str; 12] = [
-        "2", "3", "4", "5", "7", "-1", "-2", "-3", "0.5", "1.5", "0", "(1/3)",
-    ];
-    const FUNCS: [&str; 15] = [
-        "sin", "cos", "tan", "asin", "acos", "atan", "sinh", "cosh", "tanh", "exp", "ln", "log10",
-        "sqrt", "abs", "sign",
-    ];
+    const LEAVES: [&str; 12] = ["x", "y", "z", "x", "y", "z", "2", "3", "0.5", "0.1", "pi", "1"];
+    const EXPONENTS: [&str; 12] = ["2", "3", "4", "5", "7", "-1", "-2", "-3", "0.5", "1.5", "0", "(1/3)"];
+    const FUNCS: [&str; 15] = ["sin", "cos", "tan", "asin", "acos", "atan", "sinh", "cosh", "tanh", "exp", "ln", "log10", "sqrt", "abs", "sign"];
     const FUNCS2: [&str; 4] = ["min", "max", "atan2", "pow"];
     let pick = |rng: &mut Rng, n: usize| (rng.next_u64() % n as u64) as usize;
     if depth == 0 || pick(rng, 5) == 0 {
@@ -355,12 +284,7 @@ fn random_source(rng: &mut Rng, depth: u32) -> String {
         1 => format!("({})^{}", sub(rng), EXPONENTS[pick(rng, EXPONENTS.len())]),
         2 => format!("({})^({})", sub(rng), sub(rng)),
         3 => format!("{}({})", FUNCS[pick(rng, FUNCS.len())], sub(rng)),
-        4 => format!(
-            "{}({}, {})",
-            FUNCS2[pick(rng, FUNCS2.len())],
-            sub(rng),
-            sub(rng)
-        ),
+        4 => format!("{}({}, {})", FUNCS2[pick(rng, FUNCS2.len())], sub(rng), sub(rng)),
         k => {
             let op = ["+", "-", "*", "/"][k % 4];
             format!("({}) {op} ({})", sub(rng), sub(rng))
@@ -371,17 +295,7 @@ fn random_source(rng: &mut Rng, depth: u32) -> String {
 /// An input value: mostly ordinary, sometimes zero, a signed zero, one, a
 /// huge or tiny magnitude, an infinity or NaN.
 fn random_input(rng: &mut Rng) -> f64 {
-    const SPECIAL: [f64; 9] = [
-        0.0,
-        -0.0,
-        1.0,
-        -1.0,
-        1e300,
-        -1e-300,
-        f64::INFINITY,
-        f64::NEG_INFINITY,
-        f64::NAN,
-    ];
+    const SPECIAL: [f64; 9] = [0.0, -0.0, 1.0, -1.0, 1e300, -1e-300, f64::INFINITY, f64::NEG_INFINITY, f64::NAN];
     match rng.next_u64() % 16 {
         0 => SPECIAL[(rng.next_u64() % SPECIAL.len() as u64) as usize],
         _ => rng.uniform(-3.0, 3.0),
@@ -400,10 +314,7 @@ fn assert_matches_reference(src: &str, vars: &[&str], points: &[Vec<f64>]) {
     let p = ast.compile(vars).unwrap_or_else(|e| panic!("{src}: {e}"));
     for x in points {
         let (got, want) = (p.eval(x), reference(&ast, vars, x));
-        assert!(
-            same_bits(got, want),
-            "{src} at {x:?}: tape {got:e}, tree {want:e}"
-        );
+        assert!(same_bits(got, want), "{src} at {x:?}: tape {got:e}, tree {want:e}");
     }
 }
 
@@ -414,9 +325,7 @@ fn random_expressions_match_the_tree_bit_for_bit() {
     for _ in 0..3000 {
         let depth = 1 + (rng.next_u64() % 6) as u32;
         let src = random_source(&mut rng, depth);
-        let points: Vec<Vec<f64>> = (0..40)
-            .map(|_| vars.iter().map(|_| random_input(&mut rng)).collect())
-            .collect();
+        let points: Vec<Vec<f64>> = (0..40).map(|_| vars.iter().map(|_| random_input(&mut rng)).collect()).collect();
         assert_matches_reference(&src, &vars, &points);
     }
 }
@@ -435,18 +344,13 @@ fn scenario_expressions_match_the_tree_bit_for_bit() {
         ("2*x1*x2*x3 + 3*x3^2 - x2", &control),
         ("-x1*x2 - 2*x2*x3 - x1 - x3 + w", &field),
         ("x2 + 0.1*x1*u1", &field),
-        (
-            "eta*(1 + 0.5*sin(x2))*u1 + 0.2*u1^2 + 0.3*w*u1 - x1",
-            &field,
-        ),
+        ("eta*(1 + 0.5*sin(x2))*u1 + 0.2*u1^2 + 0.3*w*u1 - x1", &field),
         ("-eta*x1 + 2*u2 - x3^4 + x1^5/6", &field),
         ("sqrt(x1 - 0.5)*u1 - (x2 - x3)/(x1 + 2)", &field),
     ];
     let mut rng = Rng::new(12);
     for (src, vars) in cases {
-        let points: Vec<Vec<f64>> = (0..5000)
-            .map(|_| vars.iter().map(|_| random_input(&mut rng)).collect())
-            .collect();
+        let points: Vec<Vec<f64>> = (0..5000).map(|_| vars.iter().map(|_| random_input(&mut rng)).collect()).collect();
         assert_matches_reference(src, vars, &points);
     }
 }

@@ -15,8 +15,8 @@ const MAX_SOURCE: usize = 1_000_000;
 /// numbers and huge literals.
 fn token() -> impl Strategy<Value = &'static str> {
     prop::sample::select(vec![
-        "x", "y", "θ", "pi", "1", "0", "2.5", ".5", "1e308", "1e-320", "1e", "1.2.3", "+", "-", "*", "/", "^", "**", "(", ")",
-        ",", " ", "sin(", "min(", "atan2(", "pow(", "sqrt(", "exp(", "foo(", "$", "²", "⋅", "\t", "\n", "é",
+        "x", "y", "θ", "pi", "1", "0", "2.5", ".5", "1e308", "1e-320", "1e", "1.2.3", "+", "-", "*", "/", "^", "**", "(", ")", ",", " ", "sin(", "min(",
+        "atan2(", "pow(", "sqrt(", "exp(", "foo(", "$", "²", "⋅", "\t", "\n", "é",
     ])
 }
 
@@ -37,8 +37,14 @@ fn expression() -> impl Strategy<Value = String> {
             // Flat chains, up to past the depth limit. Chains nest, so the copies are capped
             // to keep a source below about 10^6 characters (three nested chains of 2,100
             // would be 10^10: the generator, not the parser, would run out of memory).
-            (inner, prop::sample::select(vec![10usize, 200, 2100]), prop::sample::select(vec![" + ", "*", " - "]))
-                .prop_map(|(a, n, op)| vec![format!("({a})"); n.min(MAX_SOURCE / (a.len() + 5)).max(1)].join(op)),
+            (inner, prop::sample::select(vec![10usize, 200, 2100]), prop::sample::select(vec![" + ", "*", " - "])).prop_map(|(a, n, op)| vec![
+                format!("({a})");
+                n.min(
+                    MAX_SOURCE / (a.len() + 5)
+                )
+                .max(1)
+            ]
+            .join(op)),
         ]
     })
 }

@@ -51,16 +51,10 @@ fn interval_encloses_point_values() {
                     continue; // outside the domain
                 }
                 finite_points += 1;
-                assert!(
-                    iv.contains(v),
-                    "{src}: value {v} at {x:?} not in {iv} for box {boxes:?}"
-                );
+                assert!(iv.contains(v), "{src}: value {v} at {x:?} not in {iv} for box {boxes:?}");
             }
         }
-        assert!(
-            finite_points > 1000,
-            "{src}: only {finite_points} points in the domain"
-        );
+        assert!(finite_points > 1000, "{src}: only {finite_points} points in the domain");
     }
 }
 
@@ -68,16 +62,11 @@ fn interval_encloses_point_values() {
 /// rounding: 8 ulps-ish, i.e. 8 * EPSILON relative.
 fn assert_about(got: Interval, lo: f64, hi: f64) {
     let tol = |v: f64| 8.0 * f64::EPSILON * v.abs().max(f64::MIN_POSITIVE);
-    assert!(
-        got.lo <= lo && got.lo >= lo - tol(lo) && got.hi >= hi && got.hi <= hi + tol(hi),
-        "{got} is not [{lo}, {hi}] up to rounding"
-    );
+    assert!(got.lo <= lo && got.lo >= lo - tol(lo) && got.hi >= hi && got.hi <= hi + tol(hi), "{got} is not [{lo}, {hi}] up to rounding");
 }
 
 fn eval1(src: &str, lo: f64, hi: f64) -> Interval {
-    compile(src, &["x"])
-        .unwrap()
-        .eval_interval(&[Interval::new(lo, hi)])
+    compile(src, &["x"]).unwrap().eval_interval(&[Interval::new(lo, hi)])
 }
 
 #[test]
@@ -110,10 +99,7 @@ fn periodic_functions() {
     use std::f64::consts::PI;
     assert_eq!(eval1("sin(x)", 0.0, 7.0), Interval::new(-1.0, 1.0));
     assert_eq!(eval1("cos(x)", -100.0, -90.0), Interval::new(-1.0, 1.0));
-    assert_eq!(
-        eval1("sin(x)", f64::NEG_INFINITY, 0.0),
-        Interval::new(-1.0, 1.0)
-    );
+    assert_eq!(eval1("sin(x)", f64::NEG_INFINITY, 0.0), Interval::new(-1.0, 1.0));
     let s = eval1("sin(x)", 1.0, 2.0); // contains pi/2
     assert_eq!(s.hi, 1.0);
     assert_about(s, 1f64.sin(), 1.0);
@@ -146,15 +132,7 @@ fn domains_and_empty_results() {
     assert_about(eval1("asin(x)", 0.0, 3.0), 0.0, std::f64::consts::FRAC_PI_2);
     assert_about(eval1("x^0.5", -4.0, 9.0), 0.0, 3.0);
     // Entirely outside: empty, and emptiness propagates.
-    for src in [
-        "sqrt(x)",
-        "ln(x)",
-        "log10(x)",
-        "x^0.5",
-        "sqrt(x) + 1",
-        "0*ln(x)",
-        "exp(sqrt(x))",
-    ] {
+    for src in ["sqrt(x)", "ln(x)", "log10(x)", "x^0.5", "sqrt(x) + 1", "0*ln(x)", "exp(sqrt(x))"] {
         let iv = eval1(src, -2.0, -1.0);
         assert!(iv.is_empty(), "{src}: {iv}");
     }
@@ -272,10 +250,7 @@ fn arithmetic_rounding_is_outward() {
         let sq = x.sqrt();
         // sqrt(x) = sq + (x - sq^2)/(2 sq) to first order.
         let res = (-sq).mul_add(sq, x);
-        assert!(
-            contains_exact(Interval::point(x).sqrt(), sq, res),
-            "sqrt {x}"
-        );
+        assert!(contains_exact(Interval::point(x).sqrt(), sq, res), "sqrt {x}");
 
         let sq2 = a * a;
         assert!(contains_exact(pa.sqr(), sq2, a.mul_add(a, -sq2)), "{a}^2");

@@ -122,15 +122,9 @@ fn error_unknown_variable() {
     assert_eq!(e.to_string(), "unknown variable `y` at column 5");
     // The first unknown identifier in source order is reported.
     let e = compile("a*(x + b)", &["x"]).unwrap_err();
-    assert_eq!(
-        (e.kind, e.position),
-        (ErrorKind::UnknownVariable { name: "a".into() }, 0)
-    );
+    assert_eq!((e.kind, e.position), (ErrorKind::UnknownVariable { name: "a".into() }, 0));
     let e = compile("x*(x + b) + c", &["x"]).unwrap_err();
-    assert_eq!(
-        (e.kind, e.position),
-        (ErrorKind::UnknownVariable { name: "b".into() }, 7)
-    );
+    assert_eq!((e.kind, e.position), (ErrorKind::UnknownVariable { name: "b".into() }, 7));
 }
 
 #[test]
@@ -142,10 +136,7 @@ fn positions_are_character_columns() {
     assert_eq!(e.caret(src), format!("{src}\n     ^"));
     // Letters of any script are identifiers; other symbols are not.
     let e = compile("x + é", &["x"]).unwrap_err();
-    assert_eq!(
-        (e.kind, e.position),
-        (ErrorKind::UnknownVariable { name: "é".into() }, 4)
-    );
+    assert_eq!((e.kind, e.position), (ErrorKind::UnknownVariable { name: "é".into() }, 4));
     let e = compile("θ² + x", &["θ", "x"]).unwrap_err();
     assert_eq!((e.kind, e.position), (ErrorKind::UnknownVariable { name: "θ²".into() }, 0));
     let e = compile("θ + x ⋅ 2", &["θ", "x"]).unwrap_err();
@@ -174,64 +165,21 @@ fn error_unknown_function() {
 #[test]
 fn error_wrong_arity() {
     let e = err("sin(x, x1)");
-    assert_eq!(
-        e.kind,
-        ErrorKind::WrongArity {
-            name: "sin".into(),
-            expected: 1,
-            got: 2
-        }
-    );
+    assert_eq!(e.kind, ErrorKind::WrongArity { name: "sin".into(), expected: 1, got: 2 });
     assert_eq!(e.position, 0);
-    assert_eq!(
-        e.to_string(),
-        "function `sin` takes 1 argument, got 2 at column 1"
-    );
+    assert_eq!(e.to_string(), "function `sin` takes 1 argument, got 2 at column 1");
     let e = err("2 + atan2(x)");
-    assert_eq!(
-        (e.kind, e.position),
-        (
-            ErrorKind::WrongArity {
-                name: "atan2".into(),
-                expected: 2,
-                got: 1
-            },
-            4
-        )
-    );
+    assert_eq!((e.kind, e.position), (ErrorKind::WrongArity { name: "atan2".into(), expected: 2, got: 1 }, 4));
     let e = err("pow(x)");
-    assert_eq!(
-        (e.kind, e.position),
-        (
-            ErrorKind::WrongArity {
-                name: "pow".into(),
-                expected: 2,
-                got: 1
-            },
-            0
-        )
-    );
+    assert_eq!((e.kind, e.position), (ErrorKind::WrongArity { name: "pow".into(), expected: 2, got: 1 }, 0));
     let e = err("cos()");
-    assert_eq!(
-        (e.kind, e.position),
-        (
-            ErrorKind::WrongArity {
-                name: "cos".into(),
-                expected: 1,
-                got: 0
-            },
-            0
-        )
-    );
+    assert_eq!((e.kind, e.position), (ErrorKind::WrongArity { name: "cos".into(), expected: 1, got: 0 }, 0));
 }
 
 #[test]
 fn error_unbalanced_paren() {
     let e = err("(x + 1");
-    assert_eq!(
-        (e.kind.clone(), e.position),
-        (ErrorKind::UnbalancedParen, 0)
-    );
+    assert_eq!((e.kind.clone(), e.position), (ErrorKind::UnbalancedParen, 0));
     assert_eq!(e.to_string(), "unbalanced parenthesis at column 1");
     let e = err("2*(x + (x1 - 1)");
     assert_eq!((e.kind, e.position), (ErrorKind::UnbalancedParen, 2));
@@ -250,16 +198,10 @@ fn error_unbalanced_paren() {
 #[test]
 fn error_unexpected_char() {
     let e = err("x $ 2");
-    assert_eq!(
-        (e.kind.clone(), e.position),
-        (ErrorKind::UnexpectedChar { found: '$' }, 2)
-    );
+    assert_eq!((e.kind.clone(), e.position), (ErrorKind::UnexpectedChar { found: '$' }, 2));
     assert_eq!(e.to_string(), "unexpected character `$` at column 3");
     let e = err("x1 = 2");
-    assert_eq!(
-        (e.kind, e.position),
-        (ErrorKind::UnexpectedChar { found: '=' }, 3)
-    );
+    assert_eq!((e.kind, e.position), (ErrorKind::UnexpectedChar { found: '=' }, 3));
 }
 
 #[test]
@@ -277,20 +219,9 @@ fn error_unexpected_end() {
 
 #[test]
 fn error_invalid_number() {
-    for (src, pos) in [
-        ("x + 1e", 4),
-        ("1.2.3", 0),
-        ("2*.", 2),
-        ("3e+", 0),
-        ("x + 2.5ex", 4),
-        (".e5", 0),
-    ] {
+    for (src, pos) in [("x + 1e", 4), ("1.2.3", 0), ("2*.", 2), ("3e+", 0), ("x + 2.5ex", 4), (".e5", 0)] {
         let e = err(src);
-        assert_eq!(
-            (e.kind, e.position),
-            (ErrorKind::InvalidNumber, pos),
-            "{src}"
-        );
+        assert_eq!((e.kind, e.position), (ErrorKind::InvalidNumber, pos), "{src}");
     }
 }
 
@@ -347,18 +278,11 @@ fn display_minimal_parentheses() {
         assert_eq!(parse(src).unwrap().to_string(), want, "{src}");
     }
     // Hand-built trees with negative and non-finite numbers re-parse.
-    let t = Ast::binary(
-        selftrig_expr::BinOp::Pow,
-        Ast::Num(-2.0),
-        Ast::binary(selftrig_expr::BinOp::Sub, Ast::var("x"), Ast::Num(-0.5)),
-    );
+    let t = Ast::binary(selftrig_expr::BinOp::Pow, Ast::Num(-2.0), Ast::binary(selftrig_expr::BinOp::Sub, Ast::var("x"), Ast::Num(-0.5)));
     assert_eq!(t.to_string(), "(-2)^(x - -0.5)");
     assert_eq!(tree(&t.to_string()), "(^ (neg 2) (- x (neg 0.5)))");
     assert_eq!(Ast::Num(f64::INFINITY).to_string(), "(1/0)");
-    assert_eq!(
-        value(&Ast::Num(f64::NEG_INFINITY).to_string()),
-        f64::NEG_INFINITY
-    );
+    assert_eq!(value(&Ast::Num(f64::NEG_INFINITY).to_string()), f64::NEG_INFINITY);
 }
 
 #[test]

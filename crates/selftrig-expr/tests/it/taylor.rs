@@ -11,10 +11,7 @@
 use crate::common;
 
 use common::Rng;
-use selftrig_expr::{
-    compile, ode_taylor, parse, Ast, BinOp, Interval, OdeTaylor, Program, Taylor, TaylorError, TaylorProgram,
-    MAX_ORDER,
-};
+use selftrig_expr::{compile, ode_taylor, parse, Ast, BinOp, Interval, OdeTaylor, Program, Taylor, TaylorError, TaylorProgram, MAX_ORDER};
 
 const EPS: f64 = f64::EPSILON;
 
@@ -45,16 +42,8 @@ fn binom(c: f64, j: usize) -> f64 {
 }
 
 /// Coefficients of tan t (odd orders 1..=15; A002430 / A036279).
-const TAN: [(f64, f64); 8] = [
-    (1.0, 1.0),
-    (1.0, 3.0),
-    (2.0, 15.0),
-    (17.0, 315.0),
-    (62.0, 2835.0),
-    (1382.0, 155925.0),
-    (21844.0, 6081075.0),
-    (929569.0, 638512875.0),
-];
+const TAN: [(f64, f64); 8] =
+    [(1.0, 1.0), (1.0, 3.0), (2.0, 15.0), (17.0, 315.0), (62.0, 2835.0), (1382.0, 155925.0), (21844.0, 6081075.0), (929569.0, 638512875.0)];
 
 fn tan_coef(j: usize) -> f64 {
     if j % 2 == 0 {
@@ -93,11 +82,7 @@ fn closed_forms(order: usize) -> Vec<(&'static str, Taylor, Vec<f64>)> {
         ("atan(t)", t.atan(), js.clone().map(|j| odd(j, &|j| alt(j) / j as f64)).collect()),
         ("atan2(t, 1)", t.atan2(&one), js.clone().map(|j| odd(j, &|j| alt(j) / j as f64)).collect()),
         ("asin(t)", t.asin(), js.clone().map(asin_coef).collect()),
-        (
-            "acos(t)",
-            t.acos(),
-            js.clone().map(|j| if j == 0 { std::f64::consts::FRAC_PI_2 } else { -asin_coef(j) }).collect(),
-        ),
+        ("acos(t)", t.acos(), js.clone().map(|j| if j == 0 { std::f64::consts::FRAC_PI_2 } else { -asin_coef(j) }).collect()),
         ("sqrt(1+t)", one_plus_t.sqrt(), js.clone().map(|j| binom(0.5, j)).collect()),
         ("(1+t)^2.5", one_plus_t.pow_const(p(2.5)), js.clone().map(|j| binom(2.5, j)).collect()),
         ("(1+t)^5", one_plus_t.powi(5), js.clone().map(|j| binom(5.0, j)).collect()),
@@ -247,9 +232,7 @@ fn random_expr(rng: &mut Rng, depth: u32) -> String {
     }
     let mut sub = || random_expr(rng, depth - 1);
     let (a, b) = (sub(), sub());
-    const UNARY: [&str; 15] = [
-        "sin", "cos", "tan", "asin", "acos", "atan", "sinh", "cosh", "tanh", "exp", "ln", "log10", "sqrt", "abs", "sign",
-    ];
+    const UNARY: [&str; 15] = ["sin", "cos", "tan", "asin", "acos", "atan", "sinh", "cosh", "tanh", "exp", "ln", "log10", "sqrt", "abs", "sign"];
     match rng.next_u64() % 12 {
         0 => format!("({a} + {b})"),
         1 => format!("({a} - {b})"),
@@ -325,9 +308,7 @@ fn random_expressions_match_symbolic_derivatives() {
 
 #[test]
 fn order_zero_equals_eval_interval_bit_for_bit() {
-    let same = |a: Interval, b: Interval| {
-        (a.is_empty() && b.is_empty()) || (a.lo.to_bits() == b.lo.to_bits() && a.hi.to_bits() == b.hi.to_bits())
-    };
+    let same = |a: Interval, b: Interval| (a.is_empty() && b.is_empty()) || (a.lo.to_bits() == b.lo.to_bits() && a.hi.to_bits() == b.hi.to_bits());
     let mut rng = Rng::new(7);
     let mut fixed = vec![
         "-x*y - 2*y*z - x - z".to_string(),
@@ -346,10 +327,7 @@ fn order_zero_equals_eval_interval_bit_for_bit() {
         for _ in 0..6 {
             let b: Vec<Interval> = (0..3).map(|_| rng.sub_interval(-3.0, 3.0)).collect();
             let order = (rng.next_u64() % 4) as usize;
-            let xs: Vec<Taylor> = b
-                .iter()
-                .map(|&x| Taylor::affine(x, iv(-1.0, rng.uniform(-1.0, 1.0).max(-1.0)), order))
-                .collect();
+            let xs: Vec<Taylor> = b.iter().map(|&x| Taylor::affine(x, iv(-1.0, rng.uniform(-1.0, 1.0).max(-1.0)), order)).collect();
             let want = f.eval_interval(&b);
             let got = f.eval_taylor(&xs, order);
             assert_eq!(got.order(), order);
@@ -610,12 +588,7 @@ fn rigid_body_field_with_constant_inputs() {
     let (x0, c) = ([0.5, -1.0, 2.0], [0.25, -0.5, 3.0]);
     let pts = |v: &[f64]| v.iter().map(|&a| p(a)).collect::<Vec<_>>();
     let coef = ode_taylor(&f, 3, &pts(&x0), &pts(&c), 8);
-    let want3 = [
-        x0[2],
-        c[2] * x0[0] * x0[1],
-        c[2] * (x0[0] * c[1] + c[0] * x0[1]) / 2.0,
-        c[2] * c[0] * c[1] / 3.0,
-    ];
+    let want3 = [x0[2], c[2] * x0[0] * x0[1], c[2] * (x0[0] * c[1] + c[0] * x0[1]) / 2.0, c[2] * c[0] * c[1] / 3.0];
     for (j, cj) in coef.iter().enumerate() {
         let w1 = [x0[0], c[0]].get(j).copied().unwrap_or(0.0);
         let w2 = [x0[1], c[1]].get(j).copied().unwrap_or(0.0);
@@ -630,14 +603,7 @@ fn rigid_body_field_with_constant_inputs() {
 fn ode_inputs_are_checked() {
     let f = programs(&["a*x"], &["x", "a"]);
     assert_eq!(OdeTaylor::new(&f, 2, 1).unwrap_err(), TaylorError::FieldSize { expected: 2, got: 1 });
-    assert_eq!(
-        OdeTaylor::new(&f, 1, 0).unwrap_err(),
-        TaylorError::ProgramInputs {
-            index: 0,
-            inputs: 2,
-            available: 1
-        }
-    );
+    assert_eq!(OdeTaylor::new(&f, 1, 0).unwrap_err(), TaylorError::ProgramInputs { index: 0, inputs: 2, available: 1 });
     let mut ode = OdeTaylor::new(&f, 1, 1).unwrap();
     let err = ode.compute(&[p(1.0)], &[p(1.0)], MAX_ORDER + 1).unwrap_err();
     assert_eq!(err, TaylorError::OrderTooLarge { order: 25 });

@@ -174,11 +174,7 @@ fn many_states_give_a_bounded_figure_that_says_what_it_shows() {
     let gt: Vec<f64> = (0..=20).map(|j| j as f64 * 0.05).collect();
     let grid = Grid { x: gt.iter().flat_map(|t| (0..n).map(move |j| t * j as f64)).collect(), u: vec![], t: gt.clone() };
     let samples = vec![(0.0, vec![0.25; n]), (0.5, vec![0.0; n])];
-    let d = RunData {
-        states,
-        summary: vec![row("robust", "robust", Some(1.0), Some(0.5))],
-        traces: vec![vec![Trace { samples, grid }]],
-    };
+    let d = RunData { states, summary: vec![row("robust", "robust", Some(1.0), Some(0.5))], traces: vec![vec![Trace { samples, grid }]] };
     let figs = run_figures(&d);
     let f = find(&figs, "figure-response-000");
     assert_eq!(f.panels.len(), MAX_STATE_PANELS);

@@ -155,9 +155,7 @@ fn max_delay_is_tight_monotone_and_capped() {
     for _ in 0..30 {
         let (_, _, rule, s) = random_tuning(&mut rng);
         let m = max_delay(&rule, &s, 0, 1.0).unwrap().unwrap();
-        let holds = |d: f64, r: f64, losses: u32| {
-            delay::check(&rule, &s, &Network::new(d, losses, r).unwrap()).check.upper <= rule.delta()
-        };
+        let holds = |d: f64, r: f64, losses: u32| delay::check(&rule, &s, &Network::new(d, losses, r).unwrap()).check.upper <= rule.delta();
         assert!(holds(m.by_rule, 1.0, 0));
         // The rule fails just above it (1e-9 relative), unless the closed form at an end is hit.
         assert!(!holds(m.by_rule * (1.0 + 1e-9) + 1e-300, 1.0, 0));

@@ -9,11 +9,7 @@ use std::path::Path;
 fn lib_is_no_std_and_uses_no_std_or_alloc() {
     let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
     let lib = fs::read_to_string(src.join("lib.rs")).unwrap();
-    let first_code = lib
-        .lines()
-        .map(str::trim)
-        .find(|l| !l.is_empty() && !l.starts_with("//"))
-        .unwrap();
+    let first_code = lib.lines().map(str::trim).find(|l| !l.is_empty() && !l.starts_with("//")).unwrap();
     assert_eq!(first_code, "#![no_std]");
 
     for entry in fs::read_dir(&src).unwrap() {

@@ -1,8 +1,6 @@
 //! Interval formulas of Proposition 1 and Theorems 1 to 3, and parameter validation.
 
-use selftrig_sampler::{
-    functional_interval, interval_of, Lebesgue, NuFunctions, SamplerError, Universal,
-};
+use selftrig_sampler::{functional_interval, interval_of, Lebesgue, NuFunctions, SamplerError, Universal};
 
 const L: f64 = 61.1945;
 
@@ -54,11 +52,7 @@ fn interval_tiny_ratio_keeps_precision() {
     // so h = s/nu1 to 1e-17 relative; naive ln(1 + s) would return 0. Check 1e-15.
     let s = Universal::new([1.0, 3.0, 1e17, 1.0]).unwrap();
     let ratio: f64 = 1.0 / (1e17 * 1.0 + 1.0);
-    assert_eq!(
-        (1.0 + ratio).ln(),
-        0.0,
-        "the naive formula loses everything"
-    );
+    assert_eq!((1.0 + ratio).ln(), 0.0, "the naive formula loses everything");
     let h = s.interval(1.0);
     assert!(rel(h, ratio / 3.0) < 1e-15, "h = {h:e}");
     assert!(rel(h, 1e-17 / 3.0) < 1e-15);
@@ -115,75 +109,21 @@ fn functional_interval_hand_value_and_closures() {
     assert!(rel(h, (4.0_f64 / 3.0).ln() / 5.0) < 1e-15);
     // At r = 0 the closure gives nu2 + nu3 = 1 > 0; a bad closure is reported.
     let bad = |r: f64| [1.0, 1.0, r, 0.0];
-    assert_eq!(
-        interval_of(&bad, 0.0),
-        Err(SamplerError::NotPositive {
-            name: "nu2 + nu3",
-            value: 0.0
-        })
-    );
+    assert_eq!(interval_of(&bad, 0.0), Err(SamplerError::NotPositive { name: "nu2 + nu3", value: 0.0 }));
 }
 
 #[test]
 fn functional_interval_validation() {
     use SamplerError::*;
     let cases: [([f64; 4], SamplerError); 8] = [
-        (
-            [0.0, 1.0, 1.0, 1.0],
-            NotPositive {
-                name: "nu0",
-                value: 0.0,
-            },
-        ),
-        (
-            [1.0, -1.0, 1.0, 1.0],
-            NotPositive {
-                name: "nu1",
-                value: -1.0,
-            },
-        ),
-        (
-            [1.0, 1.0, -1.0, 1.0],
-            Negative {
-                name: "nu2",
-                value: -1.0,
-            },
-        ),
-        (
-            [1.0, 1.0, 1.0, -2.0],
-            Negative {
-                name: "nu3",
-                value: -2.0,
-            },
-        ),
-        (
-            [1.0, 1.0, 0.0, 0.0],
-            NotPositive {
-                name: "nu2 + nu3",
-                value: 0.0,
-            },
-        ),
-        (
-            [f64::INFINITY, 1.0, 1.0, 1.0],
-            NotFinite {
-                name: "nu0",
-                value: f64::INFINITY,
-            },
-        ),
-        (
-            [1.0, 1.0, f64::NEG_INFINITY, 1.0],
-            NotFinite {
-                name: "nu2",
-                value: f64::NEG_INFINITY,
-            },
-        ),
-        (
-            [1.0, 1.0, 1.0, f64::INFINITY],
-            NotFinite {
-                name: "nu3",
-                value: f64::INFINITY,
-            },
-        ),
+        ([0.0, 1.0, 1.0, 1.0], NotPositive { name: "nu0", value: 0.0 }),
+        ([1.0, -1.0, 1.0, 1.0], NotPositive { name: "nu1", value: -1.0 }),
+        ([1.0, 1.0, -1.0, 1.0], Negative { name: "nu2", value: -1.0 }),
+        ([1.0, 1.0, 1.0, -2.0], Negative { name: "nu3", value: -2.0 }),
+        ([1.0, 1.0, 0.0, 0.0], NotPositive { name: "nu2 + nu3", value: 0.0 }),
+        ([f64::INFINITY, 1.0, 1.0, 1.0], NotFinite { name: "nu0", value: f64::INFINITY }),
+        ([1.0, 1.0, f64::NEG_INFINITY, 1.0], NotFinite { name: "nu2", value: f64::NEG_INFINITY }),
+        ([1.0, 1.0, 1.0, f64::INFINITY], NotFinite { name: "nu3", value: f64::INFINITY }),
     ];
     for (nu, expected) in &cases {
         assert_eq!(functional_interval(*nu), Err(*expected), "nu = {nu:?}");
@@ -206,24 +146,12 @@ fn universal_rejects_bad_coefficients() {
         for bad in [0.0, -1.0, -0.0] {
             let mut nu = good;
             nu[i] = bad;
-            assert_eq!(
-                Universal::new(nu),
-                Err(NotPositive {
-                    name: names[i],
-                    value: bad
-                })
-            );
+            assert_eq!(Universal::new(nu), Err(NotPositive { name: names[i], value: bad }));
         }
         for bad in [f64::INFINITY, f64::NEG_INFINITY] {
             let mut nu = good;
             nu[i] = bad;
-            assert_eq!(
-                Universal::new(nu),
-                Err(NotFinite {
-                    name: names[i],
-                    value: bad
-                })
-            );
+            assert_eq!(Universal::new(nu), Err(NotFinite { name: names[i], value: bad }));
         }
         let mut nu = good;
         nu[i] = f64::NAN;
@@ -238,19 +166,13 @@ fn error_display_messages() {
     let e = Universal::new([0.42, L, -1.0, 1e-6]).unwrap_err();
     assert_eq!(e.to_string(), "nu2 must be positive and finite, got -1");
     let e = Lebesgue::new(L, 1.0, -0.5, 2.8, 0.0).unwrap_err();
-    assert_eq!(
-        e.to_string(),
-        "m2 must be non-negative and finite, got -0.5"
-    );
+    assert_eq!(e.to_string(), "m2 must be non-negative and finite, got -0.5");
     let e = Lebesgue::new(L, 1.0, 1.0, 2.8, f64::NAN).unwrap_err();
     assert_eq!(e.to_string(), "wbar must be finite, got NaN");
     let e = Universal::new([f64::INFINITY, L, 1.0, 1.0]).unwrap_err();
     assert_eq!(e.to_string(), "nu0 must be finite, got inf");
     let e = functional_interval([1.0, 1.0, 0.0, 0.0]).unwrap_err();
-    assert_eq!(
-        e.to_string(),
-        "nu2 + nu3 must be positive and finite, got 0"
-    );
+    assert_eq!(e.to_string(), "nu2 + nu3 must be positive and finite, got 0");
     // It is a std error.
     let boxed: Box<dyn std::error::Error> = Box::new(e);
     assert!(boxed.to_string().contains("nu2 + nu3"));
@@ -266,10 +188,7 @@ fn lebesgue_interval_hand_values() {
     assert_eq!(s.interval(-2.0), s.interval(2.0));
     // Tiny ratio: delta/(M1 r + M2 wbar) = 3/(3e18 + 1) ~ 1e-18, h = 1e-18/2 (1e-15 rel).
     assert!(rel(s.interval(3e18), 1e-18 / 2.0) < 1e-15);
-    assert_eq!(
-        (s.l(), s.m1(), s.m2(), s.delta(), s.wbar()),
-        (2.0, 1.0, 2.0, 3.0, 0.5)
-    );
+    assert_eq!((s.l(), s.m1(), s.m2(), s.delta(), s.wbar()), (2.0, 1.0, 2.0, 3.0, 0.5));
 }
 
 #[test]
@@ -301,41 +220,11 @@ fn lebesgue_as_universal_agrees() {
 #[test]
 fn lebesgue_rejects_bad_parameters() {
     use SamplerError::*;
-    assert_eq!(
-        Lebesgue::new(0.0, 1.0, 1.0, 1.0, 1.0),
-        Err(NotPositive {
-            name: "l",
-            value: 0.0
-        })
-    );
-    assert_eq!(
-        Lebesgue::new(1.0, -1.0, 1.0, 1.0, 1.0),
-        Err(NotPositive {
-            name: "m1",
-            value: -1.0
-        })
-    );
-    assert_eq!(
-        Lebesgue::new(1.0, 1.0, 1.0, 0.0, 1.0),
-        Err(NotPositive {
-            name: "delta",
-            value: 0.0
-        })
-    );
-    assert_eq!(
-        Lebesgue::new(1.0, 1.0, 1.0, 1.0, -1.0),
-        Err(Negative {
-            name: "wbar",
-            value: -1.0
-        })
-    );
-    assert_eq!(
-        Lebesgue::new(1.0, 1.0, f64::INFINITY, 1.0, 1.0),
-        Err(NotFinite {
-            name: "m2",
-            value: f64::INFINITY
-        })
-    );
+    assert_eq!(Lebesgue::new(0.0, 1.0, 1.0, 1.0, 1.0), Err(NotPositive { name: "l", value: 0.0 }));
+    assert_eq!(Lebesgue::new(1.0, -1.0, 1.0, 1.0, 1.0), Err(NotPositive { name: "m1", value: -1.0 }));
+    assert_eq!(Lebesgue::new(1.0, 1.0, 1.0, 0.0, 1.0), Err(NotPositive { name: "delta", value: 0.0 }));
+    assert_eq!(Lebesgue::new(1.0, 1.0, 1.0, 1.0, -1.0), Err(Negative { name: "wbar", value: -1.0 }));
+    assert_eq!(Lebesgue::new(1.0, 1.0, f64::INFINITY, 1.0, 1.0), Err(NotFinite { name: "m2", value: f64::INFINITY }));
     // Zero is fine for m2 and wbar.
     assert!(Lebesgue::new(1.0, 1.0, 0.0, 1.0, 0.0).is_ok());
 }

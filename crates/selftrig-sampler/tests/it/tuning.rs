@@ -13,11 +13,7 @@ fn rel(a: f64, b: f64) -> f64 {
 /// `1e-12 value` of the value (relative, stricter than `1e-12 max(1, value)`).
 fn assert_converged(c: &TuningCheck) {
     assert!(c.upper >= c.value, "{c:?}");
-    assert!(
-        c.upper - c.value <= 1e-12 * c.value.abs(),
-        "gap {:e} in {c:?}",
-        c.upper - c.value
-    );
+    assert!(c.upper - c.value <= 1e-12 * c.value.abs(), "gap {:e} in {c:?}", c.upper - c.value);
 }
 
 /// Brute force: F on a dense log-spaced grid of r in [1e-9, 1e9] plus r = 0 and the limit
@@ -116,18 +112,8 @@ fn paper_table_1() {
     assert!(!c.satisfied);
 
     // The threshold is M1 = 2.8 * 10/(0.42 L) = 1.0894 ("needs M1 <= 1.09").
-    assert!(
-        TuningRule::new(L, 1.089, 1.0, 2.8, 0.0)
-            .unwrap()
-            .check(&s)
-            .satisfied
-    );
-    assert!(
-        !TuningRule::new(L, 1.09, 1.0, 2.8, 0.0)
-            .unwrap()
-            .check(&s)
-            .satisfied
-    );
+    assert!(TuningRule::new(L, 1.089, 1.0, 2.8, 0.0).unwrap().check(&s).satisfied);
+    assert!(!TuningRule::new(L, 1.09, 1.0, 2.8, 0.0).unwrap().check(&s).satisfied);
 }
 
 #[test]
@@ -178,19 +164,13 @@ fn interior_maximum_against_brute_force() {
     let rule = TuningRule::new(4.0, 1.5, 0.5, 1.0, 0.2).unwrap();
     let c = rule.check(&s);
     let (brute, r_brute) = brute_force(&rule, &s);
-    assert!(
-        r_brute > 0.0 && r_brute.is_finite(),
-        "not interior: {r_brute}"
-    );
+    assert!(r_brute > 0.0 && r_brute.is_finite(), "not interior: {r_brute}");
     // 1e-9 relative as required; in fact both agree to ~1e-13.
     assert!(rel(c.value, brute) < 1e-9, "{c:?} vs {brute}");
     assert!(c.value >= brute * (1.0 - 1e-12) && c.upper >= brute * (1.0 - 1e-14));
     assert_converged(&c);
     match c.argmax {
-        Argmax::At(r) => assert!(
-            (r - r_brute).abs() < 1e-3 * r_brute.max(1.0),
-            "{r} vs {r_brute}"
-        ),
+        Argmax::At(r) => assert!((r - r_brute).abs() < 1e-3 * r_brute.max(1.0), "{r} vs {r_brute}"),
         other => panic!("argmax {other:?}"),
     }
 }
@@ -200,10 +180,7 @@ struct Lcg(u64);
 
 impl Lcg {
     fn next(&mut self) -> f64 {
-        self.0 = self
-            .0
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
+        self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
         (self.0 >> 11) as f64 / (1u64 << 53) as f64
     }
     /// Log-uniform in [lo, hi].
@@ -218,47 +195,26 @@ fn random_designs_against_brute_force() {
     for case in 0..150 {
         let l = rng.log_uniform(0.1, 100.0);
         let nu1 = l / rng.log_uniform(0.05, 8.0); // p in [0.05, 8]
-        let nu = [
-            rng.log_uniform(1e-3, 10.0),
-            nu1,
-            rng.log_uniform(1e-2, 100.0),
-            rng.log_uniform(1e-4, 10.0),
-        ];
+        let nu = [rng.log_uniform(1e-3, 10.0), nu1, rng.log_uniform(1e-2, 100.0), rng.log_uniform(1e-4, 10.0)];
         let m1 = rng.log_uniform(0.5, 20.0);
         let m2 = rng.log_uniform(0.1, 10.0);
-        let wbar = if case % 3 == 0 {
-            0.0
-        } else {
-            rng.log_uniform(1e-3, 1.0)
-        };
+        let wbar = if case % 3 == 0 { 0.0 } else { rng.log_uniform(1e-3, 1.0) };
         let s = Universal::new(nu).unwrap();
         let rule = TuningRule::new(l, m1, m2, 1.0, wbar).unwrap();
         let c = rule.check(&s);
         let (brute, r) = brute_force(&rule, &s);
         // The brute force is a lower bound of the sup; the search must match it to 1e-9
         // and never be beaten by more than its 1e-12 tolerance.
-        assert!(
-            rel(c.value, brute) < 1e-9,
-            "case {case}: {c:?} vs {brute} at {r}"
-        );
-        assert!(
-            c.value >= brute * (1.0 - 1e-12),
-            "case {case}: {c:?} vs {brute}"
-        );
-        assert!(
-            c.upper >= brute * (1.0 - 1e-14),
-            "case {case}: {c:?} vs {brute}"
-        );
+        assert!(rel(c.value, brute) < 1e-9, "case {case}: {c:?} vs {brute} at {r}");
+        assert!(c.value >= brute * (1.0 - 1e-12), "case {case}: {c:?} vs {brute}");
+        assert!(c.upper >= brute * (1.0 - 1e-14), "case {case}: {c:?} vs {brute}");
         assert_converged(&c);
         // The reported argmax carries the reported value (1e-12 relative).
         let at = match c.argmax {
             Argmax::At(ra) => ra,
             Argmax::AtInfinity => f64::INFINITY,
         };
-        assert!(
-            rel(rule.value_at(&s, at), c.value) < 1e-12,
-            "case {case}: {c:?}"
-        );
+        assert!(rel(rule.value_at(&s, at), c.value) < 1e-12, "case {case}: {c:?}");
     }
 }
 
@@ -287,44 +243,11 @@ fn overflow_is_reported_as_not_satisfied() {
 #[test]
 fn tuning_rule_validation() {
     use SamplerError::*;
-    assert_eq!(
-        TuningRule::new(-1.0, 1.0, 1.0, 1.0, 0.0),
-        Err(NotPositive {
-            name: "l",
-            value: -1.0
-        })
-    );
-    assert_eq!(
-        TuningRule::new(1.0, 0.0, 1.0, 1.0, 0.0),
-        Err(NotPositive {
-            name: "m1",
-            value: 0.0
-        })
-    );
-    assert_eq!(
-        TuningRule::new(1.0, 1.0, -1.0, 1.0, 0.0),
-        Err(Negative {
-            name: "m2",
-            value: -1.0
-        })
-    );
-    assert_eq!(
-        TuningRule::new(1.0, 1.0, 1.0, f64::INFINITY, 0.0),
-        Err(NotFinite {
-            name: "delta",
-            value: f64::INFINITY
-        })
-    );
-    assert_eq!(
-        TuningRule::new(1.0, 1.0, 1.0, 1.0, -0.1),
-        Err(Negative {
-            name: "wbar",
-            value: -0.1
-        })
-    );
+    assert_eq!(TuningRule::new(-1.0, 1.0, 1.0, 1.0, 0.0), Err(NotPositive { name: "l", value: -1.0 }));
+    assert_eq!(TuningRule::new(1.0, 0.0, 1.0, 1.0, 0.0), Err(NotPositive { name: "m1", value: 0.0 }));
+    assert_eq!(TuningRule::new(1.0, 1.0, -1.0, 1.0, 0.0), Err(Negative { name: "m2", value: -1.0 }));
+    assert_eq!(TuningRule::new(1.0, 1.0, 1.0, f64::INFINITY, 0.0), Err(NotFinite { name: "delta", value: f64::INFINITY }));
+    assert_eq!(TuningRule::new(1.0, 1.0, 1.0, 1.0, -0.1), Err(Negative { name: "wbar", value: -0.1 }));
     let r = TuningRule::new(1.0, 2.0, 3.0, 4.0, 5.0).unwrap();
-    assert_eq!(
-        (r.l(), r.m1(), r.m2(), r.delta(), r.wbar()),
-        (1.0, 2.0, 3.0, 4.0, 5.0)
-    );
+    assert_eq!((r.l(), r.m1(), r.m2(), r.delta(), r.wbar()), (1.0, 2.0, 3.0, 4.0, 5.0));
 }

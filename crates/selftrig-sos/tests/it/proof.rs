@@ -33,7 +33,17 @@ fn eigenvalue_bound_against_exact_spectra() {
     // the tridiagonal (-1, 2, -1) of order 10: lambda_min = 4 sin^2(pi / 22) (the reference
     // rounded: compared with a 1e-15 allowance)
     let n: usize = 10;
-    let t: Vec<Vec<f64>> = (0..n).map(|i| (0..n).map(|j| match i.abs_diff(j) { 0 => 2.0, 1 => -1.0, _ => 0.0 }).collect()).collect();
+    let t: Vec<Vec<f64>> = (0..n)
+        .map(|i| {
+            (0..n)
+                .map(|j| match i.abs_diff(j) {
+                    0 => 2.0,
+                    1 => -1.0,
+                    _ => 0.0,
+                })
+                .collect()
+        })
+        .collect();
     let exact = 4.0 * (std::f64::consts::PI / 22.0).sin().powi(2);
     let b = eig_lower_bound(&t);
     assert!(b <= exact * (1.0 + 1e-15) && b >= exact - 1e-12, "tridiagonal: {b:e} vs {exact:e}");
@@ -64,10 +74,7 @@ fn scaled(x: f64) -> i128 {
 fn residual_enclosure_contains_the_exact_residual() {
     // basis [x^2, x y, y^2] in two variables; p and Q with non-dyadic (rounded) entries
     let basis = vec![vec![2, 0], vec![1, 1], vec![0, 2]];
-    let q: Vec<Vec<f64>> = [[1.1, 0.3, -0.7], [0.3, 2.9, 0.1], [-0.7, 0.1, 3.3]]
-        .iter()
-        .map(|r| r.iter().map(|&v| fixed(v / 3.0)).collect())
-        .collect();
+    let q: Vec<Vec<f64>> = [[1.1, 0.3, -0.7], [0.3, 2.9, 0.1], [-0.7, 0.1, 3.3]].iter().map(|r| r.iter().map(|&v| fixed(v / 3.0)).collect()).collect();
     let mut p = Poly::zero(2);
     for (e, c) in [([4, 0], 0.37), ([3, 1], 0.21), ([2, 2], 1.7), ([1, 3], -0.05), ([0, 4], 1.13)] {
         p.add_term(e.to_vec(), fixed(c / 7.0));
@@ -96,12 +103,7 @@ fn residual_enclosure_contains_the_exact_residual() {
 }
 
 fn sos_identity(p: &Poly, q: Vec<Vec<f64>>) -> Identity {
-    Identity {
-        name: "test".into(),
-        p: IPoly::from_poly(p),
-        s0: MonoGram { basis: vec![vec![2, 0], vec![1, 1], vec![0, 2]], q },
-        multipliers: Vec::new(),
-    }
+    Identity { name: "test".into(), p: IPoly::from_poly(p), s0: MonoGram { basis: vec![vec![2, 0], vec![1, 1], vec![0, 2]], q }, multipliers: Vec::new() }
 }
 
 #[test]

@@ -30,13 +30,7 @@ kind = "continuous"
 /// `p >= 1` and `p(eta) >= 8 / (2 (3 - eta))`, maximal at `eta = 1`: `min c2 = 2`.
 #[test]
 fn scalar_plant_closed_form() {
-    let model = scenario(
-        r#"["x"]"#,
-        r#"["u"]"#,
-        r#"["eta*x + u"]"#,
-        r#"["-3*x"]"#,
-        "[model.parameters.eta]\nnominal = 0.5\nrange = [0.0, 1.0]\n",
-    );
+    let model = scenario(r#"["x"]"#, r#"["u"]"#, r#"["eta*x + u"]"#, r#"["-3*x"]"#, "[model.parameters.eta]\nnominal = 0.5\nrange = [0.0, 1.0]\n");
     let opts = Options { decay: 8.0, samples: 20_000, ..Options::default() };
     let cert = lyapunov(&model, 2.0, 2, &opts).unwrap();
     println!("{}", to_text(&cert, 6));
@@ -57,13 +51,7 @@ fn scalar_plant_closed_form() {
 /// certified; the certificate as found is proved again by the same route.
 #[test]
 fn a_perturbed_certificate_is_never_certified() {
-    let model = scenario(
-        r#"["x"]"#,
-        r#"["u"]"#,
-        r#"["eta*x + u"]"#,
-        r#"["-3*x"]"#,
-        "[model.parameters.eta]\nnominal = 0.5\nrange = [0.0, 1.0]\n",
-    );
+    let model = scenario(r#"["x"]"#, r#"["u"]"#, r#"["eta*x + u"]"#, r#"["-3*x"]"#, "[model.parameters.eta]\nnominal = 0.5\nrange = [0.0, 1.0]\n");
     let opts = Options { decay: 8.0, samples: 20_000, ..Options::default() };
     let cert = lyapunov(&model, 2.0, 2, &opts).unwrap();
     assert_eq!(cert.status, CertStatus::Certified, "{}", to_text(&cert, 6));
@@ -96,22 +84,12 @@ fn a_perturbed_certificate_is_never_certified() {
 /// Tolerance `1e-4` on the coefficients (solver accuracy and the `1e-6` margin).
 #[test]
 fn linear_plant_matches_lyapunov_equation() {
-    let model = scenario(
-        r#"["x1", "x2"]"#,
-        r#"["u1", "u2"]"#,
-        r#"["x2 + u1", "u2"]"#,
-        r#"["-x1 - x2", "-x2"]"#,
-        "",
-    );
+    let model = scenario(r#"["x1", "x2"]"#, r#"["u1", "u2"]"#, r#"["x2 + u1", "u2"]"#, r#"["-x1 - x2", "-x2"]"#, "");
     let opts = Options { decay: 4.0, samples: 20_000, ..Options::default() };
     let cert = lyapunov(&model, 1.0, 2, &opts).unwrap();
     println!("{}", to_text(&cert, 6));
     assert_eq!(cert.status, CertStatus::Certified);
-    let p = selftrig_sos::linalg::lyapunov_equation(
-        &vec![vec![-1.0, 0.0], vec![0.0, -1.0]],
-        &vec![vec![4.0, 0.0], vec![0.0, 4.0]],
-    )
-    .unwrap();
+    let p = selftrig_sos::linalg::lyapunov_equation(&vec![vec![-1.0, 0.0], vec![0.0, -1.0]], &vec![vec![4.0, 0.0], vec![0.0, 4.0]]).unwrap();
     // The back-off's V (c3 lowered by 1%): P between (c3 / 2) I and c2 I, i.e. within 1% of
     // the Lyapunov equation's P = 2 I.
     for (e, want) in [([2, 0], p[0][0]), ([0, 2], p[1][1]), ([1, 1], 2.0 * p[0][1])] {
@@ -166,13 +144,7 @@ fn rigid_body_radius_5() {
 /// x1 - 2 x2` (the cubic terms cancel), and Hurwitz: a quadratic `V` is certified.
 #[test]
 fn constant_sub_expressions_are_polynomial_for_lyapunov() {
-    let model = scenario(
-        r#"["x1", "x2"]"#,
-        r#"["u"]"#,
-        r#"["x2", "-cos(0.1)*x1 + x1^3/6 + u"]"#,
-        r#"["-x1 - 2*x2 - x1^3/2^3*4/3"]"#,
-        "",
-    );
+    let model = scenario(r#"["x1", "x2"]"#, r#"["u"]"#, r#"["x2", "-cos(0.1)*x1 + x1^3/6 + u"]"#, r#"["-x1 - 2*x2 - x1^3/2^3*4/3"]"#, "");
     // A decay well inside what the loop allows and a margin for the solver's residuals.
     let opts = Options { decay: 0.5, margin: 1e-4, samples: 20_000, ..Options::default() };
     let cert = lyapunov(&model, 1.0, 2, &opts).unwrap();

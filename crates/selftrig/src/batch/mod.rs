@@ -406,12 +406,8 @@ impl RunSink for Collect<'_> {
 pub fn run_all(problem: &Problem, opts: &BatchOptions, progress: &(dyn Fn(Progress) + Sync)) -> Result<Vec<StrategyRuns>, BatchError> {
     let d = crate::model::System::dims(&problem.model);
     let jobs = problem.jobs();
-    let sink = Collect {
-        opts,
-        horizon: problem.settings.horizon,
-        dims: (d.n, d.m),
-        slots: Mutex::new((0..jobs).map(|_| (Vec::new(), Grid::default())).collect()),
-    };
+    let sink =
+        Collect { opts, horizon: problem.settings.horizon, dims: (d.n, d.m), slots: Mutex::new((0..jobs).map(|_| (Vec::new(), Grid::default())).collect()) };
     let mut results = run_with(problem, opts, progress, &sink).map_err(|e| match e {
         StreamError::Batch(b) => b,
         StreamError::Sink { source, .. } => match source {},

@@ -108,9 +108,7 @@ pub(crate) fn bisect(b: &[Interval]) -> [Vec<Interval>; 2] {
 
 /// The `2^n` orthants of the cube `[-r, r]^n` (the origin is a corner of each).
 pub(crate) fn orthants(n: usize, r: f64) -> Vec<Vec<Interval>> {
-    (0..1usize << n)
-        .map(|k| (0..n).map(|i| if k >> i & 1 == 0 { Interval::new(-r, 0.0) } else { Interval::new(0.0, r) }).collect())
-        .collect()
+    (0..1usize << n).map(|k| (0..n).map(|i| if k >> i & 1 == 0 { Interval::new(-r, 0.0) } else { Interval::new(0.0, r) }).collect()).collect()
 }
 
 /// The volume of the Euclidean ball of radius `r` in `n` dimensions.

@@ -42,9 +42,7 @@ impl Claim {
         }
         match check_of(s) {
             (Check::Deviation { limit, text }, _) => Ok((Claim::Deviation { limit }, text)),
-            (Check::Rule(EventRule::Lebesgue { delta }), _) => {
-                Ok((Claim::Deviation { limit: delta }, format!("|x_k - x| <= {delta}")))
-            }
+            (Check::Rule(EventRule::Lebesgue { delta }), _) => Ok((Claim::Deviation { limit: delta }, format!("|x_k - x| <= {delta}"))),
             (Check::Rule(EventRule::Relative { c }), _) => Ok((Claim::Relative { c }, format!("|x_k - x| <= {c} |x|"))),
             (Check::Rule(EventRule::Custom { .. }), _) => Err("custom rules are not certified".into()),
             (Check::Rule(EventRule::Quadratic(_)), _) => Err("quadratic rules (`rule = \"quadratic\"`) are not certified".into()),
@@ -140,9 +138,7 @@ fn self_triggered(t: &SelfTrigger, field: &Field, x: &[Interval], r: Interval) -
             (one + pt(nu0) / (pt(nu2) * r + pt(nu3))).ln() / pt(nu1)
         }
         // Proposition 1: (1/L) ln(1 + delta/(M1 r + M2 wbar))
-        SelfTrigger::Lebesgue(l) => {
-            (one + pt(l.delta()) / (pt(l.m1()) * r + pt(l.m2()) * pt(l.wbar()))).ln() / pt(l.l())
-        }
+        SelfTrigger::Lebesgue(l) => (one + pt(l.delta()) / (pt(l.m1()) * r + pt(l.m2()) * pt(l.wbar()))).ln() / pt(l.l()),
         SelfTrigger::Homogeneous(h) => pt(h.tau_star()) * (one + r.sqr()).pow(pt(-0.5 * h.alpha())),
         SelfTrigger::IssGronwall(g) => {
             let (l, c, w) = g.constants();
@@ -169,8 +165,6 @@ fn self_triggered(t: &SelfTrigger, field: &Field, x: &[Interval], r: Interval) -
             (one + v[0] / (v[2] + v[3])).ln() / v[1]
         }
         SelfTrigger::Isochronous(_) => return Err("certify cannot bound the isochronous sampler's intervals".into()),
-        SelfTrigger::RegionTable(_) => {
-            return Err("a region table's intervals are certified where they are made (`certify --timing`)".into())
-        }
+        SelfTrigger::RegionTable(_) => return Err("a region table's intervals are certified where they are made (`certify --timing`)".into()),
     })
 }

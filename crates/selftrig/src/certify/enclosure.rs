@@ -261,15 +261,7 @@ fn inflate(v: Interval) -> Interval {
 /// signal with values in `w`, with Taylor tightening of `order` (1: none; see the [module
 /// documentation](self)); `None` when a step
 /// cannot be enclosed.
-pub fn deviation(
-    model: &crate::model::Model,
-    x: &[Interval],
-    p: &[Interval],
-    w: &[Interval],
-    t_end: f64,
-    max_step: f64,
-    order: usize,
-) -> Option<Vec<Step>> {
+pub fn deviation(model: &crate::model::Model, x: &[Interval], p: &[Interval], w: &[Interval], t_end: f64, max_step: f64, order: usize) -> Option<Vec<Step>> {
     let field = Field::new(model);
     Hold::new(&field, x.to_vec(), w, p, order).steps(t_end, max_step, |_| true)
 }

@@ -150,7 +150,5 @@ fn jacobian(src: &[String], wrt: &[String], vars: &[String]) -> Option<Vec<Vec<P
 
 /// `A v` for an interval matrix `A` (rows of programs evaluated over `z`) and a box `v`.
 pub(crate) fn times(a: &[Vec<Program>], z: &[Interval], v: &[Interval]) -> Vec<Interval> {
-    a.iter()
-        .map(|row| row.iter().zip(v).fold(Interval::point(0.0), |acc, (p, vj)| acc + p.eval_interval(z) * *vj))
-        .collect()
+    a.iter().map(|row| row.iter().zip(v).fold(Interval::point(0.0), |acc, (p, vj)| acc + p.eval_interval(z) * *vj)).collect()
 }

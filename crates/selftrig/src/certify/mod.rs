@@ -270,9 +270,7 @@ pub fn certify(problem: &Problem, o: &CertifyOptions) -> Result<CertifyReport, C
     let pool = crate::batch::thread_pool(o.threads).map_err(|e: BatchError| CertifyError::Pool(e.to_string()))?;
     let mut report = CertifyReport { scenario: problem.name.clone(), radius: o.radius, network, strategies: Vec::new(), skipped: Vec::new() };
     for s in chosen {
-        let claim = Claim::of(s).and_then(|(c, text)| {
-            hold_upper_at_origin(s, &field).map(|_| (c, text))
-        });
+        let claim = Claim::of(s).and_then(|(c, text)| hold_upper_at_origin(s, &field).map(|_| (c, text)));
         match claim {
             Ok((claim, text)) => {
                 let cert = pool.install(|| certify_one(problem, s, &field, (claim, text), report.network.as_ref(), o));
@@ -316,7 +314,14 @@ fn hold_sup(s: &NamedStrategy, field: &Field, net: Option<&network::Network>, ra
 }
 
 /// The search and the witness search for one strategy.
-fn certify_one(problem: &Problem, s: &NamedStrategy, field: &Field, (claim, text): (Claim, String), net: Option<&network::Network>, o: &CertifyOptions) -> StrategyCertificate {
+fn certify_one(
+    problem: &Problem,
+    s: &NamedStrategy,
+    field: &Field,
+    (claim, text): (Claim, String),
+    net: Option<&network::Network>,
+    o: &CertifyOptions,
+) -> StrategyCertificate {
     let start = Instant::now();
     let n = field.n;
     let w: Vec<Interval> = problem.disturbances.channels.iter().map(|c| Interval::new(-c.bound, c.bound)).collect();
@@ -388,11 +393,7 @@ fn find_witness(problem: &Problem, s: &NamedStrategy, claim: Claim, found: &Sear
         let upper: Vec<f64> = b.bounds.iter().map(|v| v.hi).collect();
         states.extend(witness::box_points(&lower, &upper, 4, &mut rng).into_iter().filter(|x| l2(x) <= o.radius));
     }
-    let c = witness::Candidates {
-        states,
-        parameters: witness::parameter_points(problem),
-        disturbances: witness::disturbance_points(problem),
-    };
+    let c = witness::Candidates { states, parameters: witness::parameter_points(problem), disturbances: witness::disturbance_points(problem) };
     witness::search(problem, s, claim, &c, net)
 }
 
@@ -425,9 +426,7 @@ fn origin_note(s: &NamedStrategy, field: &Field, claim: Claim) -> String {
              needs f(0, kappa(0), 0, eta) = 0 and no disturbance)"
             .into(),
         (Claim::Deviation { .. }, true) => "the hold is bounded at x_k = 0: boxes at the origin are enclosed like any other".into(),
-        (Claim::Deviation { .. }, false) => {
-            "the hold is unbounded at x_k = 0 (h(0) = inf): boxes containing the origin are not proved".into()
-        }
+        (Claim::Deviation { .. }, false) => "the hold is unbounded at x_k = 0 (h(0) = inf): boxes containing the origin are not proved".into(),
     }
 }
 

@@ -129,9 +129,9 @@ impl Network {
             return Ok(());
         }
         match self.timeout {
-            None if self.losses > 0 => Err(CertifyError::Timeout(
-                "`network.timeout` is needed with losses: the sensor samples again only when it expires".into(),
-            )),
+            None if self.losses > 0 => {
+                Err(CertifyError::Timeout("`network.timeout` is needed with losses: the sensor samples again only when it expires".into()))
+            }
             Some(t) if t < self.delay => Err(CertifyError::Timeout(format!(
                 "`network.timeout` = {t} s is below the delay bound {} s: a sample may then be taken before the previous \
                  packet arrives, which the proof does not model",

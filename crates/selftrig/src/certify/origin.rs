@@ -79,11 +79,16 @@ fn faces(b: &[Interval]) -> Vec<Vec<Interval>> {
                         Interval::new(at(k), if k + 1 == FACE_CUTS { bj.hi } else { at(k + 1) })
                     })
                     .collect();
-                pieces = pieces.into_iter().flat_map(|z| cuts.iter().map(move |c| {
-                    let mut z = z.clone();
-                    z[j] = *c;
-                    z
-                })).collect();
+                pieces = pieces
+                    .into_iter()
+                    .flat_map(|z| {
+                        cuts.iter().map(move |c| {
+                            let mut z = z.clone();
+                            z[j] = *c;
+                            z
+                        })
+                    })
+                    .collect();
             }
             out.extend(pieces);
         }

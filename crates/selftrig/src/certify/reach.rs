@@ -57,10 +57,7 @@ impl Reach {
 /// `boxes` grouped in order into at most `pieces` hulls.
 fn hulls(boxes: Vec<Vec<Interval>>, pieces: usize) -> Vec<Vec<Interval>> {
     let per = boxes.len().div_ceil(pieces).max(1);
-    boxes
-        .chunks(per)
-        .map(|c| c.iter().skip(1).fold(c[0].clone(), |h, b| h.iter().zip(b).map(|(a, b)| a.hull(*b)).collect()))
-        .collect()
+    boxes.chunks(per).map(|c| c.iter().skip(1).fold(c[0].clone(), |h, b| h.iter().zip(b).map(|(a, b)| a.hull(*b)).collect())).collect()
 }
 
 #[cfg(test)]

@@ -68,7 +68,15 @@ fn corners(ranges: &[[f64; 2]]) -> Vec<Vec<f64>> {
             ranges
                 .iter()
                 .enumerate()
-                .map(|(i, r)| if i >= k { 0.5 * (r[0] + r[1]) } else if bits >> i & 1 == 0 { r[0] } else { r[1] })
+                .map(|(i, r)| {
+                    if i >= k {
+                        0.5 * (r[0] + r[1])
+                    } else if bits >> i & 1 == 0 {
+                        r[0]
+                    } else {
+                        r[1]
+                    }
+                })
                 .collect()
         })
         .collect()
@@ -122,14 +130,24 @@ fn link_of(problem: &Problem, n: &Network) -> sim::network::Network {
 /// One hold interval from `x_k` on the plant with parameters `p` and constant disturbance `w`
 /// (`(x, p, w)`): the run's horizon is the strategy's own `h(x_k)` (of `q(x_k)` on a network,
 /// then until that sample's input is replaced), so the run is that interval.
-pub(crate) fn simulate(problem: &Problem, s: &NamedStrategy, claim: Claim, (x, p, w): (&[f64], &[f64], &[f64]), link: Option<&sim::network::Network>) -> Option<Witness> {
+pub(crate) fn simulate(
+    problem: &Problem,
+    s: &NamedStrategy,
+    claim: Claim,
+    (x, p, w): (&[f64], &[f64], &[f64]),
+    link: Option<&sim::network::Network>,
+) -> Option<Witness> {
     let h = match link {
         Some(l) => {
             let mut q = x.to_vec();
             l.quantize(x, &mut q);
             let h = super::hold_of(problem, s, &q)?;
             let d = l.delay_bound();
-            if l.sampler == sim::network::SamplerSite::Controller { h.max(2.0 * d) + d } else { h + d }
+            if l.sampler == sim::network::SamplerSite::Controller {
+                h.max(2.0 * d) + d
+            } else {
+                h + d
+            }
         }
         None => super::hold_of(problem, s, x)?,
     };

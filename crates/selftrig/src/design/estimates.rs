@@ -232,9 +232,8 @@ pub fn iss_constants(model: &Model, dist: &Disturbances, radius: f64, samples: u
     for _ in 0..4 {
         etas.push(model.parameters.iter().map(|p| p.range[0] + rng.uniform() * (p.range[1] - p.range[0])).collect());
     }
-    let ws: Vec<Vec<f64>> = (0..1usize << nw)
-        .map(|c| (0..nw).map(|j| if (c >> j) & 1 == 1 { dist.channels[j].bound } else { -dist.channels[j].bound }).collect())
-        .collect();
+    let ws: Vec<Vec<f64>> =
+        (0..1usize << nw).map(|c| (0..nw).map(|j| if (c >> j) & 1 == 1 { dist.channels[j].bound } else { -dist.channels[j].bound }).collect()).collect();
     let ws = if ws.is_empty() { vec![Vec::new()] } else { ws };
     let (mut l, mut wmax) = (0.0f64, 0.0f64);
     let mut z = vec![0.0; n + m + nw + np];
@@ -276,7 +275,6 @@ pub fn iss_constants(model: &Model, dist: &Disturbances, radius: f64, samples: u
     }
     IssConstants { l, w: wmax, samples: pts.len() }
 }
-
 
 /// A simulation estimate of `M2` of Lemma 1 ([`disturbance_gain`]).
 #[derive(Debug, Clone, PartialEq)]

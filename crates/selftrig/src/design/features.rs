@@ -41,14 +41,7 @@ pub fn covered_model(problem: &Problem) -> Model {
 /// The parameters whose box [`covered_model`] widened, with the box: `(name, range)`.
 pub fn widened_ranges(problem: &Problem) -> Vec<(String, [f64; 2])> {
     let covered = covered_model(problem);
-    problem
-        .model
-        .parameters
-        .iter()
-        .zip(&covered.parameters)
-        .filter(|(p, c)| p.range != c.range)
-        .map(|(_, c)| (c.name.clone(), c.range))
-        .collect()
+    problem.model.parameters.iter().zip(&covered.parameters).filter(|(p, c)| p.range != c.range).map(|(_, c)| (c.name.clone(), c.range)).collect()
 }
 
 /// A feature of the scenario that a design command does not model, refused with its key.

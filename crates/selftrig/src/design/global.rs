@@ -195,10 +195,7 @@ impl GlobalLipschitz {
 }
 
 fn check_grid(radii: &[f64]) -> Result<(), GlobalError> {
-    let ok = !radii.is_empty()
-        && radii.len() <= MAX_RADII
-        && radii.iter().all(|r| r.is_finite() && *r > 0.0)
-        && radii.windows(2).all(|w| w[0] < w[1]);
+    let ok = !radii.is_empty() && radii.len() <= MAX_RADII && radii.iter().all(|r| r.is_finite() && *r > 0.0) && radii.windows(2).all(|w| w[0] < w[1]);
     if ok {
         Ok(())
     } else {

@@ -56,7 +56,6 @@ pub fn homogeneity_alpha(model: &Model) -> Result<f64, ClosedLoopError> {
     Ok(top.saturating_sub(1) as f64)
 }
 
-
 /// An error of another module kept as the cause of a design error.
 pub type Cause = Arc<dyn std::error::Error + Send + Sync>;
 
@@ -254,7 +253,9 @@ pub enum CertificateProblem {
         needed: [f64; 2],
     },
     /// It has no range for a parameter of the scenario (`variables`, `parameter_ranges`).
-    #[error("`model.parameters.{name}`: the certificate has no range of {name} (its `variables` and `parameter_ranges`); run `selftrig lyapunov` on this scenario")]
+    #[error(
+        "`model.parameters.{name}`: the certificate has no range of {name} (its `variables` and `parameter_ranges`); run `selftrig lyapunov` on this scenario"
+    )]
     NoParameter {
         /// The parameter.
         name: String,
@@ -296,9 +297,8 @@ pub fn certificate_m1(problem: &Problem, path: &Path, radius: f64) -> Result<f64
 /// a time-varying parameter.
 fn certificate_covers(problem: &Problem, v: &serde_json::Value) -> Result<(), CertificateProblem> {
     let names: Vec<&str> = v["variables"].as_array().map_or_else(Vec::new, |a| a.iter().filter_map(|n| n.as_str()).collect());
-    let ranges: Vec<[f64; 2]> = v["parameter_ranges"]
-        .as_array()
-        .map_or_else(Vec::new, |a| a.iter().filter_map(|r| Some([r[0].as_f64()?, r[1].as_f64()?])).collect());
+    let ranges: Vec<[f64; 2]> =
+        v["parameter_ranges"].as_array().map_or_else(Vec::new, |a| a.iter().filter_map(|r| Some([r[0].as_f64()?, r[1].as_f64()?])).collect());
     for p in &covered_model(problem).parameters {
         let Some(j) = names.iter().position(|n| *n == p.name).filter(|&j| j < ranges.len()) else {
             return Err(CertificateProblem::NoParameter { name: p.name.clone() });
@@ -427,8 +427,7 @@ fn robust_design(s: &NamedStrategy, u: &Universal, constants: Constants, x0max: 
     let h_min = u.h_min(m1, m2, wbar, x0max);
     let (value, satisfied, argmax, nu2_required) = match constants.delta {
         Some(d) => {
-            let rule = TuningRule::new(l, m1, m2, d.value, wbar)
-                .map_err(|source| DesignError::StrategyRule { strategy: s.name.clone(), source })?;
+            let rule = TuningRule::new(l, m1, m2, d.value, wbar).map_err(|source| DesignError::StrategyRule { strategy: s.name.clone(), source })?;
             let c = rule.check(u);
             let at = match c.argmax {
                 Argmax::At(r) => Some(r),

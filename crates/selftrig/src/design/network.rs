@@ -150,9 +150,7 @@ pub fn check_modelled(p: &Problem, at: Option<f64>, losses: u32) -> Result<(), D
 /// Theorem 3's rule (`design --global`, `tune --global`).
 pub fn check_global(p: &Problem) -> Result<(), DesignError> {
     match &p.network {
-        Some(n) if n.quantizer.is_some() || n.delay_bound() > 0.0 || n.max_consecutive() != Some(0) => {
-            Err(Unmodelled::GlobalNetwork.into())
-        }
+        Some(n) if n.quantizer.is_some() || n.delay_bound() > 0.0 || n.max_consecutive() != Some(0) => Err(Unmodelled::GlobalNetwork.into()),
         _ => Ok(()),
     }
 }

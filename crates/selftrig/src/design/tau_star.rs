@@ -42,14 +42,7 @@ pub struct TauStar {
 /// radius` (`x_k = y / w`; rays with smaller `w` lie outside the design region). By
 /// homogeneity the nominal event time scales as `(1 + |x_k|^2)^(-alpha/2)` along these rays,
 /// so the bound is `min T(x_k) (1 + |x_k|^2)^(alpha/2)`.
-pub fn tau_star<S: System>(
-    sim: &Simulator<'_, S>,
-    rule: &EventRule,
-    alpha: f64,
-    radius: f64,
-    count: usize,
-    cap: f64,
-) -> Result<TauStar, TauStarError> {
+pub fn tau_star<S: System>(sim: &Simulator<'_, S>, rule: &EventRule, alpha: f64, radius: f64, count: usize, cap: f64) -> Result<TauStar, TauStarError> {
     let n = sim.system.dims().n;
     let w_min = 1.0 / (1.0 + radius * radius).sqrt();
     let mut best = TauStar { value: f64::INFINITY, at: Vec::new(), points: 0 };

@@ -2,8 +2,8 @@
 //! [`super::constants`] decides.
 
 use super::{certificate_m1, constants, largest_x0, Constant, DesignError};
-use selftrig_sampler::TuningRule;
 use crate::scenario::{NamedStrategy, Problem, StrategyKind};
+use selftrig_sampler::TuningRule;
 use serde::Serialize;
 use std::path::Path;
 

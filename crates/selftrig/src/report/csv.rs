@@ -109,16 +109,7 @@ pub fn summary_csv(results: &[StrategyRuns]) -> String {
     let packets = with_packets(results);
     let mut header = vec!["strategy".to_string(), "kind".to_string()];
     header.extend(parameter_names(results));
-    header.extend([
-        "cost_mean",
-        "updates_mean",
-        "mean_interval",
-        "min_interval",
-        "max_interval",
-        "max_deviation",
-        "ok",
-        "runs",
-    ].map(String::from));
+    header.extend(["cost_mean", "updates_mean", "mean_interval", "min_interval", "max_interval", "max_deviation", "ok", "runs"].map(String::from));
     if fallback {
         header.push("fallback_updates".to_string());
     }
@@ -163,9 +154,7 @@ pub fn runs_csv(results: &[StrategyRuns], states: &[String]) -> String {
     header.extend(parameter_names(results));
     header.push("run".to_string());
     header.extend(states.iter().map(|s| format!("{s}_0")));
-    header.extend(
-        ["cost", "updates", "mean_interval", "min_interval", "max_interval", "max_deviation"].map(String::from),
-    );
+    header.extend(["cost", "updates", "mean_interval", "min_interval", "max_interval", "max_deviation"].map(String::from));
     header.extend(states.iter().map(|s| format!("{s}_final")));
     header.extend(["status", "t_end"].map(String::from));
     if fallback {
@@ -183,14 +172,7 @@ pub fn runs_csv(results: &[StrategyRuns], states: &[String]) -> String {
             row.extend(s.case.1.iter().map(|(_, v)| sci(*v)));
             row.push(i.to_string());
             row.extend(r.x0.iter().copied().map(sci));
-            row.extend([
-                sci(r.cost),
-                r.updates.to_string(),
-                sci_opt(r.mean_interval),
-                sci_opt(r.min_interval),
-                sci_opt(r.max_interval),
-                sci(r.max_deviation),
-            ]);
+            row.extend([sci(r.cost), r.updates.to_string(), sci_opt(r.mean_interval), sci_opt(r.min_interval), sci_opt(r.max_interval), sci(r.max_deviation)]);
             row.extend(r.final_state.iter().copied().map(sci));
             row.extend([r.status.word().to_string(), sci(r.t_end)]);
             if fallback {
@@ -260,10 +242,7 @@ mod tests {
             vec!["carriage\rreturn", "4"],
             vec![" plain ", "5"],
         ]);
-        assert_eq!(
-            text,
-            "name,value\n\"robust, tight\",1\n\"say \"\"hi\"\"\",2\n\"two\nlines\",3\n\"carriage\rreturn\",4\n plain ,5\n"
-        );
+        assert_eq!(text, "name,value\n\"robust, tight\",1\n\"say \"\"hi\"\"\",2\n\"two\nlines\",3\n\"carriage\rreturn\",4\n plain ,5\n");
     }
 
     #[test]

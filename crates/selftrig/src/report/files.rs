@@ -481,8 +481,12 @@ impl RunFiles {
     /// not keep, and a shard writes only `runs.jsonl`: neither combines with them.
     fn check(&self) -> Result<(), WriteError> {
         match (self.trajectories, self.resume, self.shard) {
-            (true, true, _) => Err(WriteError::Unsupported { what: "--resume with --trajectories: the trajectories of the runs before the interrupt were not kept; run again without --resume" }),
-            (true, _, Some(_)) => Err(WriteError::Unsupported { what: "--shard with --trajectories: a shard writes only runs.jsonl; run the trajectories you want without --shard" }),
+            (true, true, _) => Err(WriteError::Unsupported {
+                what: "--resume with --trajectories: the trajectories of the runs before the interrupt were not kept; run again without --resume",
+            }),
+            (true, _, Some(_)) => Err(WriteError::Unsupported {
+                what: "--shard with --trajectories: a shard writes only runs.jsonl; run the trajectories you want without --shard",
+            }),
             _ => Ok(()),
         }
     }

@@ -135,9 +135,7 @@ impl StatusDetail {
         match s {
             Status::Ok => None,
             Status::Diverged { t, reason } => Some(StatusDetail { reason: reason.clone(), t: *t }),
-            Status::Zeno { t, reason } | Status::Failed { t, reason } => {
-                Some(StatusDetail { reason: Some(reason.to_string()), t: *t })
-            }
+            Status::Zeno { t, reason } | Status::Failed { t, reason } => Some(StatusDetail { reason: Some(reason.to_string()), t: *t }),
         }
     }
 }

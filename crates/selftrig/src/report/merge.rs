@@ -120,7 +120,13 @@ fn check_shards(mut shards: Vec<Journaled>) -> Result<Vec<Journaled>, MergeError
         }
         let foreign = |what: String| MergeError::Foreign { path: s.path.clone(), first: first_path.clone(), what };
         if h.fingerprint != fp {
-            return Err(foreign(format!("scenario `{}` of selftrig {}, fingerprints {} and {}", h.scenario, h.version, &h.fingerprint[..12.min(h.fingerprint.len())], &fp[..12.min(fp.len())])));
+            return Err(foreign(format!(
+                "scenario `{}` of selftrig {}, fingerprints {} and {}",
+                h.scenario,
+                h.version,
+                &h.fingerprint[..12.min(h.fingerprint.len())],
+                &fp[..12.min(fp.len())]
+            )));
         }
         if h.shard_or_whole().count != count {
             return Err(foreign(format!("cut into {} shards, not {count}", h.shard_or_whole().count)));

@@ -149,10 +149,7 @@ fn load(path: &Path, max_rows: usize) -> Result<Table, ReadError> {
 impl Table {
     /// The index of the column `name`.
     fn column(&self, name: &str) -> Result<usize, ReadError> {
-        self.header
-            .iter()
-            .position(|h| h == name)
-            .ok_or_else(|| csv_error(&self.path, 1, Some(name), "no such column in the header"))
+        self.header.iter().position(|h| h == name).ok_or_else(|| csv_error(&self.path, 1, Some(name), "no such column in the header"))
     }
 
     /// The field `c` of row `r` as a number; `None` for an empty field.
@@ -162,10 +159,7 @@ impl Table {
         if field.is_empty() {
             return Ok(None);
         }
-        field
-            .parse()
-            .map(Some)
-            .map_err(|_| csv_error(&self.path, *line, Some(&self.header[c]), format!("`{field}` is not a number")))
+        field.parse().map(Some).map_err(|_| csv_error(&self.path, *line, Some(&self.header[c]), format!("`{field}` is not a number")))
     }
 
     /// Every field of every row as a number, row-major.
@@ -186,14 +180,11 @@ impl Table {
 /// ignored.
 pub fn parse_summary(text: &str, path: &Path) -> Result<Vec<SummaryRow>, ReadError> {
     let t = read_table(path, text.as_bytes(), usize::MAX)?;
-    let (name, kind, cost, interval, runs) =
-        (t.column("strategy")?, t.column("kind")?, t.column("cost_mean")?, t.column("mean_interval")?, t.column("runs")?);
+    let (name, kind, cost, interval, runs) = (t.column("strategy")?, t.column("kind")?, t.column("cost_mean")?, t.column("mean_interval")?, t.column("runs")?);
     let mut out: Vec<SummaryRow> = Vec::new();
     for (r, (line, rec)) in t.rows.iter().enumerate() {
         let field = |c: usize| rec.get(c).unwrap_or("").to_string();
-        let count = field(runs)
-            .parse()
-            .map_err(|_| csv_error(path, *line, Some("runs"), format!("`{}` is not a count of runs", field(runs))))?;
+        let count = field(runs).parse().map_err(|_| csv_error(path, *line, Some("runs"), format!("`{}` is not a count of runs", field(runs))))?;
         let row = SummaryRow { name: field(name), kind: field(kind), cost_mean: t.number(r, cost)?, mean_interval: t.number(r, interval)?, runs: count };
         let stem = |i: usize, name: &str| super::files::file_stem(name, i);
         if let Some((_, other)) = out.iter().enumerate().find(|(i, o)| stem(*i, &o.name) == stem(r, &row.name)) {
@@ -284,10 +275,7 @@ impl RunData {
     /// (the first runs of the same strategies, recorded with a grid).
     pub fn from_runs(states: &[String], results: &[StrategyRuns], recorded: Vec<StrategyRuns>) -> Result<RunData, ReadError> {
         let summary = parse_summary(&super::summary_csv(results), Path::new("summary.csv"))?;
-        let traces = recorded
-            .into_iter()
-            .map(|s| s.samples.into_iter().zip(s.grids).map(|(samples, grid)| Trace { samples, grid }).collect())
-            .collect();
+        let traces = recorded.into_iter().map(|s| s.samples.into_iter().zip(s.grids).map(|(samples, grid)| Trace { samples, grid }).collect()).collect();
         Ok(RunData { states: states.to_vec(), summary, traces })
     }
 }

@@ -375,8 +375,7 @@ pub fn read_text(text: &[u8], path: &Path) -> Result<Journaled, RecordError> {
     let complete = text.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
     let mut lines = text[..complete].split(|&b| b == b'\n');
     let first = lines.next().filter(|l| !l.is_empty()).ok_or_else(|| RecordError::Empty { path: path.to_path_buf() })?;
-    let header: Header =
-        serde_json::from_slice(first).map_err(|e| corrupt(1, format!("not the header of a runs.jsonl ({e})")))?;
+    let header: Header = serde_json::from_slice(first).map_err(|e| corrupt(1, format!("not the header of a runs.jsonl ({e})")))?;
     if header.format != FORMAT {
         return Err(corrupt(1, format!("format `{}`, this program reads `{FORMAT}`", selftrig_expr::excerpt(&header.format))));
     }
@@ -417,12 +416,18 @@ impl Journaled {
             return foreign(format!("selftrig {} (this is {}): run them again with this version", h.version, expected.version));
         }
         if h.fingerprint != expected.fingerprint && h.source == expected.source && h.files != expected.files {
-            let names: std::collections::BTreeSet<&str> = h.files.keys().chain(expected.files.keys()).filter(|n| h.files.get(*n) != expected.files.get(*n)).map(String::as_str).collect();
+            let names: std::collections::BTreeSet<&str> =
+                h.files.keys().chain(expected.files.keys()).filter(|n| h.files.get(*n) != expected.files.get(*n)).map(String::as_str).collect();
             let names: Vec<&str> = names.into_iter().collect();
             return foreign(format!("the same scenario text with other contents of the files it reads ({}): they were edited since", names.join(", ")));
         }
         if h.fingerprint != expected.fingerprint {
-            return foreign(format!("another scenario (`{}`, fingerprint {}, not {})", h.scenario, &h.fingerprint[..h.fingerprint.len().min(12)], &expected.fingerprint[..12]));
+            return foreign(format!(
+                "another scenario (`{}`, fingerprint {}, not {})",
+                h.scenario,
+                &h.fingerprint[..h.fingerprint.len().min(12)],
+                &expected.fingerprint[..12]
+            ));
         }
         if h.shard != expected.shard || h.range != expected.range {
             let of = |s: Option<Shard>| s.map_or("the whole batch".to_string(), |s| format!("shard {s}"));
@@ -447,7 +452,10 @@ impl Journaled {
             let job = Job::of(problem, index);
             let want = &problem.initial_conditions[job.run];
             if bits(&r.x0) != bits(want) {
-                let reason = format!("job {index} (strategy `{}`, case {}, initial condition {}) has x0 = {:?}, not the scenario's {:?}", problem.strategies[job.strategy].name, job.case, job.run, r.x0, want);
+                let reason = format!(
+                    "job {index} (strategy `{}`, case {}, initial condition {}) has x0 = {:?}, not the scenario's {:?}",
+                    problem.strategies[job.strategy].name, job.case, job.run, r.x0, want
+                );
                 return Err(RecordError::Corrupt { path: self.path.clone(), line, reason });
             }
         }

@@ -12,8 +12,7 @@ fn fmt_mean(v: Option<f64>, digits: usize) -> String {
 }
 
 /// The line under the table when some run did not end `ok`: what the means are over.
-pub const MEANS_NOTE: &str =
-    "J mean, mean h, updates: means over the runs that ended ok (column ok; - if none); min h, max h, max |x_k-x|: over all runs";
+pub const MEANS_NOTE: &str = "J mean, mean h, updates: means over the runs that ended ok (column ok; - if none); min h, max h, max |x_k-x|: over all runs";
 
 /// The cells of one strategy's row (with the column `fallback` when `with_fallback`, the
 /// packet columns when `with_packets`).

@@ -3,14 +3,12 @@
 //! file's structure.
 
 use super::error::Ctx;
+use super::files::Files;
+use super::raw::{NumOrExpr, RawController, RawDisturbance, RawInitial, RawModel, RawParameter, RawRegion, RawScenario, RawSimulation, RawStrategy};
 use super::sweep::{sweep, SweepEnv};
-use super::raw::{
-    NumOrExpr, RawController, RawDisturbance, RawInitial, RawModel, RawParameter, RawRegion, RawScenario,
-    RawSimulation, RawStrategy,
-};
 use super::{
-    NamedStrategy, Problem, ScenarioError, StrategyConstants, StrategyKind, Warning, DEFAULT_MAX_INITIAL_CONDITIONS,
-    MAX_INITIAL_CONDITIONS, MAX_INITIAL_NUMBERS, MAX_PARAMETERS, MAX_STRATEGIES,
+    NamedStrategy, Problem, ScenarioError, StrategyConstants, StrategyKind, Warning, DEFAULT_MAX_INITIAL_CONDITIONS, MAX_INITIAL_CONDITIONS,
+    MAX_INITIAL_NUMBERS, MAX_PARAMETERS, MAX_STRATEGIES,
 };
 use crate::model::{Channel, Disturbances, Model, Parameter, Segment};
 use crate::sampling::{ball_points, sphere_points};
@@ -23,7 +21,6 @@ use selftrig_expr::Program;
 use selftrig_sampler::{Homogeneous, IssGronwall, Lebesgue, Universal};
 use std::collections::BTreeMap;
 use std::ops::Range;
-use super::files::Files;
 use std::sync::Arc;
 use toml::Spanned;
 
@@ -94,7 +91,14 @@ fn compile(ctx: &Ctx, key: &str, e: &Spanned<String>, vars: &[String], what: &st
 }
 
 /// One expression per name of `names`, compiled over `vars`; `key` is the list's key.
-fn expressions(ctx: &Ctx, key: &str, list: &Spanned<Vec<Spanned<String>>>, per: (&str, usize), vars: &[String], what: &str) -> Result<Vec<Program>, ScenarioError> {
+fn expressions(
+    ctx: &Ctx,
+    key: &str,
+    list: &Spanned<Vec<Spanned<String>>>,
+    per: (&str, usize),
+    vars: &[String],
+    what: &str,
+) -> Result<Vec<Program>, ScenarioError> {
     let exprs = list.get_ref();
     if exprs.len() != per.1 {
         return Err(ctx.err(key, Some(list.span()), format!("expected {} expressions (one per {}), got {}", per.1, per.0, exprs.len())));
@@ -167,7 +171,11 @@ fn parameters(ctx: &Ctx, raw: &BTreeMap<String, Spanned<RawParameter>>, seen: &m
             return Err(ctx.err(key, Some(p.span()), format!("`{pname}` is a function or constant name and cannot be a parameter")));
         }
         if out.len() == MAX_PARAMETERS {
-            return Err(ctx.err(key, Some(p.span()), format!("more than {MAX_PARAMETERS} parameters (design and verify simulate every corner of the parameter range, 2^n of them)")));
+            return Err(ctx.err(
+                key,
+                Some(p.span()),
+                format!("more than {MAX_PARAMETERS} parameters (design and verify simulate every corner of the parameter range, 2^n of them)"),
+            ));
         }
         if seen.contains(pname) {
             return Err(ctx.err(key, Some(p.span()), format!("the name `{pname}` is declared twice")));
@@ -193,11 +201,7 @@ fn parameter(ctx: &Ctx, key: &str, name: &str, rp: &RawParameter) -> Result<Para
         Some(r) => {
             let v = r.get_ref();
             if v.len() != 2 || !(v[0].is_finite() && v[1].is_finite()) || v[0] > v[1] {
-                return Err(ctx.err(
-                    format!("{key}.range"),
-                    Some(r.span()),
-                    format!("must be two finite numbers [lo, hi] with lo <= hi, got {v:?}"),
-                ));
+                return Err(ctx.err(format!("{key}.range"), Some(r.span()), format!("must be two finite numbers [lo, hi] with lo <= hi, got {v:?}")));
             }
             if !(v[0] <= nominal && nominal <= v[1]) {
                 return Err(ctx.err(
@@ -360,7 +364,10 @@ fn check_count(ctx: &Ctx, raw: &Spanned<RawInitial>, n: usize) -> Result<(), Sce
         }
     };
     let mut total = ri.points.as_ref().map_or(0, |p| p.get_ref().len() as u64);
-    let sets = [("sphere", ri.sphere.as_ref().map(|s| (s.span(), s.get_ref().radius, s.get_ref().count))), ("ball", ri.ball.as_ref().map(|b| (b.span(), b.get_ref().radius, b.get_ref().count)))];
+    let sets = [
+        ("sphere", ri.sphere.as_ref().map(|s| (s.span(), s.get_ref().radius, s.get_ref().count))),
+        ("ball", ri.ball.as_ref().map(|b| (b.span(), b.get_ref().radius, b.get_ref().count))),
+    ];
     for (name, set) in sets {
         let Some((span, radius, count)) = set else { continue };
         let key = format!("initial_conditions.{name}");
@@ -369,7 +376,11 @@ fn check_count(ctx: &Ctx, raw: &Spanned<RawInitial>, n: usize) -> Result<(), Sce
         }
         total = total.saturating_add(count as u64);
         if total > limit {
-            let raise = if limit < MAX_INITIAL_CONDITIONS { format!("; `max_count = N` in [initial_conditions] raises the limit, up to {MAX_INITIAL_CONDITIONS}") } else { String::new() };
+            let raise = if limit < MAX_INITIAL_CONDITIONS {
+                format!("; `max_count = N` in [initial_conditions] raises the limit, up to {MAX_INITIAL_CONDITIONS}")
+            } else {
+                String::new()
+            };
             return Err(ctx.err(format!("{key}.count"), Some(span), format!("{total} initial conditions in all, more than the limit of {limit}{raise}")));
         }
     }
@@ -417,7 +428,11 @@ fn strategies(ctx: &Ctx, raw: &[Spanned<RawStrategy>], env: &StrategyEnv) -> Res
     }
     if raw.len() > MAX_STRATEGIES {
         let s = &raw[MAX_STRATEGIES];
-        return Err(ctx.err(format!("strategy[{MAX_STRATEGIES}]"), Some(s.span()), format!("{} strategies, more than the limit of {MAX_STRATEGIES}", raw.len())));
+        return Err(ctx.err(
+            format!("strategy[{MAX_STRATEGIES}]"),
+            Some(s.span()),
+            format!("{} strategies, more than the limit of {MAX_STRATEGIES}", raw.len()),
+        ));
     }
     let mut out: Vec<NamedStrategy> = Vec::new();
     for (i, s) in raw.iter().enumerate() {
@@ -485,8 +500,7 @@ impl Converted {
 fn strategy(ctx: &Ctx, i: usize, s: &Spanned<RawStrategy>, env: &StrategyEnv) -> Result<NamedStrategy, ScenarioError> {
     let r = s.get_ref();
     let base = format!("strategy[{i}]");
-    let kind: StrategyKind =
-        r.kind.get_ref().parse().map_err(|e: super::kinds::UnknownKind| ctx.err(format!("{base}.kind"), Some(r.kind.span()), e))?;
+    let kind: StrategyKind = r.kind.get_ref().parse().map_err(|e: super::kinds::UnknownKind| ctx.err(format!("{base}.kind"), Some(r.kind.span()), e))?;
     let allowed = kind.keys();
     for (k, span) in r.present_keys() {
         if let Some(span) = span {
@@ -597,9 +611,7 @@ fn gamma_names(e: &Entry, key: &str, g: &Spanned<String>) -> Result<(), Scenario
     let declared = model.states.iter().map(|n| ("state", n)).chain(model.parameters.iter().map(|p| ("parameter", &p.name)));
     for (what, name) in declared {
         if let Some(s) = model.states.iter().find(|s| format!("{s}_k") == *name) {
-            let msg = format!(
-                "a {what} is named `{name}`, which in `{key}` means the state `{s}` at the last sample: rename the {what}"
-            );
+            let msg = format!("a {what} is named `{name}`, which in `{key}` means the state `{s}` at the last sample: rename the {what}");
             return Err(e.ctx.err(e.key(key), Some(g.span()), msg));
         }
     }
@@ -802,9 +814,7 @@ fn lebesgue_stc(e: &Entry) -> Result<Converted, ScenarioError> {
     let delta = e.positive("delta", &r.delta)?;
     let m2 = match &r.m2 {
         Some(v) => nonneg(e.ctx, &e.key("M2"), v)?,
-        None if wbar > 0.0 => {
-            return Err(e.ctx.err(e.key("M2"), Some(e.s.span()), format!("the disturbances have wbar = {wbar}: give `M2`")))
-        }
+        None if wbar > 0.0 => return Err(e.ctx.err(e.key("M2"), Some(e.s.span()), format!("the disturbances have wbar = {wbar}: give `M2`"))),
         None => 0.0,
     };
     let lb = Lebesgue::new(l, m1, m2, delta, wbar).map_err(|err| e.err(err))?;
@@ -860,7 +870,12 @@ fn inline_regions(e: &Entry, g: &Spanned<Vec<Spanned<RawRegion>>>) -> Result<Reg
         .iter()
         .map(|b| {
             let b = b.get_ref();
-            Region { lower: b.lower.get_ref().clone(), upper: b.upper.get_ref().clone(), tau_lo: *b.tau_lo.get_ref(), tau_hi: b.tau_hi.as_ref().map(|t| *t.get_ref()) }
+            Region {
+                lower: b.lower.get_ref().clone(),
+                upper: b.upper.get_ref().clone(),
+                tau_lo: *b.tau_lo.get_ref(),
+                tau_hi: b.tau_hi.as_ref().map(|t| *t.get_ref()),
+            }
         })
         .collect();
     let rule = e.r().rule.as_ref().map_or_else(String::new, |r| r.get_ref().clone());

@@ -53,12 +53,7 @@ impl Ctx<'_> {
 
     /// An error at `key`, positioned at the start of `span` when given.
     pub(super) fn err(&self, key: impl Into<String>, span: Option<Range<usize>>, message: impl fmt::Display) -> ScenarioError {
-        ScenarioError {
-            file: self.file.to_string(),
-            key: key.into(),
-            position: span.map(|s| self.line_col(s.start)),
-            message: bounded(message.to_string()),
-        }
+        ScenarioError { file: self.file.to_string(), key: key.into(), position: span.map(|s| self.line_col(s.start)), message: bounded(message.to_string()) }
     }
 
     /// An expression error: position inside the string literal at `span`.
@@ -186,8 +181,14 @@ mod tests {
     #[test]
     fn integers_out_of_range_say_the_range() {
         let m = |s: &str| integer_out_of_range(s);
-        assert_eq!(m("invalid value: integer `18446744073709551615`, expected i64").as_deref(), Some("integer 18446744073709551615 is out of range: at most 9223372036854775807"));
-        assert_eq!(m("invalid type: integer `-99999999999999999999` as i128, expected i64").as_deref(), Some("integer -99999999999999999999 is out of range: at least -9223372036854775808"));
+        assert_eq!(
+            m("invalid value: integer `18446744073709551615`, expected i64").as_deref(),
+            Some("integer 18446744073709551615 is out of range: at most 9223372036854775807")
+        );
+        assert_eq!(
+            m("invalid type: integer `-99999999999999999999` as i128, expected i64").as_deref(),
+            Some("integer -99999999999999999999 is out of range: at least -9223372036854775808")
+        );
         assert_eq!(m("invalid value: integer `-1`, expected u64").as_deref(), Some("integer -1 is out of range: at least 0"));
         let huge = format!("invalid type: integer `{}` as i128, expected u64", "9".repeat(50));
         assert_eq!(m(&huge), Some(format!("integer {} is out of range: at most 18446744073709551615", "9".repeat(50))));

@@ -15,8 +15,8 @@ mod sweep;
 mod warning;
 
 pub use error::ScenarioError;
-pub use warning::{Warning, LOOSE_TOLERANCE};
 pub use kinds::{StrategyKind, UnknownKind};
+pub use warning::{Warning, LOOSE_TOLERANCE};
 
 use crate::model::{Disturbances, Model};
 use crate::sim::Settings;
@@ -138,13 +138,7 @@ impl Problem {
     /// The simulator of this problem with the plant's parameters `actual` (a case of the
     /// sweep, [`Problem::actual_of`]).
     pub fn simulator_with<'a>(&'a self, actual: &'a [f64]) -> crate::sim::Simulator<'a, Model> {
-        crate::sim::Simulator {
-            system: &self.model,
-            disturbances: &self.disturbances,
-            actual,
-            nominal: &self.nominal,
-            settings: &self.settings,
-        }
+        crate::sim::Simulator { system: &self.model, disturbances: &self.disturbances, actual, nominal: &self.nominal, settings: &self.settings }
     }
 
     /// Parameter cases: those of `[sweep]`, or 1 without it.

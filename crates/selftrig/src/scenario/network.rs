@@ -120,7 +120,11 @@ fn delay(ctx: &Ctx, d: &Spanned<RawDelay>, horizon: f64) -> Result<Delay, Scenar
             let e = profile_enclosure(&program, horizon);
             let (lo, hi, t_end) = (g6(e.lo), g6(e.hi), g6(horizon));
             if !e.hi.is_finite() {
-                return Err(ctx.err("network.delay", Some(d.span()), format!("the delay profile is not bounded on [0, {t_end}] (its enclosure is [{lo}, {hi}])")));
+                return Err(ctx.err(
+                    "network.delay",
+                    Some(d.span()),
+                    format!("the delay profile is not bounded on [0, {t_end}] (its enclosure is [{lo}, {hi}])"),
+                ));
             }
             if let Some((t, v)) = e.negative_at {
                 let msg = format!("the delay profile is negative at t = {} (d = {}), within [0, {t_end}]", g6(t), g6(v));
@@ -152,10 +156,9 @@ fn dropout(ctx: &Ctx, d: &Spanned<RawDropout>) -> Result<Dropout, ScenarioError>
     };
     let max_consecutive = match &r.max_consecutive {
         None => None,
-        Some(m) => Some(
-            u32::try_from(*m.get_ref())
-                .map_err(|_| ctx.err("network.dropout.max_consecutive", Some(m.span()), format!("must be an integer from 0 to {}, got {}", u32::MAX, m.get_ref())))?,
-        ),
+        Some(m) => Some(u32::try_from(*m.get_ref()).map_err(|_| {
+            ctx.err("network.dropout.max_consecutive", Some(m.span()), format!("must be an integer from 0 to {}, got {}", u32::MAX, m.get_ref()))
+        })?),
     };
     if p.is_none() && max_consecutive.is_none() {
         return Err(ctx.err("network.dropout", Some(d.span()), "needs `p`, `max_consecutive` or both"));

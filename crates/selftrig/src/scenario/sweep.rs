@@ -131,7 +131,14 @@ fn expected(sampled: bool) -> &'static str {
 }
 
 /// One axis `name = value`: its parameter (declared, not time-varying) and its values.
-fn axis(ctx: &Ctx, name: &Spanned<String>, value: &Spanned<SweepValue>, model: &Model, sampled: bool, warnings: &mut Vec<Warning>) -> Result<Axis, ScenarioError> {
+fn axis(
+    ctx: &Ctx,
+    name: &Spanned<String>,
+    value: &Spanned<SweepValue>,
+    model: &Model,
+    sampled: bool,
+    warnings: &mut Vec<Warning>,
+) -> Result<Axis, ScenarioError> {
     let n = name.get_ref();
     let key = format!("sweep.{}", selftrig_expr::excerpt(n));
     let Some(parameter) = model.parameters.iter().position(|p| p.name == *n) else {
@@ -240,7 +247,9 @@ fn range(at: &AxisAt, entries: &[(Spanned<String>, Spanned<SweepItem>)], outside
         let slot = match k.get_ref().as_str() {
             "from" => &mut from,
             "to" => &mut to,
-            "count" if at.sampled => return Err(at.err(key, k.span(), "`count` does not apply with `samples`: each sample draws every swept parameter uniformly in [from, to]")),
+            "count" if at.sampled => {
+                return Err(at.err(key, k.span(), "`count` does not apply with `samples`: each sample draws every swept parameter uniformly in [from, to]"))
+            }
             "count" => {
                 count = Some(Given { value: grid_count(at.ctx, &key, v)?, key, span: v.span() });
                 continue;
@@ -301,9 +310,7 @@ fn shown(x: f64) -> String {
 /// conditions, against the initial-condition limit in force; computed from the counts alone
 /// (in `f64`, which cannot overflow for 16 axes of `i64` counts), before any case is made.
 fn count_cases(ctx: &Ctx, raw: &Spanned<RawSweep>, sampling: &Sampling, axes: &[Axis], env: &SweepEnv) -> Result<usize, ScenarioError> {
-    let names = |n: usize| -> Vec<String> {
-        axes[..n].iter().map(|a| format!("{}: {}", env.model.parameters[a.parameter].name, a.len())).collect()
-    };
+    let names = |n: usize| -> Vec<String> { axes[..n].iter().map(|a| format!("{}: {}", env.model.parameters[a.parameter].name, a.len())).collect() };
     let (cases, key, span) = match &sampling.samples {
         Some((n, span)) => {
             if *n > MAX_SWEEP_CASES as u64 {
@@ -332,7 +339,10 @@ fn count_cases(ctx: &Ctx, raw: &Spanned<RawSweep>, sampling: &Sampling, axes: &[
         };
         let msg = format!(
             "{} parameter cases x {} initial conditions = {} runs per strategy, more than the initial-condition limit of {}; {raise}",
-            shown(cases), env.initial_conditions, shown(cases * ics), env.ic_limit
+            shown(cases),
+            env.initial_conditions,
+            shown(cases * ics),
+            env.ic_limit
         );
         return Err(ctx.err(key, Some(span), msg));
     }

@@ -389,7 +389,13 @@ pub(crate) fn rule_check(rule: &EventRule, integ: &Dopri5, xk: &[f64], dev: Poly
             integ.dense_eval(at, &mut x);
             let e: f64 = xk.iter().zip(&x).map(|(a, b)| (a - b) * (a - b)).sum::<f64>().sqrt();
             let allowed = c * norm(&x);
-            let ratio = if allowed > 0.0 { e / allowed } else if e > 0.0 { f64::INFINITY } else { 0.0 };
+            let ratio = if allowed > 0.0 {
+                e / allowed
+            } else if e > 0.0 {
+                f64::INFINITY
+            } else {
+                0.0
+            };
             Some(RuleCheck { ratio, excess: e - allowed, t: t_of(at) })
         }
         EventRule::Lebesgue { delta } => {

@@ -6,8 +6,8 @@
 use crate::model::{Disturbances, System};
 use crate::sim::error::StepError;
 use crate::sim::events::{norm, EventSearch};
-use crate::sim::ode::{Dopri5, StepOutcome, Tolerances};
 use crate::sim::observe::{DenseStep, Observer, StepWatch};
+use crate::sim::ode::{Dopri5, StepOutcome, Tolerances};
 use selftrig_expr::{Program, ProgramSet};
 
 /// The right-hand side of `[x | J]` under a held input (or continuous control).

@@ -27,8 +27,8 @@ use crate::model::{Disturbances, System};
 use crate::sim::error::{DivergenceReason, IntervalError, PredictionError, ZenoReason};
 use crate::sim::events::{norm, DynamicWatch, EventWatch};
 use crate::sim::integration::{Integration, Rhs, Stop, Switches};
-pub use crate::sim::observe::{DenseStep, Grid, GridRecorder, Monitor, Observer, PacketEvent, Quiet, RuleCheck, SampleRecorder, TrajectoryRecorder};
 use crate::sim::network::{Link, Network, Packet, SamplerSite};
+pub use crate::sim::observe::{DenseStep, Grid, GridRecorder, Monitor, Observer, PacketEvent, Quiet, RuleCheck, SampleRecorder, TrajectoryRecorder};
 use crate::sim::observe::{Deviation, Reference};
 use crate::sim::ode::Tolerances;
 use crate::sim::prediction::Prediction;
@@ -185,7 +185,6 @@ pub struct Simulator<'a, S: System> {
     pub settings: &'a Settings,
 }
 
-
 impl<S: System> Simulator<'_, S> {
     /// Simulate one run from `x0` under `strategy`.
     pub fn run<O: Observer + ?Sized>(&self, strategy: &Strategy, x0: &[f64], obs: &mut O) -> RunResult {
@@ -194,13 +193,7 @@ impl<S: System> Simulator<'_, S> {
 
     /// Simulate one run, also checking `monitor.rule` at every instant and letting the actual
     /// parameters follow `monitor.parameter_path`.
-    pub fn run_monitored<O: Observer + ?Sized>(
-        &self,
-        strategy: &Strategy,
-        x0: &[f64],
-        obs: &mut O,
-        monitor: &Monitor<'_>,
-    ) -> RunResult {
+    pub fn run_monitored<O: Observer + ?Sized>(&self, strategy: &Strategy, x0: &[f64], obs: &mut O, monitor: &Monitor<'_>) -> RunResult {
         self.run_on_network(strategy, x0, obs, monitor, None)
     }
 

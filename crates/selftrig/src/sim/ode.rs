@@ -198,16 +198,19 @@ impl Dopri5 {
             dny += (self.y[i] / sk).powi(2);
         }
         // |f| and |y| in the scaled norm (not divided by n), without overflow.
-        let (nf, ny) = if dnf.is_finite() && dny.is_finite() {
-            (dnf.sqrt(), dny.sqrt())
-        } else {
-            (self.scaled_norm(|s, i| s.k[0][i]), self.scaled_norm(|s, i| s.y[i]))
-        };
+        let (nf, ny) =
+            if dnf.is_finite() && dny.is_finite() { (dnf.sqrt(), dny.sqrt()) } else { (self.scaled_norm(|s, i| s.k[0][i]), self.scaled_norm(|s, i| s.y[i])) };
         if !nf.is_finite() {
             // f(t, y) is not finite: no step can be taken (the caller's floor ends the run).
             return 0.0;
         }
-        let mut h = if dnf <= 1e-10 || dny <= 1e-10 { 1e-6 } else if dnf.is_finite() && dny.is_finite() { 0.01 * (dny / dnf).sqrt() } else { 0.01 * (ny / nf) };
+        let mut h = if dnf <= 1e-10 || dny <= 1e-10 {
+            1e-6
+        } else if dnf.is_finite() && dny.is_finite() {
+            0.01 * (dny / dnf).sqrt()
+        } else {
+            0.01 * (ny / nf)
+        };
         h = h.min(h_max);
         for i in 0..self.n {
             self.ytmp[i] = self.y[i] + h * self.k[0][i];
@@ -253,12 +256,7 @@ impl Dopri5 {
 
     /// Attempt one step of size `h` from the current `(t, y)`. When `land_at` is `Some(t_end)`
     /// and the step reaches it, the new time is set to exactly `t_end`.
-    pub fn step<F: FnMut(f64, &[f64], &mut [f64])>(
-        &mut self,
-        f: &mut F,
-        h: f64,
-        land_at: Option<f64>,
-    ) -> StepOutcome {
+    pub fn step<F: FnMut(f64, &[f64], &mut [f64])>(&mut self, f: &mut F, h: f64, land_at: Option<f64>) -> StepOutcome {
         let err = self.trial(f, h);
         if err <= 1.0 {
             // Lund stabilisation (PI control), as in DOPRI5.
@@ -416,14 +414,7 @@ impl Dopri5 {
     /// The points at which the stages 2 to 7 of the last trial step evaluated `f`, with the
     /// values they got (for diagnosing a step-size collapse: meaningful after a rejection).
     pub fn trial_stages(&self) -> Vec<(Vec<f64>, Vec<f64>)> {
-        const A: [&[f64]; 6] = [
-            &[A21],
-            &[A31, A32],
-            &[A41, A42, A43],
-            &[A51, A52, A53, A54],
-            &[A61, A62, A63, A64, A65],
-            &[A71, 0.0, A73, A74, A75, A76],
-        ];
+        const A: [&[f64]; 6] = [&[A21], &[A31, A32], &[A41, A42, A43], &[A51, A52, A53, A54], &[A61, A62, A63, A64, A65], &[A71, 0.0, A73, A74, A75, A76]];
         let h = self.trial_h;
         A.iter()
             .enumerate()

@@ -494,14 +494,9 @@ impl Strategy {
             Strategy::SelfTriggered(SelfTrigger::Functional { source, .. }) => {
                 format!("Theorems 2-3, nu(r) = [{}]", source.join(", "))
             }
-            Strategy::SelfTriggered(SelfTrigger::Lebesgue(l)) => format!(
-                "Proposition 1, L = {}, M1 = {}, M2 = {}, delta = {}, wbar = {}",
-                l.l(),
-                l.m1(),
-                l.m2(),
-                l.delta(),
-                l.wbar()
-            ),
+            Strategy::SelfTriggered(SelfTrigger::Lebesgue(l)) => {
+                format!("Proposition 1, L = {}, M1 = {}, M2 = {}, delta = {}, wbar = {}", l.l(), l.m1(), l.m2(), l.delta(), l.wbar())
+            }
             Strategy::SelfTriggered(SelfTrigger::Homogeneous(h)) => {
                 format!("tau_star (1 + |x_k|^2)^(-alpha/2), tau_star = {} s, alpha = {}", h.tau_star(), h.alpha())
             }

@@ -427,7 +427,16 @@ impl RegionIndex {
             nodes[k].children = Some((l as u32, r as u32));
             todo.extend([l, r]);
         }
-        let mut ix = RegionIndex { dim, lower: Vec::with_capacity(n * dim), upper: Vec::with_capacity(n * dim), tau: Vec::with_capacity(n), id: order, nodes, node_lower: Vec::new(), node_upper: Vec::new() };
+        let mut ix = RegionIndex {
+            dim,
+            lower: Vec::with_capacity(n * dim),
+            upper: Vec::with_capacity(n * dim),
+            tau: Vec::with_capacity(n),
+            id: order,
+            nodes,
+            node_lower: Vec::new(),
+            node_upper: Vec::new(),
+        };
         for &i in &ix.id {
             let r = &table.regions[i as usize];
             ix.lower.extend_from_slice(&r.lower);

@@ -106,9 +106,7 @@ impl IMat {
 
     /// An upper bound of the infinity norm (largest row sum of magnitudes), rounded up.
     pub fn norm_inf_upper(&self) -> f64 {
-        (0..self.rows)
-            .map(|i| (0..self.cols).fold(Interval::point(0.0), |s, j| s + Interval::point(self.at(i, j).mag())).hi)
-            .fold(0.0, f64::max)
+        (0..self.rows).map(|i| (0..self.cols).fold(Interval::point(0.0), |s, j| s + Interval::point(self.at(i, j).mag())).hi).fold(0.0, f64::max)
     }
 }
 

@@ -159,7 +159,8 @@ pub fn min_cycle_mean_by_components(succ: &[Vec<usize>], w: &[i64]) -> Option<Cy
     let mut local = vec![usize::MAX; succ.len()];
     for members in components(succ) {
         members.iter().enumerate().for_each(|(i, &u)| local[u] = i);
-        let sub: Vec<Vec<usize>> = members.iter().map(|&u| succ[u].iter().filter(|&&v| local[v] < members.len() && members[local[v]] == v).map(|&v| local[v]).collect()).collect();
+        let sub: Vec<Vec<usize>> =
+            members.iter().map(|&u| succ[u].iter().filter(|&&v| local[v] < members.len() && members[local[v]] == v).map(|&v| local[v]).collect()).collect();
         let ws: Vec<i64> = members.iter().map(|&u| w[u]).collect();
         if let Some(c) = min_cycle_mean(&sub, &ws) {
             if best.as_ref().map_or(true, |b| (c.num as i128) * (b.den as i128) < (b.num as i128) * (c.den as i128)) {

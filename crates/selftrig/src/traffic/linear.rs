@@ -130,7 +130,11 @@ fn custom_form(model: &Model, source: &str) -> Result<IMat, TrafficError> {
     let d = 2 * n;
     let names: Vec<String> = model.states.iter().cloned().chain(model.states.iter().map(|s| format!("{s}_k"))).collect();
     let lookup = |s: &str| {
-        names.iter().position(|v| v == s).map(|i| Poly::var(d, i)).or_else(|| model.parameters.iter().find(|p| p.name == s).map(|p| Poly::constant(d, p.nominal)))
+        names
+            .iter()
+            .position(|v| v == s)
+            .map(|i| Poly::var(d, i))
+            .or_else(|| model.parameters.iter().find(|p| p.name == s).map(|p| Poly::constant(d, p.nominal)))
     };
     let refuse = |why: String| TrafficError::Rule(format!("the custom rule `{source}` is not a quadratic form in (x, x_k): {why}"));
     let ast = parse(source).map_err(|e| refuse(e.to_string()))?;

@@ -20,11 +20,11 @@
 //! - `undecided`: neither; kept in the graph (so the cycle-mean bounds stay sound) and listed.
 
 pub mod certificate;
+mod early;
 pub mod imat;
 pub mod karp;
 pub mod linear;
 pub mod maps;
-mod early;
 mod render;
 pub mod search;
 pub mod timing;

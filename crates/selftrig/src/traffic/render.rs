@@ -107,7 +107,14 @@ pub fn timing_text(t: &TimingTraffic) -> String {
         (Some(h), Some(k)) => format!("petc, h = {h} s, heartbeat {k}"),
         _ => "event".to_string(),
     };
-    let mut out = format!("traffic `{}` [timing]: rule {} ({checked}), {} cells of |x_k| <= {}, time unit {} s\n", t.strategy, t.rule, t.regions.len(), t.radius, t.time_unit);
+    let mut out = format!(
+        "traffic `{}` [timing]: rule {} ({checked}), {} cells of |x_k| <= {}, time unit {} s\n",
+        t.strategy,
+        t.rule,
+        t.regions.len(),
+        t.radius,
+        t.time_unit
+    );
     out += &format!("model: {}\n", t.model);
     out += "cells (tau_lo, tau_hi: certified; window: when the next sample can be; witness: the centre simulated):\n";
     for c in &t.regions {

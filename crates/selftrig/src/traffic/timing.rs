@@ -26,9 +26,9 @@ use selftrig_expr::Interval;
 use serde::Serialize;
 
 use super::karp;
-use super::{Average, Transition, TrafficError, Undecided};
-use crate::certify::reach::Reach;
+use super::{Average, TrafficError, Transition, Undecided};
 use crate::certify::field::norm;
+use crate::certify::reach::Reach;
 use crate::certify::timing::{cube_partition, timing_table, TimingOptions};
 use crate::certify::Claim;
 use crate::scenario::{NamedStrategy, Problem};
@@ -353,7 +353,8 @@ fn transitions(reach: &Reach, cells: &[Cell], beyond: &Beyond) -> (Vec<Transitio
             }
             Some((to, leaves)) => {
                 if leaves {
-                    undecided.push(Undecided::Cell { id: from, why: format!("the next state may leave the cells (the partition of |x| <= {})", beyond.radius) });
+                    undecided
+                        .push(Undecided::Cell { id: from, why: format!("the next state may leave the cells (the partition of |x| <= {})", beyond.radius) });
                 }
                 out.push(Transition { from, to, early: None });
             }

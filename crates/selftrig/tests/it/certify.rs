@@ -10,11 +10,8 @@ use selftrig_expr::Interval;
 /// The rigid body of the paper with Table 1's robust sampler and its claim (`L`, `delta`),
 /// with `nu` and an optional additive disturbance on `x2dot` of bound `w`.
 fn rigid_body(nu: [f64; 4], w: f64) -> selftrig::scenario::Problem {
-    let (dist, plus_w, section) = if w > 0.0 {
-        ("disturbances = [\"w\"]\n", " + w", format!("[disturbances.w]\nbound = {w}\n"))
-    } else {
-        ("", "", String::new())
-    };
+    let (dist, plus_w, section) =
+        if w > 0.0 { ("disturbances = [\"w\"]\n", " + w", format!("[disturbances.w]\nbound = {w}\n")) } else { ("", "", String::new()) };
     let text = format!(
         r#"name = "rb"
 {model}
@@ -400,7 +397,11 @@ period = 0.01
                 let (mut lo, mut hi) = (t0, t1);
                 for _ in 0..60 {
                     let mid = 0.5 * (lo + hi);
-                    if norm(oscillator_deviation(x, mid)) >= d { hi = mid } else { lo = mid }
+                    if norm(oscillator_deviation(x, mid)) >= d {
+                        hi = mid
+                    } else {
+                        lo = mid
+                    }
                 }
                 return hi;
             }

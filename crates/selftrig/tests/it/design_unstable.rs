@@ -15,11 +15,8 @@ const BOUND: f64 = 1e6;
 
 /// The blow-up loop, with a disturbance `w` of bound `wbar` when `wbar > 0`.
 fn blow_up(wbar: f64) -> Problem {
-    let (dist, plus_w, bound) = if wbar > 0.0 {
-        ("disturbances = [\"w\"]\n", " + w", format!("[disturbances.w]\nbound = {wbar:?}\n"))
-    } else {
-        ("", "", String::new())
-    };
+    let (dist, plus_w, bound) =
+        if wbar > 0.0 { ("disturbances = [\"w\"]\n", " + w", format!("[disturbances.w]\nbound = {wbar:?}\n")) } else { ("", "", String::new()) };
     let text = format!(
         "name = \"blow-up\"\n[model]\nstates = [\"x\"]\ninputs = [\"u\"]\n{dist}dynamics = [\"x^2 + u{plus_w}\"]\n\
          [controller]\nlaw = [\"-x\"]\n{bound}[simulation]\nhorizon = {HORIZON:?}\ndivergence_bound = {BOUND:?}\n\

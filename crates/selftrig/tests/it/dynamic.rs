@@ -134,7 +134,11 @@ fn next_update(t_k: f64, z: [f64; 3], xk: [f64; 2], tr: Trigger, t_end: f64) -> 
             let (mut lo, mut hi) = (0.0, h);
             for _ in 0..70 {
                 let mid = 0.5 * (lo + hi);
-                if tr.value(&rk4(&z, &xk, tr, mid), &xk) <= 0.0 { hi = mid } else { lo = mid }
+                if tr.value(&rk4(&z, &xk, tr, mid), &xk) <= 0.0 {
+                    hi = mid
+                } else {
+                    lo = mid
+                }
             }
             return Ok((t + hi, rk4(&z, &xk, tr, hi)));
         }
@@ -284,10 +288,8 @@ fn a_very_large_theta_is_the_static_rule() {
     // theta = 1e9: eta / theta is below 1e-9, the update times those of the custom rule
     // gamma = -g (which fires when g falls to 0), to 1e-7 s; and those of the reference's
     // static rule.
-    let text = linear(&format!(
-        "{}[[strategy]]\nname = \"static\"\nkind = \"event\"\nrule = \"custom\"\ngamma = \"-({G})\"\n",
-        dynamic_table("large", 0.5, 1e9, 0.0)
-    ));
+    let text =
+        linear(&format!("{}[[strategy]]\nname = \"static\"\nkind = \"event\"\nrule = \"custom\"\ngamma = \"-({G})\"\n", dynamic_table("large", 0.5, 1e9, 0.0)));
     let p = problem(&text);
     for x0 in X0 {
         let (dynamic, rd) = simulate(&p, 0, &x0);
@@ -334,10 +336,7 @@ fn dynamic_intervals_are_no_shorter_than_the_static_ones_from_the_same_sample() 
 
 #[test]
 fn a_trigger_that_fires_at_the_sample_ends_the_run_zeno() {
-    let p = problem(&linear(&format!(
-        "[[strategy]]\nkind = \"dynamic\"\ng = \"-1\"\nlambda = 1.0\ntheta = 2.0\n{}",
-        dynamic_table("girard", 1.0, 2.0, 0.0)
-    )));
+    let p = problem(&linear(&format!("[[strategy]]\nkind = \"dynamic\"\ng = \"-1\"\nlambda = 1.0\ntheta = 2.0\n{}", dynamic_table("girard", 1.0, 2.0, 0.0))));
     let (_, r) = simulate(&p, 0, &X0[0]);
     match r.status {
         Status::Zeno { t, reason } => {
@@ -386,10 +385,8 @@ fn fields(line: &str) -> Vec<&str> {
 #[test]
 fn the_final_eta_is_in_runs_csv_the_json_and_the_journal_and_eta_in_the_trajectories() {
     let (lambda, theta, eta0) = (0.5, 1.0, 0.3);
-    let text = linear(&format!(
-        "{}[[strategy]]\nname = \"event\"\nkind = \"event\"\nrule = \"relative\"\nc = 0.3\n",
-        dynamic_table("girard", lambda, theta, eta0)
-    ));
+    let text =
+        linear(&format!("{}[[strategy]]\nname = \"event\"\nkind = \"event\"\nrule = \"relative\"\nc = 0.3\n", dynamic_table("girard", lambda, theta, eta0)));
     let p = problem(&text);
     let exact: Vec<_> = X0.iter().map(|x0| reference(*x0, eta0, Trigger::new(lambda, Some(theta)), None)).collect();
     let dir = std::env::temp_dir().join(format!("selftrig-dynamic-{}", std::process::id()));
@@ -497,18 +494,31 @@ fn bad_numbers_are_refused_naming_the_key() {
 
 #[test]
 fn missing_keys_and_keys_of_other_kinds_are_refused() {
-    for (key, body) in [
-        ("g", "lambda = 1.0\ntheta = 1.0".to_string()),
-        ("lambda", format!("{GOOD_G}\ntheta = 1.0")),
-        ("theta", format!("{GOOD_G}\nlambda = 1.0")),
-    ] {
+    for (key, body) in
+        [("g", "lambda = 1.0\ntheta = 1.0".to_string()), ("lambda", format!("{GOOD_G}\ntheta = 1.0")), ("theta", format!("{GOOD_G}\nlambda = 1.0"))]
+    {
         refused(&format!("kind = \"dynamic\"\n{body}"), "|", &format!("strategy[1].{key}"), &format!("kind `dynamic` needs the key `{key}`"));
     }
     let ok = format!("kind = \"dynamic\"\n{GOOD_G}\nlambda = 1.0\ntheta = 1.0");
     refused(&format!("{ok}\nc = 0.3"), "c = |0.3", "strategy[1].c", "the key `c` does not apply to kind `dynamic` (it takes: g, lambda, theta, eta0)");
-    refused(&format!("{ok}\nrule = \"relative\""), "rule = |\"relative\"", "strategy[1].rule", "the key `rule` does not apply to kind `dynamic` (it takes: g, lambda, theta, eta0)");
-    refused("kind = \"event\"\nrule = \"relative\"\nc = 0.3\ntheta = 2.0", "theta = |2.0", "strategy[1].theta", "the key `theta` does not apply to kind `event` (it takes: rule, c, delta, gamma, Q)");
-    refused("kind = \"petc\"\nperiod = 0.1\nheartbeat = 3\nrule = \"relative\"\nc = 0.3\neta0 = 0.0", "eta0 = |0.0", "strategy[1].eta0", "the key `eta0` does not apply to kind `petc` (it takes: period, heartbeat, rule, c, delta, gamma, Q)");
+    refused(
+        &format!("{ok}\nrule = \"relative\""),
+        "rule = |\"relative\"",
+        "strategy[1].rule",
+        "the key `rule` does not apply to kind `dynamic` (it takes: g, lambda, theta, eta0)",
+    );
+    refused(
+        "kind = \"event\"\nrule = \"relative\"\nc = 0.3\ntheta = 2.0",
+        "theta = |2.0",
+        "strategy[1].theta",
+        "the key `theta` does not apply to kind `event` (it takes: rule, c, delta, gamma, Q)",
+    );
+    refused(
+        "kind = \"petc\"\nperiod = 0.1\nheartbeat = 3\nrule = \"relative\"\nc = 0.3\neta0 = 0.0",
+        "eta0 = |0.0",
+        "strategy[1].eta0",
+        "the key `eta0` does not apply to kind `petc` (it takes: period, heartbeat, rule, c, delta, gamma, Q)",
+    );
     refused("kind = \"dynamc\"", "kind = |\"dynamc\"", "strategy[1].kind", "unknown kind `dynamc`; expected one of continuous, periodic, event, petc, dynamic, robust, lebesgue-stc, model-prediction, homogeneous, iss-gronwall, isochronous, region-table");
 }
 
@@ -531,7 +541,12 @@ fn a_bad_g_is_refused_at_its_position_naming_what_it_may_use() {
     // A parameter named like a state at the last sample is ambiguous in g.
     let text = linear(&format!("[[strategy]]\nname = \"ok\"\nkind = \"periodic\"\nperiod = 0.1\n[[strategy]]\n{}\n", table("x1 - x1_k")))
         .replace("[model.parameters.a]", "[model.parameters.x1_k]\nnominal = 0.0\n[model.parameters.a]");
-    refused_in(&text, "g = |\"x1 - x1_k\"", "strategy[1].g", "a parameter is named `x1_k`, which in `g` means the state `x1` at the last sample: rename the parameter");
+    refused_in(
+        &text,
+        "g = |\"x1 - x1_k\"",
+        "strategy[1].g",
+        "a parameter is named `x1_k`, which in `g` means the state `x1` at the last sample: rename the parameter",
+    );
 }
 
 #[test]

@@ -58,10 +58,7 @@ points = [[1.0, 0.0]]
     // g >= 0: a per-step sign check would miss the event.
     let mut free = Steps::default();
     run(&problem(&text("kind = \"continuous\"")), &mut free);
-    assert!(
-        !free.steps.iter().any(|&t| t > exact && t < window_end),
-        "a step ended inside the window: the test would not be testing anything"
-    );
+    assert!(!free.steps.iter().any(|&t| t > exact && t < window_end), "a step ended inside the window: the test would not be testing anything");
     let p = problem(&text(&format!("kind = \"event\"\nrule = \"lebesgue\"\ndelta = {delta}")));
     let mut obs = Steps::default();
     let r = run(&p, &mut obs);
@@ -190,10 +187,7 @@ kind = "continuous"
 #[test]
 fn zeno_by_interval_floor() {
     // nu0(r) = 1e-20: every interval is about 1e-20 s, below the 1e-12 s floor.
-    let p = problem(&format!(
-        "{}[[strategy]]\nkind = \"robust\"\nnu = [\"1e-20\", \"1\", \"r\", \"1\"]\n",
-        UNSTABLE.replace("x + u", "-x + u")
-    ));
+    let p = problem(&format!("{}[[strategy]]\nkind = \"robust\"\nnu = [\"1e-20\", \"1\", \"r\", \"1\"]\n", UNSTABLE.replace("x + u", "-x + u")));
     let r = run(&p, &mut SampleRecorder::default());
     let Status::Zeno { t, reason } = &r.status else { panic!("status {:?}", r.status) };
     assert_eq!(*t, 0.0);
@@ -214,10 +208,7 @@ fn zeno_by_update_cap() {
 #[test]
 fn functional_sampler_error_is_a_status() {
     // nu2(r) + nu3(r) = r - 2 is negative near the origin: the sampler refuses.
-    let p = problem(&format!(
-        "{}[[strategy]]\nkind = \"robust\"\nnu = [\"1\", \"1\", \"r\", \"-2\"]\n",
-        UNSTABLE.replace("x + u", "-x + u")
-    ));
+    let p = problem(&format!("{}[[strategy]]\nkind = \"robust\"\nnu = [\"1\", \"1\", \"r\", \"-2\"]\n", UNSTABLE.replace("x + u", "-x + u")));
     let r = run(&p, &mut SampleRecorder::default());
     let Status::Failed { reason, .. } = &r.status else { panic!("status {:?}", r.status) };
     assert!(reason.contains("nu3"), "{reason}");

@@ -10,8 +10,8 @@
 
 use crate::support;
 use selftrig::scenario::{from_str, Problem};
-use support::rigid_body::Exact;
 use selftrig::sim::{SampleRecorder, Status};
+use support::rigid_body::Exact;
 
 fn scenario(strategy: &str, disturbed: bool, horizon: f64, q: f64, r: f64) -> Problem {
     let (dist, dyn2, dsec) = if disturbed {
@@ -204,10 +204,9 @@ fn relative_event_times_match_closed_form() {
 #[test]
 fn custom_event_times_match_closed_form() {
     // gamma = |x1_k - x1| + |x3 - x3_k| - 0.03: rises through zero.
-    check_event_rule(
-        "kind = \"event\"\nrule = \"custom\"\ngamma = \"abs(x1_k - x1) + abs(x3 - x3_k) - 0.03\"",
-        |xk, x| (xk[0] - x[0]).abs() + (x[2] - xk[2]).abs() - 0.03,
-    );
+    check_event_rule("kind = \"event\"\nrule = \"custom\"\ngamma = \"abs(x1_k - x1) + abs(x3 - x3_k) - 0.03\"", |xk, x| {
+        (xk[0] - x[0]).abs() + (x[2] - xk[2]).abs() - 0.03
+    });
 }
 
 /// The grid of `GridRecorder` (the dense output at `t_j = j dt`) against the closed form

@@ -107,9 +107,7 @@ fn rigid_body_lhat_is_never_below_sampled_values() {
     let text = selftrig::examples::example("rigid-body").unwrap();
     let p = from_str(text, "rigid-body.toml").unwrap();
     let g = global_lipschitz(&p, &settings(vec![0.5, 2.0, 5.0, 20.0], 2.8)).unwrap();
-    let kappa = |x: &[f64]| {
-        vec![-x[0] * x[1] - 2.0 * x[1] * x[2] - x[0] - x[2], 2.0 * x[0] * x[1] * x[2] + 3.0 * x[2] * x[2] - x[1]]
-    };
+    let kappa = |x: &[f64]| vec![-x[0] * x[1] - 2.0 * x[1] * x[2] - x[0] - x[2], 2.0 * x[0] * x[1] * x[2] + 3.0 * x[2] * x[2] - x[1]];
     // df/du = [[1, 0], [0, 1], [0, 0]]: norm 1.
     check_sampled(&g, 3, &kappa, &|_| 1.0);
     // Lhat grows with the ball (here the grid is coarse enough for the reachable balls to nest).

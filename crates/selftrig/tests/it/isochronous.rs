@@ -11,9 +11,9 @@
 //! own error). The ratios `bound / min(exact, max_interval)` are printed (run with
 //! `--nocapture`): they say how conservative the bound is.
 
-use selftrig::strategy::isochronous::{ClosedLoopError, IsoError, Isochronous, IsochronousSettings, Rule};
 use selftrig::model::Model;
 use selftrig::sampling::SplitMix64;
+use selftrig::strategy::isochronous::{ClosedLoopError, IsoError, Isochronous, IsochronousSettings, Rule};
 
 const TOL: f64 = 1e-9;
 
@@ -104,9 +104,7 @@ fn rigid_solution(xk: &[f64]) -> impl Fn(f64) -> [f64; 3] {
     let [x1, x2, x3] = [xk[0], xk[1], xk[2]];
     let u1 = -x1 * x2 - 2.0 * x2 * x3 - x1 - x3;
     let u2 = 2.0 * x1 * x2 * x3 + 3.0 * x3 * x3 - x2;
-    move |t: f64| {
-        [x1 + u1 * t, x2 + u2 * t, x3 + x1 * x2 * t + (x1 * u2 + x2 * u1) * t * t / 2.0 + u1 * u2 * t * t * t / 3.0]
-    }
+    move |t: f64| [x1 + u1 * t, x2 + u2 * t, x3 + x1 * x2 * t + (x1 * u2 + x2 * u1) * t * t / 2.0 + u1 * u2 * t * t * t / 3.0]
 }
 
 /// First `t` in `(0, tmax]` with `g(t) >= 0` (`g(0) < 0`), by a scan with step `dt` and
@@ -156,12 +154,8 @@ fn rk4_event(f: &dyn Fn(&[f64]) -> Vec<f64>, rule: Rule, xk: &[f64], h: f64, tma
         let fn_ = f(&xn);
         if phi_of(rule, xk, &xn) >= 0.0 {
             let herm = |s: f64| -> Vec<f64> {
-                let (h00, h10, h01, h11) = (
-                    2.0 * s.powi(3) - 3.0 * s * s + 1.0,
-                    s.powi(3) - 2.0 * s * s + s,
-                    -2.0 * s.powi(3) + 3.0 * s * s,
-                    s.powi(3) - s * s,
-                );
+                let (h00, h10, h01, h11) =
+                    (2.0 * s.powi(3) - 3.0 * s * s + 1.0, s.powi(3) - 2.0 * s * s + s, -2.0 * s.powi(3) + 3.0 * s * s, s.powi(3) - s * s);
                 (0..n).map(|i| h00 * x[i] + h10 * h * fx[i] + h01 * xn[i] + h11 * h * fn_[i]).collect()
             };
             let (mut lo, mut hi) = (0.0, 1.0);
@@ -221,14 +215,7 @@ fn check(iso: &Isochronous, xs: &[Vec<f64>], exact: &[Option<f64>], cap: f64, la
         max: ratios.iter().copied().fold(0.0, f64::max),
         capped,
     };
-    println!(
-        "{label}: {} states, bound/exact min {:.4} mean {:.4} max {:.4} ({} with no event before {cap} s)",
-        xs.len(),
-        s.min,
-        s.mean,
-        s.max,
-        s.capped
-    );
+    println!("{label}: {} states, bound/exact min {:.4} mean {:.4} max {:.4} ({} with no event before {cap} s)", xs.len(), s.min, s.mean, s.max, s.capped);
     s
 }
 
@@ -272,11 +259,7 @@ fn rigid_body_relative_rule_bound_is_below_the_exact_event_time() {
         let (d, dc) = iso.coefficients();
         assert_eq!(d.len(), p);
         assert!(d.iter().all(|v| *v >= 0.0) && dc >= 0.0);
-        println!(
-            "p = {p}: d = {d:?}, d_c = {dc:.4e}, margin {:.3e}, stay {:.4}, new {built:?}",
-            iso.margin(),
-            iso.stay_time()
-        );
+        println!("p = {p}: d = {d:?}, d_c = {dc:.4e}, margin {:.3e}, stay {:.4}, new {built:?}", iso.margin(), iso.stay_time());
         let s = check(&iso, &xs, &exact, CAP, &format!("rigid body, relative c = {C}, p = {p}"));
         assert!(s.min > 0.0, "a zero interval");
         means.push(s.mean);
@@ -324,8 +307,7 @@ fn linear_plant_bound_is_below_the_exact_event_time_and_constant_on_rays() {
     let model = model_from(LINEAR).unwrap();
     for (rule, count) in [(Rule::Relative { c: 0.1 }, 200), (Rule::Lebesgue { delta: 0.02 }, 100)] {
         let xs = states(2, count, 0.05, 3.0, 21);
-        let exact: Vec<Option<f64>> =
-            xs.iter().map(|x| rk4_event(&linear_field(x), rule, x, 1e-5, CAP + 1e-3)).collect();
+        let exact: Vec<Option<f64>> = xs.iter().map(|x| rk4_event(&linear_field(x), rule, x, 1e-5, CAP + 1e-3)).collect();
         for p in [2, 3, 4] {
             let settings = IsochronousSettings { p, max_interval: CAP, ..Default::default() };
             let iso = Isochronous::new(&model, rule, &settings).unwrap_or_else(|e| panic!("{e}"));
@@ -376,10 +358,7 @@ fn interval_is_fast() {
         let t0 = std::time::Instant::now();
         let total: f64 = xs.iter().map(|x| iso.interval(x)).sum();
         let per = t0.elapsed() / xs.len() as u32;
-        println!(
-            "p = {p}: new {built:?}, interval {per:?} per call (this build's profile), mean {:.4}",
-            total / xs.len() as f64
-        );
+        println!("p = {p}: new {built:?}, interval {per:?} per call (this build's profile), mean {:.4}", total / xs.len() as f64);
         // Generous: debug builds are slow; release builds take a few microseconds.
         assert!(per.as_micros() < 2000, "{per:?}");
     }
@@ -392,13 +371,7 @@ fn non_polynomial_models_and_bad_settings_are_rejected() {
     let err = Isochronous::new(&rigid_variant("eta*sin(x1)*x2", "-x1*x2 - 2*x2*x3 - x1 - x3"), rule, &s).unwrap_err();
     assert!(matches!(err, IsoError::ClosedLoop(ClosedLoopError::NotPolynomial { .. })), "{err:?}");
     let msg = err.to_string();
-    assert!(
-        msg.contains("dynamics[2]")
-            && msg.contains("eta*sin(x1)*x2")
-            && msg.contains("not polynomial")
-            && msg.contains("sin"),
-        "{msg}"
-    );
+    assert!(msg.contains("dynamics[2]") && msg.contains("eta*sin(x1)*x2") && msg.contains("not polynomial") && msg.contains("sin"), "{msg}");
     let err = Isochronous::new(&rigid_variant("eta*x1*x2", "-x1/x2"), rule, &s).unwrap_err();
     let msg = err.to_string();
     assert!(msg.contains("controller[0]") && msg.contains("divides by `x2`"), "{msg}");
@@ -413,8 +386,7 @@ fn non_polynomial_models_and_bad_settings_are_rejected() {
     }
     let err = Isochronous::new(&rigid_model(), Rule::Relative { c: -1.0 }, &s).unwrap_err();
     assert!(err.to_string().contains("`c`"), "{err}");
-    let err = Isochronous::new(&rigid_model(), rule, &IsochronousSettings { shell: [1.5, 2.0], ..Default::default() })
-        .unwrap_err();
+    let err = Isochronous::new(&rigid_model(), rule, &IsochronousSettings { shell: [1.5, 2.0], ..Default::default() }).unwrap_err();
     assert!(err.to_string().contains("`shell`"), "{err}");
 }
 

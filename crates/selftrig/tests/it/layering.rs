@@ -100,10 +100,9 @@ fn modules_import_only_lower_layers() {
             }
             match layers.get(&used) {
                 Some(&l) if l < own_layer => {}
-                Some(&l) => violations.push(format!(
-                    "{}: `{own}` (layer {own_layer}) uses `crate::{used}` (layer {l}): an upward or sideways import",
-                    f.display()
-                )),
+                Some(&l) => {
+                    violations.push(format!("{}: `{own}` (layer {own_layer}) uses `crate::{used}` (layer {l}): an upward or sideways import", f.display()))
+                }
                 None => violations.push(format!("{}: `crate::{used}` has no layer in ARCHITECTURE.md", f.display())),
             }
         }

@@ -1,8 +1,8 @@
 //! The Lipschitz constant `L = max_eta L_{f,u} L_{kappa,x}` of Lemma 1 against closed forms,
 //! against dense sampling with hand-written Jacobians, on the rigid body, and its errors.
 
-use selftrig::expr::{compile, parse, Interval, Jumps};
 use selftrig::design::lipschitz::{disturbance_bounds, lipschitz, LipschitzError, LipschitzReport, LipschitzSettings};
+use selftrig::expr::{compile, parse, Interval, Jumps};
 use selftrig::model::Model;
 use selftrig::sampling::SplitMix64;
 use selftrig::scenario::from_str;
@@ -165,13 +165,7 @@ fn upper_bound_is_never_below_sampled_values() {
     // The lower estimate of L_fu is attained at an input inside the attained range of kappa.
     let (alo, ahi) = rep.u_attained[0];
     assert!(alo <= rep.l_fu.lower_u[0] && rep.l_fu.lower_u[0] <= ahi);
-    let (nf, nk) = rich_jacobian_norms(
-        &rep.l_fu.lower_at,
-        rep.l_fu.lower_u[0],
-        rep.l_fu.lower_w[0],
-        rep.l_fu.lower_eta[0],
-        &rep.l_kx.lower_at,
-    );
+    let (nf, nk) = rich_jacobian_norms(&rep.l_fu.lower_at, rep.l_fu.lower_u[0], rep.l_fu.lower_w[0], rep.l_fu.lower_eta[0], &rep.l_kx.lower_at);
     assert!((nf - rep.l_fu.lower).abs() <= 1e-12 * nf && (nk - rep.l_kx.lower).abs() <= 1e-12 * nk);
 }
 
@@ -276,22 +270,14 @@ fn errors() {
 
     // Dynamics undefined on part of the ball: the message names the expression, the function,
     // its argument's interval and the box (before any Jacobian entry is evaluated).
-    let p = scenario(
-        "states = [\"x1\", \"x2\"]\ninputs = [\"u\"]\ndynamics = [\"x2\", \"sqrt(x1 - 0.5)*u\"]",
-        "[\"-x1 - x2\"]",
-        "",
-    );
+    let p = scenario("states = [\"x1\", \"x2\"]\ninputs = [\"u\"]\ndynamics = [\"x2\", \"sqrt(x1 - 0.5)*u\"]", "[\"-x1 - x2\"]", "");
     let e = lipschitz(&p.model, &[], &LipschitzSettings::new(1.0)).unwrap_err();
     let msg = e.to_string();
     assert!(matches!(e, LipschitzError::Undefined { .. }), "{msg}");
     assert!(msg.contains("dynamics of `x2` = `sqrt(x1 - 0.5)*u`") && msg.contains("sqrt of [-0.5, -0.5]") && msg.contains("at x1 = 0, x2 = 0, u = "), "{msg}");
 
     // A controller derivative that blows up at the origin.
-    let p = scenario(
-        "states = [\"x1\", \"x2\"]\ninputs = [\"u\"]\ndynamics = [\"x2\", \"u\"]",
-        "[\"-x1 - x2 - abs(x1)^0.5\"]",
-        "",
-    );
+    let p = scenario("states = [\"x1\", \"x2\"]\ninputs = [\"u\"]\ndynamics = [\"x2\", \"u\"]", "[\"-x1 - x2 - abs(x1)^0.5\"]", "");
     let e = lipschitz(&p.model, &[], &LipschitzSettings::new(1.0)).unwrap_err();
     assert!(e.to_string().contains("dkappa/dx entry d(u)/d(x1)"), "{e}");
 
@@ -338,26 +324,11 @@ fn error_messages() {
         (LipschitzError::Radius(-1.0), "the radius must be positive and finite, got -1"),
         (LipschitzError::Tolerance(0.0), "the tolerance must be positive and finite, got 0"),
         (LipschitzError::NoInputs, "the model has no inputs: L = L_fu L_kappa,x of Lemma 1 is not defined"),
-        (
-            LipschitzError::ModelShape { what: "dynamics_src", expected: 3, got: 2 },
-            "the model's `dynamics_src` has 2 expression(s), expected 3",
-        ),
-        (
-            LipschitzError::DisturbanceCount { expected: 1, got: 2 },
-            "2 disturbance bound(s) given, but the model has 1 disturbance channel(s)",
-        ),
-        (
-            LipschitzError::DisturbanceBound { name: "w".into(), value: f64::NAN },
-            "the bound of disturbance `w` must be finite and >= 0, got NaN",
-        ),
-        (
-            LipschitzError::ParameterRange { name: "eta".into(), lo: 2.0, hi: 1.0 },
-            "the range [2, 1] of parameter `eta` must be finite with lo <= hi",
-        ),
-        (
-            LipschitzError::NotEvaluable { what: "entry".into(), at: "at x = 1".into() },
-            "entry cannot be evaluated at x = 1",
-        ),
+        (LipschitzError::ModelShape { what: "dynamics_src", expected: 3, got: 2 }, "the model's `dynamics_src` has 2 expression(s), expected 3"),
+        (LipschitzError::DisturbanceCount { expected: 1, got: 2 }, "2 disturbance bound(s) given, but the model has 1 disturbance channel(s)"),
+        (LipschitzError::DisturbanceBound { name: "w".into(), value: f64::NAN }, "the bound of disturbance `w` must be finite and >= 0, got NaN"),
+        (LipschitzError::ParameterRange { name: "eta".into(), lo: 2.0, hi: 1.0 }, "the range [2, 1] of parameter `eta` must be finite with lo <= hi"),
+        (LipschitzError::NotEvaluable { what: "entry".into(), at: "at x = 1".into() }, "entry cannot be evaluated at x = 1"),
         (
             LipschitzError::Undefined {
                 what: "f".into(),
@@ -418,11 +389,7 @@ fn a_field_that_may_jump_gets_no_finite_l() {
 fn jumps_away_from_the_region_or_in_a_parameter_are_no_obstacle() {
     // The line x1 + x2 = 1.6 misses the unit ball (distance 1.13), though the bounding box
     // [-1, 1]^2 meets it: the bisection clears it. L is that of the smooth part.
-    let p = scenario(
-        "states = [\"x1\", \"x2\"]\ninputs = [\"u\"]\ndynamics = [\"x2\", \"u + sign(x1 + x2 - 1.6)\"]",
-        "[\"-x1 - x2\"]",
-        "",
-    );
+    let p = scenario("states = [\"x1\", \"x2\"]\ninputs = [\"u\"]\ndynamics = [\"x2\", \"u + sign(x1 + x2 - 1.6)\"]", "[\"-x1 - x2\"]", "");
     let rep = lipschitz(&p.model, &[], &LipschitzSettings::new(1.0)).unwrap();
     check_bracket("L", &rep.l, 2f64.sqrt(), 1e-12);
     // A jump in a parameter is constant along the loop: f is Lipschitz in x and u.

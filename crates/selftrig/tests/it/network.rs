@@ -155,7 +155,9 @@ fn constant_delay_robust_matches_the_closed_form() {
 
 #[test]
 fn zero_delay_without_losses_is_the_loop_without_network() {
-    for strategy in ["kind = \"periodic\"\nperiod = 0.037", "kind = \"robust\"\nnu = [0.42, 61.1945, 10.0, 1e-6]", "kind = \"event\"\nrule = \"relative\"\nc = 0.079"] {
+    for strategy in
+        ["kind = \"periodic\"\nperiod = 0.037", "kind = \"robust\"\nnu = [0.42, 61.1945, 10.0, 1e-6]", "kind = \"event\"\nrule = \"relative\"\nc = 0.079"]
+    {
         let plain = rigid_body(strategy, "", 1.0);
         let net = rigid_body(strategy, "[network]\ndelay = 0.0", 1.0);
         let a = plain.simulator().run(&plain.strategies[0].strategy, &X0, &mut SampleRecorder::default());
@@ -221,14 +223,22 @@ fn a_packet_overtaken_by_a_newer_one_is_stale() {
     let res = run_net(&p, &mut rec, 0);
     assert_eq!((res.packets_sent, res.packets_lost, res.packets_stale), (5, 0, 1));
     assert!((res.max_delay - 0.25).abs() < 1e-15);
-    let applied: Vec<(u64, f64)> = rec.events.iter().filter_map(|e| match e {
-        PacketEvent::Applied { seq, t, .. } => Some((*seq, *t)),
-        _ => None,
-    }).collect();
-    let stale: Vec<(u64, f64)> = rec.events.iter().filter_map(|e| match e {
-        PacketEvent::Stale { seq, t } => Some((*seq, *t)),
-        _ => None,
-    }).collect();
+    let applied: Vec<(u64, f64)> = rec
+        .events
+        .iter()
+        .filter_map(|e| match e {
+            PacketEvent::Applied { seq, t, .. } => Some((*seq, *t)),
+            _ => None,
+        })
+        .collect();
+    let stale: Vec<(u64, f64)> = rec
+        .events
+        .iter()
+        .filter_map(|e| match e {
+            PacketEvent::Stale { seq, t } => Some((*seq, *t)),
+            _ => None,
+        })
+        .collect();
     let want = [(1, 0.15), (2, 0.2), (3, 0.3), (4, 0.4)];
     assert_eq!(applied.len(), want.len(), "{applied:?}");
     for ((s, t), (ws, wt)) in applied.iter().zip(want) {
@@ -269,10 +279,14 @@ fn many_packets(network: &str, runs: usize) -> Problem {
 fn losses(p: &Problem, job: u64) -> (RunResult, Vec<bool>) {
     let mut rec = Packets::default();
     let r = run_net(p, &mut rec, job);
-    let lost = rec.events.iter().filter_map(|e| match e {
-        PacketEvent::Sent { arrival, .. } => Some(arrival.is_none()),
-        _ => None,
-    }).collect();
+    let lost = rec
+        .events
+        .iter()
+        .filter_map(|e| match e {
+            PacketEvent::Sent { arrival, .. } => Some(arrival.is_none()),
+            _ => None,
+        })
+        .collect();
     (r, lost)
 }
 
@@ -330,10 +344,14 @@ fn the_controller_sees_the_quantized_sample() {
         let r = run_net(&p, &mut rec, 0);
         assert_eq!(r.status, Status::Ok);
         // The input each packet applies is kappa(q(x_k)) of the sample recorded (unquantized).
-        let applied: Vec<&Vec<f64>> = rec.events.iter().filter_map(|e| match e {
-            PacketEvent::Applied { u, .. } => Some(u),
-            _ => None,
-        }).collect();
+        let applied: Vec<&Vec<f64>> = rec
+            .events
+            .iter()
+            .filter_map(|e| match e {
+                PacketEvent::Applied { u, .. } => Some(u),
+                _ => None,
+            })
+            .collect();
         assert_eq!(applied.len(), rec.samples.len());
         let mut differs = false;
         for (k, ((_, x), u)) in rec.samples.iter().zip(&applied).enumerate() {
@@ -527,7 +545,12 @@ fn delay_profiles_non_negative_on_the_horizon_are_accepted() {
     // Non-negative (sin t >= t - t^3/6), but no interval enclosure near t = 0 shows it.
     let e = refusal(&rigid_body_text("[network]\ndelay = \"sin(t) - t + t^3/6\""));
     assert_eq!(e.key, "network.delay");
-    assert!(e.message.starts_with("the delay profile may be negative on [0, 1]: interval evaluation on 256 pieces of it, halved up to 30 times where needed, encloses it in [-"), "{e}");
+    assert!(
+        e.message.starts_with(
+            "the delay profile may be negative on [0, 1]: interval evaluation on 256 pieces of it, halved up to 30 times where needed, encloses it in [-"
+        ),
+        "{e}"
+    );
     short(&e);
 }
 
@@ -540,7 +563,8 @@ fn a_scenario_without_network_runs_as_before_and_reports_no_packets() {
     for s in &r {
         assert!(!s.networked);
         for (i, run) in s.runs.iter().enumerate() {
-            let direct = p.simulator().run(&p.strategies.iter().find(|x| x.name == s.name).unwrap().strategy, &p.initial_conditions[i], &mut SampleRecorder::default());
+            let direct =
+                p.simulator().run(&p.strategies.iter().find(|x| x.name == s.name).unwrap().strategy, &p.initial_conditions[i], &mut SampleRecorder::default());
             assert_eq!((run.cost.to_bits(), run.updates, run.packets_sent, run.max_delay), (direct.cost.to_bits(), direct.updates, 0, 0.0));
         }
     }

@@ -74,12 +74,7 @@ fn expm(m: &Mat, t: f64) -> Mat {
 
 /// The augmented matrix `M = [A BK; 0 0]` of `[x; x_k]` (`B = [0; 1]`).
 fn augmented() -> Mat {
-    vec![
-        vec![A[0][0], A[0][1], 0.0, 0.0],
-        vec![A[1][0], A[1][1], K[0], K[1]],
-        vec![0.0; 4],
-        vec![0.0; 4],
-    ]
+    vec![vec![A[0][0], A[0][1], 0.0, 0.0], vec![A[1][0], A[1][1], K[0], K[1]], vec![0.0; 4], vec![0.0; 4]]
 }
 
 /// An event rule as the exact computation evaluates it: `g(x, x_k)`, firing at a check when
@@ -186,12 +181,14 @@ fn petc_table(name: &str, rule: &str) -> String {
 
 #[test]
 fn petc_updates_are_those_of_the_exact_discrete_map() {
-    let text = linear(&[
-        petc_table("relative", &format!("rule = \"relative\"\nc = {C:?}")),
-        petc_table("quadratic", &format!("rule = \"quadratic\"\nQ = {}", toml_matrix(&relative_q(C, false)))),
-        petc_table("skew", &format!("rule = \"quadratic\"\nQ = {}", toml_matrix(&relative_q(C, true)))),
-    ]
-    .concat());
+    let text = linear(
+        &[
+            petc_table("relative", &format!("rule = \"relative\"\nc = {C:?}")),
+            petc_table("quadratic", &format!("rule = \"quadratic\"\nQ = {}", toml_matrix(&relative_q(C, false)))),
+            petc_table("skew", &format!("rule = \"quadratic\"\nQ = {}", toml_matrix(&relative_q(C, true)))),
+        ]
+        .concat(),
+    );
     let p = problem(&text);
     assert!(p.strategies.iter().all(|s| s.kind == StrategyKind::Petc));
     for x0 in X0 {
@@ -219,7 +216,8 @@ fn the_heartbeat_forces_an_update_when_the_rule_never_fires() {
     let kbar = 3;
     let minus_eye = "[[-1.0, 0.0, 0.0, 0.0], [0.0, -1.0, 0.0, 0.0], [0.0, 0.0, -1.0, 0.0], [0.0, 0.0, 0.0, -1.0]]";
     let table = |name: &str, rule: &str| format!("[[strategy]]\nname = \"{name}\"\nkind = \"petc\"\nperiod = 0.1\nheartbeat = {kbar}\n{rule}\n");
-    let text = linear(&[table("lebesgue", "rule = \"lebesgue\"\ndelta = 10.0"), table("quadratic", &format!("rule = \"quadratic\"\nQ = {minus_eye}"))].concat());
+    let text =
+        linear(&[table("lebesgue", "rule = \"lebesgue\"\ndelta = 10.0"), table("quadratic", &format!("rule = \"quadratic\"\nQ = {minus_eye}"))].concat());
     let p = problem(&text);
     for x0 in X0 {
         // The exact run of the Lebesgue rule |x_k - x|^2 - 100 > 0: it never fires, so every
@@ -288,7 +286,11 @@ fn exact_events(x0: &[f64], c: f64, count: usize) -> Vec<(f64, Vec<f64>)> {
         let mut hi = s;
         while hi - lo > 1e-15 {
             let mid = 0.5 * (lo + hi);
-            if g(&at(&xk, mid), &xk) < 0.0 { lo = mid } else { hi = mid }
+            if g(&at(&xk, mid), &xk) < 0.0 {
+                lo = mid
+            } else {
+                hi = mid
+            }
         }
         out.push((t + hi, at(&xk, hi)));
     }
@@ -298,12 +300,14 @@ fn exact_events(x0: &[f64], c: f64, count: usize) -> Vec<(f64, Vec<f64>)> {
 #[test]
 fn an_event_quadratic_rule_fires_when_its_relative_rule_does() {
     let table = |name: &str, rule: String| format!("[[strategy]]\nname = \"{name}\"\nkind = \"event\"\n{rule}\n");
-    let text = linear(&[
-        table("relative", format!("rule = \"relative\"\nc = {C:?}")),
-        table("quadratic", format!("rule = \"quadratic\"\nQ = {}", toml_matrix(&relative_q(C, false)))),
-        table("skew", format!("rule = \"quadratic\"\nQ = {}", toml_matrix(&relative_q(C, true)))),
-    ]
-    .concat());
+    let text = linear(
+        &[
+            table("relative", format!("rule = \"relative\"\nc = {C:?}")),
+            table("quadratic", format!("rule = \"quadratic\"\nQ = {}", toml_matrix(&relative_q(C, false)))),
+            table("skew", format!("rule = \"quadratic\"\nQ = {}", toml_matrix(&relative_q(C, true)))),
+        ]
+        .concat(),
+    );
     let p = problem(&text);
     // Event times: the search of each rule locates its crossing to about 1e-14 of a step;
     // the two forms of g differ by rounding, and the integrator's error moves the crossing:
@@ -369,7 +373,12 @@ fn bad_q_is_refused_at_its_row_or_entry() {
     let event = |q: &str| format!("kind = \"event\"\nrule = \"quadratic\"\nQ = {q}");
     for table in [petc as fn(&str) -> String, event] {
         // Three rows for n = 2 states.
-        refused(&table("[[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0]]"), "Q = |[[1.0", "strategy[1].Q", "expected 4 rows (2n for z = [x; x_k], n = 2 states), got 3");
+        refused(
+            &table("[[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0]]"),
+            "Q = |[[1.0",
+            "strategy[1].Q",
+            "expected 4 rows (2n for z = [x; x_k], n = 2 states), got 3",
+        );
         // Row 2 of three entries.
         refused(
             &table("[[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, 0.0, 0.0, 1.0]]"),
@@ -378,9 +387,24 @@ fn bad_q_is_refused_at_its_row_or_entry() {
             "row 2 has 3 entries, expected 4 (2n for z = [x; x_k])",
         );
         // Entries that are not finite: at the entry itself.
-        refused(&table("[[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, inf, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]]"), "|inf", "strategy[1].Q[1][2]", "Q[1][2] = inf is not finite");
-        refused(&table("[[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, nan]]"), "|nan", "strategy[1].Q[3][3]", "Q[3][3] = NaN is not finite");
-        refused(&table("[[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [-inf, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]]"), "|-inf", "strategy[1].Q[2][0]", "Q[2][0] = -inf is not finite");
+        refused(
+            &table("[[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, inf, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]]"),
+            "|inf",
+            "strategy[1].Q[1][2]",
+            "Q[1][2] = inf is not finite",
+        );
+        refused(
+            &table("[[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, nan]]"),
+            "|nan",
+            "strategy[1].Q[3][3]",
+            "Q[3][3] = NaN is not finite",
+        );
+        refused(
+            &table("[[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [-inf, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]]"),
+            "|-inf",
+            "strategy[1].Q[2][0]",
+            "Q[2][0] = -inf is not finite",
+        );
         // Q missing.
         let missing = table("").replace("\nQ = ", "");
         refused(&missing, "|", "strategy[1].Q", &format!("kind `{}` needs the key `Q`", if missing.contains("petc") { "petc" } else { "event" }));
@@ -409,9 +433,16 @@ fn bad_petc_keys_are_refused_naming_the_key() {
     // Not an integer: the TOML layer's type error, at the value, naming the key.
     let text = format!("kind = \"petc\"\nperiod = 0.1\nheartbeat = 2.5\n{rule}");
     refused(&text, "heartbeat = |2.5", "strategy[1].heartbeat", "invalid type: floating point `2.5`, expected i64");
-    refused(&format!("kind = \"petc\"\nperiod = 0.1\nheartbeat = \"5\"\n{rule}"), "heartbeat = |\"5\"", "strategy[1].heartbeat", "invalid type: string \"5\", expected i64");
+    refused(
+        &format!("kind = \"petc\"\nperiod = 0.1\nheartbeat = \"5\"\n{rule}"),
+        "heartbeat = |\"5\"",
+        "strategy[1].heartbeat",
+        "invalid type: string \"5\", expected i64",
+    );
     // Missing keys: at the table.
-    for (key, body) in [("period", format!("heartbeat = 5\n{rule}")), ("heartbeat", format!("period = 0.1\n{rule}")), ("rule", "period = 0.1\nheartbeat = 5".into())] {
+    for (key, body) in
+        [("period", format!("heartbeat = 5\n{rule}")), ("heartbeat", format!("period = 0.1\n{rule}")), ("rule", "period = 0.1\nheartbeat = 5".into())]
+    {
         refused(&format!("kind = \"petc\"\n{body}"), "|", &format!("strategy[1].{key}"), &format!("kind `petc` needs the key `{key}`"));
     }
     refused("kind = \"petc\"\nperiod = 0.1\nheartbeat = 5\nrule = \"relative\"", "|", "strategy[1].c", "kind `petc` needs the key `c`");
@@ -420,24 +451,61 @@ fn bad_petc_keys_are_refused_naming_the_key() {
 #[test]
 fn keys_of_other_rules_and_kinds_are_refused() {
     let hb = "period = 0.1\nheartbeat = 5";
-    refused(&format!("kind = \"petc\"\n{hb}\nrule = \"relative\"\nc = 0.3\nQ = {GOOD_Q}"), "Q = |[[", "strategy[1].Q", "the key `Q` does not apply to rule `relative`");
-    refused(&format!("kind = \"petc\"\n{hb}\nrule = \"quadratic\"\nQ = {GOOD_Q}\nc = 0.3"), "c = |0.3", "strategy[1].c", "the key `c` does not apply to rule `quadratic`");
-    refused(&format!("kind = \"petc\"\n{hb}\nrule = \"quadratik\""), "rule = |\"quadratik\"", "strategy[1].rule", "unknown rule `quadratik`; expected relative, lebesgue, custom or quadratic");
-    refused("kind = \"event\"\nrule = \"relative\"\nc = 0.3\nheartbeat = 5", "heartbeat = |5", "strategy[1].heartbeat", "the key `heartbeat` does not apply to kind `event` (it takes: rule, c, delta, gamma, Q)");
-    refused(&format!("kind = \"periodic\"\nperiod = 0.1\nQ = {GOOD_Q}"), "Q = |[[", "strategy[1].Q", "the key `Q` does not apply to kind `periodic` (it takes: period)");
-    refused("kind = \"model-prediction\"\nrule = \"quadratic\"", "rule = |\"quadratic\"", "strategy[1].rule", "rule `quadratic` applies only to kinds `event` and `petc`, not to kind `model-prediction`");
+    refused(
+        &format!("kind = \"petc\"\n{hb}\nrule = \"relative\"\nc = 0.3\nQ = {GOOD_Q}"),
+        "Q = |[[",
+        "strategy[1].Q",
+        "the key `Q` does not apply to rule `relative`",
+    );
+    refused(
+        &format!("kind = \"petc\"\n{hb}\nrule = \"quadratic\"\nQ = {GOOD_Q}\nc = 0.3"),
+        "c = |0.3",
+        "strategy[1].c",
+        "the key `c` does not apply to rule `quadratic`",
+    );
+    refused(
+        &format!("kind = \"petc\"\n{hb}\nrule = \"quadratik\""),
+        "rule = |\"quadratik\"",
+        "strategy[1].rule",
+        "unknown rule `quadratik`; expected relative, lebesgue, custom or quadratic",
+    );
+    refused(
+        "kind = \"event\"\nrule = \"relative\"\nc = 0.3\nheartbeat = 5",
+        "heartbeat = |5",
+        "strategy[1].heartbeat",
+        "the key `heartbeat` does not apply to kind `event` (it takes: rule, c, delta, gamma, Q)",
+    );
+    refused(
+        &format!("kind = \"periodic\"\nperiod = 0.1\nQ = {GOOD_Q}"),
+        "Q = |[[",
+        "strategy[1].Q",
+        "the key `Q` does not apply to kind `periodic` (it takes: period)",
+    );
+    refused(
+        "kind = \"model-prediction\"\nrule = \"quadratic\"",
+        "rule = |\"quadratic\"",
+        "strategy[1].rule",
+        "rule `quadratic` applies only to kinds `event` and `petc`, not to kind `model-prediction`",
+    );
     // Q must be rows of numbers.
-    refused(&format!("kind = \"petc\"\n{hb}\nrule = \"quadratic\"\nQ = [1.0, 2.0]"), "Q = [|1.0, 2.0", "strategy[1].Q[0]", "invalid type: floating point `1.0`, expected a sequence");
+    refused(
+        &format!("kind = \"petc\"\n{hb}\nrule = \"quadratic\"\nQ = [1.0, 2.0]"),
+        "Q = [|1.0, 2.0",
+        "strategy[1].Q[0]",
+        "invalid type: floating point `1.0`, expected a sequence",
+    );
 }
 
 #[test]
 fn proofs_refuse_petc_and_the_quadratic_rule_naming_them() {
     use selftrig::certify::{certify, CertifyOptions};
-    let text = linear(&[
-        petc_table("petc", "rule = \"lebesgue\"\ndelta = 0.1"),
-        format!("[[strategy]]\nname = \"quad\"\nkind = \"event\"\nrule = \"quadratic\"\nQ = {GOOD_Q}\n"),
-    ]
-    .concat());
+    let text = linear(
+        &[
+            petc_table("petc", "rule = \"lebesgue\"\ndelta = 0.1"),
+            format!("[[strategy]]\nname = \"quad\"\nkind = \"event\"\nrule = \"quadratic\"\nQ = {GOOD_Q}\n"),
+        ]
+        .concat(),
+    );
     let p = problem(&text);
     let o = CertifyOptions { max_boxes: 50, threads: Some(1), ..CertifyOptions::new(1.0) };
     let r = certify(&p, &o).unwrap();

@@ -291,7 +291,8 @@ fn sweep_and_actual_values_outside_the_range_are_covered() {
 fn disturbance_bounds_enter_l_and_m2() {
     // f = (1 + w) u with |w| <= 0.5 (a profile within the bound): L_fu = 1.5, L = 3 for -2x.
     let extra = "disturbances = [\"w\"]\n";
-    let text = plant("(1 + w)*u", "-2*x", extra).replace("[simulation]", "[disturbances.w]\nbound = 0.5\nprofile = [{ from = 0.5, to = 1.0, value = 0.2 }]\n[simulation]");
+    let text = plant("(1 + w)*u", "-2*x", extra)
+        .replace("[simulation]", "[disturbances.w]\nbound = 0.5\nprofile = [{ from = 0.5, to = 1.0, value = 0.2 }]\n[simulation]");
     let r = design(&support::problem(&text), 1.0, false, None, None).unwrap();
     assert_eq!(r.wbar, 0.5);
     assert!(r.lipschitz.l.upper >= 3.0 && r.lipschitz.l.upper <= 3.2, "{}", r.lipschitz.l.upper);

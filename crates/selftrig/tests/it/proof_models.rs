@@ -81,9 +81,7 @@ fn every_key_in(table: &[Row]) {
 fn struct_fields(src: &str, name: &str) -> Vec<String> {
     let start = src.find(&format!("struct {name} {{")).unwrap_or_else(|| panic!("struct {name}"));
     let body = &src[start..start + src[start..].find("\n}").unwrap()];
-    body.lines()
-        .filter_map(|l| l.trim().strip_prefix("pub(super) ")?.split(':').next().map(str::to_string))
-        .collect()
+    body.lines().filter_map(|l| l.trim().strip_prefix("pub(super) ")?.split(':').next().map(str::to_string)).collect()
 }
 
 #[test]

@@ -406,8 +406,14 @@ fn bad_table_files_are_refused_naming_the_file() {
     let cases = [
         ("{\"rule\": \"\", \"regions\": [\n{\"lower\": [0], \"upper\": [1], \"tau_lo\": 0.1,}]}", "line 2 column"),
         ("{\"rule\": \"\", \"regions\": []}", "the table has no box"),
-        ("{\"rule\": \"\", \"regions\": [{\"lower\": [0, 0], \"upper\": [1, 1], \"tau_lo\": 0.1}]}", "regions[0].lower has 2 components, the model has 1 states"),
-        ("{\"rule\": \"\", \"regions\": [{\"lower\": [0], \"upper\": [1], \"tau_lo\": 0.1}, {\"lower\": [1], \"upper\": [0], \"tau_lo\": 0.1}]}", "regions[1]: lower[0] = 1 is above upper[0] = 0"),
+        (
+            "{\"rule\": \"\", \"regions\": [{\"lower\": [0, 0], \"upper\": [1, 1], \"tau_lo\": 0.1}]}",
+            "regions[0].lower has 2 components, the model has 1 states",
+        ),
+        (
+            "{\"rule\": \"\", \"regions\": [{\"lower\": [0], \"upper\": [1], \"tau_lo\": 0.1}, {\"lower\": [1], \"upper\": [0], \"tau_lo\": 0.1}]}",
+            "regions[1]: lower[0] = 1 is above upper[0] = 0",
+        ),
         ("{\"rule\": \"\", \"regions\": [{\"lower\": [0], \"upper\": [1], \"tau_lo\": -0.1}]}", "regions[0].tau_lo = -0.1"),
         ("{\"rule\": \"lebesgue 0.1\", \"regions\": [{\"lower\": [0], \"upper\": [1], \"tau_lo\": 0.1}]}", "the rule `lebesgue 0.1` is not"),
     ];
@@ -431,14 +437,39 @@ fn every_refusal_names_the_key_and_position() {
     let ok_regions = "regions = [{ lower = [0.0], upper = [1.0], tau_lo = 0.1 }]\n";
     // (strategy text, key, marker of the position, part of the message)
     let cases: Vec<(String, &str, &str, &str)> = vec![
-        (with("regions = [{ lower = [0.0, 1.0], upper = [1.0, 2.0], tau_lo = 0.1 }]\n", "fallback = 0.01\n"), "strategy[0].regions[0].lower", "[0.0, 1.0]", "has 2 components, the model has 1 states"),
-        (with("regions = [{ lower = [0.0], upper = [1.0], tau_lo = 0.1 }, { lower = [2.5], upper = [2.0], tau_lo = 0.1 }]\n", "fallback = 0.01\n"), "strategy[0].regions[1].lower", "[2.5]", "lower[0] = 2.5 is above upper[0] = 2"),
-        (with("regions = [{ lower = [0.0], upper = [inf], tau_lo = 0.1 }]\n", "fallback = 0.01\n"), "strategy[0].regions[0].upper", "[inf]", "is inf, not a finite number"),
+        (
+            with("regions = [{ lower = [0.0, 1.0], upper = [1.0, 2.0], tau_lo = 0.1 }]\n", "fallback = 0.01\n"),
+            "strategy[0].regions[0].lower",
+            "[0.0, 1.0]",
+            "has 2 components, the model has 1 states",
+        ),
+        (
+            with("regions = [{ lower = [0.0], upper = [1.0], tau_lo = 0.1 }, { lower = [2.5], upper = [2.0], tau_lo = 0.1 }]\n", "fallback = 0.01\n"),
+            "strategy[0].regions[1].lower",
+            "[2.5]",
+            "lower[0] = 2.5 is above upper[0] = 2",
+        ),
+        (
+            with("regions = [{ lower = [0.0], upper = [inf], tau_lo = 0.1 }]\n", "fallback = 0.01\n"),
+            "strategy[0].regions[0].upper",
+            "[inf]",
+            "is inf, not a finite number",
+        ),
         (with("regions = [{ lower = [nan], upper = [1.0], tau_lo = 0.1 }]\n", "fallback = 0.01\n"), "strategy[0].regions[0].lower", "[nan]", "is NaN"),
-        (with("regions = [{ lower = [0.0], upper = [1.0], tau_lo = 0.0 }]\n", "fallback = 0.01\n"), "strategy[0].regions[0].tau_lo", "0.0 }", "must be a positive finite interval"),
+        (
+            with("regions = [{ lower = [0.0], upper = [1.0], tau_lo = 0.0 }]\n", "fallback = 0.01\n"),
+            "strategy[0].regions[0].tau_lo",
+            "0.0 }",
+            "must be a positive finite interval",
+        ),
         (with("regions = [{ lower = [0.0], upper = [1.0], tau_lo = -2 }]\n", "fallback = 0.01\n"), "strategy[0].regions[0].tau_lo", "-2 }", "tau_lo = -2"),
         (with("regions = [{ lower = [0.0], upper = [1.0], tau_lo = inf }]\n", "fallback = 0.01\n"), "strategy[0].regions[0].tau_lo", "inf }", "tau_lo = inf"),
-        (with("regions = [{ lower = [0.0], upper = [1.0], tau_lo = 0.1, tau_hi = 0.01 }]\n", "fallback = 0.01\n"), "strategy[0].regions[0].tau_hi", "0.01 }", "at least tau_lo = 0.1"),
+        (
+            with("regions = [{ lower = [0.0], upper = [1.0], tau_lo = 0.1, tau_hi = 0.01 }]\n", "fallback = 0.01\n"),
+            "strategy[0].regions[0].tau_hi",
+            "0.01 }",
+            "at least tau_lo = 0.1",
+        ),
         (with("regions = []\n", "fallback = 0.01\n"), "strategy[0].regions", "[]", "has no box"),
         (with(ok_regions, ""), "strategy[0].fallback", "[[strategy]]", "kind `region-table` needs the key `fallback`"),
         (with(ok_regions, "fallback = \"r - 1\"\n"), "strategy[0].fallback", "\"r - 1\"", "is -1 at r = 0 (nominal parameters)"),
@@ -448,10 +479,30 @@ fn every_refusal_names_the_key_and_position() {
         (with(ok_regions, "fallback = \"0.1*y\"\n"), "strategy[0].fallback", "y\"", "the fallback may use: r, a, b, k"),
         (with(ok_regions, "table = \"t.json\"\nfallback = 0.01\n"), "strategy[0].regions", "[{ lower", "give `table` or `regions`, not both"),
         (with("", "fallback = 0.01\n"), "strategy[0]", "[[strategy]]", "needs `table = \"FILE\"`"),
-        (with(ok_regions, "rule = \"relative 0.079\"\nfallback = 0.01\n"), "strategy[0].rule", "\"relative 0.079\"", "is not `|x_k - x| <= D` or `|x_k - x| <= C |x|`"),
-        (with("table = \"t.json\"\n", "rule = \"|x_k - x| <= 0.1\"\nfallback = 0.01\n"), "strategy[0].rule", "\"|x_k - x| <= 0.1\"", "the table file states the rule"),
-        ("[[strategy]]\nkind = \"periodic\"\nperiod = 0.1\ntable = \"t.json\"\n".to_string(), "strategy[0].table", "\"t.json\"", "does not apply to kind `periodic`"),
-        ("[[strategy]]\nkind = \"robust\"\nnu = [1, 1, 1, 1]\nfallback = 0.01\n".to_string(), "strategy[0].fallback", "0.01", "does not apply to kind `robust`"),
+        (
+            with(ok_regions, "rule = \"relative 0.079\"\nfallback = 0.01\n"),
+            "strategy[0].rule",
+            "\"relative 0.079\"",
+            "is not `|x_k - x| <= D` or `|x_k - x| <= C |x|`",
+        ),
+        (
+            with("table = \"t.json\"\n", "rule = \"|x_k - x| <= 0.1\"\nfallback = 0.01\n"),
+            "strategy[0].rule",
+            "\"|x_k - x| <= 0.1\"",
+            "the table file states the rule",
+        ),
+        (
+            "[[strategy]]\nkind = \"periodic\"\nperiod = 0.1\ntable = \"t.json\"\n".to_string(),
+            "strategy[0].table",
+            "\"t.json\"",
+            "does not apply to kind `periodic`",
+        ),
+        (
+            "[[strategy]]\nkind = \"robust\"\nnu = [1, 1, 1, 1]\nfallback = 0.01\n".to_string(),
+            "strategy[0].fallback",
+            "0.01",
+            "does not apply to kind `robust`",
+        ),
     ];
     for (strategy, key, marker, msg) in cases {
         let text = linear(&strategy);
@@ -489,7 +540,8 @@ fn reports_show_the_fallback_count_only_with_a_region_table() {
     let opts = BatchOptions { threads: Some(1), ..BatchOptions::default() };
     let p = problem(&linear(&format!("[[strategy]]\nkind = \"periodic\"\nperiod = 0.01\n{BOXES}")));
     let results = run_all(&p, &opts, &|_| {}).unwrap();
-    let sims: Vec<u64> = p.initial_conditions.iter().map(|x0| p.simulator().run(&p.strategies[1].strategy, x0, &mut SampleRecorder::default()).fallback_updates).collect();
+    let sims: Vec<u64> =
+        p.initial_conditions.iter().map(|x0| p.simulator().run(&p.strategies[1].strategy, x0, &mut SampleRecorder::default()).fallback_updates).collect();
     let total: u64 = sims.iter().sum();
     assert!(total > 0);
     let sums: Vec<_> = results.iter().map(summarize).collect();

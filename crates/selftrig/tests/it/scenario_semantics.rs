@@ -32,7 +32,10 @@ fn line_of(text: &str, needle: &str) -> usize {
 #[test]
 fn a_state_named_like_a_sampled_state_is_refused_in_gamma() {
     // `x_k` would silently be the state x_k, not x at the last sample.
-    let text = BASE.replace(r#"states = ["x", "y"]"#, r#"states = ["x", "x_k"]"#).replace(r#"dynamics = ["y", "u"]"#, r#"dynamics = ["x_k", "u"]"#).replace("-x - 2*y", "-x - 2*x_k")
+    let text = BASE
+        .replace(r#"states = ["x", "y"]"#, r#"states = ["x", "x_k"]"#)
+        .replace(r#"dynamics = ["y", "u"]"#, r#"dynamics = ["x_k", "u"]"#)
+        .replace("-x - 2*y", "-x - 2*x_k")
         + "[[strategy]]\nkind = \"event\"\nrule = \"custom\"\ngamma = \"(x - x_k)^2 - 0.01\"\n";
     let e = refusal(&text);
     assert_eq!(e.key, "strategy[0].gamma", "{e}");
@@ -54,8 +57,7 @@ fn a_parameter_named_like_a_sampled_state_is_refused_in_gamma() {
 
 #[test]
 fn a_parameter_named_r_is_still_refused_in_functional_nu() {
-    let text = BASE.replace("[model.parameters.a]", "[model.parameters.r]")
-        + "[[strategy]]\nkind = \"robust\"\nnu = [\"1\", \"1\", \"r\", \"1\"]\n";
+    let text = BASE.replace("[model.parameters.a]", "[model.parameters.r]") + "[[strategy]]\nkind = \"robust\"\nnu = [\"1\", \"1\", \"r\", \"1\"]\n";
     let e = refusal(&text);
     assert_eq!(e.key, "strategy[0].nu");
     assert!(e.message.contains("named `r`"), "{e}");
@@ -96,7 +98,8 @@ fn mixed_nu_vectors_are_refused() {
 
 #[test]
 fn unicode_names_work_through_every_output() {
-    let text = BASE.replace(r#"states = ["x", "y"]"#, r#"states = ["θ", "ω"]"#)
+    let text = BASE
+        .replace(r#"states = ["x", "y"]"#, r#"states = ["θ", "ω"]"#)
         .replace(r#"dynamics = ["y", "u"]"#, r#"dynamics = ["ω", "-sin(θ) + u"]"#)
         .replace("-x - 2*y", "-θ - 2*ω")
         .replace("[model.parameters.a]", "[model.parameters.\"α\"]  # TOML quotes keys that are not ASCII")
@@ -141,7 +144,10 @@ fn timed(text: String, budget: Duration) -> Result<(), ScenarioError> {
 #[test]
 fn huge_counts_are_refused_before_any_point_is_made() {
     let s = Duration::from_secs(2);
-    for (set, key) in [("ball = { radius = 1.0, count = 1000000000000 }", "initial_conditions.ball.count"), ("sphere = { radius = 1.0, count = 1000000000 }", "initial_conditions.sphere.count")] {
+    for (set, key) in [
+        ("ball = { radius = 1.0, count = 1000000000000 }", "initial_conditions.ball.count"),
+        ("sphere = { radius = 1.0, count = 1000000000 }", "initial_conditions.sphere.count"),
+    ] {
         let text = BASE.replace("points = [[1.0, 0.0]]", set) + "[[strategy]]\nkind = \"continuous\"\n";
         let e = timed(text.clone(), s).unwrap_err();
         assert_eq!(e.key, key, "{e}");
@@ -149,16 +155,19 @@ fn huge_counts_are_refused_before_any_point_is_made() {
         assert!(e.message.contains(&format!("more than the limit of {DEFAULT_MAX_INITIAL_CONDITIONS}")) && e.message.contains("max_count"), "{e}");
     }
     // The points, the sphere and the ball count together.
-    let text = BASE.replace("points = [[1.0, 0.0]]", "points = [[1.0, 0.0]]\nmax_count = 10\nsphere = { radius = 1.0, count = 5 }\nball = { radius = 1.0, count = 5 }")
+    let text = BASE
+        .replace("points = [[1.0, 0.0]]", "points = [[1.0, 0.0]]\nmax_count = 10\nsphere = { radius = 1.0, count = 5 }\nball = { radius = 1.0, count = 5 }")
         + "[[strategy]]\nkind = \"continuous\"\n";
     let e = timed(text, s).unwrap_err();
     assert_eq!(e.key, "initial_conditions.ball.count", "{e}");
     assert!(e.message.starts_with("11 initial conditions in all, more than the limit of 10"), "{e}");
     // max_count raises the limit, up to MAX_INITIAL_CONDITIONS.
-    let text = BASE.replace("points = [[1.0, 0.0]]", "max_count = 1200000\nsphere = { radius = 1.0, count = 1100000 }") + "[[strategy]]\nkind = \"continuous\"\n";
+    let text =
+        BASE.replace("points = [[1.0, 0.0]]", "max_count = 1200000\nsphere = { radius = 1.0, count = 1100000 }") + "[[strategy]]\nkind = \"continuous\"\n";
     let p = problem(&text);
     assert_eq!(p.initial_conditions.len(), 1_100_000);
-    let text = BASE.replace("points = [[1.0, 0.0]]", &format!("max_count = {}\nsphere = {{ radius = 1.0, count = 5 }}", MAX_INITIAL_CONDITIONS + 1)) + "[[strategy]]\nkind = \"continuous\"\n";
+    let text = BASE.replace("points = [[1.0, 0.0]]", &format!("max_count = {}\nsphere = {{ radius = 1.0, count = 5 }}", MAX_INITIAL_CONDITIONS + 1))
+        + "[[strategy]]\nkind = \"continuous\"\n";
     let e = refusal(&text);
     assert_eq!(e.key, "initial_conditions.max_count", "{e}");
 }

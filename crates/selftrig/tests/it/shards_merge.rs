@@ -85,8 +85,7 @@ fn merged_shards_equal_one_run_byte_for_byte() {
     let want = result_files(&p, &full);
     for n in [1, 2, 3, 7] {
         // Shards in reverse order, run on one thread: order and threads do not matter.
-        let shards: Vec<Journaled> =
-            (1..=n).rev().map(|i| read(&shard_text(&p, Shard::new(i, n).unwrap(), 1), &format!("shard{i}/runs.jsonl"))).collect();
+        let shards: Vec<Journaled> = (1..=n).rev().map(|i| read(&shard_text(&p, Shard::new(i, n).unwrap(), 1), &format!("shard{i}/runs.jsonl"))).collect();
         let ranges: Vec<_> = (1..=n).map(|i| shard_range(&p, Shard::new(i, n).unwrap())).collect();
         assert!(ranges.windows(2).all(|w| w[0].end == w[1].start) && ranges[n - 1].end == p.jobs(), "{ranges:?}");
         let (q, merged) = merge(shards).unwrap_or_else(|e| panic!("n = {n}: {e}"));

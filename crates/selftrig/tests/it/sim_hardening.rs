@@ -236,7 +236,10 @@ points = [[1.0, 2.0, 0.0]]
     };
     let cases = [
         // A law of 0/0, sampled: evaluated at the sample.
-        (text("\"u\", \"-x2\", \"-x3\"", "0/0", "kind = \"periodic\"\nperiod = 0.1"), "kappa[u] = '0/0' is NaN at t = 0e0 s, the sample x1 = 1e0, x2 = 2e0, x3 = 0e0"),
+        (
+            text("\"u\", \"-x2\", \"-x3\"", "0/0", "kind = \"periodic\"\nperiod = 0.1"),
+            "kappa[u] = '0/0' is NaN at t = 0e0 s, the sample x1 = 1e0, x2 = 2e0, x3 = 0e0",
+        ),
         // The same law under continuous control: at the state.
         (text("\"u\", \"-x2\", \"-x3\"", "0/0", "kind = \"continuous\""), "kappa[u] = '0/0' is NaN at t = 0e0 s, x1 = 1e0, x2 = 2e0, x3 = 0e0"),
         // A division by a state that is 0.

@@ -21,8 +21,8 @@ mod soundness_other;
 
 use std::time::{Duration, Instant};
 
-use soundness_other::plant::Plant;
 use selftrig::sim::{Quiet, Simulator};
+use soundness_other::plant::Plant;
 use soundness_other::{drive, timing, Config, Engine, Finding};
 
 /// The fixed seed of the suite's cases.
@@ -66,7 +66,12 @@ fn a_timing_table_leaves_out_the_boxes_where_the_law_is_undefined() {
     let plant = Plant::scalar(&[(1.0, "u1")], &[(-1.0, "sqrt(x1 + 0.5)")], 1.0);
     let case = timing::TimingCase { plant, rule: timing::RuleSpec::Lebesgue(0.1), depth: 3, cap: 1.0 };
     let t = timing::check(&case, &Config::suite().timing, 1, None, Instant::now() + Duration::from_secs(60));
-    println!("{} regions, {} checks, tau_lo / first event up to {:?}", t.claims, t.checks, t.tightness.iter().copied().fold(None, |a: Option<f64>, b| Some(a.map_or(b, |a| a.max(b)))));
+    println!(
+        "{} regions, {} checks, tau_lo / first event up to {:?}",
+        t.claims,
+        t.checks,
+        t.tightness.iter().copied().fold(None, |a: Option<f64>, b| Some(a.map_or(b, |a| a.max(b))))
+    );
     assert!(t.claims >= 8 && t.checks >= 100, "{} regions, {} checks", t.claims, t.checks);
     none(&t.findings);
 }

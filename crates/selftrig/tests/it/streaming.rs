@@ -81,10 +81,7 @@ fn a_failing_sink_stops_the_batch() {
 /// [`run_all`]'s records, and nothing else is left in the directory.
 #[test]
 fn streamed_files_equal_the_in_memory_exporters() {
-    let text = selftrig::examples::example("rigid-body-disturbed")
-        .unwrap()
-        .replace("horizon = 15.0", "horizon = 9.0")
-        .replace("count = 25", "count = 3");
+    let text = selftrig::examples::example("rigid-body-disturbed").unwrap().replace("horizon = 15.0", "horizon = 9.0").replace("count = 25", "count = 3");
     let p = from_str(&text, "disturbed.toml").unwrap();
     let dt = 0.25;
     let opts = BatchOptions { threads: Some(2), record_samples: true, grid: Some(dt), cancel: None };

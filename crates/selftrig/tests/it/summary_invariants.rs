@@ -8,7 +8,8 @@ use selftrig::scenario::from_str;
 
 fn kinds() -> String {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../selftrig-cli/tests/golden/kinds.toml");
-    std::fs::read_to_string(path).expect("the golden kinds scenario")
+    std::fs::read_to_string(path)
+        .expect("the golden kinds scenario")
         // A period that is a power of two: `k * period` is exact, so the runs end at the
         // horizon after exactly 64 intervals (see the note at the end of the file).
         .replace("period = 0.05", "period = 0.0625")

@@ -97,10 +97,7 @@ fn runs_stopped_by_the_update_cap_are_not_averaged() {
 /// A law of `0/0` fails every run at `t = 0` with cost 0: that was printed `J mean 0.0`.
 #[test]
 fn no_ok_run_gives_no_mean() {
-    let text = rigid_body(POINTS, "").replace(
-        "law = [\"-x1*x2 - 2*x2*x3 - x1 - x3\", \"2*x1*x2*x3 + 3*x3^2 - x2\"]",
-        "law = [\"0/0\", \"0/0\"]",
-    );
+    let text = rigid_body(POINTS, "").replace("law = [\"-x1*x2 - 2*x2*x3 - x1 - x3\", \"2*x1*x2*x3 + 3*x3^2 - x2\"]", "law = [\"0/0\", \"0/0\"]");
     let p = problem(&text);
     let r = batch(&p);
     assert!(r.iter().all(|s| s.runs.iter().all(|run| !run.status.is_ok())), "every run fails");

@@ -311,16 +311,29 @@ fn values_outside_the_range_warn_naming_the_parameter_value_and_range() {
     assert_eq!(*position, Some(at(&text, "0.4")));
     let (l, c) = at(&text, "0.4");
     let shown = p.warnings[0].to_string();
-    assert!(shown.starts_with(&format!("t.toml:{l}:{c}: `sweep.eta[1]` = 0.4 is outside the range [0.5, 2] of the parameter `eta` (and 2 more values of this axis)")), "{shown}");
+    assert!(
+        shown.starts_with(&format!(
+            "t.toml:{l}:{c}: `sweep.eta[1]` = 0.4 is outside the range [0.5, 2] of the parameter `eta` (and 2 more values of this axis)"
+        )),
+        "{shown}"
+    );
     // A grid's `from`, a sample's `to`; a grid of one value does not reach `to`.
     let p = problem(&with_sweep("k = { from = 0.1, count = 3 }"));
-    assert!(matches!(&p.warnings[..], [Warning::SweepOutsideRange { key, value, others: 0, .. }] if key == "sweep.k.from" && *value == 0.1), "{:?}", p.warnings);
+    assert!(
+        matches!(&p.warnings[..], [Warning::SweepOutsideRange { key, value, others: 0, .. }] if key == "sweep.k.from" && *value == 0.1),
+        "{:?}",
+        p.warnings
+    );
     let p = problem(&with_sweep("samples = 3\nk = { to = 3.0 }"));
     assert!(matches!(&p.warnings[..], [Warning::SweepOutsideRange { key, value, .. }] if key == "sweep.k.to" && *value == 3.0), "{:?}", p.warnings);
     assert!(problem(&with_sweep("k = { from = 1.0, to = 9.0, count = 1 }")).warnings.is_empty());
     // Huge values are written in scientific notation.
     let p = problem(&with_sweep("k = { from = 1e300, to = 1e301, count = 3 }"));
-    assert!(p.warnings[0].to_string().contains("`sweep.k.from` = 1e300 is outside the range [0.5, 2.5] of the parameter `k` (and 1 more value"), "{}", p.warnings[0]);
+    assert!(
+        p.warnings[0].to_string().contains("`sweep.k.from` = 1e300 is outside the range [0.5, 2.5] of the parameter `k` (and 1 more value"),
+        "{}",
+        p.warnings[0]
+    );
     assert!(problem(&with_sweep("eta = [0.5, 2.0]\nk = {count = 5}")).warnings.is_empty());
 }
 

@@ -33,7 +33,8 @@ fn temp_dir(name: &str) -> PathBuf {
 /// The rigid body (every `eta` in `[1, 8.2]`), a disturbance of bound `w` on `x2dot` when
 /// `w > 0`, and `strategies` (a periodic one when empty).
 fn rigid_body(w: f64, strategies: &str) -> String {
-    let (decl, plus, section) = if w > 0.0 { ("disturbances = [\"w\"]\n", " + w", format!("[disturbances.w]\nbound = {w}\n")) } else { ("", "", String::new()) };
+    let (decl, plus, section) =
+        if w > 0.0 { ("disturbances = [\"w\"]\n", " + w", format!("[disturbances.w]\nbound = {w}\n")) } else { ("", "", String::new()) };
     let strategies = if strategies.is_empty() { "[[strategy]]\nname = \"p\"\nkind = \"periodic\"\nperiod = 0.01\n" } else { strategies };
     format!(
         "name = \"rb\"\n[model]\nstates = [\"x1\", \"x2\", \"x3\"]\ninputs = [\"u1\", \"u2\"]\n{decl}\
@@ -150,10 +151,12 @@ fn off_an_equilibrium_the_origin_boxes_are_left_out_and_the_rest_is_sound() {
     let t = timing_table(&p, Claim::Relative { c }, &TimingOptions { radius: 2.0, depth: 4, cap: 2.0, order: 4 }).unwrap();
     assert_eq!(t.left_out.iter().map(|l| l.why).collect::<Vec<_>>(), vec![Why::OriginNotScaled; 2]);
     assert!(t.origin.contains("not an equilibrium"), "{}", t.origin);
-    let fires = |xk: f64| (1..=20_000).map(|k| 2.0 * k as f64 / 20_000.0).find(|&s| {
-        let e = scalar_deviation(drift, xk, s);
-        e.abs() >= c * (xk + e).abs()
-    });
+    let fires = |xk: f64| {
+        (1..=20_000).map(|k| 2.0 * k as f64 / 20_000.0).find(|&s| {
+            let e = scalar_deviation(drift, xk, s);
+            e.abs() >= c * (xk + e).abs()
+        })
+    };
     let mut rng = SplitMix64(8);
     for r in &t.table.regions {
         for _ in 0..50 {

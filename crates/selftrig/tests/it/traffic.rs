@@ -333,7 +333,13 @@ fn refusals_name_what_is_not_linear() {
         traffic(&with("[network]\ndelay = 0.01\n"), "p", &opts(1)).unwrap_err().to_string(),
         "a network (delay, loss, quantization, sampler site) (`network`) is not modelled by traffic models (they cover the undisturbed loop, sampled and applied at once): remove it to model the loop without it"
     );
-    let disturbed = problem(&text("u + w", "-x1", "rule = \"relative\"\nc = 0.5").replacen("inputs = [\"u\"]\n", "inputs = [\"u\"]\ndisturbances = [\"w\"]\n", 1).replacen("[simulation]", "[disturbances.w]\nbound = 0.1\n[simulation]", 1));
+    let disturbed = problem(
+        &text("u + w", "-x1", "rule = \"relative\"\nc = 0.5").replacen("inputs = [\"u\"]\n", "inputs = [\"u\"]\ndisturbances = [\"w\"]\n", 1).replacen(
+            "[simulation]",
+            "[disturbances.w]\nbound = 0.1\n[simulation]",
+            1,
+        ),
+    );
     assert_eq!(
         traffic(&disturbed, "p", &opts(1)).unwrap_err().to_string(),
         "a disturbance (`model.disturbances`) is not modelled by traffic models (they cover the undisturbed loop, sampled and applied at once): remove it to model the loop without it"

@@ -34,7 +34,9 @@ pub fn probe(bin: &Path, dir: &Path) -> Hooks {
     std::fs::create_dir_all(dir).unwrap();
     let f = dir.join("probe.toml");
     std::fs::write(&f, PROBE).unwrap();
-    let run = |out: &str| Invocation::new(["run".as_ref(), f.as_os_str(), "--out".as_ref(), dir.join(out).as_os_str(), "--quiet".as_ref(), "--threads".as_ref(), "1".as_ref()]);
+    let run = |out: &str| {
+        Invocation::new(["run".as_ref(), f.as_os_str(), "--out".as_ref(), dir.join(out).as_os_str(), "--quiet".as_ref(), "--threads".as_ref(), "1".as_ref()])
+    };
     let base = process::run(bin, &run("base"));
     assert!(base.success(), "the probe scenario does not run: {}", base.stderr);
     let slow = process::run(bin, &run("slow").hook(SLOW, 40));
@@ -67,7 +69,11 @@ impl Ctx<'_> {
 
     /// The directory of `target`: the shard's (1..=N), or the work directory (0).
     pub fn dir(&self, target: usize) -> PathBuf {
-        if target == 0 { self.root.join("work") } else { self.root.join(format!("shard-{target}")) }
+        if target == 0 {
+            self.root.join("work")
+        } else {
+            self.root.join(format!("shard-{target}"))
+        }
     }
 
     pub fn merged(&self) -> PathBuf {
@@ -76,7 +82,11 @@ impl Ctx<'_> {
 
     /// The targets a final `--resume` goes over.
     pub fn targets(&self) -> Vec<usize> {
-        if self.scenario.shards == 1 { vec![0] } else { (1..=self.scenario.shards).collect() }
+        if self.scenario.shards == 1 {
+            vec![0]
+        } else {
+            (1..=self.scenario.shards).collect()
+        }
     }
 
     /// `selftrig run FILE --out DIR --quiet --threads T [MODE] [--shard I/N]`.
@@ -101,7 +111,11 @@ impl Ctx<'_> {
             inv = inv.arg(self.dir(t));
         }
         inv = inv.arg("--out").arg(self.merged());
-        if force { inv.arg("--force") } else { inv }
+        if force {
+            inv.arg("--force")
+        } else {
+            inv
+        }
     }
 
     /// How long a run of one target should take with lines written `slow_ms` slowly (a

@@ -12,7 +12,11 @@ pub type Check = Result<(), String>;
 pub fn said(f: &Finished) -> String {
     let s = f.stderr.trim();
     let s: String = s.chars().take(600).collect();
-    if s.is_empty() { "(nothing on stderr)".into() } else { s }
+    if s.is_empty() {
+        "(nothing on stderr)".into()
+    } else {
+        s
+    }
 }
 
 /// A refusal: exit status 1 and a message on stderr that is an error, not a panic, and names
@@ -59,14 +63,20 @@ pub fn kept(before: &Snapshot, after: &Snapshot, done: Option<&Snapshot>) -> Che
 }
 
 fn describe_change(changed: &[&str], before: &Snapshot, after: &Snapshot) -> String {
-    let state = |s: &Snapshot| RESULTS.iter().zip(&s.results).map(|(n, r)| format!("{n}:{}", if r.is_some() { "present" } else { "absent" })).collect::<Vec<_>>().join(" ");
+    let state = |s: &Snapshot| {
+        RESULTS.iter().zip(&s.results).map(|(n, r)| format!("{n}:{}", if r.is_some() { "present" } else { "absent" })).collect::<Vec<_>>().join(" ")
+    };
     format!("{} (before: {}; after: {})", changed.join(", "), state(before), state(after))
 }
 
 /// A command that ended by itself left no staging directory of its own.
 pub fn no_new_staging(before: &Snapshot, after: &Snapshot) -> Check {
     let new: Vec<&String> = after.staging.difference(&before.staging).collect();
-    if new.is_empty() { Ok(()) } else { Err(format!("left staging directories behind: {new:?}")) }
+    if new.is_empty() {
+        Ok(())
+    } else {
+        Err(format!("left staging directories behind: {new:?}"))
+    }
 }
 
 /// The journals (`runs.jsonl`, and the pending one) parse line by line, each job once; they
@@ -108,5 +118,9 @@ pub fn complete(after: &Snapshot) -> Check {
 /// The result files are the reference's, byte for byte.
 pub fn same_results(after: &Snapshot, reference: &Snapshot) -> Check {
     let differ: Vec<&str> = RESULTS.iter().zip(after.results.iter().zip(&reference.results)).filter(|(_, (a, b))| a != b).map(|(n, _)| *n).collect();
-    if differ.is_empty() { Ok(()) } else { Err(format!("{} differ from the reference's", differ.join(", "))) }
+    if differ.is_empty() {
+        Ok(())
+    } else {
+        Err(format!("{} differ from the reference's", differ.join(", ")))
+    }
 }

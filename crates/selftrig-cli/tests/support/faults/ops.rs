@@ -37,20 +37,44 @@ pub enum Trigger {
 /// whole batch.
 #[derive(Debug, Clone)]
 pub enum Op {
-    Run { target: usize, mode: Mode, threads: u8 },
+    Run {
+        target: usize,
+        mode: Mode,
+        threads: u8,
+    },
     /// A run sent `signal` (twice, 20 ms apart, when `twice`), its lines written slowly when
     /// `slow_ms > 0` (the hook `SELFTRIG_FAULT_SLOW_MS`).
-    Interrupt { target: usize, mode: Mode, signal: Signal, twice: bool, trigger: Trigger, slow_ms: u64 },
+    Interrupt {
+        target: usize,
+        mode: Mode,
+        signal: Signal,
+        twice: bool,
+        trigger: Trigger,
+        slow_ms: u64,
+    },
     /// Two `run --resume` of one directory started at once.
-    Concurrent { target: usize, slow_ms: u64 },
+    Concurrent {
+        target: usize,
+        slow_ms: u64,
+    },
     /// A run whose writes fail after `fraction` of the reference's bytes (the hook
     /// `SELFTRIG_FAULT_FAIL_AFTER`).
-    DiskFull { target: usize, mode: Mode, fraction: f64 },
+    DiskFull {
+        target: usize,
+        mode: Mode,
+        fraction: f64,
+    },
     /// `runs.jsonl` cut inside its last record line (`salt` picks the place).
-    Truncate { target: usize, salt: u64 },
+    Truncate {
+        target: usize,
+        salt: u64,
+    },
     /// `merge` of the shards into the merge directory, its writes failing after `fraction` of
     /// the reference's bytes when given.
-    Merge { force: bool, disk_full: Option<f64> },
+    Merge {
+        force: bool,
+        disk_full: Option<f64>,
+    },
 }
 
 /// The edit that ends a sequence's faults: afterwards a refusal naming the file is expected.
@@ -105,7 +129,11 @@ pub fn plan(rng: &mut Rng, s: &Scenario) -> Plan {
 }
 
 fn target(rng: &mut Rng, s: &Scenario) -> usize {
-    if s.shards == 1 { 0 } else { rng.range(1, s.shards) }
+    if s.shards == 1 {
+        0
+    } else {
+        rng.range(1, s.shards)
+    }
 }
 
 fn mode(rng: &mut Rng) -> Mode {
@@ -135,10 +163,5 @@ fn edit(rng: &mut Rng, s: &Scenario) -> Edit {
     let target = target(rng, s);
     let table = if s.table.is_some() { 1 } else { 0 };
     let salt = rng.next_u64();
-    rng.weighted(&[
-        (2, Edit::FlipBit { target, salt }),
-        (2, Edit::Digit { target, salt }),
-        (2, Edit::Scenario),
-        (3 * table, Edit::Table),
-    ])
+    rng.weighted(&[(2, Edit::FlipBit { target, salt }), (2, Edit::Digit { target, salt }), (2, Edit::Scenario), (3 * table, Edit::Table)])
 }

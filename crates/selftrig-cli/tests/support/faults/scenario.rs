@@ -105,10 +105,7 @@ fn strategies(rng: &mut Rng, with_table: bool) -> String {
 /// A region table of three boxes covering `[-2, 2]`, as `certify --timing --out` writes.
 fn table_text(taus: &[f64]) -> String {
     let bounds = [(-2.0, -0.25), (-0.25, 0.25), (0.25, 2.0)];
-    let boxes: Vec<String> = bounds
-        .iter()
-        .zip(taus)
-        .map(|((lo, hi), tau)| format!("{{\"lower\": [{lo:?}], \"upper\": [{hi:?}], \"tau_lo\": {tau:?}, \"tau_hi\": null}}"))
-        .collect();
+    let boxes: Vec<String> =
+        bounds.iter().zip(taus).map(|((lo, hi), tau)| format!("{{\"lower\": [{lo:?}], \"upper\": [{hi:?}], \"tau_lo\": {tau:?}, \"tau_hi\": null}}")).collect();
     format!("{{\"rule\": \"\", \"regions\": [{}]}}", boxes.join(", "))
 }

@@ -21,7 +21,11 @@ use std::time::Instant;
 enum Taint {
     None,
     /// Line `line` of the journal `file` of `target` was edited.
-    Record { target: usize, file: &'static str, line: usize },
+    Record {
+        target: usize,
+        file: &'static str,
+        line: usize,
+    },
     Scenario,
     Table,
 }

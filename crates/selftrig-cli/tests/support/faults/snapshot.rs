@@ -47,7 +47,11 @@ fn split(bytes: &[u8]) -> (Vec<Vec<u8>>, bool) {
 
 /// The journal `--resume` goes on with in `dir`: the pending one when there is one.
 pub fn live(dir: &Path) -> &'static str {
-    if dir.join(PENDING).exists() { PENDING } else { JOURNAL }
+    if dir.join(PENDING).exists() {
+        PENDING
+    } else {
+        JOURNAL
+    }
 }
 
 impl Snapshot {

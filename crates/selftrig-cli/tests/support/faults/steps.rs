@@ -27,7 +27,11 @@ pub fn apply(ctx: &Ctx, op: &Op) -> Step {
 /// `kind`, marked `(unavailable)` when the hook it needs is absent.
 fn kind(op: &Op, needs_hook: bool, hook: bool) -> String {
     let k = fault_kind(op);
-    if needs_hook && !hook { format!("{k} (unavailable)") } else { k }
+    if needs_hook && !hook {
+        format!("{k} (unavailable)")
+    } else {
+        k
+    }
 }
 
 fn plain_run(ctx: &Ctx, op: &Op, inv: Invocation, target: usize) -> Step {
@@ -59,7 +63,11 @@ pub fn after_run(ctx: &Ctx, target: usize, before: &Snapshot, f: &Finished, sent
             step.check(inv::clear_message(f, &["interrupted by", "stopped at once"]));
             let committed = done.is_some_and(|r| r.results == after.results && before.results != after.results);
             step.check(inv::kept(before, &after, None).map_err(|e| {
-                if committed { format!("exit {c} yet the complete results were written (the signal landed in the commit): {e}") } else { e }
+                if committed {
+                    format!("exit {c} yet the complete results were written (the signal landed in the commit): {e}")
+                } else {
+                    e
+                }
             }));
             step.check(inv::sound_since(Some(before), &after, false));
             step.check(inv::no_new_staging(before, &after));
@@ -76,7 +84,11 @@ pub fn after_run(ctx: &Ctx, target: usize, before: &Snapshot, f: &Finished, sent
 }
 
 fn with_slow(ctx: &Ctx, inv: Invocation, slow_ms: u64) -> Invocation {
-    if slow_ms > 0 && ctx.hooks.slow { inv.hook(SLOW, slow_ms) } else { inv }
+    if slow_ms > 0 && ctx.hooks.slow {
+        inv.hook(SLOW, slow_ms)
+    } else {
+        inv
+    }
 }
 
 fn interrupt(ctx: &Ctx, op: &Op, target: usize, mode: Mode, (signal, twice): (Signal, bool), trigger: Trigger, slow_ms: u64) -> Step {
@@ -160,7 +172,10 @@ fn concurrent(ctx: &Ctx, op: &Op, target: usize, slow_ms: u64) -> Step {
 
 fn disk_full(ctx: &Ctx, op: &Op, target: usize, mode: Mode, fraction: f64) -> Step {
     if !ctx.hooks.fail_after {
-        return Step::new(format!("{} with a full disk (hook {FAIL_AFTER} absent: not run)", ctx.run(target, mode, 2).display(&ctx.root)), kind(op, true, false));
+        return Step::new(
+            format!("{} with a full disk (hook {FAIL_AFTER} absent: not run)", ctx.run(target, mode, 2).display(&ctx.root)),
+            kind(op, true, false),
+        );
     }
     let bytes = (fraction * ctx.ref_bytes as f64) as u64;
     let inv = ctx.run(target, mode, 2).hook(FAIL_AFTER, bytes);

@@ -108,7 +108,14 @@ impl Case {
         let inputs: Vec<String> = (1..=self.m).map(|j| format!("u{j}")).collect();
         let mut s = format!("name = \"soundness-lyapunov\"\n\n[model]\nstates = {}\ninputs = {}\ndynamics = {}\n", q(&states), q(&inputs), q(&self.dynamics));
         for (k, (nominal, actual, range, tv)) in self.params.iter().enumerate() {
-            s += &format!("\n[model.parameters.p{}]\nnominal = {}\nactual = {}\nrange = [{}, {}]\n", k + 1, num(*nominal), num(*actual), num(range[0]), num(range[1]));
+            s += &format!(
+                "\n[model.parameters.p{}]\nnominal = {}\nactual = {}\nrange = [{}, {}]\n",
+                k + 1,
+                num(*nominal),
+                num(*actual),
+                num(range[0]),
+                num(range[1])
+            );
             if *tv {
                 s += "time_varying = true\n";
             }

@@ -133,7 +133,8 @@ fn sample(p: &Problem, cert: &Certificate, points: usize, seed: u64, o: &mut Out
     o.worst = Margins { lower: f64::INFINITY, upper: f64::INFINITY, decay: f64::INFINITY, gradient: f64::INFINITY };
     for k in 0..points {
         let x = point(&mut rng, n, cert.radius, k);
-        let eta: Vec<f64> = if k % 3 == 0 { corners[(k / 3) % corners.len()].clone() } else { cert.ranges.iter().map(|r| r[0] + (r[1] - r[0]) * rng.uniform()).collect() };
+        let eta: Vec<f64> =
+            if k % 3 == 0 { corners[(k / 3) % corners.len()].clone() } else { cert.ranges.iter().map(|r| r[0] + (r[1] - r[0]) * rng.uniform()).collect() };
         at(p, cert, &terms, &x, &eta, o);
         o.points += 1;
     }
@@ -269,10 +270,23 @@ pub fn reproducer(case: &Case, seed: u64, o: &Outcome) -> String {
 
 impl fmt::Display for Summary {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        writeln!(f, "soundness of lyapunov certificates, seed {}, {:.1} s: {} cases, {} certified, {} points checked, {} violation(s)", self.seed, self.seconds, self.cases, self.certified, self.points, self.findings.len())?;
+        writeln!(
+            f,
+            "soundness of lyapunov certificates, seed {}, {:.1} s: {} cases, {} certified, {} points checked, {} violation(s)",
+            self.seed,
+            self.seconds,
+            self.cases,
+            self.certified,
+            self.points,
+            self.findings.len()
+        )?;
         let w = &self.worst;
         if self.certified > 0 {
-            writeln!(f, "  smallest margins (over |x|^2, |x|^m): lower {:.3e}, upper {:.3e}, decay {:.3e}, gradient {:.3e}", w.lower, w.upper, w.decay, w.gradient)?;
+            writeln!(
+                f,
+                "  smallest margins (over |x|^2, |x|^m): lower {:.3e}, upper {:.3e}, decay {:.3e}, gradient {:.3e}",
+                w.lower, w.upper, w.decay, w.gradient
+            )?;
         }
         for (s, k) in &self.statuses {
             writeln!(f, "  {k:5} x {s}")?;
@@ -288,7 +302,8 @@ impl fmt::Display for Summary {
 /// certificate; `progress` sees each case.
 pub fn drive(seed: u64, seconds: f64, points: usize, progress: &dyn Fn(u64, &Outcome)) -> Summary {
     let start = Instant::now();
-    let mut s = Summary { seed, worst: Margins { lower: f64::INFINITY, upper: f64::INFINITY, decay: f64::INFINITY, gradient: f64::INFINITY }, ..Summary::default() };
+    let mut s =
+        Summary { seed, worst: Margins { lower: f64::INFINITY, upper: f64::INFINITY, decay: f64::INFINITY, gradient: f64::INFINITY }, ..Summary::default() };
     let mut k = 0u64;
     while start.elapsed().as_secs_f64() < seconds {
         let cs = SplitMix64(seed.wrapping_mul(0x9e37_79b9) ^ k).next_u64();

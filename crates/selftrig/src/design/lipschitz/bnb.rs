@@ -147,10 +147,7 @@ struct Search<'a> {
 
 impl Search<'_> {
     fn eval(&mut self, z: &[f64]) -> Result<f64, LipschitzError> {
-        let v = self.obj.value(z).map_err(|e| LipschitzError::NotEvaluable {
-            what: self.obj.label(e),
-            at: self.dom.describe_point(z, "at"),
-        })?;
+        let v = self.obj.value(z).map_err(|e| LipschitzError::NotEvaluable { what: self.obj.label(e), at: self.dom.describe_point(z, "at") })?;
         if v > self.best {
             self.best = v;
             self.arg = z.to_vec();
@@ -159,10 +156,10 @@ impl Search<'_> {
     }
 
     fn upper(&self, b: &[Interval]) -> Result<f64, LipschitzError> {
-        let u = self.obj.upper(b).map_err(|e| LipschitzError::NotEvaluable {
-            what: format!("{} (empty enclosure)", self.obj.label(e)),
-            at: self.dom.describe_box(b),
-        })?;
+        let u = self
+            .obj
+            .upper(b)
+            .map_err(|e| LipschitzError::NotEvaluable { what: format!("{} (empty enclosure)", self.obj.label(e)), at: self.dom.describe_box(b) })?;
         // A NaN bound (never produced by non-empty enclosures) counts as unbounded.
         Ok(if u.is_nan() { f64::INFINITY } else { u })
     }
@@ -172,8 +169,7 @@ impl Search<'_> {
         let dom = self.dom;
         dom.project(&mut z);
         let mut f = self.eval(&z)?;
-        let coords: Vec<usize> =
-            (0..dom.dim()).filter(|&i| self.obj.uses(i) && dom.inner[i].0 < dom.inner[i].1).collect();
+        let coords: Vec<usize> = (0..dom.dim()).filter(|&i| self.obj.uses(i) && dom.inner[i].0 < dom.inner[i].1).collect();
         if coords.is_empty() {
             return Ok(());
         }
@@ -287,14 +283,7 @@ pub(super) fn widest_side(b: &[Interval], splittable: &[usize], scale: &[f64]) -
 /// The seeds are sampled and searched first; then the box with the largest bound is split
 /// along its [widest side](widest_side), and the search is restarted from the centre of the
 /// worst box at `256, 512, 1024, ...` boxes.
-pub(super) fn maximise(
-    dom: &Domain,
-    obj: &dyn Objective,
-    seeds: &[Vec<f64>],
-    rel: f64,
-    abs: f64,
-    budget: usize,
-) -> Result<Optimum, LipschitzError> {
+pub(super) fn maximise(dom: &Domain, obj: &dyn Objective, seeds: &[Vec<f64>], rel: f64, abs: f64, budget: usize) -> Result<Optimum, LipschitzError> {
     let mut s = Search { dom, obj, best: f64::NEG_INFINITY, arg: Vec::new() };
     s.sample(seeds)?;
     let scale: Vec<f64> = dom.outer.iter().map(|&(a, b)| b - a).collect();
@@ -329,13 +318,7 @@ pub(super) fn maximise(
         }
     }
     let worst = tree.worst();
-    Ok(Optimum {
-        lower: s.best,
-        arg: s.arg,
-        upper: worst.ub,
-        worst: worst.b.iter().map(|iv| (iv.lo, iv.hi)).collect(),
-        boxes: tree.boxes,
-    })
+    Ok(Optimum { lower: s.best, arg: s.arg, upper: worst.ub, worst: worst.b.iter().map(|iv| (iv.lo, iv.hi)).collect(), boxes: tree.boxes })
 }
 
 /// The stopping test `upper - lower <= max(rel * lower, abs)`.

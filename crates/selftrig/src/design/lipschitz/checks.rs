@@ -77,14 +77,11 @@ pub(super) fn defined(dom: &Domain, c: &Checked<'_>) -> Result<(), LipschitzErro
 /// `Err` if an expression of `exprs` may jump on the region of `dom`: the first call that may,
 /// and the smallest box found.
 pub(super) fn continuous(dom: &Domain, exprs: &[Jumpy]) -> Result<(), LipschitzError> {
-    let reads: Vec<usize> =
-        (0..dom.dim()).filter(|&i| exprs.iter().any(|e| e.jumps.sites().iter().any(|s| s.uses(i)))).collect();
+    let reads: Vec<usize> = (0..dom.dim()).filter(|&i| exprs.iter().any(|e| e.jumps.sites().iter().any(|s| s.uses(i)))).collect();
     let first = |b: &[Interval]| exprs.iter().enumerate().find_map(|(k, e)| e.jumps.on(b).map(|j| (k, j)));
     match bisect(dom, &reads, first, |_| false) {
         None => Ok(()),
-        Some(((k, jump), b)) => {
-            Err(LipschitzError::Discontinuous { what: exprs[k].label.clone(), jump: Box::new(jump), at: dom.describe_box(&b) })
-        }
+        Some(((k, jump), b)) => Err(LipschitzError::Discontinuous { what: exprs[k].label.clone(), jump: Box::new(jump), at: dom.describe_box(&b) }),
     }
 }
 
@@ -92,12 +89,7 @@ pub(super) fn continuous(dom: &Domain, exprs: &[Jumpy]) -> Result<(), LipschitzE
 /// `None` if every box is cleared by `flag`, else what `flag` says of the first flagged box
 /// that is `final` or not split further (at the minimum width, not splittable in floating
 /// point, or when [`CHECK_BOXES`] are spent), with that box.
-fn bisect<T>(
-    dom: &Domain,
-    reads: &[usize],
-    flag: impl Fn(&[Interval]) -> Option<T>,
-    is_final: impl Fn(&T) -> bool,
-) -> Option<(T, Vec<Interval>)> {
+fn bisect<T>(dom: &Domain, reads: &[usize], flag: impl Fn(&[Interval]) -> Option<T>, is_final: impl Fn(&T) -> bool) -> Option<(T, Vec<Interval>)> {
     let scale: Vec<f64> = dom.outer.iter().map(|&(a, b)| b - a).collect();
     let splittable: Vec<usize> = reads.iter().copied().filter(|&i| scale[i] > 0.0).collect();
     let mut stack: Vec<Vec<Interval>> = vec![dom.outer.iter().map(|&(a, b)| Interval::new(a, b)).collect()];

@@ -62,8 +62,7 @@ impl Domain {
     }
 
     pub(super) fn describe_box(&self, b: &[Interval]) -> String {
-        let parts: Vec<String> =
-            self.names.iter().zip(b).map(|(n, v)| format!("{n} in [{}, {}]", v.lo, v.hi)).collect();
+        let parts: Vec<String> = self.names.iter().zip(b).map(|(n, v)| format!("{n} in [{}, {}]", v.lo, v.hi)).collect();
         format!("on the box {}", parts.join(", "))
     }
 

@@ -334,11 +334,7 @@ pub fn disturbance_bounds(d: &Disturbances) -> Vec<f64> {
 /// not usable, expressions that fail to differentiate, a control law or dynamics that may be
 /// undefined or discontinuous on the region, or expressions that evaluate to NaN or infinity at
 /// a sample point or to an empty enclosure over a box (the message says where).
-pub fn lipschitz(
-    model: &Model,
-    disturbance_bounds: &[f64],
-    s: &LipschitzSettings,
-) -> Result<LipschitzReport, LipschitzError> {
+pub fn lipschitz(model: &Model, disturbance_bounds: &[f64], s: &LipschitzSettings) -> Result<LipschitzReport, LipschitzError> {
     validate(model, disturbance_bounds, s)?;
     let (n, m) = (model.states.len(), model.inputs.len());
     let r = s.radius;
@@ -549,13 +545,7 @@ struct InputSet {
 /// Both ends of the range of each `kappa_j` over the ball by [`maximise`] (objectives
 /// `±kappa_j`), each to within half the factor tolerance of the width attained at the samples,
 /// so that the enclosure is at most `(1 + tol')` times as wide as the attained range.
-fn input_set(
-    ball: &Domain,
-    seeds: &[Vec<f64>],
-    kappa: &Compiled,
-    factor_tol: f64,
-    budget: usize,
-) -> Result<InputSet, LipschitzError> {
+fn input_set(ball: &Domain, seeds: &[Vec<f64>], kappa: &Compiled, factor_tol: f64, budget: usize) -> Result<InputSet, LipschitzError> {
     let m = kappa.programs.len();
     let mut u = InputSet { hull: Vec::with_capacity(m), attained: Vec::with_capacity(m), boxes: 0 };
     for (p, label) in kappa.programs.iter().zip(&kappa.labels) {
@@ -613,15 +603,10 @@ fn assemble(model: &Model, okx: &Optimum, ofu: &Optimum, factor_tol: f64, tol: f
     let (n, m, nw, np) = (model.states.len(), model.inputs.len(), model.disturbances.len(), model.parameters.len());
     let nominal = model.nominal();
     let nominal_box: Vec<(f64, f64)> = nominal.iter().map(|&v| (v, v)).collect();
-    let l_kx = make_bound(okx, factor_tol, |z| {
-        (z.to_vec(), Vec::new(), Vec::new(), nominal.clone())
-    }, |b| (b.to_vec(), Vec::new(), Vec::new(), nominal_box.clone()));
-    let split = |z: &[f64]| {
-        (z[..n].to_vec(), z[n..n + m].to_vec(), z[n + m..n + m + nw].to_vec(), z[n + m + nw..n + m + nw + np].to_vec())
-    };
-    let split_box = |b: &[(f64, f64)]| {
-        (b[..n].to_vec(), b[n..n + m].to_vec(), b[n + m..n + m + nw].to_vec(), b[n + m + nw..n + m + nw + np].to_vec())
-    };
+    let l_kx =
+        make_bound(okx, factor_tol, |z| (z.to_vec(), Vec::new(), Vec::new(), nominal.clone()), |b| (b.to_vec(), Vec::new(), Vec::new(), nominal_box.clone()));
+    let split = |z: &[f64]| (z[..n].to_vec(), z[n..n + m].to_vec(), z[n + m..n + m + nw].to_vec(), z[n + m + nw..n + m + nw + np].to_vec());
+    let split_box = |b: &[(f64, f64)]| (b[..n].to_vec(), b[n..n + m].to_vec(), b[n + m..n + m + nw].to_vec(), b[n + m + nw..n + m + nw + np].to_vec());
     let l_fu = make_bound(ofu, factor_tol, split, split_box);
     let lower = l_fu.lower * l_kx.lower;
     let upper = (Interval::point(l_fu.upper) * Interval::point(l_kx.upper)).hi;
@@ -662,12 +647,7 @@ fn compile_derivative(d: &Ast, what: &str, vars: &[&str]) -> Result<Program, Lip
 
 type Parts<T> = (Vec<T>, Vec<T>, Vec<T>, Vec<T>);
 
-fn make_bound(
-    o: &Optimum,
-    tol: f64,
-    point: impl Fn(&[f64]) -> Parts<f64>,
-    region: impl Fn(&[(f64, f64)]) -> Parts<(f64, f64)>,
-) -> Bound {
+fn make_bound(o: &Optimum, tol: f64, point: impl Fn(&[f64]) -> Parts<f64>, region: impl Fn(&[(f64, f64)]) -> Parts<(f64, f64)>) -> Bound {
     let (lower_at, lower_u, lower_w, lower_eta) = point(&o.arg);
     let (upper_at, upper_u, upper_w, upper_eta) = region(&o.worst);
     Bound {
@@ -749,13 +729,7 @@ impl fmt::Display for LipschitzReport {
         writeln!(f, "L = L_fu * L_kx: {}", self.l)?;
         writeln!(f, "L_fu (tolerance {:.4}): {}", self.factor_tol, self.l_fu)?;
         writeln!(f, "L_kx (tolerance {:.4}): {}", self.factor_tol, self.l_kx)?;
-        write!(
-            f,
-            "U (hull of kappa over the ball): {} (attained: {}; {} boxes)",
-            fmt_box(&self.u_hull),
-            fmt_box(&self.u_attained),
-            self.u_boxes
-        )
+        write!(f, "U (hull of kappa over the ball): {} (attained: {}; {} boxes)", fmt_box(&self.u_hull), fmt_box(&self.u_attained), self.u_boxes)
     }
 }
 

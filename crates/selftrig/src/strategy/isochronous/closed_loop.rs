@@ -54,12 +54,7 @@ pub fn nominal_closed_loop(model: &Model) -> Result<Vec<Poly>, ClosedLoopError> 
     let n = model.states.len();
     let nv = 2 * n + 1;
     if model.dynamics_src.len() != n || model.controller_src.len() != model.inputs.len() {
-        return Err(ClosedLoopError::Sizes {
-            states: n,
-            dynamics: model.dynamics_src.len(),
-            inputs: model.inputs.len(),
-            laws: model.controller_src.len(),
-        });
+        return Err(ClosedLoopError::Sizes { states: n, dynamics: model.dynamics_src.len(), inputs: model.inputs.len(), laws: model.controller_src.len() });
     }
     let param = |name: &str| model.parameters.iter().find(|p| p.name == name).map(|p| Poly::constant(nv, p.nominal));
     let state = |name: &str| model.states.iter().position(|s| s == name);
@@ -111,10 +106,7 @@ impl Extended {
         let n = model.states.len();
         let nv = 2 * n + 1;
         let f = nominal_closed_loop(model)?;
-        let (lo, hi) = f
-            .iter()
-            .filter_map(Poly::degree_range)
-            .fold((u32::MAX, 0), |(lo, hi), (a, b)| (lo.min(a), hi.max(b)));
+        let (lo, hi) = f.iter().filter_map(Poly::degree_range).fold((u32::MAX, 0), |(lo, hi), (a, b)| (lo.min(a), hi.max(b)));
         if lo == u32::MAX {
             return Err(IsoError::ZeroField);
         }
@@ -210,8 +202,7 @@ impl FastPolys {
     pub fn new(polys: &[Poly]) -> FastPolys {
         let nv = polys[0].nvars();
         let maxdeg = polys.iter().flat_map(|p| p.terms().flat_map(|(e, _)| e.iter())).map(|&k| k as usize).max().unwrap_or(0);
-        let mut fp =
-            FastPolys { nv, maxdeg, ranges: Vec::new(), coef: Vec::new(), fstart: vec![0], factors: Vec::new() };
+        let mut fp = FastPolys { nv, maxdeg, ranges: Vec::new(), coef: Vec::new(), fstart: vec![0], factors: Vec::new() };
         for p in polys {
             let start = fp.coef.len();
             for (e, c) in p.terms() {
@@ -306,10 +297,6 @@ mod tests {
         let (mut pw, mut out) = (Vec::new(), [0.0; 3]);
         let z = [0.1, -0.4, 0.3, 0.2, -0.5, 0.35, 0.6];
         fast.eval(&z, &mut pw, &mut out);
-        assert!(
-            close(out[0], phi.eval(&z), 1e-14)
-                && close(out[1], l1.eval(&z), 1e-14)
-                && close(out[2], l2.eval(&z), 1e-14)
-        );
+        assert!(close(out[0], phi.eval(&z), 1e-14) && close(out[1], l1.eval(&z), 1e-14) && close(out[2], l2.eval(&z), 1e-14));
     }
 }

@@ -203,12 +203,9 @@ mod tests {
     fn first_zero_matches_the_closed_form_for_p2() {
         // psi0'' = d0 psi0 + dc, psi0(0) = phi, psi0'(0) = v:
         // psi0 = -dc/d0 + (phi + dc/d0) cosh(k t) + (v/k) sinh(k t), k = sqrt(d0).
-        for &(d0, dc, phi, v, kappa) in &[
-            (4.0, 1.0, -0.5, 0.8, 0.5),
-            (0.25, 3.0, -0.01, 0.0, 0.01),
-            (900.0, 50.0, -2e-3, 0.1, 1.0),
-            (1e-3, 1e-2, -1.0, 0.0, 1.0),
-        ] {
+        for &(d0, dc, phi, v, kappa) in
+            &[(4.0, 1.0, -0.5, 0.8, 0.5), (0.25, 3.0, -0.01, 0.0, 0.01), (900.0, 50.0, -2e-3, 0.1, 1.0), (1e-3, 1e-2, -1.0, 0.0, 1.0)]
+        {
             let k: f64 = f64::sqrt(d0);
             let exact = |t: f64| -dc / d0 + (phi + dc / d0) * (k * t).cosh() + v / k * (k * t).sinh();
             let tz = root(exact, 100.0).unwrap();

@@ -231,14 +231,7 @@ impl Fitter {
 
     /// Largest residual over `set` (each maximised over the shell) and over local ascents
     /// from its `starts` worst members; returns the violated points `(vals, s, residual)`.
-    fn check(
-        &self,
-        set: &[Sample],
-        d: &[f64],
-        dc: f64,
-        rng: &mut SplitMix64,
-        starts: usize,
-    ) -> (f64, Vec<(Vec<f64>, f64, f64)>) {
+    fn check(&self, set: &[Sample], d: &[f64], dc: f64, rng: &mut SplitMix64, starts: usize) -> (f64, Vec<(Vec<f64>, f64, f64)>) {
         let mut scored: Vec<(f64, f64, usize)> = set
             .iter()
             .enumerate()
@@ -249,8 +242,7 @@ impl Fitter {
             .collect();
         scored.sort_by(|a, b| b.0.total_cmp(&a.0));
         let mut worst = scored.first().map_or(f64::NEG_INFINITY, |x| x.0);
-        let mut violated: Vec<(Vec<f64>, f64, f64)> =
-            scored.iter().filter(|x| x.0 > 0.0).map(|x| (set[x.2].vals.clone(), x.1, x.0)).collect();
+        let mut violated: Vec<(Vec<f64>, f64, f64)> = scored.iter().filter(|x| x.0 > 0.0).map(|x| (set[x.2].vals.clone(), x.1, x.0)).collect();
         let obj = |z: &[f64]| self.residual_max(&self.vals_of(z), d, dc).0;
         for x in scored.iter().take(starts) {
             let (z, r) = self.ascend(&set[x.2].z, rng, 60, &obj);
@@ -268,8 +260,7 @@ impl Fitter {
 
     fn lp_radii(&self) -> Vec<f64> {
         let [a, b] = self.shell;
-        let mut r: Vec<f64> =
-            (0..LP_RADII).map(|k| (a.ln() + (b / a).ln() * k as f64 / (LP_RADII - 1) as f64).exp()).collect();
+        let mut r: Vec<f64> = (0..LP_RADII).map(|k| (a.ln() + (b / a).ln() * k as f64 / (LP_RADII - 1) as f64).exp()).collect();
         r.push(1.0);
         r.sort_by(f64::total_cmp);
         r.dedup_by(|x, y| (*x - *y).abs() < 1e-12);

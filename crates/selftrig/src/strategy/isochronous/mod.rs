@@ -422,9 +422,7 @@ fn check_settings(rule: Rule, s: &IsochronousSettings) -> Result<(), IsoError> {
     }
     match rule {
         Rule::Relative { c } if !(c > 0.0 && c.is_finite()) => bad("c", c.to_string(), "is not positive and finite"),
-        Rule::Lebesgue { delta } if !(delta > 0.0 && delta.is_finite()) => {
-            bad("delta", delta.to_string(), "is not positive and finite")
-        }
+        Rule::Lebesgue { delta } if !(delta > 0.0 && delta.is_finite()) => bad("delta", delta.to_string(), "is not positive and finite"),
         _ => Ok(()),
     }
 }

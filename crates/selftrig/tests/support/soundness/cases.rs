@@ -15,7 +15,11 @@ use super::estimate::corners;
 pub enum Eta {
     Constant(Vec<f64>),
     /// `a` then `b` then `a`..., each for `fraction` of the hold.
-    Switch { a: Vec<f64>, b: Vec<f64>, fraction: f64 },
+    Switch {
+        a: Vec<f64>,
+        b: Vec<f64>,
+        fraction: f64,
+    },
 }
 
 /// The disturbance of a run.
@@ -23,7 +27,10 @@ pub enum Eta {
 pub enum W {
     Constant(Vec<f64>),
     /// `c` then `-c` then `c`..., each for `fraction` of the hold.
-    BangBang { c: Vec<f64>, fraction: f64 },
+    BangBang {
+        c: Vec<f64>,
+        fraction: f64,
+    },
 }
 
 /// A network of a run, and what it stands for.
@@ -91,7 +98,10 @@ impl Cases {
                 let period = (fraction * h).max(t_end / MAX_PIECES as f64);
                 let count = ((t_end / period).ceil() as usize).max(1);
                 let seg = |i: usize, v: f64| Segment { from: i as f64 * period, to: if i + 1 == count { f64::MAX } else { (i + 1) as f64 * period }, value: v };
-                c.iter().zip(&bounds).map(|(v, b)| Channel { bound: *b, segments: (0..count).map(|i| seg(i, if i % 2 == 0 { *v } else { -*v })).collect() }).collect()
+                c.iter()
+                    .zip(&bounds)
+                    .map(|(v, b)| Channel { bound: *b, segments: (0..count).map(|i| seg(i, if i % 2 == 0 { *v } else { -*v })).collect() })
+                    .collect()
             }
         };
         Disturbances { channels }
@@ -175,7 +185,10 @@ fn variants(net: &Network) -> Vec<NetVariant> {
     out.push(NetVariant { net: Network { delay: Delay::Constant(bound), dropout: Dropout::default(), ..net.clone() }, label: "delay at its bound, no loss" });
     if let Some(m) = net.dropout.max_consecutive.filter(|m| *m > 0) {
         let bursts = Dropout { p: Some(0.7), max_consecutive: Some(m) };
-        out.push(NetVariant { net: Network { delay: Delay::Uniform { min: 0.0, max: bound }, dropout: bursts, ..net.clone() }, label: "random delays, bursts of losses" });
+        out.push(NetVariant {
+            net: Network { delay: Delay::Uniform { min: 0.0, max: bound }, dropout: bursts, ..net.clone() },
+            label: "random delays, bursts of losses",
+        });
     }
     out
 }

@@ -201,11 +201,7 @@ pub fn hold_of(p: &Problem, s: &NamedStrategy, x: &[f64]) -> Option<f64> {
         Strategy::Periodic { period } => *period,
         Strategy::SelfTriggered(st) => {
             let mut scratch: Vec<f64> = std::iter::once(0.0).chain(p.nominal.iter().copied()).collect();
-            let fn_norm = if st.needs_nominal_field() {
-                norm(&field(p, x, &control(p, x), &vec![0.0; p.model.disturbances.len()], &p.nominal))
-            } else {
-                0.0
-            };
+            let fn_norm = if st.needs_nominal_field() { norm(&field(p, x, &control(p, x), &vec![0.0; p.model.disturbances.len()], &p.nominal)) } else { 0.0 };
             st.interval(x, &mut scratch, fn_norm).ok()?
         }
         _ => return None,
@@ -334,10 +330,7 @@ fn closed_form(t: &Target, cases: &Cases, x0: &[f64], c: Combo, run: &Run, rep: 
     let allowed = 1e-6 * norm(&exact.end).max(scale) + 1e-12 * norm(x0);
     // NaN counts as a disagreement.
     if diff.is_nan() || diff > allowed {
-        rep.mismatches.push(format!(
-            "x_k = {x0:?}: the simulated e(h) = {sim_e:?} differs from the closed form {:?} by {diff:e} (h = {h:e} s)",
-            exact.end
-        ));
+        rep.mismatches.push(format!("x_k = {x0:?}: the simulated e(h) = {sim_e:?} differs from the closed form {:?} by {diff:e} (h = {h:e} s)", exact.end));
     }
     Some(exact.ratio)
 }

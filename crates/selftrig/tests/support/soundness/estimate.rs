@@ -21,9 +21,7 @@ pub struct Estimates {
 /// Corners of boxes given by their `[lo, hi]` sides (at most 16).
 pub fn corners(sides: &[[f64; 2]]) -> Vec<Vec<f64>> {
     let k = sides.len().min(4);
-    (0..1usize << k)
-        .map(|bits| sides.iter().enumerate().map(|(i, s)| if i >= k { 0.5 * (s[0] + s[1]) } else { s[bits >> i & 1] }).collect())
-        .collect()
+    (0..1usize << k).map(|bits| sides.iter().enumerate().map(|(i, s)| if i >= k { 0.5 * (s[0] + s[1]) } else { s[bits >> i & 1] }).collect()).collect()
 }
 
 pub fn norm(x: &[f64]) -> f64 {

@@ -56,17 +56,7 @@ const TERMS: &[(&str, bool, Class)] = &[
 ];
 
 /// Controller terms (the controller sees the nominal parameters).
-const LAW_TERMS: &[&str] = &[
-    "-{a}^3",
-    "-sin({a})",
-    "-tanh({a})",
-    "{a}*{b}",
-    "-sign({a})",
-    "-{a}*abs({a})",
-    "max(-1, min(1, {a}))",
-    "atan({a})",
-    "{a}^2",
-];
+const LAW_TERMS: &[&str] = &["-{a}^3", "-sin({a})", "-tanh({a})", "{a}*{b}", "-sign({a})", "-{a}*abs({a})", "max(-1, min(1, {a}))", "atan({a})", "{a}^2"];
 
 /// The weights of one case's choices. Each case leans one way (a plain mix, non-smooth
 /// terms with relative claims, terms undefined in part of the region, or a network), so that
@@ -137,11 +127,7 @@ fn plant(r: &mut Rng, mix: &Mix) -> Spec {
 
 fn param(r: &mut Rng) -> Param {
     let nominal = if r.chance(0.85) { r.range(0.5, 2.0) } else { r.range(-1.0, 1.0) };
-    let range = if r.chance(0.1) {
-        [nominal, nominal]
-    } else {
-        [nominal - nominal.abs() * r.range(0.0, 0.6), nominal + nominal.abs() * r.range(0.0, 0.6)]
-    };
+    let range = if r.chance(0.1) { [nominal, nominal] } else { [nominal - nominal.abs() * r.range(0.0, 0.6), nominal + nominal.abs() * r.range(0.0, 0.6)] };
     let actual = r.range(range[0], range[1]).clamp(range[0], range[1]);
     Param { nominal, actual, range, time_varying: range[0] < range[1] && r.chance(0.3) }
 }
@@ -302,7 +288,13 @@ fn functional(r: &mut Rng, spec: &Spec, est: &Estimates, lim: f64, h: f64) -> Ki
 /// Proposition 1 with `h(R) = h` when `M1` can be positive (else a random `M1`).
 fn lebesgue_stc(r: &mut Rng, est: &Estimates, big_r: f64, wbar: f64, lim: f64, h: f64) -> Kind {
     let l = est.lip * r.log(0.3, 3.0);
-    let m2 = if wbar > 0.0 { Some(r.log(0.3, 3.0)) } else if r.chance(0.3) { Some(0.0) } else { None };
+    let m2 = if wbar > 0.0 {
+        Some(r.log(0.3, 3.0))
+    } else if r.chance(0.3) {
+        Some(0.0)
+    } else {
+        None
+    };
     let m1 = (lim / (l * h).exp_m1() - m2.unwrap_or(0.0) * wbar) / big_r;
     let m1 = if m1 > 0.0 && m1.is_finite() { m1 } else { r.log(0.1, 1.0) };
     Kind::LebesgueStc { l, m1, m2, delta: lim }

@@ -42,7 +42,10 @@ pub enum DelaySpec {
     Constant(f64),
     Uniform(f64, f64),
     /// `"base + amp*sin(t)^2"`.
-    Profile { base: f64, amp: f64 },
+    Profile {
+        base: f64,
+        amp: f64,
+    },
 }
 
 /// `network.quantization`.
@@ -85,16 +88,45 @@ pub enum ClaimSpec {
 /// A strategy kind with its constants.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Kind {
-    Robust { nu: [f64; 4], l: f64, delta: f64 },
-    Functional { nu: [String; 4], l: f64, delta: f64 },
-    LebesgueStc { l: f64, m1: f64, m2: Option<f64>, delta: f64 },
-    Homogeneous { tau_star: f64, alpha: f64, rule: Option<Rule> },
-    IssGronwall { l: f64, c: f64, w: f64 },
+    Robust {
+        nu: [f64; 4],
+        l: f64,
+        delta: f64,
+    },
+    Functional {
+        nu: [String; 4],
+        l: f64,
+        delta: f64,
+    },
+    LebesgueStc {
+        l: f64,
+        m1: f64,
+        m2: Option<f64>,
+        delta: f64,
+    },
+    Homogeneous {
+        tau_star: f64,
+        alpha: f64,
+        rule: Option<Rule>,
+    },
+    IssGronwall {
+        l: f64,
+        c: f64,
+        w: f64,
+    },
     /// Kinds certify leaves alone (exercise its skip path).
-    Periodic { period: f64 },
-    Event { rule: Rule },
+    Periodic {
+        period: f64,
+    },
+    Event {
+        rule: Rule,
+    },
     /// A kind certify refuses (`petc`): never proved.
-    Petc { period: f64, heartbeat: u64, rule: Rule },
+    Petc {
+        period: f64,
+        heartbeat: u64,
+        rule: Rule,
+    },
 }
 
 /// A named strategy.
@@ -269,9 +301,7 @@ impl Strat {
     fn toml(&self) -> String {
         let head = |kind: &str| format!("\n[[strategy]]\nname = \"{}\"\nkind = \"{kind}\"\n", self.name);
         match &self.kind {
-            Kind::Robust { nu, l, delta } => {
-                head("robust") + &format!("nu = {}\nL = {}\ndelta = {}\n", list(nu.iter().map(|v| num(*v))), num(*l), num(*delta))
-            }
+            Kind::Robust { nu, l, delta } => head("robust") + &format!("nu = {}\nL = {}\ndelta = {}\n", list(nu.iter().map(|v| num(*v))), num(*l), num(*delta)),
             Kind::Functional { nu, l, delta } => {
                 head("robust") + &format!("nu = {}\nL = {}\ndelta = {}\n", list(nu.iter().map(|v| format!("\"{v}\""))), num(*l), num(*delta))
             }

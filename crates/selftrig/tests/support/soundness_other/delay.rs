@@ -216,7 +216,12 @@ impl Cx<'_> {
                     worst = max(worst, Some(ratio));
                     if ratio > 1.0 + TOL {
                         let v = self.violation(x0, env, Some(n), k == 1, job, ratio, at);
-                        t.findings.push(super::finding(v, 0, &self.case.command(), &self.case.scenario(&format!("{}{}", self.d.block, self.case.network(self.delay)))));
+                        t.findings.push(super::finding(
+                            v,
+                            0,
+                            &self.case.command(),
+                            &self.case.scenario(&format!("{}{}", self.d.block, self.case.network(self.delay))),
+                        ));
                     }
                 }
             }

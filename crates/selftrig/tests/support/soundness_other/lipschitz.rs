@@ -17,8 +17,8 @@
 
 use std::time::Instant;
 
-use selftrig::design::{covered_model, lipschitz_of};
 use selftrig::design::lipschitz::LipschitzReport;
+use selftrig::design::{covered_model, lipschitz_of};
 use selftrig::scenario::Problem;
 
 use super::plant::{self, num, Mix, Plant};
@@ -222,7 +222,14 @@ pub fn check(case: &LipschitzCase, budget: &Budget, seed: u64, focus: Option<&Pa
         t.checks += evaluations;
         t.tightness.extend(best.as_ref().map(|b| b.q / bound_of(&rep, kind)));
         if let Some(b) = best.as_ref().filter(|b| b.q > bound_of(&rep, kind) * (1.0 + NEAR)) {
-            t.notes.push(format!("{} = {:e}: a quotient {:.3e} above it, within its rounding allowance {:.1e}: {}", kind.name(), bound_of(&rep, kind), b.q / bound_of(&rep, kind) - 1.0, b.err / b.q, witness(b, case.plant.radius)));
+            t.notes.push(format!(
+                "{} = {:e}: a quotient {:.3e} above it, within its rounding allowance {:.1e}: {}",
+                kind.name(),
+                bound_of(&rep, kind),
+                b.q / bound_of(&rep, kind) - 1.0,
+                b.err / b.q,
+                witness(b, case.plant.radius)
+            ));
         }
         if let Some(v) = judge(case, &rep, kind, best.as_ref(), undefined) {
             t.findings.push(super::finding(v, 0, &case.command(), &case.toml()));

@@ -220,13 +220,21 @@ impl Plant {
 
     /// `[model]`, its parameters, `[controller]` and `[disturbances.*]`.
     pub fn model_toml(&self) -> String {
-        let mut s = format!("[model]\nstates = {}\ninputs = {}\n", quoted((1..=self.n).map(|i| format!("x{i}"))), quoted((1..=self.m).map(|j| format!("u{j}"))));
+        let mut s =
+            format!("[model]\nstates = {}\ninputs = {}\n", quoted((1..=self.n).map(|i| format!("x{i}"))), quoted((1..=self.m).map(|j| format!("u{j}"))));
         if !self.dists.is_empty() {
             s += &format!("disturbances = {}\n", quoted(self.dists.iter().map(|d| d.name.clone())));
         }
         s += &format!("dynamics = {}\n", quoted(self.dynamics.iter().map(|t| sum(t))));
         for p in &self.params {
-            s += &format!("\n[model.parameters.{}]\nnominal = {}\nactual = {}\nrange = [{}, {}]\n", p.name, num(p.nominal), num(p.actual), num(p.range[0]), num(p.range[1]));
+            s += &format!(
+                "\n[model.parameters.{}]\nnominal = {}\nactual = {}\nrange = [{}, {}]\n",
+                p.name,
+                num(p.nominal),
+                num(p.actual),
+                num(p.range[0]),
+                num(p.range[1])
+            );
             if p.time_varying {
                 s += "time_varying = true\n";
             }

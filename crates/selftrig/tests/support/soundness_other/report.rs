@@ -174,7 +174,14 @@ impl Summary {
 
 impl fmt::Display for Summary {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        writeln!(f, "soundness of the other rigorous results, seed {}, {:.1} s: {} cases, {} violation(s)", self.seed, self.seconds, self.cases(), self.violations())?;
+        writeln!(
+            f,
+            "soundness of the other rigorous results, seed {}, {:.1} s: {} cases, {} violation(s)",
+            self.seed,
+            self.seconds,
+            self.cases(),
+            self.violations()
+        )?;
         for (e, t) in &self.engines {
             writeln!(
                 f,

@@ -38,16 +38,32 @@ pub fn shrink(f: &Finding, cfg: &Config, deadline: Instant) -> Option<Finding> {
     let focus = (!point.is_empty()).then_some(point.as_slice());
     let same = move |t: super::Tally| t.findings.into_iter().find(|g| g.violation.class == class);
     let found = match f.violation.engine {
-        Engine::Timing => minimise(timing::generate(seed), |c| &c.plant, |c, p| c.plant = p, &|c| same(timing::check(c, &cfg.timing, seed, focus, deadline)), deadline),
-        Engine::Lipschitz => minimise(lipschitz::generate(seed), |c| &c.plant, |c, p| c.plant = p, &|c| same(lipschitz::check(c, &cfg.lipschitz, seed, None, deadline)), deadline),
-        Engine::Delay => minimise(delay::generate(seed), |c| &c.plant, |c, p| c.plant = p, &|c| same(delay::check(c, &cfg.delay, seed, focus, deadline)), deadline),
+        Engine::Timing => {
+            minimise(timing::generate(seed), |c| &c.plant, |c, p| c.plant = p, &|c| same(timing::check(c, &cfg.timing, seed, focus, deadline)), deadline)
+        }
+        Engine::Lipschitz => minimise(
+            lipschitz::generate(seed),
+            |c| &c.plant,
+            |c, p| c.plant = p,
+            &|c| same(lipschitz::check(c, &cfg.lipschitz, seed, None, deadline)),
+            deadline,
+        ),
+        Engine::Delay => {
+            minimise(delay::generate(seed), |c| &c.plant, |c, p| c.plant = p, &|c| same(delay::check(c, &cfg.delay, seed, focus, deadline)), deadline)
+        }
     };
     found.map(|g| Finding { case_seed: seed, shrunk: true, ..g })
 }
 
 /// The last case found failing after accepting every edit that keeps it failing (`None` when
 /// no edit does).
-fn minimise<C: Clone>(mut case: C, plant: fn(&C) -> &Plant, set: fn(&mut C, Plant), fails: &dyn Fn(&C) -> Option<Finding>, deadline: Instant) -> Option<Finding> {
+fn minimise<C: Clone>(
+    mut case: C,
+    plant: fn(&C) -> &Plant,
+    set: fn(&mut C, Plant),
+    fails: &dyn Fn(&C) -> Option<Finding>,
+    deadline: Instant,
+) -> Option<Finding> {
     let mut last = None;
     'outer: loop {
         for edit in plant(&case).edits() {

@@ -255,7 +255,10 @@ impl Cx<'_> {
         (ratio > 1.0 + TOL).then(|| Violation {
             engine: Engine::Timing,
             class: "the rule fires before tau_lo".into(),
-            detail: format!("tau_lo = {:e} s, simulated first event at {at:e} s; along a hold of tau_lo the rule's ratio reaches {ratio:.9} at t = {when:e} s", g.tau_lo),
+            detail: format!(
+                "tau_lo = {:e} s, simulated first event at {at:e} s; along a hold of tau_lo the rule's ratio reaches {ratio:.9} at t = {when:e} s",
+                g.tau_lo
+            ),
             witness: self.witness(trial, g, xk),
             point: xk.to_vec(),
         })
@@ -268,7 +271,10 @@ impl Cx<'_> {
         (ratio < 1.0 - TOL).then(|| Violation {
             engine: Engine::Timing,
             class: "the rule has not fired by tau_hi".into(),
-            detail: format!("tau_hi = {hi:e} s (tau_lo = {:e} s); along a hold of tau_hi the rule's ratio stays at most {ratio:.9} (at t = {when:e} s)", g.tau_lo),
+            detail: format!(
+                "tau_hi = {hi:e} s (tau_lo = {:e} s); along a hold of tau_hi the rule's ratio stays at most {ratio:.9} (at t = {when:e} s)",
+                g.tau_lo
+            ),
             witness: self.witness(trial, g, xk),
             point: xk.to_vec(),
         })
