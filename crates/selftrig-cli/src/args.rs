@@ -44,14 +44,67 @@ pub enum TrafficKind {
     Timing,
 }
 
+/// `--format`: a table (or report) on stdout, or one JSON document.
+#[derive(Debug, Clone, Copy, Args)]
+pub struct FormatArg {
+    /// Output format on stdout.
+    #[arg(long, value_enum, default_value_t = Format::Table)]
+    pub format: Format,
+}
+
+/// `--threads` and `--quiet`: the workers of a batch and its progress bar.
+#[derive(Debug, Clone, Copy, Args)]
+pub struct Workers {
+    /// Worker threads (default: all cores).
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u16).range(1..))]
+    pub threads: Option<u16>,
+    /// No progress bar.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+impl Workers {
+    /// The thread count the library takes.
+    pub fn threads(&self) -> Option<usize> {
+        self.threads.map(usize::from)
+    }
+}
+
+/// `--seed`: the seed of a command's sampled estimates or searches.
+#[derive(Debug, Clone, Copy, Args)]
+pub struct SeedArg {
+    /// Seed of the sampled estimates and searches.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+}
+
+/// `--delay D` and `--losses M`: the network a command designs, tunes or proves for, in the
+/// same shape everywhere (default: the scenario's `[network]`, else none).
+#[derive(Debug, Clone, Copy, Args)]
+pub struct NetworkBounds {
+    /// Transmission delays up to D [s] (default: the scenario's [network] delay bound, else 0).
+    #[arg(long, value_name = "D", allow_negative_numbers = true)]
+    pub delay: Option<f64>,
+    /// At most M consecutive lost packets (default: the scenario's [network] max_consecutive,
+    /// else 0).
+    #[arg(long, value_name = "M")]
+    pub losses: Option<u32>,
+}
+
+impl NetworkBounds {
+    /// Whether either was given.
+    pub fn given(&self) -> bool {
+        self.delay.is_some() || self.losses.is_some()
+    }
+}
+
 /// The options of `run`.
 #[derive(Debug, Args)]
 pub struct RunArgs {
     /// The scenario file (TOML).
     pub scenario: PathBuf,
-    /// Output format on stdout.
-    #[arg(long, value_enum, default_value_t = Format::Table)]
-    pub format: Format,
+    #[command(flatten)]
+    pub output: FormatArg,
     /// Also write summary.csv and runs.csv into this directory (created and checked before
     /// the runs; every file is written at the end, all or nothing).
     #[arg(long, value_name = "DIR")]
@@ -76,12 +129,8 @@ pub struct RunArgs {
     /// With --figures, how many initial conditions get figures.
     #[arg(long, value_name = "N", default_value_t = 3, requires = "figures", value_parser = figure_runs())]
     pub figure_runs: u32,
-    /// Worker threads (default: all cores).
-    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u16).range(1..))]
-    pub threads: Option<u16>,
-    /// No progress bar.
-    #[arg(long, short)]
-    pub quiet: bool,
+    #[command(flatten)]
+    pub workers: Workers,
     /// Exit with status 1 when any run did not end `ok` (after printing and writing the
     /// results).
     #[arg(long)]
@@ -125,9 +174,8 @@ pub enum Command {
         /// The directory for the merged results.
         #[arg(long, value_name = "DIR")]
         out: PathBuf,
-        /// Output format on stdout.
-        #[arg(long, value_enum, default_value_t = Format::Table)]
-        format: Format,
+        #[command(flatten)]
+        output: FormatArg,
         /// Replace summary.csv, runs.csv and results.json already in DIR.
         #[arg(long)]
         force: bool,
@@ -142,12 +190,8 @@ pub enum Command {
         /// Directory for the tables, figures and scenarios used.
         #[arg(long, value_name = "DIR", default_value = "reproduce")]
         out: PathBuf,
-        /// Worker threads (default: all cores).
-        #[arg(long, value_name = "N", value_parser = clap::value_parser!(u16).range(1..))]
-        threads: Option<u16>,
-        /// No progress bar.
-        #[arg(long, short)]
-        quiet: bool,
+        #[command(flatten)]
+        workers: Workers,
     },
     /// Design constants over |x| <= R: L of Lemma 1 (lower estimate and rigorous upper bound),
     /// M1 and M2 (simulation estimates), tau_star, and the tuning rule of each robust strategy.
@@ -157,12 +201,10 @@ pub enum Command {
         /// Radius R of the region |x| <= R.
         #[arg(long, required_unless_present = "global")]
         radius: Option<f64>,
-        /// Output format.
-        #[arg(long, value_enum, default_value_t = Format::Table)]
-        format: Format,
-        /// Seed of the sampled estimates.
-        #[arg(long, default_value_t = 1)]
-        seed: u64,
+        #[command(flatten)]
+        output: FormatArg,
+        #[command(flatten)]
+        seed: SeedArg,
         /// A Lyapunov certificate (`selftrig lyapunov --format json`): its M1 is used, as a
         /// proven bound, in the tuning rule.
         #[arg(long, value_name = "FILE", conflicts_with = "global")]
@@ -171,17 +213,15 @@ pub enum Command {
         #[command(flatten)]
         global: DesignGlobal,
         /// Report, for each robust strategy, the largest transmission delay d_max [s] its
-        /// tuning tolerates on |x| <= R (the delay-aware rule); with a value D, also whether
-        /// the rule holds at D.
-        #[arg(long, value_name = "D", num_args = 0..=1, allow_negative_numbers = true, conflicts_with = "global")]
-        delay: Option<Option<f64>>,
-        /// With --delay: at most M consecutive packet losses (default: the scenario's
-        /// [network] max_consecutive, else 0).
-        #[arg(long, value_name = "M", conflicts_with = "global")]
-        losses: Option<u32>,
+        /// tuning tolerates on |x| <= R (the delay-aware rule); --delay D also checks the rule
+        /// at D, --losses M allows M consecutive lost packets (both imply the report).
+        #[arg(long = "d-max", conflicts_with = "global")]
+        d_max: bool,
+        #[command(flatten)]
+        network: NetworkBounds,
     },
     /// Choose nu for the robust sampler: nu1 = L, nu3 from h_max, nu2 as small as the tuning
-    /// rule allows.
+    /// rule allows; with --delay D or --losses M, for the delay-aware rule on |x| <= --radius.
     Tune {
         /// The scenario file (TOML).
         scenario: PathBuf,
@@ -212,17 +252,10 @@ pub enum Command {
         /// A Lyapunov certificate (`selftrig lyapunov --format json`) whose M1 to use.
         #[arg(long, value_name = "FILE")]
         certificate: Option<PathBuf>,
-        /// Tune for transmission delays up to D [s] (the delay-aware rule on |x| <= --radius;
-        /// default: the scenario's [network] delay bound, if any).
-        #[arg(long, value_name = "D", allow_negative_numbers = true, conflicts_with = "global")]
-        delay: Option<f64>,
-        /// Tune for at most M consecutive packet losses (needs --radius; default: the
-        /// scenario's [network] max_consecutive, else 0).
-        #[arg(long, value_name = "M", conflicts_with = "global")]
-        losses: Option<u32>,
-        /// Output format.
-        #[arg(long, value_enum, default_value_t = Format::Table)]
-        format: Format,
+        #[command(flatten)]
+        network: NetworkBounds,
+        #[command(flatten)]
+        output: FormatArg,
         /// Theorem 3's functional nu(r) on a grid of radii instead.
         #[command(flatten)]
         global: TuneGlobal,
@@ -237,22 +270,19 @@ pub enum Command {
         /// Seeded piecewise-constant parameter paths (for `time_varying` parameters).
         #[arg(long, default_value_t = 4)]
         paths: usize,
-        /// Seed.
-        #[arg(long, default_value_t = 1)]
-        seed: u64,
-        /// Output format.
-        #[arg(long, value_enum, default_value_t = Format::Table)]
-        format: Format,
-        /// Worker threads (default: all cores).
-        #[arg(long, value_name = "N", value_parser = clap::value_parser!(u16).range(1..))]
-        threads: Option<u16>,
-        /// No progress bar.
-        #[arg(long, short)]
-        quiet: bool,
+        #[command(flatten)]
+        seed: SeedArg,
+        #[command(flatten)]
+        output: FormatArg,
+        #[command(flatten)]
+        workers: Workers,
     },
     /// Prove by validated integration that each sampler keeps its claim over every hold
     /// interval: for every x_k with |x_k| <= R, every parameter in its range and every
-    /// disturbance in its bounds. Exit status 0 when every claim is proved.
+    /// disturbance in its bounds. With --delay D the holds last up to h(x_k) + D, the
+    /// previous sample's input in force for the first D seconds; with --losses M up to
+    /// h(x_k) + M h_sup + D, h_sup the longest hold over the region. Exit status 0 when every
+    /// claim is proved.
     Certify {
         /// The scenario file (TOML).
         scenario: PathBuf,
@@ -265,18 +295,15 @@ pub enum Command {
         /// Budget of boxes per strategy.
         #[arg(long, value_name = "N", default_value_t = 200_000)]
         max_boxes: usize,
-        /// Seed of the witness search.
-        #[arg(long, default_value_t = 1)]
-        seed: u64,
+        #[command(flatten)]
+        seed: SeedArg,
         /// Order of the Taylor tightening of the enclosures (1: first order only).
         #[arg(long, default_value_t = 4, value_parser = clap::value_parser!(u32).range(1..=24))]
         order: u32,
-        /// Output format.
-        #[arg(long, value_enum, default_value_t = Format::Table)]
-        format: Format,
-        /// Worker threads (default: all cores).
-        #[arg(long, value_name = "N", value_parser = clap::value_parser!(u16).range(1..))]
-        threads: Option<u16>,
+        #[command(flatten)]
+        output: FormatArg,
+        #[command(flatten)]
+        workers: Workers,
         /// Instead of proving claims, build a certified timing table of an event rule: for
         /// each box of the region, tau_lo (the rule fires before it for no x_k of the box, no
         /// parameter, no disturbance) and tau_hi (it has fired by then).
@@ -287,25 +314,18 @@ pub enum Command {
         /// with one.
         #[arg(long, value_name = "RULE", requires = "timing")]
         rule: Option<String>,
-        /// Bisections of each orthant of [-R, R]^n for --timing (2^n 2^depth boxes).
-        #[arg(long, value_name = "D", default_value_t = 9, requires = "timing")]
-        depth: u32,
+        /// Bisections of each orthant of [-R, R]^n for --timing (2^n 2^D boxes), as
+        /// `traffic --bisections`.
+        #[arg(long, alias = "depth", value_name = "D", default_value_t = 9, requires = "timing")]
+        bisections: u32,
         /// The longest time --timing searches, in seconds.
         #[arg(long, value_name = "SECONDS", default_value_t = 1.0, requires = "timing")]
         cap: f64,
         /// Write the timing table (JSON) to this file.
         #[arg(long, value_name = "FILE", requires = "timing")]
         out: Option<PathBuf>,
-        /// Prove the claims under transmission delays up to D [s]: holds up to h(x_k) + D,
-        /// the previous sample's input in force for the first D seconds (default: the bound
-        /// of the scenario's [network], else 0).
-        #[arg(long, value_name = "D", allow_negative_numbers = true, conflicts_with = "timing")]
-        delay: Option<f64>,
-        /// Prove the claims with at most M consecutive lost packets: holds up to
-        /// h(x_k) + M h_sup + D, h_sup the longest hold over the region (default: the
-        /// [network]'s max_consecutive, else 0).
-        #[arg(long, value_name = "M", conflicts_with = "timing")]
-        losses: Option<u32>,
+        #[command(flatten)]
+        network: NetworkBounds,
     },
     /// Search a Lyapunov function V(eta, x) by sum-of-squares (needs the `sos` feature):
     /// c1|x|^2 <= V <= c2|x|^2, Vdot <= -c3|x|^m, |dV/dx| <= c4|x| on |x| <= R for every

@@ -24,21 +24,25 @@ use std::time::Duration;
 pub fn dispatch(cmd: Command) -> Result<(), CliError> {
     match cmd {
         Command::Run(a) => run(&a),
-        Command::Merge { shards, out, format, force } => merge(&shards, &out, format, force),
+        Command::Merge { shards, out, output, force } => merge(&shards, &out, output.format, force),
         Command::Plot { dir, out, figure_runs } => crate::plot_cmd::plot(&dir, out.as_deref(), figure_runs as usize),
         Command::Example { name } => example_cmd(name),
-        Command::Design { scenario, radius, format, seed, certificate, global, delay, losses } => match radius {
-            _ if global.global => crate::design_cmds::design_global(&scenario, &global, format, seed),
-            Some(radius) => {
-                let network = crate::design_cmds::DelayArgs { asked: delay.is_some() || losses.is_some(), at: delay.flatten(), losses };
-                crate::design_cmds::design(&scenario, radius, format, seed, certificate.as_deref(), &network)
+        Command::Design { scenario, radius, output, seed, certificate, global, d_max, network } => match radius {
+            _ if global.global => {
+                no_network(&network, "--global")?;
+                crate::design_cmds::design_global(&scenario, &global, output.format, seed.seed)
             }
-            None => crate::design_cmds::design_global(&scenario, &global, format, seed),
+            Some(radius) => {
+                let delays = selftrig::design::DelayRequest { d_max, delay: network.delay, losses: network.losses };
+                crate::design_cmds::design(&scenario, radius, output.format, seed.seed, certificate.as_deref(), &delays)
+            }
+            None => crate::design_cmds::design_global(&scenario, &global, output.format, seed.seed),
         },
-        Command::Tune { scenario, delta, h_max, nu0, strategy, format, global, .. } if global.global => {
-            crate::design_cmds::tune_global(&scenario, &global, delta, h_max, nu0, strategy.as_deref(), format)
+        Command::Tune { scenario, delta, h_max, nu0, strategy, output, global, network, .. } if global.global => {
+            no_network(&network, "--global")?;
+            crate::design_cmds::tune_global(&scenario, &global, delta, h_max, nu0, strategy.as_deref(), output.format)
         }
-        Command::Tune { scenario, delta, h_max, nu0, l, m1, m2, radius, strategy, certificate, format, delay, losses, .. } => {
+        Command::Tune { scenario, delta, h_max, nu0, l, m1, m2, radius, strategy, certificate, output, network, .. } => {
             let req = TuneRequest {
                 delta,
                 h_max,
@@ -47,27 +51,37 @@ pub fn dispatch(cmd: Command) -> Result<(), CliError> {
                 radius,
                 strategy: strategy.as_deref(),
                 certificate: certificate.as_deref(),
+                delay: network.delay,
+                losses: network.losses,
+            };
+            crate::design_cmds::tune(&scenario, &req, output.format)
+        }
+        Command::Lyapunov { scenario, radius, degree, format } => crate::lyapunov::lyapunov(&scenario, radius, degree, format),
+        Command::Verify { scenario, samples, paths, seed, output, workers } => {
+            let o = selftrig::verify::VerifyOptions { samples, paths, seed: seed.seed, threads: workers.threads() };
+            crate::design_cmds::verify(&scenario, &o, output.format, workers.quiet)
+        }
+        Command::Certify { scenario, radius, strategy, max_boxes, seed, order, output, workers, timing, rule, bisections, cap, out, network } => {
+            let (delay, losses) = (network.delay, network.losses);
+            let o = selftrig::certify::CertifyOptions {
+                radius,
+                strategy,
+                max_boxes,
+                threads: workers.threads(),
+                seed: seed.seed,
+                order: order as usize,
                 delay,
                 losses,
             };
-            crate::design_cmds::tune(&scenario, &req, format)
-        }
-        Command::Lyapunov { scenario, radius, degree, format } => crate::lyapunov::lyapunov(&scenario, radius, degree, format),
-        Command::Verify { scenario, samples, paths, seed, format, threads, quiet } => {
-            let o = selftrig::verify::VerifyOptions { samples, paths, seed, threads: threads.map(usize::from) };
-            crate::design_cmds::verify(&scenario, &o, format, quiet)
-        }
-        Command::Certify { scenario, radius, strategy, max_boxes, seed, order, format, threads, timing, rule, depth, cap, out, delay, losses } => {
-            let threads = threads.map(usize::from);
-            let o = selftrig::certify::CertifyOptions { radius, strategy, max_boxes, threads, seed, order: order as usize, delay, losses };
             if timing {
-                let t = crate::certify_cmd::TimingArgs { rule, depth, cap, out };
-                crate::certify_cmd::timing(&scenario, &o, &t, format)
+                no_network(&network, "--timing")?;
+                let t = crate::certify_cmd::TimingArgs { rule, depth: bisections, cap, out };
+                crate::certify_cmd::timing(&scenario, &o, &t, output.format)
             } else {
-                crate::certify_cmd::certify(&scenario, o, format)
+                crate::certify_cmd::certify(&scenario, o, output.format)
             }
         }
-        Command::Reproduce { out, threads, quiet } => reproduce(&out, threads.map(usize::from), quiet),
+        Command::Reproduce { out, workers } => reproduce(&out, workers.threads(), workers.quiet),
         Command::Traffic { scenario, strategy, kind, depth, radius, bisections, cap, format, out } => {
             let o = crate::traffic_cmd::options(kind, depth, radius, bisections, cap);
             crate::traffic_cmd::traffic(&scenario, &strategy, &o, format, out.as_deref())
@@ -76,6 +90,14 @@ pub fn dispatch(cmd: Command) -> Result<(), CliError> {
             let p = load(&scenario)?;
             print(&report::describe(&p, &scenario))
         }
+    }
+}
+
+/// `--delay` and `--losses` do not apply with `flag` (a usage error, as clap's conflicts).
+fn no_network(n: &crate::args::NetworkBounds, flag: &str) -> Result<(), CliError> {
+    match n.given() {
+        true => Err(CliError::Usage(format!("--delay and --losses cannot be used with {flag}"))),
+        false => Ok(()),
     }
 }
 
@@ -187,16 +209,16 @@ fn run_text(problem: &scenario::Problem, results: &[StrategyRuns], format: Forma
 fn run(a: &RunArgs) -> Result<(), CliError> {
     let problem = load(&a.scenario)?;
     let interrupt = Interrupt::install().map_err(CliError::Signals)?;
-    let opts = BatchOptions { threads: a.threads.map(usize::from), record_samples: false, grid: a.dt, cancel: Some(interrupt.flag.clone()) };
+    let opts = BatchOptions { threads: a.workers.threads(), record_samples: false, grid: a.dt, cancel: Some(interrupt.flag.clone()) };
     selftrig::batch::check(&problem, &opts)?;
     match &a.out {
         Some(dir) => run_to_dir(a, dir, &problem, &opts, &interrupt),
         None => {
-            let bar = run_bar(&problem, problem.jobs(), a.quiet);
+            let bar = run_bar(&problem, problem.jobs(), a.workers.quiet);
             let results = run_all(&problem, &opts, &|p| bar.report(p));
             bar.pb.finish_and_clear();
             let results = results.map_err(|e| interrupted(e.into(), &interrupt, None))?;
-            print(&run_text(&problem, &results, a.format)?)?;
+            print(&run_text(&problem, &results, a.output.format)?)?;
             strict_if(a.strict, results.iter().flat_map(|s| &s.runs))
         }
     }
@@ -282,7 +304,7 @@ fn run_in_dir(
     if o.resumed() > 0 {
         note(&format!("--resume: {} of {} runs already in runs.jsonl, {} to run", o.resumed(), o.range().len(), to_do.len()));
     }
-    let bar = run_bar(problem, to_do.len(), a.quiet);
+    let bar = run_bar(problem, to_do.len(), a.workers.quiet);
     let new = run_jobs(problem, &to_do, opts, &|p| bar.report(p), &o);
     bar.pb.finish_and_clear();
     let new = new.map_err(|e| interrupted(e.into(), interrupt, Some((o.kept(), o.range().len(), resume_command(a, dir)))))?;
@@ -302,9 +324,9 @@ fn run_in_dir(
         return strict_if(a.strict, all.values());
     }
     let results = group(problem, all.into_values().collect());
-    let text = run_text(problem, &results, a.format)?;
+    let text = run_text(problem, &results, a.output.format)?;
     let figures = match a.figures {
-        true => crate::plot_cmd::run_figure_files(problem, &results, a.figure_runs as usize, (a.dt, opts.threads, a.quiet))?,
+        true => crate::plot_cmd::run_figure_files(problem, &results, a.figure_runs as usize, (a.dt, opts.threads, a.workers.quiet))?,
         false => Vec::new(),
     };
     let earlier = o.earlier().to_vec();

@@ -3,7 +3,7 @@
 
 use crate::args::Format;
 use crate::error::CliError;
-use selftrig::design::{certificate_m1, report, DesignReport, RobustDesign, TuneReport, TuneRequest};
+use selftrig::design::{DelayRequest, DesignReport, RobustDesign, TuneReport, TuneRequest};
 use selftrig::scenario;
 use selftrig::verify::{verify as run_verify, Verdict, VerifyOptions};
 use std::path::Path;
@@ -138,7 +138,7 @@ fn initial_text(indent: &str, u0: &[f64], sigma0: f64, delta: f64) -> String {
     )
 }
 
-/// The delay-aware rule's lines of one robust strategy (`design --delay`).
+/// The delay-aware rule's lines of one robust strategy (`design --d-max`).
 fn delay_text(n: &selftrig::design::DelayDesign, u0: &[f64], delta: f64) -> String {
     let losses = if n.losses > 0 { format!(", at most {} consecutive losses", n.losses) } else { String::new() };
     let mut o = match (n.d_max, n.d_max_by_rule) {
@@ -171,28 +171,12 @@ fn design_err(path: &Path) -> impl Fn(selftrig::design::DesignError) -> CliError
     move |source| CliError::Design { path: path.to_path_buf(), source: Box::new(source) }
 }
 
-/// `design --delay [D] --losses M`.
-pub struct DelayArgs {
-    /// `--delay` or `--losses` was given.
-    pub asked: bool,
-    /// The `D` of `--delay D`.
-    pub at: Option<f64>,
-    /// `--losses`.
-    pub losses: Option<u32>,
-}
-
-/// `selftrig design`.
-pub fn design(path: &Path, radius: f64, format: Format, seed: u64, certificate: Option<&Path>, network: &DelayArgs) -> Result<(), CliError> {
-    if network.asked {
-        selftrig::design::check_network(network.at, network.losses.unwrap_or(0)).map_err(design_err(path))?;
-    }
+/// `selftrig design`: the library's design flow ([`selftrig::design::design`]), printed.
+pub fn design(path: &Path, radius: f64, format: Format, seed: u64, certificate: Option<&Path>, delays: &DelayRequest) -> Result<(), CliError> {
+    // The flags are checked before the scenario is read.
+    delays.check().map_err(design_err(path))?;
     let p = crate::commands::load(path)?;
-    let delays = selftrig::design::delays_of(&p, network.asked, network.at, network.losses).map_err(design_err(path))?;
-    let proven = certificate.map(|c| certificate_m1(&p, c, radius)).transpose().map_err(design_err(path))?;
-    let mut r = report(&p, radius, seed, proven).map_err(design_err(path))?;
-    if let Some((at, losses)) = delays {
-        r = r.with_delays(&p, at, losses).map_err(design_err(path))?;
-    }
+    let r = selftrig::design::design(&p, radius, seed, certificate, delays).map_err(design_err(path))?;
     match format {
         Format::Table => crate::stdout::print(&design_text(&r, &p))?,
         Format::Json => crate::stdout::println(&serde_json::to_string_pretty(&r.json())?)?,

@@ -25,6 +25,8 @@ use std::path::PathBuf;
 /// A failed command.
 #[derive(Debug)]
 pub enum CliError {
+    /// Flags that do not go together (exit status 2, as clap's usage errors).
+    Usage(String),
     /// A scenario file that cannot be read or is not valid.
     Scenario(ScenarioError),
     /// `design` or `tune` on the scenario `path`.
@@ -158,7 +160,7 @@ impl CliError {
             CliError::Certify(e @ CertifyError::RadiusRange { .. }) => radius_message(e),
             CliError::Certify(e) => e.to_string(),
             CliError::TimingTable { path, source } => timing_message(path, source),
-            CliError::Timing(m) | CliError::Network(m) | CliError::TrafficOut(m) => m.clone(),
+            CliError::Timing(m) | CliError::Network(m) | CliError::TrafficOut(m) | CliError::Usage(m) => m.clone(),
             CliError::NotProved => "not every claim was proved (see above)".to_string(),
             CliError::Traffic { path, source: selftrig::traffic::TrafficError::Depth(d) } => {
                 format!("{}: --depth must be 1 to {}, got {d}", path.display(), selftrig::traffic::MAX_DEPTH)
@@ -200,10 +202,11 @@ impl CliError {
     }
 
     /// The process exit code: 1 for every failure, a failed verification and `--strict`
-    /// included (2, a usage error, is clap's).
+    /// included (2: a usage error, clap's or [`CliError::Usage`]).
     pub fn exit_code(&self) -> i32 {
         match self {
             CliError::Interrupted { status, .. } => *status,
+            CliError::Usage(_) => 2,
             _ => 1,
         }
     }
@@ -281,7 +284,7 @@ fn timing_message(path: &std::path::Path, e: &TimingError) -> String {
              give a larger --cap"
         ),
         TimingError::Depth { depth, states } => format!(
-            "--depth {depth} gives 2^{} boxes for {states} states, more than the limit of {MAX_TIMING_BOXES}: give a smaller --depth",
+            "--bisections {depth} gives 2^{} boxes for {states} states, more than the limit of {MAX_TIMING_BOXES}: give fewer --bisections",
             boxes_exponent(depth, states)
         ),
         TimingError::Network => format!(
@@ -291,7 +294,7 @@ fn timing_message(path: &std::path::Path, e: &TimingError) -> String {
         ),
         TimingError::NothingProved { boxes, floor } => format!(
             "no table: none of the {boxes} boxes has a certified tau_lo of at least {floor:?} s (the zeno_floor of {file}); \
-             a larger --depth (smaller boxes) or a smaller --radius gives tighter enclosures"
+             more --bisections (smaller boxes) or a smaller --radius gives tighter enclosures"
         ),
         other => format!("{file}: {other}"),
     }

@@ -6,7 +6,7 @@ use crate::errors::{guard, scenario_error, selftrig_error};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use selftrig::design::constants::Given;
-use selftrig::design::{certificate_m1, report, tune as run_tune, TuneRequest};
+use selftrig::design::{tune as run_tune, DelayRequest, TuneRequest};
 use selftrig::scenario::{from_str, Problem};
 use selftrig::verify::{self, VerifyOptions};
 use std::path::{Path, PathBuf};
@@ -19,9 +19,10 @@ fn json(v: &impl serde::Serialize) -> PyResult<String> {
     serde_json::to_string(v).map_err(selftrig_error)
 }
 
-/// The document of `selftrig design FILE --radius R --format json`.
+/// The document of `selftrig design FILE --radius R --format json` (the library's design
+/// flow, [`selftrig::design::design`]).
 #[pyfunction]
-#[pyo3(signature = (text, file, radius, seed=1, certificate=None, delays=false, delay=None, losses=None))]
+#[pyo3(signature = (text, file, radius, seed=1, certificate=None, d_max=false, delay=None, losses=None))]
 #[allow(clippy::too_many_arguments)]
 fn design(
     py: Python<'_>,
@@ -30,26 +31,15 @@ fn design(
     radius: f64,
     seed: u64,
     certificate: Option<PathBuf>,
-    delays: bool,
+    d_max: bool,
     delay: Option<f64>,
     losses: Option<u32>,
 ) -> PyResult<String> {
     guard(|| {
+        let delays = DelayRequest { d_max, delay, losses };
+        delays.check().map_err(selftrig_error)?;
         let p = parse(py, text, file)?;
-        let asked = delays || delay.is_some() || losses.is_some();
-        py.detach(|| {
-            if asked {
-                selftrig::design::check_network(delay, losses.unwrap_or(0))?;
-            }
-            let proven = certificate.map(|c| certificate_m1(&p, &c, radius)).transpose()?;
-            let r = report(&p, radius, seed, proven)?;
-            match selftrig::design::delays_of(&p, asked, delay, losses)? {
-                Some((at, m)) => r.with_delays(&p, at, m),
-                None => Ok(r),
-            }
-        })
-        .map_err(selftrig_error)
-        .and_then(|r| json(&r.json()))
+        py.detach(|| selftrig::design::design(&p, radius, seed, certificate.as_deref(), &delays)).map_err(selftrig_error).and_then(|r| json(&r.json()))
     })
 }
 

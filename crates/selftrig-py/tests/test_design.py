@@ -34,8 +34,8 @@ def test_design_delays_equal_cli(cli_json, tmp_path):
     f = tmp_path / "table1.toml"
     f.write_text(open(RB).read().replace("delta = 2.8\n", "delta = 2.8\nM1 = 1.0\n"))
     sc = selftrig.Scenario.load(f)
-    got = sc.design(radius=1.5, delay=True)
-    assert got == cli_json("design", str(f), "--radius", "1.5", "--delay", "--format", "json")
+    got = sc.design(radius=1.5, d_max=True)
+    assert got == cli_json("design", str(f), "--radius", "1.5", "--d-max", "--format", "json")
     network = got["strategies"]["robust self-triggered"]["network"]
     # The stale forcing: delta, or that of the input before the first packet (zero here).
     sigma = max(2.8, network["initial_forcing"])
@@ -54,6 +54,8 @@ def test_design_delays_equal_cli(cli_json, tmp_path):
 def test_design_delay_errors_are_selftrig_errors():
     with pytest.raises(selftrig.SelftrigError, match="delay"):
         selftrig.Scenario.load(RB).design(radius=1.5, delay=-1.0)
+    with pytest.raises(TypeError, match="d_max=True"):
+        selftrig.Scenario.load(RB).design(radius=1.5, delay=True)
 
 
 def test_tune_errors_are_selftrig_errors():

@@ -1,5 +1,5 @@
 //! A soundness campaign for the rigorous results other than `certify`'s claims (`certify
-//! --timing`'s bounds, `design`'s `L`, `design --delay`'s `d_max`): the generator and checker
+//! --timing`'s bounds, `design`'s `L`, `design --d-max`'s `d_max`): the generator and checker
 //! of `tests/it/soundness_other.rs` for a wall-clock budget, with the release budgets.
 //!
 //! ```sh

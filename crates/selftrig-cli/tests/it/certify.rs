@@ -45,7 +45,7 @@ fn timing_writes_a_table_a_region_table_strategy_reads() {
     let o = bin()
         .arg("certify")
         .arg(&f)
-        .args(["--timing", "--radius", "1.5", "--strategy", "robust self-triggered", "--depth", "3", "--out"])
+        .args(["--timing", "--radius", "1.5", "--strategy", "robust self-triggered", "--bisections", "3", "--out"])
         .arg(&table)
         .output()
         .unwrap();
@@ -74,7 +74,7 @@ fn bad_options_are_refused_with_what_to_fix() {
         (vec!["--radius=-1"], "radius must be positive"),
         (vec!["--radius", "1", "--strategy", "nope"], "no strategy named `nope`"),
         (vec!["--timing", "--radius", "1", "--rule", "lebesgue:-2"], "--rule `lebesgue:-2`"),
-        (vec!["--timing", "--radius", "1", "--rule", "lebesgue:0.1", "--depth", "40"], "give a smaller --depth"),
+        (vec!["--timing", "--radius", "1", "--rule", "lebesgue:0.1", "--bisections", "40"], "give fewer --bisections"),
         (vec!["--timing", "--radius", "1", "--rule", "lebesgue:0.1", "--cap", "0"], "--cap must be"),
         (vec!["--timing", "--radius", "1"], "several strategies have a claim"),
     ] {
@@ -125,7 +125,7 @@ fn timing_of_a_relative_rule_covers_the_origin_and_verify_keeps_the_rule() {
     let dir = tmpdir("certify-timing-relative");
     let f = example_file(&dir, "rigid-body-robustness");
     let table = dir.join("t.json");
-    let o = certify_run(&f, &["--timing", "--radius", "1.5", "--rule", "relative:0.079", "--depth", "3", "--out", table.to_str().unwrap()]);
+    let o = certify_run(&f, &["--timing", "--radius", "1.5", "--rule", "relative:0.079", "--bisections", "3", "--out", table.to_str().unwrap()]);
     assert!(o.status.success(), "{}", stderr(&o));
     let out = String::from_utf8_lossy(&o.stdout);
     assert!(out.contains("origin: the relative rule vanishes at x_k = 0: each of the 8 boxes containing the origin has the tau_lo"), "{out}");
@@ -148,7 +148,7 @@ fn timing_leaves_the_origin_out_under_a_disturbance_and_says_so() {
     let dir = tmpdir("certify-timing-disturbed");
     let f = example_file(&dir, "rigid-body-disturbed");
     let table = dir.join("t.json");
-    let o = certify_run(&f, &["--timing", "--radius", "1.5", "--rule", "relative:0.079", "--depth", "3", "--out", table.to_str().unwrap()]);
+    let o = certify_run(&f, &["--timing", "--radius", "1.5", "--rule", "relative:0.079", "--bisections", "3", "--out", table.to_str().unwrap()]);
     assert!(o.status.success(), "{}", stderr(&o));
     let out = String::from_utf8_lossy(&o.stdout);
     assert!(out.contains("56 boxes covering |x_k| <= 1.5 (8 more left out, below)"), "{out}");
@@ -169,7 +169,7 @@ fn timing_with_a_huge_cap_writes_a_table_a_region_table_strategy_reads() {
     let dir = tmpdir("certify-timing-cap");
     let f = example_file(&dir, "rigid-body-robustness");
     let (huge, one) = (dir.join("t.json"), dir.join("one.json"));
-    let args = ["--timing", "--radius", "1.5", "--rule", "lebesgue:0.0457", "--depth", "3", "--out"];
+    let args = ["--timing", "--radius", "1.5", "--rule", "lebesgue:0.0457", "--bisections", "3", "--out"];
     for (cap, path) in [("1e300", &huge), ("1", &one)] {
         let o = bin().arg("certify").arg(&f).args(args).arg(path).args(["--cap", cap]).output().unwrap();
         assert!(o.status.success(), "--cap {cap}: {}", stderr(&o));

@@ -341,3 +341,45 @@ fn network_scenario_reports_packets() {
     let line = bad.lines().position(|l| l.contains("p = 1.5")).unwrap() + 1;
     rejected("network-p", &bad, &["network.dropout.p", &format!("scenario.toml:{line}:"), "[0, 1)"]);
 }
+
+/// The help of one option of `command`: its value placeholder and its description (clap puts
+/// the description beside the option or under it), whitespace collapsed.
+fn option_help(command: &str, option: &str) -> Option<String> {
+    let o = bin().args([command, "--help"]).output().unwrap();
+    let text = String::from_utf8_lossy(&o.stdout).into_owned();
+    let lines: Vec<&str> = text.lines().collect();
+    let is_option = |l: &str| l.trim_start().starts_with('-');
+    fn names(l: &str) -> Vec<&str> {
+        l.split_whitespace().take_while(|w| w.starts_with('-') || w.starts_with('<')).map(|w| w.trim_end_matches(',')).collect()
+    }
+    let start = lines.iter().position(|l| is_option(l) && names(l).contains(&option))?;
+    let head = names(lines[start]).join(" ");
+    let mut words: Vec<&str> = lines[start].split_whitespace().skip(names(lines[start]).len()).collect();
+    for l in &lines[start + 1..] {
+        if l.trim().is_empty() || is_option(l) {
+            break;
+        }
+        words.extend(l.split_whitespace());
+    }
+    Some(format!("{head}: {}", words.join(" ")))
+}
+
+/// An option shared by several commands has one help text (so one meaning) and one value
+/// shape in every command that takes it.
+#[test]
+fn shared_options_have_one_shape() {
+    let shared: [(&str, &[&str]); 6] = [
+        ("--format", &["run", "merge", "design", "tune", "verify", "certify"]),
+        ("--threads", &["run", "reproduce", "verify", "certify"]),
+        ("--quiet", &["run", "reproduce", "verify", "certify"]),
+        ("--seed", &["design", "verify", "certify"]),
+        ("--delay", &["design", "tune", "certify"]),
+        ("--losses", &["design", "tune", "certify"]),
+    ];
+    for (option, commands) in shared {
+        let helps: Vec<String> = commands.iter().map(|c| option_help(c, option).unwrap_or_else(|| panic!("{c} has no {option}"))).collect();
+        for (c, h) in commands.iter().zip(&helps) {
+            assert_eq!(h, &helps[0], "{option} of {c} differs from that of {}", commands[0]);
+        }
+    }
+}

@@ -1,4 +1,4 @@
-//! `design --delay`, `tune --delay` and `certify --delay` through the binary, and their
+//! `design --d-max`, `tune --delay` and `certify --delay` through the binary, and their
 //! refusals.
 
 use crate::support;
@@ -62,7 +62,7 @@ fn design_delay_json_reports_d_max_for_the_table1_tuning() {
 #[test]
 fn design_delay_text_and_an_unsatisfied_rule() {
     let f = table1_file("delay-design-text");
-    let o = bin().arg("design").arg(&f).args(["--radius", "1.5", "--delay"]).output().unwrap();
+    let o = bin().arg("design").arg(&f).args(["--radius", "1.5", "--d-max"]).output().unwrap();
     assert!(o.status.success(), "{}", stderr(&o));
     let out = String::from_utf8_lossy(&o.stdout);
     assert!(out.contains("delay-aware rule: d_max = 3.604408e-8 s (by the rule with these constants: a design figure, not a proof"), "{out}");
@@ -72,7 +72,7 @@ fn design_delay_text_and_an_unsatisfied_rule() {
     // With the estimated M1 (2.585) the Table 1 tuning fails the rule on |x| <= 5 already at D = 0.
     let dir = tmpdir("delay-design-fail");
     let g = example_file(&dir, "rigid-body-robustness");
-    let o = bin().arg("design").arg(&g).args(["--radius", "5", "--delay", "--losses", "1"]).output().unwrap();
+    let o = bin().arg("design").arg(&g).args(["--radius", "5", "--d-max", "--losses", "1"]).output().unwrap();
     let out = String::from_utf8_lossy(&o.stdout);
     assert!(out.contains("delay-aware rule, at most 1 consecutive losses: NOT satisfied"), "{out}");
 }
@@ -141,6 +141,7 @@ fn bad_delays_are_refused() {
     // --delay and --timing do not go together.
     let o = bin().arg("certify").arg(&f).args(["--radius", "1.5", "--timing", "--delay", "1e-3"]).output().unwrap();
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert_eq!(stderr(&o).trim(), "error: --delay and --losses cannot be used with --timing");
 }
 
 #[test]

@@ -225,7 +225,8 @@ class Scenario:
         radius: float,
         certificate: "Optional[os.PathLike[str] | str]" = None,
         seed: int = 1,
-        delay: "Optional[float | bool]" = None,
+        d_max: bool = False,
+        delay: Optional[float] = None,
         losses: Optional[int] = None,
     ) -> Dict[str, Any]:
         """The document of ``selftrig design --radius R --format json``: ``L`` of Lemma 1
@@ -234,18 +235,18 @@ class Scenario:
         ``selftrig lyapunov --format json``), ``tau_star`` and each robust strategy's tuning
         rule (8).
 
-        ``delay=True`` (``--delay``) adds each robust strategy's ``network``: ``d_max``, the
+        ``d_max=True`` (``--d-max``) adds each robust strategy's ``network``: ``d_max``, the
         largest transmission delay its tuning tolerates on ``|x| <= radius`` by the
-        delay-aware rule; ``delay=D`` (``--delay D``) also checks the rule at ``D``;
-        ``losses=M`` (``--losses M``) allows ``M`` consecutive lost packets. A scenario with a
-        ``[network]`` gets the report at its bounds without asking."""
+        delay-aware rule; ``delay=D`` (``--delay D``, seconds, as in ``tune`` and ``certify``)
+        also checks the rule at ``D``; ``losses=M`` (``--losses M``) allows ``M`` consecutive
+        lost packets. A scenario with a ``[network]`` gets the report at its bounds without
+        asking."""
         cert = os.fspath(certificate) if certificate is not None else None
         if isinstance(delay, bool):
-            asked, at = delay, None
-        else:
-            asked, at = False, (float(delay) if delay is not None else None)
+            raise TypeError("delay is a delay bound in seconds; d_max=True asks for the largest tolerated delay")
+        at = float(delay) if delay is not None else None
         m = int(losses) if losses is not None else None
-        return json.loads(_selftrig.design(self._text, self._file, float(radius), int(seed), cert, asked, at, m))
+        return json.loads(_selftrig.design(self._text, self._file, float(radius), int(seed), cert, bool(d_max), at, m))
 
     def tune(
         self,

@@ -63,7 +63,7 @@ pub enum Unmodelled {
     /// A `[network]` that changes the loop under Theorem 3's rule.
     #[error(
         "`network`: Theorem 3's rule (15) of design --global and tune --global is derived for the exact sample applied at \
-         t_k; it does not model the [network]'s delays, losses or quantizer (design --delay does, for constant nu)"
+         t_k; it does not model the [network]'s delays, losses or quantizer (design --d-max does, for constant nu)"
     )]
     GlobalNetwork,
     /// The input before the first packet lies outside the inputs the controller gives on the

@@ -7,6 +7,7 @@
 pub mod constants;
 pub mod estimates;
 pub mod features;
+pub mod flow;
 pub mod global;
 pub mod lipschitz;
 pub mod network;
@@ -16,6 +17,7 @@ pub mod tune;
 pub use constants::{Constant, ConstantName, Constants, Source};
 pub use estimates::{disturbance_gain, iss_constants, overshoot, range_corners, DisturbanceGain, Instability, IssConstants, Overshoot, UnstableRun};
 pub use features::{covered_model, Unmodelled};
+pub use flow::{design, DelayRequest};
 pub use network::{check_network, delays_of, DelayAt, DelayDesign};
 pub use tau_star::{tau_star, TauStar, TauStarDesign, TauStarError};
 pub use tune::{tune, TuneJson, TuneNetwork, TuneReport, TuneRequest};
@@ -339,7 +341,7 @@ pub struct RobustDesign {
     /// The smallest `nu2` that satisfies the tuning rule with this strategy's `nu0`, `nu1`,
     /// `nu3` and the constants used (`None` without `delta`, or when none does).
     pub nu2_required: Option<f64>,
-    /// The delay-aware rule on `|x| <= radius` (`design --delay`, [`DesignReport::with_delays`]);
+    /// The delay-aware rule on `|x| <= radius` (`design --d-max`, [`DesignReport::with_delays`]);
     /// `None` unless asked for, or without `delta`.
     pub delay: Option<DelayDesign>,
 }
@@ -619,7 +621,7 @@ pub struct RobustJson {
     h_min: f64,
     nu: [f64; 4],
     nu2_required: Option<f64>,
-    /// The delay-aware rule (only with `design --delay`).
+    /// The delay-aware rule (only with `design --d-max`).
     #[serde(skip_serializing_if = "Option::is_none")]
     network: Option<DelayDesign>,
     satisfied: Option<bool>,
@@ -659,7 +661,7 @@ impl RobustDesign {
 
 impl DesignReport {
     /// The report with the delay-aware rule of each robust strategy that has `delta`
-    /// (`design --delay [D] --losses M`) for `problem`'s network (the features of its
+    /// (`design --d-max, --delay D, --losses M`) for `problem`'s network (the features of its
     /// `[network]` the rule does not model are refused; the input before the first packet is
     /// modelled by its forcing, [`network::initial_forcing`]): the largest tolerated delay on
     /// `|x| <= radius`, and with `at = Some(D)` the rule at `D`.

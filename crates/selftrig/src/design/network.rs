@@ -102,7 +102,7 @@ pub(super) fn delay_design(d: &RobustDesign, radius: f64, at: Option<f64>, losse
 }
 
 /// What `design` reports on delays for `p`: `(D, M)` for [`super::DesignReport::with_delays`],
-/// or `None` for no delay report. Asked for (`--delay [D]`, `--losses M`), or the scenario has
+/// or `None` for no delay report. Asked for (`--d-max`, `--delay D`, `--losses M`), or the scenario has
 /// a `[network]`: then its delay bound unless `D` is given, and its `max_consecutive` unless
 /// `M` is given (random losses without a cap and no `M`: [`DesignError::UnboundedLosses`]).
 pub fn delays_of(p: &Problem, asked: bool, at: Option<f64>, losses: Option<u32>) -> Result<Option<(Option<f64>, u32)>, DesignError> {

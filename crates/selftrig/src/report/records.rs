@@ -558,7 +558,7 @@ mod tests {
                 0 => 0.0,
                 _ => values[3].abs(),
             },
-            eta: (values[4].to_bits() % 2 == 0).then_some(values[5]),
+            eta: values[4].to_bits().is_multiple_of(2).then_some(values[5]),
         }
     }
 

@@ -191,6 +191,8 @@ pub(super) struct RawNuTable {
     pub(super) value: Vec<f64>,
 }
 
+/// A row of a matrix key, each entry with its span.
+pub(super) type Row = Vec<Spanned<f64>>;
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(super) struct RawStrategy {
@@ -203,7 +205,7 @@ pub(super) struct RawStrategy {
     pub(super) gamma: Option<Spanned<String>>,
     /// The matrix of `rule = "quadratic"`: rows of numbers, each row and entry with its span.
     #[serde(rename = "Q")]
-    pub(super) q: Option<Spanned<Vec<Spanned<Vec<Spanned<f64>>>>>>,
+    pub(super) q: Option<Spanned<Vec<Spanned<Row>>>>,
     pub(super) heartbeat: Option<Spanned<i64>>,
     /// The static margin of `kind = "dynamic"`, an expression as `gamma`.
     pub(super) g: Option<Spanned<String>>,

@@ -41,7 +41,7 @@ pub fn early(maps: &Maps, sampled: &Sampled, regions: &[Region], seed: u64, unde
         cons.extend(specs(b, maps.kbar, &[i]));
         let key = (a.to_vec(), i, b.to_vec());
         let found: Vec<(f64, Vec<f64>)> = hits.get(&key).into_iter().flatten().map(|&(m, j)| (m, sampled.x[j].clone())).collect();
-        decide(maps, sampled, &cons, &found, &|_: &[f64]| true, seed ^ 0x6561_726c_79 ^ c)
+        decide(maps, sampled, &cons, &found, &|_: &[f64]| true, seed ^ 0x0065_6172_6c79 ^ c)
     };
     let mut out: Vec<Transition> = Vec::new();
     let mut count = 0u64;

@@ -44,22 +44,22 @@ pub fn min_cycle_mean(succ: &[Vec<usize>], w: &[i64]) -> Option<CycleMean> {
     }
     // (num, den) of the best v, compared as fractions
     let mut best: Option<(i64, i64, usize)> = None;
-    for v in 0..n {
-        if d[n][v] == INF {
+    for (v, &last) in d[n].iter().enumerate() {
+        if last == INF {
             continue;
         }
         let mut worst: Option<(i64, i64)> = None;
-        for k in 0..n {
-            if d[k][v] == INF {
+        for (k, dk) in d.iter().enumerate().take(n) {
+            if dk[v] == INF {
                 continue;
             }
-            let (num, den) = (d[n][v] - d[k][v], (n - k) as i64);
-            if worst.map_or(true, |(a, b)| num * b > a * den) {
+            let (num, den) = (last - dk[v], (n - k) as i64);
+            if worst.is_none_or(|(a, b)| num * b > a * den) {
                 worst = Some((num, den));
             }
         }
         if let Some((num, den)) = worst {
-            if best.map_or(true, |(a, b, _)| num * b < a * den) {
+            if best.is_none_or(|(a, b, _)| num * b < a * den) {
                 best = Some((num, den, v));
             }
         }
@@ -84,7 +84,7 @@ fn least_cycle_on(walk: &[usize], w: &[i64]) -> Option<CycleMean> {
             let cycle = walk[start..end].to_vec();
             let num: i64 = cycle.iter().map(|&u| w[u]).sum();
             let den = cycle.len() as i64;
-            if best.as_ref().map_or(true, |b| num * b.den < b.num * den) {
+            if best.as_ref().is_none_or(|b| num * b.den < b.num * den) {
                 best = Some(CycleMean { num, den, cycle });
             }
         }
@@ -163,7 +163,7 @@ pub fn min_cycle_mean_by_components(succ: &[Vec<usize>], w: &[i64]) -> Option<Cy
             members.iter().map(|&u| succ[u].iter().filter(|&&v| local[v] < members.len() && members[local[v]] == v).map(|&v| local[v]).collect()).collect();
         let ws: Vec<i64> = members.iter().map(|&u| w[u]).collect();
         if let Some(c) = min_cycle_mean(&sub, &ws) {
-            if best.as_ref().map_or(true, |b| (c.num as i128) * (b.den as i128) < (b.num as i128) * (c.den as i128)) {
+            if best.as_ref().is_none_or(|b| (c.num as i128) * (b.den as i128) < (b.num as i128) * (c.den as i128)) {
                 best = Some(CycleMean { cycle: c.cycle.iter().map(|&i| members[i]).collect(), ..c });
             }
         }

@@ -144,7 +144,7 @@ fn custom_form(model: &Model, source: &str) -> Result<IMat, TrafficError> {
         if e.iter().sum::<u32>() != 2 {
             return Err(refuse(format!("it has the term `{}`, not of degree 2", Poly::monomial_ast(e, c, &names))));
         }
-        let idx: Vec<usize> = (0..d).flat_map(|i| std::iter::repeat(i).take(e[i] as usize)).collect();
+        let idx: Vec<usize> = (0..d).flat_map(|i| std::iter::repeat_n(i, e[i] as usize)).collect();
         let (i, j) = (idx[0], idx[1]);
         if i == j {
             s.a[i * d + i] = Interval::point(c);

@@ -484,7 +484,7 @@ fn sampled(p: &Problem, strategy: &Strategy, x: &[f64], horizon: f64) -> Option<
 pub fn simulated(p: &Problem, strategy: &Strategy, h: f64, k: &[u64], x: &[f64]) -> bool {
     let total: u64 = k.iter().sum();
     let Some(t) = sampled(p, strategy, x, (total as f64 + 0.5) * h) else { return false };
-    t.len() >= k.len() + 1 && t.windows(2).zip(k).all(|(w, &ki)| ((w[1] - w[0]) - ki as f64 * h).abs() <= 1e-9 * h * ki as f64)
+    t.len() > k.len() && t.windows(2).zip(k).all(|(w, &ki)| ((w[1] - w[0]) - ki as f64 * h).abs() <= 1e-9 * h * ki as f64)
 }
 
 /// The first inter-sample time of the simulator from `x` (nominal, undisturbed), when there

@@ -287,7 +287,8 @@ fn time_unit(cells: &[Cell], checking: Checking, cap: f64) -> f64 {
 /// `[lo, hi]` in units: `lo` rounded down, `hi` up (so that the integers bound the window);
 /// refused past [`MAX_UNITS`] (never clamped, which would cut the window).
 fn units(lo: f64, hi: f64, unit: f64) -> Result<[u64; 2], TrafficError> {
-    if !(hi / unit <= MAX_UNITS as f64 - 2.0) {
+    let top = hi / unit;
+    if top.is_nan() || top > MAX_UNITS as f64 - 2.0 {
         return Err(TrafficError::Units { value: hi / unit, limit: MAX_UNITS });
     }
     let mut a = (lo / unit).floor().max(0.0) as u64;
@@ -337,7 +338,7 @@ fn meets(a: &[Interval], b: &[Interval]) -> bool {
 /// The transitions of every cell with a window, and what is undecided about them.
 fn transitions(reach: &Reach, cells: &[Cell], beyond: &Beyond) -> (Vec<Transition>, Vec<Undecided>) {
     let boxes: Vec<Vec<Interval>> = cells.iter().map(|c| c.cell.lower.iter().zip(&c.cell.upper).map(|(a, b)| Interval::new(*a, *b)).collect()).collect();
-    let next: Vec<(usize, Option<(Vec<usize>, bool)>)> = cells
+    let next: Vec<(usize, Option<Targets>)> = cells
         .par_iter()
         .filter_map(|c| c.window.map(|w| (c.id, w)))
         .map(|(id, [lo, hi])| (id, reach.next_states(&boxes[id], lo, hi, PIECES).map(|n| targets(&n, &boxes, beyond))))
@@ -363,8 +364,11 @@ fn transitions(reach: &Reach, cells: &[Cell], beyond: &Beyond) -> (Vec<Transitio
     (out, undecided)
 }
 
+/// The cells next, and whether the next state may leave the cells.
+type Targets = (Vec<usize>, bool);
+
 /// The cells that meet one of the boxes `next`, and whether one of them may leave the cells.
-fn targets(next: &[Vec<Interval>], cells: &[Vec<Interval>], beyond: &Beyond) -> (Vec<usize>, bool) {
+fn targets(next: &[Vec<Interval>], cells: &[Vec<Interval>], beyond: &Beyond) -> Targets {
     let to = (0..cells.len()).filter(|&j| next.iter().any(|n| meets(n, &cells[j]))).collect();
     (to, next.iter().any(|n| beyond.meets(n)))
 }

@@ -1,5 +1,9 @@
 //! The integration tests of `selftrig`, one module a file, in one test binary (so that the
 //! library is linked once, not once a file).
+//!
+//! Test code mirrors the formulas it checks with index loops and spelled-out tuple types,
+//! and the two fuzzers' supports each include the shared generator (`support/rng.rs`).
+#![allow(clippy::needless_range_loop, clippy::type_complexity, clippy::module_inception, clippy::duplicate_mod)]
 
 #[path = "../support/mod.rs"]
 mod support;

@@ -42,7 +42,7 @@ fn plant(f: &str, law: &str, extra: &str) -> String {
     )
 }
 
-/// What `selftrig design FILE --radius R [--delay [D]] [--losses M]` computes.
+/// What `selftrig design FILE --radius R [--d-max] [--delay D] [--losses M]` computes.
 fn design(p: &Problem, radius: f64, asked: bool, at: Option<f64>, losses: Option<u32>) -> Result<DesignReport, DesignError> {
     let r = report(p, radius, 1, None)?;
     match delays_of(p, asked, at, losses)? {

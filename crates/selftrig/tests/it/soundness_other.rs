@@ -8,7 +8,7 @@
 //! - `design`'s rigorous `L` of Lemma 1 and its two factors: above every sampled difference
 //!   quotient (slack `1e-9` relative plus the quotient's rounding), and finite only where the
 //!   field is defined;
-//! - `design --delay`'s `d_max`, on plants whose dynamics depend on the state through the
+//! - `design --d-max`'s `d_max`, on plants whose dynamics depend on the state through the
 //!   input alone (where Lemma 1's bound follows from `L` and `M1`): the tuned loop simulated
 //!   over a network delaying every packet by `d_max` and `0.9 d_max` keeps
 //!   `L |x_applied - x| <= delta` (slack `1e-6`) while its samples stay in the region.

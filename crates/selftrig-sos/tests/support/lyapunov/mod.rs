@@ -183,7 +183,7 @@ fn at(p: &Problem, cert: &Certificate, terms: &Terms, x: &[f64], eta: &[f64], o:
     let worst = [&mut o.worst.lower, &mut o.worst.upper, &mut o.worst.decay, &mut o.worst.gradient];
     for ((name, margin, allowance), w) in checks.into_iter().zip(worst) {
         *w = w.min(margin);
-        if !(margin >= -allowance) && o.violations.len() < 8 {
+        if (margin.is_nan() || margin < -allowance) && o.violations.len() < 8 {
             o.violations.push(Violation { inequality: name, x: x.to_vec(), eta: eta.to_vec(), margin, allowance });
         }
     }

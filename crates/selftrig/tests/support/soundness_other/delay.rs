@@ -1,5 +1,5 @@
-//! `design --delay`'s `d_max` against the simulator: a robust sampler tuned by
-//! `selftrig::design::tune` on the design region, its `d_max` from `design --delay`
+//! `design --d-max`'s `d_max` against the simulator: a robust sampler tuned by
+//! `selftrig::design::tune` on the design region, its `d_max` from `design --d-max`
 //! (`DesignReport::with_delays`), then the loop simulated over a `[network]` with a constant
 //! delay of `d_max` and of `0.9 d_max` (and, with losses, at most `M` in a row, random and at
 //! the bound), from states of the region, under every parameter corner and disturbances at
@@ -61,7 +61,7 @@ pub struct DelayCase {
     pub horizon: f64,
 }
 
-/// What `design --delay` gave: the strategy block, `L`, `delta` and `d_max`.
+/// What `design --d-max` gave: the strategy block, `L`, `delta` and `d_max`.
 #[derive(Debug, Clone)]
 pub struct Designed {
     pub block: String,
@@ -141,7 +141,7 @@ impl DelayCase {
         let rep = report(&p1, big_r, 1, None).and_then(|r| r.with_delays(&p1, None, self.losses)).map_err(|e| class("design", &e))?;
         let d = rep.robust.first().ok_or("design: no robust strategy")?;
         let delay = d.delay.ok_or("design: no delay design (no delta)")?;
-        let d_max = delay.d_max.ok_or("design --delay: the rule fails at D = 0")?;
+        let d_max = delay.d_max.ok_or("design --d-max: the rule fails at D = 0")?;
         let delta = d.constants.delta.ok_or("design: no delta")?.value;
         Ok(Designed { block, l: d.constants.l.value, delta, d_max, cap: delay.cap })
     }

@@ -266,9 +266,13 @@ fn domain<'a>(p: &'a Problem, radius: f64, r: &mut Rng) -> Option<Domain<'a>> {
     Some(Domain { p, radius, u: Space::Box(lo, hi), bounds, ranges })
 }
 
+/// What [`search`] finds: the largest quotient, the first point where a value is not finite
+/// (with its context), and the number of evaluations.
+type Found = (Option<Pair>, Option<(Ctx, Vec<f64>)>, u64);
+
 /// The largest quotient found, the first point where a value is not finite, and the number
 /// of evaluations.
-fn search(dom: &Domain<'_>, kind: Kind, b: &Budget, r: &mut Rng, focus: Option<&Pair>, stop: Instant) -> (Option<Pair>, Option<(Ctx, Vec<f64>)>, u64) {
+fn search(dom: &Domain<'_>, kind: Kind, b: &Budget, r: &mut Rng, focus: Option<&Pair>, stop: Instant) -> Found {
     let space = dom.space(kind);
     let mut s = Search { dom, kind, space: &space, top: Vec::new(), undefined: None, evaluations: 0 };
     if let Some(f) = focus {

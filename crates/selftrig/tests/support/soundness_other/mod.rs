@@ -7,7 +7,7 @@
 //!   simulator finds from sampled states of each box;
 //! - [`lipschitz`]: `design`'s rigorous `L` of Lemma 1 (and its factors) against sampled
 //!   difference quotients;
-//! - [`delay`]: `design --delay`'s `d_max` against the loop simulated over a network with
+//! - [`delay`]: `design --d-max`'s `d_max` against the loop simulated over a network with
 //!   that delay.
 //!
 //! (The Lyapunov certificates of `selftrig-sos` are checked in that crate's tests, which

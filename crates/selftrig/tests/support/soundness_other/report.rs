@@ -11,7 +11,7 @@ pub enum Engine {
     Timing,
     /// `design`'s rigorous upper bound of `L` of Lemma 1.
     Lipschitz,
-    /// `design --delay`'s `d_max`.
+    /// `design --d-max`'s `d_max`.
     Delay,
 }
 
@@ -20,7 +20,7 @@ impl Engine {
         match self {
             Engine::Timing => "certify --timing",
             Engine::Lipschitz => "design L",
-            Engine::Delay => "design --delay d_max",
+            Engine::Delay => "design --d-max d_max",
         }
     }
 }
