@@ -385,9 +385,13 @@ pub enum Command {
     },
 }
 
-/// `--figure-runs`: 1 to [`crate::plot_cmd::MAX_FIGURE_RUNS`].
+/// The most initial conditions `--figure-runs` may ask figures for (each is two SVG and two
+/// PNG files of a few hundred kB, and a fraction of a second to render).
+pub const MAX_FIGURE_RUNS: i64 = 100;
+
+/// `--figure-runs`: 1 to [`MAX_FIGURE_RUNS`].
 fn figure_runs() -> clap::builder::RangedI64ValueParser<u32> {
-    clap::value_parser!(u32).range(1..=crate::plot_cmd::MAX_FIGURE_RUNS)
+    clap::value_parser!(u32).range(1..=MAX_FIGURE_RUNS)
 }
 
 /// The grid of radii of `design --global` and `tune --global`.

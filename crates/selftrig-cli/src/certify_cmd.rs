@@ -10,7 +10,7 @@ use crate::error::CliError;
 /// Certify and print; [`CliError::NotProved`] unless every claim is proved. The delay and
 /// loss bounds are `--delay` and `--losses`, each defaulting to the scenario's `[network]`.
 pub fn certify(path: &Path, o: CertifyOptions, format: Format) -> Result<(), CliError> {
-    let p = crate::commands::load(path)?;
+    let p = crate::input::load(path)?;
     let report = run(&p, &o).map_err(|e| match e {
         e @ (CertifyError::UnboundedLosses | CertifyError::Timeout(_)) => CliError::Network(format!("{}: {e}", path.display())),
         e => CliError::Certify(e),
@@ -105,7 +105,7 @@ pub struct TimingArgs {
 /// options or the scenario do not give a table a `region-table` strategy reads.
 pub fn timing(path: &Path, o: &CertifyOptions, t: &TimingArgs, format: Format) -> Result<(), CliError> {
     use selftrig::certify::timing::{check, timing_table, TimingError, TimingOptions};
-    let p = crate::commands::load(path)?;
+    let p = crate::input::load(path)?;
     let opts = TimingOptions { radius: o.radius, depth: t.depth, cap: t.cap, order: o.order };
     let refused = |source: TimingError| CliError::TimingTable { path: path.to_path_buf(), source };
     check(&p, &opts).map_err(refused)?;

@@ -3,9 +3,10 @@
 
 use crate::args::{Command, Format, RunArgs};
 use crate::error::CliError;
+use crate::input::{bar, load, progress_bar};
 use crate::signals::Interrupt;
 use crate::stdout::{note, print, println};
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use indicatif::ProgressBar;
 use selftrig::batch::{group, run_all, run_jobs, BatchError, BatchOptions, Progress, StrategyRuns};
 use selftrig::design::constants::Given;
 use selftrig::design::TuneRequest;
@@ -15,10 +16,8 @@ use selftrig::report::files::{RunFiles, RunOutput};
 use selftrig::report::merge::MergeError;
 use selftrig::scenario;
 use selftrig::sim::RunResult;
-use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
-use std::time::Duration;
 
 /// Run one subcommand.
 pub fn dispatch(cmd: Command) -> Result<(), CliError> {
@@ -101,20 +100,6 @@ fn no_network(n: &crate::args::NetworkBounds, flag: &str) -> Result<(), CliError
     }
 }
 
-/// Loads a scenario and prints its warnings (every command that reads a scenario loads it here).
-pub fn load(path: &Path) -> Result<scenario::Problem, CliError> {
-    let p = scenario::load(path)?;
-    print_warnings(&p);
-    Ok(p)
-}
-
-/// The scenario's warnings on stderr, `warning: ...` each.
-fn print_warnings(problem: &scenario::Problem) {
-    for w in &problem.warnings {
-        note(&format!("warning: {w}"));
-    }
-}
-
 /// `selftrig example [NAME]`.
 fn example_cmd(name: Option<String>) -> Result<(), CliError> {
     match name {
@@ -130,24 +115,6 @@ fn example_cmd(name: Option<String>) -> Result<(), CliError> {
             None => Err(CliError::NoExample { name: n }),
         },
     }
-}
-
-/// A progress bar on stderr of `len` steps drawn with `template`, redrawn on time (a steady
-/// tick) as well as on progress; hidden when stderr is not a terminal or when asked to be
-/// quiet.
-fn bar(len: u64, quiet: bool, template: &str) -> ProgressBar {
-    if quiet || !std::io::stderr().is_terminal() {
-        return ProgressBar::hidden();
-    }
-    let pb = ProgressBar::with_draw_target(Some(len), ProgressDrawTarget::stderr_with_hz(10));
-    pb.set_style(ProgressStyle::with_template(template).expect("valid template").progress_chars("=> "));
-    pb.enable_steady_tick(Duration::from_millis(200));
-    pb
-}
-
-/// A progress bar of `len` runs (`verify`, `reproduce`).
-pub fn progress_bar(len: u64, quiet: bool) -> ProgressBar {
-    bar(len, quiet, "{spinner} runs {pos}/{len} [{bar:30}] {elapsed_precise} (eta {eta})")
 }
 
 /// The progress bar of `run`. Its length is runs x horizon (in thousandths of a horizon), so

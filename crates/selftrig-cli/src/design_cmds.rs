@@ -175,7 +175,7 @@ fn design_err(path: &Path) -> impl Fn(selftrig::design::DesignError) -> CliError
 pub fn design(path: &Path, radius: f64, format: Format, seed: u64, certificate: Option<&Path>, delays: &DelayRequest) -> Result<(), CliError> {
     // The flags are checked before the scenario is read.
     delays.check().map_err(design_err(path))?;
-    let p = crate::commands::load(path)?;
+    let p = crate::input::load(path)?;
     let r = selftrig::design::design(&p, radius, seed, certificate, delays).map_err(design_err(path))?;
     match format {
         Format::Table => crate::stdout::print(&design_text(&r, &p))?,
@@ -186,7 +186,7 @@ pub fn design(path: &Path, radius: f64, format: Format, seed: u64, certificate: 
 
 /// `selftrig tune`.
 pub fn tune(path: &Path, req: &TuneRequest<'_>, format: Format) -> Result<(), CliError> {
-    let p = crate::commands::load(path)?;
+    let p = crate::input::load(path)?;
     let t = selftrig::design::tune(&p, req).map_err(design_err(path))?;
     match format {
         Format::Table => crate::stdout::print(&tune_text(&t, &selftrig::design::network::initial_input(&p)))?,
@@ -227,11 +227,11 @@ fn tune_text(t: &TuneReport, u0: &[f64]) -> String {
 
 /// `selftrig verify`: an error when a check did not hold (after printing the report).
 pub fn verify(path: &Path, o: &VerifyOptions, format: Format, quiet: bool) -> Result<(), CliError> {
-    let p = crate::commands::load(path)?;
+    let p = crate::input::load(path)?;
     selftrig::verify::check_options(&p, o)?;
     let cases = selftrig::verify::parameter_cases(&p.model, p.settings.horizon, o).len();
     let total = (cases * p.initial_conditions.len() * p.strategies.len()) as u64;
-    let pb = crate::commands::progress_bar(total, quiet);
+    let pb = crate::input::progress_bar(total, quiet);
     let verdicts = run_verify(&p, o, &|| pb.inc(1))?;
     pb.finish_and_clear();
     match format {
@@ -333,7 +333,7 @@ fn global_err(path: &Path) -> impl Fn(GlobalError) -> CliError + '_ {
 
 /// `selftrig design --global`.
 pub fn design_global(path: &Path, g: &crate::args::DesignGlobal, format: Format, seed: u64) -> Result<(), CliError> {
-    let p = crate::commands::load(path)?;
+    let p = crate::input::load(path)?;
     let s = global_settings(path, &p, &g.grid, g.delta, None, seed)?;
     let r = global_lipschitz(&p, &s).map_err(global_err(path))?;
     match format {
@@ -376,7 +376,7 @@ pub fn tune_global(
     strategy: Option<&str>,
     format: Format,
 ) -> Result<(), CliError> {
-    let p = crate::commands::load(path)?;
+    let p = crate::input::load(path)?;
     let settings = global_settings(path, &p, &g.grid, Some(delta), strategy, 1)?;
     let t = run_tune_global(&p, &GlobalTuneRequest { settings, h_max, nu0 }).map_err(global_err(path))?;
     let name = strategy.unwrap_or("robust global (tuned)");

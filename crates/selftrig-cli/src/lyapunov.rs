@@ -9,7 +9,7 @@ use std::path::Path;
 /// loop, `selftrig_sos::certified_loop`); an error when none is found (the message says why,
 /// with the solver status), or when the build has no `sos` feature.
 pub fn lyapunov(path: &Path, radius: f64, degree: u32, format: Format) -> Result<(), CliError> {
-    let p = crate::commands::load(path)?;
+    let p = crate::input::load(path)?;
     if !(radius.is_finite() && radius > 0.0) {
         return Err(LyapunovError::Radius(radius).into());
     }

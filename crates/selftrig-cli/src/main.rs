@@ -5,6 +5,7 @@ mod certify_cmd;
 mod commands;
 mod design_cmds;
 mod error;
+mod input;
 mod lyapunov;
 mod plot_cmd;
 mod signals;

@@ -9,10 +9,6 @@ use selftrig::scenario::Problem;
 use selftrig_plot::figures::{files, runs::run_figures};
 use std::path::Path;
 
-/// The most initial conditions `--figure-runs` may ask figures for (each is two SVG and two
-/// PNG files of a few hundred kB, and a fraction of a second to render).
-pub const MAX_FIGURE_RUNS: i64 = 100;
-
 /// Grid points over the horizon of the figures' runs when no `--dt` is given.
 pub const DEFAULT_GRID_STEPS: f64 = 2000.0;
 
@@ -37,7 +33,7 @@ pub fn run_figure_files(
     first.sweep.cases.truncate(1);
     let results: Vec<StrategyRuns> = results.iter().filter(|g| g.case.0 == 0).cloned().collect();
     let total = (first.strategies.len() * first.initial_conditions.len()) as u64;
-    let pb = crate::commands::progress_bar(total, quiet);
+    let pb = crate::input::progress_bar(total, quiet);
     let grid = Some(figure_dt(problem.settings.horizon, dt));
     let opts = BatchOptions { threads, record_samples: true, grid, ..BatchOptions::default() };
     let recorded = run_all(&first, &opts, &|p: Progress| {

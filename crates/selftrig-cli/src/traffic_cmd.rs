@@ -19,7 +19,7 @@ pub fn options(kind: Option<TrafficKind>, depth: usize, radius: Option<f64>, bis
 /// Build the model, print or write it; [`CliError::Undecided`] when something is undecided
 /// (exit status 1, as `certify` with a claim not proved).
 pub fn traffic(path: &Path, strategy: &str, o: &TrafficOptions, format: TrafficFormat, out: Option<&Path>) -> Result<(), CliError> {
-    let p = crate::commands::load(path)?;
+    let p = crate::input::load(path)?;
     let t = build(&p, strategy, o).map_err(|source| CliError::Traffic { path: path.to_path_buf(), source })?;
     let text = match format {
         TrafficFormat::Text => t.text(),

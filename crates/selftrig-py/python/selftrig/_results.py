@@ -5,12 +5,23 @@ from __future__ import annotations
 import io
 import json
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, Dict, List, Optional, Union
+from typing import Any, Dict, List, Optional, Protocol, Union
 
 import numpy as np
 
-if TYPE_CHECKING:  # pragma: no cover
-    from ._scenario import Scenario
+
+class ScenarioLike(Protocol):
+    """What results read of the scenario that was run (a :class:`selftrig.Scenario`; named
+    here by its attributes so that this module does not import the one that imports it)."""
+
+    @property
+    def name(self) -> str: ...
+
+    @property
+    def states(self) -> List[str]: ...
+
+    @property
+    def inputs(self) -> List[str]: ...
 
 
 @dataclass(frozen=True)
@@ -38,7 +49,7 @@ class Trajectory:
 class Results:
     """What :meth:`Scenario.run` returns: the same numbers as ``selftrig run``."""
 
-    def __init__(self, raw: Dict[str, Any], scenario: "Scenario"):
+    def __init__(self, raw: Dict[str, Any], scenario: ScenarioLike):
         self._raw = raw
         self._doc = json.loads(raw["document"])
         self.scenario = scenario

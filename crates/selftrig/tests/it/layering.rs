@@ -1,7 +1,7 @@
 //! The library's modules import only downwards: every `crate::X` reference in a module must
 //! name a module of a lower layer than its own, as `ARCHITECTURE.md` declares them (lines
-//! `layer N: a b c` in its "Layers" section), and the files inside one module folder must not
-//! import each other in a cycle.
+//! `layer N: a b c` in its "Layers" section); in every crate of the repository the files of
+//! one folder must not import each other in a cycle, nor the Python package's modules.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
@@ -110,55 +110,137 @@ fn modules_import_only_lower_layers() {
     assert!(violations.is_empty(), "layering violations:\n{}", violations.join("\n"));
 }
 
-#[test]
-fn no_cycle_between_files_of_one_folder() {
+/// Every `.rs` file under `dir`, relative to `root`.
+fn files_under(root: &Path, dir: &Path, out: &mut Vec<PathBuf>) {
+    for e in std::fs::read_dir(dir).unwrap() {
+        let p = e.unwrap().path();
+        if p.is_dir() {
+            files_under(root, &p, out);
+        } else if p.extension().is_some_and(|x| x == "rs") {
+            out.push(p.strip_prefix(root).unwrap().to_path_buf());
+        }
+    }
+}
+
+/// A graph of files: `file -> files it uses`.
+type Graph = BTreeMap<String, BTreeSet<String>>;
+
+/// For each folder of the crate source `src` (the root included): the graph of its files
+/// (`mod.rs`, `lib.rs` and `main.rs` are the folder itself, not a sibling) by
+/// `crate::path::sibling` and `super::sibling` references.
+fn sibling_graphs(src: &Path) -> BTreeMap<PathBuf, Graph> {
     let mut all = Vec::new();
-    files(&src(), &mut all);
-    // folder -> (file stem -> stems it uses), siblings only (mod.rs is the folder itself).
-    let mut graphs: BTreeMap<PathBuf, BTreeMap<String, BTreeSet<String>>> = BTreeMap::new();
+    files_under(src, src, &mut all);
+    let mut graphs: BTreeMap<PathBuf, Graph> = BTreeMap::new();
     for f in &all {
-        let Some(dir) = f.parent().filter(|d| !d.as_os_str().is_empty()) else { continue };
+        let dir = f.parent().unwrap_or(Path::new("")).to_path_buf();
         let stem = f.file_stem().unwrap().to_string_lossy().into_owned();
-        if stem == "mod" {
+        if ["mod", "lib", "main"].contains(&stem.as_str()) {
             continue;
         }
-        let text = code(&std::fs::read_to_string(src().join(f)).unwrap());
-        // `crate::a::b::sibling` and `super::sibling`.
-        let module_path = format!("crate::{}::", dir.to_string_lossy().replace('/', "::"));
+        let text = code(&std::fs::read_to_string(src.join(f)).unwrap());
+        let module_path = match dir.as_os_str().is_empty() {
+            true => "crate::".to_string(),
+            false => format!("crate::{}::", dir.to_string_lossy().replace('/', "::")),
+        };
         let mut uses = referenced(&text, &module_path);
-        uses.extend(referenced(&text, "super::"));
-        graphs.entry(dir.to_path_buf()).or_default().insert(stem, uses);
-    }
-    for (dir, g) in &graphs {
-        let siblings: BTreeSet<&String> = g.keys().collect();
-        // Depth-first search for a back edge.
-        fn visit<'a>(
-            n: &'a String,
-            g: &'a BTreeMap<String, BTreeSet<String>>,
-            on_path: &mut Vec<&'a String>,
-            done: &mut BTreeSet<&'a String>,
-        ) -> Option<Vec<String>> {
-            if let Some(i) = on_path.iter().position(|m| *m == n) {
-                return Some(on_path[i..].iter().map(|s| s.to_string()).chain([n.clone()]).collect());
-            }
-            if !done.insert(n) {
-                return None;
-            }
-            on_path.push(n);
-            for m in g.get(n).into_iter().flatten().filter(|m| g.contains_key(*m)) {
-                if let Some(c) = visit(m, g, on_path, done) {
-                    return Some(c);
-                }
-            }
-            on_path.pop();
-            None
+        if !dir.as_os_str().is_empty() {
+            uses.extend(referenced(&text, "super::"));
         }
-        let mut done = BTreeSet::new();
-        for n in siblings {
-            let cycle = visit(n, g, &mut Vec::new(), &mut done);
-            assert!(cycle.is_none(), "{}: files import each other in a cycle: {}", dir.display(), cycle.unwrap().join(" -> "));
+        graphs.entry(dir).or_default().insert(stem, uses);
+    }
+    graphs
+}
+
+/// A cycle of `g` (its nodes in order, the first repeated at the end), by depth-first search.
+fn find_cycle(g: &Graph) -> Option<Vec<String>> {
+    fn visit<'a>(n: &'a String, g: &'a Graph, on_path: &mut Vec<&'a String>, done: &mut BTreeSet<&'a String>) -> Option<Vec<String>> {
+        if let Some(i) = on_path.iter().position(|m| *m == n) {
+            return Some(on_path[i..].iter().map(|s| s.to_string()).chain([n.clone()]).collect());
+        }
+        if !done.insert(n) {
+            return None;
+        }
+        on_path.push(n);
+        for m in g.get(n).into_iter().flatten().filter(|m| g.contains_key(*m) && *m != n) {
+            if let Some(c) = visit(m, g, on_path, done) {
+                return Some(c);
+            }
+        }
+        on_path.pop();
+        None
+    }
+    let mut done = BTreeSet::new();
+    g.keys().find_map(|n| visit(n, g, &mut Vec::new(), &mut done))
+}
+
+/// The source folders of every Rust crate of the repository (the Python extension's too).
+fn crate_sources() -> Vec<PathBuf> {
+    let crates = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let mut out: Vec<PathBuf> = std::fs::read_dir(&crates).unwrap().map(|e| e.unwrap().path().join("src")).filter(|p| p.is_dir()).collect();
+    out.sort();
+    assert!(out.len() >= 7, "the crates: {out:?}");
+    out
+}
+
+#[test]
+fn no_cycle_between_files_of_one_folder_in_any_crate() {
+    let mut cycles = Vec::new();
+    for src in crate_sources() {
+        for (dir, g) in sibling_graphs(&src) {
+            if let Some(c) = find_cycle(&g) {
+                cycles.push(format!("{}: {}", src.join(&dir).display(), c.join(" -> ")));
+            }
         }
     }
+    assert!(cycles.is_empty(), "files that import each other in a cycle:\n{}", cycles.join("\n"));
+}
+
+/// The modules of the Python package a module imports (`from .x import ...`,
+/// `from . import x, y`), type-checking imports included.
+fn python_imports(text: &str) -> BTreeSet<String> {
+    let mut out = BTreeSet::new();
+    for line in text.lines().map(str::trim) {
+        let Some(rest) = line.strip_prefix("from .") else { continue };
+        let Some((module, names)) = rest.split_once(" import ") else { continue };
+        if module.is_empty() {
+            out.extend(names.trim_matches(['(', ')']).split(',').map(|n| n.split_whitespace().next().unwrap_or("").to_string()).filter(|n| !n.is_empty()));
+        } else {
+            out.insert(module.split('.').next().unwrap().to_string());
+        }
+    }
+    out
+}
+
+#[test]
+fn no_cycle_between_the_python_packages_modules() {
+    let pkg = Path::new(env!("CARGO_MANIFEST_DIR")).join("../selftrig-py/python/selftrig");
+    let mut g = Graph::new();
+    for e in std::fs::read_dir(&pkg).unwrap() {
+        let p = e.unwrap().path();
+        if p.extension().is_some_and(|x| x == "py") {
+            let stem = p.file_stem().unwrap().to_string_lossy().into_owned();
+            if stem != "__init__" {
+                g.insert(stem, python_imports(&std::fs::read_to_string(&p).unwrap()));
+            }
+        }
+    }
+    assert!(g.len() >= 5, "{g:?}");
+    assert!(g["_scenario"].contains("_results"), "the scanner sees `from ._results import`");
+    assert!(find_cycle(&g).is_none(), "Python modules that import each other in a cycle: {}", find_cycle(&g).unwrap().join(" -> "));
+}
+
+#[test]
+fn a_cycle_is_found() {
+    let g: Graph = [("a", vec!["b"]), ("b", vec!["c"]), ("c", vec!["a"]), ("d", vec!["a"])]
+        .into_iter()
+        .map(|(k, v)| (k.to_string(), v.into_iter().map(String::from).collect()))
+        .collect();
+    assert_eq!(find_cycle(&g), Some(vec!["a".into(), "b".into(), "c".into(), "a".into()]));
+    assert_eq!(
+        python_imports("from . import _selftrig, _toml\nfrom ._results import Results\n    from ._scenario import Scenario"),
+        ["_results", "_scenario", "_selftrig", "_toml"].into_iter().map(String::from).collect()
+    );
 }
 
 #[test]
