@@ -2,7 +2,7 @@
 
 use std::path::Path;
 
-use selftrig::certify::{certify as run, CertifyError, CertifyOptions, CertifyReport, Claim, StrategyCertificate, Verdict};
+use selftrig::certify::{certify as run, CertifyError, CertifyOptions};
 
 use crate::args::Format;
 use crate::error::CliError;
@@ -16,7 +16,7 @@ pub fn certify(path: &Path, o: CertifyOptions, format: Format) -> Result<(), Cli
         e => CliError::Certify(e),
     })?;
     match format {
-        Format::Table => crate::stdout::print(&text(&report))?,
+        Format::Table => crate::stdout::print(&report.text())?,
         Format::Json => crate::stdout::println(&serde_json::to_string_pretty(&report)?)?,
     }
     if report.all_proved() {
@@ -24,73 +24,6 @@ pub fn certify(path: &Path, o: CertifyOptions, format: Format) -> Result<(), Cli
     } else {
         Err(CliError::NotProved)
     }
-}
-
-/// The report as text.
-fn text(r: &CertifyReport) -> String {
-    let mut out = format!("certify `{}`: every x_k with |x_k| <= {}, every parameter in its range, every disturbance in its bounds\n", r.scenario, r.radius);
-    if let Some(n) = &r.network {
-        let stretch = if n.at_controller() { "max(h(x_k), 2 D)" } else { "h(x_k)" };
-        let then = if n.losses == 0 {
-            String::new()
-        } else if n.at_controller() {
-            format!(" + {} timeout", n.losses)
-        } else {
-            format!(" + {} h_sup", n.losses)
-        };
-        let phase = if n.delay > 0.0 {
-            " + D, the previous sample's input (within the claim of x_k) or the initial input in force for the first D seconds"
-        } else {
-            ""
-        };
-        let q = if n.quantizer.is_some() { "; the deviation from the quantized sample q(x_k), kappa and h of q(x_k)" } else { "" };
-        out += &format!("{}: holds up to {stretch}{then}{phase}{q}\n", n.describe());
-    }
-    for s in &r.strategies {
-        out += &strategy_text(s);
-    }
-    for s in &r.skipped {
-        out += &format!("{}: not certified: {}\n", s.name, s.reason);
-    }
-    if r.strategies.is_empty() {
-        out += "no strategy has a claim certify can prove\n";
-    }
-    out
-}
-
-fn strategy_text(s: &StrategyCertificate) -> String {
-    let verdict = match s.verdict {
-        Verdict::Proved => "PROVED".to_string(),
-        Verdict::Refuted => "REFUTED".to_string(),
-        Verdict::Undecided => {
-            format!("undecided (proved on at least {:.4}% of the ball; undecided boxes of total volume {:.3e})", 100.0 * s.proved_fraction, s.undecided_volume)
-        }
-    };
-    let mut out = format!("{} [{}]: {}: {verdict}\n    model: {}\n", s.name, s.kind, s.claim, s.model);
-    out += &format!("    {} boxes in {:.2} s", s.boxes, s.seconds);
-    if let Some(w) = s.worst_ratio {
-        out += &format!(", measured/allowed <= {w:.6} on the proved boxes");
-    }
-    out += &format!("\n    origin: {}\n", s.origin);
-    if let Some(w) = &s.witness {
-        let params: Vec<String> = w.parameters.iter().map(|(k, v)| format!("{k} = {v}")).collect();
-        let dist: Vec<String> = w.disturbance.iter().map(|(k, v)| format!("{k} = {v}")).collect();
-        let mut at = vec![format!("x_k = {:?}", w.x_k)];
-        at.extend(params);
-        if !dist.is_empty() {
-            at.push(format!("constant {}", dist.join(", ")));
-        }
-        out += &format!("    witness (simulated): {}, t = {:.6e} s after t_k, measured/allowed = {:.6}\n", at.join(", "), w.t, w.ratio);
-    }
-    if s.verdict != Verdict::Proved {
-        for b in s.undecided.iter().take(3) {
-            out += &format!("    undecided box: {:?} .. {:?}\n", b.lower, b.upper);
-        }
-        for why in &s.reasons {
-            out += &format!("    why undecided: {why}\n");
-        }
-    }
-    out
 }
 
 /// The options of `certify --timing`.
@@ -109,7 +42,7 @@ pub fn timing(path: &Path, o: &CertifyOptions, t: &TimingArgs, format: Format) -
     let opts = TimingOptions { radius: o.radius, depth: t.depth, cap: t.cap, order: o.order };
     let refused = |source: TimingError| CliError::TimingTable { path: path.to_path_buf(), source };
     check(&p, &opts).map_err(refused)?;
-    let claim = timing_claim(&p, o, t)?;
+    let claim = selftrig::certify::timing::claim_for(&p, t.rule.as_deref(), o.strategy.as_deref()).map_err(CliError::Timing)?;
     let pool = selftrig::batch::thread_pool(o.threads).map_err(CliError::Batch)?;
     let start = std::time::Instant::now();
     let timing = pool.install(|| timing_table(&p, claim, &opts)).map_err(refused)?;
@@ -118,114 +51,8 @@ pub fn timing(path: &Path, o: &CertifyOptions, t: &TimingArgs, format: Format) -
         selftrig::report::files::write_file(out, timing.file_json()?.as_bytes()).map_err(|e| CliError::Timing(e.to_string()))?;
     }
     match format {
-        Format::Json => {
-            let doc = serde_json::json!({
-                "scenario": p.name, "radius": o.radius, "seconds": seconds, "timing": timing.table,
-                "floor": timing.floor, "origin": timing.origin, "left_out": timing.left_out,
-            });
-            crate::stdout::println(&serde_json::to_string_pretty(&doc)?)?
-        }
-        Format::Table => crate::stdout::print(&timing_text(&p.name, o.radius, &timing, t.cap, seconds))?,
+        Format::Json => crate::stdout::println(&serde_json::to_string_pretty(&timing.document(&p.name, o.radius, seconds))?)?,
+        Format::Table => crate::stdout::print(&timing.text(&p.name, o.radius, t.cap, seconds))?,
     }
     Ok(())
-}
-
-/// The rule of `--timing`.
-fn timing_claim(p: &selftrig::scenario::Problem, o: &CertifyOptions, t: &TimingArgs) -> Result<Claim, CliError> {
-    if let Some(r) = &t.rule {
-        return parse_rule(r).ok_or_else(|| CliError::Timing(format!("--rule `{r}`: expected `lebesgue:D` or `relative:C` with D, C positive numbers")));
-    }
-    if let Some(name) = o.strategy.as_deref() {
-        // A named strategy whose claim is refused says why (a `petc` or `dynamic` strategy).
-        if let Some(Err(why)) = p.strategies.iter().find(|s| s.name == name).map(Claim::of) {
-            return Err(CliError::Timing(format!("strategy `{name}`: {why}; give --rule")));
-        }
-    }
-    let with: Vec<(String, Claim)> = p
-        .strategies
-        .iter()
-        .filter(|s| o.strategy.is_none() || o.strategy.as_deref() == Some(s.name.as_str()))
-        .filter_map(|s| Claim::of(s).ok().map(|(c, _)| (s.name.clone(), c)))
-        .collect();
-    match with.as_slice() {
-        [(_, c)] => Ok(*c),
-        [] => Err(CliError::Timing("no strategy with a rule or a deviation claim: give --rule".into())),
-        _ => Err(CliError::Timing(format!(
-            "several strategies have a claim ({}): give --strategy NAME or --rule",
-            with.iter().map(|(n, _)| format!("`{n}`")).collect::<Vec<_>>().join(", ")
-        ))),
-    }
-}
-
-/// `lebesgue:D` or `relative:C`.
-fn parse_rule(r: &str) -> Option<Claim> {
-    let (kind, v) = r.split_once(':')?;
-    let v: f64 = v.trim().parse().ok().filter(|v: &f64| v.is_finite() && *v > 0.0)?;
-    match kind.trim() {
-        "lebesgue" => Some(Claim::Deviation { limit: v }),
-        "relative" => Some(Claim::Relative { c: v }),
-        _ => None,
-    }
-}
-
-fn timing_text(name: &str, radius: f64, timing: &selftrig::certify::timing::Timing, cap: f64, seconds: f64) -> String {
-    let t = &timing.table;
-    let n = t.regions.len();
-    let lo: Vec<f64> = t.regions.iter().map(|r| r.tau_lo).collect();
-    let min = lo.iter().copied().fold(f64::INFINITY, f64::min);
-    let mean = lo.iter().sum::<f64>() / n.max(1) as f64;
-    let capped = lo.iter().filter(|v| **v >= cap).count();
-    let hi = t.regions.iter().filter(|r| r.tau_hi.is_some()).count();
-    let out = timing.left_out.len();
-    let besides = if out > 0 { format!(" ({out} more left out, below)") } else { String::new() };
-    let longest = lo.iter().copied().fold(0.0, f64::max);
-    // tau_hi is searched in steps of cap/256: longer than every tau_lo, they prove none.
-    let steps = if hi == 0 && cap / 256.0 > longest {
-        format!(" (its steps, cap/256 = {:e} s, are longer than every tau_lo: a smaller --cap may prove it)", cap / 256.0)
-    } else {
-        String::new()
-    };
-    let mut text = format!(
-        "certify --timing `{name}`: rule {}, {n} boxes covering |x_k| <= {}{besides}, in {seconds:.2} s\n\
-         tau_lo: min {min:.6e} s, mean {mean:.6e} s ({capped} boxes at the cap of {} s)\n\
-         tau_hi proved on {hi} of {n} boxes{steps}\n",
-        t.rule,
-        number_text(radius),
-        number_text(cap)
-    );
-    if matches!(t.claim(), Ok(Some(selftrig::strategy::EventRule::Relative { .. }))) {
-        text += &format!("origin: {}\n", timing.origin);
-    }
-    if out > 0 {
-        text += &left_out_text(timing);
-    }
-    text
-}
-
-/// A number as the user would type it: plain between 1e-4 and 1e15, else with an exponent.
-fn number_text(t: f64) -> String {
-    if (1e-4..1e15).contains(&t) {
-        format!("{t}")
-    } else {
-        format!("{t:e}")
-    }
-}
-
-/// The boxes left out of the table, counted by why.
-fn left_out_text(timing: &selftrig::certify::timing::Timing) -> String {
-    let mut whys: Vec<(selftrig::certify::timing::Why, usize)> = Vec::new();
-    for l in &timing.left_out {
-        match whys.iter_mut().find(|(w, _)| *w == l.why) {
-            Some((_, k)) => *k += 1,
-            None => whys.push((l.why, 1)),
-        }
-    }
-    let parts: Vec<String> = whys.iter().map(|(w, k)| format!("{k}: {}", w.describe())).collect();
-    format!(
-        "left out: {} boxes are not in the table (nothing proved of at least the floor, {} s); a region-table strategy's \
-         fallback covers them: {}\n",
-        timing.left_out.len(),
-        timing.floor,
-        parts.join("; ")
-    )
 }

@@ -6,6 +6,7 @@
 //! Every entry point runs inside [`guard`]: a Rust panic becomes `selftrig.SelftrigError`, so
 //! none reaches (or aborts) the user's Python kernel.
 
+mod certify;
 mod design;
 mod errors;
 mod runs;
@@ -25,6 +26,7 @@ fn _selftrig(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("SelftrigError", py.get_type::<errors::SelftrigError>())?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     runs::register(m)?;
+    certify::register(m)?;
     design::register(m)?;
     sampler::register(m)?;
     shards::register(m)?;

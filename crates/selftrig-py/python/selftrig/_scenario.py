@@ -284,6 +284,56 @@ class Scenario:
         doc, _ = _selftrig.verify_doc(self._text, self._file, int(samples), int(paths), int(seed), threads)
         return json.loads(doc)
 
+    def certify(
+        self,
+        radius: float,
+        strategy: Optional[str] = None,
+        max_boxes: int = 200_000,
+        seed: int = 1,
+        order: int = 4,
+        threads: Optional[int] = None,
+        delay: Optional[float] = None,
+        losses: Optional[int] = None,
+    ) -> Dict[str, Any]:
+        """The document of ``selftrig certify --radius R --format json``: each strategy's claim
+        proved by validated integration for every ``x_k`` with ``|x_k| <= radius``, every
+        parameter in its range and every disturbance in its bounds (``verdict``: ``proved``,
+        ``refuted`` with a simulated ``witness``, or ``undecided`` with the proved fraction).
+        ``delay`` (seconds) and ``losses`` prove it over that network (default: the scenario's
+        ``[network]``). The command line's text report is under the key ``"text"``, and
+        ``"all_proved"`` says whether it would exit 0."""
+        if isinstance(delay, bool):
+            raise TypeError("delay is a delay bound in seconds")
+        doc, text, proved = _selftrig.certify(
+            self._text, self._file, float(radius), strategy, int(max_boxes), int(seed), int(order), threads,
+            None if delay is None else float(delay), None if losses is None else int(losses), self._files,
+        )
+        out = json.loads(doc)
+        out["text"], out["all_proved"] = text, proved
+        return out
+
+    def certify_timing(
+        self,
+        radius: float,
+        rule: Optional[str] = None,
+        strategy: Optional[str] = None,
+        bisections: int = 9,
+        cap: float = 1.0,
+        order: int = 4,
+        threads: Optional[int] = None,
+    ) -> Dict[str, Any]:
+        """The document of ``selftrig certify --timing --radius R --format json``: the certified
+        timing table of an event rule (``rule``: ``"lebesgue:D"`` or ``"relative:C"``; default:
+        the claim of ``strategy``, or of the only strategy with one) over the partition of
+        ``|x_k| <= radius`` (``bisections`` of each orthant): each box's ``tau_lo`` and
+        ``tau_hi``, the boxes ``left_out`` with why. The text report is under ``"text"``."""
+        doc, text = _selftrig.certify_timing(
+            self._text, self._file, float(radius), rule, strategy, int(bisections), float(cap), int(order), threads, self._files,
+        )
+        out = json.loads(doc)
+        out["text"] = text
+        return out
+
     def traffic(
         self,
         strategy: str,

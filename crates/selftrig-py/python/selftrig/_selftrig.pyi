@@ -36,7 +36,7 @@ def design(
     radius: float,
     seed: int = 1,
     certificate: Optional[str] = None,
-    delays: bool = False,
+    d_max: bool = False,
     delay: Optional[float] = None,
     losses: Optional[int] = None,
 ) -> str: ...
@@ -58,3 +58,39 @@ def tune(
 def verify_doc(text: str, file: str, samples: int = 8, paths: int = 4, seed: int = 1, threads: Optional[int] = None) -> Tuple[str, bool]: ...
 def check_text(text: str, file: str) -> str: ...
 def reproduce(out: Optional[str] = None, threads: Optional[int] = None) -> Dict[str, Any]: ...
+def certify(
+    text: str,
+    file: str,
+    radius: float,
+    strategy: Optional[str] = None,
+    max_boxes: int = 200000,
+    seed: int = 1,
+    order: int = 4,
+    threads: Optional[int] = None,
+    delay: Optional[float] = None,
+    losses: Optional[int] = None,
+    files: Optional[Dict[str, str]] = None,
+) -> Tuple[str, str, bool]: ...
+def certify_timing(
+    text: str,
+    file: str,
+    radius: float,
+    rule: Optional[str] = None,
+    strategy: Optional[str] = None,
+    bisections: int = 9,
+    cap: float = 1.0,
+    order: int = 4,
+    threads: Optional[int] = None,
+    files: Optional[Dict[str, str]] = None,
+) -> Tuple[str, str]: ...
+def traffic(
+    text: str,
+    file: str,
+    strategy: str,
+    depth: int = 1,
+    kind: Optional[str] = None,
+    radius: Optional[float] = None,
+    bisections: int = 4,
+    cap: float = 1.0,
+    files: Optional[Dict[str, str]] = None,
+) -> str: ...

@@ -34,6 +34,7 @@ mod judge;
 pub mod network;
 pub mod origin;
 pub mod reach;
+mod render;
 pub mod timing;
 pub mod witness;
 

@@ -199,6 +199,69 @@ impl Timing {
     }
 }
 
+/// The rule a timing table is built for: `rule` (`lebesgue:D` or `relative:C`), else the claim
+/// of the strategy `strategy`, else that of the only strategy with one; the message says what
+/// to give otherwise.
+pub fn claim_for(p: &Problem, rule: Option<&str>, strategy: Option<&str>) -> Result<Claim, String> {
+    if let Some(r) = rule {
+        return parse_claim(r).ok_or_else(|| format!("--rule `{r}`: expected `lebesgue:D` or `relative:C` with D, C positive numbers"));
+    }
+    if let Some(name) = strategy {
+        // A named strategy whose claim is refused says why (a `petc` or `dynamic` strategy).
+        if let Some(Err(why)) = p.strategies.iter().find(|s| s.name == name).map(Claim::of) {
+            return Err(format!("strategy `{name}`: {why}; give --rule"));
+        }
+    }
+    let with: Vec<(String, Claim)> =
+        p.strategies.iter().filter(|s| strategy.is_none_or(|n| n == s.name)).filter_map(|s| Claim::of(s).ok().map(|(c, _)| (s.name.clone(), c))).collect();
+    match with.as_slice() {
+        [(_, c)] => Ok(*c),
+        [] => Err("no strategy with a rule or a deviation claim: give --rule".into()),
+        _ => Err(format!(
+            "several strategies have a claim ({}): give --strategy NAME or --rule",
+            with.iter().map(|(n, _)| format!("`{n}`")).collect::<Vec<_>>().join(", ")
+        )),
+    }
+}
+
+/// `lebesgue:D` or `relative:C`.
+fn parse_claim(r: &str) -> Option<Claim> {
+    let (kind, v) = r.split_once(':')?;
+    let v: f64 = v.trim().parse().ok().filter(|v: &f64| v.is_finite() && *v > 0.0)?;
+    match kind.trim() {
+        "lebesgue" => Some(Claim::Deviation { limit: v }),
+        "relative" => Some(Claim::Relative { c: v }),
+        _ => None,
+    }
+}
+
+/// The document of `certify --timing --format json`.
+#[derive(Debug, Serialize)]
+pub struct TimingDocument<'a> {
+    /// The scenario's name.
+    pub scenario: &'a str,
+    /// The radius.
+    pub radius: f64,
+    /// How long the table took \[s\].
+    pub seconds: f64,
+    /// The table.
+    pub timing: &'a RegionTable,
+    /// The shortest `tau_lo` searched \[s\].
+    pub floor: f64,
+    /// How the origin's boxes were handled.
+    pub origin: &'a str,
+    /// The boxes left out.
+    pub left_out: &'a [LeftOut],
+}
+
+impl Timing {
+    /// The JSON document of the table for the scenario `scenario` over `|x_k| <= radius`,
+    /// built in `seconds`.
+    pub fn document<'a>(&'a self, scenario: &'a str, radius: f64, seconds: f64) -> TimingDocument<'a> {
+        TimingDocument { scenario, radius, seconds, timing: &self.table, floor: self.floor, origin: &self.origin, left_out: &self.left_out }
+    }
+}
+
 /// Checks the options of [`timing_table`] on `problem`: the radius ([`check_radius`]), the
 /// cap (positive, finite, at least the floor), the depth (at most [`MAX_TIMING_BOXES`]
 /// boxes) and no `[network]`.
