@@ -166,3 +166,13 @@ def test_timing_traffic_equals_cli(cli, tmp_path):
         sc.traffic("petc", kind="timing")
     with pytest.raises(ValueError, match="kind must be"):
         sc.traffic("petc", kind="regions")
+    # The exports are the command line's, byte for byte; the XML parses.
+    import xml.etree.ElementTree as ET
+
+    for fmt in ("uppaal", "dot", "text"):
+        code, out, err = cli("traffic", str(f), "--strategy", "petc", "--kind", "timing", "--radius", "1", "--bisections", "2", "--format", fmt)
+        assert sc.traffic_export("petc", format=fmt, kind="timing", radius=1.0, bisections=2) == out
+    nta = ET.fromstring(sc.traffic_export("petc", kind="timing", radius=1.0, bisections=2).split("\n", 2)[2])
+    assert nta.tag == "nta" and nta.find("template/name").text == "Traffic"
+    with pytest.raises(ValueError, match="format must be"):
+        sc.traffic_export("petc", format="xml")

@@ -373,6 +373,28 @@ class Scenario:
         )
         return json.loads(doc)
 
+    def traffic_export(
+        self,
+        strategy: str,
+        format: str = "uppaal",
+        depth: int = 1,
+        kind: Optional[str] = None,
+        radius: Optional[float] = None,
+        bisections: int = 4,
+        cap: float = 1.0,
+    ) -> str:
+        """The traffic model of :meth:`traffic` as ``selftrig traffic --format F`` writes it:
+        ``format="uppaal"`` (UPPAAL's XML, one timed automaton), ``"dot"`` (a Graphviz digraph)
+        or ``"text"`` (the report)."""
+        if format not in ("uppaal", "dot", "text"):
+            raise ValueError(f'format must be "uppaal", "dot" or "text", got {format!r}')
+        if isinstance(depth, bool) or not isinstance(depth, int) or depth < 1:
+            raise ValueError(f"depth must be an integer of at least 1, got {depth!r}")
+        return _selftrig.traffic(
+            self._text, self._file, str(strategy), depth, kind,
+            None if radius is None else float(radius), int(bisections), float(cap), self._files, format,
+        )
+
     def __repr__(self) -> str:
         return f"Scenario({self.name!r}, {len(self.strategies)} strategies, {len(self.initial_conditions)} initial conditions)"
 

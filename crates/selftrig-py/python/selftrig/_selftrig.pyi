@@ -93,4 +93,5 @@ def traffic(
     bisections: int = 4,
     cap: float = 1.0,
     files: Optional[Dict[str, str]] = None,
+    format: str = "json",
 ) -> str: ...
