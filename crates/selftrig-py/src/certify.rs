@@ -8,14 +8,6 @@ use selftrig::certify::timing::{check, claim_for, timing_table, TimingOptions};
 use selftrig::certify::{certify as run, CertifyOptions};
 use std::collections::BTreeMap;
 
-/// `threads`, refused at 0 (the same message as every other function's).
-fn threads_of(threads: Option<usize>) -> PyResult<Option<usize>> {
-    match threads {
-        Some(0) => Err(selftrig_error("threads must be at least 1")),
-        t => Ok(t),
-    }
-}
-
 /// The document of `selftrig certify FILE --radius R --format json`, its text, and whether
 /// every claim was proved.
 #[pyfunction]
@@ -36,7 +28,7 @@ fn certify(
     files: Option<BTreeMap<String, String>>,
 ) -> PyResult<(String, String, bool)> {
     guard(|| {
-        let threads = threads_of(threads)?;
+        let threads = crate::errors::threads(threads)?;
         let p = parse_with(py, text, file, files.as_ref())?;
         let o = CertifyOptions { radius, strategy, max_boxes, threads, seed, order, delay, losses };
         let r = py.detach(|| run(&p, &o)).map_err(|e| selftrig_error(format!("{file}: {e}")))?;
@@ -62,7 +54,7 @@ fn certify_timing(
     files: Option<BTreeMap<String, String>>,
 ) -> PyResult<(String, String)> {
     guard(|| {
-        let threads = threads_of(threads)?;
+        let threads = crate::errors::threads(threads)?;
         let p = parse_with(py, text, file, files.as_ref())?;
         let opts = TimingOptions { radius, depth: bisections, cap, order };
         check(&p, &opts).map_err(|e| selftrig_error(format!("{file}: {e}")))?;

@@ -86,9 +86,7 @@ fn tune(
 #[pyo3(signature = (text, file, samples=8, paths=4, seed=1, threads=None))]
 fn verify_doc(py: Python<'_>, text: &str, file: &str, samples: usize, paths: usize, seed: u64, threads: Option<usize>) -> PyResult<(String, bool)> {
     guard(|| {
-        if threads == Some(0) {
-            return Err(selftrig_error("threads must be at least 1"));
-        }
+        let threads = crate::errors::threads(threads)?;
         let p = parse(py, text, file)?;
         let o = VerifyOptions { samples, paths, seed, threads };
         let verdicts = py.detach(|| verify::verify(&p, &o, &|| {})).map_err(selftrig_error)?;

@@ -22,8 +22,8 @@ pub use errors::guard;
 #[pymodule]
 fn _selftrig(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
-    m.add("ScenarioError", py.get_type::<errors::ScenarioError>())?;
     m.add("SelftrigError", py.get_type::<errors::SelftrigError>())?;
+    m.add("ScenarioError", errors::scenario_error_type(py)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     runs::register(m)?;
     certify::register(m)?;

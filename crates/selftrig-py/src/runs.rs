@@ -186,9 +186,7 @@ fn run<'py>(
     files: Option<BTreeMap<String, String>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     guard(|| {
-        if threads == Some(0) {
-            return Err(selftrig_error("threads must be at least 1"));
-        }
+        let threads = crate::errors::threads(threads)?;
         let problem = parse_with(py, text, file, files.as_ref())?;
         let opts = BatchOptions { threads, record_samples: trajectories || dt.is_some(), grid: dt, cancel: None };
         let results = run_batch(py, &problem, opts, progress.as_ref())?;

@@ -48,9 +48,7 @@ fn run_shard(
     files: Option<BTreeMap<String, String>>,
 ) -> PyResult<String> {
     guard(|| {
-        if threads == Some(0) {
-            return Err(selftrig_error("threads must be at least 1"));
-        }
+        let threads = crate::errors::threads(threads)?;
         // Through the text of `--shard I/N`: a negative number gets the same message.
         let shard: Shard = format!("{index}/{count}").parse().map_err(selftrig_error)?;
         let problem = parse_with(py, text, file, files.as_ref())?;

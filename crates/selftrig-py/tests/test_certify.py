@@ -93,7 +93,7 @@ def test_certify_refusals_are_the_clis(cli, tmp_path):
     with pytest.raises(selftrig.SelftrigError) as e:
         sc.certify_timing(radius=1.0)
     assert str(e.value) in err
-    with pytest.raises(selftrig.SelftrigError, match="threads must be at least 1"):
+    with pytest.raises(ValueError, match="threads must be a positive integer or None"):
         sc.certify(radius=1.0, threads=0)
     with pytest.raises(selftrig.SelftrigError, match="radius"):
         sc.certify(radius=-1.0)

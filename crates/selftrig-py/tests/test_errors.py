@@ -38,8 +38,9 @@ def test_from_toml_names_the_given_file():
 
 
 def test_missing_file_and_unknown_example():
-    with pytest.raises(selftrig.SelftrigError, match="cannot read"):
+    with pytest.raises(FileNotFoundError, match="cannot read does/not/exist.toml") as info:
         selftrig.Scenario.load("does/not/exist.toml")
+    assert info.value.filename == "does/not/exist.toml"
     with pytest.raises(ValueError, match="rigid-body"):
         selftrig.Scenario.example("nope")
 
@@ -49,9 +50,36 @@ def test_a_panic_becomes_selftrig_error():
         selftrig._selftrig._panic_for_test()
 
 
-def test_bad_threads():
-    with pytest.raises(selftrig.SelftrigError, match="threads"):
-        selftrig.Scenario.example("rigid-body").run(threads=0)
+def test_bad_threads_are_value_errors_everywhere():
+    sc = selftrig.Scenario.example("rigid-body")
+    calls = [
+        lambda t: sc.run(threads=t),
+        lambda t: sc.verify(threads=t),
+        lambda t: sc.certify(radius=1.0, threads=t),
+        lambda t: sc.certify_timing(radius=1.0, threads=t),
+        lambda t: sc.run_shard(1, 2, threads=t),
+        lambda t: selftrig.reproduce(threads=t),
+    ]
+    for call in calls:
+        for bad in (0, -1, True, 1.5):
+            with pytest.raises(ValueError, match="threads must be a positive integer or None"):
+                call(bad)
+    # The native functions refuse 0 the same way when called directly.
+    with pytest.raises(ValueError, match="threads must be a positive integer or None, got 0"):
+        selftrig._selftrig.verify_doc(sc._text, sc._file, 1, 1, 1, 0)
+
+
+def test_the_exception_hierarchy():
+    assert issubclass(selftrig.ScenarioError, selftrig.SelftrigError)
+    assert issubclass(selftrig.ScenarioError, ValueError)
+    assert selftrig.ScenarioError.__module__ == "selftrig"
+    with pytest.raises(selftrig.SelftrigError) as info:
+        selftrig.Scenario.from_toml("name = 1", "bad.toml")
+    assert isinstance(info.value, selftrig.ScenarioError) and info.value.file == "bad.toml"
+    import pickle
+
+    again = pickle.loads(pickle.dumps(info.value))
+    assert type(again) is selftrig.ScenarioError and str(again) == str(info.value)
 
 
 # ------------------------------------------------------------------ errors about Python data

@@ -105,6 +105,14 @@ def _from_document(e: "_selftrig.ScenarioError", file: str, paths: List[str]) ->
     return _error(file, key, e.message)
 
 
+def check_threads(threads: Optional[int]) -> Optional[int]:
+    """``threads`` as every function of the package takes it: ``None`` (all cores) or a
+    positive integer; anything else is a ``ValueError``."""
+    if threads is not None and (isinstance(threads, bool) or not isinstance(threads, int) or threads < 1):
+        raise ValueError(f"threads must be a positive integer or None, got {threads!r}")
+    return threads
+
+
 class Scenario:
     """A scenario: a plant, its controller and disturbances, simulation settings, initial
     conditions and the sampling strategies to compare (the schema of the TOML files of the
@@ -126,11 +134,14 @@ class Scenario:
     # ---------------------------------------------------------------- construction
     @classmethod
     def load(cls, path: "os.PathLike[str] | str") -> "Scenario":
-        """Read a scenario file (TOML)."""
+        """Read a scenario file (TOML). A missing file raises ``FileNotFoundError``, another
+        that cannot be read ``SelftrigError``, an invalid one ``ScenarioError``."""
         path = os.fspath(path)
         try:
             with open(path, encoding="utf-8") as f:
                 text = f.read()
+        except FileNotFoundError as e:
+            raise FileNotFoundError(e.errno, f"cannot read {path}: {e.strerror or e}", path) from None
         except OSError as e:
             raise _selftrig.SelftrigError(f"cannot read {path}: {e.strerror or e}") from None
         return cls(text, path)
@@ -281,7 +292,7 @@ class Scenario:
         every instant of the dense output, over the corners of the parameter range, ``samples``
         seeded interior points and ``paths`` seeded time-varying paths; ``ok``: every check
         held (the command line then exits 0)."""
-        doc, _ = _selftrig.verify_doc(self._text, self._file, int(samples), int(paths), int(seed), threads)
+        doc, _ = _selftrig.verify_doc(self._text, self._file, int(samples), int(paths), int(seed), check_threads(threads))
         return json.loads(doc)
 
     def certify(
@@ -305,7 +316,7 @@ class Scenario:
         if isinstance(delay, bool):
             raise TypeError("delay is a delay bound in seconds")
         doc, text, proved = _selftrig.certify(
-            self._text, self._file, float(radius), strategy, int(max_boxes), int(seed), int(order), threads,
+            self._text, self._file, float(radius), strategy, int(max_boxes), int(seed), int(order), check_threads(threads),
             None if delay is None else float(delay), None if losses is None else int(losses), self._files,
         )
         out = json.loads(doc)
@@ -328,7 +339,7 @@ class Scenario:
         ``|x_k| <= radius`` (``bisections`` of each orthant): each box's ``tau_lo`` and
         ``tau_hi``, the boxes ``left_out`` with why. The text report is under ``"text"``."""
         doc, text = _selftrig.certify_timing(
-            self._text, self._file, float(radius), rule, strategy, int(bisections), float(cap), int(order), threads, self._files,
+            self._text, self._file, float(radius), rule, strategy, int(bisections), float(cap), int(order), check_threads(threads), self._files,
         )
         out = json.loads(doc)
         out["text"] = text
@@ -419,7 +430,7 @@ class Scenario:
         bar, callback = _progress(progress, total)
         try:
             raw = _selftrig.run(
-                self._text, self._file, threads, bool(trajectories), None if dt is None else float(dt), callback, self._files
+                self._text, self._file, check_threads(threads), bool(trajectories), None if dt is None else float(dt), callback, self._files
             )
         finally:
             if bar is not None:
@@ -437,7 +448,7 @@ class Scenario:
         for what, v in (("index", index), ("count", count)):
             if isinstance(v, bool) or not isinstance(v, int):
                 raise TypeError(f"shard {what} must be an integer, got {v!r}")
-        return _selftrig.run_shard(self._text, self._file, index, count, threads, self._files)
+        return _selftrig.run_shard(self._text, self._file, index, count, check_threads(threads), self._files)
 
 def merge(texts: Sequence[str], names: Optional[Sequence[str]] = None) -> Results:
     """The results of a full batch from the ``runs.jsonl`` texts of all its shards, in any
@@ -463,7 +474,7 @@ def reproduce(out: "Optional[os.PathLike[str] | str]" = None, threads: Optional[
     ``markdown``, ``text``, ``scenario``) and ``baselines``; with ``out``, every file of
     ``selftrig reproduce --out DIR`` is written there (Figures 1-6 as SVG and PNG
     included). ``frame(...)`` of the CSV gives a DataFrame: ``pandas.read_csv(io.StringIO(r["table1"]["csv"]))``."""
-    return _selftrig.reproduce(os.fspath(out) if out is not None else None, threads)
+    return _selftrig.reproduce(os.fspath(out) if out is not None else None, check_threads(threads))
 
 
 def _progress(enabled: bool, total: int):

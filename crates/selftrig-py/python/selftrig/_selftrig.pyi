@@ -3,14 +3,14 @@ from typing import Any, Callable, Dict, List, Optional, Tuple
 
 __version__: str
 
-class ScenarioError(ValueError):
+class SelftrigError(Exception): ...
+
+class ScenarioError(SelftrigError, ValueError):
     file: str
     key: str
     line: Optional[int]
     column: Optional[int]
     message: str
-
-class SelftrigError(Exception): ...
 
 def describe(text: str, file: str) -> Dict[str, Any]: ...
 def run(

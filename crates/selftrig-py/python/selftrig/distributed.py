@@ -24,7 +24,7 @@ from typing import Any, Dict, List, Optional, Union
 
 from . import _selftrig
 from ._results import Results
-from ._scenario import Scenario
+from ._scenario import Scenario, check_threads
 
 __all__ = ["run", "default_shards", "MAX_SHARDS"]
 
@@ -111,8 +111,7 @@ def run(
             stacklevel=2,
         )
         shards = capped
-    if threads is not None and (isinstance(threads, bool) or not isinstance(threads, int) or threads < 1):
-        raise ValueError(f"threads must be a positive integer or None, got {threads!r}")
+    check_threads(threads)
     texts = _gather(client, scenario, shards, threads, progress)
     names = [f"shard {i}/{shards}" for i in range(1, shards + 1)]
     return Results(_selftrig.merge_shards(texts, names), scenario)
