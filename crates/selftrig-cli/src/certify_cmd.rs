@@ -37,16 +37,11 @@ pub struct TimingArgs {
 /// Build, print and write a timing table; refused, before anything is written, when the
 /// options or the scenario do not give a table a `region-table` strategy reads.
 pub fn timing(path: &Path, o: &CertifyOptions, t: &TimingArgs, format: Format) -> Result<(), CliError> {
-    use selftrig::certify::timing::{check, timing_table, TimingError, TimingOptions};
+    use selftrig::certify::timing::{tabulate, TimingOptions};
     let p = crate::input::load(path)?;
     let opts = TimingOptions { radius: o.radius, depth: t.depth, cap: t.cap, order: o.order };
-    let refused = |source: TimingError| CliError::TimingTable { path: path.to_path_buf(), source };
-    check(&p, &opts).map_err(refused)?;
-    let claim = selftrig::certify::timing::claim_for(&p, t.rule.as_deref(), o.strategy.as_deref()).map_err(CliError::Timing)?;
-    let pool = selftrig::batch::thread_pool(o.threads).map_err(CliError::Batch)?;
-    let start = std::time::Instant::now();
-    let timing = pool.install(|| timing_table(&p, claim, &opts)).map_err(refused)?;
-    let seconds = start.elapsed().as_secs_f64();
+    let (timing, seconds) = tabulate(&p, t.rule.as_deref(), o.strategy.as_deref(), &opts, o.threads)
+        .map_err(|source| CliError::TimingTable { path: path.to_path_buf(), source })?;
     if let Some(out) = &t.out {
         selftrig::report::files::write_file(out, timing.file_json()?.as_bytes()).map_err(|e| CliError::Timing(e.to_string()))?;
     }

@@ -278,6 +278,7 @@ fn timing_message(path: &std::path::Path, e: &TimingError) -> String {
     let file = path.display();
     match e {
         TimingError::Radius(e) => radius_message(e),
+        TimingError::Claim(m) | TimingError::Threads(m) => m.clone(),
         TimingError::Cap { cap } => format!("--cap must be a positive finite number of seconds, got {cap:?}"),
         TimingError::CapBelowFloor { cap, floor } => format!(
             "--cap {cap:?} s is below the zeno_floor of {file} ({floor:?} s): every tau_lo would be below it and stop a run `zeno`: \

@@ -4,7 +4,7 @@
 use crate::errors::{guard, selftrig_error};
 use crate::runs::parse_with;
 use pyo3::prelude::*;
-use selftrig::certify::timing::{check, claim_for, timing_table, TimingOptions};
+use selftrig::certify::timing::{tabulate, TimingError, TimingOptions};
 use selftrig::certify::{certify as run, CertifyOptions};
 use std::collections::BTreeMap;
 
@@ -57,12 +57,10 @@ fn certify_timing(
         let threads = crate::errors::threads(threads)?;
         let p = parse_with(py, text, file, files.as_ref())?;
         let opts = TimingOptions { radius, depth: bisections, cap, order };
-        check(&p, &opts).map_err(|e| selftrig_error(format!("{file}: {e}")))?;
-        let claim = claim_for(&p, rule.as_deref(), strategy.as_deref()).map_err(selftrig_error)?;
-        let pool = selftrig::batch::thread_pool(threads).map_err(selftrig_error)?;
-        let start = std::time::Instant::now();
-        let t = py.detach(|| pool.install(|| timing_table(&p, claim, &opts))).map_err(|e| selftrig_error(format!("{file}: {e}")))?;
-        let seconds = start.elapsed().as_secs_f64();
+        let (t, seconds) = py.detach(|| tabulate(&p, rule.as_deref(), strategy.as_deref(), &opts, threads)).map_err(|e| match e {
+            TimingError::Claim(m) | TimingError::Threads(m) => selftrig_error(m),
+            e => selftrig_error(format!("{file}: {e}")),
+        })?;
         let doc = serde_json::to_string(&t.document(&p.name, radius, seconds)).map_err(selftrig_error)?;
         Ok((doc, t.text(&p.name, radius, cap, seconds)))
     })

@@ -325,7 +325,7 @@ fn certify_one(
 ) -> StrategyCertificate {
     let start = Instant::now();
     let n = field.n;
-    let w: Vec<Interval> = problem.disturbances.channels.iter().map(|c| Interval::new(-c.bound, c.bound)).collect();
+    let w = disturbance_box(problem);
     let p = parameter_box(problem);
     let h_sup = hold_sup(s, field, net, o.radius);
     let judge = judge::Judge { strategy: s, field, claim, radius: o.radius, order: o.order, w: &w, p: &p, net, h_sup };
@@ -353,6 +353,12 @@ fn certify_one(
         undecided: largest_open(&found),
         reasons: reasons(&found),
     }
+}
+
+/// The box of the disturbances a proof covers: `[-bound, bound]` for each channel (any
+/// measurable signal with values in it).
+pub(crate) fn disturbance_box(problem: &Problem) -> Vec<Interval> {
+    problem.disturbances.channels.iter().map(|c| Interval::new(-c.bound, c.bound)).collect()
 }
 
 /// The box of the plant's parameters a proof covers: each parameter's range, widened to the

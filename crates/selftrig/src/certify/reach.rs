@@ -27,8 +27,7 @@ impl Reach {
     /// The plant of `problem`: parameters in their ranges (and every sweep value), the
     /// disturbances in their bounds; Taylor tightening of `order` (1: none).
     pub fn new(problem: &Problem, order: usize) -> Self {
-        let w = problem.disturbances.channels.iter().map(|c| Interval::new(-c.bound, c.bound)).collect();
-        Reach { field: Field::new(&problem.model), w, p: super::parameter_box(problem), order }
+        Reach { field: Field::new(&problem.model), w: super::disturbance_box(problem), p: super::parameter_box(problem), order }
     }
 
     /// Boxes (at most `pieces`) whose union holds `x_k + e(tau)` for every `x_k` in `b` and

@@ -122,6 +122,12 @@ pub enum TimingError {
         /// The floor \[s\].
         floor: f64,
     },
+    /// No rule to tabulate (see [`claim_for`]).
+    #[error("{0}")]
+    Claim(String),
+    /// The worker threads asked for cannot be had.
+    #[error("{0}")]
+    Threads(String),
     /// The table fails the check a `region-table` strategy makes (never expected: every box
     /// is built to pass it).
     #[error("the table built fails the check of a region-table strategy: {0}")]
@@ -262,6 +268,18 @@ impl Timing {
     }
 }
 
+/// The table of `certify --timing` as the command line and Python build it: the options
+/// checked ([`check`]), the rule chosen ([`claim_for`]), the table built on `threads` workers
+/// ([`timing_table`]); with the seconds the table took.
+pub fn tabulate(p: &Problem, rule: Option<&str>, strategy: Option<&str>, o: &TimingOptions, threads: Option<usize>) -> Result<(Timing, f64), TimingError> {
+    check(p, o)?;
+    let claim = claim_for(p, rule, strategy).map_err(TimingError::Claim)?;
+    let pool = crate::batch::thread_pool(threads).map_err(|e| TimingError::Threads(e.to_string()))?;
+    let start = std::time::Instant::now();
+    let t = pool.install(|| timing_table(p, claim, o))?;
+    Ok((t, start.elapsed().as_secs_f64()))
+}
+
 /// Checks the options of [`timing_table`] on `problem`: the radius ([`check_radius`]), the
 /// cap (positive, finite, at least the floor), the depth (at most [`MAX_TIMING_BOXES`]
 /// boxes) and no `[network]`.
@@ -332,7 +350,7 @@ struct Context<'a> {
 /// The table and the boxes left out.
 fn build(problem: &Problem, claim: Claim, o: &TimingOptions) -> Timing {
     let field = Field::new(&problem.model);
-    let w: Vec<Interval> = problem.disturbances.channels.iter().map(|c| Interval::new(-c.bound, c.bound)).collect();
+    let w = super::disturbance_box(problem);
     let p = super::parameter_box(problem);
     let still = w.iter().all(|v| v.lo == 0.0 && v.hi == 0.0);
     let cx = Context { field: &field, claim, w, p, order: o.order, cap: o.cap, floor: floor_of(problem), still };

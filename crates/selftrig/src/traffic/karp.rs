@@ -94,8 +94,13 @@ fn least_cycle_on(walk: &[usize], w: &[i64]) -> Option<CycleMean> {
 
 /// The maximum mean cycle: the minimum of the negated weights.
 pub fn max_cycle_mean(succ: &[Vec<usize>], w: &[i64]) -> Option<CycleMean> {
+    negated(min_cycle_mean, succ, w)
+}
+
+/// The maximum mean cycle by `min`, a minimum mean cycle, on the negated weights.
+fn negated(min: fn(&[Vec<usize>], &[i64]) -> Option<CycleMean>, succ: &[Vec<usize>], w: &[i64]) -> Option<CycleMean> {
     let neg: Vec<i64> = w.iter().map(|x| -x).collect();
-    min_cycle_mean(succ, &neg).map(|c| CycleMean { num: -c.num, cycle: c.cycle, den: c.den })
+    min(succ, &neg).map(|c| CycleMean { num: -c.num, cycle: c.cycle, den: c.den })
 }
 
 /// The strongly connected components of `succ` (Kosaraju's algorithm, iterative), each a list
@@ -174,6 +179,5 @@ pub fn min_cycle_mean_by_components(succ: &[Vec<usize>], w: &[i64]) -> Option<Cy
 
 /// [`max_cycle_mean`] on each strongly connected component.
 pub fn max_cycle_mean_by_components(succ: &[Vec<usize>], w: &[i64]) -> Option<CycleMean> {
-    let neg: Vec<i64> = w.iter().map(|x| -x).collect();
-    min_cycle_mean_by_components(succ, &neg).map(|c| CycleMean { num: -c.num, cycle: c.cycle, den: c.den })
+    negated(min_cycle_mean_by_components, succ, w)
 }
