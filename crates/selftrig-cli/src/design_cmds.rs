@@ -67,7 +67,7 @@ fn design_text(r: &DesignReport, p: &scenario::Problem) -> String {
     }
     if !r.drift.is_empty() {
         o += &format!(
-            "Lemma 1: the dynamics depend on {} directly, not only through u; its bound (6) then needs more than L = L_fu L_kappa,x and the overshoot M1 (see the README's notes on the paper): the tuning rule and d_max below are design figures for this plant, `certify` proves claims\n",
+            "Lemma 1: the dynamics depend on {} directly, not only through u; its bound (6) then needs more than L = L_fu L_kappa,x and the overshoot M1 (see the errata of the paper in the book): the tuning rule and d_max below are design figures for this plant, `certify` proves claims\n",
             r.drift.join(", ")
         );
     }

@@ -40,7 +40,7 @@ def test_tuning_rule_values_and_supremum():
     assert abs(t.value - L * M1 * nu[0] / nu[2]) <= 1e-12 * t.value
     assert t.upper >= t.value
     assert t.satisfied is True  # 2.57 <= 2.8
-    # The paper's Table 1 tuning is not covered with M1 = 2.414 (docs/errata.md).
+    # The paper's Table 1 tuning is not covered with M1 = 2.414 (docs/src/explanation/errata.md).
     assert sampler.tuning_rule(nu, L, 2.414, delta=2.8).satisfied is False
     assert sampler.tuning_rule(nu, L, 2.414).satisfied is None
 

@@ -146,7 +146,7 @@ fn without_the_feature_the_command_says_how_to_get_it() {
 }
 
 /// The rigid body, eta in [1, 8.2], R = 5: a proved certificate whose independent check passes,
-/// `M1 >= 1 + sqrt 2` (docs/errata.md: no V can do better); fed to `design`, the paper's Table 1
+/// `M1 >= 1 + sqrt 2` (docs/src/explanation/errata.md: no V can do better); fed to `design`, the paper's Table 1
 /// `nu` fail the tuning rule, and `design` says which `nu2` would satisfy it; `tune` uses it.
 #[cfg(feature = "sos")]
 #[test]

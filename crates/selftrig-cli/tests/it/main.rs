@@ -7,6 +7,7 @@ mod support;
 mod certify;
 mod cli;
 mod delay;
+mod docs;
 mod fault_injection;
 mod figures;
 mod global;

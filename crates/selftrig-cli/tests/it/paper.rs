@@ -146,7 +146,7 @@ fn design_rigid_body() {
     let (lo, hi) = (d["L_lower"].as_f64().unwrap(), d["L_upper"].as_f64().unwrap());
     assert!(lo <= hi && (hi - lo) <= 0.05 * lo, "L in [{lo}, {hi}]");
     assert!(hi < 61.1945, "our L bound should be tighter than the paper's");
-    // docs/errata.md: the overshoot from the ball of radius 5 is about 2.6.
+    // docs/src/explanation/errata.md: the overshoot from the ball of radius 5 is about 2.6.
     let m1 = d["M1"].as_f64().unwrap();
     assert!(m1 > 2.0 && m1 < 3.5, "M1 = {m1}");
     assert!(d["tau_star"].as_f64().unwrap() > 0.0);

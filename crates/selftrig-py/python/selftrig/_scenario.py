@@ -116,7 +116,7 @@ def check_threads(threads: Optional[int]) -> Optional[int]:
 class Scenario:
     """A scenario: a plant, its controller and disturbances, simulation settings, initial
     conditions and the sampling strategies to compare (the schema of the TOML files of the
-    command line; see the README).
+    command line; see the book).
 
     Build one with :meth:`load`, :meth:`from_toml`, :meth:`example`, :meth:`from_dict` or
     :func:`selftrig.linear`. It is validated when built: a :class:`selftrig.ScenarioError`

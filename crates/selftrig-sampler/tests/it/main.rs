@@ -2,6 +2,7 @@
 //! library is linked once, not once a file).
 
 mod delay;
+mod firmware;
 mod no_std;
 mod samplers;
 mod tuning;

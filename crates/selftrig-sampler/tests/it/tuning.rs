@@ -76,7 +76,7 @@ fn closed_form_p_equal_one_without_disturbance() {
 
 #[test]
 fn p_equal_one_reduces_to_notes_formula() {
-    // docs/errata.md: with nu1 = L the rule reduces to L nu0 max(M1/nu2, M2 wbar/nu3) (F is a
+    // docs/src/explanation/errata.md: with nu1 = L the rule reduces to L nu0 max(M1/nu2, M2 wbar/nu3) (F is a
     // Moebius function of r, monotone). Both branches, 1e-13 relative.
     let cases = [
         // (M1, M2, wbar, nu), expected argmax
@@ -106,7 +106,7 @@ fn paper_table_1() {
     assert!(c.satisfied);
     assert_converged(&c);
 
-    // With the smallest true overshoot gain M1 = 2.414 (docs/errata.md): 6.2045 > 2.8.
+    // With the smallest true overshoot gain M1 = 2.414 (docs/src/explanation/errata.md): 6.2045 > 2.8.
     let c = TuningRule::new(L, 2.414, 1.0, 2.8, 0.0).unwrap().check(&s);
     assert!(rel(c.value, L * 0.42 * 2.414 / 10.0) < 1e-13);
     assert!(!c.satisfied);

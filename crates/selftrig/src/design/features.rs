@@ -15,7 +15,7 @@
 //!   `tau_star` of the first strategy standing for a relative or Lebesgue rule; `petc`
 //!   (periodic event-triggered control, which stands for no rule between its checks) and the
 //!   quadratic rule enter none of them, so the design commands pass them by (the proofs refuse
-//!   both, naming them: `docs/proofs.md`); so does `dynamic` (Girard's dynamic triggering,
+//!   both, naming them: `docs/src/explanation/proofs.md`); so does `dynamic` (Girard's dynamic triggering,
 //!   whose hold ends when `eta + theta g` falls to zero, `eta` the trigger's own state).
 //! - Expressions: `L` is bounded by [`super::lipschitz`], which refuses a field that may be
 //!   undefined (a restricted domain, a pole) or may jump on the region; its errors are given

@@ -223,7 +223,7 @@ const GIRARD: Plant = Plant { a: [[0.0, 1.0], [-2.0, 3.0]], k: [1.0, -4.0], g: g
 /// The built-in `girard` from its 30 states on `|x| = 10`: the static rule's and the dynamic
 /// rule's updates (times to 1e-6 s, states to 1e-6 of their size) are the reference's, and
 /// the dynamic rule updates less often in every run. The update counts are the figures the
-/// README quotes.
+/// book quotes (docs/src/reference/scenario.md, `dynamic`).
 #[test]
 fn girards_example_static_and_dynamic_against_the_reference() {
     let p = problem(selftrig::examples::example("girard").unwrap());
@@ -250,7 +250,7 @@ fn girards_example_static_and_dynamic_against_the_reference() {
         counts[0] += per_run[0];
         counts[1] += per_run[1];
     }
-    // 56.07 and 18.67 updates a run on average (README): the sums of the 30 runs.
+    // 56.07 and 18.67 updates a run on average (the book quotes them): the sums of the 30 runs.
     assert_eq!(counts, [1682, 560], "updates of the static and the dynamic rule over the 30 runs");
 }
 

@@ -161,7 +161,7 @@ fn divergence_is_a_status() {
 
 #[test]
 fn paper_controller_sign_diverges() {
-    // docs/errata.md: with the printed `- 3 x3^2` the loop diverges from (1, 2, 3) for eta = 1,
+    // docs/src/explanation/errata.md: with the printed `- 3 x3^2` the loop diverges from (1, 2, 3) for eta = 1,
     // |x| passing 1e6 at t = 4.4 s.
     let p = problem(
         r#"

@@ -1,4 +1,4 @@
-//! The table of `docs/proofs.md` against the code: every key of the scenario format, every
+//! The table of `docs/src/explanation/proofs.md` against the code: every key of the scenario format, every
 //! strategy kind and every function has its row, and for every row a scenario with the
 //! feature goes through `certify` and `certify --timing`; the outcome must be the one the
 //! table writes (`modelled`, `refused`, `n/a`).
@@ -16,9 +16,9 @@ struct Row {
     cells: BTreeMap<String, String>,
 }
 
-/// The tables of `docs/proofs.md`, each a list of rows.
+/// The tables of `docs/src/explanation/proofs.md`, each a list of rows.
 fn tables() -> Vec<Vec<Row>> {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../docs/proofs.md");
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../docs/src/explanation/proofs.md");
     let text = std::fs::read_to_string(path).unwrap();
     let split = |l: &str| -> Vec<String> { l.trim().trim_matches('|').split(" | ").map(|c| c.trim().to_string()).collect() };
     let mut out = Vec::new();

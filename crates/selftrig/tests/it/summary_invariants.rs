@@ -75,4 +75,4 @@ fn min_mean_max_over_a_varied_batch() {
 // accumulated instant is `4 - 4e-16`, below the horizon, so each run takes an 81st sample and
 // its last interval, cut by the horizon, is 4e-16 s long. The mean `horizon / updates` (49.38
 // ms) then falls below the smallest complete interval (50 ms): the cut last interval counts in
-// the mean and not in the extremes (README, "Summaries").
+// the mean and not in the extremes (docs/src/reference/output.md, "Summaries").
