@@ -319,6 +319,53 @@ fn every_link_points_into_the_repository() {
     }
 }
 
+/// The repository paths (`crates/...`, `docs/...`, `examples/...`, `fuzz/...`) a text names.
+fn paths_named(text: &str) -> Vec<String> {
+    let mut out = Vec::new();
+    for (i, _) in text.match_indices('/') {
+        let start = text[..i].rfind(|c: char| !(c.is_ascii_alphanumeric() || "_.-".contains(c))).map_or(0, |k| k + 1);
+        let before = text[..start].chars().next_back();
+        if !["crates", "docs", "examples", "fuzz"].contains(&&text[start..i]) || before.is_some_and(|c| c == '/' || c == '.' || c.is_alphanumeric()) {
+            continue;
+        }
+        let len = text[i..].find(|c: char| !(c.is_ascii_alphanumeric() || "_./-".contains(c))).unwrap_or(text.len() - i);
+        out.push(text[start..i + len].trim_end_matches(['.', '/', '-']).to_string());
+    }
+    out
+}
+
+/// The test sources of every crate: their comments name files too.
+fn test_sources() -> Vec<PathBuf> {
+    let mut v = Vec::new();
+    let mut stack: Vec<PathBuf> = std::fs::read_dir(root().join("crates")).unwrap().map(|e| e.unwrap().path().join("tests")).filter(|p| p.is_dir()).collect();
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                stack.push(p);
+            } else if p.extension().is_some_and(|x| x == "rs" || x == "py") {
+                v.push(p.strip_prefix(root()).unwrap().to_path_buf());
+            }
+        }
+    }
+    v
+}
+
+#[test]
+fn every_file_named_is_in_the_repository() {
+    let mut missing = Vec::new();
+    for file in pages().into_iter().chain(test_sources()) {
+        let text = std::fs::read_to_string(root().join(&file)).unwrap();
+        for p in paths_named(&text) {
+            let wildcard = p.contains("TARGET") || p.contains("FILE") || p.ends_with("/artifacts");
+            if !wildcard && !root().join(&p).exists() {
+                missing.push(format!("{}: {p}", file.display()));
+            }
+        }
+    }
+    assert!(missing.is_empty(), "files named that the repository does not hold:\n{}", missing.join("\n"));
+}
+
 /// The command-line reference as clap prints it: `selftrig --help` and each command's help.
 fn cli_reference() -> String {
     let help = |args: &[&str]| String::from_utf8(bin().args(args).output().unwrap().stdout).unwrap();
@@ -344,6 +391,11 @@ fn the_cli_reference_is_clap_s() {
     }
     let page = std::fs::read_to_string(&path).unwrap_or_default();
     assert!(page == now, "docs/src/reference/cli.md differs from the program's help: rerun this test with SELFTRIG_BLESS=1");
+}
+
+#[test]
+fn paths_are_read_from_text() {
+    assert_eq!(paths_named("see `crates/x/y.rs`. And docs/src/a.md, not github.com/docs/b or rust-fuzz/x"), ["crates/x/y.rs", "docs/src/a.md"]);
 }
 
 #[test]

@@ -2,7 +2,7 @@
 //! `selftrig merge`: a fixed-seed slice of the sequences of `tests/support/faults` (signals at
 //! random instants, two writers at once, a full disk, torn and edited journal lines, edited
 //! scenarios and tables), every invariant checked after every operation. A violation fails
-//! the test with its reproducer: the scenario and the operations. `examples/fault_campaign.rs`
+//! the test with its reproducer: the scenario and the operations. `crates/selftrig-cli/examples/fault_campaign.rs`
 //! runs the same sequences for as long as asked.
 
 #[path = "../support/faults/mod.rs"]

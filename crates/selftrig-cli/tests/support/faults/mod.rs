@@ -16,7 +16,7 @@
 //! need them are tallied as `(unavailable)`.
 //!
 //! Shared by `tests/it/fault_injection.rs` (a fixed-seed slice) and
-//! `examples/fault_campaign.rs` (a campaign of a given length); each uses a part of it.
+//! `crates/selftrig-cli/examples/fault_campaign.rs` (a campaign of a given length); each uses a part of it.
 #![allow(dead_code)]
 
 pub mod context;

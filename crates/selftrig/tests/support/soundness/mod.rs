@@ -3,7 +3,7 @@
 //! ([`check`]), violations shrunk to a minimal scenario ([`shrink`]) and classified
 //! ([`findings`]); [`fuzz`] runs the cases, [`tally`] counts them. Used by
 //! `tests/it/soundness_fuzz.rs` (a fixed seed, a time budget) and by the campaign example
-//! `examples/soundness_campaign.rs` (a wall-clock budget, reproducers written to a
+//! `crates/selftrig/examples/soundness_campaign.rs` (a wall-clock budget, reproducers written to a
 //! directory).
 #![allow(dead_code)]
 
