@@ -395,7 +395,10 @@ fn the_cli_reference_is_clap_s() {
 
 #[test]
 fn paths_are_read_from_text() {
-    assert_eq!(paths_named("see `crates/x/y.rs`. And docs/src/a.md, not github.com/docs/b or rust-fuzz/x"), ["crates/x/y.rs", "docs/src/a.md"]);
+    assert_eq!(
+        paths_named("see `crates/selftrig/src/lib.rs`. And docs/src/SUMMARY.md, not github.com/docs/b or rust-fuzz/x"),
+        ["crates/selftrig/src/lib.rs", "docs/src/SUMMARY.md"]
+    );
 }
 
 #[test]
