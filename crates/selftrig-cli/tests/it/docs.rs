@@ -9,7 +9,7 @@
 //!   with `selftrig` this build's binary (and `cargo run --release --bin selftrig --` read as
 //!   `selftrig`); the lines under it are its output (stdout and stderr together), whole,
 //!   where a `...` line stands for any lines and `...` in a line for any text; `console,status=N` expects status `N` of the block's
-//!   last command, the others 0;
+//!   last command, the others 0; `console,feature=sos` runs only in a build with that feature;
 //! - ```` ```sh ````: commands that no test can run here (installs, hour-long campaigns, a
 //!   cluster): each must be a line that `.ci/run` runs or be listed in [`NOT_RUN`] with why.
 
@@ -226,6 +226,15 @@ fn check_sh(page: &Path, b: &Block, ci: &[String]) {
     }
 }
 
+/// Whether this build has the cargo feature `f` (a block marked `console,feature=sos` runs
+/// only in the build that has it: `.ci/run` tests both).
+fn built_with(f: &str) -> bool {
+    match f {
+        "sos" => cfg!(feature = "sos"),
+        other => panic!("a block asks for the unknown feature `{other}`"),
+    }
+}
+
 /// Runs the blocks of one page in a fresh directory; the number of commands run.
 fn check_page(page: &Path, ci: &[String]) -> usize {
     let text = std::fs::read_to_string(root().join(page)).unwrap();
@@ -235,6 +244,8 @@ fn check_page(page: &Path, ci: &[String]) -> usize {
     for b in blocks(&text) {
         if let Some(name) = b.attr("file") {
             std::fs::write(dir.join(name), b.lines.join("\n") + "\n").unwrap();
+        } else if b.lang == "console" && b.attr("feature").is_some_and(|f| !built_with(f)) {
+            continue;
         } else if b.lang == "console" {
             check_console(page, &b, &dir);
             ran += commands(&b).len();
