@@ -81,7 +81,7 @@ pub struct SeedArg {
 /// `--delay D` and `--losses M`: the network a command designs, tunes or proves for, in the
 /// same shape everywhere (default: the scenario's `[network]`, else none).
 #[derive(Debug, Clone, Copy, Args)]
-pub struct NetworkBounds {
+pub struct NetworkArgs {
     /// Transmission delays up to D [s] (default: the scenario's [network] delay bound, else 0).
     #[arg(long, value_name = "D", allow_negative_numbers = true)]
     pub delay: Option<f64>,
@@ -91,7 +91,7 @@ pub struct NetworkBounds {
     pub losses: Option<u32>,
 }
 
-impl NetworkBounds {
+impl NetworkArgs {
     /// Whether either was given.
     pub fn given(&self) -> bool {
         self.delay.is_some() || self.losses.is_some()
@@ -218,7 +218,7 @@ pub enum Command {
         #[arg(long = "d-max", conflicts_with = "global")]
         d_max: bool,
         #[command(flatten)]
-        network: NetworkBounds,
+        network: NetworkArgs,
     },
     /// Choose nu for the robust sampler: nu1 = L, nu3 from h_max, nu2 as small as the tuning
     /// rule allows; with --delay D or --losses M, for the delay-aware rule on |x| <= --radius.
@@ -253,7 +253,7 @@ pub enum Command {
         #[arg(long, value_name = "FILE")]
         certificate: Option<PathBuf>,
         #[command(flatten)]
-        network: NetworkBounds,
+        network: NetworkArgs,
         #[command(flatten)]
         output: FormatArg,
         /// Theorem 3's functional nu(r) on a grid of radii instead.
@@ -325,7 +325,7 @@ pub enum Command {
         #[arg(long, value_name = "FILE", requires = "timing")]
         out: Option<PathBuf>,
         #[command(flatten)]
-        network: NetworkBounds,
+        network: NetworkArgs,
     },
     /// Search a Lyapunov function V(eta, x) by sum-of-squares (needs the `sos` feature):
     /// c1|x|^2 <= V <= c2|x|^2, Vdot <= -c3|x|^m, |dV/dx| <= c4|x| on |x| <= R for every

@@ -93,7 +93,7 @@ pub fn dispatch(cmd: Command) -> Result<(), CliError> {
 }
 
 /// `--delay` and `--losses` do not apply with `flag` (a usage error, as clap's conflicts).
-fn no_network(n: &crate::args::NetworkBounds, flag: &str) -> Result<(), CliError> {
+fn no_network(n: &crate::args::NetworkArgs, flag: &str) -> Result<(), CliError> {
     match n.given() {
         true => Err(CliError::Usage(format!("--delay and --losses cannot be used with {flag}"))),
         false => Ok(()),

@@ -5,7 +5,7 @@ use crate::args::Format;
 use crate::error::CliError;
 use selftrig::design::{DelayRequest, DesignReport, RobustDesign, TuneReport, TuneRequest};
 use selftrig::scenario;
-use selftrig::verify::{verify as run_verify, Verdict, VerifyOptions};
+use selftrig::verify::{verify as run_verify, StrategyOutcome, VerifyOptions};
 use std::path::Path;
 
 fn vecf(v: &[f64]) -> String {
@@ -238,14 +238,14 @@ pub fn verify(path: &Path, o: &VerifyOptions, format: Format, quiet: bool) -> Re
         Format::Table => crate::stdout::print(&verify_text(&p, o, cases, &verdicts))?,
         Format::Json => crate::stdout::println(&serde_json::to_string_pretty(&selftrig::verify::json(&p, &verdicts))?)?,
     }
-    if verdicts.iter().all(Verdict::ok) {
+    if verdicts.iter().all(StrategyOutcome::ok) {
         Ok(())
     } else {
         Err(CliError::VerifyFailed)
     }
 }
 
-fn verify_text(p: &scenario::Problem, o: &VerifyOptions, cases: usize, verdicts: &[Verdict]) -> String {
+fn verify_text(p: &scenario::Problem, o: &VerifyOptions, cases: usize, verdicts: &[StrategyOutcome]) -> String {
     let paths = if p.model.parameters.iter().any(|q| q.time_varying) { format!(", {} seeded time-varying paths", o.paths) } else { String::new() };
     let mut out = format!(
         "verify `{}`: {} initial conditions x {cases} parameter cases (corners of the range, {} seeded interior points{paths}), checked at every instant on the dense output\n",
@@ -281,7 +281,7 @@ fn verify_text(p: &scenario::Problem, o: &VerifyOptions, cases: usize, verdicts:
             );
         }
     }
-    out += if verdicts.iter().all(Verdict::ok) { "all checks held\n" } else { "some checks failed\n" };
+    out += if verdicts.iter().all(StrategyOutcome::ok) { "all checks held\n" } else { "some checks failed\n" };
     out
 }
 

@@ -90,7 +90,7 @@ fn verify_doc(py: Python<'_>, text: &str, file: &str, samples: usize, paths: usi
         let p = parse(py, text, file)?;
         let o = VerifyOptions { samples, paths, seed, threads };
         let verdicts = py.detach(|| verify::verify(&p, &o, &|| {})).map_err(selftrig_error)?;
-        let ok = verdicts.iter().all(verify::Verdict::ok);
+        let ok = verdicts.iter().all(verify::StrategyOutcome::ok);
         Ok((json(&verify::json(&p, &verdicts))?, ok))
     })
 }

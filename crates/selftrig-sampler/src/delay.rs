@@ -70,7 +70,7 @@
 //! (M1 r + M2 wbar) L [E'(r) e^{L D} - 1] + sigma E'(r) (e^{L D} - 1) <= delta,   r in [0, R].
 //! ```
 //!
-//! [`Network::with_initial_forcing`] sets `sigma0` (0 by default: an initial input within
+//! [`NetworkBounds::with_initial_forcing`] sets `sigma0` (0 by default: an initial input within
 //! the claim, such as `kappa(x_0)`). At `D = 0` the term vanishes: every packet is applied at
 //! its sample and `u0` is never in force while a sample is.
 //!
@@ -106,14 +106,14 @@ pub const MAX_LOSSES: u32 = 1_000_000;
 
 /// The network's bounds for the delay-aware rule.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Network {
+pub struct NetworkBounds {
     delay: f64,
     losses: u32,
     radius: f64,
     initial_forcing: f64,
 }
 
-impl Network {
+impl NetworkBounds {
     /// The largest delay `D >= 0` (finite), the most consecutive losses `m`
     /// (at most [`MAX_LOSSES`]) and the region's radius `R > 0` (`+inf` allowed: then
     /// only `D = 0`, `m = 0` can hold).
@@ -190,7 +190,7 @@ pub struct DelayCheck {
 }
 
 /// `(k, q) = (e^{L (m h_sup + D)}, e^{L m h_sup})` and `x_lo = nu0/(nu2 R + nu3)`.
-fn stretch(rule: &TuningRule, s: &Universal, net: &Network) -> (f64, f64, f64) {
+fn stretch(rule: &TuningRule, s: &Universal, net: &NetworkBounds) -> (f64, f64, f64) {
     let l = rule.l();
     let held = f64::from(net.losses) * s.h_max();
     let q = libm::exp(l * held);
@@ -202,7 +202,7 @@ fn stretch(rule: &TuningRule, s: &Universal, net: &Network) -> (f64, f64, f64) {
 
 /// The delay-aware rule's left-hand side at one `r` (see the [module docs](self)):
 /// `(M1 r + M2 wbar) L [E' e^{L D} - 1] + sigma E' (e^{L D} - 1)`, `E' = E(r) e^{L m h_sup}`.
-pub fn value_at(rule: &TuningRule, s: &Universal, net: &Network, r: f64) -> f64 {
+pub fn value_at(rule: &TuningRule, s: &Universal, net: &NetworkBounds, r: f64) -> f64 {
     let l = rule.l();
     let cl = l * (rule.m1() * r.abs() + rule.m2() * rule.wbar());
     let e = libm::exp(l * (s.interval(r) + f64::from(net.losses) * s.h_max()));
@@ -213,7 +213,7 @@ pub fn value_at(rule: &TuningRule, s: &Universal, net: &Network, r: f64) -> f64 
 /// Certified check of the delay-aware rule for the sampler `s` under `net`: on a bounded
 /// region by [`sup_on_ball`] (in `r`, no cancellation), on the unbounded one (only `D = 0`,
 /// `m = 0` can hold there) by [`TuningRule::check`]'s search in `x = nu0/(nu2 r + nu3)`.
-pub fn check(rule: &TuningRule, s: &Universal, net: &Network) -> DelayCheck {
+pub fn check(rule: &TuningRule, s: &Universal, net: &NetworkBounds) -> DelayCheck {
     let check = if net.radius.is_finite() {
         sup_on_ball(rule, s, net)
     } else {
@@ -240,7 +240,7 @@ const MAX_EVALUATIONS: usize = 200_000;
 /// allocation); a cell is retired when its bound cannot beat the best value by more than
 /// `1e-10` relative, when its bound is at most `delta` (it cannot break the rule: `upper`
 /// then bounds the supremum without being tight), or when it is `2^-64 R` wide.
-fn sup_on_ball(rule: &TuningRule, s: &Universal, net: &Network) -> TuningCheck {
+fn sup_on_ball(rule: &TuningRule, s: &Universal, net: &NetworkBounds) -> TuningCheck {
     let l = rule.l();
     let g = libm::exp(l * net.delay);
     let held = f64::from(net.losses) * s.h_max();
@@ -296,7 +296,7 @@ fn sup_on_ball(rule: &TuningRule, s: &Universal, net: &Network) -> TuningCheck {
 }
 
 /// The largest delay at one `r` (closed form; `None` when even `D = 0` fails there).
-fn delay_at(rule: &TuningRule, s: &Universal, net: &Network, r: f64) -> Option<f64> {
+fn delay_at(rule: &TuningRule, s: &Universal, net: &NetworkBounds, r: f64) -> Option<f64> {
     let l = rule.l();
     let (delta, sigma) = (rule.delta(), net.forcing(rule));
     let cl = l * (rule.m1() * r + rule.m2() * rule.wbar());
@@ -323,13 +323,13 @@ pub struct MaxDelay {
 /// The largest delay `D` that the tuning `s` tolerates on `|x| <= radius` with at most
 /// `losses` consecutive losses and an initial input within the claim; `None` when the rule
 /// fails already at `D = 0` (or the radius is infinite). [`max_delay_on`] with
-/// `Network::new(0.0, losses, radius)`.
+/// `NetworkBounds::new(0.0, losses, radius)`.
 ///
 /// # Errors
 ///
-/// As [`Network::new`] (with `D = 0`).
+/// As [`NetworkBounds::new`] (with `D = 0`).
 pub fn max_delay(rule: &TuningRule, s: &Universal, losses: u32, radius: f64) -> Result<Option<MaxDelay>, SamplerError> {
-    max_delay_on(rule, s, &Network::new(0.0, losses, radius)?)
+    max_delay_on(rule, s, &NetworkBounds::new(0.0, losses, radius)?)
 }
 
 /// The largest delay `D` that the tuning `s` tolerates under `net` (its losses, radius and
@@ -339,7 +339,7 @@ pub fn max_delay(rule: &TuningRule, s: &Universal, losses: u32, radius: f64) -> 
 /// # Errors
 ///
 /// [`SamplerError::NotPositive`] naming `"h(R)"` when the shortest interval is not positive.
-pub fn max_delay_on(rule: &TuningRule, s: &Universal, net: &Network) -> Result<Option<MaxDelay>, SamplerError> {
+pub fn max_delay_on(rule: &TuningRule, s: &Universal, net: &NetworkBounds) -> Result<Option<MaxDelay>, SamplerError> {
     let net = net.with_delay(0.0);
     let radius = net.radius;
     if !radius.is_finite() || check(rule, s, &net).check.upper > rule.delta() {

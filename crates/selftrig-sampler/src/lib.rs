@@ -105,20 +105,20 @@
 #![warn(missing_docs)]
 
 mod baselines;
+mod choose_nu;
 pub mod delay;
 mod error;
 mod functional;
 mod lebesgue;
-mod tune;
 pub mod tuning;
 mod universal;
 
 pub use baselines::{Homogeneous, IssGronwall};
-pub use delay::{max_delay, max_delay_on, DelayCheck, MaxDelay, Network};
+pub use choose_nu::{min_nu2, tune, tune_delayed, TuneError, Tuned};
+pub use delay::{max_delay, max_delay_on, DelayCheck, MaxDelay, NetworkBounds};
 pub use error::SamplerError;
 pub use functional::{functional_interval, interval_of, NuFunctions};
 pub use lebesgue::Lebesgue;
-pub use tune::{min_nu2, tune, tune_delayed, TuneError, Tuned};
 pub use tuning::{Argmax, TuningCheck, TuningRule};
 pub use universal::Universal;
 

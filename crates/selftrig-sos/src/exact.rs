@@ -1,5 +1,5 @@
 //! Tight outward-rounded intervals and polynomials with interval coefficients, for the
-//! proofs of [`crate::proof`].
+//! proofs of [`crate::gram`].
 //!
 //! [`Ival`] rounds like [`selftrig_expr::Interval`] (every bound is a float on the correct
 //! side of the exact result), but it widens only when the floating-point operation was

@@ -5,21 +5,22 @@
 //! - [`poly`]: the workspace's polynomial type [`selftrig_expr::Poly`] (and its one rule for
 //!   what is polynomial) with monomial bases and certificate text (no solver needed);
 //! - [`system`]: the polynomial closed loop of a [`selftrig::model::Model`];
-//! - [`cert`]: certificates, their independent sample check, text and JSON;
+//! - [`certificate`]: certificates, their independent sample check, text and JSON;
 //! - [`linalg`]: Jacobi eigenvalues, Gaussian elimination, Hurwitz test;
-//! - [`exact`] and [`proof`]: tight interval arithmetic and the rigorous part of the proofs
+//! - [`exact`] and [`gram`]: tight interval arithmetic and the rigorous part of the proofs
 //!   (rounded and projected Gram matrices, residual and eigenvalue bounds);
 //! - with the cargo feature `sos`: [`sdp`] (SOS programs as semidefinite programs, solved by
 //!   Clarabel with the system OpenBLAS) and [`search`] (the Lyapunov search
-//!   [`search::lyapunov`]), and [`certify`] (the proof of a found certificate).
+//!   [`search::lyapunov`]), and [`inequalities`] (the proof of a found certificate's
+//!   inequalities).
 
-pub mod cert;
-#[cfg(feature = "sos")]
-pub mod certify;
+pub mod certificate;
 pub mod exact;
+pub mod gram;
+#[cfg(feature = "sos")]
+pub mod inequalities;
 pub mod linalg;
 pub mod poly;
-pub mod proof;
 #[cfg(feature = "sos")]
 mod region;
 #[cfg(feature = "sos")]
@@ -28,7 +29,7 @@ pub mod sdp;
 pub mod search;
 pub mod system;
 
-pub use cert::{certified_loop, check, to_json, to_text, CertStatus, Certificate, CheckReport, SolveInfo};
+pub use certificate::{certified_loop, check, to_json, to_text, CertStatus, Certificate, CheckReport, SolveInfo};
 pub use poly::{monomials, sum_squares, Poly, PolyError};
 #[cfg(feature = "sos")]
 pub use search::{is_sos, lyapunov, lyapunov_for, prove_certificate, Options};

@@ -30,10 +30,10 @@
 //! them fixed, a second solve (the back-off, Löfberg 2009) finds `V` and multipliers whose
 //! Gram matrices are as far inside the PSD cone as the margins allow (per constraint, `Q - t
 //! I` PSD with `t` maximised), and likewise for `c4`. With facial reduction `V` is then
-//! projected onto the exact face ([`crate::certify`]). That `V` is proved ([`crate::proof`])
+//! projected onto the exact face ([`crate::inequalities`]). That `V` is proved ([`crate::gram`])
 //! and checked on samples, on the reported numbers.
 
-use crate::cert::{check, CertStatus, Certificate, SolveInfo};
+use crate::certificate::{check, CertStatus, Certificate, SolveInfo};
 use crate::linalg::{common_null_space, is_hurwitz, min_eigenvalue};
 use crate::poly::{monomials_in, sum_squares, Poly};
 use crate::region::{Parts, Region};
@@ -160,7 +160,7 @@ pub(crate) struct Constants {
 
 /// Searches a Lyapunov function of state degree `degree` (even, `>= 2`) for the closed loop
 /// of `model` on `|x| <= radius` and the parameter box (see the module documentation for
-/// the formulation), proves its inequalities ([`crate::certify`]) and checks it on samples.
+/// the formulation), proves its inequalities ([`crate::inequalities`]) and checks it on samples.
 ///
 /// Returns `Err` for a non-polynomial model, bad arguments, an infeasible program or a
 /// solver failure without a point; a [`Certificate`] otherwise, whose
@@ -187,18 +187,18 @@ pub fn lyapunov(model: &Model, radius: f64, degree: u32, opts: &Options) -> Resu
         }
         Some(Err(_)) | None => (first, None),
     };
-    let face = if reduce { crate::certify::face(&null, sys.n) } else { None };
+    let face = if reduce { crate::inequalities::face(&null, sys.n) } else { None };
     let v = match &face {
-        Some(f) => crate::certify::project_face(&sys, &main.v, f),
+        Some(f) => crate::inequalities::project_face(&sys, &main.v, f),
         None => main.v.clone(),
     };
     let grad = region.search_c4(&v, degree, opts);
     let c4 = grad.c4 * (1.0 + e);
     let t0 = std::time::Instant::now();
-    let mut proof = crate::certify::prove_all(
+    let mut proof = crate::inequalities::prove_all(
         &region,
         &v,
-        &crate::certify::Targets { c1: k.c1, c2: k.c2, c3: k.c3, c4, m },
+        &crate::inequalities::Targets { c1: k.c1, c2: k.c2, c3: k.c3, c4, m },
         &[(&main.prog, &main.z, &main.parts), (&grad.prog, &grad.z, &grad.parts)],
         face.as_ref(),
     );
@@ -231,7 +231,7 @@ pub fn lyapunov(model: &Model, radius: f64, degree: u32, opts: &Options) -> Resu
 /// in ([`selftrig::design::covered_model`]: each range widened to its `actual` and `[sweep]`
 /// values) and, when a parameter is `time_varying`, a `V` that does not depend on the
 /// parameters (`param_degree = 0`), so that its decrease holds along every path of the
-/// parameters in the box. The loop certified is [`crate::cert::certified_loop`]'s.
+/// parameters in the box. The loop certified is [`crate::certificate::certified_loop`]'s.
 pub fn lyapunov_for(problem: &Problem, radius: f64, degree: u32, opts: &Options) -> Result<Certificate, SosError> {
     let model = selftrig::design::covered_model(problem);
     let varying = model.parameters.iter().any(|p| p.time_varying);
@@ -432,9 +432,9 @@ impl Region<'_> {
 /// Proves the inequalities of a given certificate (its `V`, constants, radius, degree and
 /// decay power, e.g. a certificate edited by hand) for `model`: the multipliers are searched
 /// with `V` and the constants fixed (the back-off programs), then the proof of
-/// [`crate::certify`] runs on exactly that `V`; no projection of `V` is made. `Err` when a
+/// [`crate::inequalities`] runs on exactly that `V`; no projection of `V` is made. `Err` when a
 /// program has no finite point (then nothing is proved either).
-pub fn prove_certificate(model: &Model, cert: &Certificate, opts: &Options) -> Result<crate::proof::ProofReport, SosError> {
+pub fn prove_certificate(model: &Model, cert: &Certificate, opts: &Options) -> Result<crate::gram::ProofReport, SosError> {
     let sys = PolySystem::from_model(model)?;
     let (_, null, range) = decay_power(&sys);
     let reduce = opts.facial_reduction && cert.decay_power > 2 && !null.is_empty() && !range.is_empty();
@@ -447,10 +447,10 @@ pub fn prove_certificate(model: &Model, cert: &Certificate, opts: &Options) -> R
     if !sg.z.iter().all(|x| x.is_finite()) {
         return Err(SosError::Solver(status_name(sg.status)));
     }
-    let face = if reduce { crate::certify::face(&null, sys.n) } else { None };
+    let face = if reduce { crate::inequalities::face(&null, sys.n) } else { None };
     let t0 = std::time::Instant::now();
-    let targets = crate::certify::Targets { c1: cert.c1, c2: cert.c2, c3: cert.c3, c4: cert.c4, m: cert.decay_power };
-    let mut proof = crate::certify::prove_all(&region, &cert.v, &targets, &[(&main.prog, &main.z, &main.parts), (&pg, &sg.z, &gparts)], face.as_ref());
+    let targets = crate::inequalities::Targets { c1: cert.c1, c2: cert.c2, c3: cert.c3, c4: cert.c4, m: cert.decay_power };
+    let mut proof = crate::inequalities::prove_all(&region, &cert.v, &targets, &[(&main.prog, &main.z, &main.parts), (&pg, &sg.z, &gparts)], face.as_ref());
     proof.seconds = t0.elapsed().as_secs_f64();
     Ok(proof)
 }

@@ -4,7 +4,7 @@
 //!
 //! One concept per module, in layers (a module uses only those above it in this list;
 //! `tests/it/layering.rs` checks it):
-//! - [`sampling`]: seeded generator, Gaussian numbers, sphere and ball point sets (a leaf);
+//! - [`seeded`]: seeded generator, Gaussian numbers, sphere and ball point sets (a leaf);
 //! - [`linalg`]: small dense linear algebra: Jacobi eigenvalues, Gram matrices, `sigma_max` (a
 //!   leaf);
 //! - [`model`]: the [`System`](model::System) trait, expression models, disturbances;
@@ -26,8 +26,8 @@ pub mod linalg;
 pub mod model;
 pub mod report;
 pub mod reproduce;
-pub mod sampling;
 pub mod scenario;
+pub mod seeded;
 pub mod sim;
 pub mod strategy;
 pub mod traffic;

@@ -17,9 +17,9 @@
 
 use crate::batch::BatchError;
 use crate::model::Model;
-use crate::sampling::SplitMix64;
 use crate::scenario::{NamedStrategy, Problem, StrategyKind};
-use crate::sim::network::Network;
+use crate::seeded::SplitMix64;
+use crate::sim::network::NetworkModel;
 use crate::sim::{Monitor, Quiet, RunResult, Simulator};
 use crate::strategy::{EventRule, SelfTrigger, Strategy};
 use rayon::prelude::*;
@@ -185,9 +185,9 @@ pub struct Worst {
     pub x0: Vec<f64>,
 }
 
-/// The verdict on one strategy.
+/// The outcome of verifying one strategy: its runs, how many held, the worst.
 #[derive(Debug, Clone)]
-pub struct Verdict {
+pub struct StrategyOutcome {
     /// Strategy name.
     pub name: String,
     /// Kind.
@@ -204,15 +204,15 @@ pub struct Verdict {
     pub note: Option<String>,
 }
 
-impl Verdict {
+impl StrategyOutcome {
     /// Whether every run held.
     pub fn ok(&self) -> bool {
         self.held == self.runs
     }
 
     /// Its entry in the JSON of `selftrig verify`.
-    pub fn json(&self) -> VerdictJson<'_> {
-        VerdictJson {
+    pub fn json(&self) -> StrategyOutcomeJson<'_> {
+        StrategyOutcomeJson {
             check: &self.check,
             held: self.held,
             kind: self.kind,
@@ -227,7 +227,7 @@ impl Verdict {
 
 /// One strategy in the JSON of `selftrig verify` (alphabetical).
 #[derive(Debug, Serialize)]
-pub struct VerdictJson<'a> {
+pub struct StrategyOutcomeJson<'a> {
     check: &'a str,
     held: usize,
     kind: StrategyKind,
@@ -244,12 +244,12 @@ pub struct VerifyJson<'a> {
     /// Whether every check of every strategy held.
     ok: bool,
     scenario: &'a str,
-    strategies: Vec<VerdictJson<'a>>,
+    strategies: Vec<StrategyOutcomeJson<'a>>,
 }
 
 /// The JSON of `selftrig verify` for the verdicts on `problem`.
-pub fn json<'a>(problem: &'a Problem, verdicts: &'a [Verdict]) -> VerifyJson<'a> {
-    VerifyJson { ok: verdicts.iter().all(Verdict::ok), scenario: &problem.name, strategies: verdicts.iter().map(Verdict::json).collect() }
+pub fn json<'a>(problem: &'a Problem, verdicts: &'a [StrategyOutcome]) -> VerifyJson<'a> {
+    VerifyJson { ok: verdicts.iter().all(StrategyOutcome::ok), scenario: &problem.name, strategies: verdicts.iter().map(StrategyOutcome::json).collect() }
 }
 
 /// The parameter cases: corners of the range, `samples` seeded interior points, and
@@ -317,7 +317,7 @@ pub fn check_of(s: &NamedStrategy) -> (Check, Option<String>) {
 }
 
 /// Verify every strategy of `problem`. `progress` is called once per finished run.
-pub fn verify(problem: &Problem, o: &VerifyOptions, progress: &(dyn Fn() + Sync)) -> Result<Vec<Verdict>, VerifyError> {
+pub fn verify(problem: &Problem, o: &VerifyOptions, progress: &(dyn Fn() + Sync)) -> Result<Vec<StrategyOutcome>, VerifyError> {
     check_options(problem, o)?;
     let cases = parameter_cases(&problem.model, problem.settings.horizon, o);
     let pool = crate::batch::thread_pool(o.threads)?;
@@ -347,8 +347,8 @@ struct Job {
 
 /// The networks `verify` runs over: none; or the scenario's `[network]` as written (seeded)
 /// and, when it has random delays or capped random losses, the same network at its bounds
-/// ([`Network::at_bounds`]: every delay at its bound, the most losses in a row).
-pub fn networks(problem: &Problem) -> Vec<Option<Network>> {
+/// ([`NetworkModel::at_bounds`]: every delay at its bound, the most losses in a row).
+pub fn networks(problem: &Problem) -> Vec<Option<NetworkModel>> {
     match &problem.network {
         None => vec![None],
         Some(n) => std::iter::once(Some(n.clone())).chain(n.at_bounds().map(Some)).collect(),
@@ -361,7 +361,7 @@ fn run_jobs(
     s: &NamedStrategy,
     check: &Check,
     cases: &[ParameterCase],
-    networks: &[Option<Network>],
+    networks: &[Option<NetworkModel>],
     jobs: &[Job],
     progress: &(dyn Fn() + Sync),
 ) -> Vec<RunResult> {
@@ -404,8 +404,16 @@ fn failure(s: &NamedStrategy, r: &RunResult, ratio: f64) -> Option<String> {
     }
 }
 
-/// The verdict on one strategy from its runs (in job order).
-fn judge(problem: &Problem, s: &NamedStrategy, check: &Check, note: Option<String>, cases: &[ParameterCase], jobs: &[Job], results: &[RunResult]) -> Verdict {
+/// The outcome of one strategy from its runs (in job order).
+fn judge(
+    problem: &Problem,
+    s: &NamedStrategy,
+    check: &Check,
+    note: Option<String>,
+    cases: &[ParameterCase],
+    jobs: &[Job],
+    results: &[RunResult],
+) -> StrategyOutcome {
     let mut held = 0;
     let mut worst: Option<Worst> = None;
     for (job, r) in jobs.iter().zip(results) {
@@ -438,5 +446,5 @@ fn judge(problem: &Problem, s: &NamedStrategy, check: &Check, note: Option<Strin
     if let Some(b) = s.ultimate_bound {
         text += &format!("; |x(T)| <= b = {b}");
     }
-    Verdict { name: s.name.clone(), kind: s.kind, check: text, runs: results.len(), held, worst, note }
+    StrategyOutcome { name: s.name.clone(), kind: s.kind, check: text, runs: results.len(), held, worst, note }
 }

@@ -4,7 +4,7 @@
 //! here and the condition `L |x_applied - x(t)| <= delta` is checked at every instant (on a
 //! linear piece the deviation is largest at an end).
 
-use selftrig_sampler::delay::{self, Network};
+use selftrig_sampler::delay::{self, NetworkBounds};
 use selftrig_sampler::{max_delay, min_nu2, tune, tune_delayed, TuneError, TuningRule, Universal};
 
 /// SplitMix64: seeded uniform numbers in `[0, 1)`.
@@ -107,13 +107,13 @@ fn the_rule_at_zero_delay_is_the_tuning_rule() {
     for _ in 0..50 {
         let (_, _, rule, s) = random_tuning(&mut rng);
         let plain = rule.check(&s);
-        let net = Network::new(0.0, 0, f64::INFINITY).unwrap();
+        let net = NetworkBounds::new(0.0, 0, f64::INFINITY).unwrap();
         assert_eq!(delay::check(&rule, &s, &net).check, plain);
         // On a bounded region the supremum can only be smaller (1e-12 relative): the value
         // found is below the unbounded one's upper bound, and the verdict agrees where the
         // unbounded rule holds (the bounded upper bound is certified, not tight: below delta
         // is all it needs to show).
-        let on_ball = delay::check(&rule, &s, &Network::new(0.0, 0, 1.0).unwrap()).check;
+        let on_ball = delay::check(&rule, &s, &NetworkBounds::new(0.0, 0, 1.0).unwrap()).check;
         assert!(on_ball.value <= plain.upper * (1.0 + 1e-12));
         assert!(on_ball.upper >= on_ball.value);
         if plain.upper <= rule.delta() {
@@ -124,7 +124,7 @@ fn the_rule_at_zero_delay_is_the_tuning_rule() {
     // With a disturbance too (M2 wbar > 0, nu1 != L).
     let rule = TuningRule::new(61.1945, 2.414, 1.0, 2.8, 0.6).unwrap();
     let s = Universal::new([0.14, 40.0, 3.3, 7.86]).unwrap();
-    let net = Network::new(0.0, 0, f64::INFINITY).unwrap();
+    let net = NetworkBounds::new(0.0, 0, f64::INFINITY).unwrap();
     assert_eq!(delay::check(&rule, &s, &net).check, rule.check(&s));
 }
 
@@ -135,7 +135,7 @@ fn certified_supremum_brackets_the_values_on_a_grid() {
         let (_, _, rule, s) = random_tuning(&mut rng);
         let d = rng.range(0.0, 0.5) * s.interval(2.0);
         for losses in [0, 2] {
-            let net = Network::new(d, losses, 2.0).unwrap();
+            let net = NetworkBounds::new(d, losses, 2.0).unwrap();
             let c = delay::check(&rule, &s, &net).check;
             let mut grid_max = 0.0f64;
             for i in 0..=2000 {
@@ -155,7 +155,7 @@ fn max_delay_is_tight_monotone_and_capped() {
     for _ in 0..30 {
         let (_, _, rule, s) = random_tuning(&mut rng);
         let m = max_delay(&rule, &s, 0, 1.0).unwrap().unwrap();
-        let holds = |d: f64, r: f64, losses: u32| delay::check(&rule, &s, &Network::new(d, losses, r).unwrap()).check.upper <= rule.delta();
+        let holds = |d: f64, r: f64, losses: u32| delay::check(&rule, &s, &NetworkBounds::new(d, losses, r).unwrap()).check.upper <= rule.delta();
         assert!(holds(m.by_rule, 1.0, 0));
         // The rule fails just above it (1e-9 relative), unless the closed form at an end is hit.
         assert!(!holds(m.by_rule * (1.0 + 1e-9) + 1e-300, 1.0, 0));
@@ -190,7 +190,7 @@ fn closed_form_at_one_radius_solves_the_rule() {
     let s = Universal::new([0.1, 2.0, 0.5, 0.2]).unwrap();
     let e = (2.0 * s.h_max()).exp();
     let d = (1.0 + 1.0 / e).ln() / 2.0;
-    let v = delay::value_at(&rule, &s, &Network::new(d, 0, 1.0).unwrap(), 0.0);
+    let v = delay::value_at(&rule, &s, &NetworkBounds::new(d, 0, 1.0).unwrap(), 0.0);
     assert!((v / 0.5 - 1.0).abs() < 1e-14, "{v}");
 }
 
@@ -199,7 +199,7 @@ fn tune_delayed_meets_the_rule_checked_independently() {
     let rule = TuningRule::new(61.1945, 1.0, 0.0, 2.8, 0.0).unwrap();
     let plain = tune(&rule, 0.42, 0.05).unwrap();
     for d in [0.0, 5e-5, 1e-4] {
-        let net = Network::new(d, 0, 1.5).unwrap();
+        let net = NetworkBounds::new(d, 0, 1.5).unwrap();
         let t = tune_delayed(&rule, 0.42, 0.05, &net).unwrap();
         // h_max as requested (1e-9 relative), and the rule holds on a dense grid of [0, R].
         assert!((t.sampler.h_max() / 0.05 - 1.0).abs() < 1e-9);
@@ -212,14 +212,14 @@ fn tune_delayed_meets_the_rule_checked_independently() {
         assert!(t.sampler.nu()[2] <= plain.sampler.nu()[2] * (1.0 + 1e-9) || d > 0.0);
     }
     // A delay the r = 0 term alone forbids: delta E(0) (e^{LD} - 1) >= delta.
-    let net = Network::new(0.05, 0, 1.5).unwrap();
+    let net = NetworkBounds::new(0.05, 0, 1.5).unwrap();
     assert!(matches!(tune_delayed(&rule, 0.42, 0.05, &net), Err(TuneError::DelayInfeasible { .. })));
     // One the limit at r = R forbids: L M1 R (e^{LD} - 1) + delta (e^{LD} - 1) >= delta
     // for e^{LD} - 1 >= 2.8/(61.1945 * 1.5 + 2.8), i.e. D >= 4.79e-4 s.
     let limit = (2.8f64 / (61.1945 * 1.5 + 2.8)).ln_1p() / 61.1945;
     // (Below the limit a nu2 meets the rule, but its h(R) is then below D: the other refusal.)
     for (d, beyond) in [(0.99 * limit, false), (1.01 * limit, true)] {
-        let net = Network::new(d, 0, 1.5).unwrap();
+        let net = NetworkBounds::new(d, 0, 1.5).unwrap();
         match tune_delayed(&rule, 0.42, 1e-3, &net) {
             Err(TuneError::DelayInfeasible { floor, h_min, .. }) => {
                 assert_eq!(floor >= 2.8, beyond, "{d}: floor {floor}");
@@ -232,12 +232,12 @@ fn tune_delayed_meets_the_rule_checked_independently() {
 
 #[test]
 fn bad_networks_are_refused() {
-    assert_eq!(Network::new(-1.0, 0, 1.0).unwrap_err().name(), "delay");
-    assert_eq!(Network::new(f64::NAN, 0, 1.0).unwrap_err().name(), "delay");
-    assert_eq!(Network::new(f64::INFINITY, 0, 1.0).unwrap_err().name(), "delay");
-    assert_eq!(Network::new(0.1, 0, 0.0).unwrap_err().name(), "radius");
-    assert_eq!(Network::new(0.1, 0, f64::NAN).unwrap_err().name(), "radius");
-    assert_eq!(Network::new(0.1, u32::MAX, 1.0).unwrap_err().name(), "losses");
+    assert_eq!(NetworkBounds::new(-1.0, 0, 1.0).unwrap_err().name(), "delay");
+    assert_eq!(NetworkBounds::new(f64::NAN, 0, 1.0).unwrap_err().name(), "delay");
+    assert_eq!(NetworkBounds::new(f64::INFINITY, 0, 1.0).unwrap_err().name(), "delay");
+    assert_eq!(NetworkBounds::new(0.1, 0, 0.0).unwrap_err().name(), "radius");
+    assert_eq!(NetworkBounds::new(0.1, 0, f64::NAN).unwrap_err().name(), "radius");
+    assert_eq!(NetworkBounds::new(0.1, u32::MAX, 1.0).unwrap_err().name(), "losses");
 }
 
 #[test]
@@ -250,7 +250,7 @@ fn a_tiny_nu2_does_not_break_the_certified_supremum() {
     let rule = TuningRule::new(2.0, 1.0, 0.0, 1.0, 0.0).unwrap();
     let s = Universal::new([0.15, 2.0, 7.462413136496368e-17, 0.10004847175301528]).unwrap();
     for d in [0.0, 0.01, 0.0124, 0.0125, 0.013, 0.02] {
-        let net = Network::new(d, 0, 0.3).unwrap();
+        let net = NetworkBounds::new(d, 0, 0.3).unwrap();
         let c = delay::check(&rule, &s, &net).check;
         let grid_max = (0..=3000).map(|i| delay::value_at(&rule, &s, &net, 0.3 * i as f64 / 3000.0)).fold(0.0f64, f64::max);
         assert!(c.upper >= grid_max * (1.0 - 1e-12), "D = {d}: upper {} below the grid's {grid_max}", c.upper);

@@ -7,7 +7,7 @@ use super::bnb::Outcome;
 use super::claim::{self, Claim};
 use super::enclosure::{Hold, Step};
 use super::field::{norm, Field};
-use super::network::Network;
+use super::network::ProvedNetwork;
 use super::origin;
 use crate::scenario::NamedStrategy;
 
@@ -22,7 +22,7 @@ pub(crate) struct Judge<'a> {
     pub(crate) w: &'a [Interval],
     pub(crate) p: &'a [Interval],
     /// The network proved against (`None`: the sample held from `t_k`, no network).
-    pub(crate) net: Option<&'a Network>,
+    pub(crate) net: Option<&'a ProvedNetwork>,
     /// The hold's upper bound over the whole region (for losses).
     pub(crate) h_sup: f64,
 }

@@ -167,7 +167,7 @@ pub struct CertifyReport {
     pub radius: f64,
     /// The network proved against (absent without delay, losses or quantizer).
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub network: Option<network::Network>,
+    pub network: Option<network::ProvedNetwork>,
     /// One per strategy with a claim.
     pub strategies: Vec<StrategyCertificate>,
     /// The others.
@@ -265,7 +265,7 @@ pub fn check_radius(radius: f64, states: usize) -> Result<(), CertifyError> {
 /// Certify the claims of `problem`'s strategies on `|x_k| <= o.radius`.
 pub fn certify(problem: &Problem, o: &CertifyOptions) -> Result<CertifyReport, CertifyError> {
     check_radius(o.radius, problem.model.states.len())?;
-    let network = network::Network::of(problem, o)?;
+    let network = network::ProvedNetwork::of(problem, o)?;
     let chosen = chosen(problem, o)?;
     let field = Field::new(&problem.model);
     let pool = crate::batch::thread_pool(o.threads).map_err(|e: BatchError| CertifyError::Pool(e.to_string()))?;
@@ -304,7 +304,7 @@ fn hold_upper_at_origin(s: &NamedStrategy, field: &Field) -> Result<f64, String>
 
 /// The longest hold over the whole region (for losses), by the sampler's formula, at the
 /// samples the quantizer may make of it.
-fn hold_sup(s: &NamedStrategy, field: &Field, net: Option<&network::Network>, radius: f64) -> f64 {
+fn hold_sup(s: &NamedStrategy, field: &Field, net: Option<&network::ProvedNetwork>, radius: f64) -> f64 {
     let Some(net) = net.filter(|n| n.losses > 0) else { return 0.0 };
     let region = vec![Interval::new(-radius, radius); field.n];
     let sample: Vec<Interval> = match net.cell(&region) {
@@ -320,7 +320,7 @@ fn certify_one(
     s: &NamedStrategy,
     field: &Field,
     (claim, text): (Claim, String),
-    net: Option<&network::Network>,
+    net: Option<&network::ProvedNetwork>,
     o: &CertifyOptions,
 ) -> StrategyCertificate {
     let start = Instant::now();
@@ -341,7 +341,7 @@ fn certify_one(
         name: s.name.clone(),
         kind: s.kind.name(),
         claim: text,
-        model: net.map_or_else(|| "the loop without a network: the sample and its input held from t_k".into(), network::Network::describe),
+        model: net.map_or_else(|| "the loop without a network: the sample and its input held from t_k".into(), network::ProvedNetwork::describe),
         verdict,
         proved_fraction: (1.0 - open_volume / bnb::ball_volume(n, o.radius)).clamp(0.0, 1.0),
         undecided_volume: open_volume,
@@ -389,10 +389,17 @@ fn reasons(found: &Search) -> Vec<String> {
 /// Witness candidates: seeded points of the region and of the undecided boxes with the
 /// largest bounds, every parameter corner and disturbance corner; simulated on the network
 /// of the proof (its delay bound on every packet, no loss) when there is one.
-fn find_witness(problem: &Problem, s: &NamedStrategy, claim: Claim, found: &Search, net: Option<&network::Network>, o: &CertifyOptions) -> Option<Witness> {
-    let mut rng = crate::sampling::SplitMix64(o.seed);
+fn find_witness(
+    problem: &Problem,
+    s: &NamedStrategy,
+    claim: Claim,
+    found: &Search,
+    net: Option<&network::ProvedNetwork>,
+    o: &CertifyOptions,
+) -> Option<Witness> {
+    let mut rng = crate::seeded::SplitMix64(o.seed);
     let n = problem.model.states.len();
-    let mut states: Vec<Vec<f64>> = crate::sampling::ball_points(n, 32, o.radius, o.seed);
+    let mut states: Vec<Vec<f64>> = crate::seeded::ball_points(n, 32, o.radius, o.seed);
     let mut open: Vec<&bnb::OpenBox> = found.open.iter().collect();
     open.sort_by(|a, b| b.ratio.total_cmp(&a.ratio));
     for b in open.iter().take(16) {

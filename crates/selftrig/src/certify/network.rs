@@ -27,7 +27,7 @@
 //!
 //! The controller and the sampler see `q(x_k)`, and the deviation is measured from it, as in
 //! the simulator. For a box `X` of `x_k`, `q(x_k) - x_k` lies in the quantizer's cell
-//! ([`Network::cell`]): `[-step/2, step/2]` per component (uniform), `x_k [-d, d]`
+//! ([`ProvedNetwork::cell`]): `[-step/2, step/2]` per component (uniform), `x_k [-d, d]`
 //! (logarithmic, sector form with `d = (1 - rho)/(1 + rho)`), each widened by
 //! [`CELL_SLACK`] for the rounding of the simulator's own `q`.
 
@@ -66,7 +66,7 @@ pub enum QuantizerModel {
 /// The network bounds and features a certificate is proved against (fields in the order of
 /// the JSON).
 #[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct Network {
+pub struct ProvedNetwork {
     /// `D` \[s\].
     pub delay: f64,
     /// `M`.
@@ -85,11 +85,11 @@ pub struct Network {
     pub initial_input: Option<Vec<f64>>,
 }
 
-impl Network {
+impl ProvedNetwork {
     /// The model of `problem`'s `[network]` with `o`'s bounds (each defaulting to the
     /// network's); `None` for the loop without a network or with one that changes nothing
     /// (no delay, loss or quantizer).
-    pub(crate) fn of(problem: &Problem, o: &CertifyOptions) -> Result<Option<Network>, CertifyError> {
+    pub(crate) fn of(problem: &Problem, o: &CertifyOptions) -> Result<Option<ProvedNetwork>, CertifyError> {
         let net = problem.network.as_ref();
         let delay = o.delay.unwrap_or_else(|| net.map_or(0.0, |n| n.delay_bound()));
         if !(delay.is_finite() && delay >= 0.0) {
@@ -110,7 +110,7 @@ impl Network {
         });
         let controller = net.is_some_and(|n| n.sampler == SamplerSite::Controller);
         let timeout = net.and_then(|n| n.timeout);
-        let model = Network {
+        let model = ProvedNetwork {
             delay,
             losses,
             quantizer,

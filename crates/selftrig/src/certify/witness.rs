@@ -7,10 +7,10 @@ use std::collections::BTreeMap;
 use serde::Serialize;
 
 use super::claim::Claim;
-use super::network::Network;
+use super::network::ProvedNetwork;
 use crate::model::{Channel, Disturbances, Segment};
-use crate::sampling::SplitMix64;
 use crate::scenario::{NamedStrategy, Problem};
+use crate::seeded::SplitMix64;
 use crate::sim::{self, Monitor, Quiet, Simulator};
 use crate::strategy::EventRule;
 
@@ -93,7 +93,7 @@ pub(crate) fn box_points(lower: &[f64], upper: &[f64], count: usize, rng: &mut S
 }
 
 /// The worst simulated case over the candidates, when it violates the claim.
-pub(crate) fn search(problem: &Problem, s: &NamedStrategy, claim: Claim, c: &Candidates, net: Option<&Network>) -> Option<Witness> {
+pub(crate) fn search(problem: &Problem, s: &NamedStrategy, claim: Claim, c: &Candidates, net: Option<&ProvedNetwork>) -> Option<Witness> {
     let link = net.map(|n| link_of(problem, n));
     let mut worst: Option<Witness> = None;
     for x in &c.states {
@@ -114,9 +114,9 @@ pub(crate) fn search(problem: &Problem, s: &NamedStrategy, claim: Claim, c: &Can
 /// The simulator's network for a witness of the model `n`: every packet delayed by the bound,
 /// none lost (a behaviour the model allows), the quantizer, sampler site, timeout and
 /// initial input of the scenario.
-fn link_of(problem: &Problem, n: &Network) -> sim::network::Network {
+fn link_of(problem: &Problem, n: &ProvedNetwork) -> sim::network::NetworkModel {
     let base = problem.network.clone();
-    sim::network::Network {
+    sim::network::NetworkModel {
         delay: sim::network::Delay::Constant(n.delay),
         dropout: sim::network::Dropout::default(),
         quantizer: base.as_ref().and_then(|b| b.quantizer),
@@ -135,7 +135,7 @@ pub(crate) fn simulate(
     s: &NamedStrategy,
     claim: Claim,
     (x, p, w): (&[f64], &[f64], &[f64]),
-    link: Option<&sim::network::Network>,
+    link: Option<&sim::network::NetworkModel>,
 ) -> Option<Witness> {
     let h = match link {
         Some(l) => {

@@ -10,7 +10,7 @@
 use std::fmt;
 
 use crate::model::{Disturbances, Model};
-use crate::sampling::{ball_points, sphere_points, SplitMix64};
+use crate::seeded::{ball_points, sphere_points, SplitMix64};
 use crate::sim::{Monitor, Simulator, Status};
 
 /// A run of the continuous loop, made for an estimate, that did not end `ok`.

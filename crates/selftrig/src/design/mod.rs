@@ -23,8 +23,8 @@ pub use tau_star::{tau_star, TauStar, TauStarDesign, TauStarError};
 pub use tune::{tune, TuneJson, TuneNetwork, TuneReport, TuneRequest};
 
 use crate::model::Model;
-use crate::sampling::{ball_points, sphere_points, SplitMix64};
 use crate::scenario::{NamedStrategy, Problem};
+use crate::seeded::{ball_points, sphere_points, SplitMix64};
 use crate::strategy::isochronous::{nominal_closed_loop, ClosedLoopError};
 use crate::strategy::{SelfTrigger, Strategy};
 use selftrig_expr::{Ast, Poly, PolyError};

@@ -17,7 +17,7 @@
 //! (zero when not given; also without a `[network]`, as the simulator would run the delay
 //! asked for). For a sample taken then, the stale input's forcing is
 //! `sigma0 = L_{f,u} |u0 - kappa(x_k)|` instead of `delta`, which the rule takes as
-//! `max(delta, sigma0)` ([`selftrig_sampler::Network::with_initial_forcing`]). The samples
+//! `max(delta, sigma0)` ([`selftrig_sampler::NetworkBounds::with_initial_forcing`]). The samples
 //! taken before the first packet arrives are the initial conditions when no packet can be
 //! lost (every packet arrives before the next sample), else any state of the region; the
 //! bound is then taken over the hull of `kappa` on the region. `L_{f,u}` is the rigorous
@@ -80,11 +80,11 @@ pub(super) fn delay_design(d: &RobustDesign, radius: f64, at: Option<f64>, losse
     let fail = |source| DesignError::StrategyRule { strategy: d.name.clone(), source };
     let rule = TuningRule::new(c.l.value, c.m1.value, c.m2.value, delta.value, c.wbar.value).map_err(fail)?;
     let u = Universal::new(d.nu).map_err(fail)?;
-    let net = selftrig_sampler::Network::new(0.0, losses, radius)?.with_initial_forcing(sigma0)?;
+    let net = selftrig_sampler::NetworkBounds::new(0.0, losses, radius)?.with_initial_forcing(sigma0)?;
     let m = selftrig_sampler::max_delay_on(&rule, &u, &net)?;
     let at = match at {
         Some(delay) => {
-            let net = selftrig_sampler::Network::new(delay, losses, radius)?.with_initial_forcing(sigma0)?;
+            let net = selftrig_sampler::NetworkBounds::new(delay, losses, radius)?.with_initial_forcing(sigma0)?;
             let k = selftrig_sampler::delay::check(&rule, &u, &net);
             Some(DelayAt { arrives: k.arrives, delay, satisfied: k.satisfied, upper: k.check.upper, value: k.check.value })
         }

@@ -3,8 +3,8 @@
 
 use super::{cause, homogeneity_alpha, Cause};
 use crate::model::{Disturbances, System};
-use crate::sampling::sphere_points;
 use crate::scenario::Problem;
+use crate::seeded::sphere_points;
 use crate::sim::Simulator;
 use crate::strategy::EventRule;
 

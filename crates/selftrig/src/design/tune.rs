@@ -210,7 +210,7 @@ pub fn tune(problem: &Problem, req: &TuneRequest<'_>) -> Result<TuneReport, Desi
 /// of the scenario's `[network]` ([`super::delays_of`]), with the forcing of the input before
 /// the first packet; the plain rule without `--delay` when nothing is delayed or lost. The
 /// features the delay-aware rule does not model are refused, and it needs the radius.
-fn network(problem: &Problem, req: &TuneRequest<'_>) -> Result<Option<selftrig_sampler::Network>, DesignError> {
+fn network(problem: &Problem, req: &TuneRequest<'_>) -> Result<Option<selftrig_sampler::NetworkBounds>, DesignError> {
     super::check_network(req.delay, req.losses.unwrap_or(0))?;
     let asked = req.delay.is_some() || req.losses.is_some();
     let Some((at, losses)) = super::delays_of(problem, asked, req.delay, req.losses)? else { return Ok(None) };
@@ -227,5 +227,5 @@ fn network(problem: &Problem, req: &TuneRequest<'_>) -> Result<Option<selftrig_s
         None => return Err(DesignError::NetworkRadius { delay, losses }),
     };
     let sigma0 = super::network::initial_forcing(problem, &super::lipschitz_of(problem, radius)?, losses, radius)?;
-    Ok(Some(selftrig_sampler::Network::new(delay, losses, radius)?.with_initial_forcing(sigma0)?))
+    Ok(Some(selftrig_sampler::NetworkBounds::new(delay, losses, radius)?.with_initial_forcing(sigma0)?))
 }

@@ -533,7 +533,7 @@ pub fn journal_text(header: &Header, runs: &BTreeMap<usize, RunResult>) -> Strin
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sampling::SplitMix64;
+    use crate::seeded::SplitMix64;
 
     fn result(values: &[f64], status: Status) -> RunResult {
         RunResult {

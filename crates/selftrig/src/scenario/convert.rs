@@ -11,7 +11,7 @@ use super::{
     MAX_INITIAL_NUMBERS, MAX_PARAMETERS, MAX_STRATEGIES,
 };
 use crate::model::{Channel, Disturbances, Model, Parameter, Segment};
-use crate::sampling::{ball_points, sphere_points};
+use crate::seeded::{ball_points, sphere_points};
 use crate::sim::ode::Tolerances;
 use crate::sim::Settings;
 use crate::strategy::isochronous::{Isochronous, IsochronousSettings, Rule as IsoRule};

@@ -125,7 +125,7 @@ pub struct Problem {
     pub files: std::collections::BTreeMap<String, String>,
     /// The network the loop is closed over (`[network]`; `None`: none, the input switches
     /// at the sampling instants). It applies to every sampled strategy.
-    pub network: Option<crate::sim::network::Network>,
+    pub network: Option<crate::sim::network::NetworkModel>,
 }
 
 impl Problem {

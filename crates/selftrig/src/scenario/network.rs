@@ -1,15 +1,15 @@
 //! `[network]`: the delay, dropout, quantization, sampler site, timeout, initial input and
-//! seed of the loop's network, checked key by key into a [`Network`].
+//! seed of the loop's network, checked key by key into a [`NetworkModel`].
 
 use super::error::Ctx;
 use super::raw::{RawDelay, RawDropout, RawNetwork, RawQuantization};
 use super::ScenarioError;
-use crate::sim::network::{profile_enclosure, Delay, Dropout, Network, Quantizer, SamplerSite, PROFILE_HALVINGS, PROFILE_PIECES};
+use crate::sim::network::{profile_enclosure, Delay, Dropout, NetworkModel, Quantizer, SamplerSite, PROFILE_HALVINGS, PROFILE_PIECES};
 use toml::Spanned;
 
 /// `[network]`, for a model of `inputs` inputs simulated over `[0, horizon]`; `None` without
 /// the section.
-pub(super) fn network(ctx: &Ctx, raw: Option<&Spanned<RawNetwork>>, inputs: usize, horizon: f64) -> Result<Option<Network>, ScenarioError> {
+pub(super) fn network(ctx: &Ctx, raw: Option<&Spanned<RawNetwork>>, inputs: usize, horizon: f64) -> Result<Option<NetworkModel>, ScenarioError> {
     let Some(raw) = raw else { return Ok(None) };
     let rn = raw.get_ref();
     let delay = match &rn.delay {
@@ -50,7 +50,7 @@ pub(super) fn network(ctx: &Ctx, raw: Option<&Spanned<RawNetwork>>, inputs: usiz
         None => 0,
         Some(s) => u64::try_from(*s.get_ref()).map_err(|_| ctx.err("network.seed", Some(s.span()), "must be a non-negative integer"))?,
     };
-    Ok(Some(Network { delay, dropout, quantizer, sampler, timeout, initial_input, seed }))
+    Ok(Some(NetworkModel { delay, dropout, quantizer, sampler, timeout, initial_input, seed }))
 }
 
 /// `network.timeout`: only for the controller-side sampler, and required there when packets

@@ -7,7 +7,7 @@ use super::raw::{RawSweep, SweepItem, SweepValue};
 use super::warning::short;
 use super::{Problem, ScenarioError, Sweep, Warning, MAX_INITIAL_CONDITIONS, MAX_SWEEP_CASES};
 use crate::model::{Model, Parameter};
-use crate::sampling::SplitMix64;
+use crate::seeded::SplitMix64;
 use std::ops::Range;
 use toml::Spanned;
 

@@ -27,7 +27,7 @@ use crate::model::{Disturbances, System};
 use crate::sim::error::{DivergenceReason, IntervalError, PredictionError, ZenoReason};
 use crate::sim::events::{norm, DynamicWatch, EventWatch};
 use crate::sim::integration::{Integration, Rhs, Stop, Switches};
-use crate::sim::network::{Link, Network, Packet, SamplerSite};
+use crate::sim::network::{Link, NetworkModel, Packet, SamplerSite};
 pub use crate::sim::observe::{DenseStep, Grid, GridRecorder, Monitor, Observer, PacketEvent, Quiet, RuleCheck, SampleRecorder, TrajectoryRecorder};
 use crate::sim::observe::{Deviation, Reference};
 use crate::sim::ode::Tolerances;
@@ -199,7 +199,7 @@ impl<S: System> Simulator<'_, S> {
 
     /// [`Simulator::run_monitored`] with the loop closed over `network` (`Some((network,
     /// job))`, `job` the run's number, which seeds its delays and losses,
-    /// [`Network::rng`]); `None`: no network, the input switches at the sampling instants.
+    /// [`NetworkModel::rng`]); `None`: no network, the input switches at the sampling instants.
     /// A `continuous` strategy ignores the network.
     pub fn run_on_network<O: Observer + ?Sized>(
         &self,
@@ -207,7 +207,7 @@ impl<S: System> Simulator<'_, S> {
         x0: &[f64],
         obs: &mut O,
         monitor: &Monitor<'_>,
-        network: Option<(&Network, u64)>,
+        network: Option<(&NetworkModel, u64)>,
     ) -> RunResult {
         let mut run = Run::new(self, strategy, x0, monitor);
         if let Some((net, job)) = network.filter(|_| strategy.is_sampled()) {
@@ -342,7 +342,7 @@ impl<'r, S: System> Run<'r, S> {
     /// Close the loop over `net` for run `job`: the input before the first arrival is the
     /// network's initial input (zero when not given), and no deviation is measured until
     /// then.
-    fn connect(&mut self, net: &'r Network, job: u64) {
+    fn connect(&mut self, net: &'r NetworkModel, job: u64) {
         let m = self.go.rhs.input().len();
         let u0 = net.initial_input.clone().unwrap_or_else(|| vec![0.0; m]);
         self.go.rhs.set_input(&u0);

@@ -7,15 +7,15 @@
 //! `q(x_k)` and the input `u_k = kappa(q(x_k))` and is applied at its arrival
 //! `a_k = t_k + d_k`, unless it is lost or a newer packet was applied before it arrived (it is
 //! then stale and discarded). Until the first arrival the plant runs with
-//! [`Network::initial_input`] (zero when not given).
+//! [`NetworkModel::initial_input`] (zero when not given).
 //!
 //! Random draws, per transmission and in this order: the delay (a `{ min, max }` delay only),
 //! then the loss (a dropout probability only); a request of the controller-side sampler draws
 //! the same way after the packet it answers. The generator of a run is SplitMix64 seeded from
-//! `(seed, job number)` ([`Network::rng`]): a run's losses and delays do not depend on the
+//! `(seed, job number)` ([`NetworkModel::rng`]): a run's losses and delays do not depend on the
 //! thread count, the shard or a resume.
 
-use crate::sampling::SplitMix64;
+use crate::seeded::SplitMix64;
 use selftrig_expr::{Interval, Program};
 use std::collections::VecDeque;
 
@@ -270,7 +270,7 @@ pub enum SamplerSite {
 
 /// The network of a scenario (`[network]`).
 #[derive(Debug, Clone)]
-pub struct Network {
+pub struct NetworkModel {
     /// The delay model.
     pub delay: Delay,
     /// Packet dropout.
@@ -288,7 +288,7 @@ pub struct Network {
     pub seed: u64,
 }
 
-impl Network {
+impl NetworkModel {
     /// The largest possible delay of a packet (or of a request).
     pub fn delay_bound(&self) -> f64 {
         self.delay.bound()
@@ -313,18 +313,18 @@ impl Network {
     }
 
     /// The network at its bounds, for `verify`: every packet delayed by
-    /// [`Network::delay_bound`] and, with a cap `m` on the losses in a row, the pattern of
+    /// [`NetworkModel::delay_bound`] and, with a cap `m` on the losses in a row, the pattern of
     /// `m` lost then one delivered (random losses without a cap stay random: they have no
     /// bound; the other keys as they are). `None` when nothing changes (a constant delay, no
     /// capped random losses).
-    pub fn at_bounds(&self) -> Option<Network> {
+    pub fn at_bounds(&self) -> Option<NetworkModel> {
         let random_delay = !matches!(self.delay, Delay::Constant(_));
         let capped_random_loss = self.dropout.p.is_some_and(|p| p > 0.0) && self.dropout.max_consecutive.is_some();
         if !random_delay && !capped_random_loss {
             return None;
         }
         let dropout = if capped_random_loss { Dropout { p: None, ..self.dropout } } else { self.dropout };
-        Some(Network { delay: Delay::Constant(self.delay_bound()), dropout, ..self.clone() })
+        Some(NetworkModel { delay: Delay::Constant(self.delay_bound()), dropout, ..self.clone() })
     }
 
     /// `q(x)` into `out` (a copy of `x` without a quantizer).
@@ -350,7 +350,7 @@ pub(crate) struct Packet {
 
 /// The network of one run: its generator, the packets in flight and the counts.
 pub(crate) struct Link<'a> {
-    pub(crate) net: &'a Network,
+    pub(crate) net: &'a NetworkModel,
     rng: SplitMix64,
     /// Losses in a row: sensor to controller, controller to sensor.
     runs: [u32; 2],
@@ -366,7 +366,7 @@ pub(crate) struct Link<'a> {
 
 impl<'a> Link<'a> {
     /// The link of run `job` on `net`.
-    pub(crate) fn new(net: &'a Network, job: u64) -> Self {
+    pub(crate) fn new(net: &'a NetworkModel, job: u64) -> Self {
         Link { net, rng: net.rng(job), runs: [0, 0], queue: VecDeque::new(), next_seq: 0, applied: None, sent: 0, lost: 0, stale: 0, max_delay: 0.0 }
     }
 

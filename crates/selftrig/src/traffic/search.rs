@@ -7,7 +7,7 @@ use std::collections::HashMap;
 use super::certificate::{self, Certificate};
 use super::maps::{normalize, specs, Maps, Spec};
 use super::TrafficError;
-use crate::sampling::{gaussian, sphere_points, SplitMix64};
+use crate::seeded::{gaussian, sphere_points, SplitMix64};
 
 /// Smallest margin (`|y' N_i y| / |y|^2`, normalised `N_i`) of a point decision kept as a
 /// witness: rounding in the midpoint maps is far below it.

@@ -4,7 +4,7 @@
 #![allow(clippy::needless_range_loop)] // index loops over the three states mirror the formulas
 
 use selftrig::certify::{certify, enclosure, CertifyOptions, Verdict};
-use selftrig::sampling::SplitMix64;
+use selftrig::seeded::SplitMix64;
 use selftrig_expr::Interval;
 
 /// The rigid body of the paper with Table 1's robust sampler and its claim (`L`, `delta`),

@@ -52,8 +52,8 @@ fn design_says_m1_is_unavailable_and_which_runs_diverged() {
     // Every sampled x0 that blows up well within the horizon is listed (once per parameter
     // vector), and none that stays bounded.
     let listed = |x0: f64| why.unstable.iter().filter(|u| u.x0[0] == x0).count();
-    let mut x0s = selftrig::sampling::ball_points(1, 48, 2.0, 1);
-    x0s.extend(selftrig::sampling::sphere_points(1, 16, 2.0));
+    let mut x0s = selftrig::seeded::ball_points(1, 48, 2.0, 1);
+    x0s.extend(selftrig::seeded::sphere_points(1, 16, 2.0));
     let per_x0 = r.m1.runs / x0s.len();
     for x0 in x0s.iter().map(|x| x[0]) {
         // The sphere of a line is two points, sampled repeatedly.

@@ -4,8 +4,8 @@
 //! semantics and errors.
 
 use selftrig::design::global::{cell_rule, geometric_grid, global_lipschitz, tune_global, GlobalLipschitz, GlobalSettings, GlobalTuneRequest};
-use selftrig::sampling::SplitMix64;
 use selftrig::scenario::{from_str, Problem};
+use selftrig::seeded::SplitMix64;
 use selftrig::strategy::{NuTable, NuTableError, SelfTrigger, Strategy};
 
 fn scenario(model: &str, law: &str, strategies: &str) -> Problem {

@@ -12,7 +12,7 @@
 //! `--nocapture`): they say how conservative the bound is.
 
 use selftrig::model::Model;
-use selftrig::sampling::SplitMix64;
+use selftrig::seeded::SplitMix64;
 use selftrig::strategy::isochronous::{ClosedLoopError, IsoError, Isochronous, IsochronousSettings, Rule};
 
 const TOL: f64 = 1e-9;

@@ -4,8 +4,8 @@
 use selftrig::design::lipschitz::{disturbance_bounds, lipschitz, LipschitzError, LipschitzReport, LipschitzSettings};
 use selftrig::expr::{compile, parse, Interval, Jumps};
 use selftrig::model::Model;
-use selftrig::sampling::SplitMix64;
 use selftrig::scenario::from_str;
+use selftrig::seeded::SplitMix64;
 
 /// A scenario around a model: `model` is the `[model]` table body (without the header),
 /// `extra` any further tables (parameters, disturbances).

@@ -380,7 +380,7 @@ fn the_controller_sees_the_quantized_sample() {
 fn the_logarithmic_quantizer_keeps_its_sector_bound() {
     // |q(v) - v| <= delta |v|, delta = (1 - rho)/(1 + rho), to 1e-12 relative (the rounding of
     // rho^i); levels are powers of rho; q is odd and q(0) = 0.
-    let mut rng = selftrig::sampling::SplitMix64(5);
+    let mut rng = selftrig::seeded::SplitMix64(5);
     for rho in [0.1, 0.5, 0.8, 0.99] {
         let q = Quantizer::Logarithmic { ratio: rho };
         let delta = q.sector().unwrap();

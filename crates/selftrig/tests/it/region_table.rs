@@ -5,8 +5,8 @@
 
 use selftrig::batch::{run_all, BatchOptions};
 use selftrig::report::{json_document, runs_csv, summarize, summary_csv, table};
-use selftrig::sampling::SplitMix64;
 use selftrig::scenario::{from_str, load, Problem, ScenarioError, StrategyKind};
+use selftrig::seeded::SplitMix64;
 use selftrig::sim::{SampleRecorder, Status};
 use selftrig::strategy::region::{parse_rule, rule_text, Region, RegionIndex, RegionTable, TableError, MAX_REGIONS};
 use selftrig::strategy::{EventRule, SelfTrigger, Strategy};

@@ -6,8 +6,8 @@
 use crate::support;
 use selftrig::certify::timing::{check, timing, timing_table, TimingError, TimingOptions, Why};
 use selftrig::certify::{certify, CertifyError, CertifyOptions, Claim};
-use selftrig::sampling::SplitMix64;
 use selftrig::scenario::{from_str, load, Problem};
+use selftrig::seeded::SplitMix64;
 use selftrig::sim::{Monitor, SampleRecorder, Simulator, Status};
 use selftrig::strategy::region::{Region, RegionIndex, RegionTable};
 use selftrig::strategy::{EventRule, Strategy};

@@ -199,10 +199,10 @@ fn check_model(p: &Problem, t: &Traffic, known: &Known, samples: usize) {
     // (b)
     let ms: Vec<Mat> = (1..=known.kbar).map(|i| known.m(i)).collect();
     let ns: Vec<Mat> = (1..=known.kbar).map(|i| known.nq(i)).collect();
-    let mut rng = selftrig::sampling::SplitMix64(99);
+    let mut rng = selftrig::seeded::SplitMix64(99);
     let mut hits = vec![0usize; t.regions.len()];
     for _ in 0..samples {
-        let x: Vec<f64> = (0..n).map(|_| selftrig::sampling::gaussian(&mut rng)).collect();
+        let x: Vec<f64> = (0..n).map(|_| selftrig::seeded::gaussian(&mut rng)).collect();
         let seq = known.sequence(&x, t.depth, &ms, &ns);
         let r = t.regions.iter().find(|r| seq.starts_with(&r.k)).unwrap_or_else(|| panic!("{seq:?} in no region"));
         assert_ne!(r.status, RegionStatus::Unreachable, "sampled {x:?} has k = {seq:?}, in region {} reported unreachable", r.id);
@@ -370,7 +370,7 @@ fn simple_cycles(succ: &[Vec<usize>]) -> Vec<Vec<usize>> {
 
 #[test]
 fn karp_matches_brute_force_on_small_graphs() {
-    let mut rng = selftrig::sampling::SplitMix64(5);
+    let mut rng = selftrig::seeded::SplitMix64(5);
     for case in 0..300 {
         let n = 1 + (rng.next_u64() % 8) as usize;
         let succ: Vec<Vec<usize>> = (0..n).map(|_| (0..n).filter(|_| rng.uniform() < 0.35).collect()).collect();

@@ -5,8 +5,8 @@
 
 use crate::support;
 use selftrig::model::{Channel, Disturbances, Segment};
-use selftrig::sampling::SplitMix64;
 use selftrig::scenario::Problem;
+use selftrig::seeded::SplitMix64;
 use selftrig::sim::ode::Tolerances;
 use selftrig::sim::{SampleRecorder, Simulator};
 use selftrig::traffic::timing::TimingTraffic;

@@ -1,7 +1,7 @@
 //! The fuzzers' random choices, all from the library's seeded SplitMix64 (shared by
 //! `soundness/` and `soundness_other/`, each with its own salt).
 
-use selftrig::sampling::SplitMix64;
+use selftrig::seeded::SplitMix64;
 
 /// A seeded source of choices.
 pub struct Rng(pub SplitMix64);

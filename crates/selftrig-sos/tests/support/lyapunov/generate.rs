@@ -4,7 +4,7 @@
 //! cubic terms, sometimes a cubic term in the law, parameters multiplying terms (some
 //! time-varying), on a ball of random radius, for `V` of degree 2 or 4.
 
-use selftrig::sampling::SplitMix64;
+use selftrig::seeded::SplitMix64;
 
 /// A generated case.
 #[derive(Debug, Clone, PartialEq)]

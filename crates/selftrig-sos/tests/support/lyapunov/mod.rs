@@ -17,8 +17,8 @@ use std::fmt;
 use std::time::Instant;
 
 use selftrig::model::System;
-use selftrig::sampling::SplitMix64;
 use selftrig::scenario::Problem;
+use selftrig::seeded::SplitMix64;
 use selftrig_sos::{lyapunov_for, to_json, to_text, Certificate, Options};
 
 pub use generate::{generate, Case};
@@ -143,7 +143,7 @@ fn sample(p: &Problem, cert: &Certificate, points: usize, seed: u64, o: &mut Out
 /// The `k`-th point: uniform in the ball, on its sphere, or scaled towards the origin.
 fn point(rng: &mut SplitMix64, n: usize, radius: f64, k: usize) -> Vec<f64> {
     let dir: Vec<f64> = loop {
-        let v: Vec<f64> = (0..n).map(|_| selftrig::sampling::gaussian(rng)).collect();
+        let v: Vec<f64> = (0..n).map(|_| selftrig::seeded::gaussian(rng)).collect();
         let s = v.iter().map(|a| a * a).sum::<f64>().sqrt();
         if s > 1e-9 {
             break v.iter().map(|a| a / s).collect();

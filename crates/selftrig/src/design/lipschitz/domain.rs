@@ -5,7 +5,7 @@
 
 use selftrig_expr::Interval;
 
-use crate::sampling::{gaussian, SplitMix64};
+use crate::seeded::{gaussian, SplitMix64};
 
 /// The search region: the first `n` coordinates in the ball of radius `radius`, each
 /// coordinate in `outer[i]` (boxes) or `inner[i]` (points; inside `outer[i]`).

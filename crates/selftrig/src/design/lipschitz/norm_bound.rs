@@ -215,7 +215,7 @@ pub(super) fn norm_upper(a: &[Interval], rows: usize, cols: usize) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sampling::SplitMix64;
+    use crate::seeded::SplitMix64;
 
     #[test]
     fn norm_upper_is_tight_on_points() {

@@ -247,7 +247,7 @@ impl FastPolys {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sampling::SplitMix64;
+    use crate::seeded::SplitMix64;
     use selftrig_expr::{Ast, BinOp};
 
     fn close(a: f64, b: f64, tol: f64) -> bool {

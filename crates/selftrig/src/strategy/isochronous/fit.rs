@@ -4,7 +4,7 @@
 use super::closed_loop::FastPolys;
 use super::lp::{lp_min, LpError};
 use super::{IsochronousSettings, Rule};
-use crate::sampling::{gaussian, SplitMix64};
+use crate::seeded::{gaussian, SplitMix64};
 
 /// Rounds of the exchange method (violated check points added to the LP).
 const ROUNDS: usize = 4;

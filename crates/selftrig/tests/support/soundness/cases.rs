@@ -6,7 +6,7 @@
 
 use selftrig::model::{Channel, Disturbances, Segment};
 use selftrig::scenario::Problem;
-use selftrig::sim::network::{Delay, Dropout, Network};
+use selftrig::sim::network::{Delay, Dropout, NetworkModel};
 
 use super::estimate::corners;
 
@@ -36,7 +36,7 @@ pub enum W {
 /// A network of a run, and what it stands for.
 #[derive(Debug, Clone)]
 pub struct NetVariant {
-    pub net: Network,
+    pub net: NetworkModel,
     pub label: &'static str,
 }
 
@@ -170,7 +170,7 @@ fn ws(p: &Problem) -> Vec<W> {
 }
 
 /// The network as written and at its extremes (the initial input as written in every one).
-fn variants(net: &Network) -> Vec<NetVariant> {
+fn variants(net: &NetworkModel) -> Vec<NetVariant> {
     let mut out = vec![NetVariant { net: net.clone(), label: "as written" }];
     if let Some(b) = net.at_bounds() {
         out.push(NetVariant { net: b, label: "at its bounds" });
@@ -180,13 +180,19 @@ fn variants(net: &Network) -> Vec<NetVariant> {
         None => net.dropout,
     };
     let bound = net.delay_bound();
-    out.push(NetVariant { net: Network { delay: Delay::Constant(0.0), dropout: worst_loss, ..net.clone() }, label: "no delay, the worst losses" });
-    out.push(NetVariant { net: Network { delay: Delay::Constant(bound), dropout: worst_loss, ..net.clone() }, label: "delay at its bound, the worst losses" });
-    out.push(NetVariant { net: Network { delay: Delay::Constant(bound), dropout: Dropout::default(), ..net.clone() }, label: "delay at its bound, no loss" });
+    out.push(NetVariant { net: NetworkModel { delay: Delay::Constant(0.0), dropout: worst_loss, ..net.clone() }, label: "no delay, the worst losses" });
+    out.push(NetVariant {
+        net: NetworkModel { delay: Delay::Constant(bound), dropout: worst_loss, ..net.clone() },
+        label: "delay at its bound, the worst losses",
+    });
+    out.push(NetVariant {
+        net: NetworkModel { delay: Delay::Constant(bound), dropout: Dropout::default(), ..net.clone() },
+        label: "delay at its bound, no loss",
+    });
     if let Some(m) = net.dropout.max_consecutive.filter(|m| *m > 0) {
         let bursts = Dropout { p: Some(0.7), max_consecutive: Some(m) };
         out.push(NetVariant {
-            net: Network { delay: Delay::Uniform { min: 0.0, max: bound }, dropout: bursts, ..net.clone() },
+            net: NetworkModel { delay: Delay::Uniform { min: 0.0, max: bound }, dropout: bursts, ..net.clone() },
             label: "random delays, bursts of losses",
         });
     }

@@ -210,7 +210,7 @@ pub fn hold_of(p: &Problem, s: &NamedStrategy, x: &[f64]) -> Option<f64> {
 }
 
 /// The run's horizon: a few holds (stretched by the losses, the timeout and the delays).
-fn horizon(h: f64, net: Option<&selftrig::sim::network::Network>) -> f64 {
+fn horizon(h: f64, net: Option<&selftrig::sim::network::NetworkModel>) -> f64 {
     match net {
         None => 2.5 * h,
         Some(n) => {

@@ -2,8 +2,8 @@
 //! aim the generated constants at claims near the edge of truth).
 
 use selftrig::model::System;
-use selftrig::sampling::{ball_points, sphere_points};
 use selftrig::scenario::Problem;
+use selftrig::seeded::{ball_points, sphere_points};
 
 /// Sampled sizes of the closed loop under a held input on `|x| <= R`.
 #[derive(Debug, Clone, Copy)]

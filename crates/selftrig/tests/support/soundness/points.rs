@@ -1,7 +1,7 @@
 //! The sampled states `x_k` a proof is checked from: box corners scaled into the ball, faces,
 //! points near the origin down to `1e-6`, spheres, then seeded points of the ball.
 
-use selftrig::sampling::{ball_points, sphere_points};
+use selftrig::seeded::{ball_points, sphere_points};
 
 /// The corners of `[-1, 1]^n` (at most 16).
 fn signs(n: usize) -> Vec<Vec<f64>> {

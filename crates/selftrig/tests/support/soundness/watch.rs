@@ -2,7 +2,7 @@
 //! sample of the packet last applied, as the simulator's deviation monitor does) and measures
 //! the claim on the dense output of every step of a hold whose sample lies in the region.
 
-use selftrig::sim::network::Network;
+use selftrig::sim::network::NetworkModel;
 use selftrig::sim::{DenseStep, Observer, PacketEvent};
 
 use super::spec::ClaimSpec;
@@ -39,7 +39,7 @@ struct Current {
 pub struct Watch<'a> {
     claim: ClaimSpec,
     radius: f64,
-    net: Option<&'a Network>,
+    net: Option<&'a NetworkModel>,
     /// `(t_k, x_k)` as measured.
     pub samples: Vec<(f64, Vec<f64>)>,
     current: Option<Current>,
@@ -53,7 +53,7 @@ pub struct Watch<'a> {
 }
 
 impl<'a> Watch<'a> {
-    pub fn new(claim: ClaimSpec, radius: f64, n: usize, net: Option<&'a Network>) -> Self {
+    pub fn new(claim: ClaimSpec, radius: f64, n: usize, net: Option<&'a NetworkModel>) -> Self {
         Watch { claim, radius, net, samples: Vec::new(), current: None, worst: None, holds: 0, all_in_region: true, x: vec![0.0; n] }
     }
 

@@ -19,7 +19,7 @@ use std::time::Instant;
 
 use selftrig::design::{lipschitz_of, report, DesignError, TuneRequest};
 use selftrig::scenario::Problem;
-use selftrig::sim::network::Network;
+use selftrig::sim::network::NetworkModel;
 use selftrig::sim::{Monitor, Quiet, SampleRecorder, Simulator};
 
 use super::env::{envs, settings, status_text, Env};
@@ -206,7 +206,7 @@ impl Cx<'_> {
     /// largest ratio.
     fn run_all(&self, x0: &[f64], env: &Env, job: u64, t: &mut Tally) -> Option<f64> {
         let net = self.p.network.clone().expect("a [network]");
-        let nets: Vec<Network> = std::iter::once(net.clone()).chain(net.at_bounds()).collect();
+        let nets: Vec<NetworkModel> = std::iter::once(net.clone()).chain(net.at_bounds()).collect();
         let mut worst: Option<f64> = None;
         for (k, n) in nets.iter().enumerate() {
             t.checks += 1;
@@ -231,7 +231,7 @@ impl Cx<'_> {
 
     /// `L max |x_applied - x| / delta` of one run, cut at its first sample outside the
     /// region, and the instant of the maximum.
-    fn ratio(&self, x0: &[f64], env: &Env, net: Option<&Network>, job: u64) -> Result<(f64, f64), String> {
+    fn ratio(&self, x0: &[f64], env: &Env, net: Option<&NetworkModel>, job: u64) -> Result<(f64, f64), String> {
         let horizon = self.case.horizon;
         let mut end = horizon;
         for pass in 0..2 {
@@ -260,8 +260,8 @@ impl Cx<'_> {
     }
 
     #[allow(clippy::too_many_arguments)]
-    fn violation(&self, x0: &[f64], env: &Env, net: Option<&Network>, bounds: bool, job: u64, ratio: f64, at: f64) -> Violation {
-        let plain = net.map(|n| Network { delay: selftrig::sim::network::Delay::Constant(0.0), ..n.clone() });
+    fn violation(&self, x0: &[f64], env: &Env, net: Option<&NetworkModel>, bounds: bool, job: u64, ratio: f64, at: f64) -> Violation {
+        let plain = net.map(|n| NetworkModel { delay: selftrig::sim::network::Delay::Constant(0.0), ..n.clone() });
         let without = self.ratio(x0, env, plain.as_ref(), job).map_or(f64::NAN, |r| r.0);
         let plant = if self.case.drift { "a plant with a drift" } else { "a plant driven by its input and disturbance only" };
         let class = if without > 1.0 + TOL {

@@ -90,7 +90,7 @@ const ENGINES: [Engine; 3] = [Engine::Timing, Engine::Lipschitz, Engine::Delay];
 /// The seed of the `k`-th case of `engine` in a campaign of `seed`.
 pub fn case_seed(seed: u64, engine: Engine, k: u64) -> u64 {
     let e = ENGINES.iter().position(|x| *x == engine).unwrap_or(0) as u64;
-    selftrig::sampling::SplitMix64(seed.wrapping_mul(0x9e37_79b9).wrapping_add(e << 56 | k)).next_u64()
+    selftrig::seeded::SplitMix64(seed.wrapping_mul(0x9e37_79b9).wrapping_add(e << 56 | k)).next_u64()
 }
 
 /// One case of `engine` from `seed`, its checks cut short at `stop`.

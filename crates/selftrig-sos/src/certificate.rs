@@ -2,17 +2,17 @@
 //! and JSON.
 
 use selftrig::model::{Model, System};
-use selftrig::sampling::{ball_points, SplitMix64};
+use selftrig::seeded::{ball_points, SplitMix64};
 use serde_json::{json, Value};
 
+use crate::gram::ProofReport;
 use crate::poly::Poly;
-use crate::proof::ProofReport;
 use crate::system::PolySystem;
 
 /// What a certificate is worth.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum CertStatus {
-    /// Every inequality is proved ([`crate::proof`]: rounded Gram matrices with a rigorous
+    /// Every inequality is proved ([`crate::gram`]: rounded Gram matrices with a rigorous
     /// residual bound) and the independent sample check passed.
     Certified,
     /// The independent sample check found a violation: not a certificate.

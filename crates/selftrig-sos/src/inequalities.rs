@@ -1,5 +1,5 @@
 //! The proof of a certificate's inequalities from the solver's Gram matrices
-//! ([`crate::proof`] does the rigorous part).
+//! ([`crate::gram`] does the rigorous part).
 //!
 //! One `V` (exact floats) and one set of constants serve every inequality: each target `p`
 //! (`V - c1 |x|^2`, `c2 |x|^2 - V`, `-Vdot - c3 |x|^m`, `c4^2 |x|^2 - |dV/dx|^2`) is formed in
@@ -22,9 +22,9 @@
 //! in the residual is no product of two basis monomials, and the proof fails.
 
 use crate::exact::{IPoly, Ival};
+use crate::gram::{prove, to_monomials, ConstraintProof, Identity, ProofFailure, ProofReport};
 use crate::linalg::Matrix;
 use crate::poly::{sum_squares, Exponents, Poly};
-use crate::proof::{prove, to_monomials, ConstraintProof, Identity, ProofFailure, ProofReport};
 use crate::region::{Mult, Parts, Region};
 use crate::sdp::SosProgram;
 use crate::system::PolySystem;

@@ -8,7 +8,7 @@
 //! tends to its value at `r = 0`, `M2 wbar L [(1 + nu0/nu3)^(L/nu1) - 1] =
 //! M2 wbar L (e^{L h_max} - 1)`: the request is feasible only when that is below `delta`.
 
-use crate::delay::Network;
+use crate::delay::NetworkBounds;
 use crate::error::{non_negative, positive, SamplerError};
 use crate::{TuningCheck, TuningRule, Universal};
 use core::fmt;
@@ -177,14 +177,14 @@ fn min_nu2_by<C>(passes: impl Fn(&Universal) -> Option<C>, nu0: f64, nu1: f64, n
 /// `E(r)`), so the bisection applies. As `nu2 -> inf` it tends to the larger of its value at
 /// `r = 0` and `L (M1 R + M2 wbar)(k - 1) + sigma (k - q)` at `r = R`
 /// (`k = e^{L (m h_max + D)}`, `q = e^{L m h_max}`, `sigma` the stale input's forcing,
-/// [`Network::forcing`]): the request is feasible only when both are below `delta`.
+/// [`NetworkBounds::forcing`]): the request is feasible only when both are below `delta`.
 ///
 /// # Errors
 ///
 /// As [`tune`]; [`TuneError::DelayInfeasible`] when no `nu2` meets the rule or the
 /// shortest interval `h(R)` of the smallest `nu2` is below `D` (a larger `nu2` only
 /// shortens it).
-pub fn tune_delayed(rule: &TuningRule, nu0: f64, h_max: f64, net: &Network) -> Result<Tuned, TuneError> {
+pub fn tune_delayed(rule: &TuningRule, nu0: f64, h_max: f64, net: &NetworkBounds) -> Result<Tuned, TuneError> {
     let (growth, nu3) = nu3_for(rule, nu0, h_max)?;
     let l = rule.l();
     let delta = rule.delta();

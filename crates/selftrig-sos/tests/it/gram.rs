@@ -3,7 +3,7 @@
 //! must (not) be proved.
 
 use selftrig_sos::exact::{IPoly, Ival};
-use selftrig_sos::proof::{eig_lower_bound, gram_poly, pair_classes, prove, residual_bound, Identity, MonoGram, ProofFailure};
+use selftrig_sos::gram::{eig_lower_bound, gram_poly, pair_classes, prove, residual_bound, Identity, MonoGram, ProofFailure};
 use selftrig_sos::Poly;
 
 /// `M D M^T` for the integer matrix `M = 3 P`, `P = [[1,2,2],[2,1,-2],[2,-2,1]] / 3`
