@@ -404,6 +404,100 @@ fn the_cli_reference_is_clap_s() {
     assert!(page == now, "docs/src/reference/cli.md differs from the program's help: rerun this test with SELFTRIG_BLESS=1");
 }
 
+/// The documents the JSON reference lists: a title, the command (run in a directory holding
+/// `examples/` and the linear PETC loop of the traffic page as `loop.toml`) and the page that
+/// explains the fields.
+const JSON_DOCUMENTS: &[(&str, &str, &str)] = &[
+    ("`run --format json` (over a network)", "run examples/rigid-body-network.toml --format json", "output.md"),
+    ("`design --format json`", "design examples/rigid-body-robustness.toml --radius 1.5 --format json", "../guides/design.md"),
+    ("`design --global --format json`", "design examples/rigid-body.toml --global --radius-max 2 --grid 2 --delta 2.8 --format json", "../guides/design.md"),
+    ("`tune --format json`", "tune examples/rigid-body.toml --delta 2.8 --h-max 0.2 --radius 1 --format json", "../guides/design.md"),
+    ("`verify --format json`", "verify examples/rigid-body-robustness.toml --samples 2 --paths 1 --format json", "../guides/design.md"),
+    ("`certify --format json`", "certify examples/rigid-body-robustness.toml --radius 1.5 --format json", "../guides/certify.md"),
+    (
+        "`certify --timing --format json`",
+        "certify examples/rigid-body-robustness.toml --timing --radius 1.5 --bisections 3 --strategy 'robust self-triggered' --format json",
+        "../guides/certify.md",
+    ),
+    ("`traffic --format json` (PETC on a linear loop)", "traffic loop.toml --strategy petc --format json", "../guides/traffic.md"),
+    (
+        "`traffic --kind timing --format json`",
+        "traffic examples/girard.toml --strategy tabuada --kind timing --radius 10 --bisections 2 --format json",
+        "../guides/traffic.md",
+    ),
+];
+
+/// The JSON type of a value, as the reference names it.
+fn json_type(v: &serde_json::Value) -> &'static str {
+    match v {
+        serde_json::Value::Null => "null",
+        serde_json::Value::Bool(_) => "bool",
+        serde_json::Value::Number(_) => "number",
+        serde_json::Value::String(_) => "string",
+        serde_json::Value::Array(_) => "array",
+        serde_json::Value::Object(_) => "object",
+    }
+}
+
+/// Every key path of a document (`a.b[].c`) with the types it takes and a first example.
+fn key_paths(v: &serde_json::Value, path: &str, out: &mut std::collections::BTreeMap<String, (BTreeSet<&'static str>, String)>) {
+    if !path.is_empty() {
+        let e = out.entry(path.to_string()).or_default();
+        e.0.insert(json_type(v));
+        if e.1.is_empty() && !matches!(v, serde_json::Value::Null | serde_json::Value::Array(_) | serde_json::Value::Object(_)) {
+            let shown = v.to_string().replace('|', "\\|");
+            e.1 = if shown.chars().count() > 40 { format!("{}…", shown.chars().take(40).collect::<String>()) } else { shown };
+        }
+    }
+    match v {
+        serde_json::Value::Object(m) => m.iter().for_each(|(k, x)| key_paths(x, &if path.is_empty() { k.clone() } else { format!("{path}.{k}") }, out)),
+        serde_json::Value::Array(a) => a.iter().for_each(|x| key_paths(x, &format!("{path}[]"), out)),
+        _ => {}
+    }
+}
+
+/// The JSON reference: the key paths of each document the program prints.
+fn json_reference() -> String {
+    let dir = tmpdir("json-reference");
+    copy_dir(&root().join("examples"), &dir.join("examples"));
+    let traffic = std::fs::read_to_string(root().join("docs/src/guides/traffic.md")).unwrap();
+    let lp = blocks(&traffic).into_iter().find(|b| b.attr("file") == Some("loop.toml")).expect("the traffic page shows loop.toml");
+    std::fs::write(dir.join("loop.toml"), lp.lines.join("\n") + "\n").unwrap();
+    let mut md = String::from(
+        "# JSON documents\n\n<!-- Generated from the program's output by the test `docs::the_json_reference_is_the_program_s`; \
+         rerun it with SELFTRIG_BLESS=1 to rewrite this page. -->\n\nEvery key path of each JSON document the program prints \
+         (`a[].b`: the key `b` of each element of the array `a`), the types it takes and a first value, from the command shown. \
+         What the fields mean is on the page linked with each document.\n",
+    );
+    for (title, command, page) in JSON_DOCUMENTS {
+        let (_, out) = run(&format!("selftrig {command} 2>/dev/null"), &dir);
+        let doc: serde_json::Value = serde_json::from_str(&out).unwrap_or_else(|e| panic!("`selftrig {command}`: {e}"));
+        let mut keys = std::collections::BTreeMap::new();
+        key_paths(&doc, "", &mut keys);
+        md += &format!("\n## {title}\n\n`selftrig {command}` ([fields explained]({page}))\n\n| key | type | example |\n| --- | --- | --- |\n");
+        for (k, (types, example)) in keys {
+            md += &format!(
+                "| `{k}` | {} | {} |\n",
+                types.into_iter().collect::<Vec<_>>().join(" or "),
+                if example.is_empty() { String::new() } else { format!("`{example}`") }
+            );
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+    md
+}
+
+#[test]
+fn the_json_reference_is_the_program_s() {
+    let path = root().join("docs/src/reference/json.md");
+    let now = json_reference();
+    if std::env::var_os("SELFTRIG_BLESS").is_some() {
+        std::fs::write(&path, &now).unwrap();
+    }
+    let page = std::fs::read_to_string(&path).unwrap_or_default();
+    assert!(page == now, "docs/src/reference/json.md differs from the program's output: rerun this test with SELFTRIG_BLESS=1");
+}
+
 #[test]
 fn paths_are_read_from_text() {
     assert_eq!(
