@@ -444,7 +444,9 @@ fn key_paths(v: &serde_json::Value, path: &str, out: &mut std::collections::BTre
     if !path.is_empty() {
         let e = out.entry(path.to_string()).or_default();
         e.0.insert(json_type(v));
-        if e.1.is_empty() && !matches!(v, serde_json::Value::Null | serde_json::Value::Array(_) | serde_json::Value::Object(_)) {
+        // A time taken is shown as its type alone: it differs from run to run.
+        let timed = path.ends_with("seconds") || path.ends_with("time") || path.ends_with("elapsed");
+        if e.1.is_empty() && !timed && !matches!(v, serde_json::Value::Null | serde_json::Value::Array(_) | serde_json::Value::Object(_)) {
             let shown = v.to_string().replace('|', "\\|");
             e.1 = if shown.chars().count() > 40 { format!("{}…", shown.chars().take(40).collect::<String>()) } else { shown };
         }
