@@ -501,6 +501,23 @@ fn the_json_reference_is_the_program_s() {
 }
 
 #[test]
+fn the_paper_tables_are_reproduce_s() {
+    let dir = tmpdir("reproduce");
+    let o = bin().args(["reproduce", "--out"]).arg(dir.join("out")).output().unwrap();
+    assert!(o.status.success(), "selftrig reproduce: {}", String::from_utf8_lossy(&o.stderr));
+    for table in ["table1.md", "table2.md"] {
+        let now = std::fs::read_to_string(dir.join("out").join(table)).unwrap();
+        let path = root().join("docs/src/explanation").join(table);
+        if std::env::var_os("SELFTRIG_BLESS").is_some() {
+            std::fs::write(&path, &now).unwrap();
+        }
+        let page = std::fs::read_to_string(&path).unwrap_or_default();
+        assert!(page == now, "{} differs from `selftrig reproduce`'s {table}: rerun this test with SELFTRIG_BLESS=1", path.display());
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
 fn paths_are_read_from_text() {
     assert_eq!(
         paths_named("see `crates/selftrig/src/lib.rs`. And docs/src/SUMMARY.md, not github.com/docs/b or rust-fuzz/x"),
