@@ -105,12 +105,14 @@ pub struct RunArgs {
     pub scenario: PathBuf,
     #[command(flatten)]
     pub output: FormatArg,
-    /// Also write summary.csv and runs.csv into this directory (created and checked before
-    /// the runs; every file is written at the end, all or nothing).
+    /// Also write summary.csv, runs.csv, results.json and runs.jsonl (the runs as they end) into
+    /// this directory (created and checked before the runs; every file but runs.jsonl is
+    /// written at the end, all or nothing).
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
     /// With --out: replace the results of an earlier run in DIR (only the files `run` writes:
-    /// summary.csv, runs.csv, trajectory-*.csv, grid-*.csv); without it they are an error.
+    /// summary.csv, runs.csv, results.json, runs.jsonl, trajectory-*.csv, grid-*.csv, figure-*.svg and
+    /// figure-*.png); without it they are an error.
     #[arg(long, requires = "out")]
     pub force: bool,
     /// With --out, also write one CSV of sampling instants and sampled states per run
