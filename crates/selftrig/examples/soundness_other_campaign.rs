@@ -7,7 +7,7 @@
 //! ```
 //!
 //! Options: `--minutes M` (default 10), `--seed S` (default 1), `--verbose` (a line per case;
-//! without it, a line per case with a violation), `--case SEED --engine timing|lipschitz|delay`
+//! without it, a line per case with a violation), `--case SEED --engine timing|lipschitz|delay|traffic`
 //! (only that case, as a campaign prints it, with the reproducer of each violation). Every
 //! violation is printed with its shrunk scenario; the last lines are the summary per engine.
 //! Exits 1 when a violation was found.
@@ -53,8 +53,9 @@ fn one_case(case: &str, engine: &str) -> i32 {
         "timing" => Engine::Timing,
         "lipschitz" => Engine::Lipschitz,
         "delay" => Engine::Delay,
+        "traffic" => Engine::Traffic,
         other => {
-            eprintln!("soundness_other_campaign: --engine `{other}`: expected timing, lipschitz or delay");
+            eprintln!("soundness_other_campaign: --engine `{other}`: expected timing, lipschitz, delay or traffic");
             return 2;
         }
     };

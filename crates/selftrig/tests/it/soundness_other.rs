@@ -11,7 +11,10 @@
 //! - `design --d-max`'s `d_max`, on plants whose dynamics depend on the state through the
 //!   input alone (where Lemma 1's bound follows from `L` and `M1`): the tuned loop simulated
 //!   over a network delaying every packet by `d_max` and `0.9 d_max` keeps
-//!   `L |x_applied - x| <= delta` (slack `1e-6`) while its samples stay in the region.
+//!   `L |x_applied - x| <= delta` (slack `1e-6`) while its samples stay in the region;
+//! - `traffic --kind timing`: from sampled states of every cell with a window, under the
+//!   same environments, the next sample falls inside the window and in a cell the model
+//!   lists as a successor (within `1e-7 |x|`), unless the model says the cell may leave.
 //!
 //! Any violation fails the test with its (shrunk) scenario and witness. Print the figures
 //! with `cargo test -p selftrig --test it soundness_other:: -- --nocapture`.
@@ -23,7 +26,7 @@ use std::time::{Duration, Instant};
 
 use selftrig::sim::{Quiet, Simulator};
 use soundness_other::plant::Plant;
-use soundness_other::{drive, timing, Config, Engine, Finding};
+use soundness_other::{drive, timing, traffic, Config, Engine, Finding};
 
 /// The fixed seed of the suite's cases.
 const SEED: u64 = 7;
@@ -32,13 +35,13 @@ const SEED: u64 = 7;
 const SECONDS: f64 = 60.0;
 
 #[test]
-fn timing_tables_lipschitz_bounds_and_delays_hold_in_simulation() {
+fn timing_tables_lipschitz_bounds_delays_and_traffic_models_hold_in_simulation() {
     let cfg = Config::suite();
     let s = drive(SEED, SECONDS, &cfg, &|e, seed, t| {
         println!("{} case {seed}: {} claims, {} checks, {} violation(s), {:.2} s{}", e.name(), t.claims, t.checks, t.findings.len(), t.seconds, refusal(t));
     });
     println!("{s}");
-    for e in [Engine::Timing, Engine::Lipschitz, Engine::Delay] {
+    for e in [Engine::Timing, Engine::Lipschitz, Engine::Delay, Engine::Traffic] {
         let results = s.engines.get(&e).map_or(0, |t| t.results);
         assert!(results >= 2, "{}: only {results} cases gave a result to check: the generator no longer aims at checkable results", e.name());
     }
@@ -103,4 +106,31 @@ fn lemma_1_does_not_bound_a_plant_with_a_drift_and_design_says_so() {
     // Without the drift (`x' = u`) nothing is named.
     let free = Plant::scalar(&[(1.0, "u1")], &[(-1.0, "x1")], 1.0).problem(h, &[vec![1.0]], "").expect("the scenario");
     assert!(selftrig::design::drift_states(&free.model).is_empty());
+}
+
+/// The traffic engine finds what it hunts: on the scalar loop `x' = a x + u`, `u = -3 x`,
+/// `a` in `[0.5, 1.5]`, the Lebesgue rule `|x_k - x| <= 0.05` on `|x| <= 1`, the model as
+/// built passes, and the same model with every cell's successors removed, or with every
+/// window moved past its end, is contradicted by the simulator.
+#[test]
+fn the_traffic_engine_finds_a_removed_successor_and_a_moved_window() {
+    let mut plant = Plant::scalar(&[(1.0, "a*x1"), (1.0, "u1")], &[(-3.0, "x1")], 1.0);
+    plant.params.push(soundness_other::plant::Param { name: "a".into(), nominal: 1.0, actual: 1.0, range: [0.5, 1.5], time_varying: false });
+    let case = timing::TimingCase { plant, rule: timing::RuleSpec::Lebesgue(0.05), depth: 3, cap: 1.0 };
+    let (p, model) = traffic::model(&case).expect("a timing model");
+    let budget = Config::suite().traffic;
+    let stop = Instant::now() + Duration::from_secs(60);
+    let t = traffic::check_model(&case, &p, &model, &budget, 1, None, stop);
+    assert!(t.claims >= 4 && t.checks >= 40, "{} cells, {} checks", t.claims, t.checks);
+    none(&t.findings);
+    let mut cut = model.clone();
+    cut.transitions.iter_mut().for_each(|tr| tr.to.clear());
+    let found = traffic::check_model(&case, &p, &cut, &budget, 1, None, stop).findings;
+    assert!(found.iter().any(|f| f.violation.class.contains("no cell the model lists")), "{} findings", found.len());
+    let mut late = model.clone();
+    for c in &mut late.regions {
+        c.window = c.window.map(|[_, hi]| [2.0 * hi, 3.0 * hi]);
+    }
+    let found = traffic::check_model(&case, &p, &late, &budget, 1, None, stop).findings;
+    assert!(found.iter().any(|f| f.violation.class.contains("outside the cell's window")), "{} findings", found.len());
 }

@@ -156,6 +156,18 @@ impl Trial<'_> {
         }
     }
 
+    /// The first sample after `x_k` of an `event` strategy with `rule`, up to `horizon`: its
+    /// time and state (`None` when the run ends without one).
+    pub fn next_sample(&self, rule: &EventRule, xk: &[f64], horizon: f64) -> Option<(f64, Vec<f64>)> {
+        let dist = self.dist(horizon);
+        let set = settings(self.problem, horizon, self.atol, HOLD_STEPS);
+        let path = self.env.path(self.t_ref);
+        let sim = Simulator { system: &self.problem.model, disturbances: &dist, actual: &self.env.path[0].1, nominal: &self.problem.nominal, settings: &set };
+        let mut rec = SampleRecorder::default();
+        sim.run_monitored(&Strategy::Event(rule.clone()), xk, &mut rec, &Monitor { rule: None, parameter_path: &path });
+        rec.samples.get(1).cloned()
+    }
+
     /// The largest `|x_k - x| / allowed` of `rule` over one hold of `tau` from `x_k`, and its
     /// instant (the simulator's deviation monitor, on the dense output); `Err` when the run
     /// does not reach `tau`.

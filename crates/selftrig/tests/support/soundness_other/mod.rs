@@ -8,7 +8,9 @@
 //! - [`lipschitz`]: `design`'s rigorous `L` of Lemma 1 (and its factors) against sampled
 //!   difference quotients;
 //! - [`delay`]: `design --d-max`'s `d_max` against the loop simulated over a network with
-//!   that delay.
+//!   that delay;
+//! - [`traffic`]: `traffic --kind timing`'s windows and successor cells against the next
+//!   sample the simulator finds from sampled states of each cell.
 //!
 //! (The Lyapunov certificates of `selftrig-sos` are checked in that crate's tests, which
 //! need its `sos` feature.) [`campaign`] runs the engines in turn for a wall-clock budget,
@@ -25,6 +27,7 @@ pub mod report;
 pub mod rng;
 pub mod shrink;
 pub mod timing;
+pub mod traffic;
 
 pub use report::{Engine, Finding, Summary, Tally, Violation};
 
@@ -43,6 +46,7 @@ pub struct Config {
     pub timing: timing::Budget,
     pub lipschitz: lipschitz::Budget,
     pub delay: delay::Budget,
+    pub traffic: traffic::Budget,
     /// The share of the time kept for shrinking (at most this many seconds).
     pub shrink_share: f64,
     pub shrink_seconds: f64,
@@ -62,6 +66,7 @@ impl Config {
             timing: timing::Budget { envs_per_point: 4, random_points: 4 },
             lipschitz: lipschitz::Budget { pairs: 6000, segments: 150, climb: 300 },
             delay: delay::Budget { envs_per_point: 3 },
+            traffic: traffic::Budget { envs_per_point: 4, random_points: 4 },
             shrink_share: 0.15,
             shrink_seconds: 300.0,
             shrink_per_class: 2,
@@ -76,6 +81,7 @@ impl Config {
             timing: timing::Budget { envs_per_point: 2, random_points: 2 },
             lipschitz: lipschitz::Budget { pairs: 1500, segments: 40, climb: 100 },
             delay: delay::Budget { envs_per_point: 1 },
+            traffic: traffic::Budget { envs_per_point: 1, random_points: 1 },
             shrink_share: 0.25,
             shrink_seconds: 15.0,
             shrink_per_class: 1,
@@ -85,7 +91,7 @@ impl Config {
     }
 }
 
-const ENGINES: [Engine; 3] = [Engine::Timing, Engine::Lipschitz, Engine::Delay];
+const ENGINES: [Engine; 4] = [Engine::Timing, Engine::Lipschitz, Engine::Delay, Engine::Traffic];
 
 /// The seed of the `k`-th case of `engine` in a campaign of `seed`.
 pub fn case_seed(seed: u64, engine: Engine, k: u64) -> u64 {
@@ -100,6 +106,7 @@ pub fn run_case(engine: Engine, seed: u64, cfg: &Config, stop: Instant) -> Tally
         Engine::Timing => timing::check(&timing::generate(seed), &cfg.timing, seed, None, stop),
         Engine::Lipschitz => lipschitz::check(&lipschitz::generate(seed), &cfg.lipschitz, seed, None, stop),
         Engine::Delay => delay::check(&delay::generate(seed), &cfg.delay, seed, None, stop),
+        Engine::Traffic => traffic::check(&timing::generate(seed), &cfg.traffic, seed, None, stop),
     };
     for f in &mut t.findings {
         f.case_seed = seed;
@@ -114,7 +121,7 @@ pub fn drive(seed: u64, seconds: f64, cfg: &Config, progress: &(dyn Fn(Engine, u
     let start = Instant::now();
     let shrink = (seconds * cfg.shrink_share).min(cfg.shrink_seconds);
     let cases_end = start + Duration::from_secs_f64((seconds - shrink).max(0.0));
-    let state = Mutex::new((Summary { seed, ..Summary::default() }, [0u64; 3], [0.0f64; 3]));
+    let state = Mutex::new((Summary { seed, ..Summary::default() }, [0u64; ENGINES.len()], [0.0f64; ENGINES.len()]));
     std::thread::scope(|s| {
         for _ in 0..cfg.threads.max(1) {
             s.spawn(|| worker(seed, cfg, cases_end, &state, progress));
@@ -127,13 +134,13 @@ pub fn drive(seed: u64, seconds: f64, cfg: &Config, progress: &(dyn Fn(Engine, u
 }
 
 /// The summary so far, the cases started per engine and the seconds spent per engine.
-type State = Mutex<(Summary, [u64; 3], [f64; 3])>;
+type State = Mutex<(Summary, [u64; ENGINES.len()], [f64; ENGINES.len()])>;
 
 fn worker(seed: u64, cfg: &Config, end: Instant, state: &State, progress: &(dyn Fn(Engine, u64, &Tally) + Sync)) {
     while Instant::now() < end {
         let (engine, k) = {
             let mut g = state.lock().expect("the campaign's state");
-            let e = (0..3).min_by(|a, b| g.2[*a].total_cmp(&g.2[*b])).unwrap_or(0);
+            let e = (0..ENGINES.len()).min_by(|a, b| g.2[*a].total_cmp(&g.2[*b])).unwrap_or(0);
             g.1[e] += 1;
             // A case in progress counts a little, so that workers starting together take
             // different engines.

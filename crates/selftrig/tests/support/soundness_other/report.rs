@@ -13,6 +13,8 @@ pub enum Engine {
     Lipschitz,
     /// `design --d-max`'s `d_max`.
     Delay,
+    /// `traffic --kind timing`: the windows and the successors of each cell.
+    Traffic,
 }
 
 impl Engine {
@@ -21,6 +23,7 @@ impl Engine {
             Engine::Timing => "certify --timing",
             Engine::Lipschitz => "design L",
             Engine::Delay => "design --d-max d_max",
+            Engine::Traffic => "traffic --kind timing",
         }
     }
 }

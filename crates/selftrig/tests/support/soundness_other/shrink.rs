@@ -8,7 +8,7 @@ use std::time::Instant;
 
 use super::plant::Plant;
 use super::report::{Engine, Finding, Summary};
-use super::{delay, lipschitz, timing, Config};
+use super::{delay, lipschitz, timing, traffic, Config};
 
 /// Shrinks the first `cfg.shrink_per_class` findings of each class, until `deadline`.
 pub fn shrink_all(summary: &mut Summary, cfg: &Config, deadline: Instant) {
@@ -50,6 +50,9 @@ pub fn shrink(f: &Finding, cfg: &Config, deadline: Instant) -> Option<Finding> {
         ),
         Engine::Delay => {
             minimise(delay::generate(seed), |c| &c.plant, |c, p| c.plant = p, &|c| same(delay::check(c, &cfg.delay, seed, focus, deadline)), deadline)
+        }
+        Engine::Traffic => {
+            minimise(timing::generate(seed), |c| &c.plant, |c, p| c.plant = p, &|c| same(traffic::check(c, &cfg.traffic, seed, focus, deadline)), deadline)
         }
     };
     found.map(|g| Finding { case_seed: seed, shrunk: true, ..g })
