@@ -31,7 +31,7 @@ impl Homogeneous {
     /// `tau_star (1 + r^2)^(-alpha/2)`, `r = |x_k|`.
     #[inline]
     pub fn interval(&self, r: f64) -> f64 {
-        self.tau_star * libm::pow(1.0 + r * r, -0.5 * self.alpha)
+        crate::formula::homogeneous(self.tau_star, -0.5 * self.alpha, r)
     }
 
     /// `tau_star`.
@@ -81,11 +81,10 @@ impl IssGronwall {
     /// `fn_norm + W = 0` (an equilibrium of an exact model: the caller caps it).
     #[inline]
     pub fn interval(&self, r: f64, fn_norm: f64) -> f64 {
-        let den = (1.0 + self.c) * (fn_norm + self.w);
-        if den == 0.0 {
+        if (1.0 + self.c) * (fn_norm + self.w) == 0.0 {
             return f64::INFINITY;
         }
-        libm::log1p(self.l * self.c * r.abs() / den) / self.l
+        crate::formula::iss_gronwall([self.l, self.c, self.w], r.abs(), fn_norm)
     }
 
     /// `(L, c, W)`.

@@ -39,8 +39,9 @@ pub fn functional_interval(nu: [f64; 4]) -> Result<f64, SamplerError> {
     if den <= 0.0 {
         return Err(SamplerError::NotPositive { name: "nu2 + nu3", value: den });
     }
-    // Same arithmetic as `Universal::interval`, so both forms agree bit for bit.
-    Ok(libm::log1p(nu0 / den) * (1.0 / nu1))
+    // The same arithmetic as `Universal::interval` (both are `formula::hold`), so both forms
+    // agree bit for bit.
+    Ok(crate::formula::functional(nu))
 }
 
 /// State-dependent coefficients `r -> [nu0(r), nu1(r), nu2(r), nu3(r)]` of Theorems 2

@@ -18,7 +18,6 @@ pub struct Lebesgue {
     m2: f64,
     delta: f64,
     wbar: f64,
-    inv_l: f64,
     /// `M2 wbar`.
     offset: f64,
 }
@@ -37,7 +36,7 @@ impl Lebesgue {
         non_negative("m2", m2)?;
         positive("delta", delta)?;
         non_negative("wbar", wbar)?;
-        Ok(Self { l, m1, m2, delta, wbar, inv_l: 1.0 / l, offset: m2 * wbar })
+        Ok(Self { l, m1, m2, delta, wbar, offset: m2 * wbar })
     }
 
     /// The Lipschitz constant `L`.
@@ -72,11 +71,12 @@ impl Lebesgue {
     /// the caller must cap it with its own longest admissible interval.
     #[inline]
     pub fn interval(&self, r: f64) -> f64 {
-        let den = self.m1 * r.abs() + self.offset;
-        if den == 0.0 {
+        let r = r.abs();
+        if self.m1 * r + self.offset == 0.0 {
             return f64::INFINITY;
         }
-        libm::log1p(self.delta / den) * self.inv_l
+        // (7) is (9) with nu = (delta, L, M1, M2 wbar).
+        crate::formula::universal([self.delta, self.l, self.m1, self.offset], r)
     }
 
     /// The same sampler written as Theorem 1's, by matching coefficients:

@@ -33,7 +33,6 @@ use crate::error::{positive, SamplerError};
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Universal {
     nu: [f64; 4],
-    inv_nu1: f64,
 }
 
 impl Universal {
@@ -49,7 +48,7 @@ impl Universal {
         for (name, &value) in NAMES.iter().zip(nu.iter()) {
             positive(name, value)?;
         }
-        Ok(Self { nu, inv_nu1: 1.0 / nu[1] })
+        Ok(Self { nu })
     }
 
     /// The coefficients `[nu0, nu1, nu2, nu3]`.
@@ -68,8 +67,7 @@ impl Universal {
     /// result stays accurate when `s = nu0/(nu2 r + nu3)` is tiny.
     #[inline]
     pub fn interval(&self, r: f64) -> f64 {
-        let [nu0, _, nu2, nu3] = self.nu;
-        libm::log1p(nu0 / (nu2 * r.abs() + nu3)) * self.inv_nu1
+        crate::formula::universal(self.nu, r.abs())
     }
 
     /// The largest interval, reached at `x_k = 0` ((12)):

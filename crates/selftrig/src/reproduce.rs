@@ -503,10 +503,11 @@ pub fn reproduce(threads: Option<usize>, progress: &(dyn Fn() + Sync)) -> Result
     })
 }
 
-/// The fallback of the certified table: the proposed sampler of Table 1, `h(r)` of (9).
+/// The fallback of the certified table: the proposed sampler of Table 1, `h(r)` of (9), as
+/// expression text (`ln(1 + nu0/(nu2*r + nu3))/nu1`).
 fn certified_fallback() -> String {
-    let [nu0, nu1, nu2, nu3] = NU_TABLE1;
-    format!("ln(1 + {nu0:?}/({nu2:?}*r + {nu3:?}))/{nu1:?}")
+    use selftrig_sampler::Arith;
+    selftrig_sampler::formula::universal(NU_TABLE1.map(Text::constant), Text::atom("r")).text
 }
 
 /// The column's strategy block in `table1.toml` (its table is [`CERTIFIED_FILE`] beside it).
@@ -553,3 +554,92 @@ fn certified_outcome(r1: &[StrategyRuns], table: RegionTable, radius: f64) -> Ce
 
 /// Number of runs [`reproduce`] reports through its progress callback.
 pub const RUNS: u64 = (8 + 7) * 25;
+
+/// A formula as expression text (the scenario files' syntax), for
+/// [`selftrig_sampler::formula`]: the text with its precedence, so that an operand is put in
+/// parentheses only where the expression needs them.
+#[derive(Debug, Clone)]
+struct Text {
+    text: String,
+    /// 0: a sum, 1: a product or quotient, 2: a power, 3: an atom (a number, a name, a call).
+    level: u8,
+}
+
+impl Text {
+    fn atom(text: &str) -> Text {
+        Text { text: text.into(), level: 3 }
+    }
+
+    /// The text, in parentheses when its level is below `level`.
+    fn at(&self, level: u8) -> String {
+        if self.level < level {
+            format!("({})", self.text)
+        } else {
+            self.text.clone()
+        }
+    }
+
+    /// `self op rhs` at `level`, left-associative: the right operand needs a higher level.
+    fn binary(self, op: &str, rhs: Text, level: u8) -> Text {
+        Text { text: format!("{}{op}{}", self.at(level), rhs.at(level + 1)), level }
+    }
+}
+
+impl std::ops::Add for Text {
+    type Output = Text;
+    fn add(self, rhs: Text) -> Text {
+        self.binary(" + ", rhs, 0)
+    }
+}
+
+impl std::ops::Mul for Text {
+    type Output = Text;
+    fn mul(self, rhs: Text) -> Text {
+        self.binary("*", rhs, 1)
+    }
+}
+
+impl std::ops::Div for Text {
+    type Output = Text;
+    fn div(self, rhs: Text) -> Text {
+        self.binary("/", rhs, 1)
+    }
+}
+
+impl selftrig_sampler::Arith for Text {
+    /// The shortest text that reads back as `x` (negative numbers in parentheses).
+    fn constant(x: f64) -> Text {
+        let text = format!("{x:?}");
+        if x.is_sign_negative() {
+            Text::atom(&format!("({text})"))
+        } else {
+            Text::atom(&text)
+        }
+    }
+
+    fn ln_1p(self) -> Text {
+        Text::atom(&format!("ln(1 + {})", self.text))
+    }
+
+    fn div_rate(self, rate: Text) -> Text {
+        self / rate
+    }
+
+    fn sqr(self) -> Text {
+        Text { text: format!("{}^2", self.at(3)), level: 2 }
+    }
+
+    fn powf(self, p: Text) -> Text {
+        Text { text: format!("{}^{}", self.at(3), p.at(3)), level: 2 }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    /// The fallback's text is the one written before the formula was shared.
+    #[test]
+    fn certified_fallback_reads_as_before() {
+        let [nu0, nu1, nu2, nu3] = super::NU_TABLE1;
+        assert_eq!(super::certified_fallback(), format!("ln(1 + {nu0:?}/({nu2:?}*r + {nu3:?}))/{nu1:?}"));
+    }
+}

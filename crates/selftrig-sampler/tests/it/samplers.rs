@@ -228,3 +228,39 @@ fn lebesgue_rejects_bad_parameters() {
     // Zero is fine for m2 and wbar.
     assert!(Lebesgue::new(1.0, 1.0, 0.0, 1.0, 0.0).is_ok());
 }
+
+/// The samplers, now written once in `formula`, compute what their f64 code computed before,
+/// bit for bit (the simulator's outputs depend on these bits).
+#[test]
+fn samplers_keep_their_arithmetic_bit_for_bit() {
+    use selftrig_sampler::{Homogeneous, IssGronwall};
+    let nus = [[0.42, L, 10.0, 1e-6], [0.14, L, 3.3, 7.86], [0.3, 2.0, 1e-9, 0.1], [7.0, 0.3, 5.0, 1e3]];
+    let rs: [f64; 9] = [0.0, 1e-300, 1e-9, 0.37, 1.0, 2.5, 1e3, 1e150, -0.8];
+    for nu in nus {
+        let s = Universal::new(nu).unwrap();
+        let [nu0, nu1, nu2, nu3] = nu;
+        for r in rs {
+            let old = libm::log1p(nu0 / (nu2 * r.abs() + nu3)) * (1.0 / nu1);
+            assert_eq!(s.interval(r).to_bits(), old.to_bits(), "{nu:?} at {r}");
+            let f = [nu0, nu1, nu2 * r.abs(), nu3];
+            let old = libm::log1p(f[0] / (f[2] + f[3])) * (1.0 / f[1]);
+            assert_eq!(functional_interval(f).unwrap().to_bits(), old.to_bits(), "{f:?}");
+        }
+    }
+    let leb = Lebesgue::new(L, 2.414, 1.0, 2.8, 0.6).unwrap();
+    let h = Homogeneous::new(0.0051, 2.0).unwrap();
+    let g = IssGronwall::new(5.0, 0.079, 90.0).unwrap();
+    for r in rs {
+        let old = libm::log1p(2.8 / (2.414 * r.abs() + 1.0 * 0.6)) * (1.0 / L);
+        assert_eq!(leb.interval(r).to_bits(), old.to_bits(), "Lebesgue at {r}");
+        let old = 0.0051 * libm::pow(1.0 + r * r, -0.5 * 2.0);
+        assert_eq!(h.interval(r).to_bits(), old.to_bits(), "homogeneous at {r}");
+        for fnorm in [0.0, 3.0, 1e6] {
+            let old = libm::log1p(5.0 * 0.079 * r.abs() / ((1.0 + 0.079) * (fnorm + 90.0))) / 5.0;
+            assert_eq!(g.interval(r, fnorm).to_bits(), old.to_bits(), "ISS-Gronwall at {r}, {fnorm}");
+        }
+    }
+    let no_w = Lebesgue::new(L, 2.414, 1.0, 2.8, 0.0).unwrap();
+    assert_eq!(no_w.interval(0.0), f64::INFINITY);
+    assert_eq!(IssGronwall::new(5.0, 0.079, 0.0).unwrap().interval(0.0, 0.0), f64::INFINITY);
+}

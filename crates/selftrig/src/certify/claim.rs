@@ -2,8 +2,10 @@
 //! sampler can give a sample in the box, and the ratio measured / allowed over an enclosure.
 
 use selftrig_expr::Interval;
+use selftrig_sampler::formula;
 
 use super::field::{norm, Field};
+use super::rounded::{pt, Rounded};
 use crate::scenario::NamedStrategy;
 use crate::strategy::{EventRule, NuFn, SelfTrigger, Strategy};
 use crate::verify::{check_of, Check};
@@ -127,44 +129,50 @@ fn hold_range(s: &Strategy, field: &Field, x: &[Interval]) -> Result<Interval, S
     }
 }
 
-/// The interval of `h` over `|x_k|` in `r`, by the sampler's formula in interval arithmetic.
+/// The interval of `h` over `|x_k|` in `r`, by the sampler's formula
+/// ([`selftrig_sampler::formula`]) in interval arithmetic.
 fn self_triggered(t: &SelfTrigger, field: &Field, x: &[Interval], r: Interval) -> Result<Interval, String> {
-    let one = Interval::point(1.0);
-    let pt = Interval::point;
+    let r = Rounded(r);
     Ok(match t {
         // (9): (1/nu1) ln(1 + nu0/(nu2 r + nu3))
-        SelfTrigger::Universal(u) => {
-            let [nu0, nu1, nu2, nu3] = u.nu();
-            (one + pt(nu0) / (pt(nu2) * r + pt(nu3))).ln() / pt(nu1)
-        }
-        // Proposition 1: (1/L) ln(1 + delta/(M1 r + M2 wbar))
-        SelfTrigger::Lebesgue(l) => (one + pt(l.delta()) / (pt(l.m1()) * r + pt(l.m2()) * pt(l.wbar()))).ln() / pt(l.l()),
-        SelfTrigger::Homogeneous(h) => pt(h.tau_star()) * (one + r.sqr()).pow(pt(-0.5 * h.alpha())),
+        SelfTrigger::Universal(u) => formula::universal(u.nu().map(pt), r).0,
+        // (7): (1/L) ln(1 + delta/(M1 r + M2 wbar)), (9) with nu = (delta, L, M1, M2 wbar)
+        SelfTrigger::Lebesgue(l) => formula::universal([pt(l.delta()), pt(l.l()), pt(l.m1()), pt(l.m2()) * pt(l.wbar())], r).0,
+        SelfTrigger::Homogeneous(h) => formula::homogeneous(pt(h.tau_star()), pt(-0.5 * h.alpha()), r).0,
         SelfTrigger::IssGronwall(g) => {
             let (l, c, w) = g.constants();
-            let u = field.control(x);
-            let zero = vec![Interval::point(0.0); field.nw];
-            let args = field.args(x, &u, &zero, &field.nominal);
-            if let Some(why) = field.control_undefined(x).or_else(|| field.undefined(&args)) {
-                return Err(format!("the sampler's |f(x_k, kappa(x_k), 0, eta)| cannot be bounded: {why}"));
-            }
-            let fnorm = norm(&field.eval(&args));
-            (one + pt(l) * pt(c) * r / ((one + pt(c)) * (fnorm + pt(w)))).ln() / pt(l)
+            let fnorm = nominal_field_norm(field, x)?;
+            formula::iss_gronwall([pt(l), pt(c), pt(w)], r, Rounded(fnorm)).0
         }
-        SelfTrigger::Functional { nu, .. } => {
-            let mut z = vec![r];
-            z.extend_from_slice(&field.nominal);
-            let undefined = nu.iter().enumerate().find_map(|(i, f)| match f {
-                NuFn::Expr(p) => p.undefined_on(&z).map(|u| (i, u)),
-                NuFn::Table(_) => None,
-            });
-            if let Some((i, u)) = undefined {
-                return Err(format!("nu{i}(r) is not defined for |x_k| in {r}: {u}"));
-            }
-            let v: Vec<Interval> = nu.iter().map(|p| p.eval_interval(&z)).collect();
-            (one + v[0] / (v[2] + v[3])).ln() / v[1]
-        }
+        // (14), (16): (1/nu1(r)) ln(1 + nu0(r)/(nu2(r) + nu3(r)))
+        SelfTrigger::Functional { nu, .. } => formula::functional(nu_functions(nu, field, r.0)?.map(Rounded)).0,
         SelfTrigger::Isochronous(_) => return Err("certify cannot bound the isochronous sampler's intervals".into()),
         SelfTrigger::RegionTable(_) => return Err("a region table's intervals are certified where they are made (`certify --timing`)".into()),
     })
+}
+
+/// `|f(x_k, kappa(x_k), 0, eta)|` over the box `x`, at the nominal parameters (the
+/// [`IssGronwall`](selftrig_sampler::IssGronwall) sampler's `fn_norm`).
+fn nominal_field_norm(field: &Field, x: &[Interval]) -> Result<Interval, String> {
+    let u = field.control(x);
+    let zero = vec![Interval::point(0.0); field.nw];
+    let args = field.args(x, &u, &zero, &field.nominal);
+    if let Some(why) = field.control_undefined(x).or_else(|| field.undefined(&args)) {
+        return Err(format!("the sampler's |f(x_k, kappa(x_k), 0, eta)| cannot be bounded: {why}"));
+    }
+    Ok(norm(&field.eval(&args)))
+}
+
+/// The enclosures of `nu0(r)` .. `nu3(r)` over `r` (at the nominal parameters).
+fn nu_functions(nu: &[NuFn; 4], field: &Field, r: Interval) -> Result<[Interval; 4], String> {
+    let mut z = vec![r];
+    z.extend_from_slice(&field.nominal);
+    let undefined = nu.iter().enumerate().find_map(|(i, f)| match f {
+        NuFn::Expr(p) => p.undefined_on(&z).map(|u| (i, u)),
+        NuFn::Table(_) => None,
+    });
+    if let Some((i, u)) = undefined {
+        return Err(format!("nu{i}(r) is not defined for |x_k| in {r}: {u}"));
+    }
+    Ok(core::array::from_fn(|i| nu[i].eval_interval(&z)))
 }

@@ -35,6 +35,7 @@ pub mod network;
 pub mod origin;
 pub mod reach;
 mod render;
+pub mod rounded;
 pub mod timing;
 pub mod witness;
 

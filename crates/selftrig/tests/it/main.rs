@@ -28,6 +28,7 @@ mod proof_features_design;
 mod proof_models;
 mod props_scenarios;
 mod region_table;
+mod sampler_formulas;
 mod scenario_semantics;
 mod scenario_tools_limits;
 mod shards_merge;
