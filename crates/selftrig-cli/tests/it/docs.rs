@@ -393,15 +393,20 @@ fn cli_reference() -> String {
     md
 }
 
+/// Asserts that the page `path` (from the repository's root) is `now`, what the program gives;
+/// with `SELFTRIG_BLESS` set, writes it first.
+fn generated(path: &str, now: &str) {
+    let file = root().join(path);
+    if std::env::var_os("SELFTRIG_BLESS").is_some() {
+        std::fs::write(&file, now).unwrap();
+    }
+    let page = std::fs::read_to_string(&file).unwrap_or_default();
+    assert!(page == now, "{path} differs from what the program gives: rerun this test with SELFTRIG_BLESS=1");
+}
+
 #[test]
 fn the_cli_reference_is_clap_s() {
-    let path = root().join("docs/src/reference/cli.md");
-    let now = cli_reference();
-    if std::env::var_os("SELFTRIG_BLESS").is_some() {
-        std::fs::write(&path, &now).unwrap();
-    }
-    let page = std::fs::read_to_string(&path).unwrap_or_default();
-    assert!(page == now, "docs/src/reference/cli.md differs from the program's help: rerun this test with SELFTRIG_BLESS=1");
+    generated("docs/src/reference/cli.md", &cli_reference());
 }
 
 /// The documents the JSON reference lists: a title, the command (run in a directory holding
@@ -491,13 +496,7 @@ fn json_reference() -> String {
 
 #[test]
 fn the_json_reference_is_the_program_s() {
-    let path = root().join("docs/src/reference/json.md");
-    let now = json_reference();
-    if std::env::var_os("SELFTRIG_BLESS").is_some() {
-        std::fs::write(&path, &now).unwrap();
-    }
-    let page = std::fs::read_to_string(&path).unwrap_or_default();
-    assert!(page == now, "docs/src/reference/json.md differs from the program's output: rerun this test with SELFTRIG_BLESS=1");
+    generated("docs/src/reference/json.md", &json_reference());
 }
 
 #[test]
@@ -506,13 +505,7 @@ fn the_paper_tables_are_reproduce_s() {
     let o = bin().args(["reproduce", "--out"]).arg(dir.join("out")).output().unwrap();
     assert!(o.status.success(), "selftrig reproduce: {}", String::from_utf8_lossy(&o.stderr));
     for table in ["table1.md", "table2.md"] {
-        let now = std::fs::read_to_string(dir.join("out").join(table)).unwrap();
-        let path = root().join("docs/src/explanation").join(table);
-        if std::env::var_os("SELFTRIG_BLESS").is_some() {
-            std::fs::write(&path, &now).unwrap();
-        }
-        let page = std::fs::read_to_string(&path).unwrap_or_default();
-        assert!(page == now, "{} differs from `selftrig reproduce`'s {table}: rerun this test with SELFTRIG_BLESS=1", path.display());
+        generated(&format!("docs/src/explanation/{table}"), &std::fs::read_to_string(dir.join("out").join(table)).unwrap());
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
