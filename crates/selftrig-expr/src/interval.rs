@@ -9,9 +9,9 @@ use std::ops::{Add, Div, Mul, Neg, Sub};
 /// `sqrt`, which IEEE 754 rounds correctly, are widened by one ulp.
 pub const TRANSCENDENTAL_ULPS: u32 = 4;
 
-/// The next representable `f64` above `x` (`f64::next_up`, which needs Rust
-/// 1.86, re-implemented for the workspace's MSRV). NaN and `+inf` map to
-/// themselves.
+/// The next representable `f64` above `x` (as `f64::next_up`, written here when the
+/// workspace still declared Rust 1.81; the proofs' outward rounding rests on it). NaN and
+/// `+inf` map to themselves.
 #[inline]
 pub(crate) fn next_up(x: f64) -> f64 {
     if x.is_nan() || x == f64::INFINITY {
@@ -399,7 +399,7 @@ impl Interval {
         if n == 0 {
             return Interval::point(1.0);
         }
-        if n % 2 == 0 {
+        if n.is_multiple_of(2) {
             Interval { lo: pow_dir(self.mig(), n, false), hi: pow_dir(self.mag(), n, true) }
         } else {
             let odd = |x: f64, up: bool| {

@@ -243,7 +243,7 @@ fn validate(radius: f64, degree: u32, opts: &Options) -> Result<(), SosError> {
     if !(radius.is_finite() && radius > 0.0) {
         return Err(SosError::Radius { radius });
     }
-    if degree < 2 || degree % 2 != 0 {
+    if degree < 2 || !degree.is_multiple_of(2) {
         return Err(SosError::Degree { degree });
     }
     if !(opts.decay.is_finite() && opts.decay > 0.0) {

@@ -141,7 +141,7 @@ impl PolySystem {
     /// The Jacobian `A = df/dx` at `x = 0` for the parameters `eta`.
     pub fn linearisation(&self, eta: &[f64]) -> Matrix {
         let mut z = eta.to_vec();
-        z.extend(std::iter::repeat(0.0).take(self.n));
+        z.extend(std::iter::repeat_n(0.0, self.n));
         self.field.iter().map(|f| (0..self.n).map(|j| f.derivative(self.np + j).eval(&z)).collect()).collect()
     }
 

@@ -234,7 +234,7 @@ fn inner_sqr(a: &[Interval], k: usize) -> Interval {
         s = s + mul(a[j], a[k - j]);
     }
     s = scale(s, 2.0);
-    if k % 2 == 0 {
+    if k.is_multiple_of(2) {
         s = s + a[k / 2].sqr();
     }
     s

@@ -46,7 +46,7 @@ const TAN: [(f64, f64); 8] =
     [(1.0, 1.0), (1.0, 3.0), (2.0, 15.0), (17.0, 315.0), (62.0, 2835.0), (1382.0, 155925.0), (21844.0, 6081075.0), (929569.0, 638512875.0)];
 
 fn tan_coef(j: usize) -> f64 {
-    if j % 2 == 0 {
+    if j.is_multiple_of(2) {
         0.0
     } else {
         TAN[j / 2].0 / TAN[j / 2].1
@@ -62,8 +62,8 @@ fn closed_forms(order: usize) -> Vec<(&'static str, Taylor, Vec<f64>)> {
     let one_minus_t = &one - &t;
     let js = 0..=order;
     let odd = |j: usize, f: &dyn Fn(usize) -> f64| if j % 2 == 1 { f(j) } else { 0.0 };
-    let even = |j: usize, f: &dyn Fn(usize) -> f64| if j % 2 == 0 { f(j) } else { 0.0 };
-    let alt = |j: usize| if (j / 2) % 2 == 0 { 1.0 } else { -1.0 };
+    let even = |j: usize, f: &dyn Fn(usize) -> f64| if j.is_multiple_of(2) { f(j) } else { 0.0 };
+    let alt = |j: usize| if (j / 2).is_multiple_of(2) { 1.0 } else { -1.0 };
     let ln1p = |j: usize| if j == 0 { 0.0 } else { -(-1f64).powi(j as i32) / j as f64 };
     vec![
         ("exp(t)", t.exp(), js.clone().map(|j| 1.0 / fact(j)).collect()),
@@ -94,7 +94,7 @@ fn closed_forms(order: usize) -> Vec<(&'static str, Taylor, Vec<f64>)> {
 
 /// `asin` coefficients: `(2n)! / (4^n (n!)^2 (2n + 1))` at `j = 2n + 1`.
 fn asin_coef(j: usize) -> f64 {
-    if j % 2 == 0 {
+    if j.is_multiple_of(2) {
         return 0.0;
     }
     let n = j / 2;
