@@ -79,17 +79,17 @@ fn a_second_writer_is_refused_at_once() {
         ok(&a);
         let out = root.join(format!("out-{tag}"));
         args.push("--resume");
-        let first = slow_run(&f, &out, &args, 40);
+        let mut first = slow_run(&f, &out, &args, 40);
         wait_for(&out.join("runs.jsonl"));
         for extra in [vec!["--resume"], vec!["--force"]] {
-            let t0 = Instant::now();
             let mut c = bin();
             c.arg("run").arg(&f).arg("--out").arg(&out).args(shard.map_or(vec![], |s| vec!["--shard", s])).args(&extra).arg("--quiet");
             let o = c.output().unwrap();
             let err = stderr(&o);
             assert_eq!(o.status.code(), Some(1), "{tag} {extra:?}: {err}");
             assert!(err.contains("is being written by another selftrig") && err.contains(&format!("PID {}", first.id())), "{tag}: {err}");
-            assert!(t0.elapsed() < Duration::from_secs(5), "{tag}: refused only after {:?}", t0.elapsed());
+            // At once: refused while the first writer still runs, not after waiting for its lock.
+            assert!(first.try_wait().unwrap().is_none(), "{tag} {extra:?}: refused only after the first run ended");
         }
         if shard.is_none() {
             let o = merge(std::slice::from_ref(&reference), &out, &[]);

@@ -102,9 +102,7 @@ fn deepest_accepted_trees_pass_every_algorithm() {
         }),
     ];
     for (name, src) in shapes {
-        let t0 = std::time::Instant::now();
         let value = on_small_stack(move || every_pass(&src));
-        eprintln!("{name}: {:?}", t0.elapsed());
         // Spot checks of values the chains have in closed form.
         match name {
             "sum" => assert_eq!(value, 0.5 * MAX_DEPTH as f64, "{name}"),

@@ -115,9 +115,8 @@ fn rigid_body_radius_5() {
     let text = selftrig::examples::example("rigid-body").unwrap();
     let model = selftrig::scenario::from_str(text, "t").unwrap().model;
     for degree in [2, 4] {
-        let t0 = std::time::Instant::now();
+        // Its time is measured by `cargo bench -p selftrig-sos --features sos --bench lyapunov`.
         let r = lyapunov(&model, 5.0, degree, &Options::default());
-        println!("degree {degree}: {:.3} s", t0.elapsed().as_secs_f64());
         match r {
             Ok(cert) => {
                 println!("{}", to_text(&cert, 5));

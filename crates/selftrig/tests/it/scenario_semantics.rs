@@ -5,7 +5,6 @@
 
 use crate::support;
 use selftrig::scenario::{from_str, ScenarioError, DEFAULT_MAX_INITIAL_CONDITIONS, MAX_INITIAL_CONDITIONS, MAX_PARAMETERS, MAX_STRATEGIES};
-use std::time::{Duration, Instant};
 use support::{problem, refusal};
 
 const BASE: &str = r#"name = "t"
@@ -133,23 +132,22 @@ fn invalid_names_get_an_accurate_message() {
 
 // ------------------------------------------------------------------- sizes
 
-/// Converts `text` on a thread and fails the test if it takes longer than `budget`.
-fn timed(text: String, budget: Duration) -> Result<(), ScenarioError> {
-    let t0 = Instant::now();
-    let r = std::thread::spawn(move || from_str(&text, "t.toml").map(|_| ())).join().unwrap();
-    assert!(t0.elapsed() < budget, "took {:?}", t0.elapsed());
-    r
+/// Converts `text`. That a count is refused before any point is made is checked by the work it
+/// would take otherwise: 10^12 points of the ball, 10^9 of the sphere (tens of gigabytes), so
+/// a conversion that made them first would run out of memory instead of returning the refusal
+/// the tests assert.
+fn convert(text: &str) -> Result<(), ScenarioError> {
+    from_str(text, "t.toml").map(|_| ())
 }
 
 #[test]
 fn huge_counts_are_refused_before_any_point_is_made() {
-    let s = Duration::from_secs(2);
     for (set, key) in [
         ("ball = { radius = 1.0, count = 1000000000000 }", "initial_conditions.ball.count"),
         ("sphere = { radius = 1.0, count = 1000000000 }", "initial_conditions.sphere.count"),
     ] {
         let text = BASE.replace("points = [[1.0, 0.0]]", set) + "[[strategy]]\nkind = \"continuous\"\n";
-        let e = timed(text.clone(), s).unwrap_err();
+        let e = convert(&text).unwrap_err();
         assert_eq!(e.key, key, "{e}");
         assert_eq!(e.position.map(|p| p.0), Some(line_of(&text, "count =")));
         assert!(e.message.contains(&format!("more than the limit of {DEFAULT_MAX_INITIAL_CONDITIONS}")) && e.message.contains("max_count"), "{e}");
@@ -158,7 +156,7 @@ fn huge_counts_are_refused_before_any_point_is_made() {
     let text = BASE
         .replace("points = [[1.0, 0.0]]", "points = [[1.0, 0.0]]\nmax_count = 10\nsphere = { radius = 1.0, count = 5 }\nball = { radius = 1.0, count = 5 }")
         + "[[strategy]]\nkind = \"continuous\"\n";
-    let e = timed(text, s).unwrap_err();
+    let e = convert(&text).unwrap_err();
     assert_eq!(e.key, "initial_conditions.ball.count", "{e}");
     assert!(e.message.starts_with("11 initial conditions in all, more than the limit of 10"), "{e}");
     // max_count raises the limit, up to MAX_INITIAL_CONDITIONS.
