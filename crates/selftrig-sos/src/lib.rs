@@ -5,6 +5,7 @@
 //! - [`poly`]: the workspace's polynomial type [`selftrig_expr::Poly`] (and its one rule for
 //!   what is polynomial) with monomial bases and certificate text (no solver needed);
 //! - [`system`]: the polynomial closed loop of a [`selftrig::model::Model`];
+//! - [`flow`]: the flow of `selftrig lyapunov` and Python's `Scenario.lyapunov`;
 //! - [`certificate`]: certificates, their independent sample check, text and JSON;
 //! - [`linalg`]: Jacobi eigenvalues, Gaussian elimination, Hurwitz test;
 //! - [`exact`] and [`gram`]: tight interval arithmetic and the rigorous part of the proofs
@@ -16,6 +17,7 @@
 
 pub mod certificate;
 pub mod exact;
+pub mod flow;
 pub mod gram;
 #[cfg(feature = "sos")]
 pub mod inequalities;
