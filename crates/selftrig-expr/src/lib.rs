@@ -93,5 +93,5 @@ pub use interval::{Interval, TRANSCENDENTAL_ULPS};
 pub use jumps::{Jump, JumpKind, JumpSite, Jumps};
 pub use parser::{is_identifier, parse, MAX_DEPTH, MAX_NESTING};
 pub use poly::{Exponents, Poly, PolyError, CANCEL, MAX_DEGREE, MAX_EXPONENT, MAX_PRODUCTS};
-pub use program::{compile, first_undefined, Program, ProgramSet, Undefined, UndefinedKind};
+pub use program::{compile, first_undefined, Linear, Operand, Program, ProgramSet, Step, Undefined, UndefinedKind};
 pub use taylor::{ode_taylor, OdeTaylor, Taylor, TaylorError, TaylorProgram, MAX_ORDER};

@@ -1,6 +1,7 @@
 //! Compilation of an [`Ast`] to a flat tape, and its evaluation.
 
 mod domain;
+mod linear;
 mod point;
 
 use std::f64::consts::PI;
@@ -12,6 +13,7 @@ use crate::interval::{next_up, powi_f64, Interval};
 use point::PointOp;
 
 pub use domain::{first_undefined, Undefined, UndefinedKind};
+pub use linear::{Linear, Operand, Step};
 
 /// Unary functions on the top of the stack.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
