@@ -14,12 +14,14 @@
 //!   searches ([`sim::bernstein`]), settings, statuses and observers;
 //! - [`scenario`]: TOML scenario files, validated into a [`Problem`](scenario::Problem);
 //! - [`batch`]: many runs in parallel, deterministic whatever the thread count;
+//! - [`codegen`]: the controller and a sampler as C or `no_std` Rust for a microcontroller;
 //! - [`report`]: tables, JSON and CSV;
 //! - [`design`]: constants of the theorems ([`design::lipschitz`]: `L` of Lemma 1), `verify`,
 //!   and [`reproduce`] (the paper's Section 6).
 
 pub mod batch;
 pub mod certify;
+pub mod codegen;
 pub mod design;
 pub mod examples;
 pub mod linalg;

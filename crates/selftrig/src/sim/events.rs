@@ -77,24 +77,8 @@ impl<'a> EventWatch<'a> {
     /// for the sample `xk`, `g(x, x_k) > 0` (NaN does not fire). The same scaled forms as the
     /// event search: for `c > 1` and `delta > 1` divided by `c^2`, `delta^2`.
     pub(crate) fn fires_at(&mut self, x: &[f64], xk: &[f64]) -> bool {
-        let e2: f64 = xk.iter().zip(x).map(|(a, b)| (a - b) * (a - b)).sum();
-        let g = match (self.rule, self.custom.as_mut()) {
-            // |x_k - x|^2 - c^2 |x|^2.
-            (EventRule::Relative { c }, _) => {
-                let x2: f64 = x.iter().map(|v| v * v).sum();
-                if *c > 1.0 {
-                    e2 * ((1.0 / c) * (1.0 / c)) - x2
-                } else {
-                    e2 - c * c * x2
-                }
-            }
-            // |x_k - x|^2 - delta^2.
-            (EventRule::Lebesgue { delta }, _) if *delta > 1.0 => e2 * ((1.0 / delta) * (1.0 / delta)) - 1.0,
-            (EventRule::Lebesgue { delta }, _) => e2 - delta * delta,
-            (EventRule::Custom { .. }, ce) => ce.expect("custom event state").value_at(x, xk),
-            // z' Q z / max |Q_ij|, z = [x; x_k].
-            (EventRule::Quadratic(q), _) => q.value(x, xk),
-        };
+        let (rule, custom) = (self.rule, self.custom.as_mut());
+        let g = rule.check_value(x, xk, || custom.expect("custom event state").value_at(x, xk));
         g > 0.0
     }
 

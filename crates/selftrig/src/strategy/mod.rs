@@ -435,6 +435,40 @@ impl SelfTrigger {
 }
 
 impl EventRule {
+    /// `g(x, x_k)` as a periodic check (PETC) evaluates it, and the code `selftrig codegen`
+    /// writes: the scaled forms (for `c > 1` and `delta > 1` divided by `c^2`, `delta^2`, the
+    /// same sign without overflow), sums of squares in state order; `custom` gives a custom
+    /// rule's `gamma(x, x_k)`.
+    pub fn check_value(&self, x: &[f64], xk: &[f64], custom: impl FnOnce() -> f64) -> f64 {
+        let e2: f64 = xk.iter().zip(x).map(|(a, b)| (a - b) * (a - b)).sum();
+        match self {
+            // |x_k - x|^2 - c^2 |x|^2.
+            EventRule::Relative { c } => {
+                let x2: f64 = x.iter().map(|v| v * v).sum();
+                if *c > 1.0 {
+                    e2 * ((1.0 / c) * (1.0 / c)) - x2
+                } else {
+                    e2 - c * c * x2
+                }
+            }
+            // |x_k - x|^2 - delta^2.
+            EventRule::Lebesgue { delta } if *delta > 1.0 => e2 * ((1.0 / delta) * (1.0 / delta)) - 1.0,
+            EventRule::Lebesgue { delta } => e2 - delta * delta,
+            EventRule::Custom { .. } => custom(),
+            // z' Q z / max |Q_ij|, z = [x; x_k].
+            EventRule::Quadratic(q) => q.value(x, xk),
+        }
+    }
+
+    /// [`EventRule::check_value`] with a custom rule's `gamma` evaluated at
+    /// `[x | x_k | nominal]` (allocates; the simulator keeps its own buffer).
+    pub fn value_at(&self, x: &[f64], xk: &[f64], nominal: &[f64]) -> f64 {
+        self.check_value(x, xk, || match self {
+            EventRule::Custom { gamma, .. } => gamma.eval(&[x, xk, nominal].concat()),
+            _ => f64::NAN,
+        })
+    }
+
     /// A one-line description.
     pub fn describe(&self) -> String {
         match self {

@@ -589,6 +589,11 @@ impl RegionTrigger {
         self.claim.as_ref()
     }
 
+    /// The fallback formula, over `[r | nominal parameters]`.
+    pub fn fallback(&self) -> &Program {
+        &self.fallback
+    }
+
     /// The fallback's text.
     pub fn fallback_source(&self) -> &str {
         &self.fallback_source
