@@ -147,6 +147,59 @@ pub struct RunArgs {
     pub resume: bool,
 }
 
+/// The language of `codegen`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum LangArg {
+    /// C99: DIR/PREFIX.h and DIR/PREFIX.c.
+    C,
+    /// A no_std Rust crate depending on libm only: DIR/Cargo.toml and DIR/lib.rs.
+    Rust,
+}
+
+/// The precision of `codegen`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum PrecisionArg {
+    /// double / f64: the library's operations, in its order.
+    Double,
+    /// float / f32, with its error against double measured at random states.
+    Single,
+}
+
+/// `--lang`, `--prefix`, `--precision`: the code `codegen` writes.
+#[derive(Debug, Clone, Args)]
+pub struct CodeTarget {
+    /// The language.
+    #[arg(long, value_enum)]
+    pub lang: LangArg,
+    /// The prefix of every C name (PREFIX_control, PREFIX_H, ...) and of the files; the
+    /// crate's name in Rust.
+    #[arg(long, default_value = "st")]
+    pub prefix: String,
+    /// The floating-point type of the code.
+    #[arg(long, value_enum, default_value_t = PrecisionArg::Double)]
+    pub precision: PrecisionArg,
+}
+
+/// The options of `codegen`.
+#[derive(Debug, Args)]
+pub struct CodegenArgs {
+    /// The scenario file (TOML).
+    pub scenario: PathBuf,
+    /// The strategy whose sampler (or rule) is written.
+    #[arg(long, value_name = "NAME")]
+    pub strategy: String,
+    #[command(flatten)]
+    pub target: CodeTarget,
+    /// A certificate (`selftrig certify --format json`) whose claim and region the files'
+    /// header states (and whose region the single-precision error is measured on).
+    #[arg(long, value_name = "FILE")]
+    pub certificate: Option<PathBuf>,
+    /// The directory of the files (created; files of the same names are replaced, all or
+    /// nothing).
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+}
+
 /// The subcommands.
 #[derive(Debug, Subcommand)]
 pub enum Command {
@@ -378,6 +431,11 @@ pub enum Command {
         #[arg(long, value_name = "FILE")]
         out: Option<PathBuf>,
     },
+    /// Write the controller and a strategy's sampler (or the rule a processor checks) as code
+    /// for a microcontroller: C99 or a no_std Rust crate, computing the library's values.
+    /// Refuses the kinds that need the model online (continuous, model-prediction,
+    /// isochronous, iss-gronwall).
+    Codegen(CodegenArgs),
     /// Validate a scenario file and say what it holds.
     Check {
         /// The scenario file (TOML).

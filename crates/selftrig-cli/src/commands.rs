@@ -23,6 +23,7 @@ use std::sync::Mutex;
 pub fn dispatch(cmd: Command) -> Result<(), CliError> {
     match cmd {
         Command::Run(a) => run(&a),
+        Command::Codegen(a) => crate::codegen_cmd::codegen(&a),
         Command::Merge { shards, out, output, force } => merge(&shards, &out, output.format, force),
         Command::Plot { dir, out, figure_runs } => crate::plot_cmd::plot(&dir, out.as_deref(), figure_runs as usize),
         Command::Example { name } => example_cmd(name),

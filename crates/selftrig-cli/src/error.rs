@@ -62,6 +62,20 @@ pub enum CliError {
         /// Why.
         source: selftrig::traffic::TrafficError,
     },
+    /// `codegen` writes nothing for the scenario `path`.
+    Codegen {
+        /// The scenario file.
+        path: PathBuf,
+        /// Why.
+        source: selftrig::codegen::CodegenError,
+    },
+    /// `codegen --certificate FILE` could not be read.
+    CertificateFile {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        source: std::io::Error,
+    },
     /// `traffic --out FILE` could not be written.
     TrafficOut(String),
     /// `traffic` built a model with undecided regions or transitions (already written).
@@ -166,6 +180,8 @@ impl CliError {
                 format!("{}: --depth must be 1 to {}, got {d}", path.display(), selftrig::traffic::MAX_DEPTH)
             }
             CliError::Traffic { path, source } => format!("{}: {source}", path.display()),
+            CliError::Codegen { path, source } => format!("{}: {source}", path.display()),
+            CliError::CertificateFile { path, source } => format!("cannot read the certificate {}: {source}", path.display()),
             CliError::Undecided(n) => format!("{n} regions, cells or transitions are undecided (listed in the model)"),
             CliError::Batch(e) => e.to_string(),
             CliError::Reproduce(e) => e.to_string(),

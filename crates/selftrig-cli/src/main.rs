@@ -2,6 +2,7 @@
 
 mod args;
 mod certify_cmd;
+mod codegen_cmd;
 mod commands;
 mod design_cmds;
 mod error;

@@ -6,6 +6,7 @@ mod support;
 
 mod certify;
 mod cli;
+mod codegen;
 mod delay;
 mod docs;
 mod fault_injection;

@@ -6,6 +6,8 @@
 //! may be used by no test of a build (feature-gated ones), hence `dead_code` allowed.
 #![allow(dead_code)]
 
+pub mod codegen;
+
 use std::ffi::OsStr;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output};
