@@ -30,11 +30,21 @@ fn main() {
     let exe = build_c(&dir.join("c"), &cases, Precision::Double);
     let ins = inputs(&cases, per, seed ^ 1);
     let out = run(&exe, &ins, Precision::Double);
-    let worst = ins.iter().zip(&out).map(|(i, o)| check_double(&cases[i.case], i, o, false)).max().unwrap_or(0);
+    let mut hist = [0usize; 3];
+    for (i, o) in ins.iter().zip(&out) {
+        let c = &cases[i.case];
+        let u = check_double(c, i, o, false) as usize;
+        if c.shape() == Shape::Sampler && interval_tol(c, false) != Tol::Bits {
+            hist[u.min(2)] += 1;
+        }
+    }
     println!(
-        "C double: {} states over {} cases, inputs, rules and lookups to the last bit, intervals through log1p/pow within {worst} ulps",
+        "C double: {} states over {} cases, inputs, rules and lookups to the last bit; intervals through log1p/pow: {} equal, {} at 1 ulp, {} at 2 ulps",
         ins.len(),
-        cases.len()
+        cases.len(),
+        hist[0],
+        hist[1],
+        hist[2]
     );
     let exe = build_c(&dir.join("s"), &cases, Precision::Single);
     let out = run(&exe, &ins, Precision::Single);
@@ -58,10 +68,18 @@ fn main() {
     let per = states.div_ceil(rust.len());
     let exe = build_rust(&dir.join("rust"), &rust, Precision::Double, &dir.join("target"));
     let ins = inputs(&rust, per, seed ^ 2);
+    let mut largest = 0.0_f64;
     for (i, o) in ins.iter().zip(run(&exe, &ins, Precision::Double)) {
-        check_double(&rust[i.case], i, &o, true);
+        let c = &rust[i.case];
+        check_double(c, i, &o, true);
+        let want = c.reference(&i.x, &i.xk);
+        for (w, g) in want.iter().zip(&o.0) {
+            if w.is_finite() && g.is_finite() {
+                largest = largest.max((w - g).abs() / (1.0 + w.abs()));
+            }
+        }
     }
-    println!("Rust double: {} states over {} cases, within the test's tolerances", ins.len(), rust.len());
+    println!("Rust double: {} states over {} cases, largest |libm - glibc| / (1 + |value|) = {largest:.2e}", ins.len(), rust.len());
     println!("{:.1} s", start.elapsed().as_secs_f64());
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -452,7 +452,7 @@ pub const LOG1P_ULPS: u64 = 2;
 
 /// The generated Rust's inputs and rules (`libm`) against the library's (glibc), relative to
 /// `1 + |value|`.
-pub const RUST_RELATIVE: f64 = 1e-12;
+pub const RUST_RELATIVE: f64 = 1e-14;
 
 /// Random scenarios of one to four states (every strategy of each).
 pub fn random_cases(seed: u64, tag: &str) -> Vec<Case> {
