@@ -32,6 +32,10 @@ const NOT_RUN: &[(&str, &str)] = &[
     ),
     ("cargo build -p selftrig-cli", "a build (the tests run on one)"),
     ("cargo run -p selftrig-cli --example fault_campaign -- --minutes 10 --seed 7", "a 10-minute campaign; the test suite runs a fixed-seed slice"),
+    (
+        "cargo run -p selftrig-cli --example codegen_campaign -- --states 100000 --seed 7",
+        "a campaign of gcc and cargo builds; the test suite runs a fixed-seed slice",
+    ),
     ("cargo install cargo-fuzz", "needs the network and a nightly toolchain"),
     ("fuzz/run.sh scenario 3600     # seconds; or: fuzz/run.sh expr 600", "libFuzzer on a nightly toolchain, for an hour"),
     ("sbatch job.sh", "needs a Slurm cluster; the job's commands are run by this test"),
