@@ -235,3 +235,24 @@ fn single_precision_reports_its_measured_error() {
     let c = std::fs::read_to_string(dir.join("st.c")).unwrap();
     assert!(c.contains("float st_next_interval(const float x[ST_NX])") && c.contains("log1pf(") && !c.contains("const double"), "{c}");
 }
+
+/// A plant without inputs (a sampler of an autonomous system): ISO C has no array of size 0,
+/// so `u` is a pointer; both languages build and compute the interval.
+#[test]
+fn a_plant_without_inputs_builds_in_both_languages() {
+    let text = "name = \"free\"\n[model]\nstates = [\"x\", \"y\"]\ninputs = []\ndynamics = [\"y\", \"-x\"]\n[controller]\nlaw = []\n\
+        [simulation]\nhorizon = 1.0\n[initial_conditions]\npoints = [[1.0, 0.0]]\n\
+        [[strategy]]\nname = \"robust\"\nkind = \"robust\"\nnu = [0.3, 2.0, 4.0, 0.1]\n";
+    let cases = cases_of(text, "no inputs", "free");
+    let dir = tmpdir("no-inputs");
+    let ins = inputs(&cases, 20, 11);
+    let c = build_c(&dir.join("c"), &cases, Precision::Double);
+    let target = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("codegen-harness-target");
+    let r = build_rust(&dir.join("rust"), &cases, Precision::Double, &target);
+    for exe in [c, r] {
+        for (i, o) in ins.iter().zip(run(&exe, &ins, Precision::Double)) {
+            assert_eq!(o.0.len(), 1);
+            check_double(&cases[i.case], i, &o, exe.ends_with("debug/harness"));
+        }
+    }
+}

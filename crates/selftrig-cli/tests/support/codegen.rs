@@ -290,7 +290,7 @@ fn c_harness(cases: &[Case], precision: Precision) -> String {
         "typedef {t} real;\ntypedef {bits} bits;\nstatic real get(char **p) {{ bits b = (bits)strtoull(*p, p, 16); real v; memcpy(&v, &b, sizeof v); return v; }}\n\
          static void put(real v) {{ bits b; memcpy(&b, &v, sizeof b); printf(\"{fmt} \", b); }}\n"
     );
-    h += "int main(void) {\n    static char line[1 << 16];\n    while (fgets(line, sizeof line, stdin)) {\n        char *p = line;\n        long k = strtol(p, &p, 10);\n        real x[8], xk[8], u[8];\n        int i;\n        switch (k) {\n";
+    h += "int main(void) {\n    static char line[1 << 16];\n    while (fgets(line, sizeof line, stdin)) {\n        char *p = line;\n        long k = strtol(p, &p, 10);\n        real x[8], xk[8], u[8];\n        int i;\n        (void)xk;\n        switch (k) {\n";
     for (i, c) in cases.iter().enumerate() {
         let (n, m, pre) = (c.nx(), c.nu(), &c.prefix);
         let _ = write!(

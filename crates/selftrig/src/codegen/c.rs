@@ -123,7 +123,7 @@ fn header(c: &C, p: &Plan, head: &str) -> String {
     let xk = format!("const {t} xk[{up}_NX]");
     h.push(String::new());
     h.push("/* The control law at the nominal parameters: u = kappa(x). */".to_string());
-    h.push(format!("void {pre}_control({x}, {t} u[{up}_NU]);"));
+    h.push(format!("void {pre}_control({x}, {});", output(c, p)));
     if p.sampler.is_some() {
         h.push("/* The interval h(x_k) [s] after the sample x_k: wake at t_k + h. Not positive and finite:\n   the sampler gives no interval there (the simulator would stop the run). */".to_string());
         h.push(format!("{t} {pre}_next_interval({x});"));
@@ -158,6 +158,15 @@ fn rule_prototypes(c: &C, mode: RuleMode, x: &str, xk: &str) -> Vec<String> {
     }
 }
 
+/// The controller's output parameter (a pointer without inputs: ISO C has no array of 0).
+fn output(c: &C, p: &Plan) -> String {
+    if p.inputs.is_empty() {
+        format!("{} *u", c.real())
+    } else {
+        format!("{} u[{}_NU]", c.real(), c.prefix.to_uppercase())
+    }
+}
+
 /// A function definition.
 fn function(signature: &str, body: &[String]) -> String {
     let lines: Vec<String> = body.iter().flat_map(|l| l.lines().map(|s| format!("    {s}")).collect::<Vec<_>>()).collect();
@@ -171,7 +180,10 @@ fn source(c: &C, p: &Plan, head: &str) -> String {
     let mut body = vec!["(void)x;".to_string()];
     let values = emit::control(c, p, &mut body);
     body.extend(values.iter().enumerate().map(|(j, v)| format!("u[{j}] = {v};")));
-    let mut funcs = vec![function(&format!("void {pre}_control({x}, {t} u[{up}_NU])"), &body)];
+    if p.inputs.is_empty() {
+        body.push("(void)u;".to_string());
+    }
+    let mut funcs = vec![function(&format!("void {pre}_control({x}, {})", output(c, p)), &body)];
     if let Some(s) = emit::sampler(c, p) {
         out.extend(s.tables.iter().map(|t| format!("{t}\n")));
         let mut body = vec!["(void)x;".to_string()];
