@@ -7,6 +7,7 @@ mod support;
 mod certify;
 mod cli;
 mod codegen;
+mod codegen_m4;
 mod delay;
 mod docs;
 mod fault_injection;
