@@ -142,14 +142,10 @@ pub fn linear<T: Real>(l: &Linear, x: &[T]) -> T {
     };
     for s in &l.steps {
         let (a, b) = operands(s);
-        let r = step(s, get(&v, a), b.map_or(a_unused(), |b| get(&v, b)));
+        let r = step(s, get(&v, a), b.map_or(T::of(0.0), |b| get(&v, b)));
         v.push(r);
     }
     get(&v, l.result)
-}
-
-fn a_unused<T: Real>() -> T {
-    T::of(0.0)
 }
 
 /// The operands of a step (the second for binary steps).
@@ -174,9 +170,10 @@ pub fn step<T: Real>(s: &Step, a: T, b: T) -> T {
     }
 }
 
-/// `sqrt(x_0^2 + x_1^2 + ...)`, summed in state order.
+/// `sqrt(x_0^2 + x_1^2 + ...)`, summed in state order (from `-0`, which adds exactly, as
+/// Rust's `sum`).
 pub fn norm<T: Real>(x: &[T]) -> T {
-    let s = x.iter().skip(1).fold(x[0] * x[0], |s, &v| s + v * v);
+    let s = x.iter().fold(T::of(-0.0), |s, &v| s + v * v);
     T::call1(Func::Sqrt, s)
 }
 
@@ -258,8 +255,8 @@ fn region<T: Real>(boxes: &[(Vec<f64>, Vec<f64>, f64)], fallback: &Linear, x: &[
 pub fn rule_value<T: Real>(p: &Plan, x: &[T], xk: &[T]) -> Option<T> {
     let rule = p.rule.as_ref()?;
     let sq = |v: T| v * v;
-    let e2 = xk.iter().zip(x).skip(1).fold(sq(xk[0] - x[0]), |s, (&a, &b)| s + sq(a - b));
-    let x2 = x.iter().skip(1).fold(sq(x[0]), |s, &v| s + sq(v));
+    let e2 = xk.iter().zip(x).fold(T::of(-0.0), |s, (&a, &b)| s + sq(a - b));
+    let x2 = x.iter().fold(T::of(-0.0), |s, &v| s + sq(v));
     Some(match &rule.g {
         RuleValue::Relative { c } if *c > 1.0 => e2 * T::of((1.0 / c) * (1.0 / c)) - x2,
         RuleValue::Relative { c } => e2 - T::of(c * c) * x2,
