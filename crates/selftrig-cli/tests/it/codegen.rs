@@ -98,6 +98,37 @@ fn rust_crate_builds_no_std_and_matches_the_library() {
     }
 }
 
+/// The Rust crate in single precision builds without warnings and computes the library's
+/// `f32` evaluation, within [`RUST_SINGLE`] of `1 + |value|` (`libm`'s float functions against
+/// glibc's, and their propagation through the steps after them).
+#[test]
+fn rust_crate_in_single_precision_matches_the_f32_evaluation() {
+    let mut cases = random_cases(2029, "q");
+    cases.retain(|c| c.nx() <= 2);
+    let target = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("codegen-harness-target");
+    let exe = build_rust(&tmpdir("rust-single"), &cases, Precision::Single, &target);
+    let ins = inputs(&cases, STATES / 3, 13);
+    let mut largest = 0.0_f64;
+    for (i, o) in ins.iter().zip(run(&exe, &ins, Precision::Single)) {
+        let c = &cases[i.case];
+        let plan = Plan::new(&c.problem, c.strategy()).unwrap();
+        let (x, xk): (Vec<f32>, Vec<f32>) = (i.x.iter().map(|&v| v as f32).collect(), i.xk.iter().map(|&v| v as f32).collect());
+        let mut want: Vec<f32> = eval::control(&plan, &x);
+        want.extend(eval::interval(&plan, &x).or(eval::rule_value(&plan, &x, &xk)));
+        for (j, (&w, &g)) in want.iter().zip(&o.0).enumerate() {
+            let (w, d) = (f64::from(w), (f64::from(w) - g).abs() / (1.0 + f64::from(w).abs()));
+            assert!((w.is_nan() && g.is_nan()) || w == g || d <= RUST_SINGLE, "{} at x = {x:?}: value {j}: {w:e} vs {g:e}", c.label);
+            if d.is_finite() {
+                largest = largest.max(d);
+            }
+        }
+    }
+    eprintln!("rust single: {} states over {} cases, largest difference {largest:.2e} of 1 + |value|", ins.len(), cases.len());
+}
+
+/// The single-precision Rust crate's tolerance against the library's `f32` evaluation.
+const RUST_SINGLE: f64 = 1e-6;
+
 /// The built-in examples' strategies that have code, through the binary, in C and Rust.
 #[test]
 fn built_in_examples_through_the_binary() {
