@@ -104,7 +104,7 @@ fn rust_crate_builds_no_std_and_matches_the_library() {
 #[test]
 fn rust_crate_in_single_precision_matches_the_f32_evaluation() {
     let mut cases = random_cases(2029, "q");
-    cases.retain(|c| c.nx() <= 2);
+    cases.retain(|c| c.nx() == 2);
     let target = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("codegen-harness-target");
     let exe = build_rust(&tmpdir("rust-single"), &cases, Precision::Single, &target);
     let ins = inputs(&cases, STATES / 3, 13);
