@@ -240,6 +240,8 @@ fn parse(line: &str, precision: Precision) -> (Vec<f64>, Option<bool>) {
 #[test]
 fn generated_c_on_an_emulated_cortex_m4f_matches_the_host() {
     if !tools() {
+        // CI installs the tools and sets SELFTRIG_REQUIRE_M4, so that there a missing tool fails.
+        assert!(std::env::var_os("SELFTRIG_REQUIRE_M4").is_none(), "SELFTRIG_REQUIRE_M4 is set but arm-none-eabi-gcc or qemu-system-arm is missing");
         eprintln!("skipped: arm-none-eabi-gcc or qemu-system-arm is not installed (.ci/run installs them)");
         return;
     }
