@@ -102,8 +102,9 @@ kind = "continuous"
 
 
 def without_seconds(doc):
+    """The document without the wall-clock times (``seconds``, ``solve_time``, ...)."""
     if isinstance(doc, dict):
-        return {k: without_seconds(v) for k, v in doc.items() if k not in ("seconds", "setup_seconds", "solve_seconds")}
+        return {k: without_seconds(v) for k, v in doc.items() if k != "seconds" and not k.endswith("_time")}
     if isinstance(doc, list):
         return [without_seconds(v) for v in doc]
     return doc

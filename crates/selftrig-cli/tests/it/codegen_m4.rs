@@ -6,7 +6,8 @@
 //! codegen tests compare with the library; and the code's `.text`/`.rodata` sizes and the
 //! instructions a call takes (SysTick under `-icount`, calibrated on a loop of known length).
 //!
-//! The cases are the built-in examples' strategies with code, a region table and a table of
+//! The cases are the built-in examples' strategies with code, the certified table of the
+//! paper's Table 1 (2,728 boxes, from `reproduce`), a region table and a table of
 //! `nu2(r)` (polynomial laws and rules, so that only `sqrt`, `log1p`, `pow` and `expm1` come from the libraries): the inputs and rule
 //! values are equal to the last bit (double precision is libgcc's soft float on the M4F, IEEE
 //! like the host's; single is its FPU); the intervals within [`LOG1P_ULPS`] (newlib's `log1p`,
@@ -64,6 +65,11 @@ fn example_cases(dir: &Path) -> Vec<Case> {
     for (i, s) in tables.strategies.iter().enumerate() {
         cases.push(Case { label: format!("tables, strategy `{}`", s.name), problem: tables.clone(), strategy: s.name.clone(), prefix: format!("t_{i}") });
     }
+    // The certified table of the paper's Table 1 (2,728 boxes, `reproduce`'s table1.toml).
+    let o = support::bin().arg("reproduce").arg("--out").arg(dir.join("reproduce")).output().unwrap();
+    assert!(o.status.success(), "selftrig reproduce: {}", support::stderr(&o));
+    let table1 = selftrig::scenario::load(&dir.join("reproduce/table1.toml")).unwrap();
+    cases.push(Case { label: "Table 1's certified table".into(), problem: table1, strategy: "certified table".into(), prefix: "t1_table".into() });
     for name in ["rigid-body", "rigid-body-disturbed", "batch-reactor-petc", "girard"] {
         let file = support::example_file(dir, name);
         let p = selftrig::scenario::load(&file).unwrap();

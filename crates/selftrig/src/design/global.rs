@@ -128,7 +128,7 @@ impl GridRequest {
     /// strategy's (the one named `strategy`, else the first that has `delta`).
     pub fn settings(&self, p: &Problem, delta: Option<f64>, strategy: Option<&str>, seed: u64) -> Result<GlobalSettings, GlobalError> {
         let radii = self.radii()?;
-        let named = |name: &str| strategy.map_or(true, |n| n == name);
+        let named = |name: &str| strategy.is_none_or(|n| n == name);
         let mut robust = p.strategies.iter().filter(|s| s.kind == StrategyKind::Robust && named(&s.name));
         let delta = delta.or_else(|| robust.find_map(|s| s.constants.delta)).ok_or(GlobalError::NoDelta)?;
         Ok(GlobalSettings { radii, delta, tol: self.tol, max_boxes: self.max_boxes, seed })
