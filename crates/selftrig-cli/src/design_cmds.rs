@@ -288,43 +288,12 @@ fn verify_text(p: &scenario::Problem, o: &VerifyOptions, cases: usize, verdicts:
 // ---- `design --global` and `tune --global` (Theorem 3's Lhat(r)) ----
 
 use selftrig::design::global::{
-    geometric_grid, global_lipschitz, tune_global as run_tune_global, GlobalError, GlobalLipschitz, GlobalSettings, GlobalTune, GlobalTuneRequest,
+    design_global as run_design_global, tune_global as run_tune_global, GlobalError, GlobalLipschitz, GlobalTune, GlobalTuneRequest, GridRequest,
 };
 
-/// The grid and search settings of `--global`, `delta` from the flag or else the robust
-/// strategy's (the named one, else the first that has `delta`).
-fn global_settings(
-    path: &Path,
-    p: &scenario::Problem,
-    g: &crate::args::GlobalGrid,
-    delta: Option<f64>,
-    strategy: Option<&str>,
-    seed: u64,
-) -> Result<GlobalSettings, CliError> {
-    let radii = match (&g.radii, g.radius_max) {
-        (Some(r), _) => r.clone(),
-        (None, Some(r_max)) => geometric_grid(r_max, usize::from(g.grid), g.radius_min),
-        (None, None) => return Err(global_err(path)(GlobalError::NoGrid)),
-    };
-    let from_file = p.strategies.iter().filter(|s| s.kind == scenario::StrategyKind::Robust && strategy.is_none_or_eq(&s.name)).find_map(|s| s.constants.delta);
-    let Some(delta) = delta.or(from_file) else {
-        return Err(global_err(path)(GlobalError::NoDelta));
-    };
-    Ok(GlobalSettings { radii, delta, tol: g.tol, max_boxes: g.max_boxes, seed })
-}
-
-/// `Option<&str>` that matches every name when `None`.
-trait NameFilter {
-    fn is_none_or_eq(&self, name: &str) -> bool;
-}
-
-impl NameFilter for Option<&str> {
-    fn is_none_or_eq(&self, name: &str) -> bool {
-        match self {
-            None => true,
-            Some(n) => *n == name,
-        }
-    }
+/// The grid request of the command line's `--global` flags.
+fn grid_request(g: &crate::args::GlobalGrid) -> GridRequest {
+    GridRequest { radii: g.radii.clone(), radius_max: g.radius_max, radius_min: g.radius_min, grid: usize::from(g.grid), max_boxes: g.max_boxes, tol: g.tol }
 }
 
 fn global_err(path: &Path) -> impl Fn(GlobalError) -> CliError + '_ {
@@ -334,8 +303,7 @@ fn global_err(path: &Path) -> impl Fn(GlobalError) -> CliError + '_ {
 /// `selftrig design --global`.
 pub fn design_global(path: &Path, g: &crate::args::DesignGlobal, format: Format, seed: u64) -> Result<(), CliError> {
     let p = crate::input::load(path)?;
-    let s = global_settings(path, &p, &g.grid, g.delta, None, seed)?;
-    let r = global_lipschitz(&p, &s).map_err(global_err(path))?;
+    let r = run_design_global(&p, &grid_request(&g.grid), g.delta, seed).map_err(global_err(path))?;
     match format {
         Format::Table => crate::stdout::print(&global_text(&r, &p))?,
         Format::Json => crate::stdout::println(&serde_json::to_string_pretty(&r)?)?,
@@ -377,7 +345,7 @@ pub fn tune_global(
     format: Format,
 ) -> Result<(), CliError> {
     let p = crate::input::load(path)?;
-    let settings = global_settings(path, &p, &g.grid, Some(delta), strategy, 1)?;
+    let settings = grid_request(&g.grid).settings(&p, Some(delta), strategy, 1).map_err(global_err(path))?;
     let t = run_tune_global(&p, &GlobalTuneRequest { settings, h_max, nu0 }).map_err(global_err(path))?;
     let name = strategy.unwrap_or("robust global (tuned)");
     match format {

@@ -133,16 +133,13 @@ pub enum LyapunovError {
         source: selftrig_sos::SosError,
     },
     /// The search failed.
-    #[cfg_attr(not(feature = "sos"), allow(dead_code))]
     Search(selftrig_sos::SosError),
     /// The search ended without a certificate that passed its check.
-    #[cfg_attr(not(feature = "sos"), allow(dead_code))]
     NotCertified {
         /// The certificate's status.
         status: &'static str,
     },
     /// The build has no SOS solver.
-    #[cfg_attr(feature = "sos", allow(dead_code))]
     NoSolver,
 }
 

@@ -1,7 +1,8 @@
-//! `selftrig lyapunov`: a thin layer over `selftrig_sos`.
+//! `selftrig lyapunov`: a thin layer over `selftrig_sos::flow`.
 
 use crate::args::Format;
 use crate::error::{CliError, LyapunovError};
+use selftrig_sos::flow::{certificate, LyapunovError as Flow};
 use std::path::Path;
 
 /// Search and print a certificate of the scenario's continuous-time closed loop over the
@@ -10,21 +11,13 @@ use std::path::Path;
 /// with the solver status), or when the build has no `sos` feature.
 pub fn lyapunov(path: &Path, radius: f64, degree: u32, format: Format) -> Result<(), CliError> {
     let p = crate::input::load(path)?;
-    if !(radius.is_finite() && radius > 0.0) {
-        return Err(LyapunovError::Radius(radius).into());
-    }
-    if degree < 2 || degree % 2 == 1 {
-        return Err(LyapunovError::Degree(degree).into());
-    }
-    // A non-polynomial model is refused before any solver is needed.
-    selftrig_sos::PolySystem::from_model(&p.model).map_err(|source| LyapunovError::NotPolynomial { path: path.to_path_buf(), source })?;
-    search(&p, radius, degree, format)
-}
-
-#[cfg(feature = "sos")]
-fn search(p: &selftrig::scenario::Problem, radius: f64, degree: u32, format: Format) -> Result<(), CliError> {
-    let opts = selftrig_sos::Options::default();
-    let cert = selftrig_sos::lyapunov_for(p, radius, degree, &opts).map_err(LyapunovError::Search)?;
+    let cert = certificate(&p, radius, degree).map_err(|e| match e {
+        Flow::Radius(r) => LyapunovError::Radius(r),
+        Flow::Degree(d) => LyapunovError::Degree(d),
+        Flow::NotPolynomial(source) => LyapunovError::NotPolynomial { path: path.to_path_buf(), source },
+        Flow::Search(e) => LyapunovError::Search(e),
+        Flow::NoSolver => LyapunovError::NoSolver,
+    })?;
     match format {
         Format::Table => crate::stdout::print(&selftrig_sos::to_text(&cert, 6))?,
         Format::Json => crate::stdout::println(&serde_json::to_string_pretty(&selftrig_sos::to_json(&cert))?)?,
@@ -34,9 +27,4 @@ fn search(p: &selftrig::scenario::Problem, radius: f64, degree: u32, format: For
     } else {
         Err(LyapunovError::NotCertified { status: cert.status.name() }.into())
     }
-}
-
-#[cfg(not(feature = "sos"))]
-fn search(_: &selftrig::scenario::Problem, _: f64, _: u32, _: Format) -> Result<(), CliError> {
-    Err(LyapunovError::NoSolver.into())
 }

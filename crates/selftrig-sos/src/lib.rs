@@ -5,6 +5,7 @@
 //! - [`poly`]: the workspace's polynomial type [`selftrig_expr::Poly`] (and its one rule for
 //!   what is polynomial) with monomial bases and certificate text (no solver needed);
 //! - [`system`]: the polynomial closed loop of a [`selftrig::model::Model`];
+//! - [`flow`]: the flow of `selftrig lyapunov` and Python's `Scenario.lyapunov`;
 //! - [`cert`]: certificates, their independent sample check, text and JSON;
 //! - [`linalg`]: Jacobi eigenvalues, Gaussian elimination, Hurwitz test;
 //! - [`exact`] and [`proof`]: tight interval arithmetic and the rigorous part of the proofs
@@ -17,6 +18,7 @@ pub mod cert;
 #[cfg(feature = "sos")]
 pub mod certify;
 pub mod exact;
+pub mod flow;
 pub mod linalg;
 pub mod poly;
 pub mod proof;

@@ -49,7 +49,7 @@
 
 use super::{estimates, DesignError};
 use crate::design::lipschitz::{self, LipschitzError, LipschitzSettings};
-use crate::scenario::Problem;
+use crate::scenario::{Problem, StrategyKind};
 use selftrig_expr::Interval;
 use serde::Serialize;
 
@@ -85,6 +85,62 @@ pub fn geometric_grid(r_max: f64, n: usize, r_min: Option<f64>) -> Vec<f64> {
     v
 }
 
+/// The grid of radii as asked for (the command line's `--radii`, or `--radius-max` with
+/// `--grid` and `--radius-min`; Python's `Scenario.design_global`) and the budget of the branch
+/// and bounds: what `design --global` and `tune --global` take.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GridRequest {
+    /// The radii `r_1 < ... < r_n` (instead of a geometric grid).
+    pub radii: Option<Vec<f64>>,
+    /// The largest radius of a geometric grid.
+    pub radius_max: Option<f64>,
+    /// The smallest radius of a geometric grid (default `radius_max / 2^(grid - 1)`).
+    pub radius_min: Option<f64>,
+    /// The number of radii of a geometric grid (1 to [`MAX_RADII`]).
+    pub grid: usize,
+    /// Budget of boxes of each branch and bound.
+    pub max_boxes: usize,
+    /// Relative tolerance of each branch and bound.
+    pub tol: f64,
+}
+
+impl Default for GridRequest {
+    fn default() -> Self {
+        GridRequest { radii: None, radius_max: None, radius_min: None, grid: 8, max_boxes: 200_000, tol: 0.05 }
+    }
+}
+
+impl GridRequest {
+    /// The radii asked for: the list, else the geometric grid.
+    pub fn radii(&self) -> Result<Vec<f64>, GlobalError> {
+        let conflict = |what: &str| Err(GlobalError::GridRequest(what.to_string()));
+        match (&self.radii, self.radius_max) {
+            (Some(_), Some(_)) => conflict("give either the radii or radius_max (with grid and radius_min), not both"),
+            (Some(_), None) if self.radius_min.is_some() => conflict("radius_min is the smallest radius of a geometric grid: it needs radius_max, not radii"),
+            (Some(r), None) => Ok(r.clone()),
+            (None, Some(_)) if self.grid == 0 || self.grid > MAX_RADII => conflict(&format!("grid must be 1 to {MAX_RADII} radii, got {}", self.grid)),
+            (None, Some(r_max)) => Ok(geometric_grid(r_max, self.grid, self.radius_min)),
+            (None, None) => Err(GlobalError::NoGrid),
+        }
+    }
+
+    /// The settings of [`global_lipschitz`]: these radii, `delta` as given or else the robust
+    /// strategy's (the one named `strategy`, else the first that has `delta`).
+    pub fn settings(&self, p: &Problem, delta: Option<f64>, strategy: Option<&str>, seed: u64) -> Result<GlobalSettings, GlobalError> {
+        let radii = self.radii()?;
+        let named = |name: &str| strategy.is_none() || strategy == Some(name);
+        let mut robust = p.strategies.iter().filter(|s| s.kind == StrategyKind::Robust && named(&s.name));
+        let delta = delta.or_else(|| robust.find_map(|s| s.constants.delta)).ok_or(GlobalError::NoDelta)?;
+        Ok(GlobalSettings { radii, delta, tol: self.tol, max_boxes: self.max_boxes, seed })
+    }
+}
+
+/// `selftrig design --global`: `Lhat(r)` on the grid asked for, with `delta` as given or else
+/// the first robust strategy's.
+pub fn design_global(p: &Problem, grid: &GridRequest, delta: Option<f64>, seed: u64) -> Result<GlobalLipschitz, GlobalError> {
+    global_lipschitz(p, &grid.settings(p, delta, None, seed)?)
+}
+
 /// Why [`global_lipschitz`] or [`tune_global`] could not run.
 #[derive(Debug, Clone, thiserror::Error)]
 pub enum GlobalError {
@@ -96,6 +152,9 @@ pub enum GlobalError {
         /// [`MAX_RADII`].
         max: usize,
     },
+    /// The grid asked for is contradictory or too long.
+    #[error("{0}")]
+    GridRequest(String),
     /// No grid given (the command line's `--radii` or `--radius-max`).
     #[error("--global needs a grid of radii: --radii R1,R2,.. or --radius-max R (with --grid N)")]
     NoGrid,
@@ -393,5 +452,31 @@ impl GlobalTune {
             "[[strategy]]\nname = \"{name}\"\nkind = \"robust\"\nnu = [\n  {},\n  {},\n  {},\n  {},\n]\ndelta = {:?}\n",
             self.nu_toml[0], self.nu_toml[1], self.nu_toml[2], self.nu_toml[3], self.lipschitz.delta
         )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn radii(radii: Option<Vec<f64>>, radius_max: Option<f64>, radius_min: Option<f64>, grid: usize) -> Result<Vec<f64>, GlobalError> {
+        GridRequest { radii, radius_max, radius_min, grid, ..GridRequest::default() }.radii()
+    }
+
+    #[test]
+    fn a_grid_request_gives_its_radii_or_says_what_is_wrong() {
+        assert_eq!(radii(Some(vec![1.0, 3.0]), None, None, 8).unwrap(), [1.0, 3.0]);
+        assert_eq!(radii(None, Some(4.0), None, 3).unwrap(), geometric_grid(4.0, 3, None));
+        assert_eq!(radii(None, Some(4.0), Some(0.5), 2).unwrap(), [0.5, 4.0]);
+        assert!(matches!(radii(None, None, None, 8), Err(GlobalError::NoGrid)));
+        for (r, max, min, grid, what) in [
+            (Some(vec![1.0]), Some(2.0), None, 8, "not both"),
+            (Some(vec![1.0]), None, Some(0.5), 8, "needs radius_max"),
+            (None, Some(2.0), None, 0, "grid must be 1 to 64 radii, got 0"),
+            (None, Some(2.0), None, MAX_RADII + 1, "got 65"),
+        ] {
+            let e = radii(r, max, min, grid).unwrap_err().to_string();
+            assert!(e.contains(what), "{e}");
+        }
     }
 }

@@ -7,7 +7,8 @@
 //! the data the run recorded, so figures drawn from a directory equal those drawn at the end
 //! of the run ([`RunData::from_runs`]).
 
-use crate::batch::{Samples, StrategyRuns, MAX_GRID_POINTS};
+use crate::batch::{run_all, BatchError, BatchOptions, Progress, Samples, StrategyRuns, MAX_GRID_POINTS};
+use crate::scenario::Problem;
 use crate::sim::Grid;
 use std::path::{Path, PathBuf};
 
@@ -179,7 +180,16 @@ impl Table {
 /// Parses `summary.csv` (`path` names it in errors). Columns are found by name; others are
 /// ignored.
 pub fn parse_summary(text: &str, path: &Path) -> Result<Vec<SummaryRow>, ReadError> {
-    let t = read_table(path, text.as_bytes(), usize::MAX)?;
+    parse_summary_case(text, path, 0, 1)
+}
+
+/// Parses the rows of parameter case `case` of `summary.csv` of a batch of `cases` cases (a
+/// `[sweep]`'s rows are strategy by strategy, case by case: the rows `case`, `case + cases`,
+/// ...), as [`parse_summary`] does.
+pub fn parse_summary_case(text: &str, path: &Path, case: usize, cases: usize) -> Result<Vec<SummaryRow>, ReadError> {
+    let mut t = read_table(path, text.as_bytes(), usize::MAX)?;
+    let cases = cases.max(1);
+    t.rows = t.rows.into_iter().enumerate().filter(|(i, _)| i % cases == case).map(|(_, r)| r).collect();
     let (name, kind, cost, interval, runs) = (t.column("strategy")?, t.column("kind")?, t.column("cost_mean")?, t.column("mean_interval")?, t.column("runs")?);
     let mut out: Vec<SummaryRow> = Vec::new();
     for (r, (line, rec)) in t.rows.iter().enumerate() {
@@ -269,14 +279,46 @@ pub fn read_run_dir(dir: &Path, runs: usize) -> Result<RunData, ReadError> {
     Ok(RunData { states: states.unwrap_or_default(), summary, traces })
 }
 
+/// Grid points over the horizon of a run's figures when no grid step is given.
+pub const DEFAULT_GRID_STEPS: f64 = 2000.0;
+
+/// The grid step of a run's figures: `dt`, or the horizon over [`DEFAULT_GRID_STEPS`].
+pub fn figure_dt(horizon: f64, dt: Option<f64>) -> f64 {
+    dt.unwrap_or(horizon / DEFAULT_GRID_STEPS)
+}
+
+/// The runs a batch's figures draw (`run --figures`, Python's `Results.plot`): the first
+/// `runs` initial conditions of the first parameter case of `problem`, simulated again with
+/// their samples and a grid of step [`figure_dt`] recorded (the simulation is deterministic:
+/// these are the batch's runs, bit for bit, and the batch keeps no grid for the others).
+pub fn record_figure_runs(
+    problem: &Problem,
+    runs: usize,
+    dt: Option<f64>,
+    threads: Option<usize>,
+    progress: &(dyn Fn(Progress) + Sync),
+) -> Result<Vec<StrategyRuns>, BatchError> {
+    let mut first = problem.clone();
+    first.initial_conditions.truncate(runs);
+    first.sweep.cases.truncate(1);
+    let grid = Some(figure_dt(problem.settings.horizon, dt));
+    run_all(&first, &BatchOptions { threads, record_samples: true, grid, ..BatchOptions::default() }, progress)
+}
+
 impl RunData {
+    /// The figure data of the summary rows `summary` and the samples and grids of `recorded`
+    /// ([`record_figure_runs`]).
+    pub fn from_summary(states: &[String], summary: Vec<SummaryRow>, recorded: Vec<StrategyRuns>) -> RunData {
+        let traces = recorded.into_iter().map(|s| s.samples.into_iter().zip(s.grids).map(|(samples, grid)| Trace { samples, grid }).collect()).collect();
+        RunData { states: states.to_vec(), summary, traces }
+    }
+
     /// The figure data of a batch just run: the summary of `results` (through the text of
     /// `summary.csv`, as [`read_run_dir`] reads it) and the samples and grids of `recorded`
     /// (the first runs of the same strategies, recorded with a grid).
     pub fn from_runs(states: &[String], results: &[StrategyRuns], recorded: Vec<StrategyRuns>) -> Result<RunData, ReadError> {
         let summary = parse_summary(&super::summary_csv(results), Path::new("summary.csv"))?;
-        let traces = recorded.into_iter().map(|s| s.samples.into_iter().zip(s.grids).map(|(samples, grid)| Trace { samples, grid }).collect()).collect();
-        Ok(RunData { states: states.to_vec(), summary, traces })
+        Ok(RunData::from_summary(states, summary, recorded))
     }
 }
 
@@ -292,6 +334,19 @@ mod tests {
         assert_eq!(rows[0], SummaryRow { name: "continuous".into(), kind: "continuous".into(), cost_mean: Some(3.1), mean_interval: None, runs: 5 });
         assert_eq!(rows[1].name, "a, b");
         assert_eq!(rows[1].mean_interval, Some(4.3e-3));
+    }
+
+    #[test]
+    fn the_rows_of_one_case_of_a_sweep_are_every_cases_th_row() {
+        let text = "strategy,kind,eta,cost_mean,mean_interval,runs\na,continuous,1e0,1e0,,2\na,continuous,2e0,2e0,,2\nb,robust,1e0,3e0,1e-3,2\nb,robust,2e0,4e0,2e-3,2\n";
+        let costs = |case| parse_summary_case(text, Path::new("summary.csv"), case, 2).unwrap().into_iter().map(|r| (r.name, r.cost_mean)).collect::<Vec<_>>();
+        assert_eq!(costs(0), [("a".to_string(), Some(1.0)), ("b".to_string(), Some(3.0))]);
+        assert_eq!(costs(1), [("a".to_string(), Some(2.0)), ("b".to_string(), Some(4.0))]);
+        // Read as one case, the sweep's rows share their strategies' file names.
+        assert!(matches!(parse_summary(text, Path::new("summary.csv")), Err(ReadError::SharedFileName { .. })));
+        // A bad field keeps its line number.
+        let e = parse_summary_case(&text.replace("4e0", "x"), Path::new("s.csv"), 1, 2).unwrap_err().to_string();
+        assert_eq!(e, "s.csv:5: column `cost_mean`: `x` is not a number");
     }
 
     #[test]
