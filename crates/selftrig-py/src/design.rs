@@ -6,6 +6,7 @@ use crate::errors::{guard, scenario_error, selftrig_error};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use selftrig::design::constants::Given;
+use selftrig::design::global::GridRequest;
 use selftrig::design::{tune as run_tune, DelayRequest, TuneRequest};
 use selftrig::scenario::{from_str, Problem};
 use selftrig::verify::{self, VerifyOptions};
@@ -40,6 +41,33 @@ fn design(
         delays.check().map_err(selftrig_error)?;
         let p = parse(py, text, file)?;
         py.detach(|| selftrig::design::design(&p, radius, seed, certificate.as_deref(), &delays)).map_err(selftrig_error).and_then(|r| json(&r.json()))
+    })
+}
+
+/// The document of `selftrig design FILE --global --format json` (Theorem 3's `Lhat(r)` on a
+/// grid of radii: the list `radii`, else the geometric grid of `grid` radii up to
+/// `radius_max`, from `radius_min`), `delta` as given or else the first robust strategy's.
+#[pyfunction]
+#[pyo3(signature = (text, file, radii=None, radius_max=None, radius_min=None, grid=8, delta=None, max_boxes=200_000, tol=0.05, seed=1))]
+#[allow(clippy::too_many_arguments)]
+fn design_global(
+    py: Python<'_>,
+    text: &str,
+    file: &str,
+    radii: Option<Vec<f64>>,
+    radius_max: Option<f64>,
+    radius_min: Option<f64>,
+    grid: usize,
+    delta: Option<f64>,
+    max_boxes: usize,
+    tol: f64,
+    seed: u64,
+) -> PyResult<String> {
+    guard(|| {
+        let p = parse(py, text, file)?;
+        let g = GridRequest { radii, radius_max, radius_min, grid, max_boxes, tol };
+        let r = py.detach(|| selftrig::design::global::design_global(&p, &g, delta, seed)).map_err(selftrig_error)?;
+        json(&r)
     })
 }
 
@@ -134,6 +162,7 @@ fn reproduce<'py>(py: Python<'py>, out: Option<PathBuf>, threads: Option<usize>)
 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(design, m)?)?;
+    m.add_function(wrap_pyfunction!(design_global, m)?)?;
     m.add_function(wrap_pyfunction!(tune, m)?)?;
     m.add_function(wrap_pyfunction!(verify_doc, m)?)?;
     m.add_function(wrap_pyfunction!(check_text, m)?)?;

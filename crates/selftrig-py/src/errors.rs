@@ -12,12 +12,40 @@ pyo3::create_exception!(
     selftrig,
     SelftrigError,
     PyException,
-    "Every failure of selftrig: an invalid scenario (`ScenarioError`), a computation that cannot be done, an internal error."
+    "Every failure of selftrig: an invalid scenario (`ScenarioError`), a computation that cannot be done, an internal error.\n\n\
+     Examples\n\
+     --------\n\
+     >>> import selftrig\n\
+     >>> try:\n\
+     ...     selftrig.Scenario.example(\"rigid-body\").certify(radius=-1.0)\n\
+     ... except selftrig.SelftrigError as e:\n\
+     ...     print(\"radius\" in str(e))\n\
+     True\n"
 );
 
-const SCENARIO_ERROR_DOC: &str = "A scenario that cannot be read or is not valid: a `SelftrigError` and a `ValueError`. \
-     Attributes: `file`, `key` (a dotted path such as `strategy[2].nu[1]`, empty for file-level errors), `line` and \
-     `column` (1-based, `None` where unknown), `message` (what is wrong); `str(err)` is the message the command line prints.";
+const SCENARIO_ERROR_DOC: &str = "A scenario that cannot be read or is not valid: a `SelftrigError` and a `ValueError`; \
+     `str(err)` is the message the command line prints.
+
+Attributes
+----------
+file : str
+    The file (or the name given to the text).
+key : str
+    A dotted path such as `strategy[2].nu[1]`, empty for file-level errors.
+line, column : int or None
+    1-based, `None` where unknown.
+message : str
+    What is wrong.
+
+Examples
+--------
+>>> import selftrig
+>>> try:
+...     selftrig.Scenario.from_toml('name = 1', 'bad.toml')
+... except selftrig.ScenarioError as e:
+...     print(e.file, e.line, isinstance(e, ValueError))
+bad.toml 1 True
+";
 
 static SCENARIO_ERROR: PyOnceLock<Py<PyType>> = PyOnceLock::new();
 

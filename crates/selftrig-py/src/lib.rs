@@ -9,6 +9,8 @@
 mod certify;
 mod design;
 mod errors;
+mod figures;
+mod lyapunov;
 mod runs;
 mod sampler;
 mod shards;
@@ -28,6 +30,8 @@ fn _selftrig(m: &Bound<'_, PyModule>) -> PyResult<()> {
     runs::register(m)?;
     certify::register(m)?;
     design::register(m)?;
+    figures::register(m)?;
+    lyapunov::register(m)?;
     sampler::register(m)?;
     shards::register(m)?;
     traffic::register(m)?;

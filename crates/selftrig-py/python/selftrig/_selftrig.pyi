@@ -1,7 +1,37 @@
-# Type stubs of the native module (the Python half in this package gives the public API).
-from typing import Any, Callable, Dict, List, Optional, Tuple
+# Type stubs of the native module (the Python half in this package gives the public API);
+# checked against the built module by `python -m mypy.stubtest selftrig._selftrig`.
+from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
 
+__all__ = [
+    "HAS_SOS",
+    "ScenarioError",
+    "SelftrigError",
+    "__version__",
+    "_panic_for_test",
+    "certify",
+    "certify_timing",
+    "check_text",
+    "describe",
+    "design",
+    "design_global",
+    "example",
+    "examples",
+    "lebesgue_interval",
+    "lyapunov",
+    "merge_shards",
+    "reproduce",
+    "robust_interval",
+    "run",
+    "run_figures",
+    "run_shard",
+    "traffic",
+    "tune",
+    "tuning_rule_max",
+    "tuning_rule_values",
+    "verify_doc",
+]
 __version__: str
+HAS_SOS: bool
 
 class SelftrigError(Exception): ...
 
@@ -12,7 +42,7 @@ class ScenarioError(SelftrigError, ValueError):
     column: Optional[int]
     message: str
 
-def describe(text: str, file: str) -> Dict[str, Any]: ...
+def describe(text: str, file: str, files: Optional[Dict[str, str]] = None) -> Dict[str, Any]: ...
 def run(
     text: str,
     file: str,
@@ -20,15 +50,16 @@ def run(
     trajectories: bool = False,
     dt: Optional[float] = None,
     progress: Optional[Callable[[int], Any]] = None,
+    files: Optional[Dict[str, str]] = None,
 ) -> Dict[str, Any]: ...
-def run_shard(text: str, file: str, index: int, count: int, threads: Optional[int] = None) -> str: ...
-def merge_shards(texts: List[str], names: Optional[List[str]] = None) -> Dict[str, Any]: ...
+def run_shard(text: str, file: str, index: int, count: int, threads: Optional[int] = None, files: Optional[Dict[str, str]] = None) -> str: ...
+def merge_shards(texts: Sequence[str], names: Optional[Sequence[str]] = None) -> Dict[str, Any]: ...
 def example(name: str) -> Optional[str]: ...
 def examples() -> List[Tuple[str, str]]: ...
-def robust_interval(r: bytes, nu: List[float]) -> bytes: ...
+def robust_interval(r: bytes, nu: Sequence[float]) -> bytes: ...
 def lebesgue_interval(r: bytes, l: float, m1: float, m2: float, delta: float, wbar: float = 0.0) -> bytes: ...
-def tuning_rule_values(r: bytes, nu: List[float], l: float, m1: float, m2: float = 0.0, wbar: float = 0.0) -> bytes: ...
-def tuning_rule_max(nu: List[float], l: float, m1: float, m2: float = 0.0, wbar: float = 0.0, delta: float = ...) -> Tuple[float, float, float, bool]: ...
+def tuning_rule_values(r: bytes, nu: Sequence[float], l: float, m1: float, m2: float = 0.0, wbar: float = 0.0) -> bytes: ...
+def tuning_rule_max(nu: Sequence[float], l: float, m1: float, m2: float = 0.0, wbar: float = 0.0, delta: float = ...) -> Tuple[float, float, float, bool]: ...
 def _panic_for_test() -> None: ...
 def design(
     text: str,
@@ -39,6 +70,18 @@ def design(
     d_max: bool = False,
     delay: Optional[float] = None,
     losses: Optional[int] = None,
+) -> str: ...
+def design_global(
+    text: str,
+    file: str,
+    radii: Optional[Sequence[float]] = None,
+    radius_max: Optional[float] = None,
+    radius_min: Optional[float] = None,
+    grid: int = 8,
+    delta: Optional[float] = None,
+    max_boxes: int = 200000,
+    tol: float = 0.05,
+    seed: int = 1,
 ) -> str: ...
 def tune(
     text: str,
@@ -53,7 +96,7 @@ def tune(
     strategy: Optional[str] = None,
     certificate: Optional[str] = None,
     delay: Optional[float] = None,
-    losses: int = 0,
+    losses: Optional[int] = None,
 ) -> str: ...
 def verify_doc(text: str, file: str, samples: int = 8, paths: int = 4, seed: int = 1, threads: Optional[int] = None) -> Tuple[str, bool]: ...
 def check_text(text: str, file: str) -> str: ...
@@ -95,3 +138,13 @@ def traffic(
     files: Optional[Dict[str, str]] = None,
     format: str = "json",
 ) -> str: ...
+def run_figures(
+    text: str,
+    file: str,
+    summary_csv: str,
+    runs: int = 3,
+    dt: Optional[float] = None,
+    threads: Optional[int] = None,
+    files: Optional[Dict[str, str]] = None,
+) -> str: ...
+def lyapunov(text: str, file: str, radius: float, degree: int = 4) -> Tuple[str, str, bool]: ...
