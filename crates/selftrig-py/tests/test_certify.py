@@ -53,10 +53,10 @@ def test_certify_equals_cli(cli, tmp_path):
     code, out, err = cli("certify", str(f), "--radius", "1", "--strategy", "h", "--format", "json")
     assert code == 0, err
     got = sc.certify(radius=1.0, strategy="h")
-    assert got.pop("all_proved") is True
-    text = got.pop("text")
-    assert without_seconds(got) == without_seconds(json.loads(out))
-    s = got["strategies"][0]
+    assert isinstance(got, selftrig.CertifyReport) and got.all_proved is True
+    text = got.text
+    assert without_seconds(got.to_dict()) == without_seconds(json.loads(out))
+    s = got.strategies[0]
     assert s["verdict"] == "proved"
     # The exact worst ratio is 1 - e^{-0.05} over 0.5 e^{-0.05}, 0.1025; the bound is above it.
     assert 0.1025 <= s["worst_ratio"] < 1.0
@@ -72,10 +72,11 @@ def test_certify_timing_equals_cli(cli, tmp_path):
     code, out, err = cli("certify", str(f), *args)
     assert code == 0, err
     got = sc.certify_timing(radius=1.0, strategy="ev", bisections=3)
-    text = got.pop("text")
-    assert without_seconds(got) == without_seconds(json.loads(out))
+    assert isinstance(got, selftrig.TimingReport)
+    text = got.text
+    assert without_seconds(got.to_dict()) == without_seconds(json.loads(out))
     assert text.startswith("certify --timing `scalar`: rule |x_k - x| <= 0.1")
-    for r in got["timing"]["regions"]:
+    for r in got.timing["regions"]:
         far = max(abs(r["lower"][0]), abs(r["upper"][0]))
         if far > 0.1:
             # The exact event time from the farthest x_k of the box bounds tau_lo above.

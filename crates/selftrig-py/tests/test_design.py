@@ -14,19 +14,20 @@ KINDS = "crates/selftrig-cli/tests/golden/kinds.toml"
 
 def test_design_equals_cli(cli_json):
     sc = selftrig.Scenario.load(RB)
-    assert sc.design(radius=5) == cli_json("design", RB, "--radius", "5", "--format", "json")
+    assert sc.design(radius=5).to_dict() == cli_json("design", RB, "--radius", "5", "--format", "json")
     k = selftrig.Scenario.load(KINDS)
-    assert k.design(radius=1, seed=3) == cli_json("design", KINDS, "--radius", "1", "--seed", "3", "--format", "json")
+    assert k.design(radius=1, seed=3).to_dict() == cli_json("design", KINDS, "--radius", "1", "--seed", "3", "--format", "json")
 
 
 def test_tune_equals_cli(cli_json):
     sc = selftrig.Scenario.load(RB)
     got = sc.tune(delta=2.8, h_max=0.2116, nu0=0.42, M1=1.0)
-    assert got == cli_json("tune", RB, "--delta", "2.8", "--h-max", "0.2116", "--nu0", "0.42", "--M1", "1", "--format", "json")
+    assert isinstance(got, selftrig.TuneReport) and got.nu[1] == got.L
+    assert got.to_dict() == cli_json("tune", RB, "--delta", "2.8", "--h-max", "0.2116", "--nu0", "0.42", "--M1", "1", "--format", "json")
     k = selftrig.Scenario.load(KINDS)
     got = k.tune(delta=1.0, h_max=0.1, radius=1.0, strategy="robust")
     want = cli_json("tune", KINDS, "--delta", "1.0", "--h-max", "0.1", "--radius", "1", "--strategy", "robust", "--format", "json")
-    assert got == want
+    assert got.to_dict() == want
 
 
 def test_design_delays_equal_cli(cli_json, tmp_path):
@@ -35,20 +36,20 @@ def test_design_delays_equal_cli(cli_json, tmp_path):
     f.write_text(open(RB).read().replace("delta = 2.8\n", "delta = 2.8\nM1 = 1.0\n"))
     sc = selftrig.Scenario.load(f)
     got = sc.design(radius=1.5, d_max=True)
-    assert got == cli_json("design", str(f), "--radius", "1.5", "--d-max", "--format", "json")
-    network = got["strategies"]["robust self-triggered"]["network"]
+    assert got.to_dict() == cli_json("design", str(f), "--radius", "1.5", "--d-max", "--format", "json")
+    network = got.strategies["robust self-triggered"]["network"]
     # The stale forcing: delta, or that of the input before the first packet (zero here).
     sigma = max(2.8, network["initial_forcing"])
     # Set at r = 0: D = ln(1 + delta/(sigma E(0)))/L with E(0) = 1 + nu0/nu3 (1e-9 relative).
     assert network["d_max"] == pytest.approx(math.log1p(2.8 / (sigma * (1.0 + 0.42e6))) / 61.1945, rel=1e-9)
     at = sc.design(radius=1.5, delay=1e-7, losses=0)
-    assert at == cli_json("design", str(f), "--radius", "1.5", "--delay", "1e-7", "--format", "json")
+    assert at.to_dict() == cli_json("design", str(f), "--radius", "1.5", "--delay", "1e-7", "--format", "json")
     got = sc.tune(delta=2.8, h_max=0.01, nu0=0.42, M1=1.0, radius=1.5, delay=1e-4)
     want = cli_json("tune", str(f), "--delta", "2.8", "--h-max", "0.01", "--nu0", "0.42", "--M1", "1", "--radius", "1.5", "--delay", "1e-4", "--format", "json")
-    assert got == want
+    assert got.to_dict() == want and got.network is not None
     # A scenario with a [network] is reported at its bounds without asking.
     net = selftrig.Scenario.load("examples/rigid-body-network.toml").design(radius=1.5)
-    assert "network" in net["strategies"]["robust self-triggered"]
+    assert "network" in net.strategies["robust self-triggered"]
 
 
 def test_design_delay_errors_are_selftrig_errors():
@@ -69,8 +70,8 @@ def test_verify_equals_cli(cli):
     sc = selftrig.Scenario.load(RB)
     got = sc.verify()
     code, out, _ = cli("verify", RB, "--format", "json", "--quiet")
-    assert got == json.loads(out)
-    assert got["ok"] is (code == 0)
+    assert got.to_dict() == json.loads(out)
+    assert got.ok is (code == 0)
     assert code == 1  # the nominal self-triggered sampler fails away from eta = 1
 
 
@@ -79,8 +80,8 @@ def test_check_text_equals_cli(cli):
     code, out, _ = cli("check", KINDS)
     assert code == 0
     c = sc.check()
-    assert c["text"] == out
-    assert [s["kind"] for s in c["strategies"]][:3] == ["continuous", "periodic", "event"]
+    assert c.text == out
+    assert [s["kind"] for s in c.strategies][:3] == ["continuous", "periodic", "event"]
 
 
 def test_reproduce_equals_cli(cli, tmp_path):
@@ -134,9 +135,9 @@ def test_traffic_equals_cli(cli, tmp_path):
         code, out, err = cli("traffic", str(f), "--strategy", "petc", "--depth", str(depth), "--format", "json")
         assert code in (0, 1), err
         doc = sc.traffic("petc", depth=depth)
-        assert doc == json.loads(out)
-        assert (code == 0) == (doc["undecided"] == [])
-        assert {r["status"] for r in doc["regions"]} >= {"reachable", "unreachable"}
+        assert doc.to_dict() == json.loads(out)
+        assert (code == 0) == (doc.undecided == [])
+        assert {r["status"] for r in doc.regions} >= {"reachable", "unreachable"}
     code, _, err = cli("traffic", str(f), "--strategy", "periodic")
     assert code == 1
     with pytest.raises(selftrig.SelftrigError) as e:
@@ -157,9 +158,9 @@ def test_timing_traffic_equals_cli(cli, tmp_path):
     code, out, err = cli("traffic", str(f), "--strategy", "petc", "--kind", "timing", "--radius", "1", "--bisections", "2", "--format", "json")
     assert code in (0, 1), err
     doc = sc.traffic("petc", kind="timing", radius=1.0, bisections=2)
-    assert doc == json.loads(out)
-    assert doc["kind"] == "timing" and doc["time_unit"] == 0.05 and len(doc["regions"]) == 16
-    for c in doc["regions"]:
+    assert doc.to_dict() == json.loads(out)
+    assert doc.kind == "timing" and doc.time_unit == 0.05 and len(doc.regions) == 16
+    for c in doc.regions:
         lo, hi = c["window"]
         assert c["units"][1] == 20 and lo <= c["witness"]["tau"] <= hi + 1e-9, c
     with pytest.raises(selftrig.SelftrigError, match="needs the radius"):

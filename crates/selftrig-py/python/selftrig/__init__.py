@@ -19,7 +19,21 @@ bad scenario; :class:`SelftrigError` is every other failure. A Rust panic never 
 Python: it becomes a ``SelftrigError``.
 """
 
+from typing import Any, List
+
 from . import sampler
+from ._documents import (
+    CertifyReport,
+    CheckReport,
+    DesignReport,
+    Document,
+    GlobalReport,
+    LyapunovReport,
+    TimingReport,
+    TrafficReport,
+    TuneReport,
+    VerifyReport,
+)
 from ._results import Results, Trajectory
 from ._scenario import Scenario, expression, linear, merge, reproduce
 from ._selftrig import ScenarioError, SelftrigError, __version__
@@ -28,6 +42,16 @@ __all__ = [
     "Scenario",
     "Results",
     "Trajectory",
+    "Document",
+    "DesignReport",
+    "TuneReport",
+    "VerifyReport",
+    "CheckReport",
+    "CertifyReport",
+    "TimingReport",
+    "TrafficReport",
+    "GlobalReport",
+    "LyapunovReport",
     "linear",
     "reproduce",
     "merge",
@@ -39,7 +63,7 @@ __all__ = [
 ]
 
 
-def __getattr__(name: str):
+def __getattr__(name: str) -> Any:
     """``selftrig.distributed``, imported when first used (PEP 562): ``import selftrig`` does
     not import it, nor Dask, which it imports only when it runs."""
     if name == "distributed":
@@ -49,5 +73,5 @@ def __getattr__(name: str):
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
-def __dir__():
+def __dir__() -> List[str]:
     return sorted(set(globals()) | {"distributed"})

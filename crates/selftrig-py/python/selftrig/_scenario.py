@@ -8,9 +8,20 @@ import math
 import numbers
 import os
 import re
-from typing import Any, Dict, List, Optional, Sequence
+from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
 
 from . import _selftrig, _toml
+from ._documents import (
+    CertifyReport,
+    CheckReport,
+    DesignReport,
+    GlobalReport,
+    LyapunovReport,
+    TimingReport,
+    TrafficReport,
+    TuneReport,
+    VerifyReport,
+)
 from ._results import Results
 
 # sympy's printer names that differ from the scenario syntax.
@@ -23,9 +34,31 @@ _RENAMES = [
 
 
 def expression(e: Any) -> str:
-    """The scenario-syntax text of an expression: a string as it is; any other object (a
-    sympy expression, a number) through ``str()``, with ``**`` read as a power (``^``) and
-    sympy's ``Abs``, ``Max``, ``Min``, ``E`` renamed."""
+    """The scenario-syntax text of an expression.
+
+    Parameters
+    ----------
+    e : str, number or sympy expression
+        A string is taken as it is; any other object through ``str()``, with ``**`` read as a
+        power (``^``) and sympy's ``Abs``, ``Max``, ``Min``, ``E`` renamed.
+
+    Returns
+    -------
+    str
+        The expression's text.
+
+    Raises
+    ------
+    TypeError
+        For a boolean, which is not an expression.
+
+    Examples
+    --------
+    >>> import selftrig, sympy
+    >>> x = sympy.Symbol("x")
+    >>> selftrig.expression(sympy.Abs(x)**2 - 3*x)
+    '-3*x + abs(x)^2'
+    """
     if isinstance(e, str):
         return e
     if isinstance(e, bool):
@@ -105,6 +138,13 @@ def _from_document(e: "_selftrig.ScenarioError", file: str, paths: List[str]) ->
     return _error(file, key, e.message)
 
 
+def _float_or_none(v: Optional[float]) -> Optional[float]:
+    """``float(v)``, ``None`` for ``None``; a boolean is a ``TypeError``."""
+    if isinstance(v, bool):
+        raise TypeError(f"expected a number, got {v!r}")
+    return None if v is None else float(v)
+
+
 def check_threads(threads: Optional[int]) -> Optional[int]:
     """``threads`` as every function of the package takes it: ``None`` (all cores) or a
     positive integer; anything else is a ``ValueError``."""
@@ -115,12 +155,33 @@ def check_threads(threads: Optional[int]) -> Optional[int]:
 
 class Scenario:
     """A scenario: a plant, its controller and disturbances, simulation settings, initial
-    conditions and the sampling strategies to compare (the schema of the TOML files of the
-    command line; see the README).
+    conditions and the sampling strategies to compare (the schema of the command line's TOML
+    files).
 
     Build one with :meth:`load`, :meth:`from_toml`, :meth:`example`, :meth:`from_dict` or
-    :func:`selftrig.linear`. It is validated when built: a :class:`selftrig.ScenarioError`
-    names the file, the key and the line and column of what is wrong.
+    :func:`selftrig.linear`, not with the constructor. It is validated when built.
+
+    Parameters
+    ----------
+    text : str
+        The scenario's TOML text.
+    file : str
+        The file name used in messages.
+    files : dict of str to str, optional
+        The files the scenario reads (a region table), by the name it gives them, when they are
+        not to be read from disk (a scenario merged from shards).
+
+    Raises
+    ------
+    selftrig.ScenarioError
+        Naming the file, the key and the line and column of what is wrong.
+
+    Examples
+    --------
+    >>> import selftrig
+    >>> sc = selftrig.Scenario.example("rigid-body")
+    >>> sc
+    Scenario('rigid-body', 3 strategies, 25 initial conditions)
     """
 
     def __init__(self, text: str, file: str, files: Optional[Dict[str, str]] = None):
@@ -134,8 +195,33 @@ class Scenario:
     # ---------------------------------------------------------------- construction
     @classmethod
     def load(cls, path: "os.PathLike[str] | str") -> "Scenario":
-        """Read a scenario file (TOML). A missing file raises ``FileNotFoundError``, another
-        that cannot be read ``SelftrigError``, an invalid one ``ScenarioError``."""
+        """Read a scenario file (TOML).
+
+        Parameters
+        ----------
+        path : str or os.PathLike
+            The file.
+
+        Returns
+        -------
+        Scenario
+            The scenario, its :attr:`file` the path.
+
+        Raises
+        ------
+        FileNotFoundError
+            When there is no such file.
+        selftrig.SelftrigError
+            When it cannot be read.
+        selftrig.ScenarioError
+            When it is not a valid scenario.
+
+        Examples
+        --------
+        >>> import selftrig
+        >>> selftrig.Scenario.load("examples/rigid-body.toml").name
+        'rigid-body'
+        """
         path = os.fspath(path)
         try:
             with open(path, encoding="utf-8") as f:
@@ -148,13 +234,61 @@ class Scenario:
 
     @classmethod
     def from_toml(cls, text: str, name: str = "<string>") -> "Scenario":
-        """A scenario from TOML text; ``name`` is the file name used in error messages."""
+        """A scenario from TOML text.
+
+        Parameters
+        ----------
+        text : str
+            The TOML text.
+        name : str, default "<string>"
+            The file name used in error messages.
+
+        Returns
+        -------
+        Scenario
+            The scenario.
+
+        Raises
+        ------
+        selftrig.ScenarioError
+            When the text is not a valid scenario (with the line and column in it).
+
+        Examples
+        --------
+        >>> import selftrig
+        >>> text = selftrig.Scenario.example("rigid-body").to_toml()
+        >>> selftrig.Scenario.from_toml(text, "copy.toml").file
+        'copy.toml'
+        """
         return cls(text, name)
 
     @classmethod
     def example(cls, name: str = "rigid-body") -> "Scenario":
-        """A built-in scenario: ``rigid-body`` (the paper's Table 1), ``rigid-body-disturbed``
-        (Table 2) or ``rigid-body-robustness`` (for :meth:`verify`)."""
+        """A built-in scenario.
+
+        Parameters
+        ----------
+        name : str, default "rigid-body"
+            ``rigid-body`` (the paper's Table 1), ``rigid-body-disturbed`` (Table 2),
+            ``rigid-body-robustness`` (for :meth:`verify`), and the others the command line's
+            ``selftrig example`` lists.
+
+        Returns
+        -------
+        Scenario
+            The scenario, its file name ``NAME.toml``.
+
+        Raises
+        ------
+        ValueError
+            For a name that is not a built-in scenario (the message lists them).
+
+        Examples
+        --------
+        >>> import selftrig
+        >>> selftrig.Scenario.example("rigid-body-disturbed").name
+        'rigid-body-disturbed'
+        """
         text = _selftrig.example(name)
         if text is None:
             names = ", ".join(n for n, _ in _selftrig.examples())
@@ -163,12 +297,43 @@ class Scenario:
 
     @classmethod
     def from_dict(cls, d: Dict[str, Any], name: str = "<dict>") -> "Scenario":
-        """A scenario from a dict that mirrors the TOML schema key for key. Expressions
-        (``model.dynamics``, ``controller.law``, ``strategy[i].gamma``, ``strategy[i].nu``
-        entries) may be strings or any object whose ``str()`` is an expression once ``**`` is
-        read as a power: sympy expressions work as they are. A :class:`selftrig.ScenarioError`
-        names the key in ``d`` (``simulation.horizon``, ``strategy[1].nu[0]``), with no line
-        or column (``line`` and ``column`` are ``None``)."""
+        """A scenario from a dict that mirrors the TOML schema key for key.
+
+        Parameters
+        ----------
+        d : dict
+            The document. Expressions (``model.dynamics``, ``controller.law``,
+            ``strategy[i].gamma``, ``strategy[i].nu`` entries) may be strings or any object whose
+            ``str()`` is an expression once ``**`` is read as a power: sympy expressions work as
+            they are.
+        name : str, default "<dict>"
+            The file name used in error messages.
+
+        Returns
+        -------
+        Scenario
+            The scenario.
+
+        Raises
+        ------
+        selftrig.ScenarioError
+            Naming the key in ``d`` (``simulation.horizon``, ``strategy[1].nu[0]``), with no line
+            or column (``line`` and ``column`` are ``None``).
+
+        Examples
+        --------
+        >>> import selftrig
+        >>> sc = selftrig.Scenario.from_dict({
+        ...     "name": "scalar",
+        ...     "model": {"states": ["x"], "inputs": ["u"], "dynamics": ["u"]},
+        ...     "controller": {"law": ["-2*x"]},
+        ...     "simulation": {"horizon": 1.0},
+        ...     "initial_conditions": {"points": [[1.0]]},
+        ...     "strategy": [{"name": "continuous", "kind": "continuous"}],
+        ... })
+        >>> sc.states, sc.strategies
+        (['x'], ['continuous'])
+        """
         text, paths = _toml.dumps_with_paths(_expressions(d, name))
         try:
             return cls(text, name)
@@ -178,45 +343,129 @@ class Scenario:
 
     # ---------------------------------------------------------------- views
     def to_toml(self) -> str:
-        """The scenario's TOML text (exactly what :meth:`from_toml` reads back)."""
+        """The scenario's TOML text.
+
+        Returns
+        -------
+        str
+            Exactly what :meth:`from_toml` reads back.
+
+        Examples
+        --------
+        >>> import selftrig
+        >>> selftrig.Scenario.example("rigid-body").to_toml().startswith("#")
+        True
+        """
         return self._text
 
     @property
     def name(self) -> str:
-        """The scenario's ``name``."""
-        return self._info["name"]
+        """The scenario's ``name``.
+
+        Examples
+        --------
+        >>> import selftrig
+        >>> selftrig.Scenario.example("rigid-body").name
+        'rigid-body'
+        """
+        return str(self._info["name"])
 
     @property
     def file(self) -> str:
-        """The file name used in messages."""
+        """The file name used in messages.
+
+        Examples
+        --------
+        >>> import selftrig
+        >>> selftrig.Scenario.example("rigid-body").file
+        'rigid-body.toml'
+        """
         return self._file
 
     @property
+    def files(self) -> Optional[Dict[str, str]]:
+        """The files the scenario reads (a region table), by the name it gives them, when it carries
+        them (a scenario merged from shards); ``None`` when they are read from disk.
+
+        Examples
+        --------
+        >>> import selftrig
+        >>> selftrig.Scenario.example("rigid-body").files is None
+        True
+        """
+        return None if self._files is None else dict(self._files)
+
+    @property
     def states(self) -> List[str]:
-        """State names, in order."""
+        """State names, in order.
+
+        Examples
+        --------
+        >>> import selftrig
+        >>> selftrig.Scenario.example("rigid-body").states
+        ['x1', 'x2', 'x3']
+        """
         return list(self._info["states"])
 
     @property
     def inputs(self) -> List[str]:
-        """Input names, in order."""
+        """Input names, in order.
+
+        Examples
+        --------
+        >>> import selftrig
+        >>> selftrig.Scenario.example("rigid-body").inputs
+        ['u1', 'u2']
+        """
         return list(self._info["inputs"])
 
     @property
     def strategies(self) -> List[str]:
-        """Strategy names, in order."""
+        """Strategy names, in order.
+
+        Examples
+        --------
+        >>> import selftrig
+        >>> selftrig.Scenario.example("rigid-body").strategies[0]
+        'continuous'
+        """
         return [n for n, _ in self._info["strategies"]]
 
     @property
     def initial_conditions(self) -> List[List[float]]:
-        """The initial conditions, in run order."""
+        """The initial conditions, in run order.
+
+        Examples
+        --------
+        >>> import selftrig
+        >>> len(selftrig.Scenario.example("rigid-body").initial_conditions)
+        25
+        """
         return [list(x) for x in self._info["initial_conditions"]]
 
-    def check(self) -> Dict[str, Any]:
-        """What the scenario holds (it is valid, or it would not have been built): name,
-        states, inputs, disturbances, parameters, strategies (name and kind), initial
-        conditions and horizon."""
+    def check(self) -> CheckReport:
+        """What the scenario holds (it is valid, or it would not have been built).
+
+        Returns
+        -------
+        CheckReport
+            Name, states, inputs, disturbances, parameters, strategies (name and kind), the number
+            of initial conditions, the horizon, and ``text``, what ``selftrig check`` prints.
+
+        Raises
+        ------
+        selftrig.SelftrigError
+            Only on an internal error.
+
+        Examples
+        --------
+        >>> import selftrig
+        >>> c = selftrig.Scenario.example("rigid-body").check()
+        >>> c.parameters[0]["name"], c.horizon
+        ('eta', 15.0)
+        """
         i = self._info
-        return {
+        return CheckReport.from_dict({
             "name": i["name"],
             "states": list(i["states"]),
             "inputs": list(i["inputs"]),
@@ -228,7 +477,7 @@ class Scenario:
             "initial_conditions": len(i["initial_conditions"]),
             "horizon": i["horizon"],
             "text": _selftrig.check_text(self._text, self._file),
-        }
+        })
 
     # ---------------------------------------------------------------- design tools
     def design(
@@ -239,25 +488,175 @@ class Scenario:
         d_max: bool = False,
         delay: Optional[float] = None,
         losses: Optional[int] = None,
-    ) -> Dict[str, Any]:
-        """The document of ``selftrig design --radius R --format json``: ``L`` of Lemma 1
-        (sampled lower estimate and rigorous upper bound over ``|x| <= radius``), ``M1`` and
-        ``M2`` (simulation estimates, or ``M1`` proven by a Lyapunov ``certificate`` file of
-        ``selftrig lyapunov --format json``), ``tau_star`` and each robust strategy's tuning
-        rule (8).
+    ) -> DesignReport:
+        """The document of ``selftrig design --radius R --format json``.
 
-        ``d_max=True`` (``--d-max``) adds each robust strategy's ``network``: ``d_max``, the
-        largest transmission delay its tuning tolerates on ``|x| <= radius`` by the
-        delay-aware rule; ``delay=D`` (``--delay D``, seconds, as in ``tune`` and ``certify``)
-        also checks the rule at ``D``; ``losses=M`` (``--losses M``) allows ``M`` consecutive
-        lost packets. A scenario with a ``[network]`` gets the report at its bounds without
-        asking."""
+        ``L`` of Lemma 1 (sampled lower estimate and rigorous upper bound over
+        ``|x| <= radius``), ``M1`` and ``M2`` (simulation estimates, or ``M1`` proven by a
+        Lyapunov certificate), ``tau_star`` and each robust strategy's tuning rule (8). A scenario
+        with a ``[network]`` gets the delay report at its bounds without asking.
+
+        Parameters
+        ----------
+        radius : float
+            The region ``|x| <= radius``.
+        certificate : str or os.PathLike, optional
+            A Lyapunov certificate file of ``selftrig lyapunov --format json``: ``M1`` proven.
+        seed : int, default 1
+            The seed of the sampled estimates.
+        d_max : bool, default False
+            ``--d-max``: add each robust strategy's ``network``, with ``d_max``, the largest delay
+            its tuning tolerates on ``|x| <= radius`` by the delay-aware rule.
+        delay : float, optional
+            ``--delay D`` [s]: also check the delay-aware rule at ``D``.
+        losses : int, optional
+            ``--losses M``: allow ``M`` consecutive lost packets.
+
+        Returns
+        -------
+        DesignReport
+            The document (:meth:`DesignReport.to_dict` is the command line's JSON).
+
+        Raises
+        ------
+        TypeError
+            When ``delay`` is a boolean.
+        selftrig.SelftrigError
+            When a constant cannot be computed, or ``delay`` or ``losses`` are out of range.
+
+        Examples
+        --------
+        >>> import selftrig
+        >>> r = selftrig.linear([[0.0]], [[1.0]], [[2.0]]).design(radius=1.0)
+        >>> round(r.L_lower, 6), r.L_upper >= r.L_lower
+        (2.0, True)
+        """
         cert = os.fspath(certificate) if certificate is not None else None
         if isinstance(delay, bool):
             raise TypeError("delay is a delay bound in seconds; d_max=True asks for the largest tolerated delay")
         at = float(delay) if delay is not None else None
         m = int(losses) if losses is not None else None
-        return json.loads(_selftrig.design(self._text, self._file, float(radius), int(seed), cert, bool(d_max), at, m))
+        return DesignReport.from_dict(json.loads(_selftrig.design(self._text, self._file, float(radius), int(seed), cert, bool(d_max), at, m)))
+
+    def design_global(
+        self,
+        radii: Optional[Sequence[float]] = None,
+        radius_max: Optional[float] = None,
+        radius_min: Optional[float] = None,
+        grid: int = 8,
+        delta: Optional[float] = None,
+        max_boxes: int = 200_000,
+        tol: float = 0.05,
+        seed: int = 1,
+    ) -> GlobalReport:
+        """The document of ``selftrig design --global --format json``: Theorem 3's ``Lhat(r)``.
+
+        On a grid ``r_1 < ... < r_n``, cell ``(r_{i-1}, r_i]`` gets ``Lhat_i``, a rigorous bound
+        of ``L`` of Lemma 1 over the ball the state reaches within one interval from
+        ``|x_k| <= r_i``. Give the grid as ``radii``, or as ``radius_max`` with ``grid`` (and
+        ``radius_min``).
+
+        Parameters
+        ----------
+        radii : sequence of float, optional
+            The radii, increasing (``--radii``).
+        radius_max : float, optional
+            The largest radius of a geometric grid (``--radius-max``).
+        radius_min : float, optional
+            Its smallest radius (default ``radius_max / 2^(grid - 1)``).
+        grid : int, default 8
+            The number of radii of a geometric grid (1 to 64).
+        delta : float, optional
+            ``delta`` of the claim ``Lhat |x_k - x| <= delta`` (default: the first robust
+            strategy's).
+        max_boxes : int, default 200000
+            Budget of boxes of each branch and bound.
+        tol : float, default 0.05
+            Relative tolerance of each branch and bound.
+        seed : int, default 1
+            The seed of the samples.
+
+        Returns
+        -------
+        GlobalReport
+            The document: ``delta``, ``l_origin`` and the ``cells``.
+
+        Raises
+        ------
+        ValueError
+            When both ``radii`` and ``radius_max`` are given, ``radius_min`` without
+            ``radius_max``, or ``grid`` is not a positive integer.
+        selftrig.SelftrigError
+            With the command line's message: no grid, no ``delta``, a grid that is not increasing,
+            a plant the bounds do not cover.
+
+        Examples
+        --------
+        >>> import selftrig
+        >>> g = selftrig.linear([[0.0]], [[1.0]], [[2.0]]).design_global(radii=[0.5, 1.0], delta=0.5)
+        >>> [round(c["rho"], 6) for c in g.cells]
+        [0.75, 1.25]
+        """
+        if radii is not None and radius_max is not None:
+            raise ValueError("give either radii or radius_max (with grid and radius_min), not both")
+        if radius_min is not None and radius_max is None:
+            raise ValueError("radius_min is the smallest radius of a geometric grid: it needs radius_max")
+        for what, v in (("grid", grid), ("max_boxes", max_boxes), ("seed", seed)):
+            if isinstance(v, bool) or not isinstance(v, int) or v < (1 if what == "grid" else 0):
+                raise ValueError(f"{what} must be a {'positive' if what == 'grid' else 'non-negative'} integer, got {v!r}")
+        rs = None if radii is None else [float(r) for r in radii]
+        doc = _selftrig.design_global(
+            self._text, self._file, rs, _float_or_none(radius_max), _float_or_none(radius_min), grid,
+            _float_or_none(delta), max_boxes, float(tol), seed,
+        )
+        return GlobalReport.from_dict(json.loads(doc))
+
+    def lyapunov(self, radius: float, degree: int = 4) -> LyapunovReport:
+        """The document of ``selftrig lyapunov --radius R --degree N --format json``.
+
+        A sum-of-squares Lyapunov certificate ``V`` of the scenario's continuous-time closed loop
+        over ``|x| <= radius``, for polynomial models. The solver is there only in a build of the
+        package with the cargo feature ``sos``:
+        ``MATURIN_PEP517_ARGS="--features sos" pip install ./crates/selftrig-py``.
+
+        Parameters
+        ----------
+        radius : float
+            The region ``|x| <= radius``.
+        degree : int, default 4
+            The degree of ``V`` in ``x`` (even, at least 2).
+
+        Returns
+        -------
+        LyapunovReport
+            The document, with ``text`` (the command line's report) and ``certified`` (whether
+            the certificate passed its check: the command line then exits 0).
+
+        Raises
+        ------
+        ValueError
+            When ``degree`` is not a non-negative integer.
+        selftrig.SelftrigError
+            For a radius or degree out of range, a model that is not polynomial (naming the
+            expression), a failed search, or a build without the solver (saying how to get one).
+
+        Examples
+        --------
+        >>> import selftrig
+        >>> sc = selftrig.linear([[0.0, 1.0], [-1.0, -1.0]], [[0.0], [1.0]], [[1.0, 0.0]])
+        >>> try:
+        ...     r = sc.lyapunov(radius=1.0, degree=2)
+        ... except selftrig.SelftrigError as e:  # a build without the solver
+        ...     ok = "--features sos" in str(e)
+        ... else:
+        ...     ok = r.certified
+        >>> ok
+        True
+        """
+        if isinstance(degree, bool) or not isinstance(degree, int) or degree < 0:
+            raise ValueError(f"degree must be an even integer of at least 2, got {degree!r}")
+        doc, text, certified = _selftrig.lyapunov(self._text, self._file, float(radius), degree)
+        return LyapunovReport.from_dict(json.loads(doc), text=text, certified=certified)
 
     def tune(
         self,
@@ -272,28 +671,97 @@ class Scenario:
         certificate: "Optional[os.PathLike[str] | str]" = None,
         delay: Optional[float] = None,
         losses: Optional[int] = None,
-    ) -> Dict[str, Any]:
-        """The document of ``selftrig tune --format json``: ``nu`` for Theorem 1 with
-        ``nu1 = L``, ``nu3`` from ``h_max`` and the smallest ``nu2`` the tuning rule (8)
-        allows for ``delta``; constants not given are read from the robust ``strategy`` (the
-        first by default), a ``certificate``, or computed over ``|x| <= radius``, each with
-        its source in the document. ``delay=D`` and ``losses=M`` (``--delay``, ``--losses``,
-        with ``radius``): ``nu`` for the delay-aware rule; a scenario with a ``[network]`` is
-        tuned for its bounds unless these are given."""
+    ) -> TuneReport:
+        """The document of ``selftrig tune --format json``: ``nu`` for Theorem 1.
+
+        ``nu1 = L``, ``nu3`` from ``h_max`` and the smallest ``nu2`` the tuning rule (8) allows for
+        ``delta``; constants not given are read from the robust ``strategy`` (the first by
+        default), a ``certificate``, or computed over ``|x| <= radius``, each with its source in
+        the document. A scenario with a ``[network]`` is tuned for its bounds unless ``delay`` and
+        ``losses`` are given.
+
+        Parameters
+        ----------
+        delta : float
+            The threshold of the tuning rule.
+        h_max : float
+            The longest interval [s].
+        nu0 : float, optional
+            ``nu0`` (default ``0.15 delta``).
+        L, M1, M2 : float, optional
+            The constants, when given (``--L``, ``--M1``, ``--M2``).
+        radius : float, optional
+            The region over which missing constants are computed.
+        strategy : str, optional
+            The robust strategy whose constants are read.
+        certificate : str or os.PathLike, optional
+            A Lyapunov certificate file: ``M1`` proven.
+        delay : float, optional
+            Tune for the delay-aware rule at this delay [s] (with ``radius``).
+        losses : int, optional
+            At most this many consecutive lost packets.
+
+        Returns
+        -------
+        TuneReport
+            The document (``nu``, the constants and their ``sources``, the ``strategy_block``).
+
+        Raises
+        ------
+        selftrig.SelftrigError
+            When a constant is missing or not usable, or no ``nu2`` meets the rule.
+
+        Examples
+        --------
+        >>> import selftrig
+        >>> t = selftrig.Scenario.example("rigid-body-robustness").tune(delta=2.8, h_max=0.2116, nu0=0.42, M1=1.0)
+        >>> t.nu[0], t.satisfied
+        (0.42, True)
+        """
         cert = os.fspath(certificate) if certificate is not None else None
         d = float(delay) if delay is not None else None
         m = int(losses) if losses is not None else None
-        return json.loads(
-            _selftrig.tune(self._text, self._file, float(delta), float(h_max), nu0, L, M1, M2, radius, strategy, cert, d, m)
-        )
+        doc = _selftrig.tune(self._text, self._file, float(delta), float(h_max), nu0, L, M1, M2, radius, strategy, cert, d, m)
+        return TuneReport.from_dict(json.loads(doc))
 
-    def verify(self, samples: int = 8, paths: int = 4, seed: int = 1, threads: Optional[int] = None) -> Dict[str, Any]:
-        """The document of ``selftrig verify --format json``: each strategy's claim checked at
-        every instant of the dense output, over the corners of the parameter range, ``samples``
-        seeded interior points and ``paths`` seeded time-varying paths; ``ok``: every check
-        held (the command line then exits 0)."""
+    def verify(self, samples: int = 8, paths: int = 4, seed: int = 1, threads: Optional[int] = None) -> VerifyReport:
+        """The document of ``selftrig verify --format json``.
+
+        Each strategy's claim checked at every instant of the dense output, over the corners of
+        the parameter range, ``samples`` seeded interior points and ``paths`` seeded time-varying
+        paths.
+
+        Parameters
+        ----------
+        samples : int, default 8
+            Seeded interior parameter points besides the corners.
+        paths : int, default 4
+            Seeded piecewise-constant parameter paths (``time_varying`` parameters).
+        seed : int, default 1
+            The seed.
+        threads : int, optional
+            Worker threads (default: all cores).
+
+        Returns
+        -------
+        VerifyReport
+            The document; ``ok``: every check held (the command line then exits 0).
+
+        Raises
+        ------
+        ValueError
+            When ``threads`` is not a positive integer or ``None``.
+        selftrig.SelftrigError
+            When the checks cannot be run.
+
+        Examples
+        --------
+        >>> import selftrig
+        >>> selftrig.linear([[0.0]], [[1.0]], [[2.0]]).verify(samples=1, paths=1).ok
+        True
+        """
         doc, _ = _selftrig.verify_doc(self._text, self._file, int(samples), int(paths), int(seed), check_threads(threads))
-        return json.loads(doc)
+        return VerifyReport.from_dict(json.loads(doc))
 
     def certify(
         self,
@@ -305,23 +773,64 @@ class Scenario:
         threads: Optional[int] = None,
         delay: Optional[float] = None,
         losses: Optional[int] = None,
-    ) -> Dict[str, Any]:
-        """The document of ``selftrig certify --radius R --format json``: each strategy's claim
-        proved by validated integration for every ``x_k`` with ``|x_k| <= radius``, every
-        parameter in its range and every disturbance in its bounds (``verdict``: ``proved``,
-        ``refuted`` with a simulated ``witness``, or ``undecided`` with the proved fraction).
-        ``delay`` (seconds) and ``losses`` prove it over that network (default: the scenario's
-        ``[network]``). The command line's text report is under the key ``"text"``, and
-        ``"all_proved"`` says whether it would exit 0."""
+    ) -> CertifyReport:
+        """The document of ``selftrig certify --radius R --format json``.
+
+        Each strategy's claim proved by validated integration for every ``x_k`` with
+        ``|x_k| <= radius``, every parameter in its range and every disturbance in its bounds
+        (``verdict``: ``proved``, ``refuted`` with a simulated ``witness``, or ``undecided`` with
+        the proved fraction).
+
+        Parameters
+        ----------
+        radius : float
+            The region ``|x_k| <= radius``.
+        strategy : str, optional
+            Only this strategy.
+        max_boxes : int, default 200000
+            Budget of boxes of each proof.
+        seed : int, default 1
+            The seed of the witnesses' search.
+        order : int, default 4
+            The order of the Taylor models.
+        threads : int, optional
+            Worker threads (default: all cores).
+        delay : float, optional
+            Prove over this delay [s] (default: the scenario's ``[network]``).
+        losses : int, optional
+            And this many consecutive lost packets.
+
+        Returns
+        -------
+        CertifyReport
+            The document, with ``text`` (the command line's report) and ``all_proved`` (whether
+            it would exit 0).
+
+        Raises
+        ------
+        TypeError
+            When ``delay`` is a boolean.
+        ValueError
+            When ``threads`` is not a positive integer or ``None``.
+        selftrig.SelftrigError
+            When the proofs cannot be run (naming why).
+
+        Examples
+        --------
+        >>> import selftrig
+        >>> sc = selftrig.linear([[-1.0]], [[1.0]], [[1.0]], strategies=[{"name": "h", "kind": "homogeneous",
+        ...     "alpha": 0.0, "tau_star": 0.05, "rule": "relative", "c": 0.5}])
+        >>> r = sc.certify(radius=1.0)
+        >>> r.strategies[0]["verdict"], r.all_proved
+        ('proved', True)
+        """
         if isinstance(delay, bool):
             raise TypeError("delay is a delay bound in seconds")
         doc, text, proved = _selftrig.certify(
             self._text, self._file, float(radius), strategy, int(max_boxes), int(seed), int(order), check_threads(threads),
             None if delay is None else float(delay), None if losses is None else int(losses), self._files,
         )
-        out = json.loads(doc)
-        out["text"], out["all_proved"] = text, proved
-        return out
+        return CertifyReport.from_dict(json.loads(doc), text=text, all_proved=proved)
 
     def certify_timing(
         self,
@@ -332,18 +841,54 @@ class Scenario:
         cap: float = 1.0,
         order: int = 4,
         threads: Optional[int] = None,
-    ) -> Dict[str, Any]:
-        """The document of ``selftrig certify --timing --radius R --format json``: the certified
-        timing table of an event rule (``rule``: ``"lebesgue:D"`` or ``"relative:C"``; default:
-        the claim of ``strategy``, or of the only strategy with one) over the partition of
-        ``|x_k| <= radius`` (``bisections`` of each orthant): each box's ``tau_lo`` and
-        ``tau_hi``, the boxes ``left_out`` with why. The text report is under ``"text"``."""
+    ) -> TimingReport:
+        """The document of ``selftrig certify --timing --radius R --format json``.
+
+        The certified timing table of an event rule over the partition of ``|x_k| <= radius``
+        (``bisections`` of each orthant): each box's ``tau_lo`` and ``tau_hi``, the boxes
+        ``left_out`` with why.
+
+        Parameters
+        ----------
+        radius : float
+            The region ``|x_k| <= radius``.
+        rule : str, optional
+            ``"lebesgue:D"`` or ``"relative:C"`` (default: the claim of ``strategy``, or of the
+            only strategy with one).
+        strategy : str, optional
+            The strategy whose claim is the rule.
+        bisections : int, default 9
+            Bisections of each orthant.
+        cap : float, default 1.0
+            The longest time searched [s].
+        order : int, default 4
+            The order of the Taylor models.
+        threads : int, optional
+            Worker threads (default: all cores).
+
+        Returns
+        -------
+        TimingReport
+            The document, with ``text`` (the command line's report).
+
+        Raises
+        ------
+        ValueError
+            When ``threads`` is not a positive integer or ``None``.
+        selftrig.SelftrigError
+            When no rule is given or found, or the table cannot be built.
+
+        Examples
+        --------
+        >>> import selftrig
+        >>> t = selftrig.linear([[0.0]], [[1.0]], [[2.0]]).certify_timing(radius=1.0, rule="relative:0.5", bisections=2)
+        >>> [(r["lower"], r["upper"]) for r in t.timing["regions"]][:2]
+        [([-1.0], [-0.75]), ([-0.75], [-0.5])]
+        """
         doc, text = _selftrig.certify_timing(
             self._text, self._file, float(radius), rule, strategy, int(bisections), float(cap), int(order), check_threads(threads), self._files,
         )
-        out = json.loads(doc)
-        out["text"] = text
-        return out
+        return TimingReport.from_dict(json.loads(doc), text=text)
 
     def traffic(
         self,
@@ -353,25 +898,57 @@ class Scenario:
         radius: Optional[float] = None,
         bisections: int = 4,
         cap: float = 1.0,
-    ) -> Dict[str, Any]:
+    ) -> TrafficReport:
         """The document of ``selftrig traffic --strategy NAME --format json``.
 
-        ``kind="petc"`` (the default for a ``petc`` strategy): the regions of a ``petc``
-        strategy on a linear loop by their next ``depth`` inter-sample times, in periods.
-        ``regions`` (each ``k`` and ``status``: ``reachable`` with a simulated ``witness``,
-        ``unreachable`` with its S-procedure ``certificate``, or ``undecided``),
-        ``transitions`` (``early``: the check at which a scheduler forces an update, or
-        ``None``), ``undecided``, ``average`` (the least and largest long-run average
-        interval over every edge not proved unreachable, with their cycles) and ``model``.
+        ``kind="petc"`` (the default for a ``petc`` strategy): the regions of a ``petc`` strategy
+        on a linear loop by their next ``depth`` inter-sample times, in periods: ``regions`` (each
+        ``k`` and ``status``: ``reachable`` with a simulated ``witness``, ``unreachable`` with its
+        S-procedure ``certificate``, or ``undecided``), ``transitions``, ``undecided``, ``average``
+        and ``model``. ``kind="timing"`` (the default for an ``event`` strategy): the cells of
+        ``|x_k| <= radius``, each with its certified ``tau_lo``, ``tau_hi``, ``window`` and
+        simulated ``witness``, and ``transitions`` to the cells the next sample can fall in.
 
-        ``kind="timing"`` (the default for an ``event`` strategy): the cells of
-        ``|x_k| <= radius`` (``bisections`` of each orthant), each with its certified
-        ``tau_lo``, ``tau_hi``, ``window`` (when the next sample can be) and simulated
-        ``witness``; ``transitions`` to the cells the next sample can fall in (a validated
-        enclosure); ``cap`` is the longest time an ``event`` rule's timing is searched for.
+        Parameters
+        ----------
+        strategy : str
+            The strategy's name.
+        depth : int, default 1
+            The depth of the regions (``petc``).
+        kind : {"petc", "timing"}, optional
+            The abstraction (default: by the strategy's kind).
+        radius : float, optional
+            The region of the cells (``timing``: needed).
+        bisections : int, default 4
+            Bisections of each orthant (``timing``).
+        cap : float, default 1.0
+            The longest time an ``event`` rule's timing is searched for [s].
 
-        A strategy the abstraction does not cover, a loop that is not linear (``petc``), a
-        missing ``radius`` (``timing``) raise ``SelftrigError`` naming it."""
+        Returns
+        -------
+        TrafficReport
+            The document.
+
+        Raises
+        ------
+        TypeError
+            When ``depth`` is not an integer.
+        ValueError
+            When ``depth`` is below 1, ``bisections`` negative or ``kind`` unknown.
+        selftrig.SelftrigError
+            A strategy the abstraction does not cover, a loop that is not linear (``petc``), a
+            missing ``radius`` (``timing``).
+
+        Examples
+        --------
+        >>> import selftrig
+        >>> sc = selftrig.linear([[0.0, 1.0], [-2.0, 3.0]], [[0.0], [1.0]], [[2.5, 4.0]],
+        ...     strategies=[{"name": "petc", "kind": "petc", "period": 0.05, "heartbeat": 20,
+        ...                  "rule": "relative", "c": 0.3}])
+        >>> t = sc.traffic("petc")
+        >>> t.period, {r["status"] for r in t.regions} >= {"reachable"}
+        (0.05, True)
+        """
         if isinstance(depth, bool) or not isinstance(depth, int):
             raise TypeError(f"depth must be an integer, got {depth!r}")
         if depth < 1:
@@ -382,7 +959,7 @@ class Scenario:
             self._text, self._file, str(strategy), depth, kind,
             None if radius is None else float(radius), bisections, float(cap), self._files,
         )
-        return json.loads(doc)
+        return TrafficReport.from_dict(json.loads(doc))
 
     def traffic_export(
         self,
@@ -394,9 +971,38 @@ class Scenario:
         bisections: int = 4,
         cap: float = 1.0,
     ) -> str:
-        """The traffic model of :meth:`traffic` as ``selftrig traffic --format F`` writes it:
-        ``format="uppaal"`` (UPPAAL's XML, one timed automaton), ``"dot"`` (a Graphviz digraph)
-        or ``"text"`` (the report)."""
+        """The traffic model of :meth:`traffic` as ``selftrig traffic --format F`` writes it.
+
+        Parameters
+        ----------
+        strategy : str
+            The strategy's name.
+        format : {"uppaal", "dot", "text"}, default "uppaal"
+            UPPAAL's XML (one timed automaton), a Graphviz digraph, or the report.
+        depth, kind, radius, bisections, cap
+            As for :meth:`traffic`.
+
+        Returns
+        -------
+        str
+            The export, byte for byte the command line's.
+
+        Raises
+        ------
+        ValueError
+            For an unknown ``format``, or ``depth`` below 1.
+        selftrig.SelftrigError
+            As for :meth:`traffic`.
+
+        Examples
+        --------
+        >>> import selftrig
+        >>> sc = selftrig.linear([[0.0, 1.0], [-2.0, 3.0]], [[0.0], [1.0]], [[2.5, 4.0]],
+        ...     strategies=[{"name": "petc", "kind": "petc", "period": 0.05, "heartbeat": 20,
+        ...                  "rule": "relative", "c": 0.3}])
+        >>> sc.traffic_export("petc", format="dot").startswith("digraph")
+        True
+        """
         if format not in ("uppaal", "dot", "text"):
             raise ValueError(f'format must be "uppaal", "dot" or "text", got {format!r}')
         if isinstance(depth, bool) or not isinstance(depth, int) or depth < 1:
@@ -419,12 +1025,40 @@ class Scenario:
     ) -> Results:
         """Simulate every strategy from every initial condition, as ``selftrig run`` does.
 
-        The GIL is released while the Rust engine runs; Ctrl-C stops it between runs and
-        raises ``KeyboardInterrupt``. ``threads``: worker threads (default: all cores);
-        ``trajectories``: keep the sampling instants and sampled states of every run;
-        ``dt``: also keep ``x(t)`` and ``u(t)`` on a grid of step ``dt`` from the
-        integrator's dense output (implies ``trajectories``); ``progress``: a tqdm bar
-        when tqdm is installed.
+        The GIL is released while the Rust engine runs; Ctrl-C stops it between runs.
+
+        Parameters
+        ----------
+        threads : int, optional
+            Worker threads (default: all cores).
+        trajectories : bool, default False
+            Keep the sampling instants and sampled states of every run.
+        dt : float, optional
+            Also keep ``x(t)`` and ``u(t)`` on a grid of step ``dt`` from the integrator's dense
+            output (implies ``trajectories``).
+        progress : bool, default False
+            A tqdm bar, when tqdm is installed.
+
+        Returns
+        -------
+        Results
+            The same numbers as ``selftrig run``.
+
+        Raises
+        ------
+        KeyboardInterrupt
+            On Ctrl-C.
+        ValueError
+            When ``threads`` is not a positive integer or ``None``.
+        selftrig.SelftrigError
+            When the batch cannot be run.
+
+        Examples
+        --------
+        >>> import selftrig
+        >>> res = selftrig.linear([[0.0]], [[1.0]], [[2.0]]).run()
+        >>> res.strategies
+        ['continuous', 'periodic 10 ms']
         """
         total = len(self.strategies) * len(self.initial_conditions)
         bar, callback = _progress(progress, total)
@@ -438,25 +1072,79 @@ class Scenario:
         return Results(raw, self)
 
     def run_shard(self, index: int, count: int, threads: Optional[int] = None) -> str:
-        """Run shard ``index`` of ``count`` (1-based) of the batch, as ``selftrig run --shard
-        I/N`` does: the jobs (strategy x parameter case x initial condition, in the order of
-        a full run) cut into ``count`` contiguous slices balanced by expected work. Returns
-        the text of the shard's ``runs.jsonl`` (a header with the scenario, then one line per
-        run in job order, exact floats), for :func:`selftrig.merge`: what a Dask or Ray task
-        returns. The GIL is released and Ctrl-C honoured as in :meth:`run`; ``threads`` as
-        there."""
+        """Run shard ``index`` of ``count`` (1-based) of the batch, as ``selftrig run --shard I/N``.
+
+        The jobs (strategy x parameter case x initial condition, in the order of a full run) are
+        cut into ``count`` contiguous slices balanced by expected work. The GIL is released and
+        Ctrl-C honoured as in :meth:`run`.
+
+        Parameters
+        ----------
+        index : int
+            The shard, from 1.
+        count : int
+            The number of shards.
+        threads : int, optional
+            As for :meth:`run`.
+
+        Returns
+        -------
+        str
+            The text of the shard's ``runs.jsonl`` (a header with the scenario, then one line per
+            run in job order, exact floats), for :func:`selftrig.merge`.
+
+        Raises
+        ------
+        TypeError
+            When ``index`` or ``count`` is not an integer.
+        selftrig.SelftrigError
+            For a shard out of range.
+
+        Examples
+        --------
+        >>> import selftrig
+        >>> sc = selftrig.linear([[0.0]], [[1.0]], [[2.0]])
+        >>> merged = selftrig.merge([sc.run_shard(i, 2) for i in (1, 2)])
+        >>> merged.to_json() == sc.run().to_json()
+        True
+        """
         for what, v in (("index", index), ("count", count)):
             if isinstance(v, bool) or not isinstance(v, int):
                 raise TypeError(f"shard {what} must be an integer, got {v!r}")
         return _selftrig.run_shard(self._text, self._file, index, count, check_threads(threads), self._files)
 
 def merge(texts: Sequence[str], names: Optional[Sequence[str]] = None) -> Results:
-    """The results of a full batch from the ``runs.jsonl`` texts of all its shards, in any
-    order (:meth:`Scenario.run_shard`, or the files of ``selftrig run --shard I/N --out
-    DIR``): equal to ``Scenario.run()`` of the scenario the shards carry, to the last bit
-    (no trajectories). ``names`` name the texts in errors. A missing, doubled or incomplete
-    shard, or one of another scenario or program version, raises ``SelftrigError`` with the
-    message of ``selftrig merge``."""
+    """The results of a full batch from the ``runs.jsonl`` texts of all its shards, in any order.
+
+    Parameters
+    ----------
+    texts : sequence of str
+        The shards' texts (:meth:`Scenario.run_shard`, or the files of ``selftrig run --shard
+        I/N --out DIR``).
+    names : sequence of str, optional
+        Names of the texts in errors.
+
+    Returns
+    -------
+    Results
+        Equal to ``Scenario.run()`` of the scenario the shards carry, to the last bit (no
+        trajectories).
+
+    Raises
+    ------
+    TypeError
+        When ``texts`` is one string.
+    selftrig.SelftrigError
+        A missing, doubled or incomplete shard, or one of another scenario or program version,
+        with the message of ``selftrig merge``.
+
+    Examples
+    --------
+    >>> import selftrig
+    >>> sc = selftrig.linear([[0.0]], [[1.0]], [[2.0]])
+    >>> selftrig.merge([sc.run_shard(1, 1)]).summary_csv() == sc.run().summary_csv()
+    True
+    """
     if isinstance(texts, str):
         raise TypeError("merge takes a list of shard texts, not one string")
     raw = _selftrig.merge_shards(list(texts), None if names is None else [str(n) for n in names])
@@ -470,14 +1158,40 @@ def _merged_scenario(raw: Dict[str, Any]) -> Scenario:
 
 def reproduce(out: "Optional[os.PathLike[str] | str]" = None, threads: Optional[int] = None) -> Dict[str, Any]:
     """The paper's Section 6 (Tables 1 and 2, the comparison samplers' constants), as
-    ``selftrig reproduce`` computes it: ``table1`` and ``table2`` (each with ``csv``,
-    ``markdown``, ``text``, ``scenario``) and ``baselines``; with ``out``, every file of
-    ``selftrig reproduce --out DIR`` is written there (Figures 1-6 as SVG and PNG
-    included). ``frame(...)`` of the CSV gives a DataFrame: ``pandas.read_csv(io.StringIO(r["table1"]["csv"]))``."""
+    ``selftrig reproduce`` computes it.
+
+    Parameters
+    ----------
+    out : str or os.PathLike, optional
+        A directory: every file of ``selftrig reproduce --out DIR`` is written there (Figures
+        1-6 as SVG and PNG included).
+    threads : int, optional
+        Worker threads (default: all cores).
+
+    Returns
+    -------
+    dict
+        ``table1`` and ``table2`` (each with ``csv``, ``markdown``, ``text``, ``scenario``) and
+        ``baselines``.
+
+    Raises
+    ------
+    ValueError
+        When ``threads`` is not a positive integer or ``None``.
+    selftrig.SelftrigError
+        When a file cannot be written.
+
+    Examples
+    --------
+    >>> import io, pandas, selftrig
+    >>> r = selftrig.reproduce()  # doctest: +SKIP
+    >>> len(pandas.read_csv(io.StringIO(r["table1"]["csv"])))  # doctest: +SKIP
+    8
+    """
     return _selftrig.reproduce(os.fspath(out) if out is not None else None, check_threads(threads))
 
 
-def _progress(enabled: bool, total: int):
+def _progress(enabled: bool, total: int) -> "Tuple[Any, Optional[Callable[[int], None]]]":
     """A tqdm bar and the callback that moves it, or ``(None, None)``."""
     if not enabled:
         return None, None
@@ -510,18 +1224,53 @@ def linear(
 ) -> Scenario:
     """A scenario for ``xdot = A x + B u`` with ``u = -K x``.
 
-    ``A``, ``B``, ``K`` are array-likes (numpy arrays, nested lists); ``A`` may instead be a
-    ``control.StateSpace`` (python-control), whose ``A`` and ``B`` are used, with the gain
-    as the second argument: ``linear(sys, K)``. An entry may be a string or a sympy
-    expression naming a parameter (``"a"``, ``2*a``): declare it in ``parameters``
-    (``{"a": {"nominal": 1, "actual": 1.5, "range": [0.5, 2]}}``) to make it uncertain; the
-    controller then uses the nominal value. ``disturbance_inputs`` maps each disturbance name
-    to its column (added to ``xdot``). The rest of the schema comes as keyword arguments
-    (defaults: the unit sphere with 10 points, continuous control and a periodic sampler of
-    10 ms, horizon 10 s).
+    An entry of ``A``, ``B``, ``K`` may be a string or a sympy expression naming a parameter
+    (``"a"``, ``2*a``): declare it in ``parameters`` to make it uncertain; the controller then
+    uses the nominal value. The rest of the schema comes as keyword arguments (defaults: the
+    unit sphere with 10 points, continuous control and a periodic sampler of 10 ms, horizon
+    10 s).
 
-    An entry that is a number but not finite raises :class:`selftrig.ScenarioError` naming it
-    (``A[1][0] is NaN``; ``key`` is ``A[1][0]``).
+    Parameters
+    ----------
+    A : array_like or control.StateSpace
+        The state matrix (``n x n``), or a python-control system whose ``A`` and ``B`` are used,
+        with the gain as the second argument: ``linear(sys, K)``.
+    B : array_like
+        The input matrix (``n x m``).
+    K : array_like
+        The gain (``m x n``).
+    name : str, default "linear"
+        The scenario's name.
+    states, inputs : sequence of str, optional
+        Their names (default ``x1..``, ``u1..``).
+    parameters : dict, optional
+        ``{"a": {"nominal": 1, "actual": 1.5, "range": [0.5, 2]}}``.
+    initial_conditions, strategies, simulation, disturbances : optional
+        The sections of the schema.
+    disturbance_inputs : dict of str to sequence, optional
+        Each disturbance's column (added to ``xdot``).
+
+    Returns
+    -------
+    Scenario
+        The scenario.
+
+    Raises
+    ------
+    ValueError
+        For matrices of inconsistent shapes.
+    TypeError
+        For ``linear(sys, B, K)``.
+    selftrig.ScenarioError
+        For an entry that is a number but not finite (``A[1][0] is NaN``; ``key`` is
+        ``A[1][0]``), or an invalid section.
+
+    Examples
+    --------
+    >>> import selftrig
+    >>> sc = selftrig.linear([[0.0, 1.0], [0.0, 0.0]], [[0.0], [1.0]], [[1.0, 2.0]])
+    >>> sc.to_toml().splitlines()[5]
+    'dynamics = ["x2", "u1"]'
     """
     if hasattr(A, "A") and hasattr(A, "B") and K is None:
         A, B, K = A.A, A.B, B

@@ -12,7 +12,7 @@ import json
 import math
 import numbers
 import re
-from typing import Any, List
+from typing import Any, Dict, List
 
 _BARE_KEY = re.compile(r"^[A-Za-z0-9_-]+$")
 
@@ -54,7 +54,7 @@ def _is_table_array(v: Any) -> bool:
     return isinstance(v, (list, tuple)) and len(v) > 0 and all(isinstance(x, dict) for x in v)
 
 
-def _table(lines: List[str], paths: List[str], path: List[str], d: dict, top: bool, at: str = "") -> None:
+def _table(lines: List[str], paths: List[str], path: List[str], d: Dict[str, Any], top: bool, at: str = "") -> None:
     """Appends the lines of table ``d`` at ``path`` (``at``: its path as the dict is indexed,
     ``strategy[1]``), and to ``paths`` the path of what each line holds."""
     def under(k: str) -> str:
@@ -83,7 +83,7 @@ def _table(lines: List[str], paths: List[str], path: List[str], d: dict, top: bo
                     _table(lines, paths, [k], item, top=False, at=f"{k}[{i}]")
 
 
-def dumps_with_paths(doc: dict) -> "tuple[str, List[str]]":
+def dumps_with_paths(doc: Dict[str, Any]) -> "tuple[str, List[str]]":
     """The TOML text of a scenario document, and for each of its lines the path in ``doc``
     of what the line holds (``simulation.horizon``, ``strategy[1]`` for a table's header, ``""``
     for a blank line): what an error at a line of the text is about."""
@@ -96,6 +96,6 @@ def dumps_with_paths(doc: dict) -> "tuple[str, List[str]]":
     return "\n".join(lines) + "\n", paths
 
 
-def dumps(doc: dict) -> str:
+def dumps(doc: Dict[str, Any]) -> str:
     """The TOML text of a scenario document."""
     return dumps_with_paths(doc)[0]

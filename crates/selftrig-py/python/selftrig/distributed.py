@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import os
 import warnings
-from typing import Any, Dict, List, Optional, Union
+from typing import Any, Dict, List, Optional, Union, cast
 
 from . import _selftrig
 from ._results import Results
@@ -41,9 +41,29 @@ def _run_shard(text: str, file: str, index: int, count: int, threads: Optional[i
 
 
 def default_shards(jobs: int, threads: int) -> int:
-    """The number of shards :func:`run` cuts a batch of ``jobs`` runs into for a cluster of
-    ``threads`` worker threads in all: 4 per thread (so that a slow worker or a heavy shard
-    does not leave the others idle at the end), at most one per job, at least 1."""
+    """The number of shards :func:`run` cuts a batch into.
+
+    4 per worker thread (so that a slow worker or a heavy shard does not leave the others idle
+    at the end), at most one per job, at least 1.
+
+    Parameters
+    ----------
+    jobs : int
+        The runs of the batch.
+    threads : int
+        The worker threads of the cluster, in all.
+
+    Returns
+    -------
+    int
+        The number of shards.
+
+    Examples
+    --------
+    >>> import selftrig
+    >>> selftrig.distributed.default_shards(1000, 8), selftrig.distributed.default_shards(5, 8)
+    (32, 5)
+    """
     return max(1, min(4 * max(threads, 1), jobs))
 
 
@@ -55,7 +75,7 @@ def _client(client: Any) -> Any:
     if client is not None:
         return client
     try:
-        return Client.current()
+        return cast(Any, Client).current()
     except ValueError:
         raise _selftrig.SelftrigError(
             "selftrig.distributed.run: no Dask client: pass client=..., or make one first "
@@ -70,26 +90,54 @@ def run(
     progress: bool = False,
     threads: Optional[int] = 1,
 ) -> Results:
-    """Run the batch of ``scenario`` (a :class:`selftrig.Scenario`, or the path of a scenario
-    file) on a Dask cluster; returns the same :class:`selftrig.Results` as
-    ``scenario.run()``: :meth:`~selftrig.Results.to_json`, ``summary_csv()`` and
-    ``runs_csv()`` are identical strings.
+    """Run the batch of ``scenario`` on a Dask cluster.
 
-    ``client``: a ``dask.distributed.Client`` (default: the current one; ``SelftrigError``
-    when there is none). ``shards``: how many tasks the batch is cut into (balanced by
-    expected work, contiguous in job order; default :func:`default_shards` of the workers'
-    threads: coarse tasks, not one per run; more shards than the batch has jobs are capped at
-    its number of jobs, with a ``UserWarning``). ``progress``: a tqdm bar over the shards as they
-    complete. ``threads``: threads each shard uses on its worker (default 1: Dask's worker
-    threads are the parallelism; ``None``: all of the worker machine's cores).
+    Each task carries the scenario's text and one shard's index and count, its worker runs the
+    shard (:meth:`selftrig.Scenario.run_shard`) and sends back its ``runs.jsonl`` text, and the
+    shards are merged here (:func:`selftrig.merge`). Tasks are keyed by the scenario's
+    fingerprint and the shard, so a repeated call with the same client reuses the shards it
+    still holds. Only the results travel back, no trajectories.
 
-    Tasks are keyed by the scenario's fingerprint and the shard, so a repeated call with the
-    same client reuses the shards it still holds. Only the results travel back, no trajectories:
-    :meth:`~selftrig.Results.trajectory` of the results raises ``ValueError`` (run the few runs
-    whose trajectories you need locally, with ``Scenario.run(trajectories=True)``).
+    Parameters
+    ----------
+    scenario : Scenario, str or os.PathLike
+        The scenario, or the path of a scenario file.
+    client : dask.distributed.Client, optional
+        The client (default: the current one).
+    shards : int, optional
+        How many tasks the batch is cut into (balanced by expected work, contiguous in job
+        order; default :func:`default_shards` of the workers' threads; more shards than the
+        batch has jobs are capped at its number of jobs, with a ``UserWarning``).
+    progress : bool, default False
+        A tqdm bar over the shards as they complete.
+    threads : int or None, default 1
+        Threads each shard uses on its worker (``None``: all of the worker machine's cores).
 
-    A shard that fails on a worker raises ``SelftrigError`` naming the shard, the other shards
-    are cancelled; so are all on ``KeyboardInterrupt``.
+    Returns
+    -------
+    Results
+        The same results as ``scenario.run()``: ``to_json()``, ``summary_csv()`` and
+        ``runs_csv()`` are identical strings.
+
+    Raises
+    ------
+    ImportError
+        When Dask is not installed.
+    ValueError
+        For ``shards`` or ``threads`` out of range.
+    selftrig.SelftrigError
+        When there is no client, or a shard fails on a worker (naming the shard; the other
+        shards are cancelled, as on ``KeyboardInterrupt``).
+
+    Examples
+    --------
+    >>> import selftrig
+    >>> from distributed import Client
+    >>> sc = selftrig.linear([[0.0]], [[1.0]], [[2.0]])
+    >>> with Client(processes=False, n_workers=1, threads_per_worker=2, dashboard_address=None) as client:
+    ...     res = selftrig.distributed.run(sc, client, shards=3)
+    >>> res.to_json() == sc.run().to_json()
+    True
     """
     if not isinstance(scenario, Scenario):
         scenario = Scenario.load(scenario)
@@ -132,7 +180,7 @@ def _gather(client: Any, scenario: Scenario, count: int, threads: Optional[int],
     bar = _bar(progress, count)
     texts: Dict[int, str] = {}
     try:
-        for fut in as_completed(list(futures)):
+        for fut in cast(Any, as_completed)(list(futures)):
             i = futures[fut]
             try:
                 texts[i] = fut.result()
@@ -149,7 +197,7 @@ def _gather(client: Any, scenario: Scenario, count: int, threads: Optional[int],
     return [texts[i] for i in range(1, count + 1)]
 
 
-def _bar(enabled: bool, total: int):
+def _bar(enabled: bool, total: int) -> Any:
     if not enabled:
         return None
     try:
