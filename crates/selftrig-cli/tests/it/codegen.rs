@@ -235,6 +235,12 @@ fn headers_name_the_scenario_strategy_version_fingerprint_and_certificate() {
             }
         }
     }
+    // In single precision the header says the certificate does not cover the code.
+    let out = dir.join("single");
+    let o = codegen(&out, &["--strategy", "robust", "--lang", "c", "--precision", "single", "--certificate", cert.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let head = std::fs::read_to_string(out.join("st.h")).unwrap();
+    assert!(head.contains("The certificate is of the sampler in double precision: it does not cover this single-precision code"), "{head}");
     // Another scenario's certificate, or one without the strategy, is refused.
     std::fs::write(&cert, certificate("rigid-body", "robust")).unwrap();
     let o = codegen(&dir.join("bad"), &["--strategy", "robust", "--lang", "c", "--certificate", cert.to_str().unwrap()]);

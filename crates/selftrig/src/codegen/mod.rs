@@ -152,6 +152,11 @@ pub fn generate(p: &Problem, req: &Request) -> Result<Generated, CodegenError> {
     });
     if let Some(c) = &cert {
         lines.push(format!("Certificate: {}", c.text));
+        if single.is_some() {
+            // The proof allows the sampler a relative 1e-12 of the exact formula (certify's
+            // HOLD_SLACK); binary32 intervals differ from it by far more.
+            lines.push("The certificate is of the sampler in double precision: it does not cover this single-precision code, whose intervals differ from double's by the relative error above.".to_string());
+        }
     }
     let files = match req.lang {
         Lang::C => c::files(&plan, &req.prefix, req.precision, &lines),
