@@ -34,10 +34,7 @@ pub fn codegen(a: &CodegenArgs) -> Result<(), CliError> {
     let names: Vec<String> = g.files.iter().map(|(n, _)| a.out.join(n).display().to_string()).collect();
     let mut text = format!("wrote {}\n", names.join(", "));
     if let Some(e) = g.single {
-        text += &format!(
-            "single precision, measured (not proved) at {} random states of |x| <= {} ({}): interval within a relative {:.3e} of double's, inputs within {:.3e} (|u| up to {:.3e})\n",
-            e.states, e.radius, e.radius_source, e.interval_relative, e.control_absolute, e.control_max
-        );
+        text += &format!("{e}\n");
     }
     crate::stdout::print(&text)?;
     Ok(())

@@ -287,9 +287,7 @@ fn verify_text(p: &scenario::Problem, o: &VerifyOptions, cases: usize, verdicts:
 
 // ---- `design --global` and `tune --global` (Theorem 3's Lhat(r)) ----
 
-use selftrig::design::global::{
-    design_global as run_design_global, tune_global as run_tune_global, GlobalError, GlobalLipschitz, GlobalTune, GlobalTuneRequest, GridRequest,
-};
+use selftrig::design::global::{design_global as run_design_global, tune_global_flow, GlobalError, GlobalLipschitz, GridRequest, TUNED_NAME};
 
 /// The grid request of the command line's `--global` flags.
 fn grid_request(g: &crate::args::GlobalGrid) -> GridRequest {
@@ -345,32 +343,11 @@ pub fn tune_global(
     format: Format,
 ) -> Result<(), CliError> {
     let p = crate::input::load(path)?;
-    let settings = grid_request(&g.grid).settings(&p, Some(delta), strategy, 1).map_err(global_err(path))?;
-    let t = run_tune_global(&p, &GlobalTuneRequest { settings, h_max, nu0 }).map_err(global_err(path))?;
-    let name = strategy.unwrap_or("robust global (tuned)");
+    let t = tune_global_flow(&p, &grid_request(&g.grid), delta, h_max, nu0, strategy).map_err(global_err(path))?;
+    let name = strategy.unwrap_or(TUNED_NAME);
     match format {
-        Format::Table => crate::stdout::print(&tune_global_text(&t, name))?,
-        Format::Json => {
-            let v = serde_json::json!({ "tuning": t, "strategy_block": t.strategy_block(name) });
-            crate::stdout::println(&serde_json::to_string_pretty(&v)?)?
-        }
+        Format::Table => crate::stdout::print(&t.text(name))?,
+        Format::Json => crate::stdout::println(&serde_json::to_string_pretty(&t.document(name))?)?,
     }
     Ok(())
-}
-
-fn tune_global_text(t: &GlobalTune, name: &str) -> String {
-    let mut o = format!(
-        "Theorem 3 tuning: nu1(r) = Lhat(r), nu0 = {:?}, nu2(r) = c_i r on each cell, nu3 = {:?}; M1 per cell and M2 = {} are simulation estimates, wbar = {}\n",
-        t.nu0, t.nu3, t.m2, t.wbar
-    );
-    o += &format!("{:>12} {:>12} {:>12} {:>10} {:>12} {:>24}\n", "r from", "r to", "Lhat", "M1", "c_i", "rule (15) at ends");
-    for c in &t.cells {
-        o += &format!("{:>12.6} {:>12.6} {:>12.6} {:>10.4} {:>12.6} {:>11.6} {:>11.6}\n", c.r_lo, c.r_hi, c.lhat, c.m1, c.nu2_slope, c.rule[0], c.rule[1]);
-    }
-    let last = t.cells.last().map_or(0.0, |c| c.r_hi);
-    o += &format!(
-        "rule (15) <= delta = {} on every cell (checked in interval arithmetic at both ends; monotone on a cell); beyond |x_k| = {last}: no guarantee\n",
-        t.lipschitz.delta
-    );
-    o + &format!("\n{}\n", t.strategy_block(name))
 }

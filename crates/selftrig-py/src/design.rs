@@ -160,7 +160,80 @@ fn reproduce<'py>(py: Python<'py>, out: Option<PathBuf>, threads: Option<usize>)
     })
 }
 
+/// The document and text of `selftrig tune FILE --global --delta D --h-max H` (Theorem 3's
+/// functional `nu(r)` on the grid, as `design_global` takes it): `(json, text)`.
+#[pyfunction]
+#[pyo3(signature = (text, file, delta, h_max, nu0=None, strategy=None, radii=None, radius_max=None, radius_min=None, grid=8, max_boxes=200_000, tol=0.05))]
+#[allow(clippy::too_many_arguments)]
+fn tune_global(
+    py: Python<'_>,
+    text: &str,
+    file: &str,
+    delta: f64,
+    h_max: f64,
+    nu0: Option<f64>,
+    strategy: Option<String>,
+    radii: Option<Vec<f64>>,
+    radius_max: Option<f64>,
+    radius_min: Option<f64>,
+    grid: usize,
+    max_boxes: usize,
+    tol: f64,
+) -> PyResult<(String, String)> {
+    guard(|| {
+        let p = parse(py, text, file)?;
+        let g = GridRequest { radii, radius_max, radius_min, grid, max_boxes, tol };
+        let t = py.detach(|| selftrig::design::global::tune_global_flow(&p, &g, delta, h_max, nu0, strategy.as_deref())).map_err(selftrig_error)?;
+        let name = strategy.as_deref().unwrap_or(selftrig::design::global::TUNED_NAME);
+        Ok((json(&t.document(name))?, t.text(name)))
+    })
+}
+
+/// The files of `selftrig codegen FILE --strategy NAME --lang L --prefix P --precision Q
+/// [--certificate CERT]`, by name, and the line it prints on the single-precision error
+/// (empty in double precision): `(files, note)`. `certificate` is `(file name, text)`; with
+/// `out` the files are also written there, all or nothing, as the command line writes them.
+#[pyfunction]
+#[pyo3(signature = (text, file, strategy, lang, prefix, precision, certificate=None, out=None))]
+#[allow(clippy::too_many_arguments)]
+fn codegen(
+    py: Python<'_>,
+    text: &str,
+    file: &str,
+    strategy: String,
+    lang: &str,
+    prefix: String,
+    precision: &str,
+    certificate: Option<(String, String)>,
+    out: Option<PathBuf>,
+) -> PyResult<(Vec<(String, String)>, String)> {
+    use selftrig::codegen::{generate, Lang, Precision, Request};
+    guard(|| {
+        let lang = match lang {
+            "c" => Lang::C,
+            "rust" => Lang::Rust,
+            other => return Err(pyo3::exceptions::PyValueError::new_err(format!("lang: expected \"c\" or \"rust\", got {other:?}"))),
+        };
+        let precision = match precision {
+            "double" => Precision::Double,
+            "single" => Precision::Single,
+            other => return Err(pyo3::exceptions::PyValueError::new_err(format!("precision: expected \"double\" or \"single\", got {other:?}"))),
+        };
+        let p = parse(py, text, file)?;
+        let req = Request { strategy, lang, prefix, precision, certificate };
+        let g = py.detach(|| generate(&p, &req)).map_err(selftrig_error)?;
+        if let Some(dir) = out {
+            let bytes: Vec<(String, Vec<u8>)> = g.files.iter().map(|(n, t)| (n.clone(), t.clone().into_bytes())).collect();
+            selftrig::report::files::write_all(&dir, &bytes).map_err(selftrig_error)?;
+        }
+        let note = g.single.as_ref().map(|e| e.to_string()).unwrap_or_default();
+        Ok((g.files, note))
+    })
+}
+
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(tune_global, m)?)?;
+    m.add_function(wrap_pyfunction!(codegen, m)?)?;
     m.add_function(wrap_pyfunction!(design, m)?)?;
     m.add_function(wrap_pyfunction!(design_global, m)?)?;
     m.add_function(wrap_pyfunction!(tune, m)?)?;

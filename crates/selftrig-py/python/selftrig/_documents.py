@@ -537,3 +537,64 @@ class LyapunovReport(Document):
     check: Optional[Dict[str, Any]] = None
     text: str = field(default="", metadata=EXTRA)
     certified: bool = field(default=False, metadata=EXTRA)
+
+
+@dataclass(frozen=True)
+class TuneGlobalReport(Document):
+    """The document of ``selftrig tune --global --format json``
+    (:meth:`selftrig.Scenario.tune_global`): Theorem 3's functional ``nu(r)``, with its text.
+
+    Attributes
+    ----------
+    tuning : dict
+        ``nu0``, ``nu3``, ``m2``, ``wbar``, the ``cells`` (each ``r_lo``, ``r_hi``, ``lhat``,
+        ``m1``, ``nu2_slope`` and the rule (15) at both ends), the ``lipschitz`` grid and the
+        ``nu`` tables.
+    strategy_block : str
+        The ``[[strategy]]`` TOML block of the tuned sampler.
+    text : str
+        The command line's text report (not in ``to_dict()``).
+
+    Examples
+    --------
+    >>> import selftrig
+    >>> t = selftrig.TuneGlobalReport.from_dict({"tuning": {"nu0": 0.1}, "strategy_block": "[[strategy]]"})
+    >>> t.tuning["nu0"], t.to_dict()["strategy_block"]
+    (0.1, '[[strategy]]')
+    """
+
+    strategy_block: str
+    tuning: Dict[str, Any]
+    text: str = field(default="", metadata=EXTRA)
+
+
+@dataclass(frozen=True)
+class GeneratedCode:
+    """What :meth:`selftrig.Scenario.codegen` generates: the files of ``selftrig codegen``.
+
+    Parameters
+    ----------
+    files : dict of str to str
+        The files by name.
+    single_precision : str or None
+        The line on the single-precision error, or ``None``.
+
+    Attributes
+    ----------
+    files : dict of str to str
+        Each file's name (relative to the output directory) and its text, byte for byte what
+        the command line writes.
+    single_precision : str or None
+        In single precision, the line the command line prints on its error against double
+        precision (measured, not proved); ``None`` in double precision.
+
+    Examples
+    --------
+    >>> import selftrig
+    >>> g = selftrig.GeneratedCode(files={"st.h": "", "st.c": ""}, single_precision=None)
+    >>> sorted(g.files)
+    ['st.c', 'st.h']
+    """
+
+    files: Dict[str, str]
+    single_precision: Optional[str]

@@ -15,10 +15,12 @@ from ._documents import (
     CertifyReport,
     CheckReport,
     DesignReport,
+    GeneratedCode,
     GlobalReport,
     LyapunovReport,
     TimingReport,
     TrafficReport,
+    TuneGlobalReport,
     TuneReport,
     VerifyReport,
 )
@@ -610,6 +612,140 @@ class Scenario:
             _float_or_none(delta), max_boxes, float(tol), seed,
         )
         return GlobalReport.from_dict(json.loads(doc))
+
+    def tune_global(
+        self,
+        delta: float,
+        h_max: float,
+        nu0: Optional[float] = None,
+        strategy: Optional[str] = None,
+        radii: Optional[Sequence[float]] = None,
+        radius_max: Optional[float] = None,
+        radius_min: Optional[float] = None,
+        grid: int = 8,
+        max_boxes: int = 200_000,
+        tol: float = 0.05,
+    ) -> TuneGlobalReport:
+        """The document of ``selftrig tune --global --format json``: functional ``nu(r)`` for
+        Theorem 3's rule (15), with the command line's text report.
+
+        On the grid of :meth:`design_global`, ``nu1(r) = Lhat(r)``, ``nu2(r) = c_i r`` on each
+        cell (``c_i`` the smallest that meets the rule), ``nu3`` from ``h_max``.
+
+        Parameters
+        ----------
+        delta : float
+            ``delta`` of the claim ``Lhat |x_k - x| <= delta``.
+        h_max : float
+            The longest interval [s] (at ``x_k = 0``).
+        nu0 : float, optional
+            ``nu0`` (default ``0.15 delta``).
+        strategy : str, optional
+            The name of the printed ``[[strategy]]`` block, and the robust strategy whose
+            constants are read.
+        radii : sequence of float, optional
+            The radii, increasing (``--radii``).
+        radius_max : float, optional
+            The largest radius of a geometric grid (``--radius-max``).
+        radius_min : float, optional
+            Its smallest radius.
+        grid : int, default 8
+            The number of radii of a geometric grid.
+        max_boxes : int, default 200000
+            Budget of boxes of each branch and bound.
+        tol : float, default 0.05
+            Relative tolerance of each branch and bound.
+
+        Returns
+        -------
+        TuneGlobalReport
+            The document (``tuning``, ``strategy_block``) and ``text``.
+
+        Raises
+        ------
+        ValueError
+            When both ``radii`` and ``radius_max`` are given, or ``grid`` is not a positive
+            integer.
+        selftrig.SelftrigError
+            With the command line's message: no grid, a rule no ``nu`` meets, a plant the
+            bounds do not cover.
+
+        Examples
+        --------
+        >>> import selftrig
+        >>> t = selftrig.linear([[0.0]], [[1.0]], [[2.0]]).tune_global(delta=0.5, h_max=0.1, radii=[0.5, 1.0])
+        >>> len(t.tuning["cells"]), t.strategy_block.startswith("[[strategy]]")
+        (2, True)
+        """
+        if radii is not None and radius_max is not None:
+            raise ValueError("give either radii or radius_max (with grid and radius_min), not both")
+        if isinstance(grid, bool) or not isinstance(grid, int) or grid < 1:
+            raise ValueError(f"grid must be a positive integer, got {grid!r}")
+        rs = None if radii is None else [float(r) for r in radii]
+        doc, text = _selftrig.tune_global(
+            self._text, self._file, float(delta), float(h_max), _float_or_none(nu0), strategy, rs,
+            _float_or_none(radius_max), _float_or_none(radius_min), grid, max_boxes, float(tol),
+        )
+        return TuneGlobalReport.from_dict(json.loads(doc), text=text)
+
+    def codegen(
+        self,
+        strategy: str,
+        lang: str = "c",
+        prefix: str = "st",
+        precision: str = "double",
+        certificate: "Optional[os.PathLike[str] | str]" = None,
+        out: "Optional[os.PathLike[str] | str]" = None,
+    ) -> GeneratedCode:
+        """The files of ``selftrig codegen``: the controller and the strategy's sampler (or
+        rule) as C99 or a ``no_std`` Rust crate.
+
+        Parameters
+        ----------
+        strategy : str
+            The strategy's name.
+        lang : {"c", "rust"}, default "c"
+            The language.
+        prefix : str, default "st"
+            The prefix of every name (C) or the crate's name (Rust).
+        precision : {"double", "single"}, default "double"
+            ``single`` writes ``float`` code and measures its error against double precision.
+        certificate : path-like, optional
+            The JSON of ``selftrig certify --format json``, whose claim the headers quote.
+        out : path-like, optional
+            A directory to write the files into, all or nothing, as the command line does.
+
+        Returns
+        -------
+        GeneratedCode
+            The files by name, byte for byte the command line's, and in single precision the
+            line on its measured error.
+
+        Raises
+        ------
+        ValueError
+            When ``lang`` or ``precision`` is not one of its values.
+        FileNotFoundError
+            When ``certificate`` does not exist.
+        selftrig.SelftrigError
+            With the command line's message: an unknown strategy, a kind that needs the model
+            online, a bad prefix or certificate, a directory that cannot be written.
+
+        Examples
+        --------
+        >>> import selftrig
+        >>> g = selftrig.Scenario.example("rigid-body").codegen("robust self-triggered")
+        >>> sorted(g.files), "double st_next_interval" in g.files["st.h"]
+        (['st.c', 'st.h'], True)
+        """
+        cert = None
+        if certificate is not None:
+            with open(certificate, encoding="utf-8") as f:
+                cert = (os.fspath(certificate), f.read())
+        files, note = _selftrig.codegen(
+            self._text, self._file, strategy, lang, prefix, precision, cert, None if out is None else os.fspath(out),
+        )
+        return GeneratedCode(files=dict(files), single_precision=note or None)
 
     def lyapunov(self, radius: float, degree: int = 4) -> LyapunovReport:
         """The document of ``selftrig lyapunov --radius R --degree N --format json``.

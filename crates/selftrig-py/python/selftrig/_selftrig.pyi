@@ -11,6 +11,7 @@ __all__ = [
     "certify",
     "certify_timing",
     "check_text",
+    "codegen",
     "describe",
     "design",
     "design_global",
@@ -26,6 +27,7 @@ __all__ = [
     "run_shard",
     "traffic",
     "tune",
+    "tune_global",
     "tuning_rule_max",
     "tuning_rule_values",
     "verify_doc",
@@ -98,6 +100,30 @@ def tune(
     delay: Optional[float] = None,
     losses: Optional[int] = None,
 ) -> str: ...
+def tune_global(
+    text: str,
+    file: str,
+    delta: float,
+    h_max: float,
+    nu0: Optional[float] = None,
+    strategy: Optional[str] = None,
+    radii: Optional[Sequence[float]] = None,
+    radius_max: Optional[float] = None,
+    radius_min: Optional[float] = None,
+    grid: int = 8,
+    max_boxes: int = 200000,
+    tol: float = 0.05,
+) -> Tuple[str, str]: ...
+def codegen(
+    text: str,
+    file: str,
+    strategy: str,
+    lang: str,
+    prefix: str,
+    precision: str,
+    certificate: Optional[Tuple[str, str]] = None,
+    out: Optional[str] = None,
+) -> Tuple[List[Tuple[str, str]], str]: ...
 def verify_doc(text: str, file: str, samples: int = 8, paths: int = 4, seed: int = 1, threads: Optional[int] = None) -> Tuple[str, bool]: ...
 def check_text(text: str, file: str) -> str: ...
 def reproduce(out: Optional[str] = None, threads: Optional[int] = None) -> Dict[str, Any]: ...

@@ -77,6 +77,17 @@ pub struct SingleError {
     pub control_max: f64,
 }
 
+impl std::fmt::Display for SingleError {
+    /// The line `codegen` prints about the measured error.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "single precision, measured (not proved) at {} random states of |x| <= {} ({}): interval within a relative {:.3e} of double's, inputs within {:.3e} (|u| up to {:.3e})",
+            self.states, self.radius, self.radius_source, self.interval_relative, self.control_absolute, self.control_max
+        )
+    }
+}
+
 /// Why nothing was generated.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum CodegenError {

@@ -444,7 +444,47 @@ fn nu_tables(cells: &[TunedCell], nu0: f64, nu3: f64) -> [String; 4] {
     ]
 }
 
+/// `tune --global`: the grid of `grid`, `delta` (given, or the robust strategy `strategy`'s,
+/// else the first's), Theorem 3's rule (15) tuned for `h_max` (and `nu0`).
+pub fn tune_global_flow(
+    problem: &Problem,
+    grid: &GridRequest,
+    delta: f64,
+    h_max: f64,
+    nu0: Option<f64>,
+    strategy: Option<&str>,
+) -> Result<GlobalTune, GlobalError> {
+    let settings = grid.settings(problem, Some(delta), strategy, 1)?;
+    tune_global(problem, &GlobalTuneRequest { settings, h_max, nu0 })
+}
+
+/// The name of the `[[strategy]]` block `tune --global` prints when none is given.
+pub const TUNED_NAME: &str = "robust global (tuned)";
+
 impl GlobalTune {
+    /// The document of `tune --global --format json`: the tuning and its strategy block.
+    pub fn document(&self, name: &str) -> serde_json::Value {
+        serde_json::json!({ "tuning": self, "strategy_block": self.strategy_block(name) })
+    }
+
+    /// The text report of `tune --global`: the cells, the rule (15) at their ends, the block.
+    pub fn text(&self, name: &str) -> String {
+        let mut o = format!(
+            "Theorem 3 tuning: nu1(r) = Lhat(r), nu0 = {:?}, nu2(r) = c_i r on each cell, nu3 = {:?}; M1 per cell and M2 = {} are simulation estimates, wbar = {}\n",
+            self.nu0, self.nu3, self.m2, self.wbar
+        );
+        o += &format!("{:>12} {:>12} {:>12} {:>10} {:>12} {:>24}\n", "r from", "r to", "Lhat", "M1", "c_i", "rule (15) at ends");
+        for c in &self.cells {
+            o += &format!("{:>12.6} {:>12.6} {:>12.6} {:>10.4} {:>12.6} {:>11.6} {:>11.6}\n", c.r_lo, c.r_hi, c.lhat, c.m1, c.nu2_slope, c.rule[0], c.rule[1]);
+        }
+        let last = self.cells.last().map_or(0.0, |c| c.r_hi);
+        o += &format!(
+            "rule (15) <= delta = {} on every cell (checked in interval arithmetic at both ends; monotone on a cell); beyond |x_k| = {last}: no guarantee\n",
+            self.lipschitz.delta
+        );
+        o + &format!("\n{}\n", self.strategy_block(name))
+    }
+
     /// The `[[strategy]]` table of the tuned sampler (`delta` for the record; no `L` key: the
     /// claim `Lhat(|x_k|) |x_k - x| <= delta` depends on `r`).
     pub fn strategy_block(&self, name: &str) -> String {
