@@ -1,12 +1,23 @@
 """Ctrl-C stops a long run promptly (between runs) and raises KeyboardInterrupt."""
 
 import _thread
+import signal
 import threading
 import time
 
 import pytest
 
 import selftrig
+
+
+@pytest.fixture(autouse=True)
+def sigint_raises():
+    """Python's own SIGINT handler, whatever this process inherited: a runner started in the
+    background of a shell without job control inherits SIGINT ignored, and then
+    ``_thread.interrupt_main`` does nothing."""
+    old = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, old)
 
 LONG = """
 name = "long"
