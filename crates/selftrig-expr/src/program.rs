@@ -34,6 +34,30 @@ pub(crate) enum Fn1 {
     Sign,
 }
 
+impl Fn1 {
+    /// The unary function of the tape that computes `f` (`None` for `sqrt`, an instruction
+    /// of its own, and for the functions of two arguments).
+    pub(crate) fn of(f: Func) -> Option<Fn1> {
+        Some(match f {
+            Func::Sin => Fn1::Sin,
+            Func::Cos => Fn1::Cos,
+            Func::Tan => Fn1::Tan,
+            Func::Asin => Fn1::Asin,
+            Func::Acos => Fn1::Acos,
+            Func::Atan => Fn1::Atan,
+            Func::Sinh => Fn1::Sinh,
+            Func::Cosh => Fn1::Cosh,
+            Func::Tanh => Fn1::Tanh,
+            Func::Exp => Fn1::Exp,
+            Func::Ln => Fn1::Ln,
+            Func::Log10 => Fn1::Log10,
+            Func::Abs => Fn1::Abs,
+            Func::Sign => Fn1::Sign,
+            Func::Sqrt | Func::Min | Func::Max | Func::Atan2 => return None,
+        })
+    }
+}
+
 /// Binary functions of the two topmost stack values.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(crate) enum Fn2 {
@@ -762,31 +786,17 @@ impl Compiler<'_> {
             return self.fail(kind, pos);
         }
         let a = self.node(&args[0])?;
-        let f1 = match func {
-            Func::Sin => Fn1::Sin,
-            Func::Cos => Fn1::Cos,
-            Func::Tan => Fn1::Tan,
-            Func::Asin => Fn1::Asin,
-            Func::Acos => Fn1::Acos,
-            Func::Atan => Fn1::Atan,
-            Func::Sinh => Fn1::Sinh,
-            Func::Cosh => Fn1::Cosh,
-            Func::Tanh => Fn1::Tanh,
-            Func::Exp => Fn1::Exp,
-            Func::Ln => Fn1::Ln,
-            Func::Log10 => Fn1::Log10,
-            Func::Abs => Fn1::Abs,
-            Func::Sign => Fn1::Sign,
-            Func::Sqrt => return Some(self.unary(Op::Sqrt, a, Interval::EMPTY)),
-            Func::Min | Func::Max | Func::Atan2 => {
-                let b = self.node(&args[1])?;
-                let f2 = match func {
-                    Func::Min => Fn2::Min,
-                    Func::Max => Fn2::Max,
-                    _ => Fn2::Atan2,
-                };
-                return Some(self.binary_fn(f2, a, b));
+        let Some(f1) = Fn1::of(func) else {
+            if func == Func::Sqrt {
+                return Some(self.unary(Op::Sqrt, a, Interval::EMPTY));
             }
+            let b = self.node(&args[1])?;
+            let f2 = match func {
+                Func::Min => Fn2::Min,
+                Func::Max => Fn2::Max,
+                _ => Fn2::Atan2,
+            };
+            return Some(self.binary_fn(f2, a, b));
         };
         Some(self.unary(Op::Fun1(f1), a, Interval::EMPTY))
     }

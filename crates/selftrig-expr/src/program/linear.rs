@@ -234,11 +234,11 @@ impl Func {
 }
 
 fn call1(f: Func, x: f64) -> f64 {
-    match f {
-        Func::Sqrt => x.sqrt(),
-        Func::Sign => crate::ast::sign(x),
-        Func::Min | Func::Max | Func::Atan2 => f64::NAN,
-        _ => super::fn1(fn1_of(f), x),
+    match (f, super::Fn1::of(f)) {
+        (Func::Sqrt, _) => x.sqrt(),
+        (Func::Sign, _) => crate::ast::sign(x),
+        (_, Some(g)) => super::fn1(g, x),
+        (_, None) => f64::NAN,
     }
 }
 
@@ -248,25 +248,6 @@ fn call2(f: Func, a: f64, b: f64) -> f64 {
         Func::Max => a.max(b),
         Func::Atan2 => a.atan2(b),
         _ => f64::NAN,
-    }
-}
-
-fn fn1_of(f: Func) -> Fn1 {
-    match f {
-        Func::Sin => Fn1::Sin,
-        Func::Cos => Fn1::Cos,
-        Func::Tan => Fn1::Tan,
-        Func::Asin => Fn1::Asin,
-        Func::Acos => Fn1::Acos,
-        Func::Atan => Fn1::Atan,
-        Func::Sinh => Fn1::Sinh,
-        Func::Cosh => Fn1::Cosh,
-        Func::Tanh => Fn1::Tanh,
-        Func::Exp => Fn1::Exp,
-        Func::Ln => Fn1::Ln,
-        Func::Log10 => Fn1::Log10,
-        Func::Abs => Fn1::Abs,
-        _ => Fn1::Sign,
     }
 }
 
