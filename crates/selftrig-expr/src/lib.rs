@@ -86,6 +86,7 @@ mod parser;
 mod poly;
 mod program;
 mod taylor;
+mod tmodel;
 
 pub use ast::{Ast, BinOp, Func};
 pub use error::{excerpt, ErrorKind, ExprError, EXCERPT};
@@ -95,3 +96,4 @@ pub use parser::{is_identifier, parse, MAX_DEPTH, MAX_NESTING};
 pub use poly::{Exponents, Poly, PolyError, CANCEL, MAX_DEGREE, MAX_EXPONENT, MAX_PRODUCTS};
 pub use program::{compile, first_undefined, Linear, Operand, Program, ProgramSet, Step, Undefined, UndefinedKind};
 pub use taylor::{ode_taylor, OdeTaylor, Taylor, TaylorError, TaylorProgram, MAX_ORDER};
+pub use tmodel::{Tm, TmSpace, MAX_TM_ORDER, MAX_TM_VARIABLES};

@@ -257,7 +257,7 @@ impl Taylor {
         series(Zero::Unary(op, Interval::EMPTY), rest, self, self, self)
     }
 
-    fn fn1(&self, f: Fn1) -> Taylor {
+    pub(crate) fn fn1(&self, f: Fn1) -> Taylor {
         self.unary(Op::Fun1(f), fn1_rest(f))
     }
 
