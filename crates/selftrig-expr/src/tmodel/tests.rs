@@ -113,13 +113,14 @@ fn time_integration_and_end_values_are_exact_on_polynomials() {
 
 #[test]
 fn truncation_moves_high_terms_into_the_remainder() {
-    // (1 + v)^4 at order 2: 1 + 4v + 6v^2 with 4v^3 + v^4 in the remainder, [-4, 5] by terms.
+    // (1 + v)^4 at order 2: 1 + 4v + 6v^2 with 4v^3 + v^4 in the remainder, within
+    // [-5, 5] (each high product at most its magnitude).
     let space = TmSpace::new(1, 2, None).unwrap();
     let a = space.affine(0, 1.0, 1.0);
     let p = space.powi(&a, 4).unwrap();
     assert_eq!(p.len(), 3);
     let r = p.remainder();
-    assert!(r.lo <= -4.0 && r.hi >= 5.0 && r.width() < 9.0 + 1e-12, "{r}");
+    assert!(r.lo <= -4.0 && r.hi >= 5.0 && r.width() < 10.0 + 1e-9, "{r}");
     for v in [-1.0, -0.5, 0.0, 0.5, 1.0] {
         assert!(p.eval_at(&[v]).contains((1.0f64 + v).powi(4)));
     }
@@ -135,4 +136,13 @@ fn functions_refuse_off_their_smooth_domain() {
     assert!(TmSpace::new(MAX_TM_VARIABLES + 1, 2, None).is_none());
     assert!(TmSpace::new(2, MAX_TM_ORDER + 1, None).is_none());
     assert!(TmSpace::new(2, 2, Some(2)).is_none());
+}
+
+#[test]
+fn degrees_of_packed_monomials() {
+    assert_eq!(degree(0), 0);
+    assert_eq!(degree(3 << 8), 3);
+    let m: Mono = (0..32).fold(0, |m, i| m | ((i as u128 % 16) << (4 * i)));
+    let naive: u32 = (0..32).map(|i| exponent(m, i)).sum();
+    assert_eq!(degree(m), naive);
 }

@@ -15,6 +15,8 @@ pub(crate) enum Outcome {
     /// Not proved: the best bound found (`inf` or NaN when there is none), and why no bound
     /// could be found when that is known (the plant undefined on the box, a jump, ...).
     Open(f64, Option<String>),
+    /// Not proved, with this bound, which varies most along this state: split there.
+    Split(f64, usize),
 }
 
 impl Outcome {
@@ -50,9 +52,16 @@ pub(crate) struct Search {
 const MIN_WIDTH_FRACTION: f64 = 1.0 / 65536.0;
 
 /// Branch and bound from `start` (boxes covering the region), judging at most `budget` boxes,
-/// in parallel and deterministically (a generation of boxes at a time, results in order). A
-/// box left unjudged when the budget runs out keeps its parent's reason.
-pub(crate) fn search(start: Vec<Vec<Interval>>, side: f64, budget: usize, judge: impl Fn(&[Interval]) -> Outcome + Sync) -> Search {
+/// in parallel and deterministically (a generation of boxes at a time, results in order;
+/// `after_generation` is called between generations). A box left unjudged when the budget
+/// runs out keeps its parent's reason.
+pub(crate) fn search(
+    start: Vec<Vec<Interval>>,
+    side: f64,
+    budget: usize,
+    judge: impl Fn(&[Interval]) -> Outcome + Sync,
+    mut after_generation: impl FnMut(),
+) -> Search {
     let mut out = Search::default();
     let mut frontier: Vec<OpenBox> = start.into_iter().map(|bounds| OpenBox { bounds, ratio: f64::NAN, why: None }).collect();
     let min_width = side * MIN_WIDTH_FRACTION;
@@ -74,13 +83,16 @@ pub(crate) fn search(start: Vec<Vec<Interval>>, side: f64, budget: usize, judge:
                     out.worst_ratio = out.worst_ratio.max(r);
                 }
                 Outcome::Open(ratio, why) if widest(&b.bounds).1 <= min_width => out.open.push(OpenBox { bounds: b.bounds, ratio, why }),
+                Outcome::Split(ratio, _) if widest(&b.bounds).1 <= min_width => out.open.push(OpenBox { bounds: b.bounds, ratio, why: None }),
                 Outcome::Open(_, why) => {
                     next.extend(bisect(&b.bounds).map(|bounds| OpenBox { bounds, ratio: f64::NAN, why: why.clone() }));
                 }
+                Outcome::Split(_, axis) => next.extend(bisect_along(&b.bounds, axis).map(|bounds| OpenBox { bounds, ratio: f64::NAN, why: None })),
             }
         }
         out.open.extend(rest);
         frontier = next;
+        after_generation();
     }
     out
 }
@@ -97,7 +109,25 @@ fn widest(b: &[Interval]) -> (usize, f64) {
 
 /// The two halves of `b` along its widest side.
 pub(crate) fn bisect(b: &[Interval]) -> [Vec<Interval>; 2] {
-    let (i, _) = widest(b);
+    halves(b, widest(b).0)
+}
+
+/// The smallest width, relative to the widest side, of a side a suggested split may halve
+/// (narrower sides are left alone, so that every side keeps shrinking).
+const MIN_SPLIT_ASPECT: f64 = 1.0 / 16.0;
+
+/// The two halves of `b` along side `axis`, or along its widest side when `axis` is
+/// [`MIN_SPLIT_ASPECT`] times narrower than it (or not a side).
+pub(crate) fn bisect_along(b: &[Interval], axis: usize) -> [Vec<Interval>; 2] {
+    let (i, w) = widest(b);
+    match b.get(axis) {
+        Some(v) if v.hi - v.lo >= w * MIN_SPLIT_ASPECT => halves(b, axis),
+        _ => halves(b, i),
+    }
+}
+
+/// The two halves of `b` along side `i`.
+fn halves(b: &[Interval], i: usize) -> [Vec<Interval>; 2] {
     let mid = b[i].mid();
     let mut lo = b.to_vec();
     let mut hi = b.to_vec();
@@ -141,7 +171,7 @@ mod tests {
     fn search_proves_what_judge_proves_and_counts_volume() {
         // Prove boxes entirely in x >= 0.25 of [-1, 1]^2; the rest is open down to the width.
         let judge = |b: &[Interval]| if b[0].lo >= 0.25 { Outcome::Proved(0.5) } else { Outcome::Open(2.0, None) };
-        let s = search(orthants(2, 1.0), 2.0, 2000, judge);
+        let s = search(orthants(2, 1.0), 2.0, 2000, judge, || {});
         // proved: the strip [0.25, 1] x [-1, 1] of area 1.5, exactly (dyadic boundaries)
         assert_eq!(s.proved_volume, 1.5);
         assert_eq!(s.worst_ratio, 0.5);

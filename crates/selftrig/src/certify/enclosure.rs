@@ -235,15 +235,32 @@ impl<'a> Hold<'a> {
 /// iteration (Lohner), or `None` after [`APRIORI_ITERATIONS`] or when a bound is not finite.
 /// For the Picard operator of an ODE such a `B` encloses the solution.
 pub(crate) fn fixed_box(n: usize, picard: impl Fn(&[Interval]) -> Vec<Interval>) -> Option<Vec<Interval>> {
-    let mut b = picard(&vec![Interval::point(0.0); n]);
-    for _ in 0..APRIORI_ITERATIONS {
+    inflate_until_inside(n, APRIORI_ITERATIONS, |b| {
+        let image = picard(b);
+        Some((image.clone(), image))
+    })
+    .map(|(trial, _)| trial)
+}
+
+/// The image under an operator of the first remainder `I` that `excess` maps inside itself:
+/// `excess(I)` gives the image and the box its excess over the polynomial part lies in.
+/// Found as [`fixed_box`] finds its box, in at most `iterations`; `None` when there is none.
+pub(crate) fn fixed_remainder<T>(n: usize, iterations: usize, excess: impl Fn(&[Interval]) -> Option<(T, Vec<Interval>)>) -> Option<T> {
+    inflate_until_inside(n, iterations, excess).map(|(_, image)| image)
+}
+
+/// The inflation and iteration of [`fixed_box`] and [`fixed_remainder`]: the first trial box
+/// that `excess` maps inside itself, with its image.
+fn inflate_until_inside<T>(n: usize, iterations: usize, excess: impl Fn(&[Interval]) -> Option<(T, Vec<Interval>)>) -> Option<(Vec<Interval>, T)> {
+    let mut b = excess(&vec![Interval::point(0.0); n])?.1;
+    for _ in 0..iterations {
         if b.iter().any(|v| v.is_empty() || !v.lo.is_finite() || !v.hi.is_finite()) {
             return None;
         }
         let trial: Vec<Interval> = b.iter().map(|v| inflate(*v)).collect();
-        let next = picard(&trial);
+        let (image, next) = excess(&trial)?;
         if next.iter().zip(&trial).all(|(n, t)| t.encloses(*n)) {
-            return Some(trial);
+            return Some((trial, image));
         }
         b = trial.iter().zip(&next).map(|(t, n)| t.hull(*n)).collect();
     }

@@ -1,6 +1,9 @@
 //! The judgement of one box of sampled states: the hold's bound over the box, the
 //! enclosure of the deviation over it (in two phases under a delay), and the claim's ratio.
 
+use std::sync::atomic::Ordering::Relaxed;
+use std::sync::atomic::{AtomicBool, AtomicUsize};
+
 use selftrig_expr::Interval;
 
 use super::bnb::Outcome;
@@ -9,6 +12,7 @@ use super::enclosure::{Hold, Step};
 use super::field::{norm, Field};
 use super::network::ProvedNetwork;
 use super::origin;
+use super::tmhold;
 use crate::scenario::NamedStrategy;
 
 /// What every box of one strategy's search shares.
@@ -25,11 +29,61 @@ pub(crate) struct Judge<'a> {
     pub(crate) net: Option<&'a ProvedNetwork>,
     /// The hold's upper bound over the whole region (for losses).
     pub(crate) h_sup: f64,
+    /// Whether boxes are also tried with Taylor models, from how often they prove one.
+    pub(crate) models: ModelUse,
+}
+
+/// Boxes tried with Taylor models before their yield decides whether to go on.
+const MODEL_TRIALS: usize = 64;
+
+/// The models go on while they prove at least one in this many of the boxes they are tried
+/// on (each costs tens to hundreds of interval enclosures).
+const MODEL_YIELD: usize = 8;
+
+/// Whether the search tries Taylor models on the boxes the interval enclosures do not
+/// prove. Updated between generations of the branch and bound only (the counts of a
+/// generation do not depend on the order its boxes are judged in), so the search stays
+/// deterministic.
+#[derive(Debug)]
+pub(crate) struct ModelUse {
+    enabled: AtomicBool,
+    tried: AtomicUsize,
+    proved: AtomicUsize,
+}
+
+impl ModelUse {
+    pub(crate) fn new() -> Self {
+        ModelUse { enabled: AtomicBool::new(true), tried: AtomicUsize::new(0), proved: AtomicUsize::new(0) }
+    }
+
+    /// After a generation: stop when the models have been tried [`MODEL_TRIALS`] times and
+    /// proved fewer than one box in [`MODEL_YIELD`].
+    pub(crate) fn update(&self) {
+        let (tried, proved) = (self.tried.load(Relaxed), self.proved.load(Relaxed));
+        self.enabled.store(tried < MODEL_TRIALS || proved * MODEL_YIELD >= tried, Relaxed);
+    }
+
+    fn enabled(&self) -> bool {
+        self.enabled.load(Relaxed)
+    }
+
+    fn count(&self, proved: bool) {
+        self.tried.fetch_add(1, Relaxed);
+        if proved {
+            self.proved.fetch_add(1, Relaxed);
+        }
+    }
 }
 
 /// The time splits a box's hold is tried with, in order (one step over the hold; when that is
 /// too wide to prove the claim, steps of a quarter, each step's range from its own start).
 const TIME_SPLITS: [f64; 2] = [1.0, 4.0];
+
+/// The largest ratio of the interval enclosures for which a box is also tried with Taylor
+/// models ([`tmhold`]): they keep the dependence on where `x_k` lies in the box, and prove
+/// boxes whose interval ratio is a few times over 1 (about 3 on the cube of the chains in
+/// the benchmarks); a box with a larger ratio, or none, is split at once, which costs less.
+const MODELS_WORTHWHILE: f64 = 8.0;
 
 impl Judge<'_> {
     /// The outcome of the box `b` of `x_k`.
@@ -70,8 +124,21 @@ impl Judge<'_> {
             }
             best = best.min(r);
         }
+        let mut hint = None;
+        if self.net.is_none() && best <= MODELS_WORTHWHILE && self.models.enabled() {
+            let tried = tmhold::hold_ratio(self.field, self.claim, b, t, (self.w, self.p), self.order, Some(self.radius));
+            self.models.count(matches!(tried, Some((r, _)) if r <= 1.0));
+            match tried {
+                Some((r, _)) if r <= 1.0 => return Outcome::Proved(r),
+                Some((r, axis)) => (best, hint) = (best.min(r), axis),
+                None => {}
+            }
+        }
         let undefined = || stale.as_ref().and_then(|(first, _)| first.undefined()).or_else(|| hold.undefined());
-        Outcome::Open(best, if best.is_finite() { None } else { undefined() })
+        match hint {
+            Some(axis) if best.is_finite() => Outcome::Split(best, axis),
+            _ => Outcome::Open(best, if best.is_finite() { None } else { undefined() }),
+        }
     }
 
     /// The longest time the input of a sample in the box `sample` (of `q(x_k)`) may stay in

@@ -37,6 +37,7 @@ pub mod reach;
 mod render;
 pub mod rounded;
 pub mod timing;
+mod tmhold;
 pub mod witness;
 
 use std::time::Instant;
@@ -329,8 +330,8 @@ fn certify_one(
     let w = disturbance_box(problem);
     let p = parameter_box(problem);
     let h_sup = hold_sup(s, field, net, o.radius);
-    let judge = judge::Judge { strategy: s, field, claim, radius: o.radius, order: o.order, w: &w, p: &p, net, h_sup };
-    let found = bnb::search(bnb::orthants(n, o.radius), 2.0 * o.radius, o.max_boxes, |b| judge.judge(b));
+    let judge = judge::Judge { strategy: s, field, claim, radius: o.radius, order: o.order, w: &w, p: &p, net, h_sup, models: judge::ModelUse::new() };
+    let found = bnb::search(start_boxes(claim, n, o.radius), 2.0 * o.radius, o.max_boxes, |b| judge.judge(b), || judge.models.update());
     let witness = if found.open.is_empty() { None } else { find_witness(problem, s, claim, &found, net, o) };
     let open_volume: f64 = found.open.iter().map(|b| bnb::volume(&b.bounds)).sum();
     let verdict = match (&witness, found.open.is_empty()) {
@@ -353,6 +354,15 @@ fn certify_one(
         origin: origin_note(s, field, claim),
         undecided: largest_open(&found),
         reasons: reasons(&found),
+    }
+}
+
+/// The boxes the search starts from: the cube `[-R, R]^n` for a deviation claim, its `2^n`
+/// orthants for a relative one (whose boxes at the origin need it at a corner: [`origin`]).
+fn start_boxes(claim: Claim, n: usize, radius: f64) -> Vec<Vec<Interval>> {
+    match claim {
+        Claim::Deviation { .. } => vec![vec![Interval::new(-radius, radius); n]],
+        Claim::Relative { .. } => bnb::orthants(n, radius),
     }
 }
 

@@ -409,7 +409,8 @@ fn region(cx: &Context<'_>, b: &[Interval]) -> Result<Region, LeftOut> {
         (tau_lo(holds, cx.cap, cx.floor), None)
     } else {
         let hold = Hold::new(cx.field, b.to_vec(), &cx.w, &cx.p, cx.order);
-        let lo = tau_lo(|t| holds_until(&hold, cx.claim, t), cx.cap, cx.floor);
+        let by_models = |t: f64| matches!(super::tmhold::hold_ratio(cx.field, cx.claim, b, t, (&cx.w, &cx.p), cx.order, None), Some((r, _)) if r < 1.0);
+        let lo = tau_lo(|t| holds_until(&hold, cx.claim, t) || by_models(t), cx.cap, cx.floor);
         (lo, if lo >= cx.floor { tau_hi(&hold, cx.claim, cx.cap) } else { None })
     };
     if tau_lo.is_nan() || tau_lo < cx.floor {
