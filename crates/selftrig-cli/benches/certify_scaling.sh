@@ -10,7 +10,7 @@
 # the environment: MAX_BOXES (the box budget of each case, default 1500000), CASE_TIMEOUT
 # (seconds a case may take, default 300), THREADS (certify's worker threads, default 1),
 # CHAIN_N and RING_N (the dimensions, default "2 3 ... 12" and "2 4 6 8 10"). The scenarios
-# are written to a temporary directory. Prints Markdown tables; about 15 minutes on two cores.
+# are written to a temporary directory. Prints Markdown tables; about 18 minutes on two shared cores.
 #
 # The families. Both prove the claim `|x_k - x| <= 0.1` (chain) or `<= 0.2` (ring) over every
 # hold from `|x_k| <= 1`, every parameter in its range. The hold is a `homogeneous` sampler with
@@ -147,8 +147,10 @@ for family in chain ring; do
         python3 "$dir/gen.py" "$family" "$n" > "$dir/$family-$n.toml"
         rc=0
         timeout "$case_timeout" "$bin" certify "$dir/$family-$n.toml" --radius 1 --max-boxes "$max_boxes" \
-            --threads "$threads" --quiet --format json > "$dir/$family-$n.json" || rc=$?
+            --threads "$threads" --quiet --format json > "$dir/$family-$n.json" 2> "$dir/$family-$n.err" || rc=$?
         python3 "$dir/row.py" "$family" "$n" "$rc" "$dir/$family-$n.json" "$case_timeout"
+        # 1 is "not every claim proved" (the row says which); anything else, its message.
+        case "$rc" in 0 | 1 | 124) ;; *) cat "$dir/$family-$n.err" >&2 ;; esac
     done
 done
 
