@@ -98,6 +98,29 @@ impl NetworkArgs {
     }
 }
 
+/// The region of `certify` and `certify --timing`: the ball `--radius R`, or the box
+/// `--lower`, `--upper` (one value per state, in the scenario's state order).
+#[derive(Debug, Clone, Args)]
+pub struct RegionArgs {
+    /// Radius R of the region |x_k| <= R (the ball).
+    #[arg(long, value_name = "R", required_unless_present = "lower", conflicts_with_all = ["lower", "upper"])]
+    pub radius: Option<f64>,
+    /// Instead of the ball, the box lower <= x_k <= upper: its lower corner, one value per
+    /// state in the scenario's order (with --upper).
+    #[arg(long, value_name = "L1,L2,..", value_delimiter = ',', allow_hyphen_values = true, requires = "upper")]
+    pub lower: Option<Vec<f64>>,
+    /// The box's upper corner, one value per state (with --lower).
+    #[arg(long, value_name = "U1,U2,..", value_delimiter = ',', allow_hyphen_values = true, requires = "lower")]
+    pub upper: Option<Vec<f64>>,
+}
+
+impl RegionArgs {
+    /// The region asked for (clap has checked that it is a ball or a box).
+    pub fn region(&self) -> Result<selftrig::certify::StateRegion, selftrig::certify::RegionError> {
+        selftrig::certify::StateRegion::from_options(self.radius, self.lower.clone(), self.upper.clone())
+    }
+}
+
 /// The options of `run`.
 #[derive(Debug, Args)]
 pub struct RunArgs {
@@ -333,7 +356,7 @@ pub enum Command {
         workers: Workers,
     },
     /// Prove by validated integration that each sampler keeps its claim over every hold
-    /// interval: for every x_k with |x_k| <= R, every parameter in its range and every
+    /// interval: for every x_k with |x_k| <= R (or in the box --lower, --upper), every parameter in its range and every
     /// disturbance in its bounds. With --delay D the holds last up to h(x_k) + D, the
     /// previous sample's input in force for the first D seconds; with --losses M up to
     /// h(x_k) + M h_sup + D, h_sup the longest hold over the region. Exit status 0 when every
@@ -341,9 +364,8 @@ pub enum Command {
     Certify {
         /// The scenario file (TOML).
         scenario: PathBuf,
-        /// Radius R of the region |x_k| <= R.
-        #[arg(long)]
-        radius: f64,
+        #[command(flatten)]
+        region: RegionArgs,
         /// Only the strategy of this name.
         #[arg(long, value_name = "NAME")]
         strategy: Option<String>,
@@ -370,9 +392,16 @@ pub enum Command {
         #[arg(long, value_name = "RULE", requires = "timing")]
         rule: Option<String>,
         /// Bisections of each orthant of [-R, R]^n for --timing (2^n 2^D boxes), as
-        /// `traffic --bisections`.
-        #[arg(long, alias = "depth", value_name = "D", default_value_t = 9, requires = "timing")]
-        bisections: u32,
+        /// `traffic --bisections`; of a box, of its pieces split at the origin; with --grid,
+        /// the most bisections of a cell's pieces where nothing is proved [default: 9; with
+        /// --grid 4].
+        #[arg(long, alias = "depth", value_name = "D", requires = "timing")]
+        bisections: Option<u32>,
+        /// For --timing on a box: cut it into N1 x N2 x .. cells (one count per state), each
+        /// certified whole; the table's boxes are the cells, in row-major order (the first
+        /// state's index slowest).
+        #[arg(long, value_name = "N1,N2,..", value_delimiter = ',', requires = "timing")]
+        grid: Option<Vec<usize>>,
         /// The longest time --timing searches, in seconds.
         #[arg(long, value_name = "SECONDS", default_value_t = 1.0, requires = "timing")]
         cap: f64,

@@ -29,7 +29,9 @@ pub fn certify(path: &Path, o: CertifyOptions, format: Format) -> Result<(), Cli
 /// The options of `certify --timing`.
 pub struct TimingArgs {
     pub rule: Option<String>,
-    pub depth: u32,
+    /// `None`: [`selftrig::certify::timing::default_depth`].
+    pub depth: Option<u32>,
+    pub grid: Option<Vec<usize>>,
     pub cap: f64,
     pub out: Option<std::path::PathBuf>,
 }
@@ -37,17 +39,18 @@ pub struct TimingArgs {
 /// Build, print and write a timing table; refused, before anything is written, when the
 /// options or the scenario do not give a table a `region-table` strategy reads.
 pub fn timing(path: &Path, o: &CertifyOptions, t: &TimingArgs, format: Format) -> Result<(), CliError> {
-    use selftrig::certify::timing::{tabulate, TimingOptions};
+    use selftrig::certify::timing::{default_depth, tabulate, TimingOptions};
     let p = crate::input::load(path)?;
-    let opts = TimingOptions { radius: o.radius, depth: t.depth, cap: t.cap, order: o.order };
+    let depth = t.depth.unwrap_or(default_depth(t.grid.is_some()));
+    let opts = TimingOptions { region: o.region.clone(), grid: t.grid.clone(), depth, cap: t.cap, order: o.order };
     let (timing, seconds) = tabulate(&p, t.rule.as_deref(), o.strategy.as_deref(), &opts, o.threads)
         .map_err(|source| CliError::TimingTable { path: path.to_path_buf(), source })?;
     if let Some(out) = &t.out {
         selftrig::report::files::write_file(out, timing.file_json()?.as_bytes()).map_err(|e| CliError::Timing(e.to_string()))?;
     }
     match format {
-        Format::Json => crate::stdout::println(&serde_json::to_string_pretty(&timing.document(&p.name, o.radius, seconds))?)?,
-        Format::Table => crate::stdout::print(&timing.text(&p.name, o.radius, t.cap, seconds))?,
+        Format::Json => crate::stdout::println(&serde_json::to_string_pretty(&timing.document(&p.name, &opts, seconds))?)?,
+        Format::Table => crate::stdout::print(&timing.text(&p.name, &opts, seconds))?,
     }
     Ok(())
 }

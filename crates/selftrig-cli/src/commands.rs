@@ -61,10 +61,10 @@ pub fn dispatch(cmd: Command) -> Result<(), CliError> {
             let o = selftrig::verify::VerifyOptions { samples, paths, seed: seed.seed, threads: workers.threads() };
             crate::design_cmds::verify(&scenario, &o, output.format, workers.quiet)
         }
-        Command::Certify { scenario, radius, strategy, max_boxes, seed, order, output, workers, timing, rule, bisections, cap, out, network } => {
+        Command::Certify { scenario, region, strategy, max_boxes, seed, order, output, workers, timing, rule, bisections, grid, cap, out, network } => {
             let (delay, losses) = (network.delay, network.losses);
             let o = selftrig::certify::CertifyOptions {
-                radius,
+                region: region.region().map_err(|e| CliError::Certify(e.into()))?,
                 strategy,
                 max_boxes,
                 threads: workers.threads(),
@@ -75,7 +75,7 @@ pub fn dispatch(cmd: Command) -> Result<(), CliError> {
             };
             if timing {
                 no_network(&network, "--timing")?;
-                let t = crate::certify_cmd::TimingArgs { rule, depth: bisections, cap, out };
+                let t = crate::certify_cmd::TimingArgs { rule, depth: bisections, grid, cap, out };
                 crate::certify_cmd::timing(&scenario, &o, &t, output.format)
             } else {
                 crate::certify_cmd::certify(&scenario, o, output.format)

@@ -169,6 +169,7 @@ impl CliError {
                 format!("--delay must be a non-negative finite number of seconds, got {d}")
             }
             CliError::Certify(e @ CertifyError::RadiusRange { .. }) => radius_message(e),
+            CliError::Certify(CertifyError::Region(e)) => region_message(e),
             CliError::Certify(e) => e.to_string(),
             CliError::TimingTable { path, source } => timing_message(path, source),
             CliError::Timing(m) | CliError::Network(m) | CliError::TrafficOut(m) | CliError::Usage(m) => m.clone(),
@@ -285,21 +286,41 @@ fn radius_message(e: &CertifyError) -> String {
     }
 }
 
+/// A box region or a grid refused, naming the options (`--lower`, `--upper`, `--grid`).
+fn region_message(e: &selftrig::certify::RegionError) -> String {
+    let m = e.to_string().replace("(lower and upper)", "(--lower and --upper)");
+    let flags = [
+        ("radius, lower and upper:", "--radius, --lower and --upper:"),
+        ("lower and upper:", "--lower and --upper:"),
+        ("lower:", "--lower:"),
+        ("upper:", "--upper:"),
+        ("grid:", "--grid:"),
+    ];
+    match flags.iter().find_map(|(word, flag)| m.strip_prefix(word).map(|rest| format!("{flag}{rest}"))) {
+        Some(f) => f.replacen("; upper is missing", "; --upper is missing", 1).replacen("; lower is missing", "; --lower is missing", 1),
+        None => m,
+    }
+}
+
 /// Why `certify --timing` made no table of the scenario `path`, in the command line's words.
 fn timing_message(path: &std::path::Path, e: &TimingError) -> String {
-    use selftrig::certify::timing::{boxes_exponent, MAX_TIMING_BOXES};
+    use selftrig::certify::timing::MAX_TIMING_BOXES;
     let file = path.display();
     match e {
-        TimingError::Radius(e) => radius_message(e),
+        TimingError::Region(CertifyError::Region(e)) => region_message(e),
+        TimingError::Region(e) => radius_message(e),
         TimingError::Claim(m) | TimingError::Threads(m) => m.clone(),
         TimingError::Cap { cap } => format!("--cap must be a positive finite number of seconds, got {cap:?}"),
         TimingError::CapBelowFloor { cap, floor } => format!(
             "--cap {cap:?} s is below the zeno_floor of {file} ({floor:?} s): every tau_lo would be below it and stop a run `zeno`: \
              give a larger --cap"
         ),
-        TimingError::Depth { depth, states } => format!(
-            "--bisections {depth} gives 2^{} boxes for {states} states, more than the limit of {MAX_TIMING_BOXES}: give fewer --bisections",
-            boxes_exponent(depth, states)
+        TimingError::Depth { depth, states, exponent } => {
+            format!("--bisections {depth} gives 2^{exponent} boxes for {states} states, more than the limit of {MAX_TIMING_BOXES}: give fewer --bisections")
+        }
+        TimingError::CellDepth { depth, cells } => format!(
+            "--bisections {depth} may split each of the {cells} cells of --grid into 2^{depth} boxes, more than the limit of \
+             {MAX_TIMING_BOXES} in all: give fewer --bisections or a coarser --grid"
         ),
         TimingError::Network => format!(
             "{file}: certify --timing tabulates the plant without a network, and the scenario has a [network] section (its delays, \

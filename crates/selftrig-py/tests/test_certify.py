@@ -100,3 +100,67 @@ def test_certify_refusals_are_the_clis(cli, tmp_path):
         sc.certify(radius=-1.0)
     with pytest.raises(TypeError, match="seconds"):
         sc.certify(radius=1.0, delay=True)
+
+
+def test_certify_on_a_box_equals_cli(cli, tmp_path):
+    f = tmp_path / "loop.toml"
+    f.write_text(LOOP)
+    sc = selftrig.Scenario.load(f)
+    code, out, err = cli("certify", str(f), "--lower=0.2", "--upper=1", "--strategy", "h", "--format", "json")
+    assert code == 0, err
+    got = sc.certify(lower=[0.2], upper=[1.0], strategy="h")
+    assert without_seconds(got.to_dict()) == without_seconds(json.loads(out))
+    assert (got.radius, got.lower, got.upper) == (None, [0.2], [1.0])
+    assert got.all_proved and got.text.startswith("certify `scalar`: every x_k in the box [0.2, 1],")
+    assert got.strategies[0]["origin"] == "the box does not hold x_k = 0: no box is at the origin"
+
+
+def test_certify_timing_grid_equals_cli(cli, tmp_path):
+    f = tmp_path / "loop.toml"
+    f.write_text(LOOP)
+    sc = selftrig.Scenario.load(f)
+    args = ("--timing", "--lower=-1", "--upper=1", "--grid", "4", "--strategy", "ev", "--format", "json")
+    code, out, err = cli("certify", str(f), *args)
+    assert code == 0, err
+    got = sc.certify_timing(lower=[-1.0], upper=[1.0], grid=[4], strategy="ev")
+    assert without_seconds(got.to_dict()) == without_seconds(json.loads(out))
+    assert got.grid == [4] and got.radius is None
+    cells = [(r["lower"], r["upper"]) for r in got.timing["regions"]]
+    assert cells == [([-1.0], [-0.5]), ([-0.5], [0.0]), ([0.0], [0.5]), ([0.5], [1.0])]
+    for r in got.timing["regions"]:
+        assert r["tau_hi"] is None or r["tau_lo"] <= r["tau_hi"]
+
+
+def test_bad_boxes_and_grids_are_the_clis_refusals(cli, tmp_path):
+    f = tmp_path / "loop.toml"
+    f.write_text(LOOP)
+    sc = selftrig.Scenario.load(f)
+    code, _, err = cli("certify", str(f), "--lower=1", "--upper=0.5")
+    assert code == 1
+    with pytest.raises(selftrig.SelftrigError) as e:
+        sc.certify(lower=[1.0], upper=[0.5])
+    message = err.strip().removeprefix("error: ").replace("--", "")
+    assert str(e.value).endswith(message) and "state `x` (coordinate 1)" in message
+    cases = [
+        (dict(lower=[0.0, 0.0], upper=[1.0, 1.0]), "lower: 2 values, expected 1"),
+        (dict(lower=[0.0], upper=[float("nan")]), "upper: the value for state `x` (coordinate 1) is NaN"),
+        (dict(lower=[0.0]), "lower: the box lower <= x_k <= upper needs both corners; upper is missing"),
+        (dict(radius=1.0, lower=[0.0], upper=[1.0]), "give either the radius"),
+        (dict(), "give either the radius"),
+    ]
+    for kwargs, says in cases:
+        with pytest.raises(selftrig.SelftrigError, match=None) as e:
+            sc.certify(strategy="h", **kwargs)
+        assert says in str(e.value), (kwargs, str(e.value))
+    timing = [
+        (dict(radius=1.0, grid=[2]), "grid: a grid of cells needs a box region"),
+        (dict(lower=[0.0], upper=[1.0], grid=[0]), "grid: the count for state `x` (coordinate 1) is 0"),
+        (dict(lower=[0.0], upper=[1.0], grid=[-1]), "grid: the count for state `x` (coordinate 1) is -1"),
+        (dict(lower=[0.0], upper=[1.0], grid=[100_000]), "grid: 100000 cells, more than the limit of 65536"),
+    ]
+    for kwargs, says in timing:
+        with pytest.raises(selftrig.SelftrigError) as e:
+            sc.certify_timing(strategy="ev", **kwargs)
+        assert says in str(e.value), (kwargs, str(e.value))
+    with pytest.raises(TypeError):
+        sc.certify(lower=[True], upper=[1.0])

@@ -51,7 +51,7 @@ fn main() {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("pool");
         let claim = Claim::Deviation { limit: 2.8 / 61.1945 };
         let start = Instant::now();
-        let t = pool.install(|| timing(&table1, claim, &TimingOptions { radius: 1.5, depth: 9, cap: 0.5, order: 4 }));
+        let t = pool.install(|| timing(&table1, claim, &TimingOptions { depth: 9, cap: 0.5, order: 4, ..TimingOptions::new(1.5) }));
         let secs = start.elapsed().as_secs_f64();
         let n = t.regions.len();
         println!(

@@ -519,7 +519,7 @@ fn certified_block() -> String {
 /// block reads it).
 fn certified_column(p: &Problem, radius: f64) -> Result<(NamedStrategy, RegionTable), ReproduceError> {
     let claim = Claim::Deviation { limit: DELTA / NU_TABLE1[1] };
-    let table = timing(p, claim, &TimingOptions { radius, depth: CERTIFIED_DEPTH, cap: 1.0, order: 4 });
+    let table = timing(p, claim, &TimingOptions { depth: CERTIFIED_DEPTH, ..TimingOptions::new(radius) });
     let mut vars = vec!["r".to_string()];
     vars.extend(p.model.parameters.iter().map(|q| q.name.clone()));
     let names: Vec<&str> = vars.iter().map(String::as_str).collect();

@@ -428,6 +428,11 @@ const JSON_DOCUMENTS: &[(&str, &str, &str)] = &[
         "certify examples/rigid-body-robustness.toml --timing --radius 1.5 --bisections 3 --strategy 'robust self-triggered' --format json",
         "../guides/certify.md",
     ),
+    (
+        "`certify --timing --grid --format json` (on a box)",
+        "certify examples/rigid-body-robustness.toml --timing --lower=-1,-1,-1 --upper=1,1,1 --grid 2,2,2 --strategy 'robust self-triggered' --format json",
+        "../guides/certify.md",
+    ),
     ("`traffic --format json` (PETC on a linear loop)", "traffic loop.toml --strategy petc --format json", "../guides/traffic.md"),
     (
         "`traffic --kind timing --format json`",

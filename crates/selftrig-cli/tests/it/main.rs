@@ -5,6 +5,7 @@
 mod support;
 
 mod certify;
+mod certify_regions;
 mod cli;
 mod codegen;
 mod codegen_m4;

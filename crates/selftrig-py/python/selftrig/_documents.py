@@ -283,8 +283,12 @@ class CertifyReport(Document):
     ----------
     scenario : str
         The scenario's name.
-    radius : float
-        The region ``|x_k| <= radius``.
+    radius : float or None
+        The region ``|x_k| <= radius`` (``None`` for a box).
+    lower : list of float or None
+        The box ``lower <= x_k <= upper``'s lower corner (``None`` for the ball).
+    upper : list of float or None
+        The box's upper corner (``None`` for the ball).
     strategies : list of dict
         Each strategy's claim and ``verdict`` (``proved``, ``refuted`` with a ``witness``,
         ``undecided`` with the proved fraction).
@@ -306,10 +310,12 @@ class CertifyReport(Document):
     True
     """
 
-    radius: float
     scenario: str
     skipped: List[Dict[str, Any]]
     strategies: List[Dict[str, Any]]
+    radius: Optional[float] = None
+    lower: Optional[List[float]] = None
+    upper: Optional[List[float]] = None
     network: Optional[Dict[str, Any]] = None
     text: str = field(default="", metadata=EXTRA)
     all_proved: bool = field(default=False, metadata=EXTRA)
@@ -324,8 +330,14 @@ class TimingReport(Document):
     ----------
     scenario : str
         The scenario's name.
-    radius : float
-        The region ``|x_k| <= radius``.
+    radius : float or None
+        The region ``|x_k| <= radius`` (``None`` for a box).
+    lower : list of float or None
+        The box ``lower <= x_k <= upper``'s lower corner (``None`` for the ball).
+    upper : list of float or None
+        The box's upper corner (``None`` for the ball).
+    grid : list of int or None
+        The grid's counts, one a state (``None`` without a grid).
     seconds : float
         The time the proofs took.
     timing : dict
@@ -351,10 +363,13 @@ class TimingReport(Document):
     floor: float
     left_out: List[Dict[str, Any]]
     origin: str
-    radius: float
     scenario: str
     seconds: float
     timing: Dict[str, Any]
+    radius: Optional[float] = None
+    lower: Optional[List[float]] = None
+    upper: Optional[List[float]] = None
+    grid: Optional[List[int]] = None
     text: str = field(default="", metadata=EXTRA)
 
 

@@ -147,6 +147,16 @@ def _float_or_none(v: Optional[float]) -> Optional[float]:
     return None if v is None else float(v)
 
 
+def floats(v: Optional[Sequence[float]]) -> Optional[List[float]]:
+    """``[float(x) for x in v]``, ``None`` for ``None`` (a corner of a box region); a boolean
+    is a ``TypeError``."""
+    if v is None:
+        return None
+    if isinstance(v, (str, bytes)) or any(isinstance(x, bool) for x in v):
+        raise TypeError(f"expected a sequence of numbers, got {v!r}")
+    return [float(x) for x in v]
+
+
 def check_threads(threads: Optional[int]) -> Optional[int]:
     """``threads`` as every function of the package takes it: ``None`` (all cores) or a
     positive integer; anything else is a ``ValueError``."""
@@ -901,7 +911,7 @@ class Scenario:
 
     def certify(
         self,
-        radius: float,
+        radius: Optional[float] = None,
         strategy: Optional[str] = None,
         max_boxes: int = 200_000,
         seed: int = 1,
@@ -909,18 +919,21 @@ class Scenario:
         threads: Optional[int] = None,
         delay: Optional[float] = None,
         losses: Optional[int] = None,
+        lower: Optional[Sequence[float]] = None,
+        upper: Optional[Sequence[float]] = None,
     ) -> CertifyReport:
-        """The document of ``selftrig certify --radius R --format json``.
+        """The document of ``selftrig certify --radius R --format json`` (or ``--lower L
+        --upper U``).
 
         Each strategy's claim proved by validated integration for every ``x_k`` with
-        ``|x_k| <= radius``, every parameter in its range and every disturbance in its bounds
-        (``verdict``: ``proved``, ``refuted`` with a simulated ``witness``, or ``undecided`` with
-        the proved fraction).
+        ``|x_k| <= radius`` (or in the box ``lower <= x_k <= upper``), every parameter in its
+        range and every disturbance in its bounds (``verdict``: ``proved``, ``refuted`` with a
+        simulated ``witness``, or ``undecided`` with the proved fraction).
 
         Parameters
         ----------
-        radius : float
-            The region ``|x_k| <= radius``.
+        radius : float, optional
+            The region ``|x_k| <= radius`` (give it, or ``lower`` and ``upper``).
         strategy : str, optional
             Only this strategy.
         max_boxes : int, default 200000
@@ -935,6 +948,11 @@ class Scenario:
             Prove over this delay [s] (default: the scenario's ``[network]``).
         losses : int, optional
             And this many consecutive lost packets.
+        lower : sequence of float, optional
+            Instead of the ball, the box ``lower <= x_k <= upper``: its lower corner, one value
+            per state in the scenario's order.
+        upper : sequence of float, optional
+            The box's upper corner.
 
         Returns
         -------
@@ -949,7 +967,8 @@ class Scenario:
         ValueError
             When ``threads`` is not a positive integer or ``None``.
         selftrig.SelftrigError
-            When the proofs cannot be run (naming why).
+            When the proofs cannot be run (naming why), or the region is not a ball or a box
+            (naming the option and the state).
 
         Examples
         --------
@@ -959,48 +978,66 @@ class Scenario:
         >>> r = sc.certify(radius=1.0)
         >>> r.strategies[0]["verdict"], r.all_proved
         ('proved', True)
+        >>> sc.certify(lower=[0.5], upper=[2.0]).all_proved
+        True
         """
         if isinstance(delay, bool):
             raise TypeError("delay is a delay bound in seconds")
         doc, text, proved = _selftrig.certify(
-            self._text, self._file, float(radius), strategy, int(max_boxes), int(seed), int(order), check_threads(threads),
-            None if delay is None else float(delay), None if losses is None else int(losses), self._files,
+            self._text, self._file, None if radius is None else float(radius), strategy, int(max_boxes), int(seed), int(order),
+            check_threads(threads), None if delay is None else float(delay), None if losses is None else int(losses), self._files,
+            floats(lower), floats(upper),
         )
         return CertifyReport.from_dict(json.loads(doc), text=text, all_proved=proved)
 
     def certify_timing(
         self,
-        radius: float,
+        radius: Optional[float] = None,
         rule: Optional[str] = None,
         strategy: Optional[str] = None,
-        bisections: int = 9,
+        bisections: Optional[int] = None,
         cap: float = 1.0,
         order: int = 4,
         threads: Optional[int] = None,
+        lower: Optional[Sequence[float]] = None,
+        upper: Optional[Sequence[float]] = None,
+        grid: Optional[Sequence[int]] = None,
     ) -> TimingReport:
-        """The document of ``selftrig certify --timing --radius R --format json``.
+        """The document of ``selftrig certify --timing --radius R --format json`` (or
+        ``--lower L --upper U``, with ``--grid N``).
 
         The certified timing table of an event rule over the partition of ``|x_k| <= radius``
-        (``bisections`` of each orthant): each box's ``tau_lo`` and ``tau_hi``, the boxes
-        ``left_out`` with why.
+        (``bisections`` of each orthant) or of the box ``lower <= x_k <= upper``, or over the
+        cells of ``grid``: each box's ``tau_lo`` and ``tau_hi``, the boxes ``left_out`` with
+        why.
 
         Parameters
         ----------
-        radius : float
-            The region ``|x_k| <= radius``.
+        radius : float, optional
+            The region ``|x_k| <= radius`` (give it, or ``lower`` and ``upper``).
         rule : str, optional
             ``"lebesgue:D"`` or ``"relative:C"`` (default: the claim of ``strategy``, or of the
             only strategy with one).
         strategy : str, optional
             The strategy whose claim is the rule.
-        bisections : int, default 9
-            Bisections of each orthant.
+        bisections : int, optional
+            Bisections of each orthant (default 9); with ``grid``, the most bisections of a
+            cell's pieces where nothing is proved (default 4).
         cap : float, default 1.0
             The longest time searched [s].
         order : int, default 4
             The order of the Taylor models.
         threads : int, optional
             Worker threads (default: all cores).
+        lower : sequence of float, optional
+            Instead of the ball, the box ``lower <= x_k <= upper``: its lower corner, one value
+            per state in the scenario's order.
+        upper : sequence of float, optional
+            The box's upper corner.
+        grid : sequence of int, optional
+            With ``lower`` and ``upper``: the cells, one positive count per state; the table's
+            boxes are the cells in row-major order (the first state's index slowest), each
+            certified whole.
 
         Returns
         -------
@@ -1020,9 +1057,14 @@ class Scenario:
         >>> t = selftrig.linear([[0.0]], [[1.0]], [[2.0]]).certify_timing(radius=1.0, rule="relative:0.5", bisections=2)
         >>> [(r["lower"], r["upper"]) for r in t.timing["regions"]][:2]
         [([-1.0], [-0.75]), ([-0.75], [-0.5])]
+        >>> g = selftrig.linear([[0.0]], [[1.0]], [[2.0]]).certify_timing(lower=[0.5], upper=[1.0], grid=[2], rule="lebesgue:0.1")
+        >>> [(r["lower"], r["upper"]) for r in g.timing["regions"]]
+        [([0.5], [0.75]), ([0.75], [1.0])]
         """
         doc, text = _selftrig.certify_timing(
-            self._text, self._file, float(radius), rule, strategy, int(bisections), float(cap), int(order), check_threads(threads), self._files,
+            self._text, self._file, None if radius is None else float(radius), rule, strategy,
+            None if bisections is None else int(bisections), float(cap), int(order), check_threads(threads), self._files,
+            floats(lower), floats(upper), None if grid is None else [int(n) for n in grid],
         )
         return TimingReport.from_dict(json.loads(doc), text=text)
 

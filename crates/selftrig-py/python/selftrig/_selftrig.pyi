@@ -130,7 +130,7 @@ def reproduce(out: Optional[str] = None, threads: Optional[int] = None) -> Dict[
 def certify(
     text: str,
     file: str,
-    radius: float,
+    radius: Optional[float] = None,
     strategy: Optional[str] = None,
     max_boxes: int = 200000,
     seed: int = 1,
@@ -139,18 +139,23 @@ def certify(
     delay: Optional[float] = None,
     losses: Optional[int] = None,
     files: Optional[Dict[str, str]] = None,
+    lower: Optional[List[float]] = None,
+    upper: Optional[List[float]] = None,
 ) -> Tuple[str, str, bool]: ...
 def certify_timing(
     text: str,
     file: str,
-    radius: float,
+    radius: Optional[float] = None,
     rule: Optional[str] = None,
     strategy: Optional[str] = None,
-    bisections: int = 9,
+    bisections: Optional[int] = None,
     cap: float = 1.0,
     order: int = 4,
     threads: Optional[int] = None,
     files: Optional[Dict[str, str]] = None,
+    lower: Optional[List[float]] = None,
+    upper: Optional[List[float]] = None,
+    grid: Optional[List[int]] = None,
 ) -> Tuple[str, str]: ...
 def traffic(
     text: str,

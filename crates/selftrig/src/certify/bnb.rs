@@ -8,7 +8,7 @@ use selftrig_expr::Interval;
 /// What a box came to.
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) enum Outcome {
-    /// The box misses the region `|x_k| <= R`.
+    /// The box misses the region (the ball `|x_k| <= R` or the box).
     Outside,
     /// The claim holds on the whole box, with this certified upper bound of the ratio.
     Proved(f64),

@@ -6,9 +6,10 @@ use selftrig_expr::Interval;
 use super::bnb::Outcome;
 use super::claim::{self, Claim};
 use super::enclosure::{Hold, Step};
-use super::field::{norm, Field};
+use super::field::Field;
 use super::network::ProvedNetwork;
 use super::origin;
+use super::region::StateRegion;
 use crate::scenario::NamedStrategy;
 
 /// What every box of one strategy's search shares.
@@ -16,7 +17,8 @@ pub(crate) struct Judge<'a> {
     pub(crate) strategy: &'a NamedStrategy,
     pub(crate) field: &'a Field,
     pub(crate) claim: Claim,
-    pub(crate) radius: f64,
+    /// The region of `x_k` (a box missing it is [`Outcome::Outside`]).
+    pub(crate) region: &'a StateRegion,
     pub(crate) order: usize,
     /// Disturbance and parameter boxes.
     pub(crate) w: &'a [Interval],
@@ -34,7 +36,7 @@ const TIME_SPLITS: [f64; 2] = [1.0, 4.0];
 impl Judge<'_> {
     /// The outcome of the box `b` of `x_k`.
     pub(crate) fn judge(&self, b: &[Interval]) -> Outcome {
-        if norm(b).lo > self.radius {
+        if self.region.misses(b) {
             return Outcome::Outside;
         }
         let cell = self.net.and_then(|n| n.cell(b));

@@ -3,11 +3,11 @@
 //!
 //! For each strategy with a claim over an interval (see [`Claim::of`]: `robust` with `L` and
 //! `delta`, `lebesgue-stc`, and strategies that stand for a Lebesgue or relative rule), over
-//! **every** sampled state `|x_k| <= R`, **every** parameter in its range and **every**
-//! disturbance signal with values in the declared box: the claim holds on `[0, h(x_k)]`.
+//! **every** sampled state of the region ([`StateRegion`]: the ball `|x_k| <= R` or a box
+//! `lower <= x_k <= upper`), **every** parameter in its range and **every** disturbance signal with values in the declared box: the claim holds on `[0, h(x_k)]`.
 //!
-//! The region is covered by boxes (the `2^n` orthants of the cube `[-R, R]^n`, bisected along
-//! their widest side). For a box `X`, an upper bound `T` of `h(x_k)` over `X` is computed by
+//! The region is covered by boxes (for the ball the `2^n` orthants of the cube `[-R, R]^n`,
+//! for a box the box split at the origin; [`region`]), bisected along their widest side. For a box `X`, an upper bound `T` of `h(x_k)` over `X` is computed by
 //! the sampler's formula in interval arithmetic ([`claim`]), the deviation
 //! `e(t) = x(t) - x_k` is enclosed on `[0, T]` ([`enclosure`]), and the box is **proved** when
 //! the claim's ratio (measured / allowed) is at most 1 over the enclosure. Boxes that are not
@@ -18,7 +18,7 @@
 //! and a constant disturbance for which the simulated hold violates the claim (seeded points
 //! of the region and of the undecided boxes are tried; [`witness`]).
 //!
-//! The origin: the boxes of the region have the origin as a corner. A deviation claim is
+//! The origin: the boxes of the region have the origin as a corner (when it holds it). A deviation claim is
 //! proved near it like anywhere else when the sampler's hold is bounded there (`nu3 > 0`, or a
 //! disturbance bound in the formula); when it is not (`h(0) = inf`), the boxes at the origin
 //! stay undecided and the report says so. A relative claim `|x_k - x| <= c |x|` vanishes on
@@ -34,6 +34,7 @@ mod judge;
 pub mod network;
 pub mod origin;
 pub mod reach;
+pub mod region;
 mod render;
 pub mod rounded;
 pub mod timing;
@@ -45,6 +46,7 @@ use selftrig_expr::Interval;
 use serde::Serialize;
 
 pub use claim::Claim;
+pub use region::{RegionError, StateRegion};
 pub use witness::Witness;
 
 use crate::batch::BatchError;
@@ -56,8 +58,8 @@ use field::Field;
 /// Settings of [`certify`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct CertifyOptions {
-    /// Radius `R` of the region `|x_k| <= R` (positive, finite).
-    pub radius: f64,
+    /// The region of `x_k`: the ball `|x_k| <= R` or a box (checked by [`StateRegion::check`]).
+    pub region: StateRegion,
     /// Only the strategy of this name (all with a claim when `None`).
     pub strategy: Option<String>,
     /// Budget of boxes per strategy (default 200,000).
@@ -81,7 +83,7 @@ pub struct CertifyOptions {
 impl CertifyOptions {
     /// Defaults on the ball of radius `radius`.
     pub fn new(radius: f64) -> Self {
-        CertifyOptions { radius, strategy: None, max_boxes: 200_000, threads: None, seed: 1, order: 4, delay: None, losses: None }
+        CertifyOptions { region: StateRegion::ball(radius), strategy: None, max_boxes: 200_000, threads: None, seed: 1, order: 4, delay: None, losses: None }
     }
 }
 
@@ -125,7 +127,7 @@ pub struct StrategyCertificate {
     /// The verdict.
     pub verdict: Verdict,
     /// A certified lower bound of the proved fraction of the region's volume:
-    /// `1 - (volume of the undecided boxes) / (volume of the ball)`, at least 0.
+    /// `1 - (volume of the undecided boxes) / (volume of the region)`, at least 0.
     pub proved_fraction: f64,
     /// Total volume of the undecided boxes (an upper bound of the unproved part's volume).
     pub undecided_volume: f64,
@@ -164,8 +166,9 @@ pub struct Skipped {
 pub struct CertifyReport {
     /// Scenario name.
     pub scenario: String,
-    /// `R`.
-    pub radius: f64,
+    /// The region: `radius` for the ball, `lower` and `upper` for a box (keys of the JSON).
+    #[serde(flatten)]
+    pub region: StateRegion,
     /// The network proved against (absent without delay, losses or quantizer).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub network: Option<network::ProvedNetwork>,
@@ -188,6 +191,9 @@ pub enum CertifyError {
     /// The radius is not positive and finite.
     #[error("the radius must be positive and finite, got {0}")]
     Radius(f64),
+    /// A box region or a grid that cannot be used.
+    #[error(transparent)]
+    Region(#[from] RegionError),
     /// The delay bound is negative or not finite.
     #[error("the delay must be a non-negative finite number of seconds, got {0}")]
     Delay(f64),
@@ -263,14 +269,14 @@ pub fn check_radius(radius: f64, states: usize) -> Result<(), CertifyError> {
     }
 }
 
-/// Certify the claims of `problem`'s strategies on `|x_k| <= o.radius`.
+/// Certify the claims of `problem`'s strategies on the region `o.region`.
 pub fn certify(problem: &Problem, o: &CertifyOptions) -> Result<CertifyReport, CertifyError> {
-    check_radius(o.radius, problem.model.states.len())?;
+    o.region.check(&problem.model.states)?;
     let network = network::ProvedNetwork::of(problem, o)?;
     let chosen = chosen(problem, o)?;
     let field = Field::new(&problem.model);
     let pool = crate::batch::thread_pool(o.threads).map_err(|e: BatchError| CertifyError::Pool(e.to_string()))?;
-    let mut report = CertifyReport { scenario: problem.name.clone(), radius: o.radius, network, strategies: Vec::new(), skipped: Vec::new() };
+    let mut report = CertifyReport { scenario: problem.name.clone(), region: o.region.clone(), network, strategies: Vec::new(), skipped: Vec::new() };
     for s in chosen {
         let claim = Claim::of(s).and_then(|(c, text)| hold_upper_at_origin(s, &field).map(|_| (c, text)));
         match claim {
@@ -305,9 +311,9 @@ fn hold_upper_at_origin(s: &NamedStrategy, field: &Field) -> Result<f64, String>
 
 /// The longest hold over the whole region (for losses), by the sampler's formula, at the
 /// samples the quantizer may make of it.
-fn hold_sup(s: &NamedStrategy, field: &Field, net: Option<&network::ProvedNetwork>, radius: f64) -> f64 {
+fn hold_sup(s: &NamedStrategy, field: &Field, net: Option<&network::ProvedNetwork>, region: &StateRegion) -> f64 {
     let Some(net) = net.filter(|n| n.losses > 0) else { return 0.0 };
-    let region = vec![Interval::new(-radius, radius); field.n];
+    let region = region.hull(field.n);
     let sample: Vec<Interval> = match net.cell(&region) {
         Some(c) => region.iter().zip(&c).map(|(x, q)| *x + *q).collect(),
         None => region,
@@ -328,9 +334,9 @@ fn certify_one(
     let n = field.n;
     let w = disturbance_box(problem);
     let p = parameter_box(problem);
-    let h_sup = hold_sup(s, field, net, o.radius);
-    let judge = judge::Judge { strategy: s, field, claim, radius: o.radius, order: o.order, w: &w, p: &p, net, h_sup };
-    let found = bnb::search(bnb::orthants(n, o.radius), 2.0 * o.radius, o.max_boxes, |b| judge.judge(b));
+    let h_sup = hold_sup(s, field, net, &o.region);
+    let judge = judge::Judge { strategy: s, field, claim, region: &o.region, order: o.order, w: &w, p: &p, net, h_sup };
+    let found = bnb::search(o.region.start(n), o.region.side(), o.max_boxes, |b| judge.judge(b));
     let witness = if found.open.is_empty() { None } else { find_witness(problem, s, claim, &found, net, o) };
     let open_volume: f64 = found.open.iter().map(|b| bnb::volume(&b.bounds)).sum();
     let verdict = match (&witness, found.open.is_empty()) {
@@ -344,13 +350,13 @@ fn certify_one(
         claim: text,
         model: net.map_or_else(|| "the loop without a network: the sample and its input held from t_k".into(), network::ProvedNetwork::describe),
         verdict,
-        proved_fraction: (1.0 - open_volume / bnb::ball_volume(n, o.radius)).clamp(0.0, 1.0),
+        proved_fraction: (1.0 - open_volume / o.region.volume(n)).clamp(0.0, 1.0),
         undecided_volume: open_volume,
         boxes: found.boxes,
         seconds: start.elapsed().as_secs_f64(),
         worst_ratio: (found.proved_volume > 0.0).then_some(found.worst_ratio),
         witness,
-        origin: origin_note(s, field, claim),
+        origin: origin_note(s, field, claim, &o.region),
         undecided: largest_open(&found),
         reasons: reasons(&found),
     }
@@ -400,13 +406,13 @@ fn find_witness(
 ) -> Option<Witness> {
     let mut rng = crate::seeded::SplitMix64(o.seed);
     let n = problem.model.states.len();
-    let mut states: Vec<Vec<f64>> = crate::seeded::ball_points(n, 32, o.radius, o.seed);
+    let mut states: Vec<Vec<f64>> = o.region.points(n, 32, o.seed);
     let mut open: Vec<&bnb::OpenBox> = found.open.iter().collect();
     open.sort_by(|a, b| b.ratio.total_cmp(&a.ratio));
     for b in open.iter().take(16) {
         let lower: Vec<f64> = b.bounds.iter().map(|v| v.lo).collect();
         let upper: Vec<f64> = b.bounds.iter().map(|v| v.hi).collect();
-        states.extend(witness::box_points(&lower, &upper, 4, &mut rng).into_iter().filter(|x| l2(x) <= o.radius));
+        states.extend(witness::box_points(&lower, &upper, 4, &mut rng).into_iter().filter(|x| o.region.contains(x)));
     }
     let c = witness::Candidates { states, parameters: witness::parameter_points(problem), disturbances: witness::disturbance_points(problem) };
     witness::search(problem, s, claim, &c, net)
@@ -432,7 +438,10 @@ fn largest_open(found: &Search) -> Vec<BoxReport> {
 }
 
 /// How the boxes at the origin are handled, for the report.
-fn origin_note(s: &NamedStrategy, field: &Field, claim: Claim) -> String {
+fn origin_note(s: &NamedStrategy, field: &Field, claim: Claim, region: &StateRegion) -> String {
+    if !region.contains(&vec![0.0; field.n]) {
+        return format!("the {} does not hold x_k = 0: no box is at the origin", region.noun());
+    }
     let tiny = vec![Interval::new(-1e-9, 1e-9); field.n];
     let bounded = claim::hold_upper(&s.strategy, field, &tiny).is_ok_and(f64::is_finite);
     match (claim, bounded) {

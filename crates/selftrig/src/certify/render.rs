@@ -1,7 +1,8 @@
 //! The reports of `certify` and `certify --timing` as text (the command line prints them;
 //! Python can too).
 
-use super::timing::{Timing, Why};
+use super::region::StateRegion;
+use super::timing::{Timing, TimingOptions, Why};
 use super::{CertifyReport, StrategyCertificate, Verdict};
 
 impl CertifyReport {
@@ -12,15 +13,15 @@ impl CertifyReport {
 }
 
 impl Timing {
-    /// The table's summary as text, for the scenario `name` over `|x_k| <= radius`, searched
-    /// up to `cap`, built in `seconds`.
-    pub fn text(&self, name: &str, radius: f64, cap: f64, seconds: f64) -> String {
-        timing_text(name, radius, self, cap, seconds)
+    /// The table's summary as text, for the scenario `name`, built with the options `o` in
+    /// `seconds`.
+    pub fn text(&self, name: &str, o: &TimingOptions, seconds: f64) -> String {
+        timing_text(name, o, self, seconds)
     }
 }
 
 fn text(r: &CertifyReport) -> String {
-    let mut out = format!("certify `{}`: every x_k with |x_k| <= {}, every parameter in its range, every disturbance in its bounds\n", r.scenario, r.radius);
+    let mut out = format!("certify `{}`: every x_k {}, every parameter in its range, every disturbance in its bounds\n", r.scenario, r.region.phrase());
     if let Some(n) = &r.network {
         let stretch = if n.at_controller() { "max(h(x_k), 2 D)" } else { "h(x_k)" };
         let then = if n.losses == 0 {
@@ -39,7 +40,7 @@ fn text(r: &CertifyReport) -> String {
         out += &format!("{}: holds up to {stretch}{then}{phase}{q}\n", n.describe());
     }
     for s in &r.strategies {
-        out += &strategy_text(s);
+        out += &strategy_text(s, r.region.noun());
     }
     for s in &r.skipped {
         out += &format!("{}: not certified: {}\n", s.name, s.reason);
@@ -50,12 +51,16 @@ fn text(r: &CertifyReport) -> String {
     out
 }
 
-fn strategy_text(s: &StrategyCertificate) -> String {
+fn strategy_text(s: &StrategyCertificate, region: &str) -> String {
     let verdict = match s.verdict {
         Verdict::Proved => "PROVED".to_string(),
         Verdict::Refuted => "REFUTED".to_string(),
         Verdict::Undecided => {
-            format!("undecided (proved on at least {:.4}% of the ball; undecided boxes of total volume {:.3e})", 100.0 * s.proved_fraction, s.undecided_volume)
+            format!(
+                "undecided (proved on at least {:.4}% of the {region}; undecided boxes of total volume {:.3e})",
+                100.0 * s.proved_fraction,
+                s.undecided_volume
+            )
         }
     };
     let mut out = format!("{} [{}]: {}: {verdict}\n    model: {}\n", s.name, s.kind, s.claim, s.model);
@@ -85,7 +90,21 @@ fn strategy_text(s: &StrategyCertificate) -> String {
     out
 }
 
-fn timing_text(name: &str, radius: f64, timing: &Timing, cap: f64, seconds: f64) -> String {
+/// What the table's boxes cover: `boxes covering |x_k| <= R`, `boxes covering the box ..`,
+/// `cells of the grid N1 x N2 of the box ..`.
+fn covering(o: &TimingOptions) -> String {
+    match (&o.region, &o.grid) {
+        (StateRegion::Ball { radius }, _) => format!("boxes covering |x_k| <= {}", number_text(*radius)),
+        (r, None) => format!("boxes covering the box {}", r.sides()),
+        (r, Some(g)) => {
+            let counts: Vec<String> = g.iter().map(usize::to_string).collect();
+            format!("cells of the grid {} of the box {} (row-major: the first state's index slowest)", counts.join(" x "), r.sides())
+        }
+    }
+}
+
+fn timing_text(name: &str, o: &TimingOptions, timing: &Timing, seconds: f64) -> String {
+    let cap = o.cap;
     let t = &timing.table;
     let n = t.regions.len();
     let lo: Vec<f64> = t.regions.iter().map(|r| r.tau_lo).collect();
@@ -103,11 +122,11 @@ fn timing_text(name: &str, radius: f64, timing: &Timing, cap: f64, seconds: f64)
         String::new()
     };
     let mut text = format!(
-        "certify --timing `{name}`: rule {}, {n} boxes covering |x_k| <= {}{besides}, in {seconds:.2} s\n\
+        "certify --timing `{name}`: rule {}, {n} {}{besides}, in {seconds:.2} s\n\
          tau_lo: min {min:.6e} s, mean {mean:.6e} s ({capped} boxes at the cap of {} s)\n\
          tau_hi proved on {hi} of {n} boxes{steps}\n",
         t.rule,
-        number_text(radius),
+        covering(o),
         number_text(cap)
     );
     if matches!(t.claim(), Ok(Some(crate::strategy::EventRule::Relative { .. }))) {

@@ -15,6 +15,18 @@
 //! `cap / 256`) at whose end every enclosed deviation violates the rule: `min |e| >= delta`
 //! (Lebesgue), `min |e| >= c max |x_k + e|` (relative).
 //!
+//! # The region and the grid
+//!
+//! The partition is of the region ([`StateRegion`]): the ball `|x_k| <= R` (each orthant of
+//! `[-R, R]^n` bisected `depth` times, the boxes that miss the ball dropped) or a box (split
+//! at the origin when it holds it, each piece bisected `depth` times). With a grid
+//! ([`TimingOptions::grid`], on a box only) the table's boxes are the grid's cells instead,
+//! in row-major order (the first state's index slowest; [`StateRegion::cells`]), each
+//! certified as a whole: the cell is split at the origin when it holds it, and a piece with
+//! nothing proved is bisected, at most `depth` times; the cell's `tau_lo` is the least over
+//! its pieces and its `tau_hi` the largest (none when a piece has none). A cell with a piece
+//! still unproved at that depth is left out, whole.
+//!
 //! # The origin
 //!
 //! The relative rule `|x_k - x| <= c |x|` vanishes at `x_k = 0`, so no enclosure of `e`
@@ -46,17 +58,21 @@ use serde::Serialize;
 use super::claim::Claim;
 use super::enclosure::Hold;
 use super::field::{norm, Field};
-use super::{check_radius, CertifyError};
+use super::region::{split_at_origin, StateRegion};
+use super::CertifyError;
 use crate::scenario::Problem;
 use crate::strategy::region::{parse_rule, rule_text, Region, RegionTable, TableError};
 
 /// Settings of [`timing_table`] and [`timing`].
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct TimingOptions {
-    /// Radius of the region.
-    pub radius: f64,
-    /// Bisections of each orthant of the cube (each halves the widest side): `2^n 2^depth`
-    /// boxes before those outside the ball are dropped.
+    /// The region of `x_k` (see the [module docs](self)).
+    pub region: StateRegion,
+    /// The grid of cells of a box region: one count a state (see the [module docs](self)).
+    pub grid: Option<Vec<usize>>,
+    /// Bisections of each starting box (each halves the widest side): for the ball
+    /// `2^n 2^depth` boxes before those outside it are dropped; with a grid, the most
+    /// bisections of a cell's pieces.
     pub depth: u32,
     /// The longest time searched \[s\].
     pub cap: f64,
@@ -64,8 +80,33 @@ pub struct TimingOptions {
     pub order: usize,
 }
 
-/// The most boxes a timing table may have before those outside the ball are dropped.
+impl TimingOptions {
+    /// The defaults on the ball of radius `radius`: depth [`DEFAULT_DEPTH`], a cap of 1 s,
+    /// order 4.
+    pub fn new(radius: f64) -> TimingOptions {
+        TimingOptions { region: StateRegion::ball(radius), grid: None, depth: DEFAULT_DEPTH, cap: 1.0, order: 4 }
+    }
+}
+
+/// The most boxes a timing table may have before those outside the ball are dropped (with a
+/// grid: the cells times `2^depth`, the most pieces they may be split into).
 pub const MAX_TIMING_BOXES: u64 = 1 << 20;
+
+/// The depth when none is given: [`DEFAULT_DEPTH`] bisections of each starting box, or with a
+/// grid [`GRID_DEPTH`] of each cell's pieces at most.
+pub fn default_depth(grid: bool) -> u32 {
+    if grid {
+        GRID_DEPTH
+    } else {
+        DEFAULT_DEPTH
+    }
+}
+
+/// The default depth without a grid.
+pub const DEFAULT_DEPTH: u32 = 9;
+
+/// The default depth with a grid.
+pub const GRID_DEPTH: u32 = 4;
 
 /// The bisections of `tau_lo` stop at this fraction of the interval they start from.
 const RESOLUTION: f64 = 4096.0;
@@ -77,9 +118,9 @@ pub const SHORTEST_TIME: f64 = 1e-300;
 /// Why no table is made.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum TimingError {
-    /// A radius [`check_radius`] refuses.
+    /// A region [`StateRegion::check`] refuses, or a grid [`StateRegion::cells`] refuses.
     #[error(transparent)]
-    Radius(#[from] CertifyError),
+    Region(#[from] CertifyError),
     /// The cap is not positive and finite.
     #[error("the cap must be a positive finite number of seconds, got {cap}")]
     Cap {
@@ -95,12 +136,22 @@ pub enum TimingError {
         floor: f64,
     },
     /// More boxes than [`MAX_TIMING_BOXES`].
-    #[error("depth {depth} gives 2^{} boxes for {states} states, more than the limit of {MAX_TIMING_BOXES}: give a smaller depth", boxes_exponent(.depth, .states))]
+    #[error("depth {depth} gives 2^{exponent} boxes for {states} states, more than the limit of {MAX_TIMING_BOXES}: give a smaller depth")]
     Depth {
         /// The depth given.
         depth: u32,
         /// The model's states.
         states: usize,
+        /// `log2` of the boxes (for the ball `n + depth`, [`boxes_exponent`]).
+        exponent: u64,
+    },
+    /// A grid's cells, each split up to `2^depth` pieces, more than [`MAX_TIMING_BOXES`].
+    #[error("depth {depth} may split each of the {cells} cells of the grid into 2^{depth} boxes, more than the limit of {MAX_TIMING_BOXES} in all: give a smaller depth or fewer cells")]
+    CellDepth {
+        /// The depth given.
+        depth: u32,
+        /// The grid's cells.
+        cells: usize,
     },
     /// The scenario has a `[network]`, which the table does not model.
     #[error(
@@ -117,7 +168,7 @@ pub enum TimingError {
          so there is no table; smaller boxes (a larger depth) or a smaller radius give tighter enclosures"
     )]
     NothingProved {
-        /// The boxes of the partition in the ball.
+        /// The boxes of the partition in the region (or the cells of the grid).
         boxes: usize,
         /// The floor \[s\].
         floor: f64,
@@ -179,7 +230,7 @@ pub struct LeftOut {
 pub struct Timing {
     /// The table (every box with `floor <= tau_lo`).
     pub table: RegionTable,
-    /// The boxes of the partition (in the ball) that are not in it, in partition order.
+    /// The boxes of the partition (or the grid's cells) that are not in it, in partition order.
     pub left_out: Vec<LeftOut>,
     /// How the boxes containing the origin were handled.
     pub origin: String,
@@ -246,8 +297,12 @@ fn parse_claim(r: &str) -> Option<Claim> {
 pub struct TimingDocument<'a> {
     /// The scenario's name.
     pub scenario: &'a str,
-    /// The radius.
-    pub radius: f64,
+    /// The region: `radius`, or `lower` and `upper`.
+    #[serde(flatten)]
+    pub region: &'a StateRegion,
+    /// The grid's counts (absent without a grid).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub grid: Option<&'a [usize]>,
     /// How long the table took \[s\].
     pub seconds: f64,
     /// The table.
@@ -261,10 +316,19 @@ pub struct TimingDocument<'a> {
 }
 
 impl Timing {
-    /// The JSON document of the table for the scenario `scenario` over `|x_k| <= radius`,
-    /// built in `seconds`.
-    pub fn document<'a>(&'a self, scenario: &'a str, radius: f64, seconds: f64) -> TimingDocument<'a> {
-        TimingDocument { scenario, radius, seconds, timing: &self.table, floor: self.floor, origin: &self.origin, left_out: &self.left_out }
+    /// The JSON document of the table for the scenario `scenario` built with the options `o`
+    /// in `seconds`.
+    pub fn document<'a>(&'a self, scenario: &'a str, o: &'a TimingOptions, seconds: f64) -> TimingDocument<'a> {
+        TimingDocument {
+            scenario,
+            region: &o.region,
+            grid: o.grid.as_deref(),
+            seconds,
+            timing: &self.table,
+            floor: self.floor,
+            origin: &self.origin,
+            left_out: &self.left_out,
+        }
     }
 }
 
@@ -280,12 +344,16 @@ pub fn tabulate(p: &Problem, rule: Option<&str>, strategy: Option<&str>, o: &Tim
     Ok((t, start.elapsed().as_secs_f64()))
 }
 
-/// Checks the options of [`timing_table`] on `problem`: the radius ([`check_radius`]), the
-/// cap (positive, finite, at least the floor), the depth (at most [`MAX_TIMING_BOXES`]
-/// boxes) and no `[network]`.
+/// Checks the options of [`timing_table`] on `problem`: the region ([`StateRegion::check`]),
+/// the grid ([`StateRegion::cells`]), the cap (positive, finite, at least the floor), the
+/// depth (at most [`MAX_TIMING_BOXES`] boxes) and no `[network]`.
 pub fn check(problem: &Problem, o: &TimingOptions) -> Result<(), TimingError> {
     let states = problem.model.states.len();
-    check_radius(o.radius, states)?;
+    o.region.check(&problem.model.states)?;
+    let cells = match &o.grid {
+        Some(g) => Some(o.region.cells(g, &problem.model.states).map_err(CertifyError::Region)?.len()),
+        None => None,
+    };
     if !(o.cap.is_finite() && o.cap > 0.0) {
         return Err(TimingError::Cap { cap: o.cap });
     }
@@ -293,8 +361,17 @@ pub fn check(problem: &Problem, o: &TimingOptions) -> Result<(), TimingError> {
     if o.cap < floor {
         return Err(TimingError::CapBelowFloor { cap: o.cap, floor });
     }
-    if boxes_exponent(&o.depth, &states) > u64::from(MAX_TIMING_BOXES.trailing_zeros()) {
-        return Err(TimingError::Depth { depth: o.depth, states });
+    match cells {
+        Some(cells) if cells as u64 > MAX_TIMING_BOXES.checked_shr(o.depth).unwrap_or(0) => {
+            return Err(TimingError::CellDepth { depth: o.depth, cells });
+        }
+        Some(_) => {}
+        None => {
+            let exponent = u64::from(o.depth) + o.region.start_exponent(states);
+            if exponent > u64::from(MAX_TIMING_BOXES.trailing_zeros()) {
+                return Err(TimingError::Depth { depth: o.depth, states, exponent });
+            }
+        }
     }
     if problem.network.is_some() {
         return Err(TimingError::Network);
@@ -354,8 +431,14 @@ fn build(problem: &Problem, claim: Claim, o: &TimingOptions) -> Timing {
     let p = super::parameter_box(problem);
     let still = w.iter().all(|v| v.lo == 0.0 && v.hi == 0.0);
     let cx = Context { field: &field, claim, w, p, order: o.order, cap: o.cap, floor: floor_of(problem), still };
-    let boxes = partition(field.n, o);
-    let judged: Vec<Result<Region, LeftOut>> = boxes.par_iter().map(|b| region(&cx, b)).collect();
+    let boxes = match &o.grid {
+        Some(g) => o.region.cells(g, &problem.model.states).unwrap_or_default(),
+        None => partition(field.n, o),
+    };
+    let judged: Vec<Result<Region, LeftOut>> = match o.grid {
+        Some(_) => boxes.par_iter().map(|b| cell(&cx, b, o.depth)).collect(),
+        None => boxes.par_iter().map(|b| region(&cx, b)).collect(),
+    };
     let (mut regions, mut left_out) = (Vec::new(), Vec::new());
     for r in judged {
         match r {
@@ -367,10 +450,14 @@ fn build(problem: &Problem, claim: Claim, o: &TimingOptions) -> Timing {
     Timing { table: RegionTable { rule: rule_text(&claim.rule()).unwrap_or_default(), regions }, left_out, origin, floor: cx.floor }
 }
 
-/// The boxes of the partition that meet the ball.
+/// The boxes of the partition that meet the region: its starting boxes bisected `depth`
+/// times.
 fn partition(n: usize, o: &TimingOptions) -> Vec<Vec<Interval>> {
-    let mut boxes = cube_partition(n, o.radius, o.depth);
-    boxes.retain(|b| norm(b).lo <= o.radius);
+    let mut boxes = o.region.start(n);
+    for _ in 0..o.depth {
+        boxes = boxes.iter().flat_map(|b| super::bnb::bisect(b)).collect();
+    }
+    boxes.retain(|b| !o.region.misses(b));
     boxes
 }
 
@@ -416,6 +503,27 @@ fn region(cx: &Context<'_>, b: &[Interval]) -> Result<Region, LeftOut> {
         return Err(out(Why::NotProved));
     }
     Ok(Region { lower: b.iter().map(|v| v.lo).collect(), upper: b.iter().map(|v| v.hi).collect(), tau_lo, tau_hi })
+}
+
+/// The grid's cell `b` certified whole (see the [module docs](self)): its pieces judged by
+/// [`region`], those with nothing proved bisected up to `depth` times; the cell left out with
+/// the first piece's reason that stays.
+fn cell(cx: &Context<'_>, b: &[Interval], depth: u32) -> Result<Region, LeftOut> {
+    let mut todo: Vec<(Vec<Interval>, u32)> = split_at_origin(b).into_iter().map(|p| (p, 0)).collect();
+    let (mut lo, mut hi) = (f64::INFINITY, Some(0.0f64));
+    while let Some((piece, level)) = todo.pop() {
+        match region(cx, &piece) {
+            Ok(r) => {
+                lo = lo.min(r.tau_lo);
+                hi = hi.zip(r.tau_hi).map(|(a, b)| a.max(b));
+            }
+            Err(l) if level < depth && matches!(l.why, Why::NotProved | Why::Undefined) => {
+                todo.extend(super::bnb::bisect(&piece).into_iter().map(|p| (p, level + 1)));
+            }
+            Err(l) => return Err(LeftOut { lower: b.iter().map(|v| v.lo).collect(), upper: b.iter().map(|v| v.hi).collect(), why: l.why }),
+        }
+    }
+    Ok(Region { lower: b.iter().map(|v| v.lo).collect(), upper: b.iter().map(|v| v.hi).collect(), tau_lo: lo, tau_hi: hi })
 }
 
 /// Whether the enclosure on `[0, t]` keeps the rule's ratio below 1.
@@ -511,6 +619,9 @@ fn origin_note(cx: &Context<'_>, boxes: &[Vec<Interval>], left_out: &[LeftOut]) 
         return "the Lebesgue rule does not vanish at the origin: the boxes containing it are enclosed like any other".into();
     };
     let at: Vec<&Vec<Interval>> = boxes.iter().filter(|b| at_origin(cx.claim, b)).collect();
+    if at.is_empty() {
+        return "the relative rule vanishes at x_k = 0, which the region does not hold: no box is at the origin".into();
+    }
     let out = left_out.iter().filter(|l| l.lower.iter().zip(&l.upper).all(|(a, b)| *a <= 0.0 && 0.0 <= *b)).count();
     let head = "the relative rule vanishes at x_k = 0";
     let why = if !cx.still {

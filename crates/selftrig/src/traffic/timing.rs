@@ -147,7 +147,7 @@ pub fn timing(p: &Problem, name: &str, strategy: &Strategy, o: &TimingSettings) 
         Checking::Continuous => o.cap,
         Checking::Periodic { h, kbar } => h * kbar as f64,
     };
-    let topt = TimingOptions { radius: o.radius, depth: o.bisections, cap, order: o.order };
+    let topt = TimingOptions { depth: o.bisections, cap, order: o.order, ..TimingOptions::new(o.radius) };
     let cells = o.bisections.checked_add(p.model.states.len() as u32).and_then(|e| 1u64.checked_shl(e)).unwrap_or(u64::MAX);
     if cells > MAX_CELLS as u64 {
         return Err(TrafficError::TooManyCells { cells, limit: MAX_CELLS });

@@ -196,7 +196,7 @@ use selftrig::certify::Claim;
 fn timing_brackets_the_exact_event_time_of_the_rigid_body() {
     let p = rigid_body([0.42, 61.1945, 10.0, 1e-6], 0.0);
     let limit = 2.8 / 61.1945;
-    let t = timing(&p, Claim::Deviation { limit }, &TimingOptions { radius: 1.5, depth: 6, cap: 0.5, order: 4 });
+    let t = timing(&p, Claim::Deviation { limit }, &TimingOptions { depth: 6, cap: 0.5, order: 4, ..TimingOptions::new(1.5) });
     assert!(!t.regions.is_empty());
     let mut rng = SplitMix64(5);
     let norm = |e: [f64; 3]| e.iter().map(|v| v * v).sum::<f64>().sqrt();
@@ -247,7 +247,7 @@ period = 0.01
 fn timing_on_a_linear_plant_is_sound_and_tight() {
     let p = linear_plant();
     let d = 0.1;
-    let t = timing(&p, Claim::Deviation { limit: d }, &TimingOptions { radius: 2.0, depth: 6, cap: 5.0, order: 4 });
+    let t = timing(&p, Claim::Deviation { limit: d }, &TimingOptions { depth: 6, cap: 5.0, order: 4, ..TimingOptions::new(2.0) });
     let exact = |x: f64| if 3.0 * x.abs() > d { -(1.0 - d / (3.0 * x.abs())).ln() } else { f64::INFINITY };
     let mut ratios = Vec::new();
     for r in &t.regions {
@@ -386,7 +386,7 @@ period = 0.01
 "#;
     let p = selftrig::scenario::from_str(text, "osc.toml").unwrap();
     let d = 0.1;
-    let t = timing(&p, Claim::Deviation { limit: d }, &TimingOptions { radius: 2.0, depth: 6, cap: 3.0, order: 4 });
+    let t = timing(&p, Claim::Deviation { limit: d }, &TimingOptions { depth: 6, cap: 3.0, order: 4, ..TimingOptions::new(2.0) });
     let norm = |e: [f64; 2]| e.iter().map(|v| v * v).sum::<f64>().sqrt();
     // the exact first time |e| reaches d, on a grid of 3000 steps refined by bisection
     let first_event = |x: [f64; 2]| -> f64 {

@@ -10,6 +10,7 @@ mod support;
 
 mod baselines;
 mod certify;
+mod certify_regions;
 mod delay;
 mod design_unstable;
 mod dynamic;

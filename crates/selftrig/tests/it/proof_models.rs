@@ -148,7 +148,7 @@ fn certify_outcome(p: &selftrig::scenario::Problem, word: Option<&str>) -> Outco
 }
 
 fn timing_outcome(p: &selftrig::scenario::Problem) -> Outcome {
-    let o = TimingOptions { radius: 1.0, depth: 2, cap: 0.5, order: 4 };
+    let o = TimingOptions { depth: 2, cap: 0.5, order: 4, ..TimingOptions::new(1.0) };
     match timing_table(p, Claim::Deviation { limit: 0.2 }, &o) {
         Err(selftrig::certify::timing::TimingError::NothingProved { .. }) | Ok(_) => Outcome::Modelled,
         Err(e) => Outcome::Refused(e.to_string()),

@@ -149,7 +149,7 @@ fn a_timing_table_leaves_out_boxes_where_the_controller_is_undefined() {
     // no box reaching there may get a tau_lo (the soundness fuzzer's reproducer, in one state).
     use selftrig::certify::timing::{timing_table, TimingOptions, Why};
     let p = scalar("u", "0.3*sqrt(x + 0.01)", "tau_star = 0.01\nrule = \"lebesgue\"\ndelta = 0.05", "");
-    let o = TimingOptions { radius: 1.0, depth: 4, cap: 0.5, order: 4 };
+    let o = TimingOptions { depth: 4, cap: 0.5, order: 4, ..TimingOptions::new(1.0) };
     let t = timing_table(&p, selftrig::certify::Claim::Deviation { limit: 0.05 }, &o).unwrap();
     assert!(!t.table.regions.is_empty());
     for r in &t.table.regions {

@@ -79,7 +79,7 @@ const TABLE_STRATEGY: &str = "[[strategy]]\nname = \"table\"\nkind = \"region-ta
 #[test]
 fn a_relative_table_covers_the_origin_and_its_claim_holds_in_simulation() {
     let p = problem(&rigid_body(0.0, ""));
-    let table = timing(&p, Claim::Relative { c: C }, &TimingOptions { radius: 1.5, depth: 3, cap: 1.0, order: 4 });
+    let table = timing(&p, Claim::Relative { c: C }, &TimingOptions { depth: 3, cap: 1.0, order: 4, ..TimingOptions::new(1.5) });
     assert!(table.regions.iter().all(|r| r.tau_lo > 0.0), "a zero tau_lo");
     let origin: Vec<&Region> = table.regions.iter().filter(|r| holds_origin(r)).collect();
     assert_eq!(origin.len(), 8, "the 8 boxes at the origin are in the table");
@@ -123,7 +123,7 @@ fn a_relative_table_covers_the_origin_and_its_claim_holds_in_simulation() {
 #[test]
 fn with_a_disturbance_the_origin_boxes_are_left_out_and_said_so() {
     let p = problem(&rigid_body(0.01, ""));
-    let o = TimingOptions { radius: 1.5, depth: 3, cap: 1.0, order: 4 };
+    let o = TimingOptions { depth: 3, cap: 1.0, order: 4, ..TimingOptions::new(1.5) };
     let t = timing_table(&p, Claim::Relative { c: C }, &o).unwrap();
     assert_eq!(t.left_out.len(), 8);
     assert!(t.left_out.iter().all(|l| l.why == Why::OriginDisturbed && l.lower.iter().zip(&l.upper).all(|(a, b)| *a <= 0.0 && 0.0 <= *b)));
@@ -148,7 +148,7 @@ fn off_an_equilibrium_the_origin_boxes_are_left_out_and_the_rest_is_sound() {
     let drift = 0.5;
     let p = scalar(drift, "");
     let c = 0.2;
-    let t = timing_table(&p, Claim::Relative { c }, &TimingOptions { radius: 2.0, depth: 4, cap: 2.0, order: 4 }).unwrap();
+    let t = timing_table(&p, Claim::Relative { c }, &TimingOptions { depth: 4, cap: 2.0, order: 4, ..TimingOptions::new(2.0) }).unwrap();
     assert_eq!(t.left_out.iter().map(|l| l.why).collect::<Vec<_>>(), vec![Why::OriginNotScaled; 2]);
     assert!(t.origin.contains("not an equilibrium"), "{}", t.origin);
     let fires = |xk: f64| {
@@ -176,8 +176,8 @@ fn a_huge_cap_still_gives_every_box_a_sound_tau_lo() {
     let p = scalar(0.0, "");
     let d = 0.1;
     let exact = |x: f64| if 3.0 * x.abs() > d { -(1.0 - d / (3.0 * x.abs())).ln() } else { f64::INFINITY };
-    let huge = timing(&p, Claim::Deviation { limit: d }, &TimingOptions { radius: 2.0, depth: 5, cap: 1e300, order: 4 });
-    let five = timing(&p, Claim::Deviation { limit: d }, &TimingOptions { radius: 2.0, depth: 5, cap: 5.0, order: 4 });
+    let huge = timing(&p, Claim::Deviation { limit: d }, &TimingOptions { depth: 5, cap: 1e300, order: 4, ..TimingOptions::new(2.0) });
+    let five = timing(&p, Claim::Deviation { limit: d }, &TimingOptions { depth: 5, cap: 5.0, order: 4, ..TimingOptions::new(2.0) });
     assert_eq!(huge.regions.len(), five.regions.len(), "no box left out");
     let mut ratios = Vec::new();
     for (h, f) in huge.regions.iter().zip(&five.regions) {
@@ -190,7 +190,7 @@ fn a_huge_cap_still_gives_every_box_a_sound_tau_lo() {
     }
     let low = ratios.iter().copied().fold(f64::INFINITY, f64::min);
     assert!(!ratios.is_empty() && low >= 0.9, "tau_lo with cap 1e300 / with cap 5: at least {low}");
-    timing_table(&p, Claim::Deviation { limit: d }, &TimingOptions { radius: 2.0, depth: 5, cap: 1e300, order: 4 }).unwrap();
+    timing_table(&p, Claim::Deviation { limit: d }, &TimingOptions { depth: 5, cap: 1e300, order: 4, ..TimingOptions::new(2.0) }).unwrap();
 }
 
 /// The floor is the scenario's `zeno_floor`: boxes with nothing proved above it are left out
@@ -200,7 +200,7 @@ fn a_huge_cap_still_gives_every_box_a_sound_tau_lo() {
 fn the_floor_leaves_out_short_boxes_and_refuses_an_empty_table() {
     let drift = 1.0;
     let d = 0.1;
-    let o = TimingOptions { radius: 2.0, depth: 4, cap: 2.0, order: 4 };
+    let o = TimingOptions { depth: 4, cap: 2.0, order: 4, ..TimingOptions::new(2.0) };
     let fires = |xk: f64| (1..=20_000).map(|k| 2.0 * k as f64 / 20_000.0).find(|&s| scalar_deviation(drift, xk, s).abs() >= d);
     let p = scalar(drift, "zeno_floor = 0.02");
     let t = timing_table(&p, Claim::Deviation { limit: d }, &o).unwrap();
@@ -218,7 +218,7 @@ fn the_floor_leaves_out_short_boxes_and_refuses_an_empty_table() {
     let p = scalar(drift, "zeno_floor = 0.5");
     assert_eq!(timing_table(&p, Claim::Deviation { limit: d }, &o), Err(TimingError::NothingProved { boxes: 32, floor: 0.5 }));
     let p = scalar(0.0, "");
-    let o = TimingOptions { cap: 1e-13, ..o };
+    let o = TimingOptions { cap: 1e-13, ..o.clone() };
     assert_eq!(check(&p, &o), Err(TimingError::CapBelowFloor { cap: 1e-13, floor: 1e-12 }));
 }
 
@@ -236,8 +236,8 @@ fn radii_whose_boxes_cannot_be_enclosed_are_refused() {
     assert_eq!(refused(1e120), ("(2R)^n (the volume of the cube [-R, R]^n)", "smaller"));
     assert_eq!(refused(1e-110), ("(2R)^n (the volume of the cube [-R, R]^n)", "larger"));
     assert_eq!(certify(&p, &CertifyOptions::new(f64::INFINITY)), Err(CertifyError::Radius(f64::INFINITY)));
-    let o = TimingOptions { radius: 1e300, depth: 3, cap: 1.0, order: 4 };
-    assert!(matches!(timing_table(&p, Claim::Relative { c: C }, &o), Err(TimingError::Radius(CertifyError::RadiusRange { .. }))));
+    let o = TimingOptions { depth: 3, cap: 1.0, order: 4, ..TimingOptions::new(1e300) };
+    assert!(matches!(timing_table(&p, Claim::Relative { c: C }, &o), Err(TimingError::Region(CertifyError::RadiusRange { .. }))));
     let mut small = CertifyOptions::new(1e-90);
     small.max_boxes = 64;
     let s = &certify(&p, &small).unwrap().strategies[0];
@@ -249,7 +249,7 @@ fn radii_whose_boxes_cannot_be_enclosed_are_refused() {
 fn a_network_is_refused() {
     let (_, _, text) = selftrig::examples::EXAMPLES.iter().find(|e| e.0 == "rigid-body-network").unwrap();
     let p = from_str(text, "net.toml").unwrap();
-    let o = TimingOptions { radius: 1.0, depth: 3, cap: 1.0, order: 4 };
+    let o = TimingOptions { depth: 3, cap: 1.0, order: 4, ..TimingOptions::new(1.0) };
     assert_eq!(check(&p, &o), Err(TimingError::Network));
     assert_eq!(timing_table(&p, Claim::Deviation { limit: 0.05 }, &o), Err(TimingError::Network));
     assert!(TimingError::Network.to_string().contains("[network]"));

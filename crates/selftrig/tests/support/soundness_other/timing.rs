@@ -77,7 +77,7 @@ impl TimingCase {
         self.claim().rule()
     }
     pub fn options(&self) -> TimingOptions {
-        TimingOptions { radius: self.plant.radius, depth: self.depth, cap: self.cap, order: 4 }
+        TimingOptions { depth: self.depth, cap: self.cap, order: 4, ..TimingOptions::new(self.plant.radius) }
     }
     pub fn toml(&self) -> String {
         self.plant.scenario(1.0, &[], "")
