@@ -341,7 +341,7 @@ fn grid_edges(lower: &[f64], upper: &[f64], counts: &[usize], states: &[String])
     for (i, &count) in counts.iter().enumerate() {
         let (l, u) = (lower[i], upper[i]);
         let e: Vec<f64> = (0..=count).map(|j| if j == count { u } else { l + (u - l) * j as f64 / count as f64 }).collect();
-        if e.windows(2).any(|w| !(w[0] < w[1])) {
+        if e.windows(2).any(|w| w[0].partial_cmp(&w[1]) != Some(std::cmp::Ordering::Less)) {
             return Err(RegionError::GridTooFine { state: states[i].clone(), coordinate: i + 1, count, lower: l, upper: u });
         }
         edges.push(e);

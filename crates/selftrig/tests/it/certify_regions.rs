@@ -200,7 +200,7 @@ fn bad_boxes_and_grids_are_refused_naming_the_option_and_the_state() {
     ));
     assert_eq!(grid(vec![64, 64, 16], 4), Ok(()));
     assert_eq!(grid(vec![64, 64, 16], 5), Err(TimingError::CellDepth { depth: 5, cells: 65536 }));
-    assert!(65536u64 << 4 == MAX_TIMING_BOXES);
+    const { assert!(65536u64 << 4 == MAX_TIMING_BOXES) };
     let on_ball = check(&rigid_body(ROBUST), &TimingOptions { grid: Some(vec![2, 2, 2]), ..TimingOptions::new(1.0) });
     assert_eq!(on_ball, Err(TimingError::Region(CertifyError::Region(RegionError::GridNeedsBox))));
     assert_eq!(StateRegion::from_options(Some(1.0), Some(vec![0.0]), None), Err(RegionError::Choice));
