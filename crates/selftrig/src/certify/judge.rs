@@ -9,9 +9,10 @@ use selftrig_expr::Interval;
 use super::bnb::Outcome;
 use super::claim::{self, Claim};
 use super::enclosure::{Hold, Step};
-use super::field::{norm, Field};
+use super::field::Field;
 use super::network::ProvedNetwork;
 use super::origin;
+use super::region::StateRegion;
 use super::tmhold;
 use crate::scenario::NamedStrategy;
 
@@ -20,7 +21,8 @@ pub(crate) struct Judge<'a> {
     pub(crate) strategy: &'a NamedStrategy,
     pub(crate) field: &'a Field,
     pub(crate) claim: Claim,
-    pub(crate) radius: f64,
+    /// The region of `x_k` (a box missing it is [`Outcome::Outside`]).
+    pub(crate) region: &'a StateRegion,
     pub(crate) order: usize,
     /// Disturbance and parameter boxes.
     pub(crate) w: &'a [Interval],
@@ -88,7 +90,7 @@ const MODELS_WORTHWHILE: f64 = 8.0;
 impl Judge<'_> {
     /// The outcome of the box `b` of `x_k`.
     pub(crate) fn judge(&self, b: &[Interval]) -> Outcome {
-        if norm(b).lo > self.radius {
+        if self.region.misses(b) {
             return Outcome::Outside;
         }
         let cell = self.net.and_then(|n| n.cell(b));
@@ -126,7 +128,7 @@ impl Judge<'_> {
         }
         let mut hint = None;
         if self.net.is_none() && best <= MODELS_WORTHWHILE && self.models.enabled() {
-            let tried = tmhold::hold_ratio(self.field, self.claim, b, t, (self.w, self.p), self.order, Some(self.radius));
+            let tried = tmhold::hold_ratio(self.field, self.claim, b, t, (self.w, self.p), self.order, self.region.radius());
             self.models.count(matches!(tried, Some((r, _)) if r <= 1.0));
             match tried {
                 Some((r, _)) if r <= 1.0 => return Outcome::Proved(r),
