@@ -171,3 +171,27 @@ PY
 echo
 "$mins" > "$dir/min.csv"
 python3 "$dir/cells.py" "$dir/timing.json" "$dir/min.csv"
+
+# ETCetera's own grid: the box [-2, 2]^2 in 3 x 4 cells, each certified whole.
+echo
+rc=0
+timeout "$case_timeout" "$bin" certify --timing examples/etcetera-nonlinear.toml --strategy event --lower=-2,-2 --upper=2,2 \
+    --grid 3,4 --cap 0.021 --threads "$threads" --quiet --format json > "$dir/grid.json" || rc=$?
+if [ "$rc" != 0 ]; then
+    echo "certify --timing --grid 3,4 on examples/etcetera-nonlinear.toml: exit $rc"
+    exit 1
+fi
+python3 - "$dir/grid.json" "$dir/min.csv" <<'PY'
+import csv, json, sys
+d = json.load(open(sys.argv[1]))
+cells = d["timing"]["regions"]
+print(f"certify --timing, ETCetera's nonlinear example on its 3 x 4 grid of [-2, 2]^2, cap 0.021 s: "
+      f"{len(cells)} cells ({len(d['left_out'])} left out) in {d['seconds']:.2f} s")
+print()
+print("| cell | x1 | x2 | sampled min [ms] | ETCetera [ms] | ours [ms] | ours / ETCetera | ours / sampled |")
+print("| --- | --- | --- | --- | --- | --- | --- | --- |")
+for r, c in zip(csv.DictReader(open(sys.argv[2])), cells):
+    e, s, t = float(r["etcetera_lo"]), float(r["sampled_min"]), c["tau_lo"]
+    a, b = c["lower"], c["upper"]
+    print(f"| {r['cell']} | [{a[0]:.3g}, {b[0]:.3g}] | [{a[1]:g}, {b[1]:g}] | {1e3 * s:.4f} | {1e3 * e:.4f} | {1e3 * t:.4f} | {t / e:.4f} | {t / s:.4f} |")
+PY

@@ -42,6 +42,7 @@ const NOT_RUN: &[(&str, &str)] = &[
     ("cargo bench -p selftrig", "benchmarks are measured, not tested"),
     ("cargo bench -p selftrig --bench certify", "benchmarks are measured, not tested"),
     ("cargo bench -p selftrig --bench sweep", "benchmarks are measured, not tested"),
+    ("crates/selftrig-cli/benches/certify_scaling.sh", "benchmarks are measured, not tested; about ten minutes"),
     ("python crates/selftrig-py/benches/dask_sweep.py --sweep", "a benchmark of several minutes"),
     ("mdbook serve docs --open", "a local web server"),
 ];

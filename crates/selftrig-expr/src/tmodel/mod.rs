@@ -361,7 +361,7 @@ impl Slot {
         match k {
             1 => self.b = self.b + c,
             2 => self.a = self.a + c,
-            _ if k % 2 == 0 => self.a = self.a + c * Interval::new(0.0, 1.0),
+            _ if k.is_multiple_of(2) => self.a = self.a + c * Interval::new(0.0, 1.0),
             _ => self.a = self.a + c * Interval::new(-1.0, 1.0),
         }
     }

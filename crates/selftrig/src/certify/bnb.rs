@@ -85,9 +85,9 @@ pub(crate) fn search(
                 Outcome::Open(ratio, why) if widest(&b.bounds).1 <= min_width => out.open.push(OpenBox { bounds: b.bounds, ratio, why }),
                 Outcome::Split(ratio, _) if widest(&b.bounds).1 <= min_width => out.open.push(OpenBox { bounds: b.bounds, ratio, why: None }),
                 Outcome::Open(_, why) => {
-                    next.extend(bisect(&b.bounds).map(|bounds| OpenBox { bounds, ratio: f64::NAN, why: why.clone() }));
+                    next.extend(split(&b.bounds, None).into_iter().map(|bounds| OpenBox { bounds, ratio: f64::NAN, why: why.clone() }));
                 }
-                Outcome::Split(_, axis) => next.extend(bisect_along(&b.bounds, axis).map(|bounds| OpenBox { bounds, ratio: f64::NAN, why: None })),
+                Outcome::Split(_, axis) => next.extend(split(&b.bounds, Some(axis)).into_iter().map(|bounds| OpenBox { bounds, ratio: f64::NAN, why: None })),
             }
         }
         out.open.extend(rest);
@@ -105,6 +105,37 @@ pub(crate) fn volume(b: &[Interval]) -> f64 {
 /// The index and width of the widest side.
 fn widest(b: &[Interval]) -> (usize, f64) {
     b.iter().map(|v| v.hi - v.lo).enumerate().fold((0, 0.0), |m, (i, w)| if w > m.1 { (i, w) } else { m })
+}
+
+/// The pieces an open box is split into: at the origin along every side whose interior
+/// holds it, when there is one (a box of the search then has the origin at a corner, as
+/// the orthants do), else the halves along `axis` ([`bisect_along`]) or the widest side.
+fn split(b: &[Interval], axis: Option<usize>) -> Vec<Vec<Interval>> {
+    if b.iter().any(|v| v.lo < 0.0 && 0.0 < v.hi) {
+        return split_at_origin(b);
+    }
+    match axis {
+        Some(a) => bisect_along(b, a).to_vec(),
+        None => bisect(b).to_vec(),
+    }
+}
+
+/// The box `b` split at the origin along every side whose interior holds 0 (the origin a
+/// corner of every piece when it is in `b`); `b` itself when there is no such side.
+pub(crate) fn split_at_origin(b: &[Interval]) -> Vec<Vec<Interval>> {
+    let mut pieces = vec![b.to_vec()];
+    for (i, v) in b.iter().enumerate().filter(|(_, v)| v.lo < 0.0 && 0.0 < v.hi) {
+        pieces = pieces
+            .into_iter()
+            .flat_map(|p| {
+                let (mut lo, mut hi) = (p.clone(), p);
+                lo[i] = Interval::new(v.lo, 0.0);
+                hi[i] = Interval::new(0.0, v.hi);
+                [lo, hi]
+            })
+            .collect();
+    }
+    pieces
 }
 
 /// The two halves of `b` along its widest side.

@@ -237,7 +237,7 @@ impl StateRegion {
     pub(crate) fn start(&self, n: usize) -> Vec<Vec<Interval>> {
         match self {
             StateRegion::Ball { radius } => bnb::orthants(n, *radius),
-            StateRegion::Box { .. } => split_at_origin(&self.hull(n)),
+            StateRegion::Box { .. } => bnb::split_at_origin(&self.hull(n)),
         }
     }
 
@@ -272,24 +272,6 @@ impl StateRegion {
         }
         Ok(cells)
     }
-}
-
-/// The box `b` split at the origin along every side whose interior holds 0 (the origin a
-/// corner of every piece when it is in `b`); `b` itself when there is no such side.
-pub(crate) fn split_at_origin(b: &[Interval]) -> Vec<Vec<Interval>> {
-    let mut pieces = vec![b.to_vec()];
-    for (i, v) in b.iter().enumerate().filter(|(_, v)| v.lo < 0.0 && 0.0 < v.hi) {
-        pieces = pieces
-            .into_iter()
-            .flat_map(|p| {
-                let (mut lo, mut hi) = (p.clone(), p);
-                lo[i] = Interval::new(v.lo, 0.0);
-                hi[i] = Interval::new(0.0, v.hi);
-                [lo, hi]
-            })
-            .collect();
-    }
-    pieces
 }
 
 /// The names of `states`, for messages.

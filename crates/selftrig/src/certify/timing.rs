@@ -55,10 +55,11 @@ use rayon::prelude::*;
 use selftrig_expr::Interval;
 use serde::Serialize;
 
+use super::bnb::split_at_origin;
 use super::claim::Claim;
 use super::enclosure::Hold;
 use super::field::{norm, Field};
-use super::region::{split_at_origin, StateRegion};
+use super::region::StateRegion;
 use super::CertifyError;
 use crate::scenario::Problem;
 use crate::strategy::region::{parse_rule, rule_text, Region, RegionTable, TableError};

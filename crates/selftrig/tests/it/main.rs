@@ -41,6 +41,7 @@ mod streaming;
 mod summary_invariants;
 mod summary_means;
 mod sweep_scenario;
+mod taylor_models;
 mod timing_tables;
 mod traffic;
 mod traffic_timing;
