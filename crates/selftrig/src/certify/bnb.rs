@@ -31,6 +31,9 @@ impl Outcome {
 pub(crate) struct OpenBox {
     pub(crate) bounds: Vec<Interval>,
     pub(crate) ratio: f64,
+    /// The bound of the box it was split from (NaN for a start box): the order in which a
+    /// generation is judged when the budget cannot take all of it.
+    pub(crate) parent: f64,
     /// Why it could not be proved, when known.
     pub(crate) why: Option<String>,
 }
@@ -46,6 +49,8 @@ pub(crate) struct Search {
     pub(crate) worst_ratio: f64,
     /// Boxes not proved (split to the budget or to the smallest width).
     pub(crate) open: Vec<OpenBox>,
+    /// The splits along each state (a split at the origin counts once for every side it cuts).
+    pub(crate) splits: Vec<usize>,
 }
 
 /// Split boxes no further than this fraction of the region's side.
@@ -63,13 +68,17 @@ pub(crate) fn search(
     mut after_generation: impl FnMut(),
 ) -> Search {
     let mut out = Search::default();
-    let mut frontier: Vec<OpenBox> = start.into_iter().map(|bounds| OpenBox { bounds, ratio: f64::NAN, why: None }).collect();
+    let mut frontier: Vec<OpenBox> = start.into_iter().map(|bounds| OpenBox { bounds, ratio: f64::NAN, parent: f64::NAN, why: None }).collect();
     let min_width = side * MIN_WIDTH_FRACTION;
     while !frontier.is_empty() {
         let room = budget.saturating_sub(out.boxes);
         if room == 0 {
             out.open.append(&mut frontier);
             break;
+        }
+        if frontier.len() > room {
+            // The boxes nearest to proved first (the least bound of their parent).
+            frontier.sort_by(|a, b| a.parent.total_cmp(&b.parent));
         }
         let rest = if frontier.len() > room { frontier.split_off(room) } else { Vec::new() };
         let outcomes: Vec<Outcome> = frontier.par_iter().map(|b| judge(&b.bounds)).collect();
@@ -82,12 +91,10 @@ pub(crate) fn search(
                     out.proved_volume += volume(&b.bounds);
                     out.worst_ratio = out.worst_ratio.max(r);
                 }
-                Outcome::Open(ratio, why) if widest(&b.bounds).1 <= min_width => out.open.push(OpenBox { bounds: b.bounds, ratio, why }),
-                Outcome::Split(ratio, _) if widest(&b.bounds).1 <= min_width => out.open.push(OpenBox { bounds: b.bounds, ratio, why: None }),
-                Outcome::Open(_, why) => {
-                    next.extend(split(&b.bounds, None).into_iter().map(|bounds| OpenBox { bounds, ratio: f64::NAN, why: why.clone() }));
-                }
-                Outcome::Split(_, axis) => next.extend(split(&b.bounds, Some(axis)).into_iter().map(|bounds| OpenBox { bounds, ratio: f64::NAN, why: None })),
+                Outcome::Open(ratio, why) if widest(&b.bounds).1 <= min_width => out.open.push(OpenBox { bounds: b.bounds, ratio, parent: b.parent, why }),
+                Outcome::Split(ratio, _) if widest(&b.bounds).1 <= min_width => out.open.push(OpenBox { bounds: b.bounds, ratio, parent: b.parent, why: None }),
+                Outcome::Open(ratio, why) => next.extend(out.split(&b.bounds, None, ratio, why)),
+                Outcome::Split(ratio, axis) => next.extend(out.split(&b.bounds, Some(axis), ratio, None)),
             }
         }
         out.open.extend(rest);
@@ -95,6 +102,21 @@ pub(crate) fn search(
         after_generation();
     }
     out
+}
+
+impl Search {
+    /// The pieces of the open box `b` (bound `ratio`, reason `why`), the splits counted.
+    fn split(&mut self, b: &[Interval], axis: Option<usize>, ratio: f64, why: Option<String>) -> Vec<OpenBox> {
+        let pieces = split(b, axis);
+        self.splits.resize(b.len(), 0);
+        for (i, count) in self.splits.iter_mut().enumerate() {
+            if pieces[0][i] != b[i] {
+                *count += 1;
+            }
+        }
+        let parent = if ratio.is_nan() { f64::INFINITY } else { ratio };
+        pieces.into_iter().map(|bounds| OpenBox { bounds, ratio: f64::NAN, parent, why: why.clone() }).collect()
+    }
 }
 
 /// The box's volume.
@@ -209,5 +231,22 @@ mod tests {
         assert!(s.boxes <= 2000 && !s.open.is_empty());
         let open: f64 = s.open.iter().map(|o| volume(&o.bounds)).sum();
         assert!((open + s.proved_volume - 4.0).abs() < 1e-12);
+        // Every box made is judged or left unjudged: 4 start boxes and two per split.
+        let unjudged = s.open.iter().filter(|o| o.ratio.is_nan()).count();
+        assert_eq!(4 + 2 * s.splits.iter().sum::<usize>(), s.boxes + unjudged);
+        assert!(s.splits.iter().all(|&k| k > 0), "{:?}", s.splits);
+    }
+
+    #[test]
+    fn a_box_holding_the_origin_is_split_there_and_a_suggested_side_is_taken() {
+        let cube = vec![Interval::new(-1.0, 1.0); 3];
+        let pieces = split(&cube, Some(2));
+        assert_eq!(pieces.len(), 8);
+        assert!(pieces.iter().all(|p| p.iter().all(|v| (v.lo == -1.0 && v.hi == 0.0) || (v.lo == 0.0 && v.hi == 1.0))));
+        let b = vec![Interval::new(0.0, 1.0), Interval::new(0.0, 0.5)];
+        assert_eq!(split(&b, Some(1))[0], vec![Interval::new(0.0, 1.0), Interval::new(0.0, 0.25)]);
+        // A side 16 times narrower than the widest is not halved: the widest is.
+        let thin = vec![Interval::new(0.0, 1.0), Interval::new(0.0, 1.0 / 32.0)];
+        assert_eq!(split(&thin, Some(1))[0], vec![Interval::new(0.0, 0.5), Interval::new(0.0, 1.0 / 32.0)]);
     }
 }

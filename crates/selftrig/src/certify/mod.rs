@@ -134,6 +134,9 @@ pub struct StrategyCertificate {
     pub undecided_volume: f64,
     /// Boxes judged.
     pub boxes: usize,
+    /// How many boxes were split along each state, in the scenario's order (a split at the
+    /// origin counts for every side it cuts).
+    pub splits: Vec<usize>,
     /// Wall time \[s\].
     pub seconds: f64,
     /// A certified upper bound of measured / allowed over the proved boxes (`null` when no box
@@ -354,6 +357,11 @@ fn certify_one(
         proved_fraction: (1.0 - open_volume / o.region.volume(n)).clamp(0.0, 1.0),
         undecided_volume: open_volume,
         boxes: found.boxes,
+        splits: {
+            let mut v = found.splits.clone();
+            v.resize(n, 0);
+            v
+        },
         seconds: start.elapsed().as_secs_f64(),
         worst_ratio: (found.proved_volume > 0.0).then_some(found.worst_ratio),
         witness,
