@@ -67,7 +67,7 @@ pub(crate) fn search(
     judge: impl Fn(&[Interval]) -> Outcome + Sync,
     mut after_generation: impl FnMut(),
 ) -> Search {
-    let mut out = Search::default();
+    let mut out = Search { splits: vec![0; start.first().map_or(0, Vec::len)], ..Search::default() };
     let mut frontier: Vec<OpenBox> = start.into_iter().map(|bounds| OpenBox { bounds, ratio: f64::NAN, parent: f64::NAN, why: None }).collect();
     let min_width = side * MIN_WIDTH_FRACTION;
     while !frontier.is_empty() {
@@ -108,7 +108,6 @@ impl Search {
     /// The pieces of the open box `b` (bound `ratio`, reason `why`), the splits counted.
     fn split(&mut self, b: &[Interval], axis: Option<usize>, ratio: f64, why: Option<String>) -> Vec<OpenBox> {
         let pieces = split(b, axis);
-        self.splits.resize(b.len(), 0);
         for (i, count) in self.splits.iter_mut().enumerate() {
             if pieces[0][i] != b[i] {
                 *count += 1;

@@ -357,11 +357,7 @@ fn certify_one(
         proved_fraction: (1.0 - open_volume / o.region.volume(n)).clamp(0.0, 1.0),
         undecided_volume: open_volume,
         boxes: found.boxes,
-        splits: {
-            let mut v = found.splits.clone();
-            v.resize(n, 0);
-            v
-        },
+        splits: found.splits.clone(),
         seconds: start.elapsed().as_secs_f64(),
         worst_ratio: (found.proved_volume > 0.0).then_some(found.worst_ratio),
         witness,
